@@ -1,0 +1,64 @@
+//! Errors of the library. Bad input is an [`InputError`] that names the field,
+//! the value and the allowed range; everything else is an [`Error`] variant.
+//! Outcomes such as "no stick-slip" are results, never errors.
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// A value that is not allowed, named by its path in the problem file.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct InputError {
+    /// Problem-file path of the offending field, e.g. `system.mass`.
+    pub field: String,
+    /// The value as given (or a short description such as `both given`).
+    pub value: String,
+    /// What is allowed, with the unit, e.g. `a finite number > 0 (kg)`.
+    pub allowed: String,
+}
+
+impl InputError {
+    pub fn new(field: impl Into<String>, value: impl fmt::Display, allowed: impl Into<String>) -> Self {
+        InputError {
+            field: field.into(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
+    }
+}
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} = {}: allowed is {}", self.field, self.value, self.allowed)
+    }
+}
+
+impl std::error::Error for InputError {}
+
+/// Every failure of the library.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A field holds a value outside its allowed range.
+    #[error("{0}")]
+    Input(#[from] InputError),
+    /// The problem text is not valid TOML or does not fit the problem format.
+    #[error("{origin}: {message}")]
+    Syntax { origin: String, message: String },
+    /// A `--set path=value` override that cannot be applied.
+    #[error("--set {assignment}: {message}")]
+    Override { assignment: String, message: String },
+    /// A file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl Error {
+    /// True when the user's input is at fault (exit code 2), false for
+    /// environment failures such as I/O (exit code 1).
+    pub fn is_input_error(&self) -> bool {
+        !matches!(self, Error::Io { .. })
+    }
+}

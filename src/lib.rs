@@ -1,0 +1,67 @@
+//! # stickslip
+//!
+//! A design advisor for friction-induced stick-slip vibration: a block of mass
+//! `m`, dragged by a spring `k` and a damper `c` whose far end moves at `u`,
+//! over a surface with static friction `F_s` above kinetic friction `F_c`.
+//! The stiction model is solved exactly (closed-form phases, events found to
+//! machine precision), so one design takes well under a microsecond.
+//!
+//! The main job, on the reference paper's sample design:
+//!
+//! ```
+//! let problem = stickslip::Problem::from_toml_str(
+//!     r#"
+//!     [system]
+//!     mass = 1.0            # kg
+//!     stiffness = 2.0       # N/m
+//!     damping_ratio = 0.141
+//!     drive_velocity = 0.1  # m/s
+//!     [friction]
+//!     mu = 0.1
+//!     static_ratio = 1.5
+//!     "#,
+//!     "example",
+//!     &[],
+//! )?;
+//! let metrics = stickslip::simulate(&problem.design);
+//! assert!(metrics.stick_slip);
+//! assert!((metrics.freezing_time - 7.158096).abs() < 1e-6);
+//! assert!((metrics.period.unwrap() - 6.387456).abs() < 1e-6);
+//! # Ok::<(), stickslip::Error>(())
+//! ```
+//!
+//! Data flows through one module per stage (DESIGN §6): [`problem`] (parse,
+//! validate) → [`params`] (a validated [`Design`]) → [`friction`] →
+//! [`exact`] (the engine) → [`trajectory`] → [`metrics`] → [`report`]
+//! (pure renderers) → [`output`] (atomic files) → [`cli`].
+
+pub mod cli;
+pub mod error;
+pub mod exact;
+pub mod friction;
+pub mod metrics;
+pub mod output;
+pub mod params;
+pub mod problem;
+pub mod report;
+pub mod roots;
+pub mod trajectory;
+
+pub use error::{Error, InputError};
+pub use exact::Motion;
+pub use friction::{Friction, FrictionModel};
+pub use metrics::Metrics;
+pub use params::{DamperPlacement, Design, DesignSpec, FrictionSpec, SystemSpec};
+pub use problem::{Override, Problem, ProblemSpec};
+
+/// The metrics of a design, simulated for its default duration (five steady
+/// cycles after the first break-away, or 200 s without stick-slip).
+pub fn simulate(design: &Design) -> Metrics {
+    let motion = Motion::new(design);
+    Metrics::of_motion(&motion, motion.default_duration())
+}
+
+/// The metrics of a design simulated for `duration` seconds.
+pub fn simulate_for(design: &Design, duration: f64) -> Metrics {
+    Metrics::of_motion(&Motion::new(design), duration)
+}

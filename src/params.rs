@@ -1,0 +1,232 @@
+//! A validated design: the parameters of DESIGN §1 in SI units.
+//!
+//! [`DesignSpec`] is what a user writes (the `[system]` and `[friction]`
+//! sections of a problem file, with their either-or pairs); [`Design`] is what
+//! the engines take, and it cannot hold a bad design: its only constructor is
+//! [`DesignSpec::validate`].
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::InputError;
+use crate::friction::{Friction, FrictionModel};
+
+/// Standard gravity (m/s²), the default of `system.gravity`.
+pub const STANDARD_GRAVITY: f64 = 9.81;
+
+/// Where the viscous damper acts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum DamperPlacement {
+    /// Between driver and block: `m ẍ = k (y − x) + c (u − v) − F_f` (the reference paper's Eq. 1).
+    #[default]
+    Drive,
+    /// Between block and ground: `m ẍ = k (y − x) − c v − F_f` (the LuGre paper's `σ2 v`).
+    Ground,
+}
+
+impl DamperPlacement {
+    pub fn name(self) -> &'static str {
+        match self {
+            DamperPlacement::Drive => "drive",
+            DamperPlacement::Ground => "ground",
+        }
+    }
+}
+
+/// The `[system]` section as written: every field optional so that a missing
+/// one is reported by name.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SystemSpec {
+    /// Block mass `m` (kg), > 0.
+    pub mass: Option<f64>,
+    /// Spring stiffness `k` (N/m), > 0.
+    pub stiffness: Option<f64>,
+    /// Damping ratio `ζ = c / (2 √(k m))` (–), ≥ 0. Exclusive with `damping`.
+    pub damping_ratio: Option<f64>,
+    /// Viscous damping `c` (N·s/m), ≥ 0. Exclusive with `damping_ratio`.
+    pub damping: Option<f64>,
+    /// Driver velocity `u` (m/s), > 0.
+    pub drive_velocity: Option<f64>,
+    /// Damper placement, default `drive`.
+    pub damper: Option<DamperPlacement>,
+    /// Gravitational acceleration `g` (m/s²), > 0, default 9.81; used by `friction.mu`.
+    pub gravity: Option<f64>,
+}
+
+/// The `[friction]` section as written.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionSpec {
+    /// Friction model, default `stiction`.
+    pub model: Option<FrictionModel>,
+    /// Friction coefficient `μ` (–), > 0, giving `F_c = μ m g`. Exclusive with `kinetic_force`.
+    pub mu: Option<f64>,
+    /// Kinetic friction force `F_c` (N), > 0. Exclusive with `mu`.
+    pub kinetic_force: Option<f64>,
+    /// Ratio `F_s / F_c` (–), ≥ 1. Exclusive with `static_force`.
+    pub static_ratio: Option<f64>,
+    /// Static friction force `F_s` (N), ≥ `F_c`. Exclusive with `static_ratio`.
+    pub static_force: Option<f64>,
+}
+
+/// A design as written by a user.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct DesignSpec {
+    pub system: SystemSpec,
+    pub friction: FrictionSpec,
+}
+
+/// The either-or pairs of the problem format: giving one replaces the other.
+pub const EXCLUSIVE_PAIRS: [(&str, &str); 3] = [
+    ("system.damping_ratio", "system.damping"),
+    ("friction.mu", "friction.kinetic_force"),
+    ("friction.static_ratio", "friction.static_force"),
+];
+
+/// A validated design in SI units. Every field is finite and in range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Design {
+    mass: f64,
+    stiffness: f64,
+    damping: f64,
+    drive_velocity: f64,
+    damper: DamperPlacement,
+    friction: Friction,
+}
+
+impl Design {
+    /// Block mass `m` (kg).
+    pub fn mass(&self) -> f64 {
+        self.mass
+    }
+    /// Spring stiffness `k` (N/m).
+    pub fn stiffness(&self) -> f64 {
+        self.stiffness
+    }
+    /// Viscous damping `c` (N·s/m).
+    pub fn damping(&self) -> f64 {
+        self.damping
+    }
+    /// Damping ratio `ζ = c / (2 √(k m))`.
+    pub fn damping_ratio(&self) -> f64 {
+        self.damping / (2.0 * (self.stiffness * self.mass).sqrt())
+    }
+    /// Undamped natural angular frequency `ω = √(k/m)` (rad/s).
+    pub fn natural_frequency(&self) -> f64 {
+        (self.stiffness / self.mass).sqrt()
+    }
+    /// Driver velocity `u` (m/s).
+    pub fn drive_velocity(&self) -> f64 {
+        self.drive_velocity
+    }
+    pub fn damper(&self) -> DamperPlacement {
+        self.damper
+    }
+    pub fn friction(&self) -> Friction {
+        self.friction
+    }
+    /// The dimensionless friction drop `β = (F_s − F_c) / (u √(k m))` (DESIGN §2).
+    pub fn friction_drop(&self) -> f64 {
+        (self.friction.static_force - self.friction.kinetic_force)
+            / (self.drive_velocity * (self.stiffness * self.mass).sqrt())
+    }
+}
+
+fn required(value: Option<f64>, field: &str, allowed: &str) -> Result<f64, InputError> {
+    value.ok_or_else(|| InputError::new(field, "missing", allowed))
+}
+
+fn check(value: f64, field: &str, ok: bool, allowed: &str) -> Result<f64, InputError> {
+    if value.is_finite() && ok {
+        Ok(value)
+    } else {
+        Err(InputError::new(field, value, allowed))
+    }
+}
+
+fn positive(value: f64, field: &str, unit: &str) -> Result<f64, InputError> {
+    check(value, field, value > 0.0, &format!("a finite number > 0 ({unit})"))
+}
+
+fn non_negative(value: f64, field: &str, unit: &str) -> Result<f64, InputError> {
+    check(value, field, value >= 0.0, &format!("a finite number ≥ 0 ({unit})"))
+}
+
+/// Exactly one of two optional fields; returns which one was given.
+fn one_of(
+    first: Option<f64>,
+    second: Option<f64>,
+    (first_name, second_name): (&str, &str),
+) -> Result<Result<f64, f64>, InputError> {
+    match (first, second) {
+        (Some(a), None) => Ok(Ok(a)),
+        (None, Some(b)) => Ok(Err(b)),
+        (given_first, _) => Err(InputError::new(
+            format!("{first_name} / {second_name}"),
+            if given_first.is_some() { "both given" } else { "neither given" },
+            format!("exactly one of {first_name} or {second_name}"),
+        )),
+    }
+}
+
+impl DesignSpec {
+    /// Check every field and build the [`Design`]. The first bad field is reported.
+    pub fn validate(&self) -> Result<Design, InputError> {
+        let s = &self.system;
+        let f = &self.friction;
+        let mass = positive(required(s.mass, "system.mass", "a finite number > 0 (kg)")?, "system.mass", "kg")?;
+        let stiffness = positive(
+            required(s.stiffness, "system.stiffness", "a finite number > 0 (N/m)")?,
+            "system.stiffness",
+            "N/m",
+        )?;
+        let drive_velocity = positive(
+            required(s.drive_velocity, "system.drive_velocity", "a finite number > 0 (m/s)")?,
+            "system.drive_velocity",
+            "m/s",
+        )?;
+        let gravity = positive(s.gravity.unwrap_or(STANDARD_GRAVITY), "system.gravity", "m/s²")?;
+        let damping = match one_of(s.damping_ratio, s.damping, EXCLUSIVE_PAIRS[0])? {
+            Ok(ratio) => {
+                2.0 * (stiffness * mass).sqrt() * non_negative(ratio, "system.damping_ratio", "dimensionless")?
+            }
+            Err(coefficient) => non_negative(coefficient, "system.damping", "N·s/m")?,
+        };
+        check(damping, "system.damping", damping.is_finite(), "a finite number ≥ 0 (N·s/m)")?;
+        let kinetic_force = match one_of(f.mu, f.kinetic_force, EXCLUSIVE_PAIRS[1])? {
+            Ok(mu) => positive(mu, "friction.mu", "dimensionless")? * mass * gravity,
+            Err(force) => positive(force, "friction.kinetic_force", "N")?,
+        };
+        check(
+            kinetic_force,
+            "friction.kinetic_force",
+            kinetic_force > 0.0,
+            "a finite number > 0 (N) (from mu · mass · gravity)",
+        )?;
+        let static_force = match one_of(f.static_ratio, f.static_force, EXCLUSIVE_PAIRS[2])? {
+            Ok(ratio) => {
+                check(ratio, "friction.static_ratio", ratio >= 1.0, "a finite number ≥ 1 (F_s/F_c)")? * kinetic_force
+            }
+            Err(force) => check(
+                force,
+                "friction.static_force",
+                force >= kinetic_force,
+                &format!("a finite number ≥ the kinetic friction force {kinetic_force} (N)"),
+            )?,
+        };
+        check(static_force, "friction.static_force", static_force.is_finite(), "a finite number (N)")?;
+        Ok(Design {
+            mass,
+            stiffness,
+            damping,
+            drive_velocity,
+            damper: s.damper.unwrap_or_default(),
+            friction: Friction {
+                model: f.model.unwrap_or_default(),
+                kinetic_force,
+                static_force,
+            },
+        })
+    }
+}

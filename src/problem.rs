@@ -1,0 +1,219 @@
+//! Problem files (DESIGN §7): TOML text → overrides → typed sections → a
+//! validated [`Problem`].
+//!
+//! Parsing is done twice on purpose: once from the text, so that type errors
+//! and unknown keys point at a line and column of the file, and once more
+//! after each `--set` override, so that an error names the override at fault.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, InputError};
+use crate::exact::Motion;
+use crate::params::{Design, DesignSpec, FrictionSpec, SystemSpec, EXCLUSIVE_PAIRS};
+
+/// Most rows a time series (`--series`, `--plot`) may have.
+pub const MAX_SERIES_ROWS: f64 = 1e7;
+
+/// The `[simulation]` section as written.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// Simulated time (s), > 0. Default: five steady cycles after the first
+    /// break-away, or 200 s after the last break-away without stick-slip.
+    pub duration: Option<f64>,
+    /// Time step of the time series (s), > 0. Default: duration / 2000.
+    pub output_step: Option<f64>,
+}
+
+/// A whole problem file as written.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProblemSpec {
+    /// A title for outputs and reports.
+    pub title: Option<String>,
+    #[serde(default)]
+    pub system: SystemSpec,
+    #[serde(default)]
+    pub friction: FrictionSpec,
+    #[serde(default)]
+    pub simulation: SimulationSpec,
+}
+
+/// A validated problem: the design and how long to simulate it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    pub title: Option<String>,
+    pub design: Design,
+    /// Simulated time (s), finite and > 0.
+    pub duration: f64,
+    /// Time step of the time series (s), finite and > 0.
+    pub output_step: f64,
+}
+
+/// One `--set path=value` override. The value is read as a TOML value
+/// (`0.2`, `"ground"`, `true`); text that is not TOML is taken as a string.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    pub path: String,
+    pub value: toml::Value,
+    /// The override as the user wrote it, for messages.
+    pub written: String,
+}
+
+impl std::str::FromStr for Override {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let (path, text) = s
+            .split_once('=')
+            .ok_or_else(|| format!("`{s}` is not of the form path=value (e.g. friction.mu=0.2)"))?;
+        let path = path.trim();
+        if path.is_empty() || path.split('.').any(|part| part.trim().is_empty()) {
+            return Err(format!("`{path}` is not a parameter path such as system.mass"));
+        }
+        Ok(Override {
+            path: path.to_string(),
+            value: parse_value(text.trim()),
+            written: s.to_string(),
+        })
+    }
+}
+
+/// A TOML value from its text; text that is no TOML value is a string.
+pub fn parse_value(text: &str) -> toml::Value {
+    toml::from_str::<toml::Table>(&format!("value = {text}"))
+        .ok()
+        .and_then(|mut table| table.remove("value"))
+        .unwrap_or_else(|| toml::Value::String(text.to_string()))
+}
+
+/// Set `path` (dotted, e.g. `friction.mu`) to `value` in a TOML table, making
+/// the tables on the way. Setting one field of an either-or pair removes the other.
+pub fn set_path(table: &mut toml::Table, path: &str, value: toml::Value) -> Result<(), String> {
+    let parts: Vec<&str> = path.split('.').map(str::trim).collect();
+    let (last, parents) = parts.split_last().ok_or("empty path")?;
+    let mut current = table;
+    for (depth, part) in parents.iter().enumerate() {
+        let entry = current
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        current = entry
+            .as_table_mut()
+            .ok_or_else(|| format!("`{}` is not a section", parts[..=depth].join(".")))?;
+    }
+    for (first, second) in EXCLUSIVE_PAIRS {
+        let other = if path == first {
+            second
+        } else if path == second {
+            first
+        } else {
+            continue;
+        };
+        current.remove(other.rsplit('.').next().unwrap_or(other));
+    }
+    current.insert(last.to_string(), value);
+    Ok(())
+}
+
+fn syntax(origin: &str, error: toml::de::Error) -> Error {
+    Error::Syntax {
+        origin: origin.to_string(),
+        message: error.to_string().trim_end().to_string(),
+    }
+}
+
+impl ProblemSpec {
+    /// Parse problem text and apply the overrides in order. `origin` names the
+    /// text in messages (usually the file name).
+    pub fn parse(text: &str, origin: &str, overrides: &[Override]) -> Result<Self, Error> {
+        let mut spec: ProblemSpec = toml::from_str(text).map_err(|e| syntax(origin, e))?;
+        if overrides.is_empty() {
+            return Ok(spec);
+        }
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| syntax(origin, e))?;
+        for o in overrides {
+            let fail = |message: String| Error::Override {
+                assignment: o.written.clone(),
+                message,
+            };
+            set_path(&mut table, &o.path, o.value.clone()).map_err(fail)?;
+            spec = ProblemSpec::deserialize(toml::Value::Table(table.clone()))
+                .map_err(|e| fail(e.message().trim_end().to_string()))?;
+        }
+        Ok(spec)
+    }
+
+    /// The design part of the problem.
+    pub fn design_spec(&self) -> DesignSpec {
+        DesignSpec {
+            system: self.system.clone(),
+            friction: self.friction.clone(),
+        }
+    }
+
+    /// Check every field and build the [`Problem`].
+    pub fn validate(&self) -> Result<Problem, InputError> {
+        let design = self.design_spec().validate()?;
+        let duration = match self.simulation.duration {
+            Some(d) if d.is_finite() && d > 0.0 => d,
+            Some(d) => return Err(InputError::new("simulation.duration", d, "a finite number > 0 (s)")),
+            None => Motion::new(&design).default_duration(),
+        };
+        let output_step = match self.simulation.output_step {
+            Some(step) if step.is_finite() && step > 0.0 => step,
+            Some(step) => {
+                return Err(InputError::new("simulation.output_step", step, "a finite number > 0 (s)"))
+            }
+            None => duration / 2000.0,
+        };
+        Ok(Problem {
+            title: self.title.clone(),
+            design,
+            duration,
+            output_step,
+        })
+    }
+}
+
+impl Problem {
+    /// Parse and validate problem text.
+    pub fn from_toml_str(text: &str, origin: &str, overrides: &[Override]) -> Result<Self, Error> {
+        Ok(ProblemSpec::parse(text, origin, overrides)?.validate()?)
+    }
+
+    /// Read, parse and validate a problem file.
+    pub fn load(path: &Path, overrides: &[Override]) -> Result<Self, Error> {
+        Self::from_toml_str(&read_text(path)?, &path.display().to_string(), overrides)
+    }
+
+    /// Check that a time series of this problem stays within [`MAX_SERIES_ROWS`].
+    pub fn check_series_size(&self) -> Result<(), InputError> {
+        let rows = self.duration / self.output_step;
+        if rows > MAX_SERIES_ROWS {
+            return Err(InputError::new(
+                "simulation.output_step",
+                self.output_step,
+                format!(
+                    "a step ≥ {} s, so that the series of {} s has at most {} rows",
+                    self.duration / MAX_SERIES_ROWS,
+                    self.duration,
+                    MAX_SERIES_ROWS
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Read a UTF-8 text file; non-UTF-8 content is bad input, not an I/O failure.
+pub fn read_text(path: &Path) -> Result<String, Error> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    String::from_utf8(bytes).map_err(|e| Error::Syntax {
+        origin: path.display().to_string(),
+        message: format!("not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()),
+    })
+}

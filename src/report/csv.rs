@@ -1,0 +1,26 @@
+//! CSV renderers. Numbers at [`CSV_DIGITS`] significant digits.
+
+use crate::metrics::{Metrics, METRIC_NAMES};
+use crate::report::{format_significant, metric_cell, CSV_DIGITS};
+use crate::trajectory::State;
+
+/// Header and one row of metrics.
+pub fn metrics_csv(metrics: &Metrics) -> String {
+    let row: Vec<String> = metrics.entries().into_iter().map(|(_, _, v)| metric_cell(v)).collect();
+    format!("{}\n{}\n", METRIC_NAMES.join(","), row.join(","))
+}
+
+/// A time series: `t,x,v,friction_force,mode`, one row per sample.
+pub fn series_csv(samples: &[State]) -> String {
+    let mut out = String::with_capacity(64 * samples.len() + 32);
+    out.push_str("t,x,v,friction_force,mode\n");
+    for s in samples {
+        for value in [s.t, s.x, s.v, s.friction_force] {
+            out.push_str(&format_significant(value, CSV_DIGITS));
+            out.push(',');
+        }
+        out.push_str(s.mode.name());
+        out.push('\n');
+    }
+    out
+}
