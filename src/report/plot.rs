@@ -79,8 +79,12 @@ pub fn time_response_svg(title: &str, samples: &[State], drive_velocity: f64) ->
                     .label(*name)
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], legend_color));
             }
+            if curves.len() < 2 {
+                continue;
+            }
             chart
                 .configure_series_labels()
+                .position(SeriesLabelPosition::UpperLeft)
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 14))

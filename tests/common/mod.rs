@@ -1,0 +1,33 @@
+//! Independent references shared by the tests (and the benchmarks' baseline).
+#![allow(dead_code)]
+
+pub mod brute_force;
+
+use stickslip::{DamperPlacement, Design, DesignSpec, FrictionModel, FrictionSpec, SystemSpec};
+
+/// A stiction design from the reference paper's parameters.
+pub fn design(mass: f64, stiffness: f64, zeta: f64, u: f64, mu: f64, ratio: f64, damper: DamperPlacement) -> Design {
+    DesignSpec {
+        system: SystemSpec {
+            mass: Some(mass),
+            stiffness: Some(stiffness),
+            damping_ratio: Some(zeta),
+            drive_velocity: Some(u),
+            damper: Some(damper),
+            ..Default::default()
+        },
+        friction: FrictionSpec {
+            model: Some(FrictionModel::Stiction),
+            mu: Some(mu),
+            static_ratio: Some(ratio),
+            ..Default::default()
+        },
+    }
+    .validate()
+    .expect("valid test design")
+}
+
+/// The reference paper's sample design.
+pub fn seed_design() -> Design {
+    design(1.0, 2.0, 0.141, 0.1, 0.1, 1.5, DamperPlacement::Drive)
+}
