@@ -13,7 +13,11 @@ use crate::problem::{Override, Problem};
 use crate::report;
 
 #[derive(Debug, Parser)]
-#[command(name = "stickslip", version, about = "Design advisor for friction-induced stick-slip vibration")]
+#[command(
+    name = "stickslip",
+    version,
+    about = "Design advisor for friction-induced stick-slip vibration"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -22,7 +26,9 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Simulate one design and print its stick-slip metrics.
-    #[command(after_help = "Example:\n  stickslip simulate problems/seed-sample.toml --set system.damping_ratio=0.3 --format json")]
+    #[command(
+        after_help = "Example:\n  stickslip simulate problems/seed-sample.toml --set system.damping_ratio=0.3 --format json"
+    )]
     Simulate(SimulateArgs),
 }
 

@@ -28,7 +28,7 @@ impl InputError {
 
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} = {}: allowed is {}", self.field, self.value, self.allowed)
+        write!(f, "{} = {}: must be {}", self.field, self.value, self.allowed)
     }
 }
 
@@ -38,7 +38,7 @@ impl std::error::Error for InputError {}
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A field holds a value outside its allowed range.
-    #[error("{0}")]
+    #[error(transparent)]
     Input(#[from] InputError),
     /// The problem text is not valid TOML or does not fit the problem format.
     #[error("{origin}: {message}")]
@@ -47,7 +47,7 @@ pub enum Error {
     #[error("--set {assignment}: {message}")]
     Override { assignment: String, message: String },
     /// A file could not be read or written.
-    #[error("{}: {source}", path.display())]
+    #[error("{}", path.display())]
     Io {
         path: PathBuf,
         #[source]

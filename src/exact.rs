@@ -53,7 +53,9 @@ impl Oscillator {
         // (1 − ζ)(1 + ζ) keeps full precision near ζ = 1, where 1 − ζ² would not.
         let q = (1.0 - zeta) * (1.0 + zeta);
         let regime = if q > 0.0 {
-            Regime::Under { omega_d: omega * q.sqrt() }
+            Regime::Under {
+                omega_d: omega * q.sqrt(),
+            }
         } else if q == 0.0 {
             Regime::Critical
         } else {
@@ -228,16 +230,23 @@ impl StictionModel {
                 let shrink = (-zeta * omega * half_period).exp();
                 let e_min = -shrink * e_peak;
                 let velocity_margin = 1.0 + e_min / u;
-                let sticks = velocity_margin < 0.0 || (velocity_margin == 0.0 && self.static_force > self.kinetic_force);
+                let sticks =
+                    velocity_margin < 0.0 || (velocity_margin == 0.0 && self.static_force > self.kinetic_force);
                 let stick = sticks.then(|| {
+                    // Between the peak and the minimum e is nearly a half cosine:
+                    // its level crossing starts Newton within a few digits.
+                    let middle = 0.5 * (e_peak + e_min);
+                    let half_swing = 0.5 * (e_peak - e_min);
+                    let phase = ((-u - middle) / half_swing).clamp(-1.0, 1.0).acos();
                     let min_time = peak_time + half_period;
                     let slip_duration = newton_bracketed(
                         |tau| {
                             let (e, e_rate) = e_at(tau);
                             (e + u, e_rate)
                         },
-                        peak_time,
                         min_time,
+                        peak_time,
+                        peak_time + phase / omega_d,
                     );
                     let (_, e_rate) = e_at(slip_duration);
                     // At v = 0 the block's equation reads m v̇ = F_e − F_c.

@@ -40,6 +40,7 @@ pub mod error;
 pub mod exact;
 pub mod friction;
 pub mod metrics;
+pub mod numbers;
 pub mod output;
 pub mod params;
 pub mod problem;

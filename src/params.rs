@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
 use crate::friction::{Friction, FrictionModel};
+use crate::numbers::format_significant;
 
 /// Standard gravity (m/s²), the default of `system.gravity`.
 pub const STANDARD_GRAVITY: f64 = 9.81;
@@ -164,7 +165,11 @@ fn one_of(
         (None, Some(b)) => Ok(Err(b)),
         (given_first, _) => Err(InputError::new(
             format!("{first_name} / {second_name}"),
-            if given_first.is_some() { "both given" } else { "neither given" },
+            if given_first.is_some() {
+                "both given"
+            } else {
+                "neither given"
+            },
             format!("exactly one of {first_name} or {second_name}"),
         )),
     }
@@ -175,7 +180,11 @@ impl DesignSpec {
     pub fn validate(&self) -> Result<Design, InputError> {
         let s = &self.system;
         let f = &self.friction;
-        let mass = positive(required(s.mass, "system.mass", "a finite number > 0 (kg)")?, "system.mass", "kg")?;
+        let mass = positive(
+            required(s.mass, "system.mass", "a finite number > 0 (kg)")?,
+            "system.mass",
+            "kg",
+        )?;
         let stiffness = positive(
             required(s.stiffness, "system.stiffness", "a finite number > 0 (N/m)")?,
             "system.stiffness",
@@ -193,7 +202,12 @@ impl DesignSpec {
             }
             Err(coefficient) => non_negative(coefficient, "system.damping", "N·s/m")?,
         };
-        check(damping, "system.damping", damping.is_finite(), "a finite number ≥ 0 (N·s/m)")?;
+        check(
+            damping,
+            "system.damping",
+            damping.is_finite(),
+            "a finite number ≥ 0 (N·s/m)",
+        )?;
         let kinetic_force = match one_of(f.mu, f.kinetic_force, EXCLUSIVE_PAIRS[1])? {
             Ok(mu) => positive(mu, "friction.mu", "dimensionless")? * mass * gravity,
             Err(force) => positive(force, "friction.kinetic_force", "N")?,
@@ -206,16 +220,29 @@ impl DesignSpec {
         )?;
         let static_force = match one_of(f.static_ratio, f.static_force, EXCLUSIVE_PAIRS[2])? {
             Ok(ratio) => {
-                check(ratio, "friction.static_ratio", ratio >= 1.0, "a finite number ≥ 1 (F_s/F_c)")? * kinetic_force
+                check(
+                    ratio,
+                    "friction.static_ratio",
+                    ratio >= 1.0,
+                    "a finite number ≥ 1 (F_s/F_c)",
+                )? * kinetic_force
             }
             Err(force) => check(
                 force,
                 "friction.static_force",
                 force >= kinetic_force,
-                &format!("a finite number ≥ the kinetic friction force {kinetic_force} (N)"),
+                &format!(
+                    "a finite number ≥ the kinetic friction force {} (N)",
+                    format_significant(kinetic_force, 12)
+                ),
             )?,
         };
-        check(static_force, "friction.static_force", static_force.is_finite(), "a finite number (N)")?;
+        check(
+            static_force,
+            "friction.static_force",
+            static_force.is_finite(),
+            "a finite number (N)",
+        )?;
         Ok(Design {
             mass,
             stiffness,

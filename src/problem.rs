@@ -163,7 +163,11 @@ impl ProblemSpec {
         let output_step = match self.simulation.output_step {
             Some(step) if step.is_finite() && step > 0.0 => step,
             Some(step) => {
-                return Err(InputError::new("simulation.output_step", step, "a finite number > 0 (s)"))
+                return Err(InputError::new(
+                    "simulation.output_step",
+                    step,
+                    "a finite number > 0 (s)",
+                ))
             }
             None => duration / 2000.0,
         };
@@ -214,6 +218,9 @@ pub fn read_text(path: &Path) -> Result<String, Error> {
     })?;
     String::from_utf8(bytes).map_err(|e| Error::Syntax {
         origin: path.display().to_string(),
-        message: format!("not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()),
+        message: format!(
+            "not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ),
     })
 }

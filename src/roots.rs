@@ -1,27 +1,31 @@
 //! Root finding on closed-form functions: a bracketed, safeguarded Newton
 //! iteration that converges to machine precision.
 
-/// The root of `f` in `[lo, hi]`, where `f` changes sign (or vanishes at an end).
-/// `f_df` returns `(f(t), f'(t))`. Newton steps are taken when they stay inside
-/// the shrinking bracket and shrink it fast enough; otherwise the bracket is
+/// The root of `f` between `below`, where `f < 0`, and `above`, where
+/// `f > 0` (either may be the larger), starting from `guess`. `f_df` returns
+/// `(f(t), f'(t))`. Newton steps are taken when they stay inside the
+/// shrinking bracket and shrink it fast enough; otherwise the bracket is
 /// bisected (the safeguard of Numerical Recipes' `rtsafe`).
-pub fn newton_bracketed(f_df: impl Fn(f64) -> (f64, f64), lo: f64, hi: f64) -> f64 {
-    let (f_lo, _) = f_df(lo);
-    let (f_hi, _) = f_df(hi);
-    if f_lo == 0.0 {
-        return lo;
-    }
-    if f_hi == 0.0 {
-        return hi;
-    }
-    debug_assert!(f_lo.signum() != f_hi.signum(), "root not bracketed: f({lo}) = {f_lo}, f({hi}) = {f_hi}");
-    // Orient the bracket so that f(below) < 0 < f(above).
-    let (mut below, mut above) = if f_lo < 0.0 { (lo, hi) } else { (hi, lo) };
-    let mut t = 0.5 * (lo + hi);
-    let mut step_before_last = (hi - lo).abs();
+pub fn newton_bracketed(f_df: impl Fn(f64) -> (f64, f64), below: f64, above: f64, guess: f64) -> f64 {
+    let (mut below, mut above) = (below, above);
+    let inside = (guess - below) * (guess - above) < 0.0;
+    let mut t = if inside { guess } else { 0.5 * (below + above) };
+    let mut step_before_last = (above - below).abs();
     let mut last_step = step_before_last;
     let (mut f, mut df) = f_df(t);
+    if f == 0.0 {
+        return t;
+    }
+    if f < 0.0 {
+        below = t;
+    } else {
+        above = t;
+    }
     for _ in 0..200 {
+        // A correction below one ulp means t is the root to machine precision.
+        if (f / df).abs() <= 2.0 * f64::EPSILON * t.abs() {
+            return t;
+        }
         let newton = t - f / df;
         let newton_inside = (newton - below) * (newton - above) < 0.0;
         // Bisect when Newton leaves the bracket or would not halve the step of two iterations ago.
@@ -56,14 +60,36 @@ mod tests {
 
     #[test]
     fn finds_cosine_root_to_machine_precision() {
-        let root = newton_bracketed(|t| (t.cos(), -t.sin()), 1.0, 2.0);
+        let root = newton_bracketed(|t| (t.cos(), -t.sin()), 2.0, 1.0, 1.9);
         assert!((root - std::f64::consts::FRAC_PI_2).abs() <= 4.0 * f64::EPSILON);
     }
 
     #[test]
     fn survives_a_flat_derivative_at_the_root() {
         // A triple root: Newton alone crawls; the bracket must still close.
-        let root = newton_bracketed(|t| ((t - 0.3).powi(3), 3.0 * (t - 0.3).powi(2)), 0.0, 1.0);
+        let root = newton_bracketed(|t| ((t - 0.3).powi(3), 3.0 * (t - 0.3).powi(2)), 0.0, 1.0, 2.0);
         assert!((root - 0.3).abs() < 1e-5);
+    }
+
+    #[test]
+    fn stops_once_the_newton_correction_is_below_one_ulp() {
+        // Regression: a converged iterate equal to a bracket end was taken for
+        // "Newton left the bracket" and bisected through rounding noise.
+        let evaluations = std::cell::Cell::new(0);
+        let root = newton_bracketed(
+            |t| {
+                evaluations.set(evaluations.get() + 1);
+                (
+                    (-0.1 * t).exp() * (2.0 * t).cos() - 0.3,
+                    -(-0.1 * t).exp() * (0.1 * (2.0 * t).cos() + 2.0 * (2.0 * t).sin()),
+                )
+            },
+            1.0,
+            0.0,
+            0.55,
+        );
+        let (f, _) = ((-0.1 * root).exp() * (2.0 * root).cos() - 0.3, 0.0);
+        assert!(f.abs() < 1e-15);
+        assert!(evaluations.get() <= 7, "{} evaluations", evaluations.get());
     }
 }

@@ -84,7 +84,10 @@ impl Motion {
                 }
                 Mode::Slip => {
                     // A slip with a finite end always ends in a stick.
-                    let force = self.slip_from(phase.start_force).stick.map_or(model.kinetic_force(), |s| s.applied_force);
+                    let force = self
+                        .slip_from(phase.start_force)
+                        .stick
+                        .map_or(model.kinetic_force(), |s| s.applied_force);
                     let (e, e_rate) = model.slip_state(phase.start_force, phase.end - phase.start);
                     Phase {
                         mode: Mode::Stick,

@@ -29,7 +29,11 @@ fn freezing_time_is_closed_form_for_both_dampers() {
     let ground = design(1.0, 2.0, 0.141, 0.1, 0.1, 1.5, DamperPlacement::Ground);
     let fs = drive.friction().static_force;
     let (k, u, c) = (drive.stiffness(), drive.drive_velocity(), drive.damping());
-    assert_relative_eq!(simulate(&drive).freezing_time, (fs - c * u) / (k * u), max_relative = 1e-15);
+    assert_relative_eq!(
+        simulate(&drive).freezing_time,
+        (fs - c * u) / (k * u),
+        max_relative = 1e-15
+    );
     assert_relative_eq!(simulate(&ground).freezing_time, fs / (k * u), max_relative = 1e-15);
     // The steady cycle is the same for both placements (DESIGN §1).
     let (a, b) = (simulate(&drive), simulate(&ground));
@@ -40,7 +44,11 @@ fn freezing_time_is_closed_form_for_both_dampers() {
 
 #[test]
 fn undamped_sticking_time_is_twice_the_friction_drop_over_k_u() {
-    for (mass, k, u, mu, ratio) in [(1.0, 2.0, 0.1, 0.1, 1.5), (3.0, 0.7, 0.25, 0.3, 1.1), (0.2, 50.0, 0.01, 0.5, 1.8)] {
+    for (mass, k, u, mu, ratio) in [
+        (1.0, 2.0, 0.1, 0.1, 1.5),
+        (3.0, 0.7, 0.25, 0.3, 1.1),
+        (0.2, 50.0, 0.01, 0.5, 1.8),
+    ] {
         let d = design(mass, k, 0.0, u, mu, ratio, DamperPlacement::Drive);
         let f = d.friction();
         let m = simulate(&d);
@@ -66,7 +74,11 @@ fn random_designs(count: usize) -> Vec<Design> {
                 3 => 1.0,
                 _ => rng.gen_range(1.0..3.0),
             };
-            let damper = if i % 2 == 0 { DamperPlacement::Drive } else { DamperPlacement::Ground };
+            let damper = if i % 2 == 0 {
+                DamperPlacement::Drive
+            } else {
+                DamperPlacement::Ground
+            };
             let mass = rng.gen_range(0.2..5.0);
             let k = rng.gen_range(0.5..20.0);
             let u = rng.gen_range(0.02..0.5);
@@ -89,7 +101,15 @@ fn brute_force_simulation_agrees_on_random_designs_in_every_regime() {
     let mut broke_away_at_once = 0;
     for d in &designs {
         let zeta = d.damping_ratio();
-        regimes[if zeta == 0.0 { 0 } else if zeta < 1.0 { 1 } else if zeta == 1.0 { 2 } else { 3 }] += 1;
+        regimes[if zeta == 0.0 {
+            0
+        } else if zeta < 1.0 {
+            1
+        } else if zeta == 1.0 {
+            2
+        } else {
+            3
+        }] += 1;
         let motion = Motion::new(d);
         let duration = motion.default_duration();
         let exact = simulate_for(d, duration);
@@ -98,36 +118,60 @@ fn brute_force_simulation_agrees_on_random_designs_in_every_regime() {
         let brute = brute_force::simulate(d, h, duration);
         let tol = 1e-6 * period_scale.max(exact.freezing_time);
         let label = format!("{d:?}");
-        assert!((brute.freezing_time().unwrap() - exact.freezing_time).abs() < tol, "freezing {label}");
+        assert!(
+            (brute.freezing_time().unwrap() - exact.freezing_time).abs() < tol,
+            "freezing {label}"
+        );
         if exact.freezing_time == 0.0 {
             broke_away_at_once += 1;
         }
         assert_eq!(brute.sticks.len() as u64, exact.stick_count, "stick count {label}");
         if let Some((slip, stick)) = brute.last_cycle() {
-            assert!((slip - exact.slip_time.unwrap()).abs() < tol, "slip {label}: {slip} vs {:?}", exact.slip_time);
-            assert!((stick - exact.sticking_time).abs() < tol, "stick {label}: {stick} vs {}", exact.sticking_time);
+            assert!(
+                (slip - exact.slip_time.unwrap()).abs() < tol,
+                "slip {label}: {slip} vs {:?}",
+                exact.slip_time
+            );
+            assert!(
+                (stick - exact.sticking_time).abs() < tol,
+                "stick {label}: {stick} vs {}",
+                exact.sticking_time
+            );
         }
         assert_eq!(exact.stick_slip, brute.last_cycle().is_some(), "stick-slip {label}");
         if exact.stick_slip || zeta < 1.0 {
             assert_relative_eq!(brute.peak_velocity, exact.peak_velocity, max_relative = 1e-6);
         } else {
             // Overdamped: the supremum may only be approached; the brute force sees a bit less.
-            assert!(brute.peak_velocity <= exact.peak_velocity * (1.0 + 1e-9), "peak {label}: brute {} exact {}", brute.peak_velocity, exact.peak_velocity);
-            assert!(brute.peak_velocity >= exact.peak_velocity * (1.0 - 1e-2), "peak {label}: brute {} exact {}", brute.peak_velocity, exact.peak_velocity);
+            assert!(
+                brute.peak_velocity <= exact.peak_velocity * (1.0 + 1e-9),
+                "peak {label}: brute {} exact {}",
+                brute.peak_velocity,
+                exact.peak_velocity
+            );
+            assert!(
+                brute.peak_velocity >= exact.peak_velocity * (1.0 - 1e-2),
+                "peak {label}: brute {} exact {}",
+                brute.peak_velocity,
+                exact.peak_velocity
+            );
         }
     }
     assert!(regimes.iter().all(|&n| n >= 2), "regimes covered: {regimes:?}");
-    assert!(broke_away_at_once >= 3, "designs that broke away at t = 0: {broke_away_at_once}");
+    assert!(
+        broke_away_at_once >= 3,
+        "designs that broke away at t = 0: {broke_away_at_once}"
+    );
 }
 
 /// Gauss–Legendre 8-point nodes and weights on [-1, 1].
 const GAUSS: [(f64, f64); 8] = [
     (-0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
     (-0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
-    (-0.525_532_409_916_329_0, 0.313_706_645_877_887_3),
-    (-0.183_434_642_495_649_8, 0.362_683_783_378_362_0),
-    (0.183_434_642_495_649_8, 0.362_683_783_378_362_0),
-    (0.525_532_409_916_329_0, 0.313_706_645_877_887_3),
+    (-0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (-0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.525_532_409_916_329, 0.313_706_645_877_887_3),
     (0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
     (0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
 ];
@@ -142,7 +186,10 @@ fn energy_balance(d: &Design, duration: f64) -> (f64, f64) {
         let (a, b) = (phase.start, phase.end.min(duration));
         let pieces = 256;
         for i in 0..pieces {
-            let (lo, hi) = (a + (b - a) * i as f64 / pieces as f64, a + (b - a) * (i + 1) as f64 / pieces as f64);
+            let (lo, hi) = (
+                a + (b - a) * i as f64 / pieces as f64,
+                a + (b - a) * (i + 1) as f64 / pieces as f64,
+            );
             for (node, weight) in GAUSS {
                 let t = 0.5 * (lo + hi) + 0.5 * (hi - lo) * node;
                 let s = motion.state_in(&phase, t);
@@ -192,7 +239,11 @@ fn critical_damping_ratio(at: impl Fn(f64) -> Design) -> f64 {
 
 #[test]
 fn designs_next_to_critical_damping_are_classified_like_the_brute_force() {
-    for (ratio, u, damper) in [(1.5, 0.1, DamperPlacement::Drive), (1.1, 0.3, DamperPlacement::Ground), (1.8, 0.05, DamperPlacement::Drive)] {
+    for (ratio, u, damper) in [
+        (1.5, 0.1, DamperPlacement::Drive),
+        (1.1, 0.3, DamperPlacement::Ground),
+        (1.8, 0.05, DamperPlacement::Drive),
+    ] {
         let at = |zeta: f64| design(1.0, 2.0, zeta, u, 0.1, ratio, damper);
         let critical = critical_damping_ratio(at);
         assert!(critical > 0.0 && critical < 1.0);
@@ -203,7 +254,12 @@ fn designs_next_to_critical_damping_are_classified_like_the_brute_force() {
             assert_eq!(exact.velocity_margin < 0.0, sticks, "ζ = {zeta}");
             let duration = Motion::new(&d).default_duration();
             let brute = brute_force::simulate(&d, 1e-4, duration);
-            assert_eq!(brute.sticks.len() >= 2, sticks, "brute force at ζ = {zeta}: {:?}", brute.sticks);
+            assert_eq!(
+                brute.sticks.len() >= 2,
+                sticks,
+                "brute force at ζ = {zeta}: {:?}",
+                brute.sticks
+            );
         }
     }
 }
@@ -249,7 +305,11 @@ fn a_block_that_breaks_away_at_once_starts_from_the_relaxed_spring() {
     assert_eq!(m.freezing_time, 0.0);
     let first = motion.phases(1.0).find(|p| p.mode == Mode::Slip).unwrap();
     assert_eq!(first.start, 0.0);
-    assert_relative_eq!(first.start_force, d.damping() * d.drive_velocity(), max_relative = 1e-15);
+    assert_relative_eq!(
+        first.start_force,
+        d.damping() * d.drive_velocity(),
+        max_relative = 1e-15
+    );
 }
 
 #[test]

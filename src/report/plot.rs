@@ -14,7 +14,11 @@ fn range_of(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     if !lo.is_finite() || !hi.is_finite() {
         return 0.0..1.0;
     }
-    let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 * lo.abs().max(1e-12) };
+    let pad = if hi > lo {
+        0.05 * (hi - lo)
+    } else {
+        0.5 * lo.abs().max(1e-12)
+    };
     (lo - pad)..(hi + pad)
 }
 
@@ -35,7 +39,12 @@ pub fn time_response_svg(title: &str, samples: &[State], drive_velocity: f64) ->
                 "displacement [m]",
                 vec![
                     ("block x", BLUE, false, Box::new(|s: &State| s.x)),
-                    ("driver y = u t", BLACK, true, Box::new(move |s: &State| drive_velocity * s.t)),
+                    (
+                        "driver y = u t",
+                        BLACK,
+                        true,
+                        Box::new(move |s: &State| drive_velocity * s.t),
+                    ),
                 ],
             ),
             (
@@ -47,7 +56,12 @@ pub fn time_response_svg(title: &str, samples: &[State], drive_velocity: f64) ->
             ),
             (
                 "friction force [N]",
-                vec![("friction", RGBColor(0, 140, 0), false, Box::new(|s: &State| s.friction_force))],
+                vec![(
+                    "friction",
+                    RGBColor(0, 140, 0),
+                    false,
+                    Box::new(|s: &State| s.friction_force),
+                )],
             ),
         ];
         for (panel, (y_label, curves)) in panels.iter().zip(specs) {

@@ -103,7 +103,11 @@ pub fn simulate(design: &Design, h: f64, duration: f64) -> BruteForce {
     };
     let mut out = BruteForce::default();
     let (mut t, mut x, mut v) = (0.0f64, 0.0f64, 0.0f64);
-    let mut clock = Clock { epoch: 0.0, steps: 0, h };
+    let mut clock = Clock {
+        epoch: 0.0,
+        steps: 0,
+        h,
+    };
     let mut stuck = true;
     while t < duration {
         out.steps += 1;
