@@ -46,6 +46,16 @@ pub enum Error {
     /// A `--set path=value` override that cannot be applied.
     #[error("--set {assignment}: {message}")]
     Override { assignment: String, message: String },
+    /// A point of a sweep holds a bad value.
+    #[error("sweep point {index} ({parameters}): {reason}")]
+    SweepPoint {
+        index: u64,
+        parameters: String,
+        reason: InputError,
+    },
+    /// A numerical method failed where it should not have.
+    #[error("numerical failure: {0}")]
+    Numerical(String),
     /// A file could not be read or written.
     #[error("{}", path.display())]
     Io {
@@ -59,6 +69,6 @@ impl Error {
     /// True when the user's input is at fault (exit code 2), false for
     /// environment failures such as I/O (exit code 1).
     pub fn is_input_error(&self) -> bool {
-        !matches!(self, Error::Io { .. })
+        !matches!(self, Error::Io { .. } | Error::Numerical(_))
     }
 }

@@ -35,10 +35,14 @@
 //! [`exact`] (the engine) → [`trajectory`] → [`metrics`] → [`report`]
 //! (pure renderers) → [`output`] (atomic files) → [`cli`].
 
+pub mod boundary;
 pub mod cli;
 pub mod error;
 pub mod exact;
+pub mod fields;
+pub mod figures;
 pub mod friction;
+pub mod margin;
 pub mod metrics;
 pub mod numbers;
 pub mod output;
@@ -46,6 +50,7 @@ pub mod params;
 pub mod problem;
 pub mod report;
 pub mod roots;
+pub mod sweep;
 pub mod trajectory;
 
 pub use error::{Error, InputError};

@@ -30,18 +30,34 @@ pub struct Metrics {
     pub stick_slip: bool,
 }
 
-/// The names of the metrics, in output order.
-pub const METRIC_NAMES: [&str; 9] = [
-    "freezing_time",
-    "sticking_time",
-    "slip_time",
-    "period",
-    "frequency",
-    "peak_velocity",
-    "stick_count",
-    "velocity_margin",
-    "stick_slip",
+/// Every metric's name and unit, in output order.
+pub const METRICS: [(&str, &str); 9] = [
+    ("freezing_time", "s"),
+    ("sticking_time", "s"),
+    ("slip_time", "s"),
+    ("period", "s"),
+    ("frequency", "Hz"),
+    ("peak_velocity", "m/s"),
+    ("stick_count", ""),
+    ("velocity_margin", ""),
+    ("stick_slip", ""),
 ];
+
+/// The metric names, in output order.
+pub const METRIC_NAMES: [&str; 9] = {
+    let mut names = [""; 9];
+    let mut i = 0;
+    while i < 9 {
+        names[i] = METRICS[i].0;
+        i += 1;
+    }
+    names
+};
+
+/// The unit of a metric (`""` for counts and ratios); `None` for an unknown name.
+pub fn metric_unit(name: &str) -> Option<&'static str> {
+    METRICS.iter().find(|(n, _)| *n == name).map(|(_, unit)| *unit)
+}
 
 /// A metric's value, for renderers that treat all metrics alike.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,19 +84,36 @@ impl Metrics {
         }
     }
 
-    /// `(name, unit, value)` for every metric, in [`METRIC_NAMES`] order.
-    pub fn entries(&self) -> [(&'static str, &'static str, MetricValue); 9] {
+    /// Every metric's value, in [`METRICS`] order.
+    pub fn values(&self) -> [MetricValue; 9] {
         use MetricValue::*;
         [
-            ("freezing_time", "s", Number(Some(self.freezing_time))),
-            ("sticking_time", "s", Number(Some(self.sticking_time))),
-            ("slip_time", "s", Number(self.slip_time)),
-            ("period", "s", Number(self.period)),
-            ("frequency", "Hz", Number(self.frequency)),
-            ("peak_velocity", "m/s", Number(Some(self.peak_velocity))),
-            ("stick_count", "", Count(self.stick_count)),
-            ("velocity_margin", "", Number(Some(self.velocity_margin))),
-            ("stick_slip", "", Flag(self.stick_slip)),
+            Number(Some(self.freezing_time)),
+            Number(Some(self.sticking_time)),
+            Number(self.slip_time),
+            Number(self.period),
+            Number(self.frequency),
+            Number(Some(self.peak_velocity)),
+            Count(self.stick_count),
+            Number(Some(self.velocity_margin)),
+            Flag(self.stick_slip),
         ]
+    }
+
+    /// `(name, unit, value)` for every metric, in [`METRICS`] order.
+    pub fn entries(&self) -> [(&'static str, &'static str, MetricValue); 9] {
+        let values = self.values();
+        std::array::from_fn(|i| (METRICS[i].0, METRICS[i].1, values[i]))
+    }
+
+    /// A metric as a number (counts as themselves, flags as 0 or 1); `None`
+    /// where it is undefined or the name is unknown.
+    pub fn value(&self, name: &str) -> Option<f64> {
+        let i = METRIC_NAMES.iter().position(|n| *n == name)?;
+        match self.values()[i] {
+            MetricValue::Number(x) => x,
+            MetricValue::Count(n) => Some(n as f64),
+            MetricValue::Flag(b) => Some(f64::from(u8::from(b))),
+        }
     }
 }

@@ -36,7 +36,7 @@ impl DamperPlacement {
 
 /// The `[system]` section as written: every field optional so that a missing
 /// one is reported by name.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SystemSpec {
     /// Block mass `m` (kg), > 0.
@@ -56,7 +56,7 @@ pub struct SystemSpec {
 }
 
 /// The `[friction]` section as written.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FrictionSpec {
     /// Friction model, default `stiction`.
@@ -72,7 +72,7 @@ pub struct FrictionSpec {
 }
 
 /// A design as written by a user.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct DesignSpec {
     pub system: SystemSpec,
     pub friction: FrictionSpec,

@@ -11,13 +11,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, InputError};
 use crate::exact::Motion;
+use crate::metrics::Metrics;
 use crate::params::{Design, DesignSpec, FrictionSpec, SystemSpec, EXCLUSIVE_PAIRS};
 
 /// Most rows a time series (`--series`, `--plot`) may have.
 pub const MAX_SERIES_ROWS: f64 = 1e7;
 
 /// The `[simulation]` section as written.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimulationSpec {
     /// Simulated time (s), > 0. Default: five steady cycles after the first
@@ -39,6 +40,25 @@ pub struct ProblemSpec {
     pub friction: FrictionSpec,
     #[serde(default)]
     pub simulation: SimulationSpec,
+    /// `[sweep]`: parameter paths (TOML dotted keys) mapped to lists or ranges; see [`crate::sweep`].
+    pub sweep: Option<toml::Table>,
+    /// `[[figure]]`: figures of a sweep.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub figure: Vec<FigureSpec>,
+}
+
+/// One `[[figure]]` of a sweep: a metric over two parameters, the others fixed.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FigureSpec {
+    /// Parameter path of the horizontal axis.
+    pub x: String,
+    /// Parameter path of the vertical axis (the depth axis of the surface).
+    pub y: String,
+    /// Metric shown, default `sticking_time`.
+    pub metric: Option<String>,
+    /// Values of other swept parameters (dotted keys), default their first swept value.
+    pub fixed: Option<toml::Table>,
 }
 
 /// A validated problem: the design and how long to simulate it.
@@ -144,39 +164,58 @@ impl ProblemSpec {
         Ok(spec)
     }
 
-    /// The design part of the problem.
-    pub fn design_spec(&self) -> DesignSpec {
-        DesignSpec {
-            system: self.system.clone(),
-            friction: self.friction.clone(),
+    /// The numeric part of the problem: what sweeps and design queries vary.
+    pub fn scenario(&self) -> Scenario {
+        Scenario {
+            design: DesignSpec {
+                system: self.system,
+                friction: self.friction,
+            },
+            simulation: self.simulation,
         }
     }
 
     /// Check every field and build the [`Problem`].
     pub fn validate(&self) -> Result<Problem, InputError> {
-        let design = self.design_spec().validate()?;
-        let duration = match self.simulation.duration {
-            Some(d) if d.is_finite() && d > 0.0 => d,
-            Some(d) => return Err(InputError::new("simulation.duration", d, "a finite number > 0 (s)")),
-            None => Motion::new(&design).default_duration(),
-        };
-        let output_step = match self.simulation.output_step {
-            Some(step) if step.is_finite() && step > 0.0 => step,
-            Some(step) => {
-                return Err(InputError::new(
-                    "simulation.output_step",
-                    step,
-                    "a finite number > 0 (s)",
-                ))
-            }
-            None => duration / 2000.0,
-        };
+        let (design, duration) = self.scenario().validate()?;
+        let duration = duration.unwrap_or_else(|| Motion::new(&design).default_duration());
         Ok(Problem {
             title: self.title.clone(),
             design,
             duration,
-            output_step,
+            output_step: self.simulation.output_step.unwrap_or(duration / 2000.0),
         })
+    }
+}
+
+/// The numeric part of a problem — design and simulation settings — as
+/// written, cheap to copy: one per sweep point or trial design.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Scenario {
+    pub design: DesignSpec,
+    pub simulation: SimulationSpec,
+}
+
+impl Scenario {
+    /// Check the design and the simulation settings; the duration stays
+    /// `None` when it is to be the motion's default.
+    pub fn validate(&self) -> Result<(Design, Option<f64>), InputError> {
+        let design = self.design.validate()?;
+        let positive = |value: Option<f64>, field: &str| match value {
+            Some(v) if !(v.is_finite() && v > 0.0) => Err(InputError::new(field, v, "a finite number > 0 (s)")),
+            _ => Ok(value),
+        };
+        let duration = positive(self.simulation.duration, "simulation.duration")?;
+        positive(self.simulation.output_step, "simulation.output_step")?;
+        Ok((design, duration))
+    }
+
+    /// The metrics of this scenario.
+    pub fn metrics(&self) -> Result<Metrics, InputError> {
+        let (design, duration) = self.validate()?;
+        let motion = Motion::new(&design);
+        let duration = duration.unwrap_or_else(|| motion.default_duration());
+        Ok(Metrics::of_motion(&motion, duration))
     }
 }
 

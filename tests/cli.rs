@@ -121,7 +121,19 @@ fn every_problem_file_runs() {
     for entry in std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems")).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
+            let text = std::fs::read_to_string(&path).unwrap();
             stickslip().arg("simulate").arg(&path).assert().success();
+            if text.contains("\n[sweep]") {
+                let out = tempfile::tempdir().unwrap();
+                stickslip()
+                    .arg("sweep")
+                    .arg(&path)
+                    .arg("--plot")
+                    .arg("--out")
+                    .arg(out.path())
+                    .assert()
+                    .success();
+            }
             count += 1;
         }
     }
@@ -159,7 +171,7 @@ fn bad_input_names_the_field_the_value_and_the_allowed_range() {
         (&["friction.model=coulomb"], "--set friction.model=coulomb: unknown variant `coulomb`, expected `stiction`"),
         (&["system.damper=wall"], "--set system.damper=wall: unknown variant `wall`, expected `drive` or `ground`"),
         (&["system.mass.value=1"], "--set system.mass.value=1: `system.mass` is not a section"),
-        (&["nosuch.key=1"], "--set nosuch.key=1: unknown field `nosuch`, expected one of `title`, `system`, `friction`, `simulation`"),
+        (&["nosuch.key=1"], "--set nosuch.key=1: unknown field `nosuch`, expected one of `title`, `system`, `friction`, `simulation`, `sweep`, `figure`"),
     ];
     for (sets, message) in cases {
         let mut cmd = stickslip();

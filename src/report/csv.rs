@@ -10,6 +10,21 @@ pub fn metrics_csv(metrics: &Metrics) -> String {
     format!("{}\n{}\n", METRIC_NAMES.join(","), row.join(","))
 }
 
+/// One sweep point: parameter values, then metrics.
+pub fn sweep_csv_row(values: &[f64], metrics: &Metrics, out: &mut String) {
+    for &v in values {
+        out.push_str(&format_significant(v, CSV_DIGITS));
+        out.push(',');
+    }
+    for (i, (_, _, value)) in metrics.entries().into_iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        out.push_str(&metric_cell(value));
+    }
+    out.push('\n');
+}
+
 /// A time series: `t,x,v,friction_force,mode`, one row per sample.
 pub fn series_csv(samples: &[State]) -> String {
     let mut out = String::with_capacity(64 * samples.len() + 32);

@@ -7,6 +7,7 @@ pub mod table;
 
 use crate::metrics::{MetricValue, Metrics};
 pub use crate::numbers::format_significant;
+use crate::sweep::Grid;
 
 /// Significant digits of numbers in CSV and table outputs.
 pub const CSV_DIGITS: usize = 12;
@@ -19,6 +20,41 @@ pub fn metric_cell(value: MetricValue) -> String {
         MetricValue::Count(n) => n.to_string(),
         MetricValue::Flag(b) => b.to_string(),
     }
+}
+
+/// A JSON number (shortest round-trip form) or `null`.
+fn push_json_number(x: Option<f64>, out: &mut String) {
+    match x {
+        Some(x) if x.is_finite() => out.push_str(ryu::Buffer::new().format_finite(x)),
+        _ => out.push_str("null"),
+    }
+}
+
+/// One sweep point as a JSON object on one line: parameter paths, then
+/// metrics; a comma follows unless it is the last row.
+pub fn json_sweep_row(grid: &Grid, values: &[f64], metrics: &Metrics, comma: bool, out: &mut String) {
+    out.push_str("  {");
+    for (axis, &v) in grid.axes.iter().zip(values) {
+        out.push('"');
+        out.push_str(axis.field.path());
+        out.push_str("\":");
+        push_json_number(Some(v), out);
+        out.push(',');
+    }
+    for (i, (name, _, value)) in metrics.entries().into_iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        out.push('"');
+        out.push_str(name);
+        out.push_str("\":");
+        match value {
+            MetricValue::Number(x) => push_json_number(x, out),
+            MetricValue::Count(n) => out.push_str(itoa::Buffer::new().format(n)),
+            MetricValue::Flag(b) => out.push_str(if b { "true" } else { "false" }),
+        }
+    }
+    out.push_str(if comma { "},\n" } else { "}\n" });
 }
 
 /// Metrics as one JSON object keyed by metric name (null where undefined).

@@ -2,6 +2,7 @@
 
 use plotters::prelude::*;
 
+use crate::figures::FigureData;
 use crate::trajectory::State;
 
 /// Drawing errors carry no data worth keeping; the renderer reports them as text.
@@ -105,6 +106,213 @@ pub fn time_response_svg(title: &str, samples: &[State], drive_velocity: f64) ->
                 .draw()
                 .map_err(draw_error)?;
         }
+        root.present().map_err(draw_error)?;
+    }
+    Ok(svg)
+}
+
+/// Colour of a metric value scaled to `[lo, hi]`; grey where undefined.
+fn value_color(v: f64, lo: f64, hi: f64) -> RGBColor {
+    if !v.is_finite() {
+        return RGBColor(200, 200, 200);
+    }
+    let t = if hi > lo {
+        ((v - lo) / (hi - lo)).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    ViridisRGB::get_color(t)
+}
+
+fn finite_range<'a>(rows: impl Iterator<Item = &'a Vec<f64>>) -> (f64, f64) {
+    let r = range_of(rows.flatten().copied().filter(|v| v.is_finite()));
+    // range_of pads by 5%; the colour scale wants the data's own range.
+    let pad = (r.end - r.start) / 1.1 * 0.05;
+    (r.start + pad, r.end - pad)
+}
+
+fn metric_label(figure: &FigureData) -> String {
+    if figure.metric_unit.is_empty() {
+        figure.metric.to_string()
+    } else {
+        format!("{} [{}]", figure.metric, figure.metric_unit)
+    }
+}
+
+/// The metric over the sweep's own grid as a 3-D surface (the reference
+/// paper's Figs. 4–6).
+pub fn sweep_surface_svg(figure: &FigureData) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (960, 760)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_error)?;
+        let root = root.titled(&figure.title, ("sans-serif", 18)).map_err(draw_error)?;
+        let (x_lo, x_hi) = figure.x.range();
+        let (y_lo, y_hi) = figure.y.range();
+        let (z_lo, z_hi) = finite_range(figure.surface.iter());
+        let z_top = if z_hi > z_lo { z_hi } else { z_lo + 1.0 };
+        let mut chart = ChartBuilder::on(&root)
+            .margin(30)
+            .build_cartesian_3d(x_lo..x_hi, z_lo..z_top, y_lo..y_hi)
+            .map_err(draw_error)?;
+        chart.with_projection(|mut p| {
+            p.yaw = 0.6;
+            p.pitch = 0.35;
+            p.scale = 0.8;
+            p.into_matrix()
+        });
+        chart
+            .configure_axes()
+            .light_grid_style(BLACK.mix(0.12))
+            .max_light_lines(4)
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(draw_error)?;
+        let lookup = |values: &[f64], v: f64| values.iter().position(|&w| w == v).unwrap_or(0);
+        let height = |xv: f64, yv: f64| {
+            let h = figure.surface[lookup(&figure.x.values, xv)][lookup(&figure.y.values, yv)];
+            if h.is_finite() {
+                h
+            } else {
+                z_lo
+            }
+        };
+        let style = |h: &f64| value_color(*h, z_lo, z_top).mix(0.85).filled();
+        chart
+            .draw_series(
+                SurfaceSeries::xoz(figure.x.values.iter().copied(), figure.y.values.iter().copied(), height)
+                    .style_func(&style),
+            )
+            .map_err(draw_error)?;
+        let label_style = ("sans-serif", 15).into_font().color(&BLACK);
+        // Each title at the middle of the edge that carries its axis's ticks.
+        let labels = [
+            (
+                figure.x.field.label(),
+                (0.5 * (x_lo + x_hi), z_lo, y_hi + 0.12 * (y_hi - y_lo)),
+            ),
+            (
+                figure.y.field.label(),
+                (x_hi + 0.08 * (x_hi - x_lo), z_lo, 0.5 * (y_lo + y_hi)),
+            ),
+            (metric_label(figure), (x_lo, z_top + 0.06 * (z_top - z_lo), y_lo)),
+        ];
+        chart
+            .draw_series(
+                labels
+                    .iter()
+                    .map(|(text, at)| Text::new(text.clone(), *at, label_style.clone())),
+            )
+            .map_err(draw_error)?;
+        root.present().map_err(draw_error)?;
+    }
+    Ok(svg)
+}
+
+/// The metric over a fine grid as a heat map with a colour scale, the
+/// sweep's grid points, and the exact stick-slip boundary (`M = 0`).
+pub fn sweep_map_svg(figure: &FigureData) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (960, 760)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_error)?;
+        let root = root.titled(&figure.title, ("sans-serif", 18)).map_err(draw_error)?;
+        let (main, scale_area) = root.split_horizontally(820);
+        let (x_lo, x_hi) = figure.x.range();
+        let (y_lo, y_hi) = figure.y.range();
+        let (v_lo, v_hi) = finite_range(figure.map.iter());
+        let mut chart = ChartBuilder::on(&main)
+            .margin(15)
+            .x_label_area_size(50)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x_lo..x_hi, y_lo..y_hi)
+            .map_err(draw_error)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(figure.x.field.label())
+            .y_desc(figure.y.field.label())
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(draw_error)?;
+        // Cell edges half-way between neighbouring samples.
+        let edges = |v: &[f64]| -> Vec<f64> {
+            let mut e = vec![v[0]];
+            e.extend(v.windows(2).map(|w| 0.5 * (w[0] + w[1])));
+            e.push(v[v.len() - 1]);
+            e
+        };
+        let (xe, ye) = (edges(&figure.map_x), edges(&figure.map_y));
+        chart
+            .draw_series(figure.map.iter().enumerate().flat_map(|(i, column)| {
+                let (xe, ye) = (&xe, &ye);
+                column.iter().enumerate().map(move |(j, &v)| {
+                    Rectangle::new(
+                        [(xe[i], ye[j]), (xe[i + 1], ye[j + 1])],
+                        value_color(v, v_lo, v_hi).filled(),
+                    )
+                })
+            }))
+            .map_err(draw_error)?;
+        chart
+            .draw_series(figure.x.values.iter().flat_map(|&xv| {
+                figure
+                    .y
+                    .values
+                    .iter()
+                    .map(move |&yv| Circle::new((xv, yv), 3, WHITE.mix(0.9).filled()))
+            }))
+            .map_err(draw_error)?
+            .label("sweep grid points")
+            .legend(|(x, y)| Circle::new((x + 10, y), 3, BLACK.filled()));
+        for (k, branch) in figure.boundary.iter().enumerate() {
+            let series = chart
+                .draw_series(LineSeries::new(
+                    branch.iter().copied(),
+                    ShapeStyle::from(&RED).stroke_width(3),
+                ))
+                .map_err(draw_error)?;
+            if k == 0 {
+                series
+                    .label("stick-slip boundary (velocity margin = 0)")
+                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(3)));
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(draw_error)?;
+
+        let mut scale = ChartBuilder::on(&scale_area)
+            .margin_top(15)
+            .margin_bottom(65)
+            .margin_right(10)
+            .y_label_area_size(60)
+            .caption(metric_label(figure), ("sans-serif", 13))
+            .build_cartesian_2d(0.0..1.0, v_lo..if v_hi > v_lo { v_hi } else { v_lo + 1.0 })
+            .map_err(draw_error)?;
+        scale
+            .configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .label_style(("sans-serif", 12))
+            .draw()
+            .map_err(draw_error)?;
+        let steps = 100;
+        let span = if v_hi > v_lo { v_hi - v_lo } else { 1.0 };
+        scale
+            .draw_series((0..steps).map(|i| {
+                let (a, b) = (
+                    v_lo + span * i as f64 / steps as f64,
+                    v_lo + span * (i + 1) as f64 / steps as f64,
+                );
+                Rectangle::new([(0.0, a), (1.0, b)], value_color(0.5 * (a + b), v_lo, v_hi).filled())
+            }))
+            .map_err(draw_error)?;
         root.present().map_err(draw_error)?;
     }
     Ok(svg)

@@ -1,0 +1,106 @@
+//! Parameter ids: the numeric fields of a problem that sweeps, envelopes and
+//! the design advisor vary, named by their problem-file paths. Resolving a
+//! path once to a [`Field`] lets a sweep set millions of points without
+//! touching TOML.
+
+use std::fmt;
+
+use crate::error::InputError;
+use crate::problem::Scenario;
+
+/// A numeric field of a problem file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Field {
+    Mass,
+    Stiffness,
+    DampingRatio,
+    Damping,
+    DriveVelocity,
+    Gravity,
+    Mu,
+    KineticForce,
+    StaticRatio,
+    StaticForce,
+    Duration,
+}
+
+/// Every field with its path and unit, in a fixed order.
+pub const FIELDS: [(Field, &str, &str); 11] = [
+    (Field::Mass, "system.mass", "kg"),
+    (Field::Stiffness, "system.stiffness", "N/m"),
+    (Field::DampingRatio, "system.damping_ratio", "–"),
+    (Field::Damping, "system.damping", "N·s/m"),
+    (Field::DriveVelocity, "system.drive_velocity", "m/s"),
+    (Field::Gravity, "system.gravity", "m/s²"),
+    (Field::Mu, "friction.mu", "–"),
+    (Field::KineticForce, "friction.kinetic_force", "N"),
+    (Field::StaticRatio, "friction.static_ratio", "–"),
+    (Field::StaticForce, "friction.static_force", "N"),
+    (Field::Duration, "simulation.duration", "s"),
+];
+
+impl Field {
+    /// The field at a problem-file path; `context` names where the path was
+    /// written (e.g. `sweep`) for the message.
+    pub fn from_path(path: &str, context: &str) -> Result<Field, InputError> {
+        FIELDS
+            .iter()
+            .find(|(_, p, _)| *p == path)
+            .map(|(f, _, _)| *f)
+            .ok_or_else(|| {
+                let known: Vec<&str> = FIELDS.iter().map(|(_, p, _)| *p).collect();
+                InputError::new(
+                    format!("{context}.{path}"),
+                    "unknown parameter",
+                    format!("a numeric parameter path, one of {}", known.join(", ")),
+                )
+            })
+    }
+
+    fn entry(self) -> &'static (Field, &'static str, &'static str) {
+        FIELDS
+            .iter()
+            .find(|(f, _, _)| *f == self)
+            .expect("every field is listed")
+    }
+
+    /// The problem-file path, e.g. `friction.mu`.
+    pub fn path(self) -> &'static str {
+        self.entry().1
+    }
+
+    /// The SI unit, `–` for dimensionless fields.
+    pub fn unit(self) -> &'static str {
+        self.entry().2
+    }
+
+    /// An axis label such as `system.drive_velocity [m/s]`.
+    pub fn label(self) -> String {
+        format!("{} [{}]", self.path(), self.unit())
+    }
+
+    /// Set this field of `scenario` to `value`; the other field of an either-or
+    /// pair is cleared, as `--set` does.
+    pub fn set(self, scenario: &mut Scenario, value: f64) {
+        let (s, f) = (&mut scenario.design.system, &mut scenario.design.friction);
+        match self {
+            Field::Mass => s.mass = Some(value),
+            Field::Stiffness => s.stiffness = Some(value),
+            Field::DampingRatio => (s.damping_ratio, s.damping) = (Some(value), None),
+            Field::Damping => (s.damping, s.damping_ratio) = (Some(value), None),
+            Field::DriveVelocity => s.drive_velocity = Some(value),
+            Field::Gravity => s.gravity = Some(value),
+            Field::Mu => (f.mu, f.kinetic_force) = (Some(value), None),
+            Field::KineticForce => (f.kinetic_force, f.mu) = (Some(value), None),
+            Field::StaticRatio => (f.static_ratio, f.static_force) = (Some(value), None),
+            Field::StaticForce => (f.static_force, f.static_ratio) = (Some(value), None),
+            Field::Duration => scenario.simulation.duration = Some(value),
+        }
+    }
+}
+
+impl fmt::Display for Field {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.path())
+    }
+}

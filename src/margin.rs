@@ -1,0 +1,67 @@
+//! The velocity margin as the objective of design queries (DESIGN §2, §5).
+//!
+//! `M = v_min / u` of the free oscillation after a break-away at `F_s`, with
+//! the slip continued past `v = 0`: continuous in every parameter, `M > 0`
+//! exactly when there is no stick-slip. Sticking time, which jumps at the
+//! boundary from at least `(F_s − F_c)/(k u)` to 0, is never searched on.
+
+use argmin::core::{CostFunction, Executor, State};
+use argmin::solver::brent::BrentRoot;
+
+use crate::error::{Error, InputError};
+use crate::exact::StictionModel;
+use crate::fields::Field;
+use crate::problem::Scenario;
+
+/// The velocity margin of a scenario's design.
+pub fn margin(scenario: &Scenario) -> Result<f64, InputError> {
+    let design = scenario.design.validate()?;
+    let model = StictionModel::new(&design);
+    Ok(model.slip(model.static_force()).velocity_margin)
+}
+
+/// The margin of `scenario` with `field` set to `value`.
+pub fn margin_with(scenario: &Scenario, field: Field, value: f64) -> Result<f64, InputError> {
+    let mut scenario = *scenario;
+    field.set(&mut scenario, value);
+    margin(&scenario)
+}
+
+/// `M(p) − target` along one parameter, for argmin.
+struct MarginAlong<'a> {
+    scenario: &'a Scenario,
+    field: Field,
+    target: f64,
+}
+
+impl CostFunction for MarginAlong<'_> {
+    type Param = f64;
+    type Output = f64;
+    fn cost(&self, value: &f64) -> Result<f64, argmin::core::Error> {
+        Ok(margin_with(self.scenario, self.field, *value)? - self.target)
+    }
+}
+
+/// The value of `field` in `[lo, hi]` where the margin equals `target`, by
+/// Brent's method to an absolute tolerance of `1e-13 · max(|lo|, |hi|)`.
+/// The margin minus `target` must change sign over the bracket.
+pub fn parameter_root(scenario: &Scenario, field: Field, lo: f64, hi: f64, target: f64) -> Result<f64, Error> {
+    let tolerance = 1e-13 * lo.abs().max(hi.abs()).max(f64::MIN_POSITIVE);
+    let problem = MarginAlong {
+        scenario,
+        field,
+        target,
+    };
+    let result = Executor::new(problem, BrentRoot::new(lo, hi, tolerance))
+        .configure(|state| state.max_iters(200))
+        .run()
+        .map_err(|e| match e.downcast::<InputError>() {
+            Ok(input) => Error::Input(input),
+            Err(other) => Error::Numerical(format!("root of the margin along {field} in [{lo}, {hi}]: {other}")),
+        })?;
+    result
+        .state()
+        .get_best_param()
+        .copied()
+        .ok_or_else(|| Error::Numerical(format!("no root of the margin along {field} in [{lo}, {hi}]")))
+}

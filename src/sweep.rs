@@ -1,0 +1,474 @@
+//! Parameter sweeps (DESIGN §5, §8): a Cartesian grid over any numeric
+//! parameters, evaluated in parallel, streamed in a fixed order so that the
+//! output is byte-identical for any thread count and any sharding.
+//!
+//! ```toml
+//! [sweep]
+//! friction.mu = [0.1, 0.2, 0.3]                                     # a list
+//! system.damping_ratio = { from = 0.0, to = 1.1, steps = 12 }       # linear
+//! system.drive_velocity = { from = 0.01, to = 1.0, steps = 5, scale = "log" }
+//! ```
+//!
+//! Axes keep the order of the file as TOML groups dotted keys: sections
+//! (`system`, `friction`, …) in the order they first appear, keys within a
+//! section in the order written. The last axis varies fastest.
+
+use std::io::Write;
+use std::ops::Range;
+
+use rayon::prelude::*;
+use rayon::ThreadPool;
+
+use crate::error::{Error, InputError};
+use crate::fields::Field;
+use crate::metrics::Metrics;
+use crate::numbers::format_significant;
+use crate::problem::{ProblemSpec, Scenario};
+use crate::report::{csv::sweep_csv_row, json_sweep_row};
+
+/// How an axis's values were spaced (figures use it for their sampling).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scale {
+    Linear,
+    Log,
+}
+
+/// One swept parameter and its values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    pub field: Field,
+    pub values: Vec<f64>,
+    pub scale: Scale,
+}
+
+/// The Cartesian product of the axes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid {
+    pub axes: Vec<Axis>,
+    points: u64,
+}
+
+/// Leaves of a TOML table written with dotted keys, with their full paths.
+/// A table holding `from`, `to` or `steps` is a range, hence a leaf.
+pub fn dotted_leaves<'a>(table: &'a toml::Table, prefix: &str, out: &mut Vec<(String, &'a toml::Value)>) {
+    for (key, value) in table {
+        let path = if prefix.is_empty() {
+            key.clone()
+        } else {
+            format!("{prefix}.{key}")
+        };
+        match value {
+            toml::Value::Table(inner) if !["from", "to", "steps"].iter().any(|k| inner.contains_key(*k)) => {
+                dotted_leaves(inner, &path, out)
+            }
+            _ => out.push((path, value)),
+        }
+    }
+}
+
+/// A TOML number as `f64`, or an error naming `field`.
+pub fn number(value: &toml::Value, field: &str, allowed: &str) -> Result<f64, InputError> {
+    let x = match value {
+        toml::Value::Float(x) => *x,
+        toml::Value::Integer(i) => *i as f64,
+        other => return Err(InputError::new(field, other, allowed)),
+    };
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(InputError::new(field, x, allowed))
+    }
+}
+
+const AXIS_FORM: &str = "a non-empty list of finite numbers, or { from, to, steps } with an optional scale = \"log\"";
+
+fn parse_axis(path: &str, value: &toml::Value) -> Result<Axis, InputError> {
+    let name = format!("sweep.{path}");
+    let field = Field::from_path(path, "sweep")?;
+    match value {
+        toml::Value::Array(items) if !items.is_empty() => Ok(Axis {
+            field,
+            values: items
+                .iter()
+                .map(|v| number(v, &name, AXIS_FORM))
+                .collect::<Result<_, _>>()?,
+            scale: Scale::Linear,
+        }),
+        toml::Value::Table(range) => {
+            for key in range.keys() {
+                if !["from", "to", "steps", "scale"].contains(&key.as_str()) {
+                    return Err(InputError::new(
+                        format!("{name}.{key}"),
+                        "unknown key",
+                        "one of from, to, steps, scale",
+                    ));
+                }
+            }
+            let get = |key: &str| {
+                let field = format!("{name}.{key}");
+                range
+                    .get(key)
+                    .ok_or_else(|| InputError::new(&field, "missing", AXIS_FORM))
+                    .and_then(|v| number(v, &field, "a finite number"))
+            };
+            let (from, to, steps) = (get("from")?, get("to")?, get("steps")?);
+            if steps < 1.0 || steps.fract() != 0.0 || steps > 1e9 {
+                return Err(InputError::new(
+                    format!("{name}.steps"),
+                    steps,
+                    "a whole number from 1 to 1e9",
+                ));
+            }
+            let scale = match range.get("scale").map(|v| v.as_str()) {
+                None | Some(Some("linear")) => Scale::Linear,
+                Some(Some("log")) => Scale::Log,
+                Some(_) => {
+                    return Err(InputError::new(
+                        format!("{name}.scale"),
+                        &range["scale"],
+                        "\"linear\" or \"log\"",
+                    ))
+                }
+            };
+            if scale == Scale::Log && !(from > 0.0 && to > 0.0) {
+                let bad = if from > 0.0 { ("to", to) } else { ("from", from) };
+                return Err(InputError::new(
+                    format!("{name}.{}", bad.0),
+                    bad.1,
+                    "a number > 0 on a log scale",
+                ));
+            }
+            let steps = steps as usize;
+            let values = (0..steps)
+                .map(|i| {
+                    // Both ends exactly as written (exp(ln a) need not be a).
+                    if i == 0 {
+                        return from;
+                    }
+                    if i + 1 == steps {
+                        return to;
+                    }
+                    let f = i as f64 / (steps - 1) as f64;
+                    match scale {
+                        Scale::Linear => from + (to - from) * f,
+                        Scale::Log => (from.ln() + (to.ln() - from.ln()) * f).exp(),
+                    }
+                })
+                .collect();
+            Ok(Axis { field, values, scale })
+        }
+        other => Err(InputError::new(name, other, AXIS_FORM)),
+    }
+}
+
+impl Grid {
+    /// The grid of a `[sweep]` table.
+    pub fn parse(table: &toml::Table) -> Result<Grid, InputError> {
+        let mut leaves = Vec::new();
+        dotted_leaves(table, "", &mut leaves);
+        if leaves.is_empty() {
+            return Err(InputError::new(
+                "sweep",
+                "empty",
+                "at least one parameter path with its values",
+            ));
+        }
+        let axes: Vec<Axis> = leaves
+            .iter()
+            .map(|(path, v)| parse_axis(path, v))
+            .collect::<Result<_, _>>()?;
+        for (i, a) in axes.iter().enumerate() {
+            if axes[..i].iter().any(|b| b.field == a.field) {
+                return Err(InputError::new(
+                    format!("sweep.{}", a.field),
+                    "given twice",
+                    "each parameter once",
+                ));
+            }
+        }
+        let points = axes
+            .iter()
+            .try_fold(1u64, |n, a| n.checked_mul(a.values.len() as u64))
+            .ok_or_else(|| InputError::new("sweep", "more than 2^64 points", "a grid of at most 2^64 points"))?;
+        Ok(Grid { axes, points })
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> u64 {
+        self.points
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.points == 0
+    }
+
+    /// The value of each axis at point `index` (last axis fastest).
+    pub fn values_at(&self, mut index: u64, out: &mut [f64]) {
+        for (axis, slot) in self.axes.iter().zip(out.iter_mut()).rev() {
+            let n = axis.values.len() as u64;
+            *slot = axis.values[(index % n) as usize];
+            index /= n;
+        }
+    }
+
+    pub fn axis(&self, field: Field) -> Option<&Axis> {
+        self.axes.iter().find(|a| a.field == field)
+    }
+}
+
+/// The `K`-th of `N` deterministic, contiguous parts of a sweep (K from 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: u64,
+    pub count: u64,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let parse = || {
+            let (k, n) = s.split_once('/')?;
+            Some((k.trim().parse::<u64>().ok()?, n.trim().parse::<u64>().ok()?))
+        };
+        match parse() {
+            Some((index, count)) if index >= 1 && index <= count => Ok(Shard { index, count }),
+            _ => Err(format!("`{s}` is not K/N with 1 ≤ K ≤ N (e.g. 2/8)")),
+        }
+    }
+}
+
+impl Shard {
+    /// The point indices of this part of a sweep of `total` points.
+    pub fn range(self, total: u64) -> Range<u64> {
+        let at = |k: u64| (u128::from(total) * u128::from(k) / u128::from(self.count)) as u64;
+        at(self.index - 1)..at(self.index)
+    }
+
+    /// The shard picked by a job array: Slurm's `SLURM_ARRAY_TASK_ID` (less
+    /// `SLURM_ARRAY_TASK_MIN`, default 0) of `SLURM_ARRAY_TASK_COUNT` or
+    /// `shards`, or a Kubernetes indexed job's `JOB_COMPLETION_INDEX` (from 0)
+    /// of `shards`. `None` outside a job array.
+    pub fn from_environment(
+        shards: Option<u64>,
+        var: impl Fn(&str) -> Option<String>,
+    ) -> Result<Option<Shard>, InputError> {
+        let read = |name: &str| -> Result<Option<u64>, InputError> {
+            var(name)
+                .map(|v| {
+                    v.trim()
+                        .parse::<u64>()
+                        .map_err(|_| InputError::new(name, &v, "a whole number ≥ 0"))
+                })
+                .transpose()
+        };
+        let (position, count_var) = if let Some(id) = read("SLURM_ARRAY_TASK_ID")? {
+            let min = read("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+            let offset = id.checked_sub(min).ok_or_else(|| {
+                InputError::new(
+                    "SLURM_ARRAY_TASK_ID",
+                    id,
+                    format!("a task id ≥ SLURM_ARRAY_TASK_MIN = {min}"),
+                )
+            })?;
+            (offset, read("SLURM_ARRAY_TASK_COUNT")?)
+        } else if let Some(index) = read("JOB_COMPLETION_INDEX")? {
+            (index, None)
+        } else {
+            return Ok(None);
+        };
+        let count = shards.or(count_var).ok_or_else(|| {
+            InputError::new(
+                "--shards",
+                "missing",
+                "the number of shards of the job array (--shards N)",
+            )
+        })?;
+        if position >= count {
+            return Err(InputError::new(
+                "shard index",
+                position + 1,
+                format!("a shard from 1 to {count}"),
+            ));
+        }
+        Ok(Some(Shard {
+            index: position + 1,
+            count,
+        }))
+    }
+}
+
+/// A sweep: the problem's scenario and the grid of values that replace its fields.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    pub base: Scenario,
+    pub grid: Grid,
+}
+
+/// Output formats of a sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RowFormat {
+    Csv,
+    Json,
+}
+
+impl RowFormat {
+    pub fn extension(self) -> &'static str {
+        match self {
+            RowFormat::Csv => "csv",
+            RowFormat::Json => "json",
+        }
+    }
+}
+
+/// Points evaluated and formatted by one task.
+const CHUNK: u64 = 2048;
+/// Chunks held in memory at once, so memory stays flat however large the sweep.
+const CHUNKS_IN_FLIGHT: u64 = 64;
+
+/// `range` cut into chunks of [`CHUNK`] points, handed out
+/// [`CHUNKS_IN_FLIGHT`] chunks at a time.
+fn batches(range: Range<u64>) -> impl Iterator<Item = Vec<Range<u64>>> {
+    let batch_points = CHUNK * CHUNKS_IN_FLIGHT;
+    (range.start..range.end)
+        .step_by(batch_points as usize)
+        .map(move |batch_start| {
+            let batch_end = (batch_start + batch_points).min(range.end);
+            (batch_start..batch_end)
+                .step_by(CHUNK as usize)
+                .map(|start| start..(start + CHUNK).min(batch_end))
+                .collect()
+        })
+}
+
+impl Sweep {
+    /// The sweep of a problem; an error when it has no `[sweep]` section.
+    pub fn from_spec(spec: &ProblemSpec) -> Result<Sweep, InputError> {
+        let table = spec.sweep.as_ref().ok_or_else(|| {
+            InputError::new(
+                "sweep",
+                "missing",
+                "a [sweep] section mapping parameter paths to values",
+            )
+        })?;
+        Ok(Sweep {
+            base: spec.scenario(),
+            grid: Grid::parse(table)?,
+        })
+    }
+
+    /// The scenario at point `index`.
+    pub fn scenario_at(&self, index: u64, values: &mut [f64]) -> Scenario {
+        self.grid.values_at(index, values);
+        let mut scenario = self.base;
+        for (axis, &v) in self.grid.axes.iter().zip(values.iter()) {
+            axis.field.set(&mut scenario, v);
+        }
+        scenario
+    }
+
+    /// `path = value, ...` of point `index`, for messages.
+    pub fn describe(&self, index: u64) -> String {
+        let mut values = vec![0.0; self.grid.axes.len()];
+        self.grid.values_at(index, &mut values);
+        self.grid
+            .axes
+            .iter()
+            .zip(values)
+            .map(|(a, v)| format!("{} = {}", a.field, format_significant(v, 12)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// Check every point of `range` before any work starts; the first invalid
+    /// point (lowest index) is reported with its parameters.
+    pub fn validate(&self, range: Range<u64>, pool: &ThreadPool) -> Result<(), Error> {
+        for batch in batches(range) {
+            let first_bad = pool.install(|| {
+                batch.par_iter().find_map_first(|chunk| {
+                    let mut values = vec![0.0; self.grid.axes.len()];
+                    chunk
+                        .clone()
+                        .find_map(|i| self.scenario_at(i, &mut values).validate().err().map(|e| (i, e)))
+                })
+            });
+            if let Some((index, reason)) = first_bad {
+                return Err(Error::SweepPoint {
+                    index,
+                    parameters: self.describe(index),
+                    reason,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Metrics at one point.
+    pub fn metrics_at(&self, index: u64) -> Result<Metrics, InputError> {
+        let mut values = vec![0.0; self.grid.axes.len()];
+        self.scenario_at(index, &mut values).metrics()
+    }
+
+    /// The header line of the CSV output.
+    pub fn csv_header(&self) -> String {
+        let mut names: Vec<&str> = self.grid.axes.iter().map(|a| a.field.path()).collect();
+        names.extend(crate::metrics::METRIC_NAMES);
+        names.join(",") + "\n"
+    }
+
+    fn render_chunk(&self, range: Range<u64>, format: RowFormat, last: u64) -> Result<String, Error> {
+        let mut text = String::with_capacity(160 * (range.end - range.start) as usize);
+        let mut values = vec![0.0; self.grid.axes.len()];
+        for i in range {
+            let metrics = self
+                .scenario_at(i, &mut values)
+                .metrics()
+                .map_err(|reason| Error::SweepPoint {
+                    index: i,
+                    parameters: self.describe(i),
+                    reason,
+                })?;
+            match format {
+                RowFormat::Csv => sweep_csv_row(&values, &metrics, &mut text),
+                RowFormat::Json => json_sweep_row(&self.grid, &values, &metrics, i < last, &mut text),
+            }
+        }
+        Ok(text)
+    }
+
+    /// Evaluate the points of `range` and write their rows, in index order,
+    /// to `sink`; `progress` is told how many points are done. JSON rows are
+    /// separated by commas within `range`, so that every shard is a valid
+    /// array once framed by `[` and `]` (see [`json_frame`]).
+    pub fn write_rows(
+        &self,
+        range: Range<u64>,
+        format: RowFormat,
+        sink: &mut dyn Write,
+        progress: &dyn Fn(u64),
+        pool: &ThreadPool,
+    ) -> Result<(), Error> {
+        let io = |source| Error::Io {
+            path: "sweep output".into(),
+            source,
+        };
+        let last = range.end.saturating_sub(1);
+        for batch in batches(range) {
+            let texts: Vec<Result<String, Error>> = pool.install(|| {
+                batch
+                    .par_iter()
+                    .map(|r| self.render_chunk(r.clone(), format, last))
+                    .collect()
+            });
+            for (text, r) in texts.into_iter().zip(&batch) {
+                sink.write_all(text?.as_bytes()).map_err(io)?;
+                progress(r.end - r.start);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The text before and after the rows of an output.
+pub fn json_frame() -> (&'static str, &'static str) {
+    ("[\n", "]\n")
+}
