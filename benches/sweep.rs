@@ -36,7 +36,9 @@ fn throughput(c: &mut Criterion) {
         group.bench_function(format!("csv_{threads}_threads"), |b| {
             b.iter(|| {
                 let mut sink = std::io::sink();
-                million.write_rows(0..points, RowFormat::Csv, &mut sink, &|_| {}, &pool).unwrap();
+                million
+                    .write_rows(0..points, RowFormat::Csv, &mut sink, &|_| {}, &pool)
+                    .unwrap();
             })
         });
         group.bench_function(format!("metrics_only_{threads}_threads"), |b| {
@@ -54,7 +56,8 @@ fn throughput(c: &mut Criterion) {
     }
     group.finish();
 
-    let paper = sweep_of(&std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/seed-sweep.toml")).unwrap());
+    let paper =
+        sweep_of(&std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/seed-sweep.toml")).unwrap());
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
     let mut group = c.benchmark_group("paper_sweep_675");
     group.throughput(Throughput::Elements(paper.grid.len()));
@@ -62,7 +65,9 @@ fn throughput(c: &mut Criterion) {
         b.iter(|| {
             let mut out = Vec::with_capacity(1 << 17);
             paper.validate(0..paper.grid.len(), &pool).unwrap();
-            paper.write_rows(0..paper.grid.len(), RowFormat::Csv, &mut out, &|_| {}, &pool).unwrap();
+            paper
+                .write_rows(0..paper.grid.len(), RowFormat::Csv, &mut out, &|_| {}, &pool)
+                .unwrap();
             out
         })
     });

@@ -1,4 +1,4 @@
-//! The stick-slip boundary `M = 0` in the plane of two parameters, traced by
+//! The stick-slip boundary `M = 0` (or any level of the margin) in the plane of two parameters, traced by
 //! root finding on the velocity margin (never read off a grid): for each of
 //! many values of `x`, the margin is scanned along `y` for sign changes and
 //! each one is refined by Brent's method.
@@ -23,13 +23,15 @@ pub fn linspace(lo: f64, hi: f64, count: usize) -> impl Iterator<Item = f64> {
     })
 }
 
-/// Trace `M = 0` over `x ∈ x_range`, `y ∈ y_range` with every other field as in `scenario`.
+/// Trace `M = level` (0: the stick-slip boundary) over `x ∈ x_range`,
+/// `y ∈ y_range` with every other field as in `scenario`.
 pub fn trace(
     scenario: &Scenario,
     (x, x_range): (Field, (f64, f64)),
     (y, y_range): (Field, (f64, f64)),
     columns: usize,
     scan: usize,
+    level: f64,
 ) -> Branches {
     let mut branches: Branches = Vec::new();
     for x_value in linspace(x_range.0, x_range.1, columns) {
@@ -39,7 +41,7 @@ pub fn trace(
             .map(|y_value| {
                 let mut point = column;
                 y.set(&mut point, y_value);
-                (y_value, margin(&point).ok())
+                (y_value, margin(&point).ok().map(|m| m - level))
             })
             .collect();
         let mut crossing = 0;
@@ -51,7 +53,7 @@ pub fn trace(
                 let root = if m0 == 0.0 {
                     Ok(y0)
                 } else {
-                    parameter_root(&column, y, y0, y1, 0.0)
+                    parameter_root(&column, y, y0, y1, level)
                 };
                 if let Ok(y_root) = root {
                     if branches.len() <= crossing {

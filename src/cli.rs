@@ -7,13 +7,16 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+use crate::advisor::Advisor;
 use crate::error::{Error, InputError};
 use crate::exact::Motion;
 use crate::figures::{default_figures, FigureData};
 use crate::metrics::Metrics;
+use crate::numbers::format_significant;
 use crate::output::{self, AtomicFile};
 use crate::problem::{read_text, Override, Problem, ProblemSpec};
 use crate::report;
+use crate::safe_region;
 use crate::sweep::{json_frame, RowFormat, Shard, Sweep};
 
 #[derive(Debug, Parser)]
@@ -39,6 +42,17 @@ pub enum Command {
         after_help = "Examples:\n  stickslip sweep problems/seed-sweep.toml --out results --plot\n  stickslip sweep problems/seed-sweep.toml --shard 2/4 --out results/shard-2\n  stickslip merge results/shard-* --out results/all"
     )]
     Sweep(SweepArgs),
+    /// The least damping that removes stick-slip, with a required margin, over the envelope.
+    #[command(after_help = "Example:\n  stickslip min-damping problems/min-damping.toml --margin 0.1 --format json")]
+    MinDamping(MinDampingArgs),
+    /// The cheapest change of the [[design.vary]] parameters that removes stick-slip over the envelope.
+    #[command(after_help = "Example:\n  stickslip design problems/design-slideway.toml --format json")]
+    Design(DesignArgs),
+    /// Safe intervals of one parameter (--x), the boundary in two (--x, --y), or the universal ζ*(β) chart.
+    #[command(
+        after_help = "Examples:\n  stickslip safe-region problems/safe-region.toml --x system.drive_velocity\n  stickslip safe-region problems/safe-region.toml --x friction.static_ratio --y system.damping_ratio --out maps\n  stickslip safe-region problems/safe-region.toml --out maps"
+    )]
+    SafeRegion(SafeRegionArgs),
     /// Join the outputs of a sharded sweep (`sweep --shard K/N --out DIR`) into one.
     #[command(after_help = "Example:\n  stickslip merge out/shard-1 out/shard-2 out/shard-3 --out out/all")]
     Merge(MergeArgs),
@@ -101,6 +115,39 @@ pub struct SweepArgs {
 }
 
 #[derive(Debug, Args)]
+pub struct MinDampingArgs {
+    #[command(flatten)]
+    pub problem: ProblemArgs,
+    /// Required velocity margin v_min/u in [0, 1] (overrides [design] margin; 0 is the boundary itself).
+    #[arg(long, value_name = "M")]
+    pub margin: Option<f64>,
+}
+
+#[derive(Debug, Args)]
+pub struct DesignArgs {
+    #[command(flatten)]
+    pub problem: ProblemArgs,
+    /// Required velocity margin v_min/u in [0, 1] (overrides [design] margin).
+    #[arg(long, value_name = "M")]
+    pub margin: Option<f64>,
+}
+
+#[derive(Debug, Args)]
+pub struct SafeRegionArgs {
+    #[command(flatten)]
+    pub problem: ProblemArgs,
+    /// First parameter (overrides [safe_region] x).
+    #[arg(long, value_name = "PATH")]
+    pub x: Option<String>,
+    /// Second parameter (overrides [safe_region] y).
+    #[arg(long, value_name = "PATH")]
+    pub y: Option<String>,
+    /// Directory for the boundary CSV and SVG (two parameters) or the universal chart (none).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
 pub struct MergeArgs {
     /// Output directories of the shards (each holds shard.json).
     #[arg(required = true, value_name = "DIR")]
@@ -131,8 +178,213 @@ pub fn run(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
         }
         Command::Sweep(args) => sweep(args, stdout)?,
         Command::Merge(args) => merge(args)?,
+        Command::MinDamping(args) => {
+            let text = min_damping(args)?;
+            stdout.write_all(text.as_bytes()).map_err(stdout_error)?;
+        }
+        Command::Design(args) => {
+            let text = design(args)?;
+            stdout.write_all(text.as_bytes()).map_err(stdout_error)?;
+        }
+        Command::SafeRegion(args) => {
+            let text = safe_region(args)?;
+            stdout.write_all(text.as_bytes()).map_err(stdout_error)?;
+        }
     }
     Ok(())
+}
+
+/// The advisor of a problem, with `--margin` applied as an override of `design.margin`.
+fn advisor(problem: &ProblemArgs, margin: Option<f64>) -> Result<Advisor, Error> {
+    let mut spec = problem.load_spec()?;
+    if let Some(m) = margin {
+        spec.design.get_or_insert_with(Default::default).margin = Some(m);
+    }
+    Ok(Advisor::from_spec(&spec)?)
+}
+
+fn min_damping(args: &MinDampingArgs) -> anyhow::Result<String> {
+    let advisor = advisor(&args.problem, args.margin)?;
+    let answer = advisor.min_damping()?;
+    Ok(match args.problem.format.unwrap_or(Format::Table) {
+        Format::Table => report::advice::min_damping_table(&answer, advisor.target),
+        Format::Json => report::advice::min_damping_json(&answer),
+        Format::Csv => report::advice::min_damping_csv(&answer),
+    })
+}
+
+fn design(args: &DesignArgs) -> anyhow::Result<String> {
+    let advisor = advisor(&args.problem, args.margin)?;
+    let answer = advisor.design()?;
+    Ok(match args.problem.format.unwrap_or(Format::Table) {
+        Format::Table => report::advice::design_table(&answer, advisor.target),
+        Format::Json => report::advice::design_json(&answer),
+        Format::Csv => report::advice::design_csv(&answer),
+    })
+}
+
+fn safe_region(args: &SafeRegionArgs) -> anyhow::Result<String> {
+    let spec = args.problem.load_spec()?;
+    let scenario = spec.scenario();
+    let (design, duration) = scenario.validate().map_err(Error::from)?;
+    let target = spec.design.as_ref().and_then(|d| d.margin).unwrap_or(0.0);
+    if !(target.is_finite() && (0.0..=1.0).contains(&target)) {
+        return Err(Error::from(InputError::new(
+            "design.margin",
+            target,
+            "a number from 0 to 1 (the velocity margin v_min/u)",
+        ))
+        .into());
+    }
+    let section = spec.safe_region.clone().unwrap_or_default();
+    let x = args.x.clone().or(section.x);
+    let y = args.y.clone().or(section.y);
+    let format = args.problem.format.unwrap_or(Format::Table);
+    let current = |field: crate::fields::Field| field.value_in(&design, duration.unwrap_or(0.0));
+    match (x, y) {
+        (Some(x), None) => {
+            let axis = safe_region::axis_range(&spec, &x, "--x").map_err(Error::from)?;
+            let intervals = safe_region::safe_intervals(&scenario, &axis, target)?;
+            Ok(match format {
+                Format::Table => report::advice::intervals_text(&axis, &intervals, current(axis.field)),
+                Format::Json => {
+                    let value = serde_json::json!({
+                        "param": axis.field.path(),
+                        "range": [axis.lo, axis.hi],
+                        "safe": intervals.iter().map(|(a, b)| [*a, *b]).collect::<Vec<_>>(),
+                        "current": current(axis.field),
+                        "margin_target": target,
+                    });
+                    serde_json::to_string_pretty(&value)? + "\n"
+                }
+                Format::Csv => {
+                    let mut out = format!("{0}.safe_from,{0}.safe_to\n", axis.field.path());
+                    for (a, b) in intervals {
+                        out.push_str(&format!(
+                            "{},{}\n",
+                            format_significant(a, 12),
+                            format_significant(b, 12)
+                        ));
+                    }
+                    out
+                }
+            })
+        }
+        (Some(x), Some(y)) => {
+            let x_axis = safe_region::axis_range(&spec, &x, "--x").map_err(Error::from)?;
+            let y_axis = safe_region::axis_range(&spec, &y, "--y").map_err(Error::from)?;
+            if x_axis.field == y_axis.field {
+                return Err(Error::from(InputError::new("--y", y, "a parameter other than --x")).into());
+            }
+            let region = safe_region::boundary_2d(&scenario, x_axis, y_axis, target);
+            let mut csv = format!("branch,{},{}\n", x_axis.field.path(), y_axis.field.path());
+            for (k, branch) in region.branches.iter().enumerate() {
+                for (xv, yv) in branch {
+                    csv.push_str(&format!(
+                        "{},{},{}\n",
+                        k + 1,
+                        format_significant(*xv, 12),
+                        format_significant(*yv, 12)
+                    ));
+                }
+            }
+            let points: usize = region.branches.iter().map(Vec::len).sum();
+            if let Some(dir) = &args.out {
+                let title = format!(
+                    "safe region over {} and {} (velocity margin > {})",
+                    x_axis.field.path(),
+                    y_axis.field.path(),
+                    format_significant(target, 6)
+                );
+                let svg =
+                    report::plot::safe_region_svg(&region, (current(x_axis.field), current(y_axis.field)), &title)
+                        .map_err(anyhow::Error::msg)?;
+                output::create_dir(dir)?;
+                output::write_all(&[
+                    (&dir.join("safe-region.csv"), csv.clone().into_bytes()),
+                    (&dir.join("safe-region.svg"), svg.into_bytes()),
+                ])?;
+            }
+            Ok(match format {
+                Format::Csv => csv,
+                Format::Json => {
+                    let branches: Vec<Vec<[f64; 2]>> = region
+                        .branches
+                        .iter()
+                        .map(|b| b.iter().map(|&(a, c)| [a, c]).collect())
+                        .collect();
+                    serde_json::to_string_pretty(&serde_json::json!({
+                        "x": x_axis.field.path(), "y": y_axis.field.path(), "margin_target": target, "branches": branches,
+                    }))? + "\n"
+                }
+                Format::Table => format!(
+                    "boundary of the safe region over {} and {}: {} points on {} branch(es){}\n",
+                    x_axis.field.path(),
+                    y_axis.field.path(),
+                    points,
+                    region.branches.len(),
+                    args.out
+                        .as_ref()
+                        .map_or(String::new(), |d| format!(", written to {}", d.display()))
+                ),
+            })
+        }
+        (None, Some(_)) => Err(Error::from(InputError::new("--y", "given without --x", "--x PATH first")).into()),
+        (None, None) => {
+            let beta = design.friction_drop();
+            let zeta = design.damping_ratio();
+            let critical = safe_region::critical_damping_ratio(beta)?;
+            let curve = safe_region::universal_chart((1.5 * beta).max(3.0), 301)?;
+            if let Some(dir) = &args.out {
+                let mut csv = String::from("beta,critical_damping_ratio\n");
+                for (b, z) in &curve {
+                    csv.push_str(&format!(
+                        "{},{}\n",
+                        format_significant(*b, 12),
+                        format_significant(*z, 12)
+                    ));
+                }
+                let svg = report::plot::universal_chart_svg(
+                    &curve,
+                    (beta, zeta),
+                    "universal stick-slip chart of the stiction model",
+                )
+                .map_err(anyhow::Error::msg)?;
+                output::create_dir(dir)?;
+                output::write_all(&[
+                    (&dir.join("universal-chart.csv"), csv.into_bytes()),
+                    (&dir.join("universal-chart.svg"), svg.into_bytes()),
+                ])?;
+            }
+            let margin = crate::margin::margin(&scenario)?;
+            Ok(match format {
+                Format::Json => {
+                    serde_json::to_string_pretty(&serde_json::json!({
+                        "beta": beta, "damping_ratio": zeta, "critical_damping_ratio": critical,
+                        "velocity_margin": margin, "stick_slip": zeta < critical,
+                    }))? + "\n"
+                }
+                Format::Csv => format!(
+                    "beta,damping_ratio,critical_damping_ratio,velocity_margin\n{},{},{},{}\n",
+                    format_significant(beta, 12),
+                    format_significant(zeta, 12),
+                    format_significant(critical, 12),
+                    format_significant(margin, 12)
+                ),
+                Format::Table => format!(
+                    "this design: β = {} (friction drop), ζ = {}\ncritical damping ratio ζ*(β) = {}: {}\n",
+                    format_significant(beta, 7),
+                    format_significant(zeta, 7),
+                    format_significant(critical, 10),
+                    if zeta > critical {
+                        "no stick-slip (above the curve)"
+                    } else {
+                        "stick-slip (below the curve)"
+                    }
+                ),
+            })
+        }
+    }
 }
 
 fn stdout_error(source: std::io::Error) -> Error {

@@ -6,6 +6,7 @@
 use std::fmt;
 
 use crate::error::InputError;
+use crate::params::Design;
 use crate::problem::Scenario;
 
 /// A numeric field of a problem file.
@@ -95,6 +96,27 @@ impl Field {
             Field::StaticRatio => (f.static_ratio, f.static_force) = (Some(value), None),
             Field::StaticForce => (f.static_force, f.static_ratio) = (Some(value), None),
             Field::Duration => scenario.simulation.duration = Some(value),
+        }
+    }
+}
+
+impl Field {
+    /// The value of this field in a validated design (and its simulated
+    /// `duration` for [`Field::Duration`]).
+    pub fn value_in(self, design: &Design, duration: f64) -> f64 {
+        let f = design.friction();
+        match self {
+            Field::Mass => design.mass(),
+            Field::Stiffness => design.stiffness(),
+            Field::DampingRatio => design.damping_ratio(),
+            Field::Damping => design.damping(),
+            Field::DriveVelocity => design.drive_velocity(),
+            Field::Gravity => design.gravity(),
+            Field::Mu => f.kinetic_force / (design.mass() * design.gravity()),
+            Field::KineticForce => f.kinetic_force,
+            Field::StaticRatio => f.static_force / f.kinetic_force,
+            Field::StaticForce => f.static_force,
+            Field::Duration => duration,
         }
     }
 }

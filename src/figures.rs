@@ -162,6 +162,7 @@ impl FigureData {
             (y.field, y.range()),
             BOUNDARY_COLUMNS,
             BOUNDARY_SCAN,
+            0.0,
         );
         let fixed_text: Vec<String> = fixed
             .iter()

@@ -35,8 +35,10 @@
 //! [`exact`] (the engine) → [`trajectory`] → [`metrics`] → [`report`]
 //! (pure renderers) → [`output`] (atomic files) → [`cli`].
 
+pub mod advisor;
 pub mod boundary;
 pub mod cli;
+pub mod envelope;
 pub mod error;
 pub mod exact;
 pub mod fields;
@@ -50,6 +52,7 @@ pub mod params;
 pub mod problem;
 pub mod report;
 pub mod roots;
+pub mod safe_region;
 pub mod sweep;
 pub mod trajectory;
 

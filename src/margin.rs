@@ -27,41 +27,37 @@ pub fn margin_with(scenario: &Scenario, field: Field, value: f64) -> Result<f64,
     margin(&scenario)
 }
 
-/// `M(p) − target` along one parameter, for argmin.
-struct MarginAlong<'a> {
-    scenario: &'a Scenario,
-    field: Field,
-    target: f64,
-}
+/// A function of one parameter, for argmin.
+struct Along<F>(F);
 
-impl CostFunction for MarginAlong<'_> {
+impl<F: Fn(f64) -> Result<f64, InputError>> CostFunction for Along<F> {
     type Param = f64;
     type Output = f64;
     fn cost(&self, value: &f64) -> Result<f64, argmin::core::Error> {
-        Ok(margin_with(self.scenario, self.field, *value)? - self.target)
+        Ok((self.0)(*value)?)
     }
 }
 
-/// The value of `field` in `[lo, hi]` where the margin equals `target`, by
-/// Brent's method to an absolute tolerance of `1e-13 · max(|lo|, |hi|)`.
-/// The margin minus `target` must change sign over the bracket.
-pub fn parameter_root(scenario: &Scenario, field: Field, lo: f64, hi: f64, target: f64) -> Result<f64, Error> {
+/// The root of `f` in `[lo, hi]` (where `f` changes sign) by Brent's method,
+/// argmin's `BrentRoot`, to an absolute tolerance of `1e-13 · max(|lo|, |hi|)`.
+pub fn brent_root(f: impl Fn(f64) -> Result<f64, InputError>, lo: f64, hi: f64) -> Result<f64, Error> {
     let tolerance = 1e-13 * lo.abs().max(hi.abs()).max(f64::MIN_POSITIVE);
-    let problem = MarginAlong {
-        scenario,
-        field,
-        target,
-    };
-    let result = Executor::new(problem, BrentRoot::new(lo, hi, tolerance))
+    let result = Executor::new(Along(f), BrentRoot::new(lo, hi, tolerance))
         .configure(|state| state.max_iters(200))
         .run()
         .map_err(|e| match e.downcast::<InputError>() {
             Ok(input) => Error::Input(input),
-            Err(other) => Error::Numerical(format!("root of the margin along {field} in [{lo}, {hi}]: {other}")),
+            Err(other) => Error::Numerical(format!("root in [{lo}, {hi}]: {other}")),
         })?;
     result
         .state()
         .get_best_param()
         .copied()
-        .ok_or_else(|| Error::Numerical(format!("no root of the margin along {field} in [{lo}, {hi}]")))
+        .ok_or_else(|| Error::Numerical(format!("no root in [{lo}, {hi}]")))
+}
+
+/// The value of `field` in `[lo, hi]` where the margin equals `target`;
+/// the margin minus `target` must change sign over the bracket.
+pub fn parameter_root(scenario: &Scenario, field: Field, lo: f64, hi: f64, target: f64) -> Result<f64, Error> {
+    brent_root(|v| Ok(margin_with(scenario, field, v)? - target), lo, hi)
 }

@@ -93,6 +93,7 @@ pub struct Design {
     damping: f64,
     drive_velocity: f64,
     damper: DamperPlacement,
+    gravity: f64,
     friction: Friction,
 }
 
@@ -123,6 +124,10 @@ impl Design {
     }
     pub fn damper(&self) -> DamperPlacement {
         self.damper
+    }
+    /// Gravitational acceleration `g` (m/s²), which relates `friction.mu` to `F_c`.
+    pub fn gravity(&self) -> f64 {
+        self.gravity
     }
     pub fn friction(&self) -> Friction {
         self.friction
@@ -249,6 +254,7 @@ impl DesignSpec {
             damping,
             drive_velocity,
             damper: s.damper.unwrap_or_default(),
+            gravity,
             friction: Friction {
                 model: f.model.unwrap_or_default(),
                 kinetic_force,

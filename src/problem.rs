@@ -42,9 +42,27 @@ pub struct ProblemSpec {
     pub simulation: SimulationSpec,
     /// `[sweep]`: parameter paths (TOML dotted keys) mapped to lists or ranges; see [`crate::sweep`].
     pub sweep: Option<toml::Table>,
+    /// `[envelope]`: parameters that vary in service; see [`crate::envelope`].
+    pub envelope: Option<toml::Table>,
+    /// `[design]`: the required margin and what the design advisor may change.
+    pub design: Option<crate::advisor::AdvisorSpec>,
+    /// `[safe_region]`: axes and ranges of safe-region maps.
+    pub safe_region: Option<SafeRegionSpec>,
     /// `[[figure]]`: figures of a sweep.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub figure: Vec<FigureSpec>,
+}
+
+/// The `[safe_region]` section as written.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SafeRegionSpec {
+    /// Parameter path of the first axis (`--x` overrides it).
+    pub x: Option<String>,
+    /// Parameter path of the second axis (`--y` overrides it).
+    pub y: Option<String>,
+    /// Ranges of the axes as dotted keys: `range.system.drive_velocity = { from = 0.01, to = 1.0 }`.
+    pub range: Option<toml::Table>,
 }
 
 /// One `[[figure]]` of a sweep: a metric over two parameters, the others fixed.

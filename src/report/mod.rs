@@ -1,6 +1,7 @@
 //! Pure renderers: each turns results into text or bytes and touches no file
 //! (files are written in one place, [`crate::output`]).
 
+pub mod advice;
 pub mod csv;
 pub mod plot;
 pub mod table;
@@ -55,6 +56,11 @@ pub fn json_sweep_row(grid: &Grid, values: &[f64], metrics: &Metrics, comma: boo
         }
     }
     out.push_str(if comma { "},\n" } else { "}\n" });
+}
+
+/// Metrics as a JSON value keyed by metric name (null where undefined).
+pub fn metrics_json_value(metrics: &Metrics) -> serde_json::Value {
+    serde_json::to_value(metrics).expect("metrics are plain numbers")
 }
 
 /// Metrics as one JSON object keyed by metric name (null where undefined).

@@ -3,6 +3,7 @@
 use plotters::prelude::*;
 
 use crate::figures::FigureData;
+use crate::safe_region::Boundary2d;
 use crate::trajectory::State;
 
 /// Drawing errors carry no data worth keeping; the renderer reports them as text.
@@ -312,6 +313,142 @@ pub fn sweep_map_svg(figure: &FigureData) -> Result<String, String> {
                 );
                 Rectangle::new([(0.0, a), (1.0, b)], value_color(0.5 * (a + b), v_lo, v_hi).filled())
             }))
+            .map_err(draw_error)?;
+        root.present().map_err(draw_error)?;
+    }
+    Ok(svg)
+}
+
+const SAFE_FILL: RGBColor = RGBColor(200, 235, 200);
+const STICK_FILL: RGBColor = RGBColor(245, 205, 200);
+
+/// The safe region in two parameters: the safe side shaded green, the
+/// stick-slip side red, the boundary traced by root finding in black, and
+/// the current design marked.
+pub fn safe_region_svg(region: &Boundary2d, design: (f64, f64), title: &str) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 720)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_error)?;
+        let root = root.titled(title, ("sans-serif", 18)).map_err(draw_error)?;
+        let (x, y) = (&region.x, &region.y);
+        let mut chart = ChartBuilder::on(&root)
+            .margin(15)
+            .x_label_area_size(50)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x.lo..x.hi, y.lo..y.hi)
+            .map_err(draw_error)?;
+        chart
+            .configure_mesh()
+            .x_desc(x.field.label())
+            .y_desc(y.field.label())
+            .label_style(("sans-serif", 14))
+            .light_line_style(BLACK.mix(0.05))
+            .draw()
+            .map_err(draw_error)?;
+        let edges = |v: &[f64]| -> Vec<f64> {
+            let mut e = vec![v[0]];
+            e.extend(v.windows(2).map(|w| 0.5 * (w[0] + w[1])));
+            e.push(v[v.len() - 1]);
+            e
+        };
+        let (xe, ye) = (edges(&region.xs), edges(&region.ys));
+        chart
+            .draw_series(region.safe.iter().enumerate().flat_map(|(i, column)| {
+                let (xe, ye) = (&xe, &ye);
+                column.iter().enumerate().map(move |(j, safe)| {
+                    let color = match safe {
+                        Some(true) => SAFE_FILL,
+                        Some(false) => STICK_FILL,
+                        None => RGBColor(220, 220, 220),
+                    };
+                    Rectangle::new([(xe[i], ye[j]), (xe[i + 1], ye[j + 1])], color.filled())
+                })
+            }))
+            .map_err(draw_error)?;
+        for (k, branch) in region.branches.iter().enumerate() {
+            let series = chart
+                .draw_series(LineSeries::new(branch.iter().copied(), BLACK.stroke_width(3)))
+                .map_err(draw_error)?;
+            if k == 0 {
+                series
+                    .label("boundary (velocity margin = target)")
+                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(3)));
+            }
+        }
+        chart
+            .draw_series(std::iter::once(Cross::new(design, 8, BLUE.stroke_width(3))))
+            .map_err(draw_error)?
+            .label("current design")
+            .legend(|(x, y)| Cross::new((x + 10, y), 5, BLUE.stroke_width(2)));
+        chart
+            .draw_series([Rectangle::new([(x.lo, y.lo), (x.lo, y.lo)], SAFE_FILL.filled())])
+            .map_err(draw_error)?
+            .label("no stick-slip")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], SAFE_FILL.filled()));
+        chart
+            .draw_series([Rectangle::new([(x.lo, y.lo), (x.lo, y.lo)], STICK_FILL.filled())])
+            .map_err(draw_error)?
+            .label("stick-slip")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], STICK_FILL.filled()));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(draw_error)?;
+        root.present().map_err(draw_error)?;
+    }
+    Ok(svg)
+}
+
+/// The universal chart of the stiction model: `ζ*(β)`, stick-slip below it,
+/// with the design placed at its `(β, ζ)`.
+pub fn universal_chart_svg(curve: &[(f64, f64)], design: (f64, f64), title: &str) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 680)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_error)?;
+        let root = root.titled(title, ("sans-serif", 18)).map_err(draw_error)?;
+        let beta_max = curve.last().map_or(1.0, |p| p.0);
+        let zeta_top = curve.iter().map(|p| p.1).fold(design.1, f64::max).max(0.1) * 1.15;
+        let mut chart = ChartBuilder::on(&root)
+            .margin(15)
+            .x_label_area_size(50)
+            .y_label_area_size(80)
+            .build_cartesian_2d(0.0..beta_max, 0.0..zeta_top)
+            .map_err(draw_error)?;
+        chart
+            .configure_mesh()
+            .x_desc("friction drop β = (F_s − F_c) / (u √(k m)) [–]")
+            .y_desc("damping ratio ζ [–]")
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(draw_error)?;
+        chart
+            .draw_series(AreaSeries::new(curve.iter().copied(), 0.0, STICK_FILL.filled()))
+            .map_err(draw_error)?
+            .label("stick-slip (ζ < ζ*(β))")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], STICK_FILL.filled()));
+        chart
+            .draw_series(LineSeries::new(curve.iter().copied(), BLACK.stroke_width(3)))
+            .map_err(draw_error)?
+            .label("critical damping ratio ζ*(β)")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(3)));
+        chart
+            .draw_series(std::iter::once(Cross::new(design, 8, BLUE.stroke_width(3))))
+            .map_err(draw_error)?
+            .label(format!("this design: β = {:.4}, ζ = {:.4}", design.0, design.1))
+            .legend(|(x, y)| Cross::new((x + 10, y), 5, BLUE.stroke_width(2)));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
             .map_err(draw_error)?;
         root.present().map_err(draw_error)?;
     }

@@ -24,6 +24,13 @@ pub fn simulation_table(title: Option<&str>, design: &Design, metrics: &Metrics)
         friction.model.name(),
         design.damper().name(),
     ));
+    out.push_str(&metrics_lines(metrics));
+    out
+}
+
+/// One line per metric: name, value and unit.
+pub fn metrics_lines(metrics: &Metrics) -> String {
+    let mut out = String::new();
     for (name, unit, value) in metrics.entries() {
         let text = match value {
             MetricValue::Number(Some(x)) => format!("{} {unit}", format_significant(x, 7)),

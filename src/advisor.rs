@@ -1,0 +1,771 @@
+//! The design advisor (DESIGN §5): the least damping that removes
+//! stick-slip, and the cheapest change of parameters within bounds, both
+//! with a required velocity margin over an operating envelope.
+//!
+//! **min-damping** solves `min_envelope M(ζ) = M_target` with argmin's
+//! `BrentRoot` (the worst-case margin rises with ζ at every point).
+//!
+//! **design** minimises `Σ cost_i · |y_i − y_i⁰|` with `y = ln p` (default) or
+//! `y = p` (`cost_model = "linear"`), subject to the worst-case margin
+//! `g(y) = min_envelope M − M_target ≥ 0` and the bounds, by sequential
+//! linear-quadratic programming: each step solves, with clarabel,
+//!
+//! ```text
+//!   min  Σ w_i (s⁺_i + s⁻_i) + π t + ½ ε |d|²
+//!   s.t. y + d − y⁰ = s⁺ − s⁻,   s⁺, s⁻, t ≥ 0,
+//!        g + ∇g·d + t ≥ 0,       |d_i| ≤ Δ,   y_min ≤ y + d ≤ y_max,
+//! ```
+//!
+//! the `|·|` cost exact through the split `s⁺ − s⁻`, the constraint made
+//! elastic by `t` with penalty `π`, and a trust region `Δ` steered by the
+//! ratio of actual to predicted decrease of `cost + π max(0, −g)`. The step
+//! stops when the predicted decrease vanishes (the linearised KKT conditions
+//! hold). Every one-parameter change that reaches the margin is found exactly
+//! by root finding and reported, ranked by cost; the answer is never costlier
+//! than the best of them.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use serde::{Deserialize, Serialize};
+
+use crate::envelope::{Envelope, WorstPoint};
+use crate::error::{Error, InputError};
+use crate::fields::{Field, FIELDS};
+use crate::margin::brent_root;
+use crate::metrics::Metrics;
+use crate::problem::{ProblemSpec, Scenario};
+
+/// How the cost of changing a parameter grows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CostModel {
+    /// `cost · |ln(new/old)|`: relative change.
+    #[default]
+    Log,
+    /// `cost · |new − old|`, in the parameter's unit.
+    Linear,
+}
+
+/// One `[[design.vary]]` entry as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VarySpec {
+    /// Parameter path, e.g. `system.damping_ratio`.
+    pub param: String,
+    /// Lower bound, in the parameter's unit.
+    pub min: f64,
+    /// Upper bound, in the parameter's unit.
+    pub max: f64,
+    /// Weight of a change, > 0, default 1.
+    pub cost: Option<f64>,
+    /// Default `log`.
+    pub cost_model: Option<CostModel>,
+}
+
+/// The `[design]` section as written.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdvisorSpec {
+    /// Required velocity margin `M_target` in `[0, 1]`, default 0: the
+    /// stick-slip boundary itself (every design strictly above it is free of stick-slip).
+    pub margin: Option<f64>,
+    /// Largest damping ratio min-damping may propose, > 0, default 1.
+    pub max_damping_ratio: Option<f64>,
+    /// Most SQP iterations of `design`, default 100.
+    pub max_iterations: Option<u32>,
+    /// The parameters `design` may change.
+    #[serde(default)]
+    pub vary: Vec<VarySpec>,
+}
+
+/// A result's status: outcomes, not errors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// The margin is reached; for `design`, at a KKT point of least cost.
+    Optimal,
+    /// No change within the bounds reaches the margin.
+    Infeasible,
+    /// The iteration limit stopped the search.
+    MaxIterations,
+}
+
+/// A parameter the design search may change.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Variable {
+    pub field: Field,
+    pub min: f64,
+    pub max: f64,
+    pub cost: f64,
+    pub model: CostModel,
+    /// The design's current value.
+    pub initial: f64,
+}
+
+impl Variable {
+    /// The search coordinate of a value: `ln p`, or `p` scaled to order one.
+    fn coordinate(&self, p: f64) -> f64 {
+        match self.model {
+            CostModel::Log => p.ln(),
+            CostModel::Linear => p / self.scale(),
+        }
+    }
+    fn value(&self, y: f64) -> f64 {
+        match self.model {
+            CostModel::Log => y.exp(),
+            CostModel::Linear => y * self.scale(),
+        }
+    }
+    fn scale(&self) -> f64 {
+        self.initial.abs().max(self.max - self.min).max(f64::MIN_POSITIVE)
+    }
+    /// Cost weight per unit of the coordinate.
+    fn weight(&self) -> f64 {
+        match self.model {
+            CostModel::Log => self.cost,
+            CostModel::Linear => self.cost * self.scale(),
+        }
+    }
+    /// The cost of changing this parameter to `p`.
+    pub fn cost_of(&self, p: f64) -> f64 {
+        self.weight() * (self.coordinate(p) - self.coordinate(self.initial)).abs()
+    }
+}
+
+/// A validated design query.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Advisor {
+    pub base: Scenario,
+    pub envelope: Envelope,
+    /// Required velocity margin.
+    pub target: f64,
+    pub max_damping_ratio: f64,
+    pub max_iterations: u32,
+    pub vary: Vec<Variable>,
+}
+
+impl Advisor {
+    /// The query of a problem: its design, envelope and `[design]` section.
+    pub fn from_spec(spec: &ProblemSpec) -> Result<Advisor, InputError> {
+        let base = spec.scenario();
+        let (design, duration) = base.validate()?;
+        let envelope = match &spec.envelope {
+            Some(table) => Envelope::parse(table)?,
+            None => Envelope::default(),
+        };
+        envelope.validate(&base)?;
+        let section = spec.design.clone().unwrap_or_default();
+        let target = section.margin.unwrap_or(0.0);
+        if !(target.is_finite() && (0.0..=1.0).contains(&target)) {
+            return Err(InputError::new(
+                "design.margin",
+                target,
+                "a number from 0 to 1 (the velocity margin v_min/u)",
+            ));
+        }
+        let max_damping_ratio = section.max_damping_ratio.unwrap_or(1.0);
+        if !(max_damping_ratio.is_finite() && max_damping_ratio > 0.0) {
+            return Err(InputError::new(
+                "design.max_damping_ratio",
+                max_damping_ratio,
+                "a finite number > 0",
+            ));
+        }
+        let max_iterations = section.max_iterations.unwrap_or(100);
+        if max_iterations == 0 {
+            return Err(InputError::new("design.max_iterations", 0, "a whole number ≥ 1"));
+        }
+        let mut vary: Vec<Variable> = Vec::new();
+        for (i, v) in section.vary.iter().enumerate() {
+            let name = |key: &str| format!("design.vary[{}].{key}", i + 1);
+            let field = Field::from_path(&v.param, &format!("design.vary[{}].param", i + 1))?;
+            if field == Field::Duration || field == Field::Gravity {
+                return Err(InputError::new(
+                    name("param"),
+                    &v.param,
+                    "a design parameter (not simulation.duration or system.gravity)",
+                ));
+            }
+            if envelope.contains(field) {
+                return Err(InputError::new(
+                    name("param"),
+                    &v.param,
+                    "a parameter that is not also in [envelope]",
+                ));
+            }
+            let pair = |f: Field| match f {
+                Field::DampingRatio => Some(Field::Damping),
+                Field::Damping => Some(Field::DampingRatio),
+                Field::Mu => Some(Field::KineticForce),
+                Field::KineticForce => Some(Field::Mu),
+                Field::StaticRatio => Some(Field::StaticForce),
+                Field::StaticForce => Some(Field::StaticRatio),
+                _ => None,
+            };
+            if let Some(other) = vary.iter().find(|w| w.field == field || Some(w.field) == pair(field)) {
+                return Err(InputError::new(
+                    name("param"),
+                    &v.param,
+                    format!("a parameter not varied already (as {})", other.field),
+                ));
+            }
+            let model = v.cost_model.unwrap_or_default();
+            let cost = v.cost.unwrap_or(1.0);
+            if !(v.min.is_finite() && v.max.is_finite() && v.min < v.max) {
+                return Err(InputError::new(
+                    name("max"),
+                    v.max,
+                    format!("a finite number > min = {}", v.min),
+                ));
+            }
+            if model == CostModel::Log && v.min <= 0.0 {
+                return Err(InputError::new(
+                    name("min"),
+                    v.min,
+                    "a number > 0 with cost_model = \"log\" (or use cost_model = \"linear\")",
+                ));
+            }
+            if !(cost.is_finite() && cost > 0.0) {
+                return Err(InputError::new(name("cost"), cost, "a finite number > 0"));
+            }
+            let initial = field.value_in(&design, duration.unwrap_or(0.0));
+            if model == CostModel::Log && initial <= 0.0 {
+                return Err(InputError::new(
+                    name("param"),
+                    format!("{} = {initial}", v.param),
+                    "a current value > 0 with cost_model = \"log\" (or use cost_model = \"linear\")",
+                ));
+            }
+            vary.push(Variable {
+                field,
+                min: v.min,
+                max: v.max,
+                cost,
+                model,
+                initial,
+            });
+        }
+        Ok(Advisor {
+            base,
+            envelope,
+            target,
+            max_damping_ratio,
+            max_iterations,
+            vary,
+        })
+    }
+
+    fn worst(&self, scenario: &Scenario) -> Result<WorstPoint, InputError> {
+        self.envelope.worst_point(scenario)
+    }
+}
+
+/// The answer of min-damping.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MinDamping {
+    pub status: Status,
+    /// Least damping ratio at the nominal design (–).
+    pub damping_ratio: f64,
+    /// The same as a damping coefficient (N·s/m).
+    pub damping: f64,
+    /// Worst-case margin over the envelope with this damping.
+    pub margin: f64,
+    pub worst_point: WorstPoint,
+}
+
+impl Advisor {
+    /// The least damping with the required margin over the envelope. The
+    /// damping varies in the form the problem gives it (ratio or coefficient).
+    pub fn min_damping(&self) -> Result<MinDamping, Error> {
+        let (design, _) = self.base.validate()?;
+        let coefficient_per_ratio = 2.0 * (design.stiffness() * design.mass()).sqrt();
+        let field = if self.base.design.system.damping.is_some() {
+            Field::Damping
+        } else {
+            Field::DampingRatio
+        };
+        let per_ratio = if field == Field::Damping {
+            coefficient_per_ratio
+        } else {
+            1.0
+        };
+        let hi = self.max_damping_ratio * per_ratio;
+        let at = |v: f64| -> Result<(WorstPoint, Scenario), InputError> {
+            let mut s = self.base;
+            field.set(&mut s, v);
+            Ok((self.worst(&s)?, s))
+        };
+        let answer = |status, v: f64, worst: WorstPoint| {
+            let ratio = v / per_ratio;
+            MinDamping {
+                status,
+                damping_ratio: ratio,
+                damping: ratio * coefficient_per_ratio,
+                margin: worst.margin,
+                worst_point: worst,
+            }
+        };
+        let (at_zero, _) = at(0.0)?;
+        if at_zero.margin > self.target || (self.target > 0.0 && at_zero.margin == self.target) {
+            return Ok(answer(Status::Optimal, 0.0, at_zero));
+        }
+        let (at_hi, _) = at(hi)?;
+        if at_hi.margin < self.target {
+            return Ok(answer(Status::Infeasible, hi, at_hi));
+        }
+        let v = brent_root(|v| Ok(at(v)?.0.margin - self.target), 0.0, hi)?;
+        let (worst, _) = at(v)?;
+        Ok(answer(Status::Optimal, v, worst))
+    }
+}
+
+/// One changed parameter of a design answer.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Change {
+    pub param: &'static str,
+    pub old: f64,
+    pub new: f64,
+    /// `new/old − 1`.
+    pub relative_change: f64,
+    pub cost: f64,
+}
+
+/// A change of one parameter alone, found by root finding.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Alternative {
+    pub param: &'static str,
+    pub status: Status,
+    /// The value that reaches the margin (or the bound with the best margin when infeasible).
+    pub new: f64,
+    pub cost: f64,
+    pub margin: f64,
+}
+
+/// The answer of `design`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignAnswer {
+    pub status: Status,
+    /// Every design parameter of the answer, by path.
+    pub parameters: Vec<(&'static str, f64)>,
+    pub changes: Vec<Change>,
+    pub cost: f64,
+    pub margin: f64,
+    pub worst_point: WorstPoint,
+    /// One-parameter changes, cheapest first (infeasible ones last).
+    pub alternatives: Vec<Alternative>,
+    /// The answer re-simulated at its nominal operating point.
+    pub metrics: Metrics,
+    pub iterations: u32,
+}
+
+/// Where the SQP ends.
+struct SqpEnd {
+    y: Vec<f64>,
+    iterations: u32,
+    converged: bool,
+}
+
+impl Advisor {
+    fn scenario_of(&self, y: &[f64]) -> Scenario {
+        let mut s = self.base;
+        for (v, &yi) in self.vary.iter().zip(y) {
+            v.field.set(&mut s, v.value(yi));
+        }
+        s
+    }
+
+    fn cost_of(&self, y: &[f64]) -> f64 {
+        self.vary
+            .iter()
+            .zip(y)
+            .map(|(v, &yi)| v.weight() * (yi - v.coordinate(v.initial)).abs())
+            .sum()
+    }
+
+    /// Worst-case margin minus the target.
+    fn slack(&self, y: &[f64]) -> Result<f64, InputError> {
+        Ok(self.worst(&self.scenario_of(y))?.margin - self.target)
+    }
+
+    fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        (
+            self.vary.iter().map(|v| v.coordinate(v.min)).collect(),
+            self.vary.iter().map(|v| v.coordinate(v.max)).collect(),
+        )
+    }
+
+    /// `(g, ∇g)` by central differences inside the bounds, one-sided at them.
+    fn slack_and_gradient(&self, y: &[f64]) -> Result<(f64, Vec<f64>), InputError> {
+        let g = self.slack(y)?;
+        let (lo, hi) = self.bounds();
+        let mut gradient = Vec::with_capacity(y.len());
+        for i in 0..y.len() {
+            let h = 1e-6 * y[i].abs().max(1.0);
+            let mut plus = y.to_vec();
+            let mut minus = y.to_vec();
+            plus[i] = (y[i] + h).min(hi[i]);
+            minus[i] = (y[i] - h).max(lo[i]);
+            let (gp, gm) = (
+                if plus[i] == y[i] { g } else { self.slack(&plus)? },
+                if minus[i] == y[i] { g } else { self.slack(&minus)? },
+            );
+            gradient.push((gp - gm) / (plus[i] - minus[i]));
+        }
+        Ok((g, gradient))
+    }
+
+    /// One subproblem: the step `d` and its elastic violation `t`.
+    fn step(&self, y: &[f64], g: f64, gradient: &[f64], radius: f64, penalty: f64) -> Result<Vec<f64>, Error> {
+        let n = y.len();
+        let (lo, hi) = self.bounds();
+        let y0: Vec<f64> = self.vary.iter().map(|v| v.coordinate(v.initial)).collect();
+        // Unknowns: d (n), s⁺ (n), s⁻ (n), t (1).
+        let size = 3 * n + 1;
+        let mut p = vec![vec![0.0; size]; size];
+        for (i, row) in p.iter_mut().enumerate().take(n) {
+            row[i] = 1e-8;
+        }
+        let mut q = vec![0.0; size];
+        for (i, v) in self.vary.iter().enumerate() {
+            q[n + i] = v.weight();
+            q[2 * n + i] = v.weight();
+        }
+        q[3 * n] = penalty;
+        let mut a: Vec<Vec<f64>> = Vec::new();
+        let mut b = Vec::new();
+        // Equalities: d − s⁺ + s⁻ = y⁰ − y.
+        for i in 0..n {
+            let mut row = vec![0.0; size];
+            row[i] = 1.0;
+            row[n + i] = -1.0;
+            row[2 * n + i] = 1.0;
+            a.push(row);
+            b.push(y0[i] - y[i]);
+        }
+        // Non-negativity of s⁺, s⁻, t.
+        for j in n..size {
+            let mut row = vec![0.0; size];
+            row[j] = -1.0;
+            a.push(row);
+            b.push(0.0);
+        }
+        // Linearised margin: −∇g·d − t ≤ g.
+        let mut row = vec![0.0; size];
+        for i in 0..n {
+            row[i] = -gradient[i];
+        }
+        row[3 * n] = -1.0;
+        a.push(row);
+        b.push(g);
+        // Trust region and bounds on d.
+        for i in 0..n {
+            let mut up = vec![0.0; size];
+            up[i] = 1.0;
+            a.push(up);
+            b.push(radius.min(hi[i] - y[i]).max(0.0));
+            let mut down = vec![0.0; size];
+            down[i] = -1.0;
+            a.push(down);
+            b.push(radius.min(y[i] - lo[i]).max(0.0));
+        }
+        let cones = [
+            SupportedConeT::ZeroConeT(n),
+            SupportedConeT::NonnegativeConeT(a.len() - n),
+        ];
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .max_iter(200)
+            .build()
+            .map_err(|e| Error::Numerical(format!("clarabel settings: {e:?}")))?;
+        let p: CscMatrix<f64> = CscMatrix::from(&p);
+        let a: CscMatrix<f64> = CscMatrix::from(&a);
+        let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
+            .map_err(|e| Error::Numerical(format!("clarabel setup: {e:?}")))?;
+        solver.solve();
+        match solver.solution.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(solver.solution.x[..n].to_vec()),
+            status => Err(Error::Numerical(format!("the SQP subproblem ended with {status:?}"))),
+        }
+    }
+
+    /// The SQP from `start` (coordinates).
+    fn sqp(&self, start: Vec<f64>) -> Result<SqpEnd, Error> {
+        let mut y = start;
+        let mut radius = 0.5;
+        let total_weight: f64 = self.vary.iter().map(|v| v.weight()).sum();
+        let mut penalty = 0.0f64;
+        for iteration in 1..=self.max_iterations {
+            let (g, gradient) = self.slack_and_gradient(&y)?;
+            let steepest = gradient.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+            penalty = penalty.max(100.0 * total_weight / steepest.max(1e-6));
+            let merit = |y: &[f64], g: f64| self.cost_of(y) + penalty * (-g).max(0.0);
+            let d = self.step(&y, g, &gradient, radius, penalty)?;
+            let trial: Vec<f64> = y.iter().zip(&d).map(|(a, b)| a + b).collect();
+            let linear_g = g + gradient.iter().zip(&d).map(|(a, b)| a * b).sum::<f64>();
+            let predicted = merit(&y, g) - (self.cost_of(&trial) + penalty * (-linear_g).max(0.0));
+            let step_size = d.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            if predicted <= 1e-12 * (1.0 + merit(&y, g)) || step_size < 1e-12 {
+                return Ok(SqpEnd {
+                    y,
+                    iterations: iteration,
+                    converged: true,
+                });
+            }
+            let actual = merit(&y, g) - merit(&trial, self.slack(&trial)?);
+            let ratio = actual / predicted;
+            if ratio > 0.1 {
+                y = trial;
+                if ratio > 0.75 && step_size > 0.99 * radius {
+                    radius = (2.0 * radius).min(4.0);
+                }
+            } else {
+                radius = 0.25 * step_size;
+            }
+            if radius < 1e-12 {
+                return Ok(SqpEnd {
+                    y,
+                    iterations: iteration,
+                    converged: true,
+                });
+            }
+        }
+        Ok(SqpEnd {
+            y,
+            iterations: self.max_iterations,
+            converged: false,
+        })
+    }
+
+    /// Make `y` feasible by the shortest move along ∇g, when it is just short
+    /// of the margin (the SQP ends on the constraint to its tolerance).
+    fn polish(&self, y: Vec<f64>) -> Result<Vec<f64>, Error> {
+        let (g, gradient) = self.slack_and_gradient(&y)?;
+        if g >= 0.0 {
+            return Ok(y);
+        }
+        let norm = gradient.iter().map(|d| d * d).sum::<f64>().sqrt();
+        if norm == 0.0 {
+            return Ok(y);
+        }
+        let (lo, hi) = self.bounds();
+        let along = |s: f64| -> Vec<f64> {
+            y.iter()
+                .zip(&gradient)
+                .enumerate()
+                .map(|(i, (a, d))| (a + s * d / norm).clamp(lo[i], hi[i]))
+                .collect()
+        };
+        let mut reach = 1e-9;
+        while self.slack(&along(reach))? < 0.0 {
+            reach *= 4.0;
+            if reach > 10.0 {
+                return Ok(y);
+            }
+        }
+        let s = brent_root(|s| self.slack(&along(s)), 0.0, reach)?;
+        // Brent stops within its tolerance of the root; take the safe side.
+        let mut s_safe = s;
+        while self.slack(&along(s_safe))? < 0.0 {
+            s_safe += 1e-12 * reach.max(1.0);
+        }
+        Ok(along(s_safe))
+    }
+
+    /// The change of one variable alone that reaches the margin at least cost.
+    fn alternative(&self, index: usize) -> Result<Alternative, Error> {
+        let v = self.vary[index];
+        let at = |p: f64| -> Result<f64, InputError> {
+            let mut s = self.base;
+            v.field.set(&mut s, p);
+            Ok(self.worst(&s)?.margin - self.target)
+        };
+        let p0 = v.initial.clamp(v.min, v.max);
+        let g0 = at(p0)?;
+        if g0 >= 0.0 && (g0 > 0.0 || self.target > 0.0) {
+            return Ok(Alternative {
+                param: v.field.path(),
+                status: Status::Optimal,
+                new: p0,
+                cost: v.cost_of(p0),
+                margin: g0 + self.target,
+            });
+        }
+        let mut best: Option<(f64, f64)> = None;
+        let mut best_infeasible = (p0, g0);
+        for end in [v.min, v.max] {
+            if end == p0 {
+                continue;
+            }
+            // The first sign change from p0 towards `end`, then Brent.
+            let n = 32;
+            let mut previous = (p0, g0);
+            for k in 1..=n {
+                let p = p0 + (end - p0) * k as f64 / n as f64;
+                let g = at(p)?;
+                if g > best_infeasible.1 {
+                    best_infeasible = (p, g);
+                }
+                if g >= 0.0 {
+                    let root = brent_root(at, previous.0, p)?;
+                    // Step to the safe side of the root if Brent stopped just short.
+                    let mut p_safe = root;
+                    let nudge = 1e-12 * (end - p0);
+                    while at(p_safe)? < 0.0 {
+                        p_safe += nudge;
+                    }
+                    if best.is_none_or(|(_, c)| v.cost_of(p_safe) < c) {
+                        best = Some((p_safe, v.cost_of(p_safe)));
+                    }
+                    break;
+                }
+                previous = (p, g);
+            }
+        }
+        Ok(match best {
+            Some((p, cost)) => Alternative {
+                param: v.field.path(),
+                status: Status::Optimal,
+                new: p,
+                cost,
+                margin: at(p)? + self.target,
+            },
+            None => Alternative {
+                param: v.field.path(),
+                status: Status::Infeasible,
+                new: best_infeasible.0,
+                cost: v.cost_of(best_infeasible.0),
+                margin: best_infeasible.1 + self.target,
+            },
+        })
+    }
+
+    /// The cheapest change of the varied parameters that reaches the margin over the envelope.
+    pub fn design(&self) -> Result<DesignAnswer, Error> {
+        if self.vary.is_empty() {
+            return Err(InputError::new("design.vary", "none", "at least one [[design.vary]] entry").into());
+        }
+        let mut alternatives: Vec<Alternative> = (0..self.vary.len())
+            .map(|i| self.alternative(i))
+            .collect::<Result<_, _>>()?;
+        alternatives.sort_by(|a, b| {
+            (a.status != Status::Optimal)
+                .cmp(&(b.status != Status::Optimal))
+                .then(a.cost.total_cmp(&b.cost))
+        });
+        let start: Vec<f64> = self
+            .vary
+            .iter()
+            .map(|v| v.coordinate(v.initial.clamp(v.min, v.max)))
+            .collect();
+        let mut candidates = vec![self.sqp(start.clone())?];
+        if let Some(best) = alternatives.iter().find(|a| a.status == Status::Optimal) {
+            let mut from_alternative = start.clone();
+            let i = self
+                .vary
+                .iter()
+                .position(|v| v.field.path() == best.param)
+                .expect("an alternative of a variable");
+            from_alternative[i] = self.vary[i].coordinate(best.new);
+            candidates.push(self.sqp(from_alternative)?);
+        }
+        let mut chosen: Option<(Vec<f64>, f64, u32, bool)> = None;
+        let mut iterations = 0;
+        for end in candidates {
+            iterations += end.iterations;
+            let y = self.polish(end.y)?;
+            if self.slack(&y)? < 0.0 {
+                continue;
+            }
+            let cost = self.cost_of(&y);
+            if chosen.as_ref().is_none_or(|c| cost < c.1) {
+                chosen = Some((y, cost, end.iterations, end.converged));
+            }
+        }
+        // Never costlier than the best one-parameter change.
+        if let Some(best) = alternatives.iter().find(|a| a.status == Status::Optimal) {
+            if chosen.as_ref().is_none_or(|c| best.cost < c.1) {
+                let mut y = start.clone();
+                let i = self
+                    .vary
+                    .iter()
+                    .position(|v| v.field.path() == best.param)
+                    .expect("an alternative of a variable");
+                y[i] = self.vary[i].coordinate(best.new);
+                chosen = Some((y, best.cost, 0, true));
+            }
+        }
+        let (y, status) = match chosen {
+            Some((y, _, _, converged)) => (
+                y,
+                if converged {
+                    Status::Optimal
+                } else {
+                    Status::MaxIterations
+                },
+            ),
+            None => (self.most_margin(&start)?, Status::Infeasible),
+        };
+        let scenario = self.scenario_of(&y);
+        let worst = self.worst(&scenario)?;
+        let (design, duration) = scenario.validate()?;
+        let metrics = scenario.metrics()?;
+        let duration = duration.unwrap_or(0.0);
+        let parameters = FIELDS
+            .iter()
+            .filter(|(f, _, _)| *f != Field::Duration)
+            .map(|(f, path, _)| (*path, f.value_in(&design, duration)))
+            .collect();
+        let changes = self
+            .vary
+            .iter()
+            .zip(&y)
+            .map(|(v, &yi)| {
+                let new = v.value(yi);
+                Change {
+                    param: v.field.path(),
+                    old: v.initial,
+                    new,
+                    relative_change: new / v.initial - 1.0,
+                    cost: v.cost_of(new),
+                }
+            })
+            .collect();
+        Ok(DesignAnswer {
+            status,
+            parameters,
+            changes,
+            cost: self.cost_of(&y),
+            margin: worst.margin,
+            worst_point: worst,
+            alternatives,
+            metrics,
+            iterations,
+        })
+    }
+
+    /// The largest worst-case margin within the bounds: the corners of the
+    /// bounds box (at most 2^10 of them) and the start.
+    fn most_margin(&self, start: &[f64]) -> Result<Vec<f64>, Error> {
+        let (lo, hi) = self.bounds();
+        let mut best = (self.slack(start)?, start.to_vec());
+        let n = self.vary.len().min(10);
+        for mask in 0u32..(1 << n) {
+            let y: Vec<f64> = (0..self.vary.len())
+                .map(|i| {
+                    if i < n && mask & (1 << i) != 0 {
+                        hi[i]
+                    } else if i < n {
+                        lo[i]
+                    } else {
+                        start[i]
+                    }
+                })
+                .collect();
+            let g = self.slack(&y)?;
+            if g > best.0 {
+                best = (g, y);
+            }
+        }
+        Ok(best.1)
+    }
+}

@@ -1,0 +1,195 @@
+//! Renderers of the design advisor's answers: tables, JSON, CSV.
+
+use serde_json::{json, Map, Value};
+
+use crate::advisor::{DesignAnswer, MinDamping, Status};
+use crate::envelope::WorstPoint;
+use crate::report::{format_significant, metrics_json_value, table::metrics_lines, CSV_DIGITS};
+use crate::safe_region::AxisRange;
+
+fn status_name(status: Status) -> &'static str {
+    match status {
+        Status::Optimal => "optimal",
+        Status::Infeasible => "infeasible",
+        Status::MaxIterations => "max_iterations",
+    }
+}
+
+fn worst_point_json(worst: &WorstPoint) -> Value {
+    Value::Object(
+        worst
+            .values
+            .iter()
+            .map(|(f, v)| (f.path().to_string(), json!(v)))
+            .collect::<Map<_, _>>(),
+    )
+}
+
+fn worst_point_text(worst: &WorstPoint) -> String {
+    if worst.values.is_empty() {
+        return "the nominal operating point (no envelope)".to_string();
+    }
+    worst
+        .values
+        .iter()
+        .map(|(f, v)| format!("{} = {}", f.path(), format_significant(*v, 7)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+pub fn min_damping_json(answer: &MinDamping) -> String {
+    let value = json!({
+        "status": status_name(answer.status),
+        "damping_ratio": answer.damping_ratio,
+        "damping": answer.damping,
+        "margin": answer.margin,
+        "worst_point": worst_point_json(&answer.worst_point),
+    });
+    serde_json::to_string_pretty(&value).expect("plain values") + "\n"
+}
+
+pub fn min_damping_table(answer: &MinDamping, target: f64) -> String {
+    let verdict = match answer.status {
+        Status::Optimal if target == 0.0 => "stick-slip vanishes for any damping above".to_string(),
+        Status::Optimal => format!(
+            "least damping with a velocity margin ≥ {}",
+            format_significant(target, 6)
+        ),
+        Status::Infeasible => "no damping within the bound reaches the margin; at the bound".to_string(),
+        Status::MaxIterations => "search stopped at its iteration limit at".to_string(),
+    };
+    format!(
+        "{verdict}:\n  damping_ratio  {}\n  damping        {} N·s/m\n  margin         {}\n  worst point    {}\n",
+        format_significant(answer.damping_ratio, 10),
+        format_significant(answer.damping, 10),
+        format_significant(answer.margin, 7),
+        worst_point_text(&answer.worst_point)
+    )
+}
+
+pub fn min_damping_csv(answer: &MinDamping) -> String {
+    let mut header = vec![
+        "status".to_string(),
+        "damping_ratio".into(),
+        "damping".into(),
+        "margin".into(),
+    ];
+    let mut row = vec![
+        status_name(answer.status).to_string(),
+        format_significant(answer.damping_ratio, CSV_DIGITS),
+        format_significant(answer.damping, CSV_DIGITS),
+        format_significant(answer.margin, CSV_DIGITS),
+    ];
+    for (f, v) in &answer.worst_point.values {
+        header.push(format!("worst.{}", f.path()));
+        row.push(format_significant(*v, CSV_DIGITS));
+    }
+    format!("{}\n{}\n", header.join(","), row.join(","))
+}
+
+pub fn design_json(answer: &DesignAnswer) -> String {
+    let value = json!({
+        "status": status_name(answer.status),
+        "parameters": Value::Object(answer.parameters.iter().map(|(p, v)| (p.to_string(), json!(v))).collect()),
+        "changes": answer.changes,
+        "cost": answer.cost,
+        "margin": answer.margin,
+        "worst_point": worst_point_json(&answer.worst_point),
+        "alternatives": answer.alternatives.iter().map(|a| json!({
+            "param": a.param,
+            "status": status_name(a.status),
+            "new": a.new,
+            "cost": a.cost,
+            "margin": a.margin,
+        })).collect::<Vec<_>>(),
+        "metrics": metrics_json_value(&answer.metrics),
+        "iterations": answer.iterations,
+    });
+    serde_json::to_string_pretty(&value).expect("plain values") + "\n"
+}
+
+pub fn design_table(answer: &DesignAnswer, target: f64) -> String {
+    let mut out = format!(
+        "status: {}   cost {}   worst-case margin {} (required {})\nworst point: {}\n\nchanges:\n",
+        status_name(answer.status),
+        format_significant(answer.cost, 6),
+        format_significant(answer.margin, 6),
+        format_significant(target, 6),
+        worst_point_text(&answer.worst_point)
+    );
+    for c in &answer.changes {
+        out.push_str(&format!(
+            "  {:<24} {:>12} → {:<12} ({:+.2}%)  cost {}\n",
+            c.param,
+            format_significant(c.old, 6),
+            format_significant(c.new, 6),
+            100.0 * c.relative_change,
+            format_significant(c.cost, 6)
+        ));
+    }
+    out.push_str("\none-parameter alternatives, cheapest first:\n");
+    for a in &answer.alternatives {
+        out.push_str(&format!(
+            "  {:<24} {:<10} → {:<12} cost {:<10} margin {}\n",
+            a.param,
+            status_name(a.status),
+            format_significant(a.new, 6),
+            format_significant(a.cost, 6),
+            format_significant(a.margin, 6)
+        ));
+    }
+    out.push_str("\nthe new design, re-simulated at its nominal operating point:\n");
+    out.push_str(&metrics_lines(&answer.metrics));
+    out
+}
+
+pub fn design_csv(answer: &DesignAnswer) -> String {
+    let mut out =
+        String::from("param,old,new,relative_change,cost,alternative_status,alternative_new,alternative_cost\n");
+    for c in &answer.changes {
+        let alt = answer.alternatives.iter().find(|a| a.param == c.param);
+        out.push_str(&format!(
+            "{},{},{},{},{},{},{},{}\n",
+            c.param,
+            format_significant(c.old, CSV_DIGITS),
+            format_significant(c.new, CSV_DIGITS),
+            format_significant(c.relative_change, CSV_DIGITS),
+            format_significant(c.cost, CSV_DIGITS),
+            alt.map_or("", |a| status_name(a.status)),
+            alt.map_or(String::new(), |a| format_significant(a.new, CSV_DIGITS)),
+            alt.map_or(String::new(), |a| format_significant(a.cost, CSV_DIGITS)),
+        ));
+    }
+    out
+}
+
+/// "safe for system.drive_velocity ≥ 0.182 m/s" and the like.
+pub fn intervals_text(axis: &AxisRange, intervals: &[(f64, f64)], current: f64) -> String {
+    let unit = match axis.field.unit() {
+        "–" => String::new(),
+        u => format!(" {u}"),
+    };
+    let path = axis.field.path();
+    let n = |v: f64| format_significant(v, 6);
+    let mut out = format!("searched {path} from {}{unit} to {}{unit}\n", n(axis.lo), n(axis.hi));
+    if intervals.is_empty() {
+        out.push_str(&format!("never safe for {path} in this range\n"));
+    }
+    for &(a, b) in intervals {
+        let line = match (a <= axis.lo, b >= axis.hi) {
+            (true, true) => format!("safe over the whole range of {path}"),
+            (true, false) => format!("safe for {path} ≤ {}{unit}", n(b)),
+            (false, true) => format!("safe for {path} ≥ {}{unit}", n(a)),
+            (false, false) => format!("safe for {} ≤ {path} ≤ {}{unit}", n(a), n(b)),
+        };
+        out.push_str(&line);
+        out.push('\n');
+    }
+    let safe_now = intervals.iter().any(|&(a, b)| a <= current && current <= b);
+    out.push_str(&format!(
+        "the design's {path} = {}{unit} is {}\n",
+        n(current),
+        if safe_now { "safe" } else { "not safe (stick-slip)" }
+    ));
+    out
+}

@@ -1,0 +1,198 @@
+//! Safe regions (DESIGN §5): where the velocity margin exceeds its target.
+//!
+//! - one parameter: the safe intervals, their ends found by root finding;
+//! - two parameters: the boundary curve, traced by root finding
+//!   ([`crate::boundary`]), with a coarse map of which side is safe;
+//! - none: the universal chart. For the stiction model the margin depends on
+//!   `β = (F_s − F_c)/(u √(k m))` and `ζ` only, so one curve `ζ*(β)` — the
+//!   root of `M(ζ; β) = 0` — separates stick-slip (below) from smooth
+//!   sliding (above) for every design.
+
+use crate::boundary::{linspace, trace, Branches};
+use crate::error::{Error, InputError};
+use crate::fields::Field;
+use crate::margin::{brent_root, margin, margin_with};
+use crate::params::{DesignSpec, FrictionSpec, SystemSpec};
+use crate::problem::{ProblemSpec, Scenario};
+use crate::sweep::{dotted_leaves, number};
+
+/// The range of a safe-region axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisRange {
+    pub field: Field,
+    pub lo: f64,
+    pub hi: f64,
+    /// Sample logarithmically (positive ranges spanning more than a factor 20).
+    pub log: bool,
+}
+
+impl AxisRange {
+    pub fn samples(&self, count: usize) -> Vec<f64> {
+        if self.log {
+            linspace(self.lo.ln(), self.hi.ln(), count).map(f64::exp).collect()
+        } else {
+            linspace(self.lo, self.hi, count).collect()
+        }
+    }
+}
+
+/// The axis range for `path`: from `[safe_region] range`, else around the design's value.
+pub fn axis_range(spec: &ProblemSpec, path: &str, flag: &str) -> Result<AxisRange, InputError> {
+    let field = Field::from_path(path, flag)?;
+    if field == Field::Duration {
+        return Err(InputError::new(flag, path, "a design parameter"));
+    }
+    let given = spec
+        .safe_region
+        .as_ref()
+        .and_then(|s| s.range.as_ref())
+        .and_then(|table| {
+            let mut leaves = Vec::new();
+            dotted_leaves(table, "", &mut leaves);
+            leaves.into_iter().find(|(p, _)| p == path).map(|(_, v)| v.clone())
+        });
+    let (lo, hi) = match given {
+        Some(toml::Value::Table(range)) => {
+            let name = |k: &str| format!("safe_region.range.{path}.{k}");
+            let get = |k: &str| {
+                range
+                    .get(k)
+                    .ok_or_else(|| InputError::new(name(k), "missing", "a finite number"))
+                    .and_then(|v| number(v, &name(k), "a finite number"))
+            };
+            let (lo, hi) = (get("from")?, get("to")?);
+            if !(lo < hi) {
+                return Err(InputError::new(name("to"), hi, format!("a number > from = {lo}")));
+            }
+            (lo, hi)
+        }
+        Some(other) => {
+            return Err(InputError::new(
+                format!("safe_region.range.{path}"),
+                other,
+                "{ from, to }",
+            ));
+        }
+        None => {
+            let (design, duration) = spec.scenario().validate()?;
+            let value = field.value_in(&design, duration.unwrap_or(0.0));
+            match field {
+                Field::DampingRatio => (0.0, 1.2),
+                Field::Damping => (0.0, 1.2 * 2.0 * (design.stiffness() * design.mass()).sqrt()),
+                Field::StaticRatio => (1.0, (2.0 * value).max(2.0)),
+                Field::StaticForce => {
+                    let fc = design.friction().kinetic_force;
+                    (fc, (2.0 * value).max(2.0 * fc))
+                }
+                _ => (value / 10.0, value * 10.0),
+            }
+        }
+    };
+    Ok(AxisRange {
+        field,
+        lo,
+        hi,
+        log: lo > 0.0 && hi / lo > 20.0,
+    })
+}
+
+/// The safe intervals of one parameter: where the margin exceeds `target`.
+pub fn safe_intervals(scenario: &Scenario, axis: &AxisRange, target: f64) -> Result<Vec<(f64, f64)>, Error> {
+    let points = axis.samples(401);
+    let g = |v: f64| margin_with(scenario, axis.field, v).map(|m| m - target);
+    let values: Vec<f64> = points.iter().map(|&v| g(v)).collect::<Result<_, _>>()?;
+    let mut intervals = Vec::new();
+    let mut start = (values[0] > 0.0).then_some(points[0]);
+    for i in 1..points.len() {
+        let (a, b) = (values[i - 1], values[i]);
+        if (a > 0.0) != (b > 0.0) {
+            let edge = brent_root(g, points[i - 1], points[i])?;
+            match start.take() {
+                Some(s) => intervals.push((s, edge)),
+                None => start = Some(edge),
+            }
+        }
+    }
+    if let Some(s) = start {
+        intervals.push((s, axis.hi));
+    }
+    Ok(intervals)
+}
+
+/// The boundary in two parameters, and a coarse map of the safe side
+/// (`map[i][j]`: margin above target at `xs[i]`, `ys[j]`).
+pub struct Boundary2d {
+    pub x: AxisRange,
+    pub y: AxisRange,
+    pub branches: Branches,
+    pub xs: Vec<f64>,
+    pub ys: Vec<f64>,
+    pub safe: Vec<Vec<Option<bool>>>,
+}
+
+pub fn boundary_2d(scenario: &Scenario, x: AxisRange, y: AxisRange, target: f64) -> Boundary2d {
+    let branches = trace(
+        scenario,
+        (x.field, (x.lo, x.hi)),
+        (y.field, (y.lo, y.hi)),
+        241,
+        97,
+        target,
+    );
+    let (xs, ys) = (x.samples(121), y.samples(121));
+    let safe = xs
+        .iter()
+        .map(|&xv| {
+            ys.iter()
+                .map(|&yv| {
+                    let mut p = *scenario;
+                    x.field.set(&mut p, xv);
+                    y.field.set(&mut p, yv);
+                    margin(&p).ok().map(|m| m > target)
+                })
+                .collect()
+        })
+        .collect();
+    Boundary2d {
+        x,
+        y,
+        branches,
+        xs,
+        ys,
+        safe,
+    }
+}
+
+/// The critical damping ratio `ζ*(β)` of the stiction model: the root of
+/// `M(ζ; β) = 0` (0 at β = 0, where the block never sticks again).
+pub fn critical_damping_ratio(beta: f64) -> Result<f64, Error> {
+    if beta <= 0.0 {
+        return Ok(0.0);
+    }
+    // A dimensionless design: m = k = u = F_c = 1, F_s = 1 + β.
+    let unit = |zeta: f64| Scenario {
+        design: DesignSpec {
+            system: SystemSpec {
+                mass: Some(1.0),
+                stiffness: Some(1.0),
+                damping_ratio: Some(zeta),
+                drive_velocity: Some(1.0),
+                ..Default::default()
+            },
+            friction: FrictionSpec {
+                kinetic_force: Some(1.0),
+                static_force: Some(1.0 + beta),
+                ..Default::default()
+            },
+        },
+        simulation: Default::default(),
+    };
+    brent_root(|zeta| margin(&unit(zeta)), 0.0, 1.0)
+}
+
+/// `(β, ζ*(β))` on `count` points of `[0, beta_max]`.
+pub fn universal_chart(beta_max: f64, count: usize) -> Result<Vec<(f64, f64)>, Error> {
+    linspace(0.0, beta_max, count)
+        .map(|b| Ok((b, critical_damping_ratio(b)?)))
+        .collect()
+}
