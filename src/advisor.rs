@@ -258,6 +258,12 @@ impl Advisor {
     fn worst(&self, scenario: &Scenario) -> Result<WorstPoint, InputError> {
         self.envelope.worst_point(scenario)
     }
+
+    /// Whether a margin slack `g = M − M_target` meets the requirement: `M ≥ M_target`,
+    /// strictly for the default target 0 (at `M = 0` the block touches `v = 0` and sticks).
+    pub fn meets(&self, slack: f64) -> bool {
+        slack > 0.0 || (slack == 0.0 && self.target > 0.0)
+    }
 }
 
 /// The answer of min-damping.
@@ -306,7 +312,7 @@ impl Advisor {
             }
         };
         let (at_zero, _) = at(0.0)?;
-        if at_zero.margin > self.target || (self.target > 0.0 && at_zero.margin == self.target) {
+        if self.meets(at_zero.margin - self.target) {
             return Ok(answer(Status::Optimal, 0.0, at_zero));
         }
         let (at_hi, _) = at(hi)?;
@@ -540,7 +546,7 @@ impl Advisor {
     /// of the margin (the SQP ends on the constraint to its tolerance).
     fn polish(&self, y: Vec<f64>) -> Result<Vec<f64>, Error> {
         let (g, gradient) = self.slack_and_gradient(&y)?;
-        if g >= 0.0 {
+        if self.meets(g) {
             return Ok(y);
         }
         let norm = gradient.iter().map(|d| d * d).sum::<f64>().sqrt();
@@ -556,7 +562,7 @@ impl Advisor {
                 .collect()
         };
         let mut reach = 1e-9;
-        while self.slack(&along(reach))? < 0.0 {
+        while !self.meets(self.slack(&along(reach))?) {
             reach *= 4.0;
             if reach > 10.0 {
                 return Ok(y);
@@ -565,7 +571,7 @@ impl Advisor {
         let s = brent_root(|s| self.slack(&along(s)), 0.0, reach)?;
         // Brent stops within its tolerance of the root; take the safe side.
         let mut s_safe = s;
-        while self.slack(&along(s_safe))? < 0.0 {
+        while !self.meets(self.slack(&along(s_safe))?) {
             s_safe += 1e-12 * reach.max(1.0);
         }
         Ok(along(s_safe))
@@ -581,7 +587,7 @@ impl Advisor {
         };
         let p0 = v.initial.clamp(v.min, v.max);
         let g0 = at(p0)?;
-        if g0 >= 0.0 && (g0 > 0.0 || self.target > 0.0) {
+        if self.meets(g0) {
             return Ok(Alternative {
                 param: v.field.path(),
                 status: Status::Optimal,
@@ -605,12 +611,12 @@ impl Advisor {
                 if g > best_infeasible.1 {
                     best_infeasible = (p, g);
                 }
-                if g >= 0.0 {
+                if self.meets(g) {
                     let root = brent_root(at, previous.0, p)?;
                     // Step to the safe side of the root if Brent stopped just short.
                     let mut p_safe = root;
                     let nudge = 1e-12 * (end - p0);
-                    while at(p_safe)? < 0.0 {
+                    while !self.meets(at(p_safe)?) {
                         p_safe += nudge;
                     }
                     if best.is_none_or(|(_, c)| v.cost_of(p_safe) < c) {
@@ -673,7 +679,7 @@ impl Advisor {
         for end in candidates {
             iterations += end.iterations;
             let y = self.polish(end.y)?;
-            if self.slack(&y)? < 0.0 {
+            if !self.meets(self.slack(&y)?) {
                 continue;
             }
             let cost = self.cost_of(&y);

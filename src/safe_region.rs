@@ -61,7 +61,7 @@ pub fn axis_range(spec: &ProblemSpec, path: &str, flag: &str) -> Result<AxisRang
                     .and_then(|v| number(v, &name(k), "a finite number"))
             };
             let (lo, hi) = (get("from")?, get("to")?);
-            if !(lo < hi) {
+            if lo >= hi {
                 return Err(InputError::new(name("to"), hi, format!("a number > from = {lo}")));
             }
             (lo, hi)
