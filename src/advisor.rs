@@ -663,16 +663,21 @@ impl Advisor {
             .iter()
             .map(|v| v.coordinate(v.initial.clamp(v.min, v.max)))
             .collect();
-        let mut candidates = vec![self.sqp(start.clone())?];
-        if let Some(best) = alternatives.iter().find(|a| a.status == Status::Optimal) {
-            let mut from_alternative = start.clone();
+        let best_alternative = alternatives.iter().find(|a| a.status == Status::Optimal);
+        // The start with the best one-parameter change made.
+        let with_best = |alternative: &Alternative| -> Vec<f64> {
+            let mut y = start.clone();
             let i = self
                 .vary
                 .iter()
-                .position(|v| v.field.path() == best.param)
-                .expect("an alternative of a variable");
-            from_alternative[i] = self.vary[i].coordinate(best.new);
-            candidates.push(self.sqp(from_alternative)?);
+                .position(|v| v.field.path() == alternative.param)
+                .expect("a variable's alternative");
+            y[i] = self.vary[i].coordinate(alternative.new);
+            y
+        };
+        let mut candidates = vec![self.sqp(start.clone())?];
+        if let Some(best) = best_alternative {
+            candidates.push(self.sqp(with_best(best))?);
         }
         let mut chosen: Option<(Vec<f64>, f64, u32, bool)> = None;
         let mut iterations = 0;
@@ -688,16 +693,9 @@ impl Advisor {
             }
         }
         // Never costlier than the best one-parameter change.
-        if let Some(best) = alternatives.iter().find(|a| a.status == Status::Optimal) {
+        if let Some(best) = best_alternative {
             if chosen.as_ref().is_none_or(|c| best.cost < c.1) {
-                let mut y = start.clone();
-                let i = self
-                    .vary
-                    .iter()
-                    .position(|v| v.field.path() == best.param)
-                    .expect("an alternative of a variable");
-                y[i] = self.vary[i].coordinate(best.new);
-                chosen = Some((y, best.cost, 0, true));
+                chosen = Some((with_best(best), best.cost, 0, true));
             }
         }
         let (y, status) = match chosen {

@@ -20,7 +20,7 @@ use crate::error::InputError;
 use crate::fields::Field;
 use crate::margin::margin;
 use crate::problem::Scenario;
-use crate::sweep::{dotted_leaves, number};
+use crate::sweep::{dotted_leaves, number, RangeTable};
 
 /// How one envelope parameter varies.
 #[derive(Debug, Clone, PartialEq)]
@@ -75,19 +75,8 @@ impl Envelope {
                     Extent::Values(items.iter().map(|v| number(v, &name, FORM)).collect::<Result<_, _>>()?)
                 }
                 toml::Value::Table(range) => {
-                    for key in range.keys() {
-                        if key != "from" && key != "to" {
-                            return Err(InputError::new(format!("{name}.{key}"), "unknown key", "from or to"));
-                        }
-                    }
-                    let get = |key: &str| {
-                        let field = format!("{name}.{key}");
-                        range
-                            .get(key)
-                            .ok_or_else(|| InputError::new(&field, "missing", FORM))
-                            .and_then(|v| number(v, &field, "a finite number"))
-                    };
-                    let (lo, hi) = (get("from")?, get("to")?);
+                    let range = RangeTable::new(range, &name, &["from", "to"])?;
+                    let (lo, hi) = (range.number("from", FORM)?, range.number("to", FORM)?);
                     if lo > hi {
                         return Err(InputError::new(
                             format!("{name}.to"),

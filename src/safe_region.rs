@@ -14,7 +14,7 @@ use crate::fields::Field;
 use crate::margin::{brent_root, margin, margin_with};
 use crate::params::{DesignSpec, FrictionSpec, SystemSpec};
 use crate::problem::{ProblemSpec, Scenario};
-use crate::sweep::{dotted_leaves, number};
+use crate::sweep::{dotted_leaves, RangeTable};
 
 /// The range of a safe-region axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,13 +54,11 @@ pub fn axis_range(spec: &ProblemSpec, path: &str, flag: &str) -> Result<AxisRang
     let (lo, hi) = match given {
         Some(toml::Value::Table(range)) => {
             let name = |k: &str| format!("safe_region.range.{path}.{k}");
-            let get = |k: &str| {
-                range
-                    .get(k)
-                    .ok_or_else(|| InputError::new(name(k), "missing", "a finite number"))
-                    .and_then(|v| number(v, &name(k), "a finite number"))
-            };
-            let (lo, hi) = (get("from")?, get("to")?);
+            let range = RangeTable::new(&range, &format!("safe_region.range.{path}"), &["from", "to"])?;
+            let (lo, hi) = (
+                range.number("from", "{ from, to }")?,
+                range.number("to", "{ from, to }")?,
+            );
             if lo >= hi {
                 return Err(InputError::new(name("to"), hi, format!("a number > from = {lo}")));
             }

@@ -80,6 +80,42 @@ pub fn number(value: &toml::Value, field: &str, allowed: &str) -> Result<f64, In
     }
 }
 
+/// Check the keys of a range table `name = { ... }` and read its numbers.
+pub struct RangeTable<'a> {
+    table: &'a toml::Table,
+    name: String,
+}
+
+impl<'a> RangeTable<'a> {
+    /// A range table whose keys must all be among `allowed`.
+    pub fn new(table: &'a toml::Table, name: &str, allowed: &[&str]) -> Result<Self, InputError> {
+        if let Some(key) = table.keys().find(|k| !allowed.contains(&k.as_str())) {
+            return Err(InputError::new(
+                format!("{name}.{key}"),
+                "unknown key",
+                format!("one of {}", allowed.join(", ")),
+            ));
+        }
+        Ok(RangeTable {
+            table,
+            name: name.to_string(),
+        })
+    }
+
+    /// The number at `key`; `missing` tells what the whole table must be.
+    pub fn number(&self, key: &str, missing: &str) -> Result<f64, InputError> {
+        let field = format!("{}.{key}", self.name);
+        self.table
+            .get(key)
+            .ok_or_else(|| InputError::new(&field, "missing", missing))
+            .and_then(|v| number(v, &field, "a finite number"))
+    }
+
+    pub fn get(&self, key: &str) -> Option<&'a toml::Value> {
+        self.table.get(key)
+    }
+}
+
 const AXIS_FORM: &str = "a non-empty list of finite numbers, or { from, to, steps } with an optional scale = \"log\"";
 
 fn parse_axis(path: &str, value: &toml::Value) -> Result<Axis, InputError> {
@@ -95,22 +131,8 @@ fn parse_axis(path: &str, value: &toml::Value) -> Result<Axis, InputError> {
             scale: Scale::Linear,
         }),
         toml::Value::Table(range) => {
-            for key in range.keys() {
-                if !["from", "to", "steps", "scale"].contains(&key.as_str()) {
-                    return Err(InputError::new(
-                        format!("{name}.{key}"),
-                        "unknown key",
-                        "one of from, to, steps, scale",
-                    ));
-                }
-            }
-            let get = |key: &str| {
-                let field = format!("{name}.{key}");
-                range
-                    .get(key)
-                    .ok_or_else(|| InputError::new(&field, "missing", AXIS_FORM))
-                    .and_then(|v| number(v, &field, "a finite number"))
-            };
+            let range = RangeTable::new(range, &name, &["from", "to", "steps", "scale"])?;
+            let get = |key: &str| range.number(key, AXIS_FORM);
             let (from, to, steps) = (get("from")?, get("to")?, get("steps")?);
             if steps < 1.0 || steps.fract() != 0.0 || steps > 1e9 {
                 return Err(InputError::new(
@@ -123,11 +145,12 @@ fn parse_axis(path: &str, value: &toml::Value) -> Result<Axis, InputError> {
                 None | Some(Some("linear")) => Scale::Linear,
                 Some(Some("log")) => Scale::Log,
                 Some(_) => {
+                    let written = range.get("scale").expect("matched a scale");
                     return Err(InputError::new(
                         format!("{name}.scale"),
-                        &range["scale"],
+                        written,
                         "\"linear\" or \"log\"",
-                    ))
+                    ));
                 }
             };
             if scale == Scale::Log && !(from > 0.0 && to > 0.0) {

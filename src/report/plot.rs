@@ -112,6 +112,28 @@ pub fn time_response_svg(title: &str, samples: &[State], drive_velocity: f64) ->
     Ok(svg)
 }
 
+/// Filled cells centred on the samples `xs × ys`, their edges half-way
+/// between neighbouring samples, coloured by `color(i, j)`.
+fn cells(xs: &[f64], ys: &[f64], color: impl Fn(usize, usize) -> RGBColor) -> Vec<Rectangle<(f64, f64)>> {
+    let edges = |v: &[f64]| -> Vec<f64> {
+        let mut e = vec![v[0]];
+        e.extend(v.windows(2).map(|w| 0.5 * (w[0] + w[1])));
+        e.push(v[v.len() - 1]);
+        e
+    };
+    let (xe, ye) = (edges(xs), edges(ys));
+    let mut out = Vec::with_capacity(xs.len() * ys.len());
+    for i in 0..xs.len() {
+        for j in 0..ys.len() {
+            out.push(Rectangle::new(
+                [(xe[i], ye[j]), (xe[i + 1], ye[j + 1])],
+                color(i, j).filled(),
+            ));
+        }
+    }
+    out
+}
+
 /// Colour of a metric value scaled to `[lo, hi]`; grey where undefined.
 fn value_color(v: f64, lo: f64, hi: f64) -> RGBColor {
     if !v.is_finite() {
@@ -236,23 +258,9 @@ pub fn sweep_map_svg(figure: &FigureData) -> Result<String, String> {
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(draw_error)?;
-        // Cell edges half-way between neighbouring samples.
-        let edges = |v: &[f64]| -> Vec<f64> {
-            let mut e = vec![v[0]];
-            e.extend(v.windows(2).map(|w| 0.5 * (w[0] + w[1])));
-            e.push(v[v.len() - 1]);
-            e
-        };
-        let (xe, ye) = (edges(&figure.map_x), edges(&figure.map_y));
         chart
-            .draw_series(figure.map.iter().enumerate().flat_map(|(i, column)| {
-                let (xe, ye) = (&xe, &ye);
-                column.iter().enumerate().map(move |(j, &v)| {
-                    Rectangle::new(
-                        [(xe[i], ye[j]), (xe[i + 1], ye[j + 1])],
-                        value_color(v, v_lo, v_hi).filled(),
-                    )
-                })
+            .draw_series(cells(&figure.map_x, &figure.map_y, |i, j| {
+                value_color(figure.map[i][j], v_lo, v_hi)
             }))
             .map_err(draw_error)?;
         chart
@@ -346,24 +354,11 @@ pub fn safe_region_svg(region: &Boundary2d, design: (f64, f64), title: &str) -> 
             .light_line_style(BLACK.mix(0.05))
             .draw()
             .map_err(draw_error)?;
-        let edges = |v: &[f64]| -> Vec<f64> {
-            let mut e = vec![v[0]];
-            e.extend(v.windows(2).map(|w| 0.5 * (w[0] + w[1])));
-            e.push(v[v.len() - 1]);
-            e
-        };
-        let (xe, ye) = (edges(&region.xs), edges(&region.ys));
         chart
-            .draw_series(region.safe.iter().enumerate().flat_map(|(i, column)| {
-                let (xe, ye) = (&xe, &ye);
-                column.iter().enumerate().map(move |(j, safe)| {
-                    let color = match safe {
-                        Some(true) => SAFE_FILL,
-                        Some(false) => STICK_FILL,
-                        None => RGBColor(220, 220, 220),
-                    };
-                    Rectangle::new([(xe[i], ye[j]), (xe[i + 1], ye[j + 1])], color.filled())
-                })
+            .draw_series(cells(&region.xs, &region.ys, |i, j| match region.safe[i][j] {
+                Some(true) => SAFE_FILL,
+                Some(false) => STICK_FILL,
+                None => RGBColor(220, 220, 220),
             }))
             .map_err(draw_error)?;
         for (k, branch) in region.branches.iter().enumerate() {
