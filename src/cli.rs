@@ -11,11 +11,13 @@ use crate::advisor::Advisor;
 use crate::error::{Error, InputError};
 use crate::exact::Motion;
 use crate::figures::{default_figures, FigureData};
+use crate::guideline::Guideline;
 use crate::metrics::Metrics;
 use crate::numbers::format_significant;
 use crate::output::{self, AtomicFile};
 use crate::problem::{read_text, Override, Problem, ProblemSpec};
 use crate::report;
+use crate::report::document;
 use crate::safe_region;
 use crate::sweep::{json_frame, RowFormat, Shard, Sweep};
 
@@ -53,6 +55,9 @@ pub enum Command {
         after_help = "Examples:\n  stickslip safe-region problems/safe-region.toml --x system.drive_velocity\n  stickslip safe-region problems/safe-region.toml --x friction.static_ratio --y system.damping_ratio --out maps\n  stickslip safe-region problems/safe-region.toml --out maps"
     )]
     SafeRegion(SafeRegionArgs),
+    /// A guideline report (self-contained HTML and Markdown with SVG figures) that checks the paper's conclusions.
+    #[command(after_help = "Example:\n  stickslip report problems/guideline-report.toml --out report")]
+    Report(ReportArgs),
     /// Join the outputs of a sharded sweep (`sweep --shard K/N --out DIR`) into one.
     #[command(after_help = "Example:\n  stickslip merge out/shard-1 out/shard-2 out/shard-3 --out out/all")]
     Merge(MergeArgs),
@@ -148,6 +153,18 @@ pub struct SafeRegionArgs {
 }
 
 #[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// The problem file (TOML).
+    pub file: PathBuf,
+    /// Override a field of the problem file, e.g. --set friction.mu=0.2 (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub overrides: Vec<Override>,
+    /// Directory for report.html, report.md and the figures.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+#[derive(Debug, Args)]
 pub struct MergeArgs {
     /// Output directories of the shards (each holds shard.json).
     #[arg(required = true, value_name = "DIR")]
@@ -178,6 +195,7 @@ pub fn run(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
         }
         Command::Sweep(args) => sweep(args, stdout)?,
         Command::Merge(args) => merge(args)?,
+        Command::Report(args) => report(args)?,
         Command::MinDamping(args) => {
             let text = min_damping(args)?;
             stdout.write_all(text.as_bytes()).map_err(stdout_error)?;
@@ -578,6 +596,40 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
         bar.finish_and_clear();
         Ok(())
     }
+}
+
+fn report(args: &ReportArgs) -> anyhow::Result<()> {
+    let spec = ProblemSpec::parse(
+        &read_text(&args.file)?,
+        &args.file.display().to_string(),
+        &args.overrides,
+    )?;
+    let guideline = Guideline::compute(&spec)?;
+    let mut command = format!("stickslip report {}", args.file.display());
+    for o in &args.overrides {
+        command.push_str(&format!(" --set {}", o.written));
+    }
+    command.push_str(&format!(" --out {}", args.out.display()));
+    let figures = document::figures(&guideline).map_err(anyhow::Error::msg)?;
+    let blocks = document::blocks(&guideline, &command);
+    let html = document::html(&guideline, &figures, &blocks);
+    let markdown = document::markdown(&guideline, &figures, &blocks);
+    output::create_dir(&args.out)?;
+    let mut files: Vec<(PathBuf, Vec<u8>)> = figures
+        .iter()
+        .map(|f| (args.out.join(&f.file), f.svg.clone().into_bytes()))
+        .collect();
+    files.push((args.out.join("report.md"), markdown.into_bytes()));
+    files.push((args.out.join("report.html"), html.into_bytes()));
+    let borrowed: Vec<(&Path, Vec<u8>)> = files.iter().map(|(p, b)| (p.as_path(), b.clone())).collect();
+    output::write_all(&borrowed)?;
+    eprintln!(
+        "wrote {} and {} with {} figures",
+        args.out.join("report.html").display(),
+        args.out.join("report.md").display(),
+        figures.len()
+    );
+    Ok(())
 }
 
 fn merge(args: &MergeArgs) -> anyhow::Result<()> {

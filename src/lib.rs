@@ -44,6 +44,7 @@ pub mod exact;
 pub mod fields;
 pub mod figures;
 pub mod friction;
+pub mod guideline;
 pub mod margin;
 pub mod metrics;
 pub mod numbers;

@@ -46,6 +46,8 @@ pub struct ProblemSpec {
     pub envelope: Option<toml::Table>,
     /// `[design]`: the required margin and what the design advisor may change.
     pub design: Option<crate::advisor::AdvisorSpec>,
+    /// `[report]`: ranges and tables of the guideline report.
+    pub report: Option<crate::guideline::ReportSpec>,
     /// `[safe_region]`: axes and ranges of safe-region maps.
     pub safe_region: Option<SafeRegionSpec>,
     /// `[[figure]]`: figures of a sweep.

@@ -137,7 +137,8 @@ pub fn boundary_2d(scenario: &Scenario, x: AxisRange, y: AxisRange, target: f64)
         97,
         target,
     );
-    let (xs, ys) = (x.samples(121), y.samples(121));
+    // The shading only shows which side is safe; the boundary line itself is exact.
+    let (xs, ys) = (x.samples(61), y.samples(61));
     let safe = xs
         .iter()
         .map(|&xv| {

@@ -3,6 +3,7 @@
 
 pub mod advice;
 pub mod csv;
+pub mod document;
 pub mod plot;
 pub mod table;
 

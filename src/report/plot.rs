@@ -3,6 +3,7 @@
 use plotters::prelude::*;
 
 use crate::figures::FigureData;
+use crate::guideline::Trend;
 use crate::safe_region::Boundary2d;
 use crate::trajectory::State;
 
@@ -445,6 +446,101 @@ pub fn universal_chart_svg(curve: &[(f64, f64)], design: (f64, f64), title: &str
             .label_font(("sans-serif", 14))
             .draw()
             .map_err(draw_error)?;
+        root.present().map_err(draw_error)?;
+    }
+    Ok(svg)
+}
+
+/// Sticking time (top) and stick-slip frequency (bottom) against one
+/// parameter, with the straight line fitted over the stick-slip side and the
+/// stick-slip boundary marked.
+pub fn trend_svg(trend: &Trend) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 640)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_error)?;
+        let title = format!("sticking time and frequency against {}", trend.field.path());
+        let root = root.titled(&title, ("sans-serif", 18)).map_err(draw_error)?;
+        let panels = root.split_evenly((2, 1));
+        let (lo, hi) = (trend.values[0], *trend.values.last().unwrap_or(&1.0));
+        let frequency: Vec<f64> = trend.frequency.iter().map(|f| f.unwrap_or(f64::NAN)).collect();
+        let series: [(&str, &[f64]); 2] = [
+            ("sticking time [s]", &trend.sticking_time),
+            ("frequency [Hz]", &frequency),
+        ];
+        for (k, (panel, (label, values))) in panels.iter().zip(series).enumerate() {
+            let y = range_of(values.iter().copied().filter(|v| v.is_finite()).chain([0.0]));
+            let mut chart = ChartBuilder::on(panel)
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(70)
+                .build_cartesian_2d(lo..hi, y.clone())
+                .map_err(draw_error)?;
+            chart
+                .configure_mesh()
+                .x_desc(trend.field.label())
+                .y_desc(label)
+                .label_style(("sans-serif", 13))
+                .draw()
+                .map_err(draw_error)?;
+            // Lines broken where stick-slip starts or stops (sticking time jumps
+            // there) and where the value is undefined (no frequency without stick-slip).
+            let mut run: Vec<(f64, f64)> = Vec::new();
+            let mut runs = Vec::new();
+            for (i, (&x, &v)) in trend.values.iter().zip(values.iter()).enumerate() {
+                if i > 0 && trend.stick_slip[i] != trend.stick_slip[i - 1] && !run.is_empty() {
+                    runs.push(std::mem::take(&mut run));
+                }
+                if v.is_finite() {
+                    run.push((x, v));
+                } else if !run.is_empty() {
+                    runs.push(std::mem::take(&mut run));
+                }
+            }
+            runs.push(run);
+            for (i, r) in runs.into_iter().filter(|r| !r.is_empty()).enumerate() {
+                let s = chart
+                    .draw_series(LineSeries::new(r, BLUE.stroke_width(2)))
+                    .map_err(draw_error)?;
+                if i == 0 {
+                    s.label(label.split(" [").next().unwrap_or(label))
+                        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+                }
+            }
+            if let (0, Some(fit)) = (k, trend.fit) {
+                let line = vec![
+                    (fit.from, fit.intercept + fit.slope * fit.from),
+                    (fit.to, fit.intercept + fit.slope * fit.to),
+                ];
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        line,
+                        8,
+                        5,
+                        ShapeStyle::from(&BLACK).stroke_width(2),
+                    ))
+                    .map_err(draw_error)?
+                    .label(format!("fit: slope {:.4}, R² = {:.4}", fit.slope, fit.r_squared))
+                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+            }
+            for (i, &b) in trend.boundary.iter().enumerate() {
+                let s = chart
+                    .draw_series(LineSeries::new(vec![(b, y.start), (b, y.end)], RED.stroke_width(2)))
+                    .map_err(draw_error)?;
+                if i == 0 {
+                    s.label(format!("stick-slip boundary at {:.4}", b))
+                        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+                }
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.9))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 13))
+                .draw()
+                .map_err(draw_error)?;
+        }
         root.present().map_err(draw_error)?;
     }
     Ok(svg)

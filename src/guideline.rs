@@ -1,0 +1,555 @@
+//! The numbers of a guideline report (DESIGN §5): trends of sticking time and
+//! frequency against each parameter with fitted slopes, the reference
+//! paper's conclusions checked one by one, least damping over the envelope
+//! and against two parameters, safe-region maps, the universal chart, and
+//! ranked recommendations. Pure computation; `report::html` and
+//! `report::markdown` render it.
+//!
+//! ```toml
+//! [report]
+//! range.system.damping_ratio = { from = 0.0, to = 1.1 }   # trend ranges
+//! damping_table.friction.static_ratio = [1.1, 1.4, 1.8]   # two parameters,
+//! damping_table.system.drive_velocity = [0.1, 0.2, 0.3]   # least damping over both
+//! samples = 101
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+use crate::advisor::{Advisor, AdvisorSpec, DesignAnswer, MinDamping, Status, VarySpec};
+use crate::error::{Error, InputError};
+use crate::exact::Motion;
+use crate::fields::Field;
+use crate::margin::brent_root;
+use crate::metrics::Metrics;
+use crate::params::Design;
+use crate::problem::{ProblemSpec, Scenario};
+use crate::safe_region::{boundary_2d, critical_damping_ratio, universal_chart, AxisRange, Boundary2d};
+use crate::sweep::{dotted_leaves, number, RangeTable};
+use crate::trajectory::State;
+
+/// The `[report]` section as written.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportSpec {
+    /// Ranges of the trends, dotted keys: `range.friction.mu = { from, to }`.
+    pub range: Option<toml::Table>,
+    /// Two parameters with lists of values: least damping over both.
+    pub damping_table: Option<toml::Table>,
+    /// Points per trend, 11 to 1001, default 101.
+    pub samples: Option<u32>,
+}
+
+/// The four parameters whose trends the reference paper discusses.
+pub const TREND_FIELDS: [Field; 4] = [Field::DampingRatio, Field::StaticRatio, Field::DriveVelocity, Field::Mu];
+
+/// A least-squares line and how well it fits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fit {
+    pub slope: f64,
+    pub intercept: f64,
+    /// Coefficient of determination.
+    pub r_squared: f64,
+    /// Points fitted and the parameter range they cover.
+    pub points: usize,
+    pub from: f64,
+    pub to: f64,
+}
+
+/// Least squares of `y` on `x`.
+pub fn fit_line(x: &[f64], y: &[f64]) -> Option<Fit> {
+    let n = x.len();
+    if n < 3 {
+        return None;
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / n as f64;
+    let (mx, my) = (mean(x), mean(y));
+    let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let syy: f64 = y.iter().map(|b| (b - my).powi(2)).sum();
+    if sxx == 0.0 {
+        return None;
+    }
+    let slope = sxy / sxx;
+    let r_squared = if syy == 0.0 { 1.0 } else { sxy * sxy / (sxx * syy) };
+    Some(Fit {
+        slope,
+        intercept: my - slope * mx,
+        r_squared,
+        points: n,
+        from: x.iter().copied().fold(f64::INFINITY, f64::min),
+        to: x.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    })
+}
+
+/// Direction of a sequence.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    Rising,
+    Falling,
+    Neither,
+}
+
+fn direction(y: &[f64]) -> Direction {
+    let tolerance = 1e-12 * y.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(f64::MIN_POSITIVE);
+    let rising = y.windows(2).all(|w| w[1] >= w[0] - tolerance);
+    let falling = y.windows(2).all(|w| w[1] <= w[0] + tolerance);
+    match (rising, falling) {
+        (true, false) => Direction::Rising,
+        (false, true) => Direction::Falling,
+        _ => Direction::Neither,
+    }
+}
+
+/// Sticking time and frequency against one parameter, the others nominal.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trend {
+    pub field: Field,
+    pub values: Vec<f64>,
+    pub sticking_time: Vec<f64>,
+    /// `None` without stick-slip.
+    pub frequency: Vec<Option<f64>>,
+    pub stick_slip: Vec<bool>,
+    /// Where stick-slip starts or stops inside the range (margin = 0), by root finding.
+    pub boundary: Vec<f64>,
+    /// Sticking time fitted over the points with stick-slip.
+    pub fit: Option<Fit>,
+    /// Direction of the sticking time over the points with stick-slip.
+    pub sticking_direction: Direction,
+    /// Direction of the frequency over the points with stick-slip.
+    pub frequency_direction: Direction,
+}
+
+impl Trend {
+    pub fn compute(base: &Scenario, field: Field, lo: f64, hi: f64, samples: usize) -> Result<Trend, Error> {
+        let values: Vec<f64> = crate::boundary::linspace(lo, hi, samples).collect();
+        let at = |v: f64| -> Result<Metrics, InputError> {
+            let mut s = *base;
+            field.set(&mut s, v);
+            s.metrics()
+        };
+        let metrics: Vec<Metrics> = values.iter().map(|&v| at(v)).collect::<Result<_, _>>()?;
+        let stick_slip: Vec<bool> = metrics.iter().map(|m| m.stick_slip).collect();
+        let mut boundary = Vec::new();
+        for i in 1..values.len() {
+            if stick_slip[i] != stick_slip[i - 1] {
+                let m = |v: f64| at(v).map(|m| m.velocity_margin);
+                boundary.push(brent_root(m, values[i - 1], values[i])?);
+            }
+        }
+        let on_side: Vec<usize> = (0..values.len()).filter(|&i| stick_slip[i]).collect();
+        let xs: Vec<f64> = on_side.iter().map(|&i| values[i]).collect();
+        let ts: Vec<f64> = on_side.iter().map(|&i| metrics[i].sticking_time).collect();
+        let fs: Vec<f64> = on_side.iter().filter_map(|&i| metrics[i].frequency).collect();
+        Ok(Trend {
+            field,
+            sticking_time: metrics.iter().map(|m| m.sticking_time).collect(),
+            frequency: metrics.iter().map(|m| m.frequency).collect(),
+            values,
+            stick_slip,
+            boundary,
+            fit: fit_line(&xs, &ts),
+            sticking_direction: direction(&ts),
+            frequency_direction: direction(&fs),
+        })
+    }
+}
+
+/// A verdict on one of the reference paper's claims.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Verdict {
+    Holds,
+    HoldsOnlyInRange,
+    DoesNotHold,
+}
+
+impl Verdict {
+    pub fn text(self) -> &'static str {
+        match self {
+            Verdict::Holds => "holds",
+            Verdict::HoldsOnlyInRange => "holds only in a range",
+            Verdict::DoesNotHold => "does not hold",
+        }
+    }
+}
+
+/// One claim of the reference paper, what this system shows, and the verdict.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Claim {
+    pub claim: &'static str,
+    pub shows: String,
+    pub verdict: Verdict,
+    /// The numbers behind `shows`, for checking.
+    pub slope: Option<f64>,
+    pub r_squared: Option<f64>,
+    pub stops_at: Option<f64>,
+}
+
+/// Fits at least this good count as "linear".
+pub const LINEAR_R_SQUARED: f64 = 0.99;
+
+fn n(x: f64) -> String {
+    crate::numbers::format_significant(x, 4)
+}
+
+fn trend_claim(claim: &'static str, trend: &Trend, want: Direction, linear: bool) -> Claim {
+    let name = trend.field.path();
+    let stops = trend.boundary.first().copied();
+    let (slope, r2) = (trend.fit.map(|f| f.slope), trend.fit.map(|f| f.r_squared));
+    let Some(fit) = trend.fit else {
+        return Claim {
+            claim,
+            shows: format!(
+                "no stick-slip over enough of {name} ∈ [{}, {}] to judge",
+                n(trend.values[0]),
+                n(*trend.values.last().unwrap_or(&0.0))
+            ),
+            verdict: Verdict::DoesNotHold,
+            slope,
+            r_squared: r2,
+            stops_at: stops,
+        };
+    };
+    let word = |d: Direction| match d {
+        Direction::Rising => "rises",
+        Direction::Falling => "falls",
+        Direction::Neither => "is not monotone",
+    };
+    let mut shows = format!(
+        "sticking time {} with {name}: slope {} s per unit, R² = {} over {name} ∈ [{}, {}]",
+        word(trend.sticking_direction),
+        n(fit.slope),
+        crate::numbers::format_significant(fit.r_squared, 4),
+        n(fit.from),
+        n(fit.to)
+    );
+    if let Some(b) = stops {
+        shows.push_str(&format!(
+            "; stick-slip {} at {name} = {}",
+            if want == Direction::Falling { "ends" } else { "starts" },
+            n(b)
+        ));
+    }
+    let verdict = if trend.sticking_direction != want {
+        Verdict::DoesNotHold
+    } else if linear && fit.r_squared < 0.95 {
+        shows.push_str(" — not linear");
+        Verdict::DoesNotHold
+    } else if (linear && fit.r_squared < LINEAR_R_SQUARED) || stops.is_some() {
+        Verdict::HoldsOnlyInRange
+    } else {
+        Verdict::Holds
+    };
+    Claim {
+        claim,
+        shows,
+        verdict,
+        slope,
+        r_squared: r2,
+        stops_at: stops,
+    }
+}
+
+fn frequency_claim(trend: &Trend) -> Claim {
+    let name = trend.field.path();
+    let stops = trend.boundary.first().copied();
+    let rises = trend.frequency_direction == Direction::Rising;
+    let shows = match (rises, stops) {
+        (true, Some(b)) => format!(
+            "the stick-slip frequency rises with {name} up to {name} = {} where stick-slip ends; beyond it the block slides steadily, so there is no stick-slip frequency to fall",
+            n(b)
+        ),
+        (true, None) => format!("the stick-slip frequency rises with {name} over the whole range, and stick-slip does not end in it"),
+        (false, _) => format!("the stick-slip frequency does not rise steadily with {name}"),
+    };
+    Claim {
+        claim: "The stick-slip frequency first rises with the damping ratio, up to the damping that removes stick-slip, then falls.",
+        shows,
+        verdict: if rises && stops.is_some() { Verdict::HoldsOnlyInRange } else { Verdict::DoesNotHold },
+        slope: None,
+        r_squared: None,
+        stops_at: stops,
+    }
+}
+
+/// Least damping over two parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DampingTable {
+    pub rows: (Field, Vec<f64>),
+    pub columns: (Field, Vec<f64>),
+    /// `cells[i][j]` at `rows.1[i]`, `columns.1[j]`.
+    pub cells: Vec<Vec<MinDamping>>,
+}
+
+/// Everything a guideline report states.
+pub struct Guideline {
+    pub title: String,
+    pub design: Design,
+    pub metrics: Metrics,
+    pub response: Vec<State>,
+    pub trends: Vec<Trend>,
+    pub claims: Vec<Claim>,
+    pub min_damping: MinDamping,
+    pub damping_table: Option<DampingTable>,
+    pub maps: Vec<Boundary2d>,
+    pub beta: f64,
+    pub critical_damping_ratio: f64,
+    pub chart: Vec<(f64, f64)>,
+    pub recommendations: DesignAnswer,
+    /// Whether the recommendations use the problem's own `[[design.vary]]`.
+    pub own_vary: bool,
+    pub margin_target: f64,
+    pub envelope_text: Vec<String>,
+}
+
+fn report_range(spec: &ProblemSpec, design: &Design, field: Field) -> Result<(f64, f64), InputError> {
+    let given = spec.report.as_ref().and_then(|r| r.range.as_ref()).and_then(|table| {
+        let mut leaves = Vec::new();
+        dotted_leaves(table, "", &mut leaves);
+        leaves
+            .into_iter()
+            .find(|(p, _)| p == field.path())
+            .map(|(_, v)| v.clone())
+    });
+    let name = format!("report.range.{}", field.path());
+    match given {
+        Some(toml::Value::Table(t)) => {
+            let range = RangeTable::new(&t, &name, &["from", "to"])?;
+            let (lo, hi) = (
+                range.number("from", "{ from, to }")?,
+                range.number("to", "{ from, to }")?,
+            );
+            if lo >= hi {
+                return Err(InputError::new(
+                    format!("{name}.to"),
+                    hi,
+                    format!("a number > from = {lo}"),
+                ));
+            }
+            Ok((lo, hi))
+        }
+        Some(other) => Err(InputError::new(name, other, "{ from, to }")),
+        None => {
+            let value = field.value_in(design, 0.0);
+            Ok(match field {
+                Field::DampingRatio => (0.0, 1.2),
+                Field::StaticRatio => (1.0 + 0.02 * (value - 1.0).max(0.5), (2.0 * value - 1.0).max(1.5)),
+                _ => (value / 3.0, value * 3.0),
+            })
+        }
+    }
+}
+
+fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<DampingTable>, Error> {
+    let Some(table) = spec.report.as_ref().and_then(|r| r.damping_table.as_ref()) else {
+        return Ok(None);
+    };
+    let mut leaves = Vec::new();
+    dotted_leaves(table, "", &mut leaves);
+    if leaves.len() != 2 {
+        return Err(InputError::new(
+            "report.damping_table",
+            format!("{} parameters", leaves.len()),
+            "exactly two parameters with lists of values",
+        )
+        .into());
+    }
+    let mut axes = Vec::new();
+    for (path, value) in leaves {
+        let name = format!("report.damping_table.{path}");
+        let field = Field::from_path(&path, "report.damping_table")?;
+        let values: Vec<f64> = match value {
+            toml::Value::Array(items) if !items.is_empty() => items
+                .iter()
+                .map(|v| number(v, &name, "a finite number"))
+                .collect::<Result<_, _>>()?,
+            other => return Err(InputError::new(name, other, "a non-empty list of finite numbers").into()),
+        };
+        axes.push((field, values));
+    }
+    let columns = axes.pop().expect("two axes");
+    let rows = axes.pop().expect("two axes");
+    let mut cells = Vec::new();
+    for &r in &rows.1 {
+        let mut row = Vec::new();
+        for &c in &columns.1 {
+            let mut a = advisor.clone();
+            rows.0.set(&mut a.base, r);
+            columns.0.set(&mut a.base, c);
+            // The cell fixes its two parameters; the envelope must not vary them.
+            a.envelope
+                .axes
+                .retain(|axis| axis.field != rows.0 && axis.field != columns.0);
+            row.push(a.min_damping()?);
+        }
+        cells.push(row);
+    }
+    Ok(Some(DampingTable { rows, columns, cells }))
+}
+
+impl Guideline {
+    pub fn compute(spec: &ProblemSpec) -> Result<Guideline, Error> {
+        let base = spec.scenario();
+        let (design, duration) = base.validate()?;
+        let motion = Motion::new(&design);
+        let duration = duration.unwrap_or_else(|| motion.default_duration());
+        let metrics = Metrics::of_motion(&motion, duration);
+        let response = motion.sample(
+            duration,
+            spec.simulation
+                .output_step
+                .unwrap_or(duration / 2000.0)
+                .max(duration / 20000.0),
+        );
+        let samples = spec.report.as_ref().and_then(|r| r.samples).unwrap_or(101);
+        if !(11..=1001).contains(&samples) {
+            return Err(InputError::new("report.samples", samples, "a whole number from 11 to 1001").into());
+        }
+        let mut trends = Vec::new();
+        let mut ranges = Vec::new();
+        for field in TREND_FIELDS {
+            let (lo, hi) = report_range(spec, &design, field)?;
+            ranges.push((field, lo, hi));
+            trends.push(Trend::compute(&base, field, lo, hi, samples as usize)?);
+        }
+        let [zeta, ratio, velocity, mu] = [0, 1, 2, 3].map(|i| &trends[i]);
+        let advisor = Advisor::from_spec(spec)?;
+        let min_damping = advisor.min_damping()?;
+        let mut claims = vec![
+            trend_claim(
+                "Sticking time decreases as the damping ratio rises.",
+                zeta,
+                Direction::Falling,
+                false,
+            ),
+            trend_claim(
+                "Sticking time decreases linearly as the damping ratio rises.",
+                zeta,
+                Direction::Falling,
+                true,
+            ),
+            frequency_claim(zeta),
+            trend_claim(
+                "Sticking time increases linearly with F_s/F_c.",
+                ratio,
+                Direction::Rising,
+                true,
+            ),
+            trend_claim(
+                "Sticking time decreases as the drive velocity rises.",
+                velocity,
+                Direction::Falling,
+                false,
+            ),
+            trend_claim(
+                "Sticking time increases with the friction coefficient.",
+                mu,
+                Direction::Rising,
+                false,
+            ),
+        ];
+        claims.push(Claim {
+            claim: "Damping alone can remove stick-slip when nothing else may change.",
+            shows: match min_damping.status {
+                Status::Optimal => format!(
+                    "a damping ratio above {} (c = {} N·s/m) removes stick-slip{}",
+                    n(min_damping.damping_ratio),
+                    n(min_damping.damping),
+                    if advisor.envelope.axes.is_empty() {
+                        String::new()
+                    } else {
+                        " over the whole envelope".to_string()
+                    }
+                ),
+                _ => format!(
+                    "no damping ratio up to {} removes stick-slip",
+                    n(advisor.max_damping_ratio)
+                ),
+            },
+            verdict: if min_damping.status == Status::Optimal {
+                Verdict::Holds
+            } else {
+                Verdict::DoesNotHold
+            },
+            slope: None,
+            r_squared: None,
+            stops_at: Some(min_damping.damping_ratio),
+        });
+        let damping_table = damping_table(spec, &advisor)?;
+        let axis = |field: Field| {
+            let (_, lo, hi) = *ranges.iter().find(|(f, _, _)| *f == field).expect("a trend field");
+            AxisRange {
+                field,
+                lo,
+                hi,
+                log: false,
+            }
+        };
+        let maps = [Field::StaticRatio, Field::DriveVelocity, Field::Mu]
+            .map(|f| boundary_2d(&base, axis(f), axis(Field::DampingRatio), advisor.target))
+            .into_iter()
+            .collect();
+        let beta = design.friction_drop();
+        let critical = critical_damping_ratio(beta)?;
+        let chart = universal_chart((1.5 * beta).max(3.0), 301)?;
+        let own_vary = spec.design.as_ref().is_some_and(|d| !d.vary.is_empty());
+        let recommendations = if own_vary {
+            advisor.design()?
+        } else {
+            // Every trend parameter may change within its report range, at the same cost per relative change.
+            let mut with_vary = spec.clone();
+            let section = with_vary.design.get_or_insert_with(AdvisorSpec::default);
+            for &(field, lo, hi) in &ranges {
+                let value = field.value_in(&design, 0.0);
+                if value > 0.0 && !advisor.envelope.contains(field) {
+                    section.vary.push(VarySpec {
+                        param: field.path().to_string(),
+                        min: lo.max(value * 1e-3).min(value),
+                        max: hi.max(value),
+                        cost: Some(1.0),
+                        cost_model: None,
+                    });
+                }
+            }
+            Advisor::from_spec(&with_vary)?.design()?
+        };
+        let envelope_text = advisor
+            .envelope
+            .axes
+            .iter()
+            .map(|a| match &a.extent {
+                crate::envelope::Extent::Interval(lo, hi) => {
+                    format!("{} from {} to {} {}", a.field.path(), n(*lo), n(*hi), a.field.unit())
+                }
+                crate::envelope::Extent::Values(v) => {
+                    format!(
+                        "{} ∈ {{{}}} {}",
+                        a.field.path(),
+                        v.iter().map(|x| n(*x)).collect::<Vec<_>>().join(", "),
+                        a.field.unit()
+                    )
+                }
+            })
+            .collect();
+        Ok(Guideline {
+            title: spec
+                .title
+                .clone()
+                .unwrap_or_else(|| "Stick-slip guideline report".to_string()),
+            design,
+            metrics,
+            response,
+            trends,
+            claims,
+            min_damping,
+            damping_table,
+            maps,
+            beta,
+            critical_damping_ratio: critical,
+            chart,
+            recommendations,
+            own_vary,
+            margin_target: advisor.target,
+            envelope_text,
+        })
+    }
+}

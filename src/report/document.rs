@@ -1,0 +1,480 @@
+//! The guideline report as a document: one list of blocks, built once from
+//! the [`Guideline`], rendered to self-contained HTML (figures inline) and to
+//! Markdown (figures as SVG files beside it). Every string from the problem
+//! file is escaped in the HTML.
+
+use crate::advisor::Status;
+use crate::guideline::{Guideline, Verdict};
+use crate::metrics::MetricValue;
+use crate::numbers::format_significant;
+use crate::report::plot;
+
+/// A figure: its file name beside the Markdown, caption and SVG text.
+pub struct Figure {
+    pub file: String,
+    pub caption: String,
+    pub svg: String,
+}
+
+/// A piece of the document.
+pub enum Block {
+    Heading {
+        id: &'static str,
+        text: String,
+    },
+    Paragraph(String),
+    /// A table with a header row; `class` marks it for styling and tests.
+    Table {
+        class: &'static str,
+        header: Vec<String>,
+        rows: Vec<Vec<String>>,
+    },
+    Figure(usize),
+    List(Vec<String>),
+}
+
+fn n(x: f64) -> String {
+    format_significant(x, 4)
+}
+
+fn unit_suffix(unit: &str) -> String {
+    match unit {
+        "" | "–" => String::new(),
+        u => format!(" {u}"),
+    }
+}
+
+/// All figures of the report, in the order the document shows them.
+pub fn figures(g: &Guideline) -> Result<Vec<Figure>, String> {
+    let mut out = vec![Figure {
+        file: "response.svg".into(),
+        caption: "Time response of the design: displacement, velocity and friction force.".into(),
+        svg: plot::time_response_svg(&g.title, &g.response, g.design.drive_velocity())?,
+    }];
+    for trend in &g.trends {
+        let short = trend.field.path().rsplit('.').next().unwrap_or("").to_string();
+        out.push(Figure {
+            file: format!("trend-{short}.svg"),
+            caption: format!(
+                "Sticking time and stick-slip frequency against {}, other parameters at the design's values.",
+                trend.field.path()
+            ),
+            svg: plot::trend_svg(trend)?,
+        });
+    }
+    for map in &g.maps {
+        let short = map.x.field.path().rsplit('.').next().unwrap_or("").to_string();
+        let title = format!("safe region over {} and {}", map.x.field.path(), map.y.field.path());
+        let here = (
+            map.x.field.value_in(&g.design, 0.0),
+            map.y.field.value_in(&g.design, 0.0),
+        );
+        out.push(Figure {
+            file: format!("map-{short}-damping_ratio.svg"),
+            caption: format!("{title}: green is free of stick-slip; the boundary is traced by root finding."),
+            svg: plot::safe_region_svg(map, here, &title)?,
+        });
+    }
+    out.push(Figure {
+        file: "universal-chart.svg".into(),
+        caption: "The universal chart of the stiction model: stick-slip below ζ*(β), with this design on it.".into(),
+        svg: plot::universal_chart_svg(
+            &g.chart,
+            (g.beta, g.design.damping_ratio()),
+            "universal stick-slip chart",
+        )?,
+    });
+    Ok(out)
+}
+
+/// The document's blocks; figures are referred to by their index in [`figures`].
+pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
+    let d = &g.design;
+    let f = d.friction();
+    let mut b = vec![
+        Block::Heading { id: "system", text: "The system".into() },
+        Block::Paragraph(format!(
+            "A block of mass m is dragged through a spring k and a viscous damper c (damper {}) by a driver moving at u, \
+             over a surface with {} friction: static friction F_s while stuck, kinetic friction F_c while sliding.",
+            d.damper().name(),
+            f.model.name()
+        )),
+        Block::Table {
+            class: "parameters",
+            header: vec!["parameter".into(), "value".into(), "unit".into()],
+            rows: vec![
+                vec!["mass m".into(), n(d.mass()), "kg".into()],
+                vec!["stiffness k".into(), n(d.stiffness()), "N/m".into()],
+                vec!["damping c".into(), n(d.damping()), "N·s/m".into()],
+                vec!["damping ratio ζ".into(), n(d.damping_ratio()), "–".into()],
+                vec!["drive velocity u".into(), n(d.drive_velocity()), "m/s".into()],
+                vec!["kinetic friction F_c".into(), n(f.kinetic_force), "N".into()],
+                vec!["static friction F_s".into(), n(f.static_force), "N".into()],
+                vec!["F_s/F_c".into(), n(f.static_force / f.kinetic_force), "–".into()],
+                vec!["friction drop β = (F_s − F_c)/(u√(km))".into(), n(g.beta), "–".into()],
+            ],
+        },
+    ];
+    if !g.envelope_text.is_empty() {
+        b.push(Block::Paragraph(
+            "Operating envelope (the design must be free of stick-slip everywhere in it):".into(),
+        ));
+        b.push(Block::List(g.envelope_text.clone()));
+    }
+    b.push(Block::Heading {
+        id: "response",
+        text: "Time response and metrics of the design".into(),
+    });
+    b.push(Block::Figure(0));
+    b.push(Block::Table {
+        class: "metrics",
+        header: vec!["metric".into(), "value".into()],
+        rows: g
+            .metrics
+            .entries()
+            .into_iter()
+            .map(|(name, unit, value)| {
+                let text = match value {
+                    MetricValue::Number(Some(x)) => format!("{}{}", format_significant(x, 7), unit_suffix(unit)),
+                    MetricValue::Number(None) => "— (no stick-slip)".into(),
+                    MetricValue::Count(c) => c.to_string(),
+                    MetricValue::Flag(v) => if v { "yes" } else { "no" }.into(),
+                };
+                vec![name.to_string(), text]
+            })
+            .collect(),
+    });
+    b.push(Block::Heading {
+        id: "trends",
+        text: "Trends".into(),
+    });
+    b.push(Block::Paragraph(
+        "Each parameter is varied alone, the others held at the design's values. Slopes are least-squares fits of \
+         sticking time over the points with stick-slip; R² measures how straight the trend is."
+            .into(),
+    ));
+    for i in 0..g.trends.len() {
+        b.push(Block::Figure(1 + i));
+    }
+    b.push(Block::Table {
+        class: "trends",
+        header: vec![
+            "parameter".into(),
+            "range".into(),
+            "slope of sticking time".into(),
+            "R²".into(),
+            "stick-slip boundary".into(),
+        ],
+        rows: g
+            .trends
+            .iter()
+            .map(|t| {
+                vec![
+                    t.field.path().to_string(),
+                    format!("{} to {}", n(t.values[0]), n(*t.values.last().unwrap_or(&0.0))),
+                    t.fit.map_or("—".into(), |f| format!("{} s per unit", n(f.slope))),
+                    t.fit.map_or("—".into(), |f| format_significant(f.r_squared, 4)),
+                    if t.boundary.is_empty() {
+                        "none in range".into()
+                    } else {
+                        t.boundary.iter().map(|v| n(*v)).collect::<Vec<_>>().join(", ")
+                    },
+                ]
+            })
+            .collect(),
+    });
+    b.push(Block::Heading {
+        id: "claims",
+        text: "The reference paper's conclusions, checked".into(),
+    });
+    b.push(Block::Table {
+        class: "claims",
+        header: vec!["claim".into(), "what this system shows".into(), "verdict".into()],
+        rows: g
+            .claims
+            .iter()
+            .map(|c| vec![c.claim.to_string(), c.shows.clone(), c.verdict.text().to_string()])
+            .collect(),
+    });
+    let holds = g.claims.iter().filter(|c| c.verdict == Verdict::Holds).count();
+    let range = g
+        .claims
+        .iter()
+        .filter(|c| c.verdict == Verdict::HoldsOnlyInRange)
+        .count();
+    b.push(Block::Paragraph(format!(
+        "Of {} claims, {holds} hold, {range} hold only in a range and {} do not hold for this system.",
+        g.claims.len(),
+        g.claims.len() - holds - range
+    )));
+    b.push(Block::Heading {
+        id: "least-damping",
+        text: "Least damping".into(),
+    });
+    let md = &g.min_damping;
+    b.push(Block::Paragraph(match md.status {
+        Status::Optimal => format!(
+            "Stick-slip vanishes for a damping ratio above ζ = {} (c = {} N·s/m){}, with a velocity margin of at least {}.",
+            format_significant(md.damping_ratio, 7),
+            format_significant(md.damping, 7),
+            if g.envelope_text.is_empty() { String::new() } else { " over the whole envelope".into() },
+            n(g.margin_target)
+        ),
+        _ => format!("No damping ratio up to {} removes stick-slip.", n(md.damping_ratio)),
+    }));
+    if let Some(t) = &g.damping_table {
+        let mut header = vec![format!("{} \\ {}", t.rows.0.path(), t.columns.0.path())];
+        header.extend(t.columns.1.iter().map(|v| n(*v)));
+        b.push(Block::Paragraph(format!(
+            "Least damping ratio against {} (rows) and {} (columns):",
+            t.rows.0.path(),
+            t.columns.0.path()
+        )));
+        b.push(Block::Table {
+            class: "damping-table",
+            header,
+            rows: t
+                .rows
+                .1
+                .iter()
+                .zip(&t.cells)
+                .map(|(r, cells)| {
+                    let mut row = vec![n(*r)];
+                    row.extend(cells.iter().map(|c| match c.status {
+                        Status::Optimal => format_significant(c.damping_ratio, 5),
+                        _ => format!("> {}", n(c.damping_ratio)),
+                    }));
+                    row
+                })
+                .collect(),
+        });
+    }
+    b.push(Block::Heading {
+        id: "safe-region",
+        text: "Safe regions".into(),
+    });
+    let maps_start = 1 + g.trends.len();
+    for i in 0..g.maps.len() {
+        b.push(Block::Figure(maps_start + i));
+    }
+    b.push(Block::Paragraph(format!(
+        "On the universal chart this design sits at β = {}, ζ = {}; the critical damping ratio there is ζ*(β) = {}, \
+         so the design {}.",
+        n(g.beta),
+        n(g.design.damping_ratio()),
+        format_significant(g.critical_damping_ratio, 7),
+        if g.design.damping_ratio() > g.critical_damping_ratio {
+            "is free of stick-slip"
+        } else {
+            "sticks"
+        }
+    )));
+    b.push(Block::Figure(maps_start + g.maps.len()));
+    b.push(Block::Heading {
+        id: "recommendations",
+        text: "Recommendations".into(),
+    });
+    let r = &g.recommendations;
+    b.push(Block::Paragraph(format!(
+        "The cheapest changes that remove stick-slip with a velocity margin of at least {}{} ({}), ranked by cost \
+         (cost is the weighted relative change Σ w |ln(new/old)|).",
+        n(g.margin_target),
+        if g.envelope_text.is_empty() {
+            ""
+        } else {
+            " over the envelope"
+        },
+        if g.own_vary {
+            "parameters, bounds and costs from the problem's [[design.vary]]"
+        } else {
+            "each trend parameter free within its report range, all at cost 1"
+        }
+    )));
+    let mut rows = Vec::new();
+    if r.status == Status::Optimal {
+        let changed: Vec<String> = r
+            .changes
+            .iter()
+            .filter(|c| c.cost > 1e-9)
+            .map(|c| format!("{}: {} → {}", c.param, n(c.old), n(c.new)))
+            .collect();
+        rows.push(vec![
+            "best combined change".into(),
+            changed.join("; "),
+            n(r.cost),
+            n(r.margin),
+        ]);
+    }
+    for a in &r.alternatives {
+        rows.push(vec![
+            format!("{} alone", a.param),
+            match a.status {
+                Status::Optimal => format!("to {}", n(a.new)),
+                _ => format!("not enough within bounds (best {})", n(a.new)),
+            },
+            if a.status == Status::Optimal {
+                n(a.cost)
+            } else {
+                "—".into()
+            },
+            n(a.margin),
+        ]);
+    }
+    b.push(Block::Table {
+        class: "recommendations",
+        header: vec![
+            "option".into(),
+            "change".into(),
+            "cost".into(),
+            "worst-case margin".into(),
+        ],
+        rows,
+    });
+    b.push(Block::Heading {
+        id: "method",
+        text: "How these numbers were obtained".into(),
+    });
+    b.push(Block::List(vec![
+        format!("Friction model: {}; damper: {}.", f.model.name(), d.damper().name()),
+        "Engine: the exact solution of the stiction model — each slip a free damped oscillator in closed form, \
+         each stick a linear force ramp; stick instants found by bracketed Newton iteration to machine precision."
+            .into(),
+        "Velocity margin M = v_min/u of the free oscillation after a break-away at F_s, in closed form; \
+         boundaries, least damping and one-parameter changes by Brent's method (argmin) to 1e-13 relative."
+            .into(),
+        "Cheapest changes by sequential quadratic programming, each step solved by clarabel, with the cost split exactly."
+            .into(),
+        format!("Produced by stickslip {} with: {command}", env!("CARGO_PKG_VERSION")),
+    ]));
+    b
+}
+
+/// Escape text for HTML.
+pub fn escape_html(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+const CSS: &str = "body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;max-width:1000px;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}\
+h1{font-size:1.7em;border-bottom:2px solid #444}h2{margin-top:2em;border-bottom:1px solid #bbb}\
+table{border-collapse:collapse;margin:1em 0;width:100%}th,td{border:1px solid #bbb;padding:.35em .6em;text-align:left;vertical-align:top}\
+th{background:#eee}td.holds{background:#dff0d8}td.holds-only-in-a-range{background:#fcf8e3}td.does-not-hold{background:#f2dede}\
+figure{margin:1.5em 0;page-break-inside:avoid;break-inside:avoid}figure svg{max-width:100%;height:auto;display:block}\
+figcaption{font-size:.9em;color:#555}@media print{body{margin:0;max-width:none}h2{page-break-after:avoid}figure svg{max-height:115mm;width:auto;margin:0 auto}}";
+
+/// The whole report as one self-contained HTML page.
+pub fn html(g: &Guideline, figures: &[Figure], blocks: &[Block]) -> String {
+    let mut out = format!(
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n<style>{CSS}</style>\n</head>\n<body>\n<h1>{}</h1>\n",
+        escape_html(&g.title),
+        escape_html(&g.title)
+    );
+    for block in blocks {
+        match block {
+            Block::Heading { id, text } => out.push_str(&format!("<h2 id=\"{id}\">{}</h2>\n", escape_html(text))),
+            Block::Paragraph(text) => out.push_str(&format!("<p>{}</p>\n", escape_html(text))),
+            Block::List(items) => {
+                out.push_str("<ul>\n");
+                for item in items {
+                    out.push_str(&format!("<li>{}</li>\n", escape_html(item)));
+                }
+                out.push_str("</ul>\n");
+            }
+            Block::Figure(i) => {
+                let fig = &figures[*i];
+                out.push_str(&format!(
+                    "<figure id=\"{}\">\n{}\n<figcaption>{}</figcaption>\n</figure>\n",
+                    escape_html(fig.file.trim_end_matches(".svg")),
+                    fig.svg.trim(),
+                    escape_html(&fig.caption)
+                ));
+            }
+            Block::Table { class, header, rows } => {
+                out.push_str(&format!("<table class=\"{class}\">\n<thead><tr>"));
+                for h in header {
+                    out.push_str(&format!("<th>{}</th>", escape_html(h)));
+                }
+                out.push_str("</tr></thead>\n<tbody>\n");
+                for row in rows {
+                    out.push_str("<tr>");
+                    for cell in row {
+                        let verdict_class = cell.replace(' ', "-");
+                        let is_verdict = *class == "claims"
+                            && [Verdict::Holds, Verdict::HoldsOnlyInRange, Verdict::DoesNotHold]
+                                .iter()
+                                .any(|v| v.text() == cell);
+                        if is_verdict {
+                            out.push_str(&format!("<td class=\"{verdict_class}\">{}</td>", escape_html(cell)));
+                        } else {
+                            out.push_str(&format!("<td>{}</td>", escape_html(cell)));
+                        }
+                    }
+                    out.push_str("</tr>\n");
+                }
+                out.push_str("</tbody>\n</table>\n");
+            }
+        }
+    }
+    out.push_str("</body>\n</html>\n");
+    out
+}
+
+/// Markdown text: `<` and `>` escaped too, since Markdown viewers render inline HTML.
+fn markdown_text(text: &str) -> String {
+    text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+fn markdown_cell(text: &str) -> String {
+    markdown_text(text).replace('|', "\\|").replace('\n', " ")
+}
+
+/// The whole report as Markdown, figures as SVG files beside it.
+pub fn markdown(g: &Guideline, figures: &[Figure], blocks: &[Block]) -> String {
+    let mut out = format!("# {}\n\n", markdown_text(&g.title));
+    for block in blocks {
+        match block {
+            Block::Heading { text, .. } => out.push_str(&format!("## {}\n\n", markdown_text(text))),
+            Block::Paragraph(text) => out.push_str(&format!("{}\n\n", markdown_text(text))),
+            Block::List(items) => {
+                for item in items {
+                    out.push_str(&format!("- {}\n", markdown_text(item)));
+                }
+                out.push('\n');
+            }
+            Block::Figure(i) => {
+                let fig = &figures[*i];
+                out.push_str(&format!(
+                    "![{}]({})\n\n*{}*\n\n",
+                    markdown_cell(&fig.caption),
+                    fig.file,
+                    markdown_text(&fig.caption)
+                ));
+            }
+            Block::Table { header, rows, .. } => {
+                out.push_str(&format!(
+                    "| {} |\n",
+                    header.iter().map(|h| markdown_cell(h)).collect::<Vec<_>>().join(" | ")
+                ));
+                out.push_str(&format!("|{}\n", "---|".repeat(header.len())));
+                for row in rows {
+                    out.push_str(&format!(
+                        "| {} |\n",
+                        row.iter().map(|c| markdown_cell(c)).collect::<Vec<_>>().join(" | ")
+                    ));
+                }
+                out.push('\n');
+            }
+        }
+    }
+    out
+}
