@@ -255,7 +255,7 @@ impl Advisor {
         })
     }
 
-    fn worst(&self, scenario: &Scenario) -> Result<WorstPoint, InputError> {
+    fn worst(&self, scenario: &Scenario) -> Result<WorstPoint, Error> {
         self.envelope.worst_point(scenario)
     }
 
@@ -296,7 +296,7 @@ impl Advisor {
             1.0
         };
         let hi = self.max_damping_ratio * per_ratio;
-        let at = |v: f64| -> Result<(WorstPoint, Scenario), InputError> {
+        let at = |v: f64| -> Result<(WorstPoint, Scenario), Error> {
             let mut s = self.base;
             field.set(&mut s, v);
             Ok((self.worst(&s)?, s))
@@ -389,7 +389,7 @@ impl Advisor {
     }
 
     /// Worst-case margin minus the target.
-    fn slack(&self, y: &[f64]) -> Result<f64, InputError> {
+    fn slack(&self, y: &[f64]) -> Result<f64, Error> {
         Ok(self.worst(&self.scenario_of(y))?.margin - self.target)
     }
 
@@ -401,7 +401,7 @@ impl Advisor {
     }
 
     /// `(g, ∇g)` by central differences inside the bounds, one-sided at them.
-    fn slack_and_gradient(&self, y: &[f64]) -> Result<(f64, Vec<f64>), InputError> {
+    fn slack_and_gradient(&self, y: &[f64]) -> Result<(f64, Vec<f64>), Error> {
         let g = self.slack(y)?;
         let (lo, hi) = self.bounds();
         let mut gradient = Vec::with_capacity(y.len());
@@ -580,7 +580,7 @@ impl Advisor {
     /// The change of one variable alone that reaches the margin at least cost.
     fn alternative(&self, index: usize) -> Result<Alternative, Error> {
         let v = self.vary[index];
-        let at = |p: f64| -> Result<f64, InputError> {
+        let at = |p: f64| -> Result<f64, Error> {
             let mut s = self.base;
             v.field.set(&mut s, p);
             Ok(self.worst(&s)?.margin - self.target)

@@ -9,10 +9,8 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::advisor::Advisor;
 use crate::error::{Error, InputError};
-use crate::exact::Motion;
 use crate::figures::{default_figures, FigureData};
 use crate::guideline::Guideline;
-use crate::metrics::Metrics;
 use crate::numbers::format_significant;
 use crate::output::{self, AtomicFile};
 use crate::problem::{read_text, Override, Problem, ProblemSpec};
@@ -44,6 +42,9 @@ pub enum Command {
         after_help = "Examples:\n  stickslip sweep problems/seed-sweep.toml --out results --plot\n  stickslip sweep problems/seed-sweep.toml --shard 2/4 --out results/shard-2\n  stickslip merge results/shard-* --out results/all"
     )]
     Sweep(SweepArgs),
+    /// The same design under several friction models, metrics side by side with relative differences to the first.
+    #[command(after_help = "Example:\n  stickslip compare problems/lugre-1995.toml --models lugre,stiction,stribeck")]
+    Compare(CompareArgs),
     /// The least damping that removes stick-slip, with a required margin, over the envelope.
     #[command(after_help = "Example:\n  stickslip min-damping problems/min-damping.toml --margin 0.1 --format json")]
     MinDamping(MinDampingArgs),
@@ -117,6 +118,33 @@ pub struct SweepArgs {
     /// Number of parts when a job array picks the part (SLURM_ARRAY_TASK_ID, JOB_COMPLETION_INDEX).
     #[arg(long, value_name = "N")]
     pub shards: Option<u64>,
+}
+
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    #[command(flatten)]
+    pub problem: ProblemArgs,
+    /// Friction models to run, the first being the reference [default: the file's model, then the others].
+    #[arg(long, value_delimiter = ',', value_enum)]
+    pub models: Vec<ModelArg>,
+}
+
+/// Friction models on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ModelArg {
+    Stiction,
+    Stribeck,
+    Lugre,
+}
+
+impl From<ModelArg> for crate::friction::FrictionModel {
+    fn from(m: ModelArg) -> Self {
+        match m {
+            ModelArg::Stiction => Self::Stiction,
+            ModelArg::Stribeck => Self::Stribeck,
+            ModelArg::Lugre => Self::Lugre,
+        }
+    }
 }
 
 #[derive(Debug, Args)]
@@ -196,6 +224,10 @@ pub fn run(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
         Command::Sweep(args) => sweep(args, stdout)?,
         Command::Merge(args) => merge(args)?,
         Command::Report(args) => report(args)?,
+        Command::Compare(args) => {
+            let text = compare(args)?;
+            stdout.write_all(text.as_bytes()).map_err(stdout_error)?;
+        }
         Command::MinDamping(args) => {
             let text = min_damping(args)?;
             stdout.write_all(text.as_bytes()).map_err(stdout_error)?;
@@ -219,6 +251,36 @@ fn advisor(problem: &ProblemArgs, margin: Option<f64>) -> Result<Advisor, Error>
         spec.design.get_or_insert_with(Default::default).margin = Some(m);
     }
     Ok(Advisor::from_spec(&spec)?)
+}
+
+fn compare(args: &CompareArgs) -> anyhow::Result<String> {
+    use crate::friction::FrictionModel;
+    let spec = args.problem.load_spec()?;
+    let models: Vec<FrictionModel> = if args.models.is_empty() {
+        let own = spec.friction.model.unwrap_or_default();
+        let mut all = vec![own];
+        all.extend(
+            [FrictionModel::Stiction, FrictionModel::Stribeck, FrictionModel::Lugre]
+                .into_iter()
+                .filter(|m| *m != own),
+        );
+        // Only the models the file has the parameters for.
+        all.into_iter()
+            .filter(|m| {
+                crate::compare::as_model(&spec, *m)
+                    .and_then(|s| s.scenario().validate())
+                    .is_ok()
+            })
+            .collect()
+    } else {
+        args.models.iter().map(|&m| m.into()).collect()
+    };
+    let results = crate::compare::compare(&spec, &models)?;
+    Ok(match args.problem.format.unwrap_or(Format::Table) {
+        Format::Table => report::table::comparison_table(&results),
+        Format::Json => report::comparison_json(&results),
+        Format::Csv => report::csv::comparison_csv(&results),
+    })
 }
 
 fn min_damping(args: &MinDampingArgs) -> anyhow::Result<String> {
@@ -414,12 +476,13 @@ fn stdout_error(source: std::io::Error) -> Error {
 
 fn simulate(args: &SimulateArgs) -> anyhow::Result<String> {
     let problem = args.problem.load()?;
-    let motion = Motion::new(&problem.design);
-    let metrics = Metrics::of_motion(&motion, problem.duration);
+    let metrics = problem.method.metrics(&problem.design, problem.duration)?;
     let mut files: Vec<(&Path, Vec<u8>)> = Vec::new();
     if args.series.is_some() || args.plot.is_some() {
         problem.check_series_size().map_err(Error::from)?;
-        let samples = motion.sample(problem.duration, problem.output_step);
+        let samples = problem
+            .method
+            .sample(&problem.design, problem.duration, problem.output_step)?;
         if let Some(path) = &args.series {
             files.push((path, report::csv::series_csv(&samples).into_bytes()));
         }

@@ -16,7 +16,7 @@
 //! does not fall (or the reverse) has its worst end known. Other axes are
 //! searched: corners, then a scan and golden-section refinement per axis.
 
-use crate::error::InputError;
+use crate::error::{Error, InputError};
 use crate::fields::Field;
 use crate::margin::margin;
 use crate::problem::Scenario;
@@ -148,7 +148,7 @@ impl Envelope {
     }
 
     /// The lowest margin of `scenario` over the envelope and where it is.
-    pub fn worst_point(&self, scenario: &Scenario) -> Result<WorstPoint, InputError> {
+    pub fn worst_point(&self, scenario: &Scenario) -> Result<WorstPoint, Error> {
         if self.axes.is_empty() {
             return Ok(WorstPoint {
                 values: Vec::new(),
@@ -236,8 +236,8 @@ fn known_worst_end(scenario: &Scenario, axis: &EnvelopeAxis) -> Result<Option<f6
 
 /// The lowest margin along one parameter in `[lo, hi]`: a scan of 17 points,
 /// then golden-section search around the lowest.
-fn minimise_along(scenario: &Scenario, field: Field, lo: f64, hi: f64) -> Result<(f64, f64), InputError> {
-    let at = |v: f64| -> Result<f64, InputError> {
+fn minimise_along(scenario: &Scenario, field: Field, lo: f64, hi: f64) -> Result<(f64, f64), Error> {
+    let at = |v: f64| -> Result<f64, Error> {
         let mut point = *scenario;
         field.set(&mut point, v);
         margin(&point)

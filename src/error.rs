@@ -51,7 +51,7 @@ pub enum Error {
     SweepPoint {
         index: u64,
         parameters: String,
-        reason: InputError,
+        reason: Box<Error>,
     },
     /// A numerical method failed where it should not have.
     #[error("numerical failure: {0}")]
@@ -69,6 +69,10 @@ impl Error {
     /// True when the user's input is at fault (exit code 2), false for
     /// environment failures such as I/O (exit code 1).
     pub fn is_input_error(&self) -> bool {
-        !matches!(self, Error::Io { .. } | Error::Numerical(_))
+        match self {
+            Error::Io { .. } | Error::Numerical(_) => false,
+            Error::SweepPoint { reason, .. } => reason.is_input_error(),
+            _ => true,
+        }
     }
 }

@@ -4,6 +4,14 @@
 //! the block is stuck (`v = 0`) friction balances the applied force `F_e` as
 //! long as `|F_e| < F_s` and the block breaks away when `|F_e| ≥ F_s`; while it
 //! slides, `F_f = F_c sgn(v)`.
+//!
+//! **stribeck**: the same sticking, sliding friction
+//! `F_c + (F_s − F_c) exp(−(|v|/v_s)^δ) + σ_v |v|` against the motion.
+//!
+//! **lugre** (Canudas de Wit, Olsson, Åström, Lischinsky 1995): bristle
+//! deflection `ż = v − σ0 |v| z / g(v)`, `g(v) = F_c + (F_s − F_c) exp(−(v/v_s)²)`,
+//! friction `σ0 z + σ1 ż + σ2 v`; the block counts as stuck while `|v|` is
+//! below a stated threshold.
 
 use serde::{Deserialize, Serialize};
 
@@ -14,20 +22,53 @@ pub enum FrictionModel {
     /// Static friction `F_s` while stuck, Coulomb friction `F_c` while sliding.
     #[default]
     Stiction,
+    /// True sticking, the Stribeck curve while sliding.
+    Stribeck,
+    /// The LuGre bristle model (stiff).
+    Lugre,
 }
 
 impl FrictionModel {
     pub fn name(self) -> &'static str {
         match self {
             FrictionModel::Stiction => "stiction",
+            FrictionModel::Stribeck => "stribeck",
+            FrictionModel::Lugre => "lugre",
         }
     }
+}
+
+/// The parameters of a friction law beyond `F_c` and `F_s`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FrictionLaw {
+    Stiction,
+    Stribeck {
+        /// Stribeck velocity `v_s` (m/s), > 0.
+        velocity: f64,
+        /// Stribeck exponent `δ` (–), > 0.
+        exponent: f64,
+        /// Viscous friction `σ_v` (N·s/m), ≥ 0.
+        viscous: f64,
+    },
+    Lugre {
+        /// Bristle stiffness `σ0` (N/m), > 0.
+        sigma0: f64,
+        /// Bristle damping `σ1` (N·s/m), ≥ 0.
+        sigma1: f64,
+        /// Viscous friction `σ2` (N·s/m), ≥ 0.
+        sigma2: f64,
+        /// Stribeck velocity `v_s` (m/s), > 0.
+        stribeck_velocity: f64,
+        /// Below this `|v|` (m/s) the block counts as stuck, > 0.
+        stuck_velocity: f64,
+    },
 }
 
 /// The friction of a validated design.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Friction {
     pub model: FrictionModel,
+    pub law: FrictionLaw,
     /// Kinetic (Coulomb) friction force `F_c` (N), > 0.
     pub kinetic_force: f64,
     /// Static friction force `F_s` (N), `F_s ≥ F_c`.
@@ -35,10 +76,46 @@ pub struct Friction {
 }
 
 impl Friction {
-    /// Sliding friction force (N) at block velocity `v` (m/s), opposing the motion.
-    pub fn sliding_force(&self, v: f64) -> f64 {
-        match self.model {
-            FrictionModel::Stiction => self.kinetic_force * v.signum(),
+    /// Magnitude of the sliding friction (N) at speed `|v|` (m/s), for the
+    /// models with true sticking; the steady-state curve `g(v)` for LuGre.
+    pub fn sliding_magnitude(&self, speed: f64) -> f64 {
+        let (fc, fs) = (self.kinetic_force, self.static_force);
+        match self.law {
+            FrictionLaw::Stiction => fc,
+            FrictionLaw::Stribeck {
+                velocity,
+                exponent,
+                viscous,
+            } => fc + (fs - fc) * (-(speed / velocity).powf(exponent)).exp() + viscous * speed,
+            FrictionLaw::Lugre {
+                stribeck_velocity,
+                sigma2,
+                ..
+            } => fc + (fs - fc) * (-(speed / stribeck_velocity).powi(2)).exp() + sigma2 * speed,
+        }
+    }
+
+    /// `d(sliding_magnitude)/d|v|` at speed `|v|` (N·s/m).
+    pub fn sliding_slope(&self, speed: f64) -> f64 {
+        let (fc, fs) = (self.kinetic_force, self.static_force);
+        match self.law {
+            FrictionLaw::Stiction => 0.0,
+            FrictionLaw::Stribeck {
+                velocity,
+                exponent,
+                viscous,
+            } => {
+                let r = speed / velocity;
+                -(fs - fc) * exponent * r.powf(exponent - 1.0) / velocity * (-r.powf(exponent)).exp() + viscous
+            }
+            FrictionLaw::Lugre {
+                stribeck_velocity,
+                sigma2,
+                ..
+            } => {
+                let r = speed / stribeck_velocity;
+                -(fs - fc) * 2.0 * r / stribeck_velocity * (-r * r).exp() + sigma2
+            }
         }
     }
 }

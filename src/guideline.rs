@@ -122,7 +122,7 @@ pub struct Trend {
 impl Trend {
     pub fn compute(base: &Scenario, field: Field, lo: f64, hi: f64, samples: usize) -> Result<Trend, Error> {
         let values: Vec<f64> = crate::boundary::linspace(lo, hi, samples).collect();
-        let at = |v: f64| -> Result<Metrics, InputError> {
+        let at = |v: f64| -> Result<Metrics, Error> {
             let mut s = *base;
             field.set(&mut s, v);
             s.metrics()

@@ -38,6 +38,8 @@
 pub mod advisor;
 pub mod boundary;
 pub mod cli;
+pub mod compare;
+pub mod engine;
 pub mod envelope;
 pub mod error;
 pub mod exact;
@@ -48,6 +50,7 @@ pub mod guideline;
 pub mod margin;
 pub mod metrics;
 pub mod numbers;
+pub mod numerical;
 pub mod output;
 pub mod params;
 pub mod problem;

@@ -8,20 +8,18 @@
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::brent::BrentRoot;
 
-use crate::error::{Error, InputError};
-use crate::exact::StictionModel;
+use crate::error::Error;
 use crate::fields::Field;
 use crate::problem::Scenario;
 
-/// The velocity margin of a scenario's design.
-pub fn margin(scenario: &Scenario) -> Result<f64, InputError> {
-    let design = scenario.design.validate()?;
-    let model = StictionModel::new(&design);
-    Ok(model.slip(model.static_force()).velocity_margin)
+/// The velocity margin of a scenario's design, by the scenario's engine.
+pub fn margin(scenario: &Scenario) -> Result<f64, Error> {
+    let (design, method, _) = scenario.resolve()?;
+    method.margin(&design)
 }
 
 /// The margin of `scenario` with `field` set to `value`.
-pub fn margin_with(scenario: &Scenario, field: Field, value: f64) -> Result<f64, InputError> {
+pub fn margin_with(scenario: &Scenario, field: Field, value: f64) -> Result<f64, Error> {
     let mut scenario = *scenario;
     field.set(&mut scenario, value);
     margin(&scenario)
@@ -30,7 +28,7 @@ pub fn margin_with(scenario: &Scenario, field: Field, value: f64) -> Result<f64,
 /// A function of one parameter, for argmin.
 struct Along<F>(F);
 
-impl<F: Fn(f64) -> Result<f64, InputError>> CostFunction for Along<F> {
+impl<F: Fn(f64) -> Result<f64, Error>> CostFunction for Along<F> {
     type Param = f64;
     type Output = f64;
     fn cost(&self, value: &f64) -> Result<f64, argmin::core::Error> {
@@ -40,13 +38,13 @@ impl<F: Fn(f64) -> Result<f64, InputError>> CostFunction for Along<F> {
 
 /// The root of `f` in `[lo, hi]` (where `f` changes sign) by Brent's method,
 /// argmin's `BrentRoot`, to an absolute tolerance of `1e-13 · max(|lo|, |hi|)`.
-pub fn brent_root(f: impl Fn(f64) -> Result<f64, InputError>, lo: f64, hi: f64) -> Result<f64, Error> {
+pub fn brent_root(f: impl Fn(f64) -> Result<f64, Error>, lo: f64, hi: f64) -> Result<f64, Error> {
     let tolerance = 1e-13 * lo.abs().max(hi.abs()).max(f64::MIN_POSITIVE);
     let result = Executor::new(Along(f), BrentRoot::new(lo, hi, tolerance))
         .configure(|state| state.max_iters(200))
         .run()
-        .map_err(|e| match e.downcast::<InputError>() {
-            Ok(input) => Error::Input(input),
+        .map_err(|e| match e.downcast::<Error>() {
+            Ok(error) => error,
             Err(other) => Error::Numerical(format!("root in [{lo}, {hi}]: {other}")),
         })?;
     result

@@ -28,6 +28,10 @@ pub struct Metrics {
     pub velocity_margin: f64,
     /// Whether the steady motion is stick-slip.
     pub stick_slip: bool,
+    /// Stribeck only: `c + dF/dv` at `v = u` (N·s/m); steady sliding is
+    /// linearly unstable when it is negative.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sliding_stability_margin: Option<f64>,
 }
 
 /// Every metric's name and unit, in output order.
@@ -81,6 +85,7 @@ impl Metrics {
             stick_count: motion.stick_count(duration),
             velocity_margin: motion.steady_slip.velocity_margin,
             stick_slip: cycle.is_some(),
+            sliding_stability_margin: None,
         }
     }
 

@@ -8,7 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
-use crate::friction::{Friction, FrictionModel};
+use crate::friction::{Friction, FrictionLaw, FrictionModel};
 use crate::numbers::format_significant;
 
 /// Standard gravity (m/s²), the default of `system.gravity`.
@@ -69,6 +69,20 @@ pub struct FrictionSpec {
     pub static_ratio: Option<f64>,
     /// Static friction force `F_s` (N), ≥ `F_c`. Exclusive with `static_ratio`.
     pub static_force: Option<f64>,
+    /// Stribeck velocity `v_s` (m/s), > 0: `stribeck` and `lugre`.
+    pub stribeck_velocity: Option<f64>,
+    /// Stribeck exponent `δ` (–), > 0, default 2: `stribeck`.
+    pub stribeck_exponent: Option<f64>,
+    /// Viscous friction `σ_v` (N·s/m), ≥ 0, default 0: `stribeck`.
+    pub viscous: Option<f64>,
+    /// Bristle stiffness `σ0` (N/m), > 0: `lugre`.
+    pub sigma0: Option<f64>,
+    /// Bristle damping `σ1` (N·s/m), ≥ 0: `lugre`.
+    pub sigma1: Option<f64>,
+    /// Viscous friction `σ2` (N·s/m), ≥ 0: `lugre`.
+    pub sigma2: Option<f64>,
+    /// Below this `|v|` (m/s) a LuGre block counts as stuck, > 0, default 1e-4: `lugre`.
+    pub stuck_velocity: Option<f64>,
 }
 
 /// A design as written by a user.
@@ -180,6 +194,77 @@ fn one_of(
     }
 }
 
+/// The keys of each friction model beyond the forces, checked against the model.
+fn friction_law(f: &FrictionSpec, model: FrictionModel) -> Result<FrictionLaw, InputError> {
+    let keys: [(&str, Option<f64>, &[FrictionModel]); 7] = [
+        (
+            "stribeck_velocity",
+            f.stribeck_velocity,
+            &[FrictionModel::Stribeck, FrictionModel::Lugre],
+        ),
+        ("stribeck_exponent", f.stribeck_exponent, &[FrictionModel::Stribeck]),
+        ("viscous", f.viscous, &[FrictionModel::Stribeck]),
+        ("sigma0", f.sigma0, &[FrictionModel::Lugre]),
+        ("sigma1", f.sigma1, &[FrictionModel::Lugre]),
+        ("sigma2", f.sigma2, &[FrictionModel::Lugre]),
+        ("stuck_velocity", f.stuck_velocity, &[FrictionModel::Lugre]),
+    ];
+    for (key, value, models) in keys {
+        if let Some(v) = value {
+            if !models.contains(&model) {
+                let owners: Vec<&str> = models.iter().map(|m| m.name()).collect();
+                return Err(InputError::new(
+                    format!("friction.{key}"),
+                    v,
+                    format!(
+                        "absent with model = \"{}\" (it belongs to model {})",
+                        model.name(),
+                        owners.join(" or ")
+                    ),
+                ));
+            }
+        }
+    }
+    let need = |value: Option<f64>, key: &str, unit: &str| {
+        let field = format!("friction.{key}");
+        positive(
+            required(value, &field, &format!("a finite number > 0 ({unit})"))?,
+            &field,
+            unit,
+        )
+    };
+    let optional_non_negative = |value: Option<f64>, key: &str, unit: &str, default: f64| {
+        non_negative(value.unwrap_or(default), &format!("friction.{key}"), unit)
+    };
+    Ok(match model {
+        FrictionModel::Stiction => FrictionLaw::Stiction,
+        FrictionModel::Stribeck => FrictionLaw::Stribeck {
+            velocity: need(f.stribeck_velocity, "stribeck_velocity", "m/s")?,
+            exponent: positive(
+                f.stribeck_exponent.unwrap_or(2.0),
+                "friction.stribeck_exponent",
+                "dimensionless",
+            )?,
+            viscous: optional_non_negative(f.viscous, "viscous", "N·s/m", 0.0)?,
+        },
+        FrictionModel::Lugre => FrictionLaw::Lugre {
+            sigma0: need(f.sigma0, "sigma0", "N/m")?,
+            sigma1: non_negative(
+                required(f.sigma1, "friction.sigma1", "a finite number ≥ 0 (N·s/m)")?,
+                "friction.sigma1",
+                "N·s/m",
+            )?,
+            sigma2: non_negative(
+                required(f.sigma2, "friction.sigma2", "a finite number ≥ 0 (N·s/m)")?,
+                "friction.sigma2",
+                "N·s/m",
+            )?,
+            stribeck_velocity: need(f.stribeck_velocity, "stribeck_velocity", "m/s")?,
+            stuck_velocity: positive(f.stuck_velocity.unwrap_or(1e-4), "friction.stuck_velocity", "m/s")?,
+        },
+    })
+}
+
 impl DesignSpec {
     /// Check every field and build the [`Design`]. The first bad field is reported.
     pub fn validate(&self) -> Result<Design, InputError> {
@@ -248,6 +333,8 @@ impl DesignSpec {
             static_force.is_finite(),
             "a finite number (N)",
         )?;
+        let model = f.model.unwrap_or_default();
+        let law = friction_law(f, model)?;
         Ok(Design {
             mass,
             stiffness,
@@ -256,7 +343,8 @@ impl DesignSpec {
             damper: s.damper.unwrap_or_default(),
             gravity,
             friction: Friction {
-                model: f.model.unwrap_or_default(),
+                model,
+                law,
                 kinetic_force,
                 static_force,
             },

@@ -9,8 +9,8 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::engine::Method;
 use crate::error::{Error, InputError};
-use crate::exact::Motion;
 use crate::metrics::Metrics;
 use crate::params::{Design, DesignSpec, FrictionSpec, SystemSpec, EXCLUSIVE_PAIRS};
 
@@ -26,6 +26,22 @@ pub struct SimulationSpec {
     pub duration: Option<f64>,
     /// Time step of the time series (s), > 0. Default: duration / 2000.
     pub output_step: Option<f64>,
+    /// `exact` (stiction only, the default there) or `numerical` (always for stribeck and lugre).
+    pub engine: Option<Engine>,
+    /// Relative tolerance of the numerical engine, in (0, 0.01], default 1e-8.
+    pub rtol: Option<f64>,
+    /// Absolute tolerance of the numerical engine, relative to each state's scale, in (0, 0.01], default 1e-8.
+    pub atol: Option<f64>,
+}
+
+/// Which engine simulates a design.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Engine {
+    /// The closed-form solution of the stiction model.
+    Exact,
+    /// Integration with event location (diffsol).
+    Numerical,
 }
 
 /// A whole problem file as written.
@@ -86,6 +102,8 @@ pub struct FigureSpec {
 pub struct Problem {
     pub title: Option<String>,
     pub design: Design,
+    /// The engine and its tolerances.
+    pub method: Method,
     /// Simulated time (s), finite and > 0.
     pub duration: f64,
     /// Time step of the time series (s), finite and > 0.
@@ -197,11 +215,11 @@ impl ProblemSpec {
 
     /// Check every field and build the [`Problem`].
     pub fn validate(&self) -> Result<Problem, InputError> {
-        let (design, duration) = self.scenario().validate()?;
-        let duration = duration.unwrap_or_else(|| Motion::new(&design).default_duration());
+        let (design, method, duration) = self.scenario().resolve()?;
         Ok(Problem {
             title: self.title.clone(),
             design,
+            method,
             duration,
             output_step: self.simulation.output_step.unwrap_or(duration / 2000.0),
         })
@@ -230,12 +248,18 @@ impl Scenario {
         Ok((design, duration))
     }
 
-    /// The metrics of this scenario.
-    pub fn metrics(&self) -> Result<Metrics, InputError> {
+    /// The design, its simulation method and duration.
+    pub fn resolve(&self) -> Result<(Design, Method, f64), InputError> {
         let (design, duration) = self.validate()?;
-        let motion = Motion::new(&design);
-        let duration = duration.unwrap_or_else(|| motion.default_duration());
-        Ok(Metrics::of_motion(&motion, duration))
+        let method = Method::of(&self.simulation, &design)?;
+        let duration = duration.unwrap_or_else(|| method.default_duration(&design));
+        Ok((design, method, duration))
+    }
+
+    /// The metrics of this scenario.
+    pub fn metrics(&self) -> Result<Metrics, Error> {
+        let (design, method, duration) = self.resolve()?;
+        method.metrics(&design, duration)
     }
 }
 

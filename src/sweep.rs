@@ -418,7 +418,7 @@ impl Sweep {
                 return Err(Error::SweepPoint {
                     index,
                     parameters: self.describe(index),
-                    reason,
+                    reason: Box::new(reason.into()),
                 });
             }
         }
@@ -426,7 +426,7 @@ impl Sweep {
     }
 
     /// Metrics at one point.
-    pub fn metrics_at(&self, index: u64) -> Result<Metrics, InputError> {
+    pub fn metrics_at(&self, index: u64) -> Result<Metrics, Error> {
         let mut values = vec![0.0; self.grid.axes.len()];
         self.scenario_at(index, &mut values).metrics()
     }
@@ -448,7 +448,7 @@ impl Sweep {
                 .map_err(|reason| Error::SweepPoint {
                     index: i,
                     parameters: self.describe(i),
-                    reason,
+                    reason: Box::new(reason),
                 })?;
             match format {
                 RowFormat::Csv => sweep_csv_row(&values, &metrics, &mut text),

@@ -168,7 +168,7 @@ fn bad_input_names_the_field_the_value_and_the_allowed_range() {
         (&["simulation.output_step=-1"], "simulation.output_step = -1: must be a finite number > 0 (s)"),
         (&["system.mass=abc"], "--set system.mass=abc: invalid type: string \"abc\", expected f64"),
         (&["system.masss=1"], "--set system.masss=1: unknown field `masss`, expected one of `mass`, `stiffness`, `damping_ratio`, `damping`, `drive_velocity`, `damper`, `gravity`"),
-        (&["friction.model=coulomb"], "--set friction.model=coulomb: unknown variant `coulomb`, expected `stiction`"),
+        (&["friction.model=coulomb"], "--set friction.model=coulomb: unknown variant `coulomb`, expected one of `stiction`, `stribeck`, `lugre`"),
         (&["system.damper=wall"], "--set system.damper=wall: unknown variant `wall`, expected `drive` or `ground`"),
         (&["system.mass.value=1"], "--set system.mass.value=1: `system.mass` is not a section"),
         (&["nosuch.key=1"], "--set nosuch.key=1: unknown field `nosuch`, expected one of `title`, `system`, `friction`, `simulation`, `sweep`, `envelope`, `design`, `report`, `safe_region`, `figure`"),

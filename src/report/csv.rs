@@ -39,3 +39,31 @@ pub fn series_csv(samples: &[State]) -> String {
     }
     out
 }
+
+/// One row of metrics per model, then one row of relative differences to the first model per model.
+pub fn comparison_csv(results: &[(crate::friction::FrictionModel, Metrics)]) -> String {
+    use crate::compare::relative_difference;
+    use crate::metrics::MetricValue;
+    let mut out = format!("model,row,{}\n", METRIC_NAMES.join(","));
+    for (model, m) in results {
+        let cells: Vec<String> = m.entries().into_iter().map(|(_, _, v)| metric_cell(v)).collect();
+        out.push_str(&format!("{},value,{}\n", model.name(), cells.join(",")));
+    }
+    if let Some((_, first)) = results.first() {
+        for (model, m) in results {
+            let cells: Vec<String> = m
+                .values()
+                .into_iter()
+                .zip(first.values())
+                .map(|pair| match pair {
+                    (MetricValue::Number(v), MetricValue::Number(f)) => {
+                        relative_difference(v, f).map_or(String::new(), |d| format_significant(d, CSV_DIGITS))
+                    }
+                    _ => String::new(),
+                })
+                .collect();
+            out.push_str(&format!("{},relative_difference,{}\n", model.name(), cells.join(",")));
+        }
+    }
+    out
+}

@@ -68,3 +68,31 @@ pub fn metrics_json_value(metrics: &Metrics) -> serde_json::Value {
 pub fn metrics_json(metrics: &Metrics) -> String {
     serde_json::to_string_pretty(metrics).expect("metrics are plain numbers") + "\n"
 }
+
+/// Metrics of several models, and each one's relative differences to the first.
+pub fn comparison_json(results: &[(crate::friction::FrictionModel, Metrics)]) -> String {
+    use crate::compare::relative_difference;
+    let first = results.first().map(|r| r.1.values());
+    let models: Vec<serde_json::Value> = results
+        .iter()
+        .map(|(model, m)| {
+            let diffs: serde_json::Map<String, serde_json::Value> = m
+                .entries()
+                .into_iter()
+                .zip(first.unwrap_or(m.values()))
+                .filter_map(|((name, _, v), f)| match (v, f) {
+                    (MetricValue::Number(v), MetricValue::Number(f)) => {
+                        Some((name.to_string(), serde_json::json!(relative_difference(v, f))))
+                    }
+                    _ => None,
+                })
+                .collect();
+            serde_json::json!({ "model": model.name(), "metrics": metrics_json_value(m), "relative_difference": diffs })
+        })
+        .collect();
+    serde_json::to_string_pretty(
+        &serde_json::json!({ "reference": results.first().map(|r| r.0.name()), "models": models }),
+    )
+    .expect("plain values")
+        + "\n"
+}

@@ -41,5 +41,68 @@ pub fn metrics_lines(metrics: &Metrics) -> String {
         };
         out.push_str(&format!("  {name:<16} {}\n", text.trim_end()));
     }
+    if let Some(m) = metrics.sliding_stability_margin {
+        let verdict = if m < 0.0 {
+            "steady sliding unstable"
+        } else {
+            "steady sliding stable"
+        };
+        out.push_str(&format!(
+            "  sliding_stability_margin {} N·s/m ({verdict})\n",
+            format_significant(m, 7)
+        ));
+    }
+    out
+}
+
+/// Metrics of several models side by side, with the relative difference of
+/// each to the first model.
+pub fn comparison_table(results: &[(crate::friction::FrictionModel, Metrics)]) -> String {
+    use crate::compare::relative_difference;
+    let mut out = format!("{:<18}", "metric");
+    for (i, (model, _)) in results.iter().enumerate() {
+        out.push_str(&format!("{:>16}", model.name()));
+        if i > 0 {
+            out.push_str(&format!("{:>12}", "Δ rel"));
+        }
+    }
+    out.push('\n');
+    let first = results.first().map(|r| r.1.values());
+    for (k, (name, unit, _)) in crate::metrics::METRICS.iter().map(|(n, u)| (n, u, ())).enumerate() {
+        out.push_str(&format!(
+            "{:<18}",
+            format!(
+                "{name}{}",
+                if unit.is_empty() {
+                    String::new()
+                } else {
+                    format!(" [{unit}]")
+                }
+            )
+        ));
+        for (i, (_, m)) in results.iter().enumerate() {
+            let value = m.values()[k];
+            out.push_str(&format!(
+                "{:>16}",
+                match value {
+                    MetricValue::Number(Some(x)) => format_significant(x, 7),
+                    MetricValue::Number(None) => "—".into(),
+                    MetricValue::Count(c) => c.to_string(),
+                    MetricValue::Flag(b) => if b { "yes" } else { "no" }.into(),
+                }
+            ));
+            if i > 0 {
+                let diff = match (value, first.map(|f| f[k])) {
+                    (MetricValue::Number(v), Some(MetricValue::Number(f))) => relative_difference(v, f),
+                    _ => None,
+                };
+                out.push_str(&format!(
+                    "{:>12}",
+                    diff.map_or("".into(), |d| format!("{:+.3}%", 100.0 * d))
+                ));
+            }
+        }
+        out.push('\n');
+    }
     out
 }

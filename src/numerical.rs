@@ -1,0 +1,605 @@
+//! The numerical engine (DESIGN §3) for friction laws without a closed form:
+//! Stribeck (and stiction, as a check on the exact engine) with true
+//! sticking, and the stiff LuGre bristle model. Integration by `diffsol`
+//! with error control and dense output; events are roots located on the
+//! dense output, never found by stepping and looking back.
+//!
+//! **Models with true sticking** switch between modes as Modelica's
+//! Forward/Stuck/Backward state machine does. While stuck nothing needs
+//! integrating: the applied force `F_e = k (u t − x) + c_d u` (`c_d = c` for the
+//! "drive" damper) rises linearly, so the break-away instant is exact. A slip
+//! is integrated (explicit Runge–Kutta, `tsit45`) with
+//! `m v̇ = k (u t − x) + c_d (u − v) − c_g v − sgn(v) F(|v|)` and roots on
+//! `v` (a stick, if `|F_e| < F_s` there) and on `v̇` (velocity extrema).
+//!
+//! **LuGre** is one smooth, stiff system in `(x, v, z)`, integrated by BDF;
+//! the block counts as stuck while `v` is below `stuck_velocity`, so
+//! break-away and stick are the roots of `v − stuck_velocity`.
+//!
+//! The velocity margin carries the forward-slip dynamics on past `v = 0`, as
+//! the closed form does: a slip from a break-away at `F_s`, integrated with
+//! forward friction until the velocity minimum after its first peak.
+
+use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason};
+
+use crate::error::Error;
+use crate::exact::Motion;
+use crate::friction::{Friction, FrictionLaw};
+use crate::metrics::Metrics;
+use crate::params::{DamperPlacement, Design};
+use crate::trajectory::{Mode, State};
+
+type M = NalgebraMat<f64>;
+
+/// Tolerances of the numerical engine.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    /// Relative tolerance, default 1e-8.
+    pub rtol: f64,
+    /// Absolute tolerance scale: each state's absolute tolerance is `atol`
+    /// times its natural scale (`F_s/k` for x, `u` for v, `F_s/σ0` for z); default 1e-8.
+    pub atol: f64,
+}
+
+impl Default for Tolerances {
+    fn default() -> Self {
+        Tolerances { rtol: 1e-8, atol: 1e-8 }
+    }
+}
+
+/// What happened when, in a numerical run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EventKind {
+    BreakAway,
+    Stick,
+    /// A velocity maximum.
+    Peak,
+    /// A velocity minimum.
+    Trough,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Event {
+    pub t: f64,
+    pub kind: EventKind,
+    /// Velocity at the event (m/s).
+    pub v: f64,
+}
+
+/// A numerical run: its events, samples on request, and the largest velocity seen.
+#[derive(Debug, Clone, Default)]
+pub struct Run {
+    pub events: Vec<Event>,
+    pub samples: Vec<State>,
+    pub max_velocity: f64,
+}
+
+/// The constants of the equation of motion.
+#[derive(Debug, Clone, Copy)]
+struct Plant {
+    m: f64,
+    k: f64,
+    u: f64,
+    /// Damping between driver and block, and to ground (N·s/m).
+    c_drive: f64,
+    c_ground: f64,
+    friction: Friction,
+}
+
+impl Plant {
+    fn new(design: &Design) -> Plant {
+        let (c_drive, c_ground) = match design.damper() {
+            DamperPlacement::Drive => (design.damping(), 0.0),
+            DamperPlacement::Ground => (0.0, design.damping()),
+        };
+        Plant {
+            m: design.mass(),
+            k: design.stiffness(),
+            u: design.drive_velocity(),
+            c_drive,
+            c_ground,
+            friction: design.friction(),
+        }
+    }
+    /// Spring and damper force on the block (N), without friction.
+    fn applied(&self, t: f64, x: f64, v: f64) -> f64 {
+        self.k * (self.u * t - x) + self.c_drive * (self.u - v) - self.c_ground * v
+    }
+    /// The time at which the block at rest at `x` feels `F_e = force`.
+    fn time_of_force_at_rest(&self, x: f64, force: f64) -> f64 {
+        (force - self.c_drive * self.u) / (self.k * self.u) + x / self.u
+    }
+}
+
+impl Plant {
+    /// The state a time `δ` after a break-away from rest at `(t0, x0)` in
+    /// direction `sign`, by Taylor expansion (exact to O(δ⁴)). A slip is not
+    /// started exactly at rest: with Stribeck friction `F(0⁺) = F_s` the
+    /// acceleration is zero there, and both roots (v and v̇) would sit on the
+    /// initial point; the motion starts through the jerk `k u / m`.
+    fn after_breakaway(&self, t0: f64, x0: f64, sign: f64) -> (f64, f64, f64) {
+        let delta = 1e-6 * 2.0 * std::f64::consts::PI * (self.m / self.k).sqrt();
+        let a0 = (self.applied(t0, x0, 0.0) - sign * self.friction.sliding_magnitude(0.0)) / self.m;
+        let j0 = (self.k * self.u - (self.c_drive + self.c_ground) * a0) / self.m;
+        (
+            t0 + delta,
+            x0 + 0.5 * a0 * delta * delta + j0 * delta.powi(3) / 6.0,
+            a0 * delta + 0.5 * j0 * delta * delta,
+        )
+    }
+}
+
+fn solver_error(e: impl std::fmt::Display) -> Error {
+    Error::Numerical(format!("the ODE solver failed: {e}"))
+}
+
+/// Steps of one solver call, effectively unlimited (the stop time bounds a run).
+const MAX_STEPS: usize = 50_000_000;
+
+/// Samples every `step` on `(from, to]`, advancing `next` (a grid index).
+fn grid_times(next: &mut u64, step: f64, to: f64, inclusive: bool) -> Vec<f64> {
+    let mut out = Vec::new();
+    loop {
+        let t = *next as f64 * step;
+        if t > to || (!inclusive && t == to) {
+            break;
+        }
+        out.push(t);
+        *next += 1;
+    }
+    out
+}
+
+/// Integrate a slip of a model with true sticking from `(t0, x0, v = 0)`
+/// in direction `sign`, until it sticks (returns `Some((t, x))`) or `until`.
+#[allow(clippy::too_many_arguments)]
+fn slip(
+    plant: &Plant,
+    t0: f64,
+    x0: f64,
+    sign: f64,
+    until: f64,
+    tol: Tolerances,
+    run: &mut Run,
+    sample: Option<(f64, &mut u64)>,
+) -> Result<Option<(f64, f64)>, Error> {
+    let p = *plant;
+    // The mode fixes the direction of friction for the whole phase (Modelica's
+    // Forward/Backward): with sgn(v) the right-hand side would jump at v = 0 and
+    // the error control would never step across the root that ends the phase.
+    let acceleration =
+        move |t: f64, x: f64, v: f64| (p.applied(t, x, v) - sign * p.friction.sliding_magnitude(v.abs())) / p.m;
+    let scale_x = p.friction.static_force / p.k;
+    let (t_start, x_start, v_start) = p.after_breakaway(t0, x0, sign);
+    if t_start >= until {
+        // The run ends within δ of the break-away.
+        if let Some((step, next)) = sample {
+            for t in grid_times(next, step, until, true) {
+                run.samples.push(State {
+                    t,
+                    x: x0,
+                    v: 0.0,
+                    friction_force: sign * p.friction.sliding_magnitude(0.0),
+                    mode: Mode::Slip,
+                });
+            }
+        }
+        return Ok(None);
+    }
+    let mut problem = OdeBuilder::<M>::new()
+        .t0(t_start)
+        .rtol(tol.rtol)
+        .atol([tol.atol * scale_x, tol.atol * p.u])
+        .rhs(move |y: &[f64], _p: &[f64], t: f64, dy: &mut [f64]| {
+            dy[0] = y[1];
+            dy[1] = acceleration(t, y[0], y[1]);
+        })
+        .init(
+            move |_p: &[f64], _t: f64, y: &mut [f64]| {
+                y[0] = x_start;
+                y[1] = v_start;
+            },
+            2,
+        )
+        // Roots: the block's velocity, and its acceleration (velocity extrema).
+        .root(
+            move |y: &[f64], _p: &[f64], t: f64, r: &mut [f64]| {
+                r[0] = y[1];
+                r[1] = acceleration(t, y[0], y[1]);
+            },
+            2,
+        )
+        .build()
+        .map_err(solver_error)?;
+    problem.ode_options.max_number_timesteps = MAX_STEPS;
+    let mut solver = problem.tsit45().map_err(solver_error)?;
+    // No stop time: the run ends at the first step past `until` (dense output
+    // covers the rest), which is robust where a root sits near the end.
+    let mut sample = sample;
+    loop {
+        let reason = solver.step().map_err(solver_error)?;
+        let t_now = solver.state().t;
+        let v_now = solver.state().y[1];
+        run.max_velocity = run.max_velocity.max(v_now * sign);
+        let (end, stick) = match reason {
+            OdeSolverStopReason::RootFound(t, 0) => (t, true),
+            OdeSolverStopReason::RootFound(t, _) => {
+                let y = solver.interpolate(t).map_err(solver_error)?;
+                // The acceleration just before the root tells a maximum from a minimum.
+                let before = (t - 0.01 * solver.state().h.abs()).max(t_start);
+                let yb = solver.interpolate(before).map_err(solver_error)?;
+                let kind = if acceleration(before, yb[0], yb[1]) * sign > 0.0 {
+                    EventKind::Peak
+                } else {
+                    EventKind::Trough
+                };
+                run.max_velocity = run.max_velocity.max(y[1] * sign);
+                run.events.push(Event { t, kind, v: y[1] });
+                (t_now, false)
+            }
+            OdeSolverStopReason::InternalTimestep => (t_now, false),
+            OdeSolverStopReason::TstopReached => (until, false),
+        };
+        // A step that held a root may already have passed the stop time.
+        let finished = matches!(reason, OdeSolverStopReason::TstopReached) || (!stick && t_now >= until);
+        let end = if finished { until } else { end };
+        if let Some((step, next)) = sample.as_mut() {
+            for t in grid_times(next, *step, end, !stick) {
+                if t < t_start {
+                    // Inside the first δ after break-away: the block is still at x0.
+                    run.samples.push(State {
+                        t,
+                        x: x0,
+                        v: 0.0,
+                        friction_force: sign * p.friction.sliding_magnitude(0.0),
+                        mode: Mode::Slip,
+                    });
+                    continue;
+                }
+                let y = solver.interpolate(t).map_err(solver_error)?;
+                let friction = sign * p.friction.sliding_magnitude(y[1].abs());
+                run.samples.push(State {
+                    t,
+                    x: y[0],
+                    v: y[1],
+                    friction_force: friction,
+                    mode: Mode::Slip,
+                });
+            }
+        }
+        if stick {
+            let y = solver.interpolate(end).map_err(solver_error)?;
+            return Ok(Some((end, y[0])));
+        }
+        if finished {
+            return Ok(None);
+        }
+    }
+}
+
+/// A run of a model with true sticking (stiction or Stribeck).
+fn run_sticking(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -> Result<Run, Error> {
+    let plant = Plant::new(design);
+    let fs = plant.friction.static_force;
+    let mut run = Run::default();
+    let mut next_grid = 0u64;
+    let (mut t, mut x) = (0.0f64, 0.0f64);
+    let mut first = true;
+    while t < duration {
+        // Stuck at x: the applied force rises until F_s.
+        let t_break = plant.time_of_force_at_rest(x, fs).max(t);
+        let stuck_until = t_break.min(duration);
+        if let Some(step) = step {
+            let start = State {
+                t,
+                x,
+                v: 0.0,
+                friction_force: plant.applied(t, x, 0.0),
+                mode: Mode::Stick,
+            };
+            if first || t > 0.0 {
+                run.samples.push(start);
+            }
+            for ts in grid_times(&mut next_grid, step, stuck_until, t_break >= duration) {
+                if ts > t {
+                    run.samples.push(State {
+                        t: ts,
+                        x,
+                        v: 0.0,
+                        friction_force: plant.applied(ts, x, 0.0),
+                        mode: Mode::Stick,
+                    });
+                }
+            }
+        }
+        first = false;
+        if t_break >= duration {
+            break;
+        }
+        run.events.push(Event {
+            t: t_break,
+            kind: EventKind::BreakAway,
+            v: 0.0,
+        });
+        if step.is_some() {
+            run.samples.push(State {
+                t: t_break,
+                x,
+                v: 0.0,
+                friction_force: plant.friction.sliding_magnitude(0.0),
+                mode: Mode::Slip,
+            });
+        }
+        let sample = step.map(|s| (s, &mut next_grid));
+        match slip(&plant, t_break, x, 1.0, duration, tol, &mut run, sample)? {
+            Some((t_stick, x_stick)) => {
+                let force = plant.applied(t_stick, x_stick, 0.0);
+                if force.abs() < fs {
+                    run.events.push(Event {
+                        t: t_stick,
+                        kind: EventKind::Stick,
+                        v: 0.0,
+                    });
+                }
+                // |F_e| ≥ F_s at v = 0 breaks away at once; the loop does it.
+                t = t_stick;
+                x = x_stick;
+            }
+            None => break,
+        }
+    }
+    Ok(run)
+}
+
+/// A LuGre run: one stiff system, stuck while `v` is below the threshold.
+fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -> Result<Run, Error> {
+    let plant = Plant::new(design);
+    let FrictionLaw::Lugre {
+        sigma0,
+        sigma1,
+        sigma2,
+        stribeck_velocity,
+        stuck_velocity,
+    } = plant.friction.law
+    else {
+        return Err(Error::Numerical("run_lugre needs the LuGre law".into()));
+    };
+    let (fc, fs) = (plant.friction.kinetic_force, plant.friction.static_force);
+    let g = move |v: f64| fc + (fs - fc) * (-(v / stribeck_velocity).powi(2)).exp();
+    let p = plant;
+    let derivatives = move |t: f64, y: &[f64]| -> [f64; 3] {
+        let (x, v, z) = (y[0], y[1], y[2]);
+        let z_rate = v - sigma0 * v.abs() * z / g(v);
+        let friction = sigma0 * z + sigma1 * z_rate + sigma2 * v;
+        [v, (p.applied(t, x, v) - friction) / p.m, z_rate]
+    };
+    let friction_of = move |y: &[f64]| {
+        let z_rate = y[1] - sigma0 * y[1].abs() * y[2] / g(y[1]);
+        sigma0 * y[2] + sigma1 * z_rate + sigma2 * y[1]
+    };
+    let scales = [fs / p.k, p.u, fs / sigma0];
+    let mut problem = OdeBuilder::<M>::new()
+        .rtol(tol.rtol)
+        .atol(scales.map(|s| tol.atol * s))
+        .rhs_implicit(
+            move |y: &[f64], _p: &[f64], t: f64, dy: &mut [f64]| dy.copy_from_slice(&derivatives(t, y)),
+            // J·w by a directional difference: three states, cheap and robust at v = 0.
+            move |y: &[f64], _p: &[f64], t: f64, w: &[f64], out: &mut [f64]| {
+                let norm = (0..3).map(|i| (w[i] / scales[i]).powi(2)).sum::<f64>().sqrt();
+                if norm == 0.0 {
+                    out.iter_mut().for_each(|o| *o = 0.0);
+                    return;
+                }
+                let h = 1e-7 / norm;
+                let shifted: Vec<f64> = (0..3).map(|i| y[i] + h * w[i]).collect();
+                let (a, b) = (derivatives(t, y), derivatives(t, &shifted));
+                for i in 0..3 {
+                    out[i] = (b[i] - a[i]) / h;
+                }
+            },
+        )
+        .init(
+            |_p: &[f64], _t: f64, y: &mut [f64]| y.iter_mut().for_each(|v| *v = 0.0),
+            3,
+        )
+        .root(
+            move |y: &[f64], _p: &[f64], t: f64, r: &mut [f64]| {
+                r[0] = y[1] - stuck_velocity;
+                r[1] = derivatives(t, y)[1];
+            },
+            2,
+        )
+        .build()
+        .map_err(solver_error)?;
+    problem.ode_options.max_number_timesteps = MAX_STEPS;
+    let mut solver = problem.bdf::<NalgebraLU<f64>>().map_err(solver_error)?;
+    solver.set_stop_time(duration).map_err(solver_error)?;
+    let mut run = Run::default();
+    let mut next_grid = 0u64;
+    let mut last_t = 0.0;
+    loop {
+        let reason = solver.step().map_err(solver_error)?;
+        let t_now = solver.state().t;
+        run.max_velocity = run.max_velocity.max(solver.state().y[1]);
+        if let OdeSolverStopReason::RootFound(t, index) = reason {
+            let y = solver.interpolate(t).map_err(solver_error)?;
+            let a = derivatives(t, &[y[0], y[1], y[2]])[1];
+            let kind = match index {
+                0 if a > 0.0 => EventKind::BreakAway,
+                0 => EventKind::Stick,
+                _ => {
+                    // The acceleration just before the root tells a maximum from a minimum.
+                    let before = (t - 0.01 * solver.state().h.abs()).max(0.0);
+                    let yb = solver.interpolate(before).map_err(solver_error)?;
+                    if derivatives(before, &[yb[0], yb[1], yb[2]])[1] > 0.0 {
+                        EventKind::Peak
+                    } else {
+                        EventKind::Trough
+                    }
+                }
+            };
+            run.max_velocity = run.max_velocity.max(y[1]);
+            run.events.push(Event { t, kind, v: y[1] });
+        }
+        // A step that held a root may already have passed the stop time.
+        let finished = matches!(reason, OdeSolverStopReason::TstopReached) || t_now >= duration;
+        let end = if finished { duration } else { t_now };
+        if let Some(step) = step {
+            for t in grid_times(&mut next_grid, step, end, true) {
+                if t < last_t {
+                    continue;
+                }
+                let y = solver.interpolate(t).map_err(solver_error)?;
+                let mode = if y[1].abs() < stuck_velocity {
+                    Mode::Stick
+                } else {
+                    Mode::Slip
+                };
+                run.samples.push(State {
+                    t,
+                    x: y[0],
+                    v: y[1],
+                    friction_force: friction_of(&[y[0], y[1], y[2]]),
+                    mode,
+                });
+            }
+        }
+        last_t = end;
+        if finished {
+            break;
+        }
+    }
+    Ok(run)
+}
+
+/// A numerical run of `design` until `duration`, sampled every `step` if given.
+pub fn run(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -> Result<Run, Error> {
+    match design.friction().law {
+        FrictionLaw::Lugre { .. } => run_lugre(design, duration, tol, step),
+        _ => run_sticking(design, duration, tol, step),
+    }
+}
+
+/// The velocity margin `v_min/u` of a slip from a break-away at `F_s`,
+/// carried on past `v = 0` with forward friction, until the velocity minimum
+/// after its first peak (DESIGN §2). For LuGre the forward friction is its
+/// steady-state curve `g(v) + σ2 v` (bristles in equilibrium): the bristles
+/// would otherwise hold a sticking block near `v = 0` and hide how far it is
+/// from smooth sliding.
+pub fn velocity_margin(design: &Design, tol: Tolerances) -> Result<f64, Error> {
+    let p = Plant::new(design);
+    let u = p.u;
+    // Forward friction for every v: the slip continued as if it could not stick.
+    let acceleration = move |t: f64, x: f64, v: f64| (p.applied(t, x, v) - p.friction.sliding_magnitude(v.abs())) / p.m;
+    let x_rest = -(p.friction.static_force - p.c_drive * p.u) / p.k;
+    let (t_start, x_start, v_start) = p.after_breakaway(0.0, x_rest, 1.0);
+    let natural_period = 2.0 * std::f64::consts::PI * (p.m / p.k).sqrt();
+    let horizon = 200.0 * natural_period;
+    let mut problem = OdeBuilder::<M>::new()
+        .t0(t_start)
+        .rtol(tol.rtol)
+        .atol([tol.atol * p.friction.static_force / p.k, tol.atol * p.u])
+        .rhs(move |y: &[f64], _p: &[f64], t: f64, dy: &mut [f64]| {
+            dy[0] = y[1];
+            dy[1] = acceleration(t, y[0], y[1]);
+        })
+        .init(
+            move |_p: &[f64], _t: f64, y: &mut [f64]| {
+                y[0] = x_start;
+                y[1] = v_start;
+            },
+            2,
+        )
+        .root(
+            move |y: &[f64], _p: &[f64], t: f64, r: &mut [f64]| r[0] = acceleration(t, y[0], y[1]),
+            1,
+        )
+        .build()
+        .map_err(solver_error)?;
+    problem.ode_options.max_number_timesteps = MAX_STEPS;
+    let mut solver = problem.tsit45().map_err(solver_error)?;
+    solver.set_stop_time(horizon).map_err(solver_error)?;
+    let mut extrema = 0;
+    loop {
+        match solver.step().map_err(solver_error)? {
+            OdeSolverStopReason::RootFound(t, _) => {
+                extrema += 1;
+                if extrema == 2 {
+                    let y = solver.interpolate(t).map_err(solver_error)?;
+                    return Ok(y[1] / u);
+                }
+            }
+            OdeSolverStopReason::TstopReached => return Ok(1.0),
+            OdeSolverStopReason::InternalTimestep => {}
+        }
+    }
+}
+
+/// The simulated time a numerical run needs by default: that of the
+/// stiction model with the same forces (the same for stiction itself), with
+/// room for slower cycles for the other laws.
+pub fn default_duration(design: &Design) -> f64 {
+    let stiction = Motion::new(design).default_duration();
+    match design.friction().law {
+        FrictionLaw::Stiction => stiction,
+        _ => 1.5 * stiction,
+    }
+}
+
+/// Metrics of a numerical run (DESIGN §4), the steady cycle being the last
+/// complete one in the run.
+///
+/// Every slip of a stick-slip cycle overtakes the driver, so each slip is
+/// anchored at its velocity peak above `u`: its break-away is the last
+/// upward crossing of the stuck threshold before the peak, its stick the
+/// first downward crossing after it. Crossings between (bristle ringing
+/// around a LuGre threshold) belong to the stick phase.
+pub fn metrics_of(run: &Run, duration: f64, drive_velocity: f64, margin: f64) -> Result<Metrics, Error> {
+    let times = |kind: EventKind| -> Vec<f64> { run.events.iter().filter(|e| e.kind == kind).map(|e| e.t).collect() };
+    let (breaks, sticks) = (times(EventKind::BreakAway), times(EventKind::Stick));
+    let slip_peaks: Vec<f64> = run
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::Peak && e.v > drive_velocity)
+        .map(|e| e.t)
+        .collect();
+    let never = || {
+        Error::Numerical(format!(
+            "the block never broke away within the simulated {duration} s; raise simulation.duration"
+        ))
+    };
+    // (break-away, peak, stick) of each slip; the stick is None past the end of the run.
+    let slips: Vec<(f64, Option<f64>)> = slip_peaks
+        .iter()
+        .filter_map(|&p| {
+            let b = breaks.iter().copied().rfind(|&b| b < p)?;
+            Some((b, sticks.iter().copied().find(|&s| s > p)))
+        })
+        .collect();
+    let freezing_time = match slips.first() {
+        Some(&(b, _)) => b,
+        None => *breaks.first().ok_or_else(never)?,
+    };
+    let cycle = slips.windows(2).rev().find_map(|w| {
+        let (stick, (next_break, next_stick)) = (w[0].1?, w[1]);
+        Some((next_break - stick, next_stick? - next_break))
+    });
+    let peak = run
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::Peak)
+        .map(|e| e.v)
+        .fold(run.max_velocity, f64::max);
+    Ok(Metrics {
+        freezing_time,
+        sticking_time: cycle.map_or(0.0, |c| c.0),
+        slip_time: cycle.map(|c| c.1),
+        period: cycle.map(|c| c.0 + c.1),
+        frequency: cycle.map(|c| 1.0 / (c.0 + c.1)),
+        peak_velocity: peak,
+        stick_count: slips.iter().filter(|s| s.1.is_some()).count() as u64,
+        velocity_margin: margin,
+        stick_slip: cycle.is_some(),
+        sliding_stability_margin: None,
+    })
+}
