@@ -154,16 +154,18 @@ impl FigureData {
                 .collect()
         };
         let surface = grid(&x.values, &y.values);
-        let (map_x, map_y) = (x.fine(MAP_CELLS), y.fine(MAP_CELLS));
+        // A numerical engine costs milliseconds per design: a coarser map and boundary.
+        let numerical = base
+            .resolve()
+            .is_ok_and(|(_, method, _)| method.engine == crate::problem::Engine::Numerical);
+        let (cells, columns, scan) = if numerical {
+            (21, 31, 25)
+        } else {
+            (MAP_CELLS, BOUNDARY_COLUMNS, BOUNDARY_SCAN)
+        };
+        let (map_x, map_y) = (x.fine(cells), y.fine(cells));
         let map = grid(&map_x, &map_y);
-        let boundary = trace(
-            &base,
-            (x.field, x.range()),
-            (y.field, y.range()),
-            BOUNDARY_COLUMNS,
-            BOUNDARY_SCAN,
-            0.0,
-        );
+        let boundary = trace(&base, (x.field, x.range()), (y.field, y.range()), columns, scan, 0.0);
         let fixed_text: Vec<String> = fixed
             .iter()
             .map(|(f, v)| match f.unit() {
