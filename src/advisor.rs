@@ -36,7 +36,7 @@ use crate::metrics::Metrics;
 use crate::problem::{ProblemSpec, Scenario};
 
 /// How the cost of changing a parameter grows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum CostModel {
     /// `cost · |ln(new/old)|`: relative change.
@@ -47,7 +47,7 @@ pub enum CostModel {
 }
 
 /// One `[[design.vary]]` entry as written.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct VarySpec {
     /// Parameter path, e.g. `system.damping_ratio`.
@@ -63,7 +63,7 @@ pub struct VarySpec {
 }
 
 /// The `[design]` section as written.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AdvisorSpec {
     /// Required velocity margin `M_target` in `[0, 1]`, default 0: the
@@ -178,7 +178,7 @@ impl Advisor {
         let mut vary: Vec<Variable> = Vec::new();
         for (i, v) in section.vary.iter().enumerate() {
             let name = |key: &str| format!("design.vary[{}].{key}", i + 1);
-            let field = Field::from_path(&v.param, &format!("design.vary[{}].param", i + 1))?;
+            let field = Field::from_value(&v.param, &format!("design.vary[{}].param", i + 1))?;
             if field == Field::Duration || field == Field::Gravity {
                 return Err(InputError::new(
                     name("param"),

@@ -28,6 +28,33 @@ use crate::sweep::{json_frame, RowFormat, Shard, Sweep};
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// Print nothing on stderr but errors (no progress, no notes).
+    #[arg(long, short, global = true, conflicts_with = "verbose")]
+    pub quiet: bool,
+    /// Also print how the numbers were obtained (engine, tolerances, durations, times).
+    #[arg(long, short, global = true)]
+    pub verbose: bool,
+}
+
+/// How much goes to stderr besides errors: 0 quiet, 1 notes, 2 verbose.
+static VERBOSITY: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(1);
+
+fn verbosity() -> u8 {
+    VERBOSITY.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// A note on stderr (what was written), unless --quiet.
+fn note(text: impl AsRef<str>) {
+    if verbosity() >= 1 {
+        eprintln!("{}", text.as_ref());
+    }
+}
+
+/// A detail on stderr, with --verbose only.
+fn detail(text: impl AsRef<str>) {
+    if verbosity() >= 2 {
+        eprintln!("{}", text.as_ref());
+    }
 }
 
 #[derive(Debug, Subcommand)]
@@ -59,6 +86,20 @@ pub enum Command {
     /// A guideline report (self-contained HTML and Markdown with SVG figures) that checks the paper's conclusions.
     #[command(after_help = "Example:\n  stickslip report problems/guideline-report.toml --out report")]
     Report(ReportArgs),
+    /// Check a problem file and report every problem at once.
+    #[command(after_help = "Example:\n  stickslip check problems/design-slideway.toml --set design.margin=0.2")]
+    Check(CheckArgs),
+    /// Print a shell completion script (bash, zsh, fish, powershell, elvish).
+    #[command(
+        after_help = "Example:\n  stickslip completions bash > ~/.local/share/bash-completion/completions/stickslip"
+    )]
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
+    /// Print the JSON Schema of the problem-file format (for editors that validate TOML against it).
+    #[command(after_help = "Example:\n  stickslip schema > stickslip.schema.json")]
+    Schema,
     /// Join the outputs of a sharded sweep (`sweep --shard K/N --out DIR`) into one.
     #[command(after_help = "Example:\n  stickslip merge out/shard-1 out/shard-2 out/shard-3 --out out/all")]
     Merge(MergeArgs),
@@ -193,6 +234,15 @@ pub struct ReportArgs {
 }
 
 #[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// The problem file (TOML).
+    pub file: PathBuf,
+    /// Override a field of the problem file, e.g. --set friction.mu=0.2 (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub overrides: Vec<Override>,
+}
+
+#[derive(Debug, Args)]
 pub struct MergeArgs {
     /// Output directories of the shards (each holds shard.json).
     #[arg(required = true, value_name = "DIR")]
@@ -216,6 +266,21 @@ pub struct SimulateArgs {
 
 /// Run a parsed command line, writing results to `stdout` and files atomically.
 pub fn run(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
+    let level = if cli.quiet {
+        0
+    } else if cli.verbose {
+        2
+    } else {
+        1
+    };
+    VERBOSITY.store(level, std::sync::atomic::Ordering::Relaxed);
+    let started = std::time::Instant::now();
+    let result = run_command(cli, stdout);
+    detail(format!("took {:.3} s", started.elapsed().as_secs_f64()));
+    result
+}
+
+fn run_command(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
     match &cli.command {
         Command::Simulate(args) => {
             let text = simulate(args)?;
@@ -224,6 +289,23 @@ pub fn run(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
         Command::Sweep(args) => sweep(args, stdout)?,
         Command::Merge(args) => merge(args)?,
         Command::Report(args) => report(args)?,
+        Command::Check(args) => {
+            let spec = ProblemSpec::parse(
+                &read_text(&args.file)?,
+                &args.file.display().to_string(),
+                &args.overrides,
+            )?;
+            let summary = crate::check::check(&spec).map_err(Error::Several)?;
+            writeln!(stdout, "{}: valid ({summary})", args.file.display()).map_err(stdout_error)?;
+        }
+        Command::Completions { shell } => {
+            let mut command = <Cli as clap::CommandFactory>::command();
+            clap_complete::generate(*shell, &mut command, "stickslip", stdout);
+        }
+        Command::Schema => {
+            let schema = schemars::schema_for!(ProblemSpec);
+            writeln!(stdout, "{}", serde_json::to_string_pretty(&schema)?).map_err(stdout_error)?;
+        }
         Command::Compare(args) => {
             let text = compare(args)?;
             stdout.write_all(text.as_bytes()).map_err(stdout_error)?;
@@ -476,6 +558,14 @@ fn stdout_error(source: std::io::Error) -> Error {
 
 fn simulate(args: &SimulateArgs) -> anyhow::Result<String> {
     let problem = args.problem.load()?;
+    detail(format!(
+        "{} friction, {:?} engine (rtol {}, atol {}), simulated for {} s",
+        problem.design.friction().model.name(),
+        problem.method.engine,
+        problem.method.tolerances.rtol,
+        problem.method.tolerances.atol,
+        format_significant(problem.duration, 7)
+    ));
     let metrics = problem.method.metrics(&problem.design, problem.duration)?;
     let mut files: Vec<(&Path, Vec<u8>)> = Vec::new();
     if args.series.is_some() || args.plot.is_some() {
@@ -503,7 +593,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<String> {
 
 /// A progress bar on stderr for long sweeps; hidden when stderr is not a terminal.
 fn progress_bar(points: u64) -> ProgressBar {
-    if points < 200_000 {
+    if points < 200_000 || verbosity() == 0 {
         return ProgressBar::hidden();
     }
     let bar = ProgressBar::with_draw_target(Some(points), ProgressDrawTarget::stderr());
@@ -644,7 +734,7 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
                     let json = serde_json::to_string_pretty(&manifest)? + "\n";
                     output::write_atomic(&dir.join("shard.json"), json.as_bytes())?;
                 }
-                eprintln!(
+                note(format!(
                     "wrote {} ({} points){}",
                     rows_path.display(),
                     range.end - range.start,
@@ -653,7 +743,7 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
                     } else {
                         format!(" and {} figures", figures.len())
                     }
-                );
+                ));
             }
         }
         bar.finish_and_clear();
@@ -686,12 +776,12 @@ fn report(args: &ReportArgs) -> anyhow::Result<()> {
     files.push((args.out.join("report.html"), html.into_bytes()));
     let borrowed: Vec<(&Path, Vec<u8>)> = files.iter().map(|(p, b)| (p.as_path(), b.clone())).collect();
     output::write_all(&borrowed)?;
-    eprintln!(
+    note(format!(
         "wrote {} and {} with {} figures",
         args.out.join("report.html").display(),
         args.out.join("report.md").display(),
         figures.len()
-    );
+    ));
     Ok(())
 }
 
@@ -776,11 +866,11 @@ fn merge(args: &MergeArgs) -> anyhow::Result<()> {
         ));
     }
     out.commit()?;
-    eprintln!(
+    note(format!(
         "wrote {} ({rows_written} points from {} shards)",
         out_path.display(),
         parts.len()
-    );
+    ));
     Ok(())
 }
 

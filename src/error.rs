@@ -53,6 +53,9 @@ pub enum Error {
         parameters: String,
         reason: Box<Error>,
     },
+    /// Several problems, reported at once (`stickslip check`).
+    #[error("{} problems:\n{}", .0.len(), .0.iter().map(|e| format!("  {e}")).collect::<Vec<_>>().join("\n"))]
+    Several(Vec<Error>),
     /// A numerical method failed where it should not have.
     #[error("numerical failure: {0}")]
     Numerical(String),
@@ -72,6 +75,7 @@ impl Error {
         match self {
             Error::Io { .. } | Error::Numerical(_) => false,
             Error::SweepPoint { reason, .. } => reason.is_input_error(),
+            Error::Several(errors) => errors.iter().all(Error::is_input_error),
             _ => true,
         }
     }

@@ -44,18 +44,22 @@ impl Field {
     /// The field at a problem-file path; `context` names where the path was
     /// written (e.g. `sweep`) for the message.
     pub fn from_path(path: &str, context: &str) -> Result<Field, InputError> {
-        FIELDS
-            .iter()
-            .find(|(_, p, _)| *p == path)
-            .map(|(f, _, _)| *f)
-            .ok_or_else(|| {
-                let known: Vec<&str> = FIELDS.iter().map(|(_, p, _)| *p).collect();
-                InputError::new(
-                    format!("{context}.{path}"),
-                    "unknown parameter",
-                    format!("a numeric parameter path, one of {}", known.join(", ")),
-                )
-            })
+        Self::lookup(path)
+            .ok_or_else(|| InputError::new(format!("{context}.{path}"), "unknown parameter", Self::allowed()))
+    }
+
+    /// The field named by the value of `key` (e.g. `figure.x = "friction.mu"`, `--x`).
+    pub fn from_value(path: &str, key: &str) -> Result<Field, InputError> {
+        Self::lookup(path).ok_or_else(|| InputError::new(key, path, Self::allowed()))
+    }
+
+    fn lookup(path: &str) -> Option<Field> {
+        FIELDS.iter().find(|(_, p, _)| *p == path).map(|(f, _, _)| *f)
+    }
+
+    fn allowed() -> String {
+        let known: Vec<&str> = FIELDS.iter().map(|(_, p, _)| *p).collect();
+        format!("a numeric parameter path, one of {}", known.join(", "))
     }
 
     fn entry(self) -> &'static (Field, &'static str, &'static str) {

@@ -88,7 +88,7 @@ pub fn default_figures(sweep: &Sweep) -> Vec<FigureSpec> {
 }
 
 fn figure_axis(sweep: &Sweep, path: &str, field_name: &str) -> Result<FigureAxis, InputError> {
-    let field = Field::from_path(path, field_name)?;
+    let field = Field::from_value(path, field_name)?;
     let axis = sweep
         .grid
         .axis(field)

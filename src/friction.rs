@@ -16,7 +16,7 @@
 use serde::{Deserialize, Serialize};
 
 /// Which friction law acts between block and surface.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum FrictionModel {
     /// Static friction `F_s` while stuck, Coulomb friction `F_c` while sliding.

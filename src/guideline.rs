@@ -28,12 +28,14 @@ use crate::sweep::{dotted_leaves, number, RangeTable};
 use crate::trajectory::State;
 
 /// The `[report]` section as written.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ReportSpec {
     /// Ranges of the trends, dotted keys: `range.friction.mu = { from, to }`.
+    #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub range: Option<toml::Table>,
     /// Two parameters with lists of values: least damping over both.
+    #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub damping_table: Option<toml::Table>,
     /// Points per trend, 11 to 1001, default 101.
     pub samples: Option<u32>,

@@ -37,6 +37,7 @@
 
 pub mod advisor;
 pub mod boundary;
+pub mod check;
 pub mod cli;
 pub mod compare;
 pub mod engine;

@@ -20,7 +20,7 @@
 //! the closed form does: a slip from a break-away at `F_s`, integrated with
 //! forward friction until the velocity minimum after its first peak.
 
-use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason};
+use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod};
 
 use crate::error::Error;
 use crate::exact::Motion;
@@ -133,6 +133,15 @@ fn solver_error(e: impl std::fmt::Display) -> Error {
     Error::Numerical(format!("the ODE solver failed: {e}"))
 }
 
+/// The root of `g` on `(lo, hi]` where `g(lo)` and `g(hi)` differ in sign,
+/// located on the dense output of the last step by Brent's method. Events
+/// are found here rather than by the solver's own root finding, which can
+/// panic at extreme parameters (an unwrap on an interpolation outside the
+/// step, seen at a drive velocity of 920 m/s).
+fn locate(g: impl Fn(f64) -> Result<f64, Error>, lo: f64, hi: f64) -> Result<f64, Error> {
+    crate::margin::brent_root(g, lo, hi)
+}
+
 /// Steps of one solver call, effectively unlimited (the stop time bounds a run).
 const MAX_STEPS: usize = 50_000_000;
 
@@ -201,47 +210,55 @@ fn slip(
             },
             2,
         )
-        // Roots: the block's velocity, and its acceleration (velocity extrema).
-        .root(
-            move |y: &[f64], _p: &[f64], t: f64, r: &mut [f64]| {
-                r[0] = y[1];
-                r[1] = acceleration(t, y[0], y[1]);
-            },
-            2,
-        )
         .build()
         .map_err(solver_error)?;
     problem.ode_options.max_number_timesteps = MAX_STEPS;
     let mut solver = problem.tsit45().map_err(solver_error)?;
+    // Event functions, signed so that forward motion is positive: the velocity
+    // (a stick where it reaches 0) and the acceleration (velocity extrema).
+    let mut previous = (t_start, sign * v_start, sign * acceleration(t_start, x_start, v_start));
     // No stop time: the run ends at the first step past `until` (dense output
     // covers the rest), which is robust where a root sits near the end.
     let mut sample = sample;
     loop {
-        let reason = solver.step().map_err(solver_error)?;
+        solver.step().map_err(solver_error)?;
         let t_now = solver.state().t;
-        let v_now = solver.state().y[1];
+        let (x_now, v_now) = (solver.state().y[0], solver.state().y[1]);
         run.max_velocity = run.max_velocity.max(v_now * sign);
-        let (end, stick) = match reason {
-            OdeSolverStopReason::RootFound(t, 0) => (t, true),
-            OdeSolverStopReason::RootFound(t, _) => {
-                let y = solver.interpolate(t).map_err(solver_error)?;
-                // The acceleration just before the root tells a maximum from a minimum.
-                let before = (t - 0.01 * solver.state().h.abs()).max(t_start);
-                let yb = solver.interpolate(before).map_err(solver_error)?;
-                let kind = if acceleration(before, yb[0], yb[1]) * sign > 0.0 {
-                    EventKind::Peak
-                } else {
-                    EventKind::Trough
-                };
-                run.max_velocity = run.max_velocity.max(y[1] * sign);
-                run.events.push(Event { t, kind, v: y[1] });
-                (t_now, false)
-            }
-            OdeSolverStopReason::InternalTimestep => (t_now, false),
-            OdeSolverStopReason::TstopReached => (until, false),
+        let now = (t_now, sign * v_now, sign * acceleration(t_now, x_now, v_now));
+        let velocity = |t: f64| -> Result<f64, Error> { Ok(sign * solver.interpolate(t).map_err(solver_error)?[1]) };
+        let accel = |t: f64| -> Result<f64, Error> {
+            let y = solver.interpolate(t).map_err(solver_error)?;
+            Ok(sign * acceleration(t, y[0], y[1]))
         };
-        // A step that held a root may already have passed the stop time.
-        let finished = matches!(reason, OdeSolverStopReason::TstopReached) || (!stick && t_now >= until);
+        let stick_at = if previous.1 > 0.0 && now.1 <= 0.0 {
+            Some(locate(velocity, previous.0, now.0)?)
+        } else {
+            None
+        };
+        let extremum_end = stick_at.unwrap_or(now.0);
+        let a_end = if stick_at.is_some() {
+            accel(extremum_end)?
+        } else {
+            now.2
+        };
+        if (previous.2 > 0.0) != (a_end > 0.0) && previous.2 != 0.0 {
+            let t = locate(accel, previous.0, extremum_end)?;
+            let v = solver.interpolate(t).map_err(solver_error)?[1];
+            let kind = if previous.2 > 0.0 {
+                EventKind::Peak
+            } else {
+                EventKind::Trough
+            };
+            run.max_velocity = run.max_velocity.max(v * sign);
+            run.events.push(Event { t, kind, v });
+        }
+        previous = now;
+        let (end, stick) = match stick_at {
+            Some(t) if t <= until => (t, true),
+            _ => (t_now, false),
+        };
+        let finished = !stick && t_now >= until;
         let end = if finished { until } else { end };
         if let Some((step, next)) = sample.as_mut() {
             for t in grid_times(next, *step, end, !stick) {
@@ -402,47 +419,57 @@ fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>)
             |_p: &[f64], _t: f64, y: &mut [f64]| y.iter_mut().for_each(|v| *v = 0.0),
             3,
         )
-        .root(
-            move |y: &[f64], _p: &[f64], t: f64, r: &mut [f64]| {
-                r[0] = y[1] - stuck_velocity;
-                r[1] = derivatives(t, y)[1];
-            },
-            2,
-        )
         .build()
         .map_err(solver_error)?;
     problem.ode_options.max_number_timesteps = MAX_STEPS;
     let mut solver = problem.bdf::<NalgebraLU<f64>>().map_err(solver_error)?;
-    solver.set_stop_time(duration).map_err(solver_error)?;
     let mut run = Run::default();
     let mut next_grid = 0u64;
     let mut last_t = 0.0;
+    // Event functions: the velocity above the stuck threshold, and the acceleration.
+    let events_at = |t: f64, y: &[f64]| (y[1] - stuck_velocity, derivatives(t, y)[1]);
+    let mut previous = (0.0, events_at(0.0, &[0.0, 0.0, 0.0]));
     loop {
-        let reason = solver.step().map_err(solver_error)?;
+        solver.step().map_err(solver_error)?;
         let t_now = solver.state().t;
-        run.max_velocity = run.max_velocity.max(solver.state().y[1]);
-        if let OdeSolverStopReason::RootFound(t, index) = reason {
+        let y_now = [solver.state().y[0], solver.state().y[1], solver.state().y[2]];
+        run.max_velocity = run.max_velocity.max(y_now[1]);
+        let now = (t_now, events_at(t_now, &y_now));
+        let state = |t: f64| -> Result<[f64; 3], Error> {
             let y = solver.interpolate(t).map_err(solver_error)?;
-            let a = derivatives(t, &[y[0], y[1], y[2]])[1];
-            let kind = match index {
-                0 if a > 0.0 => EventKind::BreakAway,
-                0 => EventKind::Stick,
-                _ => {
-                    // The acceleration just before the root tells a maximum from a minimum.
-                    let before = (t - 0.01 * solver.state().h.abs()).max(0.0);
-                    let yb = solver.interpolate(before).map_err(solver_error)?;
-                    if derivatives(before, &[yb[0], yb[1], yb[2]])[1] > 0.0 {
-                        EventKind::Peak
-                    } else {
-                        EventKind::Trough
-                    }
-                }
-            };
-            run.max_velocity = run.max_velocity.max(y[1]);
-            run.events.push(Event { t, kind, v: y[1] });
+            Ok([y[0], y[1], y[2]])
+        };
+        let mut found = Vec::new();
+        if (previous.1 .0 > 0.0) != (now.1 .0 > 0.0) {
+            let t = locate(|t| Ok(state(t)?[1] - stuck_velocity), previous.0, now.0)?;
+            found.push(Event {
+                t,
+                kind: if now.1 .0 > 0.0 {
+                    EventKind::BreakAway
+                } else {
+                    EventKind::Stick
+                },
+                v: stuck_velocity,
+            });
         }
-        // A step that held a root may already have passed the stop time.
-        let finished = matches!(reason, OdeSolverStopReason::TstopReached) || t_now >= duration;
+        if (previous.1 .1 > 0.0) != (now.1 .1 > 0.0) && previous.1 .1 != 0.0 {
+            let t = locate(|t| Ok(derivatives(t, &state(t)?)[1]), previous.0, now.0)?;
+            let v = state(t)?[1];
+            run.max_velocity = run.max_velocity.max(v);
+            found.push(Event {
+                t,
+                kind: if previous.1 .1 > 0.0 {
+                    EventKind::Peak
+                } else {
+                    EventKind::Trough
+                },
+                v,
+            });
+        }
+        found.sort_by(|a, b| a.t.total_cmp(&b.t));
+        run.events.extend(found.into_iter().filter(|e| e.t <= duration));
+        previous = now;
+        let finished = t_now >= duration;
         let end = if finished { duration } else { t_now };
         if let Some(step) = step {
             for t in grid_times(&mut next_grid, step, end, true) {
@@ -510,28 +537,32 @@ pub fn velocity_margin(design: &Design, tol: Tolerances) -> Result<f64, Error> {
             },
             2,
         )
-        .root(
-            move |y: &[f64], _p: &[f64], t: f64, r: &mut [f64]| r[0] = acceleration(t, y[0], y[1]),
-            1,
-        )
         .build()
         .map_err(solver_error)?;
     problem.ode_options.max_number_timesteps = MAX_STEPS;
     let mut solver = problem.tsit45().map_err(solver_error)?;
-    solver.set_stop_time(horizon).map_err(solver_error)?;
+    // The acceleration's second sign change is the velocity minimum after the first peak.
     let mut extrema = 0;
+    let mut previous = (t_start, acceleration(t_start, x_start, v_start));
     loop {
-        match solver.step().map_err(solver_error)? {
-            OdeSolverStopReason::RootFound(t, _) => {
-                extrema += 1;
-                if extrema == 2 {
+        solver.step().map_err(solver_error)?;
+        let t_now = solver.state().t;
+        let a_now = acceleration(t_now, solver.state().y[0], solver.state().y[1]);
+        if (previous.1 > 0.0) != (a_now > 0.0) && previous.1 != 0.0 {
+            extrema += 1;
+            if extrema == 2 {
+                let accel = |t: f64| -> Result<f64, Error> {
                     let y = solver.interpolate(t).map_err(solver_error)?;
-                    return Ok(y[1] / u);
-                }
+                    Ok(acceleration(t, y[0], y[1]))
+                };
+                let t = locate(accel, previous.0, t_now)?;
+                return Ok(solver.interpolate(t).map_err(solver_error)?[1] / u);
             }
-            OdeSolverStopReason::TstopReached => return Ok(1.0),
-            OdeSolverStopReason::InternalTimestep => {}
         }
+        if t_now >= horizon {
+            return Ok(1.0);
+        }
+        previous = (t_now, a_now);
     }
 }
 

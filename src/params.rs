@@ -15,7 +15,7 @@ use crate::numbers::format_significant;
 pub const STANDARD_GRAVITY: f64 = 9.81;
 
 /// Where the viscous damper acts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum DamperPlacement {
     /// Between driver and block: `m ẍ = k (y − x) + c (u − v) − F_f` (the reference paper's Eq. 1).
@@ -36,7 +36,7 @@ impl DamperPlacement {
 
 /// The `[system]` section as written: every field optional so that a missing
 /// one is reported by name.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SystemSpec {
     /// Block mass `m` (kg), > 0.
@@ -56,7 +56,7 @@ pub struct SystemSpec {
 }
 
 /// The `[friction]` section as written.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FrictionSpec {
     /// Friction model, default `stiction`.
@@ -268,73 +268,116 @@ fn friction_law(f: &FrictionSpec, model: FrictionModel) -> Result<FrictionLaw, I
 impl DesignSpec {
     /// Check every field and build the [`Design`]. The first bad field is reported.
     pub fn validate(&self) -> Result<Design, InputError> {
+        self.validate_all().map_err(|errors| {
+            errors
+                .into_iter()
+                .next()
+                .unwrap_or_else(|| InputError::new("design", "invalid", "a valid design"))
+        })
+    }
+
+    /// Check every field and build the [`Design`], or report every bad field
+    /// (a field that depends on a bad one is not judged again).
+    pub fn validate_all(&self) -> Result<Design, Vec<InputError>> {
         let s = &self.system;
         let f = &self.friction;
-        let mass = positive(
-            required(s.mass, "system.mass", "a finite number > 0 (kg)")?,
-            "system.mass",
-            "kg",
-        )?;
-        let stiffness = positive(
-            required(s.stiffness, "system.stiffness", "a finite number > 0 (N/m)")?,
-            "system.stiffness",
-            "N/m",
-        )?;
-        let drive_velocity = positive(
-            required(s.drive_velocity, "system.drive_velocity", "a finite number > 0 (m/s)")?,
-            "system.drive_velocity",
-            "m/s",
-        )?;
-        let gravity = positive(s.gravity.unwrap_or(STANDARD_GRAVITY), "system.gravity", "m/s²")?;
-        let damping = match one_of(s.damping_ratio, s.damping, EXCLUSIVE_PAIRS[0])? {
-            Ok(ratio) => {
-                2.0 * (stiffness * mass).sqrt() * non_negative(ratio, "system.damping_ratio", "dimensionless")?
-            }
-            Err(coefficient) => non_negative(coefficient, "system.damping", "N·s/m")?,
-        };
-        check(
-            damping,
-            "system.damping",
-            damping.is_finite(),
-            "a finite number ≥ 0 (N·s/m)",
-        )?;
-        let kinetic_force = match one_of(f.mu, f.kinetic_force, EXCLUSIVE_PAIRS[1])? {
-            Ok(mu) => positive(mu, "friction.mu", "dimensionless")? * mass * gravity,
-            Err(force) => positive(force, "friction.kinetic_force", "N")?,
-        };
-        check(
-            kinetic_force,
-            "friction.kinetic_force",
-            kinetic_force > 0.0,
-            "a finite number > 0 (N) (from mu · mass · gravity)",
-        )?;
-        let static_force = match one_of(f.static_ratio, f.static_force, EXCLUSIVE_PAIRS[2])? {
-            Ok(ratio) => {
-                check(
-                    ratio,
-                    "friction.static_ratio",
-                    ratio >= 1.0,
-                    "a finite number ≥ 1 (F_s/F_c)",
-                )? * kinetic_force
-            }
-            Err(force) => check(
-                force,
+        let mut errors = Vec::new();
+        let mut take = |r: Result<f64, InputError>| r.map_err(|e| errors.push(e)).ok();
+        let mass = take(
+            required(s.mass, "system.mass", "a finite number > 0 (kg)").and_then(|m| positive(m, "system.mass", "kg")),
+        );
+        let stiffness = take(
+            required(s.stiffness, "system.stiffness", "a finite number > 0 (N/m)")
+                .and_then(|k| positive(k, "system.stiffness", "N/m")),
+        );
+        let drive_velocity = take(
+            required(s.drive_velocity, "system.drive_velocity", "a finite number > 0 (m/s)")
+                .and_then(|u| positive(u, "system.drive_velocity", "m/s")),
+        );
+        let gravity = take(positive(
+            s.gravity.unwrap_or(STANDARD_GRAVITY),
+            "system.gravity",
+            "m/s²",
+        ));
+        let damping = match one_of(s.damping_ratio, s.damping, EXCLUSIVE_PAIRS[0]) {
+            Err(e) => take(Err(e)),
+            Ok(Ok(ratio)) => take(non_negative(ratio, "system.damping_ratio", "dimensionless"))
+                .and_then(|ratio| Some(2.0 * (stiffness? * mass?).sqrt() * ratio)),
+            Ok(Err(coefficient)) => take(non_negative(coefficient, "system.damping", "N·s/m")),
+        }
+        .and_then(|c| take(check(c, "system.damping", c.is_finite(), "a finite number ≥ 0 (N·s/m)")));
+        let kinetic_force = match one_of(f.mu, f.kinetic_force, EXCLUSIVE_PAIRS[1]) {
+            Err(e) => take(Err(e)),
+            Ok(Ok(mu)) => take(positive(mu, "friction.mu", "dimensionless")).and_then(|mu| Some(mu * mass? * gravity?)),
+            Ok(Err(force)) => take(positive(force, "friction.kinetic_force", "N")),
+        }
+        .and_then(|fc| {
+            take(check(
+                fc,
+                "friction.kinetic_force",
+                fc > 0.0,
+                "a finite number > 0 (N) (from mu · mass · gravity)",
+            ))
+        });
+        let static_force = match one_of(f.static_ratio, f.static_force, EXCLUSIVE_PAIRS[2]) {
+            Err(e) => take(Err(e)),
+            Ok(Ok(ratio)) => take(check(
+                ratio,
+                "friction.static_ratio",
+                ratio >= 1.0,
+                "a finite number ≥ 1 (F_s/F_c)",
+            ))
+            .and_then(|ratio| Some(ratio * kinetic_force?)),
+            Ok(Err(force)) => match kinetic_force {
+                Some(fc) => take(check(
+                    force,
+                    "friction.static_force",
+                    force >= fc,
+                    &format!(
+                        "a finite number ≥ the kinetic friction force {} (N)",
+                        format_significant(fc, 12)
+                    ),
+                )),
+                None => take(check(
+                    force,
+                    "friction.static_force",
+                    force > 0.0,
+                    "a finite number > 0 (N)",
+                )),
+            },
+        }
+        .and_then(|fs| {
+            take(check(
+                fs,
                 "friction.static_force",
-                force >= kinetic_force,
-                &format!(
-                    "a finite number ≥ the kinetic friction force {} (N)",
-                    format_significant(kinetic_force, 12)
-                ),
-            )?,
-        };
-        check(
-            static_force,
-            "friction.static_force",
-            static_force.is_finite(),
-            "a finite number (N)",
-        )?;
+                fs.is_finite(),
+                "a finite number (N)",
+            ))
+        });
         let model = f.model.unwrap_or_default();
-        let law = friction_law(f, model)?;
+        let law = friction_law(f, model).map_err(|e| errors.push(e)).ok();
+        let (
+            Some(mass),
+            Some(stiffness),
+            Some(drive_velocity),
+            Some(gravity),
+            Some(damping),
+            Some(kinetic_force),
+            Some(static_force),
+            Some(law),
+        ) = (
+            mass,
+            stiffness,
+            drive_velocity,
+            gravity,
+            damping,
+            kinetic_force,
+            static_force,
+            law,
+        )
+        else {
+            return Err(errors);
+        };
         Ok(Design {
             mass,
             stiffness,

@@ -18,7 +18,7 @@ use crate::params::{Design, DesignSpec, FrictionSpec, SystemSpec, EXCLUSIVE_PAIR
 pub const MAX_SERIES_ROWS: f64 = 1e7;
 
 /// The `[simulation]` section as written.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimulationSpec {
     /// Simulated time (s), > 0. Default: five steady cycles after the first
@@ -35,7 +35,7 @@ pub struct SimulationSpec {
 }
 
 /// Which engine simulates a design.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Engine {
     /// The closed-form solution of the stiction model.
@@ -45,7 +45,7 @@ pub enum Engine {
 }
 
 /// A whole problem file as written.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ProblemSpec {
     /// A title for outputs and reports.
@@ -57,8 +57,10 @@ pub struct ProblemSpec {
     #[serde(default)]
     pub simulation: SimulationSpec,
     /// `[sweep]`: parameter paths (TOML dotted keys) mapped to lists or ranges; see [`crate::sweep`].
+    #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub sweep: Option<toml::Table>,
     /// `[envelope]`: parameters that vary in service; see [`crate::envelope`].
+    #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub envelope: Option<toml::Table>,
     /// `[design]`: the required margin and what the design advisor may change.
     pub design: Option<crate::advisor::AdvisorSpec>,
@@ -72,7 +74,7 @@ pub struct ProblemSpec {
 }
 
 /// The `[safe_region]` section as written.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SafeRegionSpec {
     /// Parameter path of the first axis (`--x` overrides it).
@@ -80,11 +82,12 @@ pub struct SafeRegionSpec {
     /// Parameter path of the second axis (`--y` overrides it).
     pub y: Option<String>,
     /// Ranges of the axes as dotted keys: `range.system.drive_velocity = { from = 0.01, to = 1.0 }`.
+    #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub range: Option<toml::Table>,
 }
 
 /// One `[[figure]]` of a sweep: a metric over two parameters, the others fixed.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FigureSpec {
     /// Parameter path of the horizontal axis.
@@ -94,6 +97,7 @@ pub struct FigureSpec {
     /// Metric shown, default `sticking_time`.
     pub metric: Option<String>,
     /// Values of other swept parameters (dotted keys), default their first swept value.
+    #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub fixed: Option<toml::Table>,
 }
 

@@ -38,7 +38,7 @@ impl AxisRange {
 
 /// The axis range for `path`: from `[safe_region] range`, else around the design's value.
 pub fn axis_range(spec: &ProblemSpec, path: &str, flag: &str) -> Result<AxisRange, InputError> {
-    let field = Field::from_path(path, flag)?;
+    let field = Field::from_value(path, flag)?;
     if field == Field::Duration {
         return Err(InputError::new(flag, path, "a design parameter"));
     }

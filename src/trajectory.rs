@@ -112,7 +112,9 @@ impl Motion {
                 t,
                 x: phase.start_position,
                 v: 0.0,
-                friction_force: phase.start_force + model.force_rate() * (t - phase.start),
+                // Stuck friction balances the applied force and cannot exceed F_s;
+                // the min only removes rounding of `t − start` over very short sticks.
+                friction_force: (phase.start_force + model.force_rate() * (t - phase.start)).min(model.static_force()),
                 mode: Mode::Stick,
             },
             Mode::Slip => {

@@ -239,3 +239,15 @@ fn bad_model_parameters_are_named() {
         .code(2)
         .stderr("error: simulation.rtol = 0.5: must be a number in (0, 0.01]\n");
 }
+
+#[test]
+fn regression_solver_root_finding_panicked_at_920_m_per_s() {
+    // diffsol's own root finder unwrapped an interpolation outside its step
+    // (found by the fuzzer); events are now located on the dense output here.
+    let spec = with(&problem("stribeck-unstable.toml"), |s| {
+        s.system.drive_velocity = Some(920.1612152751542)
+    });
+    let m = metrics(&spec);
+    assert_eq!(m.freezing_time, 0.0, "c u = 368 N ≥ F_s: break-away at once");
+    assert!(!m.stick_slip);
+}
