@@ -193,7 +193,7 @@ pub struct MinDampingArgs {
     #[command(flatten)]
     pub problem: ProblemArgs,
     /// Required velocity margin v_min/u in [0, 1] (overrides [design] margin; 0 is the boundary itself).
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub margin: Option<f64>,
 }
 
@@ -202,7 +202,7 @@ pub struct DesignArgs {
     #[command(flatten)]
     pub problem: ProblemArgs,
     /// Required velocity margin v_min/u in [0, 1] (overrides [design] margin).
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub margin: Option<f64>,
 }
 
@@ -789,6 +789,14 @@ fn merge(args: &MergeArgs) -> anyhow::Result<()> {
     let mut parts = Vec::new();
     for dir in &args.shards {
         let manifest_path = dir.join("shard.json");
+        if !manifest_path.exists() {
+            return Err(Error::from(InputError::new(
+                "merge",
+                dir.display(),
+                "an output directory of `sweep --shard K/N --out DIR` (it holds shard.json)",
+            ))
+            .into());
+        }
         let manifest: ShardManifest = serde_json::from_str(&read_text(&manifest_path)?).map_err(|e| Error::Syntax {
             origin: manifest_path.display().to_string(),
             message: format!("not a shard manifest: {e}"),

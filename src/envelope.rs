@@ -108,7 +108,12 @@ impl Envelope {
                 failure = point.validate().err();
             }
         });
-        failure.map_or(Ok(()), Err)
+        failure.map_or(Ok(()), |e| {
+            Err(InputError {
+                field: format!("envelope corner: {}", e.field),
+                ..e
+            })
+        })
     }
 
     /// Call `f` at every combination of interval ends and listed values.

@@ -287,8 +287,8 @@ impl Problem {
                 self.output_step,
                 format!(
                     "a step ≥ {} s, so that the series of {} s has at most {} rows",
-                    self.duration / MAX_SERIES_ROWS,
-                    self.duration,
+                    crate::numbers::format_significant(self.duration / MAX_SERIES_ROWS, 6),
+                    crate::numbers::format_significant(self.duration, 6),
                     MAX_SERIES_ROWS
                 ),
             ));
