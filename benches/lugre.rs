@@ -18,31 +18,13 @@ const STEP: f64 = 2e-3;
 /// threshold crossings and velocity extrema by linear interpolation.
 fn fixed_step(spec: &ProblemSpec, duration: f64, h: f64) -> Metrics {
     let (design, _) = spec.scenario().validate().unwrap();
-    let f = design.friction();
-    let FrictionLaw::Lugre {
-        sigma0,
-        sigma1,
-        sigma2,
-        stribeck_velocity,
-        stuck_velocity,
-    } = f.law
-    else {
+    let FrictionLaw::Lugre { stuck_velocity, .. } = design.friction().law else {
         panic!("LuGre")
     };
-    let (m, k, u, c) = (
-        design.mass(),
-        design.stiffness(),
-        design.drive_velocity(),
-        design.damping(),
-    );
-    let (fc, fs) = (f.kinetic_force, f.static_force);
-    let rhs = |t: f64, y: [f64; 3]| -> [f64; 3] {
-        let (x, v, z) = (y[0], y[1], y[2]);
-        let g = fc + (fs - fc) * (-(v / stribeck_velocity).powi(2)).exp();
-        let z_rate = v - sigma0 * v.abs() * z / g;
-        let friction = sigma0 * z + sigma1 * z_rate + sigma2 * v;
-        [v, (k * (u * t - x) - c * v - friction) / m, z_rate]
-    };
+    let u = design.drive_velocity();
+    // The library's own LuGre equations: only the integrator differs.
+    let (derivatives, _) = stickslip::numerical::lugre_system(&design).unwrap();
+    let rhs = |t: f64, y: [f64; 3]| derivatives(t, &y);
     let mut run = Run::default();
     let mut y = [0.0; 3];
     let (mut previous_v, mut previous_a) = (0.0, 0.0);

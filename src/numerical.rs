@@ -105,6 +105,14 @@ impl Plant {
     fn applied(&self, t: f64, x: f64, v: f64) -> f64 {
         self.k * (self.u * t - x) + self.c_drive * (self.u - v) - self.c_ground * v
     }
+    /// The block's acceleration while it slides with friction against `sign`.
+    /// The mode fixes the direction of friction for the whole phase (Modelica's
+    /// Forward/Backward): with sgn(v) the right-hand side would jump at v = 0 and
+    /// the error control would never step across the root that ends the phase.
+    fn slip_acceleration(self, sign: f64) -> impl Fn(f64, f64, f64) -> f64 + Copy {
+        move |t, x, v| (self.applied(t, x, v) - sign * self.friction.sliding_magnitude(v.abs())) / self.m
+    }
+
     /// The time at which the block at rest at `x` feels `F_e = force`.
     fn time_of_force_at_rest(&self, x: f64, force: f64) -> f64 {
         (force - self.c_drive * self.u) / (self.k * self.u) + x / self.u
@@ -159,46 +167,26 @@ fn grid_times(next: &mut u64, step: f64, to: f64, inclusive: bool) -> Vec<f64> {
     out
 }
 
-/// Integrate a slip of a model with true sticking from `(t0, x0, v = 0)`
-/// in direction `sign`, until it sticks (returns `Some((t, x))`) or `until`.
-#[allow(clippy::too_many_arguments)]
-fn slip(
-    plant: &Plant,
-    t0: f64,
-    x0: f64,
+/// The dense output of the last step: `[x, v]` at a time within it.
+type Dense<'a> = dyn Fn(f64) -> Result<[f64; 2], Error> + 'a;
+
+/// Integrate a slip (friction against `sign`) from `start = (t, x, v)` with
+/// error control (tsit45). After every step `on_step(dense, t_before, t_after)`
+/// is called; it ends the slip by returning `Some(value)`. No stop time is set:
+/// callers end at the first step past their horizon and use the dense output.
+fn integrate_slip<T>(
+    p: &Plant,
     sign: f64,
-    until: f64,
+    start: (f64, f64, f64),
     tol: Tolerances,
-    run: &mut Run,
-    sample: Option<(f64, &mut u64)>,
-) -> Result<Option<(f64, f64)>, Error> {
-    let p = *plant;
-    // The mode fixes the direction of friction for the whole phase (Modelica's
-    // Forward/Backward): with sgn(v) the right-hand side would jump at v = 0 and
-    // the error control would never step across the root that ends the phase.
-    let acceleration =
-        move |t: f64, x: f64, v: f64| (p.applied(t, x, v) - sign * p.friction.sliding_magnitude(v.abs())) / p.m;
-    let scale_x = p.friction.static_force / p.k;
-    let (t_start, x_start, v_start) = p.after_breakaway(t0, x0, sign);
-    if t_start >= until {
-        // The run ends within δ of the break-away.
-        if let Some((step, next)) = sample {
-            for t in grid_times(next, step, until, true) {
-                run.samples.push(State {
-                    t,
-                    x: x0,
-                    v: 0.0,
-                    friction_force: sign * p.friction.sliding_magnitude(0.0),
-                    mode: Mode::Slip,
-                });
-            }
-        }
-        return Ok(None);
-    }
+    mut on_step: impl FnMut(&Dense, f64, f64) -> Result<Option<T>, Error>,
+) -> Result<T, Error> {
+    let acceleration = p.slip_acceleration(sign);
+    let (t_start, x_start, v_start) = start;
     let mut problem = OdeBuilder::<M>::new()
         .t0(t_start)
         .rtol(tol.rtol)
-        .atol([tol.atol * scale_x, tol.atol * p.u])
+        .atol([tol.atol * p.friction.static_force / p.k, tol.atol * p.u])
         .rhs(move |y: &[f64], _p: &[f64], t: f64, dy: &mut [f64]| {
             dy[0] = y[1];
             dy[1] = acceleration(t, y[0], y[1]);
@@ -214,38 +202,80 @@ fn slip(
         .map_err(solver_error)?;
     problem.ode_options.max_number_timesteps = MAX_STEPS;
     let mut solver = problem.tsit45().map_err(solver_error)?;
-    // Event functions, signed so that forward motion is positive: the velocity
-    // (a stick where it reaches 0) and the acceleration (velocity extrema).
-    let mut previous = (t_start, sign * v_start, sign * acceleration(t_start, x_start, v_start));
-    // No stop time: the run ends at the first step past `until` (dense output
-    // covers the rest), which is robust where a root sits near the end.
-    let mut sample = sample;
+    let mut t_before = t_start;
     loop {
         solver.step().map_err(solver_error)?;
-        let t_now = solver.state().t;
-        let (x_now, v_now) = (solver.state().y[0], solver.state().y[1]);
-        run.max_velocity = run.max_velocity.max(v_now * sign);
-        let now = (t_now, sign * v_now, sign * acceleration(t_now, x_now, v_now));
-        let velocity = |t: f64| -> Result<f64, Error> { Ok(sign * solver.interpolate(t).map_err(solver_error)?[1]) };
-        let accel = |t: f64| -> Result<f64, Error> {
+        let t_after = solver.state().t;
+        let dense = |t: f64| -> Result<[f64; 2], Error> {
             let y = solver.interpolate(t).map_err(solver_error)?;
-            Ok(sign * acceleration(t, y[0], y[1]))
+            Ok([y[0], y[1]])
         };
-        let stick_at = if previous.1 > 0.0 && now.1 <= 0.0 {
-            Some(locate(velocity, previous.0, now.0)?)
+        if let Some(value) = on_step(&dense, t_before, t_after)? {
+            return Ok(value);
+        }
+        t_before = t_after;
+    }
+}
+
+/// Integrate a slip of a model with true sticking from `(t0, x0, v = 0)`
+/// in direction `sign`, until it sticks (returns `Some((t, x))`) or `until`.
+#[allow(clippy::too_many_arguments)]
+fn slip(
+    plant: &Plant,
+    t0: f64,
+    x0: f64,
+    sign: f64,
+    until: f64,
+    tol: Tolerances,
+    run: &mut Run,
+    sample: Option<(f64, &mut u64)>,
+) -> Result<Option<(f64, f64)>, Error> {
+    let p = *plant;
+    let acceleration = p.slip_acceleration(sign);
+    let (t_start, x_start, v_start) = p.after_breakaway(t0, x0, sign);
+    let at_rest = |t: f64| State {
+        t,
+        x: x0,
+        v: 0.0,
+        friction_force: sign * p.friction.sliding_magnitude(0.0),
+        mode: Mode::Slip,
+    };
+    let mut sample = sample;
+    if t_start >= until {
+        // The run ends within δ of the break-away.
+        if let Some((step, next)) = sample {
+            run.samples
+                .extend(grid_times(next, step, until, true).into_iter().map(at_rest));
+        }
+        return Ok(None);
+    }
+    // Event functions, signed so that forward motion is positive: the velocity
+    // (a stick where it reaches 0) and the acceleration (velocity extrema).
+    let mut previous = (sign * v_start, sign * acceleration(t_start, x_start, v_start));
+    integrate_slip(&p, sign, (t_start, x_start, v_start), tol, |dense, t_before, t_now| {
+        let [x_now, v_now] = dense(t_now)?;
+        run.max_velocity = run.max_velocity.max(v_now * sign);
+        let now = (sign * v_now, sign * acceleration(t_now, x_now, v_now));
+        let velocity = |t: f64| Ok(sign * dense(t)?[1]);
+        let accel = |t: f64| {
+            let [x, v] = dense(t)?;
+            Ok(sign * acceleration(t, x, v))
+        };
+        let stick_at = if previous.0 > 0.0 && now.0 <= 0.0 {
+            Some(locate(velocity, t_before, t_now)?)
         } else {
             None
         };
-        let extremum_end = stick_at.unwrap_or(now.0);
+        let extremum_end = stick_at.unwrap_or(t_now);
         let a_end = if stick_at.is_some() {
             accel(extremum_end)?
         } else {
-            now.2
+            now.1
         };
-        if (previous.2 > 0.0) != (a_end > 0.0) && previous.2 != 0.0 {
-            let t = locate(accel, previous.0, extremum_end)?;
-            let v = solver.interpolate(t).map_err(solver_error)?[1];
-            let kind = if previous.2 > 0.0 {
+        if (previous.1 > 0.0) != (a_end > 0.0) && previous.1 != 0.0 {
+            let t = locate(accel, t_before, extremum_end)?;
+            let v = dense(t)?[1];
+            let kind = if previous.1 > 0.0 {
                 EventKind::Peak
             } else {
                 EventKind::Trough
@@ -254,44 +284,33 @@ fn slip(
             run.events.push(Event { t, kind, v });
         }
         previous = now;
-        let (end, stick) = match stick_at {
-            Some(t) if t <= until => (t, true),
-            _ => (t_now, false),
-        };
-        let finished = !stick && t_now >= until;
-        let end = if finished { until } else { end };
+        let stick = stick_at.filter(|&t| t <= until);
+        let finished = stick.is_none() && t_now >= until;
+        let end = stick.unwrap_or(if finished { until } else { t_now });
         if let Some((step, next)) = sample.as_mut() {
-            for t in grid_times(next, *step, end, !stick) {
+            for t in grid_times(next, *step, end, stick.is_none()) {
                 if t < t_start {
                     // Inside the first δ after break-away: the block is still at x0.
-                    run.samples.push(State {
-                        t,
-                        x: x0,
-                        v: 0.0,
-                        friction_force: sign * p.friction.sliding_magnitude(0.0),
-                        mode: Mode::Slip,
-                    });
+                    run.samples.push(at_rest(t));
                     continue;
                 }
-                let y = solver.interpolate(t).map_err(solver_error)?;
-                let friction = sign * p.friction.sliding_magnitude(y[1].abs());
+                let [x, v] = dense(t)?;
+                let friction_force = sign * p.friction.sliding_magnitude(v.abs());
                 run.samples.push(State {
                     t,
-                    x: y[0],
-                    v: y[1],
-                    friction_force: friction,
+                    x,
+                    v,
+                    friction_force,
                     mode: Mode::Slip,
                 });
             }
         }
-        if stick {
-            let y = solver.interpolate(end).map_err(solver_error)?;
-            return Ok(Some((end, y[0])));
-        }
-        if finished {
-            return Ok(None);
-        }
-    }
+        Ok(match stick {
+            Some(t) => Some(Some((t, dense(t)?[0]))),
+            None if finished => Some(None),
+            None => None,
+        })
+    })
 }
 
 /// A run of a model with true sticking (stiction or Stribeck).
@@ -369,31 +388,53 @@ fn run_sticking(design: &Design, duration: f64, tol: Tolerances, step: Option<f6
 }
 
 /// A LuGre run: one stiff system, stuck while `v` is below the threshold.
-fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -> Result<Run, Error> {
-    let plant = Plant::new(design);
+/// The LuGre system of a design: `(x, v, z)` rates at time `t`, and the
+/// friction force of a state; `None` unless the design has LuGre friction.
+/// (Public so that the benchmark's fixed-step baseline integrates the very same system.)
+#[allow(clippy::type_complexity)]
+pub fn lugre_system(
+    design: &Design,
+) -> Option<(impl Fn(f64, &[f64]) -> [f64; 3] + Copy, impl Fn(&[f64]) -> f64 + Copy)> {
+    let p = Plant::new(design);
     let FrictionLaw::Lugre {
         sigma0,
         sigma1,
         sigma2,
         stribeck_velocity,
-        stuck_velocity,
-    } = plant.friction.law
+        ..
+    } = p.friction.law
     else {
-        return Err(Error::Numerical("run_lugre needs the LuGre law".into()));
+        return None;
     };
-    let (fc, fs) = (plant.friction.kinetic_force, plant.friction.static_force);
+    let (fc, fs) = (p.friction.kinetic_force, p.friction.static_force);
     let g = move |v: f64| fc + (fs - fc) * (-(v / stribeck_velocity).powi(2)).exp();
-    let p = plant;
-    let derivatives = move |t: f64, y: &[f64]| -> [f64; 3] {
-        let (x, v, z) = (y[0], y[1], y[2]);
-        let z_rate = v - sigma0 * v.abs() * z / g(v);
-        let friction = sigma0 * z + sigma1 * z_rate + sigma2 * v;
-        [v, (p.applied(t, x, v) - friction) / p.m, z_rate]
-    };
     let friction_of = move |y: &[f64]| {
         let z_rate = y[1] - sigma0 * y[1].abs() * y[2] / g(y[1]);
         sigma0 * y[2] + sigma1 * z_rate + sigma2 * y[1]
     };
+    let derivatives = move |t: f64, y: &[f64]| -> [f64; 3] {
+        let (x, v, z) = (y[0], y[1], y[2]);
+        [
+            v,
+            (p.applied(t, x, v) - friction_of(y)) / p.m,
+            v - sigma0 * v.abs() * z / g(v),
+        ]
+    };
+    Some((derivatives, friction_of))
+}
+
+fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -> Result<Run, Error> {
+    let p = Plant::new(design);
+    let (
+        FrictionLaw::Lugre {
+            sigma0, stuck_velocity, ..
+        },
+        Some((derivatives, friction_of)),
+    ) = (p.friction.law, lugre_system(design))
+    else {
+        return Err(Error::Numerical("run_lugre needs the LuGre law".into()));
+    };
+    let fs = p.friction.static_force;
     let scales = [fs / p.k, p.u, fs / sigma0];
     let mut problem = OdeBuilder::<M>::new()
         .rtol(tol.rtol)
@@ -517,53 +558,30 @@ pub fn velocity_margin(design: &Design, tol: Tolerances) -> Result<f64, Error> {
     let p = Plant::new(design);
     let u = p.u;
     // Forward friction for every v: the slip continued as if it could not stick.
-    let acceleration = move |t: f64, x: f64, v: f64| (p.applied(t, x, v) - p.friction.sliding_magnitude(v.abs())) / p.m;
+    let acceleration = p.slip_acceleration(1.0);
     let x_rest = -(p.friction.static_force - p.c_drive * p.u) / p.k;
-    let (t_start, x_start, v_start) = p.after_breakaway(0.0, x_rest, 1.0);
-    let natural_period = 2.0 * std::f64::consts::PI * (p.m / p.k).sqrt();
-    let horizon = 200.0 * natural_period;
-    let mut problem = OdeBuilder::<M>::new()
-        .t0(t_start)
-        .rtol(tol.rtol)
-        .atol([tol.atol * p.friction.static_force / p.k, tol.atol * p.u])
-        .rhs(move |y: &[f64], _p: &[f64], t: f64, dy: &mut [f64]| {
-            dy[0] = y[1];
-            dy[1] = acceleration(t, y[0], y[1]);
-        })
-        .init(
-            move |_p: &[f64], _t: f64, y: &mut [f64]| {
-                y[0] = x_start;
-                y[1] = v_start;
-            },
-            2,
-        )
-        .build()
-        .map_err(solver_error)?;
-    problem.ode_options.max_number_timesteps = MAX_STEPS;
-    let mut solver = problem.tsit45().map_err(solver_error)?;
+    let start = p.after_breakaway(0.0, x_rest, 1.0);
+    let horizon = 200.0 * 2.0 * std::f64::consts::PI * (p.m / p.k).sqrt();
     // The acceleration's second sign change is the velocity minimum after the first peak.
     let mut extrema = 0;
-    let mut previous = (t_start, acceleration(t_start, x_start, v_start));
-    loop {
-        solver.step().map_err(solver_error)?;
-        let t_now = solver.state().t;
-        let a_now = acceleration(t_now, solver.state().y[0], solver.state().y[1]);
-        if (previous.1 > 0.0) != (a_now > 0.0) && previous.1 != 0.0 {
+    let mut previous = acceleration(start.0, start.1, start.2);
+    integrate_slip(&p, 1.0, start, tol, |dense, t_before, t_now| {
+        let [x, v] = dense(t_now)?;
+        let now = acceleration(t_now, x, v);
+        if (previous > 0.0) != (now > 0.0) && previous != 0.0 {
             extrema += 1;
             if extrema == 2 {
-                let accel = |t: f64| -> Result<f64, Error> {
-                    let y = solver.interpolate(t).map_err(solver_error)?;
-                    Ok(acceleration(t, y[0], y[1]))
+                let accel = |t: f64| {
+                    let [x, v] = dense(t)?;
+                    Ok(acceleration(t, x, v))
                 };
-                let t = locate(accel, previous.0, t_now)?;
-                return Ok(solver.interpolate(t).map_err(solver_error)?[1] / u);
+                let t = locate(accel, t_before, t_now)?;
+                return Ok(Some(dense(t)?[1] / u));
             }
         }
-        if t_now >= horizon {
-            return Ok(1.0);
-        }
-        previous = (t_now, a_now);
-    }
+        previous = now;
+        Ok((t_now >= horizon).then_some(1.0))
+    })
 }
 
 /// The simulated time a numerical run needs by default: that of the

@@ -134,11 +134,13 @@ fn parse_axis(path: &str, value: &toml::Value) -> Result<Axis, InputError> {
             let range = RangeTable::new(range, &name, &["from", "to", "steps", "scale"])?;
             let get = |key: &str| range.number(key, AXIS_FORM);
             let (from, to, steps) = (get("from")?, get("to")?, get("steps")?);
-            if steps < 1.0 || steps.fract() != 0.0 || steps > 1e9 {
+            // Values are held per axis: at most 1e7 (80 MB); large grids come
+            // from the product of axes, which may reach 2^64 points.
+            if !(1.0..=1e7).contains(&steps) || steps.fract() != 0.0 {
                 return Err(InputError::new(
                     format!("{name}.steps"),
                     steps,
-                    "a whole number from 1 to 1e9",
+                    "a whole number from 1 to 10^7",
                 ));
             }
             let scale = match range.get("scale").map(|v| v.as_str()) {

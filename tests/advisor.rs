@@ -397,7 +397,7 @@ fn advisor_commands_print_the_documented_keys_and_reject_bad_queries() {
         ("[[design.vary]]\nparam = \"system.mass\"\nmin = 2.0\nmax = 1.0\n", "error: design.vary[1].max = 1: must be a finite number > min = 2\n"),
         ("[[design.vary]]\nparam = \"system.mass\"\nmin = 0.5\nmax = 1.0\ncost = -1\n", "error: design.vary[1].cost = -1: must be a finite number > 0\n"),
         ("[envelope]\nsystem.drive_velocity = { from = 0.2, to = 0.1 }\n", "error: envelope.system.drive_velocity.to = 0.1: must be a number ≥ from = 0.2\n"),
-        ("[envelope]\nsystem.drive_velocity = { from = -0.1, to = 0.1 }\n", "error: system.drive_velocity = -0.1: must be a finite number > 0 (m/s)\n"),
+        ("[envelope]\nsystem.drive_velocity = { from = -0.1, to = 0.1 }\n", "error: envelope corner: system.drive_velocity = -0.1: must be a finite number > 0 (m/s)\n"),
         ("[envelope]\nfriction.mu = [0.1]\n[[design.vary]]\nparam = \"friction.mu\"\nmin = 0.05\nmax = 0.2\n", "error: design.vary[1].param = friction.mu: must be a parameter that is not also in [envelope]\n"),
     ];
     for (extra, message) in cases {

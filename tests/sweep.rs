@@ -264,7 +264,7 @@ fn bad_grids_name_the_field() {
         ("friction.mu = 0.1", "sweep.friction.mu = 0.1: must be a non-empty list"),
         (
             "friction.mu = { from = 0.1, to = 0.2, steps = 0 }",
-            "sweep.friction.mu.steps = 0: must be a whole number from 1 to 1e9",
+            "sweep.friction.mu.steps = 0: must be a whole number from 1 to 10^7",
         ),
         (
             "friction.mu = { from = 0.1, to = 0.2, steps = 2.5 }",

@@ -1,11 +1,27 @@
 //! SVG figures (plotters, SVG backend, no system fonts needed).
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::figures::FigureData;
 use crate::guideline::Trend;
 use crate::safe_region::Boundary2d;
 use crate::trajectory::State;
+
+/// The legend of a 2-D chart, in one style for every figure.
+fn draw_legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    position: SeriesLabelPosition,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(draw_error)
+}
 
 /// Drawing errors carry no data worth keeping; the renderer reports them as text.
 fn draw_error(e: impl std::fmt::Display) -> String {
@@ -99,14 +115,7 @@ pub fn time_response_svg(title: &str, samples: &[State], drive_velocity: f64) ->
             if curves.len() < 2 {
                 continue;
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()
-                .map_err(draw_error)?;
+            draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         }
         root.present().map_err(draw_error)?;
     }
@@ -288,14 +297,7 @@ pub fn sweep_map_svg(figure: &FigureData) -> Result<String, String> {
                     .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(3)));
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(draw_error)?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
 
         let mut scale = ChartBuilder::on(&scale_area)
             .margin_top(15)
@@ -387,14 +389,7 @@ pub fn safe_region_svg(region: &Boundary2d, design: (f64, f64), title: &str) -> 
             .map_err(draw_error)?
             .label("stick-slip")
             .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], STICK_FILL.filled()));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(draw_error)?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         root.present().map_err(draw_error)?;
     }
     Ok(svg)
@@ -438,14 +433,7 @@ pub fn universal_chart_svg(curve: &[(f64, f64)], design: (f64, f64), title: &str
             .map_err(draw_error)?
             .label(format!("this design: β = {:.4}, ζ = {:.4}", design.0, design.1))
             .legend(|(x, y)| Cross::new((x + 10, y), 5, BLUE.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(draw_error)?;
+        draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
         root.present().map_err(draw_error)?;
     }
     Ok(svg)
@@ -532,14 +520,7 @@ pub fn trend_svg(trend: &Trend) -> Result<String, String> {
                         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
                 }
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.9))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 13))
-                .draw()
-                .map_err(draw_error)?;
+            draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         }
         root.present().map_err(draw_error)?;
     }
