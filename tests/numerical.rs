@@ -1,5 +1,6 @@
 //! The numerical engine against the exact engine, the LuGre paper's example,
-//! the linear stability of steady sliding, and its own convergence.
+//! the linear stability of steady sliding, and its own convergence. (Bad
+//! model parameters are in `tests/error_catalogue.rs`, with every other rule.)
 
 mod common;
 
@@ -187,57 +188,6 @@ fn series_and_plots_work_for_every_model() {
         assert!(text.contains(",stick\n") && text.contains(",slip\n"), "{name}");
         assert!(std::fs::read_to_string(&svg).unwrap().contains("friction force [N]"));
     }
-}
-
-#[test]
-fn bad_model_parameters_are_named() {
-    let dir = tempfile::tempdir().unwrap();
-    let base = "[system]\nmass = 1.0\nstiffness = 2.0\ndamping = 0.4\ndrive_velocity = 0.1\n[friction]\nkinetic_force = 1.0\nstatic_force = 1.5\n";
-    let cases = [
-        ("model = \"lugre\"\nsigma0 = -1.0\nsigma1 = 1.0\nsigma2 = 0.0\nstribeck_velocity = 0.001\n", "friction.sigma0 = -1: must be a finite number > 0 (N/m)"),
-        ("model = \"lugre\"\nsigma0 = 1e5\nsigma1 = -1.0\nsigma2 = 0.0\nstribeck_velocity = 0.001\n", "friction.sigma1 = -1: must be a finite number ≥ 0 (N·s/m)"),
-        ("model = \"lugre\"\nsigma0 = 1e5\nsigma1 = 1.0\nstribeck_velocity = 0.001\n", "friction.sigma2 = missing: must be a finite number ≥ 0 (N·s/m)"),
-        ("model = \"lugre\"\nsigma0 = 1e5\nsigma1 = 1.0\nsigma2 = 0.0\nstribeck_velocity = 0.0\n", "friction.stribeck_velocity = 0: must be a finite number > 0 (m/s)"),
-        ("model = \"lugre\"\nsigma0 = 1e5\nsigma1 = 1.0\nsigma2 = 0.0\nstribeck_velocity = 0.001\nstuck_velocity = 0\n", "friction.stuck_velocity = 0: must be a finite number > 0 (m/s)"),
-        ("model = \"stribeck\"\n", "friction.stribeck_velocity = missing: must be a finite number > 0 (m/s)"),
-        ("model = \"stribeck\"\nstribeck_velocity = -0.1\n", "friction.stribeck_velocity = -0.1: must be a finite number > 0 (m/s)"),
-        ("model = \"stribeck\"\nstribeck_velocity = 0.1\nviscous = -2\n", "friction.viscous = -2: must be a finite number ≥ 0 (N·s/m)"),
-        ("model = \"stribeck\"\nstribeck_velocity = 0.1\nsigma0 = 1e5\n", "friction.sigma0 = 100000: must be absent with model = \"stribeck\" (it belongs to model lugre)"),
-        ("sigma2 = 0.4\n", "friction.sigma2 = 0.4: must be absent with model = \"stiction\" (it belongs to model lugre)"),
-        ("stribeck_velocity = 0.1\n", "friction.stribeck_velocity = 0.1: must be absent with model = \"stiction\" (it belongs to model stribeck or lugre)"),
-    ];
-    for (extra, message) in cases {
-        let file = dir.path().join("bad.toml");
-        std::fs::write(&file, format!("{base}{extra}")).unwrap();
-        Command::cargo_bin("stickslip")
-            .unwrap()
-            .arg("simulate")
-            .arg(&file)
-            .assert()
-            .code(2)
-            .stderr(format!("error: {message}\n"));
-    }
-    let file = dir.path().join("engine.toml");
-    std::fs::write(
-        &file,
-        format!("{base}model = \"stribeck\"\nstribeck_velocity = 0.1\n[simulation]\nengine = \"exact\"\n"),
-    )
-    .unwrap();
-    Command::cargo_bin("stickslip")
-        .unwrap()
-        .arg("simulate")
-        .arg(&file)
-        .assert()
-        .code(2)
-        .stderr("error: simulation.engine = exact: must be \"numerical\" for model stribeck (the exact engine solves the stiction model)\n");
-    std::fs::write(&file, format!("{base}[simulation]\nrtol = 0.5\n")).unwrap();
-    Command::cargo_bin("stickslip")
-        .unwrap()
-        .arg("simulate")
-        .arg(&file)
-        .assert()
-        .code(2)
-        .stderr("error: simulation.rtol = 0.5: must be a number in (0, 0.01]\n");
 }
 
 #[test]
