@@ -319,8 +319,19 @@ impl Advisor {
         if at_hi.margin < self.target {
             return Ok(answer(Status::Infeasible, hi, at_hi));
         }
-        let v = brent_root(|v| Ok(at(v)?.0.margin - self.target), 0.0, hi)?;
-        let (worst, _) = at(v)?;
+        let mut v = brent_root(|v| Ok(at(v)?.0.margin - self.target), 0.0, hi)?;
+        let (mut worst, _) = at(v)?;
+        // Brent ends within its tolerance of the boundary, on either side; where
+        // the margin jumps (a steep Stribeck curve near v = 0) that side matters.
+        // (At the lower end, 0, the boundary is the infimum itself: any damping above it.)
+        let nudge = 1e-12 * hi;
+        for k in 0..64 {
+            if v == 0.0 || self.meets(worst.margin - self.target) {
+                break;
+            }
+            v = (v + nudge * f64::from(1u32 << k.min(30))).min(hi);
+            worst = at(v)?.0;
+        }
         Ok(answer(Status::Optimal, v, worst))
     }
 }

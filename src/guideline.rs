@@ -134,8 +134,26 @@ impl Trend {
         let mut boundary = Vec::new();
         for i in 1..values.len() {
             if stick_slip[i] != stick_slip[i - 1] {
+                let (a, b) = (values[i - 1], values[i]);
                 let m = |v: f64| at(v).map(|m| m.velocity_margin);
-                boundary.push(brent_root(m, values[i - 1], values[i])?);
+                // On the margin where it changes sign (always, for the exact engine);
+                // otherwise (LuGre's margin follows its steady-state curve, which can
+                // disagree with the bristle model near the boundary) on the verdict itself.
+                let edge = if (metrics[i - 1].velocity_margin < 0.0) != (metrics[i].velocity_margin < 0.0) {
+                    brent_root(m, a, b)?
+                } else {
+                    let (mut lo, mut hi) = (a, b);
+                    for _ in 0..60 {
+                        let mid = 0.5 * (lo + hi);
+                        if at(mid)?.stick_slip == stick_slip[i - 1] {
+                            lo = mid;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    0.5 * (lo + hi)
+                };
+                boundary.push(edge);
             }
         }
         let on_side: Vec<usize> = (0..values.len()).filter(|&i| stick_slip[i]).collect();
@@ -390,8 +408,14 @@ fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<Damping
 
 impl Guideline {
     pub fn compute(spec: &ProblemSpec) -> Result<Guideline, Error> {
-        let base = spec.scenario();
-        let (design, duration) = base.validate()?;
+        let (design, duration) = spec.scenario().validate()?;
+        // Trends vary one parameter with the others held as the reference
+        // paper holds them: μ at a fixed F_s/F_c, F_s/F_c at a fixed μ, ζ as a
+        // ratio. Express the design so, whatever form the file gives it in.
+        let mut base = spec.scenario();
+        for field in [Field::DampingRatio, Field::Mu, Field::StaticRatio] {
+            field.set(&mut base, field.value_in(&design, 0.0));
+        }
         let motion = Motion::new(&design);
         let duration = duration.unwrap_or_else(|| motion.default_duration());
         let metrics = Metrics::of_motion(&motion, duration);

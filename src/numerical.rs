@@ -141,13 +141,26 @@ fn solver_error(e: impl std::fmt::Display) -> Error {
     Error::Numerical(format!("the ODE solver failed: {e}"))
 }
 
-/// The root of `g` on `(lo, hi]` where `g(lo)` and `g(hi)` differ in sign,
+/// The root of `g` on `[lo, hi]` where `g(lo)` and `g(hi)` differ in sign,
 /// located on the dense output of the last step by Brent's method. Events
 /// are found here rather than by the solver's own root finding, which can
 /// panic at extreme parameters (an unwrap on an interpolation outside the
 /// step, seen at a drive velocity of 920 m/s).
-fn locate(g: impl Fn(f64) -> Result<f64, Error>, lo: f64, hi: f64) -> Result<f64, Error> {
-    crate::margin::brent_root(g, lo, hi)
+fn locate(g: impl Fn(f64) -> Result<f64, Error>, lo: f64, hi: f64) -> Result<Option<f64>, Error> {
+    // The step's ends were judged on the solver's states; judge them again on
+    // the dense output, which can differ by rounding where g is ~0 (steady
+    // sliding over a long BDF step): no sign change there is no event.
+    let (a, b) = (g(lo)?, g(hi)?);
+    if a == 0.0 {
+        return Ok(Some(lo));
+    }
+    if b == 0.0 {
+        return Ok(Some(hi));
+    }
+    if (a > 0.0) == (b > 0.0) {
+        return Ok(None);
+    }
+    crate::margin::brent_root(g, lo, hi).map(Some)
 }
 
 /// Steps of one solver call, effectively unlimited (the stop time bounds a run).
@@ -262,7 +275,7 @@ fn slip(
             Ok(sign * acceleration(t, x, v))
         };
         let stick_at = if previous.0 > 0.0 && now.0 <= 0.0 {
-            Some(locate(velocity, t_before, t_now)?)
+            locate(velocity, t_before, t_now)?
         } else {
             None
         };
@@ -272,8 +285,12 @@ fn slip(
         } else {
             now.1
         };
-        if (previous.1 > 0.0) != (a_end > 0.0) && previous.1 != 0.0 {
-            let t = locate(accel, t_before, extremum_end)?;
+        let extremum = if (previous.1 > 0.0) != (a_end > 0.0) && previous.1 != 0.0 {
+            locate(accel, t_before, extremum_end)?
+        } else {
+            None
+        };
+        if let Some(t) = extremum {
             let v = dense(t)?[1];
             let kind = if previous.1 > 0.0 {
                 EventKind::Peak
@@ -481,8 +498,12 @@ fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>)
             Ok([y[0], y[1], y[2]])
         };
         let mut found = Vec::new();
-        if (previous.1 .0 > 0.0) != (now.1 .0 > 0.0) {
-            let t = locate(|t| Ok(state(t)?[1] - stuck_velocity), previous.0, now.0)?;
+        let crossing = if (previous.1 .0 > 0.0) != (now.1 .0 > 0.0) {
+            locate(|t| Ok(state(t)?[1] - stuck_velocity), previous.0, now.0)?
+        } else {
+            None
+        };
+        if let Some(t) = crossing {
             found.push(Event {
                 t,
                 kind: if now.1 .0 > 0.0 {
@@ -493,8 +514,12 @@ fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>)
                 v: stuck_velocity,
             });
         }
-        if (previous.1 .1 > 0.0) != (now.1 .1 > 0.0) && previous.1 .1 != 0.0 {
-            let t = locate(|t| Ok(derivatives(t, &state(t)?)[1]), previous.0, now.0)?;
+        let extremum = if (previous.1 .1 > 0.0) != (now.1 .1 > 0.0) && previous.1 .1 != 0.0 {
+            locate(|t| Ok(derivatives(t, &state(t)?)[1]), previous.0, now.0)?
+        } else {
+            None
+        };
+        if let Some(t) = extremum {
             let v = state(t)?[1];
             run.max_velocity = run.max_velocity.max(v);
             found.push(Event {
@@ -568,15 +593,16 @@ pub fn velocity_margin(design: &Design, tol: Tolerances) -> Result<f64, Error> {
     integrate_slip(&p, 1.0, start, tol, |dense, t_before, t_now| {
         let [x, v] = dense(t_now)?;
         let now = acceleration(t_now, x, v);
+        let accel = |t: f64| {
+            let [x, v] = dense(t)?;
+            Ok(acceleration(t, x, v))
+        };
         if (previous > 0.0) != (now > 0.0) && previous != 0.0 {
-            extrema += 1;
-            if extrema == 2 {
-                let accel = |t: f64| {
-                    let [x, v] = dense(t)?;
-                    Ok(acceleration(t, x, v))
-                };
-                let t = locate(accel, t_before, t_now)?;
-                return Ok(Some(dense(t)?[1] / u));
+            if let Some(t) = locate(accel, t_before, t_now)? {
+                extrema += 1;
+                if extrema == 2 {
+                    return Ok(Some(dense(t)?[1] / u));
+                }
             }
         }
         previous = now;

@@ -201,3 +201,14 @@ fn regression_solver_root_finding_panicked_at_920_m_per_s() {
     assert_eq!(m.freezing_time, 0.0, "c u = 368 N ≥ F_s: break-away at once");
     assert!(!m.stick_slip);
 }
+
+#[test]
+fn regression_min_damping_lands_on_the_safe_side_of_a_jumping_margin() {
+    // LuGre's steady-state curve rises steeply to F_s near v = 0, so the
+    // margin jumps across 0 (−0.017 to +0.022 between c = 0.3316 and 0.332).
+    // Brent may stop on either side of a jump; the answer must be the safe one.
+    let advisor = stickslip::advisor::Advisor::from_spec(&problem("lugre-1995.toml")).unwrap();
+    let answer = advisor.min_damping().unwrap();
+    assert!(answer.margin > 0.0, "margin {}", answer.margin);
+    assert!((answer.damping - 0.3316).abs() < 1e-3, "c = {}", answer.damping);
+}

@@ -222,3 +222,22 @@ fn the_slideway_report_uses_its_own_envelope_and_variables() {
     assert_eq!(first[0], "best combined change");
     assert!(first[1].contains("system.damping_ratio: 0.05 → 0.3886"), "{}", first[1]);
 }
+
+#[test]
+fn regression_a_report_for_a_numerical_model_given_by_forces() {
+    // LuGre, with F_c and F_s given as forces: the μ trend must hold F_s/F_c,
+    // and events of long BDF steps in steady sliding must not break the trends.
+    let (_dir, doc, _) = make_report("lugre-1995.toml", &[]);
+    assert_eq!(select(&doc, "figure").len(), 9);
+    let rows = select(&doc, "table.claims tbody tr");
+    assert_eq!(rows.len(), 7);
+    let first: Vec<String> = rows[0]
+        .select(&Selector::parse("td").unwrap())
+        .map(|td| text(&td))
+        .collect();
+    assert!(
+        first[1].contains("stick-slip ends at system.damping_ratio = 0.1172"),
+        "{}",
+        first[1]
+    );
+}
