@@ -4,27 +4,13 @@
 //! Nothing may panic; every outcome is a value or a clear error.
 //! `PROPTEST_CASES` sets the number of inputs (long runs); CI runs a few thousand.
 
+mod common;
+
 use proptest::prelude::*;
 use stickslip::advisor::Advisor;
 use stickslip::guideline::Guideline;
 use stickslip::sweep::Sweep;
 use stickslip::{Override, ProblemSpec};
-
-/// CI runs a fixed set of inputs (reproducible); a long run with
-/// `PROPTEST_CASES` set explores new ones each time.
-fn seed() -> proptest::test_runner::RngSeed {
-    match std::env::var("PROPTEST_CASES") {
-        Ok(_) => proptest::test_runner::RngSeed::Random,
-        Err(_) => proptest::test_runner::RngSeed::Fixed(2026),
-    }
-}
-
-fn cases(default: u32) -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
 
 fn shipped() -> Vec<String> {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
@@ -174,7 +160,7 @@ const KEYS: [&str; 34] = [
 ];
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(1000), failure_persistence: None, rng_seed: seed(), ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: common::cases(1000), failure_persistence: None, rng_seed: common::seed(), ..ProptestConfig::default() })]
 
     #[test]
     fn mutated_problem_files_never_panic(file in 0usize..64, mutations in proptest::collection::vec(mutation(), 1..6)) {

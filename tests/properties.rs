@@ -9,23 +9,6 @@ use proptest::prelude::*;
 use stickslip::advisor::Advisor;
 use stickslip::{simulate, DamperPlacement, Design, DesignSpec, FrictionSpec, Motion, ProblemSpec, SystemSpec};
 
-/// Cases per property: `PROPTEST_CASES` if set (long runs), else `default`.
-/// CI runs a fixed set of inputs (reproducible); a long run with
-/// `PROPTEST_CASES` set explores new ones each time.
-fn seed() -> proptest::test_runner::RngSeed {
-    match std::env::var("PROPTEST_CASES") {
-        Ok(_) => proptest::test_runner::RngSeed::Random,
-        Err(_) => proptest::test_runner::RngSeed::Fixed(2026),
-    }
-}
-
-fn cases(default: u32) -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
-
 fn log_uniform(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
     (lo.ln()..hi.ln()).prop_map(f64::exp)
 }
@@ -64,7 +47,7 @@ fn build((m, k, zeta, u, mu, r, drive): (f64, f64, f64, f64, f64, f64, bool)) ->
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(4000), failure_persistence: None, rng_seed: seed(), ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: common::cases(4000), failure_persistence: None, rng_seed: common::seed(), ..ProptestConfig::default() })]
 
     #[test]
     fn metrics_are_finite_and_consistent(p in any_design()) {
@@ -162,7 +145,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(300) / 10 + 100, failure_persistence: None, rng_seed: seed(), ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: common::cases(300) / 10 + 100, failure_persistence: None, rng_seed: common::seed(), ..ProptestConfig::default() })]
 
     #[test]
     fn min_damping_is_on_the_boundary_at_any_scale(p in any_design()) {

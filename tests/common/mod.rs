@@ -31,3 +31,20 @@ pub fn design(mass: f64, stiffness: f64, zeta: f64, u: f64, mu: f64, ratio: f64,
 pub fn seed_design() -> Design {
     design(1.0, 2.0, 0.141, 0.1, 0.1, 1.5, DamperPlacement::Drive)
 }
+
+/// Cases per property test: `PROPTEST_CASES` if set (long runs), else `default`.
+pub fn cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+/// CI runs a fixed set of inputs (reproducible); a long run with
+/// `PROPTEST_CASES` set explores new ones each time.
+pub fn seed() -> proptest::test_runner::RngSeed {
+    match std::env::var("PROPTEST_CASES") {
+        Ok(_) => proptest::test_runner::RngSeed::Random,
+        Err(_) => proptest::test_runner::RngSeed::Fixed(2026),
+    }
+}
