@@ -31,7 +31,7 @@ use serde::{Deserialize, Serialize};
 use crate::envelope::{Envelope, WorstPoint};
 use crate::error::{Error, InputError};
 use crate::fields::{Field, FIELDS};
-use crate::margin::brent_root;
+use crate::margin::{brent_root, central_differences};
 use crate::metrics::Metrics;
 use crate::problem::{ProblemSpec, Scenario};
 
@@ -415,20 +415,7 @@ impl Advisor {
     fn slack_and_gradient(&self, y: &[f64]) -> Result<(f64, Vec<f64>), Error> {
         let g = self.slack(y)?;
         let (lo, hi) = self.bounds();
-        let mut gradient = Vec::with_capacity(y.len());
-        for i in 0..y.len() {
-            let h = 1e-6 * y[i].abs().max(1.0);
-            let mut plus = y.to_vec();
-            let mut minus = y.to_vec();
-            plus[i] = (y[i] + h).min(hi[i]);
-            minus[i] = (y[i] - h).max(lo[i]);
-            let (gp, gm) = (
-                if plus[i] == y[i] { g } else { self.slack(&plus)? },
-                if minus[i] == y[i] { g } else { self.slack(&minus)? },
-            );
-            gradient.push((gp - gm) / (plus[i] - minus[i]));
-        }
-        Ok((g, gradient))
+        Ok((g, central_differences(|y| self.slack(y), y, g, (&lo, &hi))?))
     }
 
     /// One subproblem: the step `d` and its elastic violation `t`.

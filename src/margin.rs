@@ -59,3 +59,54 @@ pub fn brent_root(f: impl Fn(f64) -> Result<f64, Error>, lo: f64, hi: f64) -> Re
 pub fn parameter_root(scenario: &Scenario, field: Field, lo: f64, hi: f64, target: f64) -> Result<f64, Error> {
     brent_root(|v| Ok(margin_with(scenario, field, v)? - target), lo, hi)
 }
+
+/// The gradient of `f` at `y` by central differences (step `1e-6 · max(|y_i|, 1)`),
+/// one-sided where a bound `[lo_i, hi_i]` forbids a side; `f(y)` is given as `f_y`.
+pub fn central_differences(
+    f: impl Fn(&[f64]) -> Result<f64, Error>,
+    y: &[f64],
+    f_y: f64,
+    (lo, hi): (&[f64], &[f64]),
+) -> Result<Vec<f64>, Error> {
+    (0..y.len())
+        .map(|i| {
+            let h = 1e-6 * y[i].abs().max(1.0);
+            let (mut plus, mut minus) = (y.to_vec(), y.to_vec());
+            plus[i] = (y[i] + h).min(hi[i]);
+            minus[i] = (y[i] - h).max(lo[i]);
+            let f_plus = if plus[i] == y[i] { f_y } else { f(&plus)? };
+            let f_minus = if minus[i] == y[i] { f_y } else { f(&minus)? };
+            Ok((f_plus - f_minus) / (plus[i] - minus[i]))
+        })
+        .collect()
+}
+
+/// The margin and its gradient `∂M/∂ln p` with respect to the log of each of
+/// `fields` (DESIGN §5: the design advisor's constraint and its slope). The
+/// margin is smooth in every parameter (except where a steep Stribeck curve
+/// makes it jump), so careful central differences in `ln p` suffice; at
+/// `F_s/F_c = 1`, where the ratio cannot fall, the difference is one-sided.
+pub fn log_gradient(scenario: &Scenario, fields: &[Field]) -> Result<(f64, Vec<f64>), Error> {
+    let (design, _) = scenario.validate()?;
+    let logs: Vec<f64> = fields.iter().map(|f| f.value_in(&design, 0.0).ln()).collect();
+    let lower: Vec<f64> = fields
+        .iter()
+        .map(|f| {
+            if *f == Field::StaticRatio {
+                0.0
+            } else {
+                f64::NEG_INFINITY
+            }
+        })
+        .collect();
+    let upper = vec![f64::INFINITY; fields.len()];
+    let at = |y: &[f64]| {
+        let mut s = *scenario;
+        for (f, &yi) in fields.iter().zip(y) {
+            f.set(&mut s, yi.exp());
+        }
+        margin(&s)
+    };
+    let m = margin(scenario)?;
+    Ok((m, central_differences(at, &logs, m, (&lower, &upper))?))
+}

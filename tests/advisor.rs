@@ -416,3 +416,41 @@ fn advisor_commands_print_the_documented_keys_and_reject_bad_queries() {
             .stderr(message.to_string());
     }
 }
+
+#[test]
+fn the_margin_gradient_in_log_parameters_matches_the_beta_zeta_chain_rule() {
+    // M depends on (β, ζ) only, with β ∝ μ (r − 1) √(m/k) / u and ζ fixed as a
+    // ratio: so ∂M/∂ln m = −∂M/∂ln k = ½ ∂M/∂ln μ = −½ ∂M/∂ln u, and
+    // ∂M/∂ln r = r/(r − 1) · ∂M/∂ln μ. Each derivative is also checked against
+    // a wide-step Richardson estimate along its own parameter.
+    let s = spec(SEED).scenario();
+    let fields = [
+        Field::Mass,
+        Field::Stiffness,
+        Field::Mu,
+        Field::DriveVelocity,
+        Field::StaticRatio,
+        Field::DampingRatio,
+    ];
+    let (m, g) = stickslip::margin::log_gradient(&s, &fields).unwrap();
+    assert!((m - simulate(&common::seed_design()).velocity_margin).abs() < 1e-15);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * a.abs().max(b.abs());
+    assert!(close(g[0], -g[1]) && close(g[2], 2.0 * g[0]) && close(g[3], -g[2]));
+    assert!(close(g[4], 1.5 / 0.5 * g[2]));
+    assert!(g[0] < 0.0 && g[5] > 0.0, "heavier is worse, more damping is better");
+    for (i, field) in fields.iter().enumerate() {
+        let at = |h: f64| {
+            let mut p = s;
+            let (design, _) = p.validate().unwrap();
+            field.set(&mut p, field.value_in(&design, 0.0) * h.exp());
+            margin(&p).unwrap()
+        };
+        let (d1, d2) = ((at(1e-3) - at(-1e-3)) / 2e-3, (at(5e-4) - at(-5e-4)) / 1e-3);
+        let richardson = (4.0 * d2 - d1) / 3.0;
+        assert!(
+            (g[i] - richardson).abs() <= 1e-6 * g[i].abs().max(1e-9),
+            "{field}: {} vs {richardson}",
+            g[i]
+        );
+    }
+}
