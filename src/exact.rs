@@ -381,7 +381,8 @@ impl Motion {
             let first_steady_stick = cycle.start + cycle.slip_time;
             if first_steady_stick < until {
                 let later = ((until - first_steady_stick) / cycle.period()).ceil() - 1.0;
-                count += 1 + later.max(0.0) as u64;
+                // Saturating: a duration of 1e300 s must not wrap the count to zero.
+                count = count.saturating_add(1).saturating_add(later.max(0.0) as u64);
             }
         }
         count

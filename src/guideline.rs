@@ -17,7 +17,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::advisor::{Advisor, AdvisorSpec, DesignAnswer, MinDamping, Status, VarySpec};
 use crate::error::{Error, InputError};
-use crate::exact::Motion;
 use crate::fields::Field;
 use crate::margin::brent_root;
 use crate::metrics::Metrics;
@@ -408,7 +407,7 @@ fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<Damping
 
 impl Guideline {
     pub fn compute(spec: &ProblemSpec) -> Result<Guideline, Error> {
-        let (design, duration) = spec.scenario().validate()?;
+        let (design, _) = spec.scenario().validate()?;
         // Trends vary one parameter with the others held as the reference
         // paper holds them: μ at a fixed F_s/F_c, F_s/F_c at a fixed μ, ζ as a
         // ratio. Express the design so, whatever form the file gives it in.
@@ -416,16 +415,14 @@ impl Guideline {
         for field in [Field::DampingRatio, Field::Mu, Field::StaticRatio] {
             field.set(&mut base, field.value_in(&design, 0.0));
         }
-        let motion = Motion::new(&design);
-        let duration = duration.unwrap_or_else(|| motion.default_duration());
-        let metrics = Metrics::of_motion(&motion, duration);
-        let response = motion.sample(
-            duration,
-            spec.simulation
-                .output_step
-                .unwrap_or(duration / 2000.0)
-                .max(duration / 20000.0),
-        );
+        // The design's own engine (numerical for Stribeck and LuGre), and a
+        // time response of a size the series guard allows.
+        let problem = spec.validate()?;
+        problem.check_series_size()?;
+        let metrics = problem.method.metrics(&problem.design, problem.duration)?;
+        let response = problem
+            .method
+            .sample(&problem.design, problem.duration, problem.output_step)?;
         let samples = spec.report.as_ref().and_then(|r| r.samples).unwrap_or(101);
         if !(11..=1001).contains(&samples) {
             return Err(InputError::new("report.samples", samples, "a whole number from 11 to 1001").into());

@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::engine::Method;
 use crate::error::{Error, InputError};
+use crate::exact::Motion;
 use crate::metrics::Metrics;
 use crate::params::{Design, DesignSpec, FrictionSpec, SystemSpec, EXCLUSIVE_PAIRS};
 
@@ -280,14 +281,27 @@ impl Problem {
 
     /// Check that a time series of this problem stays within [`MAX_SERIES_ROWS`].
     pub fn check_series_size(&self) -> Result<(), InputError> {
+        // Every stick and break-away adds a row beside the grid; the stiction
+        // model's count estimates it for every friction model.
+        let events = 2.0 * Motion::new(&self.design).stick_count(self.duration) as f64 + 2.0;
+        if events > MAX_SERIES_ROWS / 2.0 {
+            return Err(InputError::new(
+                "simulation.duration",
+                crate::numbers::format_significant(self.duration, 6),
+                format!(
+                    "short enough for a series of at most {MAX_SERIES_ROWS} rows (this one has about {} stick-slip events)",
+                    crate::numbers::format_significant(events, 3)
+                ),
+            ));
+        }
         let rows = self.duration / self.output_step;
-        if rows > MAX_SERIES_ROWS {
+        if rows > MAX_SERIES_ROWS / 2.0 {
             return Err(InputError::new(
                 "simulation.output_step",
                 self.output_step,
                 format!(
                     "a step ≥ {} s, so that the series of {} s has at most {} rows",
-                    crate::numbers::format_significant(self.duration / MAX_SERIES_ROWS, 6),
+                    crate::numbers::format_significant(2.0 * self.duration / MAX_SERIES_ROWS, 6),
                     crate::numbers::format_significant(self.duration, 6),
                     MAX_SERIES_ROWS
                 ),

@@ -206,3 +206,11 @@ fn regression_stuck_friction_never_exceeds_static_friction() {
         .iter()
         .all(|s| s.friction_force <= fs));
 }
+
+#[test]
+fn regression_stick_count_saturates_instead_of_wrapping() {
+    // At a duration of 1e300 s the cycle count passes u64::MAX; wrapping to 0
+    // hid 3.7e19 events from the series guard, and a report then sampled for ever.
+    let m = stickslip::simulate_for(&common::seed_design(), 1e300);
+    assert_eq!(m.stick_count, u64::MAX);
+}
