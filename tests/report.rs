@@ -240,4 +240,25 @@ fn regression_a_report_for_a_numerical_model_given_by_forces() {
         "{}",
         first[1]
     );
+    // The metrics table is the LuGre engine's, not the stiction model's (it was, once).
+    let period = select(&doc, "table.metrics tbody tr")
+        .iter()
+        .map(|tr| {
+            tr.select(&Selector::parse("td").unwrap())
+                .map(|td| text(&td))
+                .collect::<Vec<_>>()
+        })
+        .find(|cells| cells[0] == "period")
+        .unwrap();
+    let spec = stickslip::ProblemSpec::parse(
+        &std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/lugre-1995.toml")).unwrap(),
+        "lugre",
+        &[],
+    )
+    .unwrap();
+    let lugre = spec.scenario().metrics().unwrap();
+    assert_eq!(
+        period[1],
+        format!("{} s", stickslip::numbers::format_significant(lugre.period.unwrap(), 7))
+    );
 }
