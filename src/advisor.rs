@@ -259,6 +259,27 @@ impl Advisor {
         self.envelope.worst_point(scenario)
     }
 
+    /// The first point from `from` towards `safe` (a point known to meet the
+    /// requirement) whose `slack` meets it. Brent stops within its tolerance of
+    /// a boundary, on either side; where the margin jumps (a steep Stribeck curve
+    /// near v = 0) that side matters. Steps double from 1e-12 of the distance,
+    /// so the walk is short and ends at `safe` at the latest.
+    fn safe_side(&self, slack: impl Fn(f64) -> Result<f64, Error>, from: f64, safe: f64) -> Result<f64, Error> {
+        let mut step = 1e-12 * (safe - from);
+        let mut x = from;
+        for _ in 0..64 {
+            if self.meets(slack(x)?) {
+                return Ok(x);
+            }
+            x += step;
+            step *= 2.0;
+            if (x - safe) * (safe - from) >= 0.0 {
+                break;
+            }
+        }
+        Ok(safe)
+    }
+
     /// Whether a margin slack `g = M − M_target` meets the requirement: `M ≥ M_target`,
     /// strictly for the default target 0 (at `M = 0` the block touches `v = 0` and sticks).
     pub fn meets(&self, slack: f64) -> bool {
@@ -319,19 +340,13 @@ impl Advisor {
         if at_hi.margin < self.target {
             return Ok(answer(Status::Infeasible, hi, at_hi));
         }
-        let mut v = brent_root(|v| Ok(at(v)?.0.margin - self.target), 0.0, hi)?;
-        let (mut worst, _) = at(v)?;
-        // Brent ends within its tolerance of the boundary, on either side; where
-        // the margin jumps (a steep Stribeck curve near v = 0) that side matters.
-        // (At the lower end, 0, the boundary is the infimum itself: any damping above it.)
-        let nudge = 1e-12 * hi;
-        for k in 0..64 {
-            if v == 0.0 || self.meets(worst.margin - self.target) {
-                break;
-            }
-            v = (v + nudge * f64::from(1u32 << k.min(30))).min(hi);
-            worst = at(v)?.0;
+        let slack = |v: f64| Ok(at(v)?.0.margin - self.target);
+        let mut v = brent_root(slack, 0.0, hi)?;
+        // At the lower end, 0, the boundary is the infimum itself: any damping above it.
+        if v > 0.0 {
+            v = self.safe_side(slack, v, hi)?;
         }
+        let (worst, _) = at(v)?;
         Ok(answer(Status::Optimal, v, worst))
     }
 }
@@ -566,13 +581,9 @@ impl Advisor {
                 return Ok(y);
             }
         }
-        let s = brent_root(|s| self.slack(&along(s)), 0.0, reach)?;
-        // Brent stops within its tolerance of the root; take the safe side.
-        let mut s_safe = s;
-        while !self.meets(self.slack(&along(s_safe))?) {
-            s_safe += 1e-12 * reach.max(1.0);
-        }
-        Ok(along(s_safe))
+        let slack = |s: f64| self.slack(&along(s));
+        let s = brent_root(slack, 0.0, reach)?;
+        Ok(along(self.safe_side(slack, s, reach)?))
     }
 
     /// The change of one variable alone that reaches the margin at least cost.
@@ -611,12 +622,7 @@ impl Advisor {
                 }
                 if self.meets(g) {
                     let root = brent_root(at, previous.0, p)?;
-                    // Step to the safe side of the root if Brent stopped just short.
-                    let mut p_safe = root;
-                    let nudge = 1e-12 * (end - p0);
-                    while !self.meets(at(p_safe)?) {
-                        p_safe += nudge;
-                    }
+                    let p_safe = self.safe_side(at, root, p)?;
                     if best.is_none_or(|(_, c)| v.cost_of(p_safe) < c) {
                         best = Some((p_safe, v.cost_of(p_safe)));
                     }

@@ -179,11 +179,6 @@ impl StictionModel {
         self.stiffness * stretch + self.damper_force_at_rest()
     }
 
-    /// Spring stretch (m) at which the block at rest feels the applied force `F_e`.
-    pub fn stretch_at_rest(&self, applied_force: f64) -> f64 {
-        (applied_force - self.damper_force_at_rest()) / self.stiffness
-    }
-
     /// Rate at which the applied force rises while the block is stuck (N/s).
     pub fn force_rate(&self) -> f64 {
         self.stiffness * self.drive_velocity
