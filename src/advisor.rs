@@ -28,10 +28,10 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use serde::{Deserialize, Serialize};
 
-use crate::envelope::{Envelope, WorstPoint};
+use crate::envelope::{Envelope, Objective, WorstPoint};
 use crate::error::{Error, InputError};
 use crate::fields::{Field, FIELDS};
-use crate::margin::{brent_root, central_differences};
+use crate::margin::central_differences;
 use crate::metrics::Metrics;
 use crate::problem::{ProblemSpec, Scenario};
 
@@ -73,9 +73,36 @@ pub struct AdvisorSpec {
     pub max_damping_ratio: Option<f64>,
     /// Most SQP iterations of `design`, default 100.
     pub max_iterations: Option<u32>,
+    /// What counts as cured: `no_sticking` (the block never sticks again) or
+    /// `steady_sliding` (it never sticks and steady sliding is stable, so any
+    /// oscillation decays). Default `steady_sliding` for the models with a
+    /// falling friction curve (stribeck, lugre), `no_sticking` for stiction.
+    pub criterion: Option<Criterion>,
     /// The parameters `design` may change.
     #[serde(default)]
     pub vary: Vec<VarySpec>,
+}
+
+/// What a design must achieve at every point of the envelope.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Criterion {
+    /// The velocity margin reaches the target: the block never sticks again.
+    NoSticking,
+    /// As `no_sticking`, and steady sliding is linearly stable (the damping
+    /// ratio of its least-damped mode is > 0): a friction-induced oscillation
+    /// without sticking decays instead of lasting for ever.
+    SteadySliding,
+}
+
+impl Criterion {
+    /// Its name in problem files and output.
+    pub fn name(self) -> &'static str {
+        match self {
+            Criterion::NoSticking => "no_sticking",
+            Criterion::SteadySliding => "steady_sliding",
+        }
+    }
 }
 
 /// A result's status: outcomes, not errors.
@@ -88,6 +115,9 @@ pub enum Status {
     Infeasible,
     /// The iteration limit stopped the search.
     MaxIterations,
+    /// The search ended, but an independent check over the envelope found a
+    /// point that misses the requirement (reported as the worst point).
+    Unverified,
 }
 
 /// A parameter the design search may change.
@@ -110,11 +140,14 @@ impl Variable {
             CostModel::Linear => p / self.scale(),
         }
     }
+    /// The value of a coordinate, held to the bounds (`y · scale` of a bound
+    /// can round past it, or underflow to 0 over a range of 1e-300 to 1e300).
     fn value(&self, y: f64) -> f64 {
-        match self.model {
+        let p = match self.model {
             CostModel::Log => y.exp(),
             CostModel::Linear => y * self.scale(),
-        }
+        };
+        p.clamp(self.min, self.max)
     }
     fn scale(&self) -> f64 {
         self.initial.abs().max(self.max - self.min).max(f64::MIN_POSITIVE)
@@ -142,6 +175,16 @@ pub struct Advisor {
     pub max_damping_ratio: f64,
     pub max_iterations: u32,
     pub vary: Vec<Variable>,
+    pub criterion: Criterion,
+}
+
+/// How an answer was checked: an independent re-evaluation over the envelope.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Checked {
+    /// Points of the envelope at which the answer was re-evaluated.
+    pub points: usize,
+    /// Rounds of search: each failed check adds its worst point to the search.
+    pub rounds: u32,
 }
 
 impl Advisor {
@@ -171,6 +214,10 @@ impl Advisor {
                 "a finite number > 0",
             ));
         }
+        let criterion = section.criterion.unwrap_or(match design.friction().model {
+            crate::friction::FrictionModel::Stiction => Criterion::NoSticking,
+            _ => Criterion::SteadySliding,
+        });
         let max_iterations = section.max_iterations.unwrap_or(100);
         if max_iterations == 0 {
             return Err(InputError::new("design.max_iterations", 0, "a whole number ≥ 1"));
@@ -186,23 +233,25 @@ impl Advisor {
                     "a design parameter (not simulation.duration or system.gravity)",
                 ));
             }
-            if envelope.contains(field) {
+            if let Some(held) = [Some(field), partner(field)]
+                .into_iter()
+                .flatten()
+                .find(|&f| envelope.contains(f))
+            {
                 return Err(InputError::new(
                     name("param"),
                     &v.param,
-                    "a parameter that is not also in [envelope]",
+                    if held == field {
+                        "a parameter that is not also in [envelope]".to_string()
+                    } else {
+                        format!("a parameter whose other form ({}) is not in [envelope]", held.path())
+                    },
                 ));
             }
-            let pair = |f: Field| match f {
-                Field::DampingRatio => Some(Field::Damping),
-                Field::Damping => Some(Field::DampingRatio),
-                Field::Mu => Some(Field::KineticForce),
-                Field::KineticForce => Some(Field::Mu),
-                Field::StaticRatio => Some(Field::StaticForce),
-                Field::StaticForce => Some(Field::StaticRatio),
-                _ => None,
-            };
-            if let Some(other) = vary.iter().find(|w| w.field == field || Some(w.field) == pair(field)) {
+            if let Some(other) = vary
+                .iter()
+                .find(|w| w.field == field || Some(w.field) == partner(field))
+            {
                 return Err(InputError::new(
                     name("param"),
                     &v.param,
@@ -228,6 +277,17 @@ impl Advisor {
             if !(cost.is_finite() && cost > 0.0) {
                 return Err(InputError::new(name("cost"), cost, "a finite number > 0"));
             }
+            // Each bound must itself be a valid value of the parameter, so that
+            // the search never meets a value the user did not write.
+            for (key, bound) in [("min", v.min), ("max", v.max)] {
+                let mut at_bound = base;
+                field.set(&mut at_bound, bound);
+                if let Err(e) = at_bound.validate() {
+                    if e.field == field.path() {
+                        return Err(InputError::new(name(key), bound, e.allowed));
+                    }
+                }
+            }
             let initial = field.value_in(&design, duration.unwrap_or(0.0));
             if model == CostModel::Log && initial <= 0.0 {
                 return Err(InputError::new(
@@ -252,32 +312,76 @@ impl Advisor {
             max_damping_ratio,
             max_iterations,
             vary,
+            criterion,
         })
     }
 
-    fn worst(&self, scenario: &Scenario) -> Result<WorstPoint, Error> {
-        self.envelope.worst_point(scenario)
+    /// What the worst-point search minimises.
+    pub fn objective(&self) -> Objective {
+        match self.criterion {
+            Criterion::NoSticking => Objective::Margin,
+            Criterion::SteadySliding => Objective::SteadySliding { target: self.target },
+        }
     }
 
-    /// The first point from `from` towards `safe` (a point known to meet the
-    /// requirement) whose `slack` meets it. Brent stops within its tolerance of
-    /// a boundary, on either side; where the margin jumps (a steep Stribeck curve
-    /// near v = 0) that side matters. Steps double from 1e-12 of the distance,
-    /// so the walk is short and ends at `safe` at the latest.
-    fn safe_side(&self, slack: impl Fn(f64) -> Result<f64, Error>, from: f64, safe: f64) -> Result<f64, Error> {
-        let mut step = 1e-12 * (safe - from);
-        let mut x = from;
-        for _ in 0..64 {
-            if self.meets(slack(x)?) {
-                return Ok(x);
+    /// The worst point over the envelope (and any probes) of `scenario`.
+    fn worst(&self, scenario: &Scenario) -> Result<WorstPoint, Error> {
+        self.envelope.worst_point_of(scenario, self.objective())
+    }
+
+    /// Run `query` until an independent check over the envelope agrees with it:
+    /// a failed check adds the point it found to the search (an outer
+    /// approximation of the semi-infinite constraint) and runs again; after
+    /// [`CHECK_ROUNDS`] rounds the answer is `unverified` at that point.
+    /// `answered(answer)` gives the answer's status and scenario, `mark` marks it
+    /// checked (or unverified at a worst point).
+    fn verified<T>(
+        &self,
+        query: impl Fn(&Advisor) -> Result<T, Error>,
+        answered: impl Fn(&T) -> (Status, Scenario),
+        mark: impl Fn(&mut T, Checked, Option<WorstPoint>),
+    ) -> Result<T, Error> {
+        let mut advisor = self.clone();
+        for round in 1..=CHECK_ROUNDS {
+            let mut answer = query(&advisor)?;
+            let (status, scenario) = answered(&answer);
+            if !matches!(status, Status::Optimal | Status::MaxIterations) {
+                mark(
+                    &mut answer,
+                    Checked {
+                        points: 0,
+                        rounds: round,
+                    },
+                    None,
+                );
+                return Ok(answer);
             }
-            x += step;
-            step *= 2.0;
-            if (x - safe) * (safe - from) >= 0.0 {
-                break;
+            let check = self.envelope.verify(&scenario, self.objective())?;
+            let checked = Checked {
+                points: check.samples,
+                rounds: round,
+            };
+            if self.accepts(&check.worst) {
+                mark(&mut answer, checked, None);
+                return Ok(answer);
             }
+            if round == CHECK_ROUNDS || self.envelope.axes.is_empty() {
+                mark(&mut answer, checked, Some(check.worst));
+                return Ok(answer);
+            }
+            advisor
+                .envelope
+                .probes
+                .push(check.worst.values.iter().map(|&(_, v)| v).collect());
         }
-        Ok(safe)
+        unreachable!("the last round returns")
+    }
+
+    /// Whether a worst point meets the requirement: [`Advisor::meets`], or a
+    /// margin of exactly 0 where that does not stick (`F_s = F_c`).
+    pub fn accepts(&self, worst: &WorstPoint) -> bool {
+        let slack = worst.value - self.target;
+        self.meets(slack) || (slack == 0.0 && self.target == 0.0 && !worst.sticks_at_zero)
     }
 
     /// Whether a margin slack `g = M − M_target` meets the requirement: `M ≥ M_target`,
@@ -287,10 +391,61 @@ impl Advisor {
     }
 }
 
+/// The other form of an either-or pair (`damping_ratio` and `damping`, …).
+fn partner(field: Field) -> Option<Field> {
+    crate::params::EXCLUSIVE_PAIRS.iter().find_map(|&(a, b)| {
+        let other = if field.path() == a {
+            b
+        } else if field.path() == b {
+            a
+        } else {
+            return None;
+        };
+        FIELDS.iter().find(|(_, path, _)| *path == other).map(|(f, _, _)| *f)
+    })
+}
+
+/// Search rounds before an answer that still fails its check is `unverified`.
+pub const CHECK_ROUNDS: u32 = 4;
+
+/// The least `x` in `(lo, hi]` for which `meets(x)` holds, given that it holds
+/// at `hi` and not at `lo`, to a relative `1e-13`. Bisection: robust where the
+/// margin jumps (a steep Stribeck curve) or is flat (a target of 1 is met by
+/// every ζ ≥ 1), and geometric while the bracket spans more than a factor of
+/// two, so that a bound of 1e15 costs a few dozen steps, not a lost answer.
+pub fn least_meeting(meets: impl Fn(f64) -> Result<bool, Error>, lo: f64, hi: f64) -> Result<f64, Error> {
+    let (mut a, mut b) = (lo, hi);
+    for _ in 0..4096 {
+        let mid = if a <= 0.0 {
+            if b <= 1e-300 {
+                break;
+            }
+            b * 1e-3
+        } else if b > 2.0 * a {
+            (a.sqrt() * b.sqrt()).clamp(a, b)
+        } else {
+            a + 0.5 * (b - a)
+        };
+        if !(mid > a && mid < b) || b - a <= 1e-13 * b {
+            break;
+        }
+        if meets(mid)? {
+            b = mid;
+        } else {
+            a = mid;
+        }
+    }
+    Ok(b)
+}
+
 /// The answer of min-damping.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MinDamping {
     pub status: Status,
+    /// What the damping had to achieve.
+    pub criterion: Criterion,
+    /// How the answer was checked.
+    pub checked: Checked,
     /// Least damping ratio at the nominal design (–).
     pub damping_ratio: f64,
     /// The same as a damping coefficient (N·s/m).
@@ -303,51 +458,79 @@ pub struct MinDamping {
 impl Advisor {
     /// The least damping with the required margin over the envelope. The
     /// damping varies in the form the problem gives it (ratio or coefficient).
+    /// An `optimal` answer has passed [`Envelope::verify`].
     pub fn min_damping(&self) -> Result<MinDamping, Error> {
-        let (design, _) = self.base.validate()?;
-        let coefficient_per_ratio = 2.0 * (design.stiffness() * design.mass()).sqrt();
-        let field = if self.base.design.system.damping.is_some() {
+        let field = self.damping_field();
+        self.verified(
+            Advisor::min_damping_once,
+            |answer| {
+                // The value printed is the value checked.
+                let mut s = self.base;
+                let value = if field == Field::Damping {
+                    answer.damping
+                } else {
+                    answer.damping_ratio
+                };
+                field.set(&mut s, value);
+                (answer.status, s)
+            },
+            |answer, checked, failed| {
+                answer.checked = checked;
+                if let Some(worst) = failed {
+                    answer.status = Status::Unverified;
+                    answer.margin = worst.margin;
+                    answer.worst_point = worst;
+                }
+            },
+        )
+    }
+
+    /// The damping field min-damping varies: the form the problem gives.
+    fn damping_field(&self) -> Field {
+        if self.base.design.system.damping.is_some() {
             Field::Damping
         } else {
             Field::DampingRatio
-        };
+        }
+    }
+
+    fn min_damping_once(&self) -> Result<MinDamping, Error> {
+        let (design, _) = self.base.validate()?;
+        let coefficient_per_ratio = 2.0 * (design.stiffness() * design.mass()).sqrt();
+        let field = self.damping_field();
         let per_ratio = if field == Field::Damping {
             coefficient_per_ratio
         } else {
             1.0
         };
         let hi = self.max_damping_ratio * per_ratio;
-        let at = |v: f64| -> Result<(WorstPoint, Scenario), Error> {
+        let at = |v: f64| -> Result<WorstPoint, Error> {
             let mut s = self.base;
             field.set(&mut s, v);
-            Ok((self.worst(&s)?, s))
+            self.worst(&s)
         };
         let answer = |status, v: f64, worst: WorstPoint| {
             let ratio = v / per_ratio;
             MinDamping {
                 status,
+                criterion: self.criterion,
+                checked: Checked { points: 0, rounds: 0 },
                 damping_ratio: ratio,
                 damping: ratio * coefficient_per_ratio,
                 margin: worst.margin,
                 worst_point: worst,
             }
         };
-        let (at_zero, _) = at(0.0)?;
-        if self.meets(at_zero.margin - self.target) {
+        let at_zero = at(0.0)?;
+        if self.accepts(&at_zero) {
             return Ok(answer(Status::Optimal, 0.0, at_zero));
         }
-        let (at_hi, _) = at(hi)?;
-        if at_hi.margin < self.target {
+        let at_hi = at(hi)?;
+        if !self.meets(at_hi.value - self.target) {
             return Ok(answer(Status::Infeasible, hi, at_hi));
         }
-        let slack = |v: f64| Ok(at(v)?.0.margin - self.target);
-        let mut v = brent_root(slack, 0.0, hi)?;
-        // At the lower end, 0, the boundary is the infimum itself: any damping above it.
-        if v > 0.0 {
-            v = self.safe_side(slack, v, hi)?;
-        }
-        let (worst, _) = at(v)?;
-        Ok(answer(Status::Optimal, v, worst))
+        let v = least_meeting(|v| Ok(self.meets(at(v)?.value - self.target)), 0.0, hi)?;
+        Ok(answer(Status::Optimal, v, at(v)?))
     }
 }
 
@@ -377,6 +560,12 @@ pub struct Alternative {
 #[derive(Debug, Clone, PartialEq)]
 pub struct DesignAnswer {
     pub status: Status,
+    /// What the design had to achieve.
+    pub criterion: Criterion,
+    /// How the answer was checked.
+    pub checked: Checked,
+    /// The answer's design and simulation settings.
+    pub scenario: Scenario,
     /// Every design parameter of the answer, by path.
     pub parameters: Vec<(&'static str, f64)>,
     pub changes: Vec<Change>,
@@ -416,7 +605,7 @@ impl Advisor {
 
     /// Worst-case margin minus the target.
     fn slack(&self, y: &[f64]) -> Result<f64, Error> {
-        Ok(self.worst(&self.scenario_of(y))?.margin - self.target)
+        Ok(self.worst(&self.scenario_of(y))?.value - self.target)
     }
 
     fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
@@ -444,12 +633,16 @@ impl Advisor {
         for (i, row) in p.iter_mut().enumerate().take(n) {
             row[i] = 1e-8;
         }
+        // The step does not depend on a common factor of the costs; dividing
+        // it out keeps the QP's data of order one (costs of 1e10 made clarabel
+        // report an infeasible subproblem).
+        let unit = self.vary.iter().map(|v| v.weight()).fold(f64::MIN_POSITIVE, f64::max);
         let mut q = vec![0.0; size];
         for (i, v) in self.vary.iter().enumerate() {
-            q[n + i] = v.weight();
-            q[2 * n + i] = v.weight();
+            q[n + i] = v.weight() / unit;
+            q[2 * n + i] = v.weight() / unit;
         }
-        q[3 * n] = penalty;
+        q[3 * n] = penalty / unit;
         let mut a: Vec<Vec<f64>> = Vec::new();
         let mut b = Vec::new();
         // Equalities: d − s⁺ + s⁻ = y⁰ − y.
@@ -581,18 +774,21 @@ impl Advisor {
                 return Ok(y);
             }
         }
-        let slack = |s: f64| self.slack(&along(s));
-        let s = brent_root(slack, 0.0, reach)?;
-        Ok(along(self.safe_side(slack, s, reach)?))
+        let s = least_meeting(|s| Ok(self.meets(self.slack(&along(s))?)), 0.0, reach)?;
+        Ok(along(s))
     }
 
-    /// The change of one variable alone that reaches the margin at least cost.
+    /// The change of one variable alone that reaches the margin at least cost:
+    /// from the current value towards each bound, the first point that meets
+    /// the requirement, found on a scan in the search coordinate (32 even steps,
+    /// and steps halving towards the current value, so that a bound decades
+    /// away does not hide a nearby answer), then [`least_meeting`].
     fn alternative(&self, index: usize) -> Result<Alternative, Error> {
         let v = self.vary[index];
         let at = |p: f64| -> Result<f64, Error> {
             let mut s = self.base;
             v.field.set(&mut s, p);
-            Ok(self.worst(&s)?.margin - self.target)
+            Ok(self.worst(&s)?.value - self.target)
         };
         let p0 = v.initial.clamp(v.min, v.max);
         let g0 = at(p0)?;
@@ -605,30 +801,36 @@ impl Advisor {
                 margin: g0 + self.target,
             });
         }
+        let mut fractions: Vec<f64> = (1..=32)
+            .map(|k| k as f64 / 32.0)
+            .chain((6..=52).map(|j| 0.5f64.powi(j)))
+            .collect();
+        fractions.sort_by(f64::total_cmp);
+        let y0 = v.coordinate(p0);
         let mut best: Option<(f64, f64)> = None;
         let mut best_infeasible = (p0, g0);
         for end in [v.min, v.max] {
             if end == p0 {
                 continue;
             }
-            // The first sign change from p0 towards `end`, then Brent.
-            let n = 32;
-            let mut previous = (p0, g0);
-            for k in 1..=n {
-                let p = p0 + (end - p0) * k as f64 / n as f64;
+            let span = v.coordinate(end) - y0;
+            let value_at = |t: f64| v.value(y0 + t * span);
+            let mut previous = 0.0;
+            for &t in &fractions {
+                let p = value_at(t);
                 let g = at(p)?;
                 if g > best_infeasible.1 {
                     best_infeasible = (p, g);
                 }
                 if self.meets(g) {
-                    let root = brent_root(at, previous.0, p)?;
-                    let p_safe = self.safe_side(at, root, p)?;
-                    if best.is_none_or(|(_, c)| v.cost_of(p_safe) < c) {
-                        best = Some((p_safe, v.cost_of(p_safe)));
+                    let t = least_meeting(|t| Ok(self.meets(at(value_at(t))?)), previous, t)?;
+                    let p = value_at(t);
+                    if best.is_none_or(|(_, c)| v.cost_of(p) < c) {
+                        best = Some((p, v.cost_of(p)));
                     }
                     break;
                 }
-                previous = (p, g);
+                previous = t;
             }
         }
         Ok(match best {
@@ -649,8 +851,24 @@ impl Advisor {
         })
     }
 
-    /// The cheapest change of the varied parameters that reaches the margin over the envelope.
+    /// The cheapest change of the varied parameters that reaches the margin
+    /// over the envelope. An `optimal` answer has passed [`Envelope::verify`].
     pub fn design(&self) -> Result<DesignAnswer, Error> {
+        self.verified(
+            Advisor::design_once,
+            |answer| (answer.status, answer.scenario),
+            |answer, checked, failed| {
+                answer.checked = checked;
+                if let Some(worst) = failed {
+                    answer.status = Status::Unverified;
+                    answer.margin = worst.margin;
+                    answer.worst_point = worst;
+                }
+            },
+        )
+    }
+
+    fn design_once(&self) -> Result<DesignAnswer, Error> {
         if self.vary.is_empty() {
             return Err(InputError::new("design.vary", "none", "at least one [[design.vary]] entry").into());
         }
@@ -740,6 +958,9 @@ impl Advisor {
             .collect();
         Ok(DesignAnswer {
             status,
+            criterion: self.criterion,
+            checked: Checked { points: 0, rounds: 0 },
+            scenario,
             parameters,
             changes,
             cost: self.cost_of(&y),

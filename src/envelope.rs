@@ -18,7 +18,8 @@
 
 use crate::error::{Error, InputError};
 use crate::fields::Field;
-use crate::margin::margin;
+use crate::friction::FrictionModel;
+use crate::margin::{margin, sliding_mode_damping};
 use crate::problem::Scenario;
 use crate::sweep::{dotted_leaves, number, RangeTable};
 
@@ -41,6 +42,9 @@ pub struct EnvelopeAxis {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Envelope {
     pub axes: Vec<EnvelopeAxis>,
+    /// Points (values in axis order) that every worst-point search also
+    /// evaluates: where a verification found an answer short of its target.
+    pub probes: Vec<Vec<f64>>,
 }
 
 /// The worst point of an envelope for one design.
@@ -50,6 +54,14 @@ pub struct WorstPoint {
     pub values: Vec<(Field, f64)>,
     /// The velocity margin there.
     pub margin: f64,
+    /// With the steady-sliding objective: the damping ratio of the
+    /// least-damped mode of steady sliding there (–).
+    pub mode_damping: Option<f64>,
+    /// The objective's value there (the velocity margin for [`Objective::Margin`]).
+    pub value: f64,
+    /// Whether a velocity margin of exactly 0 here is stick-slip: the block
+    /// touches `v = 0`, and stays there when `F_s > F_c`.
+    pub sticks_at_zero: bool,
 }
 
 const FORM: &str = "an interval { from, to } or a non-empty list of finite numbers";
@@ -93,7 +105,10 @@ impl Envelope {
             }
             axes.push(EnvelopeAxis { field, extent });
         }
-        Ok(Envelope { axes })
+        Ok(Envelope {
+            axes,
+            probes: Vec::new(),
+        })
     }
 
     pub fn contains(&self, field: Field) -> bool {
@@ -152,37 +167,48 @@ impl Envelope {
         }
     }
 
-    /// The lowest margin of `scenario` over the envelope and where it is.
+    /// The lowest velocity margin of `scenario` over the envelope and where it is.
     pub fn worst_point(&self, scenario: &Scenario) -> Result<WorstPoint, Error> {
+        self.worst_point_of(scenario, Objective::Margin)
+    }
+
+    /// The lowest `objective` of `scenario` over the envelope and where it is.
+    ///
+    /// For the stiction model the worst end of an interval axis is known
+    /// wherever `β` and `ζ` move against each other along it (see the module
+    /// docs), and such an axis is pinned there. For any other model nothing of
+    /// the kind is proven, so every axis is searched: a grid of
+    /// [`SEARCH_POINTS`] per interval (the product over the axes, with every
+    /// listed value), then coordinate searches from the lowest grid point.
+    pub fn worst_point_of(&self, scenario: &Scenario, objective: Objective) -> Result<WorstPoint, Error> {
         if self.axes.is_empty() {
-            return Ok(WorstPoint {
-                values: Vec::new(),
-                margin: margin(scenario)?,
-            });
+            return self.worst_at(scenario, objective, Vec::new());
         }
+        let monotone = objective.ordering_known(scenario)?;
         // Axes whose worst end is known are pinned there; the others are searched.
         let mut base = *scenario;
         let mut searched = Vec::new();
+        let mut pinned = Vec::new();
         for (k, axis) in self.axes.iter().enumerate() {
-            match (&axis.extent, known_worst_end(scenario, axis)?) {
-                (Extent::Interval(..), Some(end)) => axis.field.set(&mut base, end),
+            let end = if monotone {
+                known_worst_end(scenario, axis)?
+            } else {
+                None
+            };
+            match (&axis.extent, end) {
+                (Extent::Interval(..), Some(end)) => {
+                    axis.field.set(&mut base, end);
+                    pinned.push((k, end));
+                }
                 _ => searched.push(k),
             }
         }
         let sub = Envelope {
             axes: searched.iter().map(|&k| self.axes[k].clone()).collect(),
+            probes: Vec::new(),
         };
-        let mut best: Option<(f64, Vec<f64>)> = None;
-        let mut error = None;
-        sub.for_each_corner(&base, &mut |point, values| match margin(point) {
-            Ok(m) if best.as_ref().is_none_or(|(b, _)| m < *b) => best = Some((m, values.to_vec())),
-            Ok(_) => {}
-            Err(e) => error = error.take().or(Some(e)),
-        });
-        if let Some(e) = error {
-            return Err(e);
-        }
-        let (mut worst, mut at) = best.expect("an envelope has at least one corner");
+        let points_per_interval = if monotone { 2 } else { SEARCH_POINTS };
+        let (mut worst, mut at) = sub.lowest_on_grid(&base, objective, points_per_interval)?;
         // Coordinate search along the searched intervals: interior minima.
         for _pass in 0..3 {
             let mut improved = false;
@@ -190,11 +216,8 @@ impl Envelope {
                 let Extent::Interval(lo, hi) = axis.extent else {
                     continue;
                 };
-                let mut point = base;
-                for (a, &v) in sub.axes.iter().zip(&at) {
-                    a.field.set(&mut point, v);
-                }
-                let (v, m) = minimise_along(&point, axis.field, lo, hi)?;
+                let point = sub.point(&base, &at);
+                let (v, m) = minimise_along(&point, objective, axis.field, lo, hi, SEARCH_POINTS)?;
                 if m < worst - 1e-15 * worst.abs().max(1.0) {
                     worst = m;
                     at[j] = v;
@@ -205,15 +228,234 @@ impl Envelope {
                 break;
             }
         }
-        let mut values = Vec::new();
-        for axis in &self.axes {
-            let value = match sub.axes.iter().position(|a| a.field == axis.field) {
-                Some(j) => at[j],
-                None => known_worst_end(scenario, axis)?.expect("pinned axes have a known end"),
-            };
-            values.push((axis.field, value));
+        let mut values = vec![0.0; self.axes.len()];
+        for (&k, &v) in searched.iter().zip(&at) {
+            values[k] = v;
         }
-        Ok(WorstPoint { values, margin: worst })
+        for &(k, end) in &pinned {
+            values[k] = end;
+        }
+        // Points found by an earlier verification (see `Advisor`) are kept in view.
+        for probe in &self.probes {
+            let value = objective.value(&self.point(scenario, probe))?;
+            if value < worst {
+                worst = value;
+                values.clone_from(probe);
+            }
+        }
+        self.worst_at(scenario, objective, values)
+    }
+
+    /// The worst point at the envelope parameters `values` (in axis order).
+    fn worst_at(&self, scenario: &Scenario, objective: Objective, values: Vec<f64>) -> Result<WorstPoint, Error> {
+        let point = self.point(scenario, &values);
+        let (design, _) = point.validate()?;
+        Ok(WorstPoint {
+            values: self.axes.iter().map(|a| a.field).zip(values).collect(),
+            margin: margin(&point)?,
+            mode_damping: match objective {
+                Objective::Margin => None,
+                Objective::SteadySliding { .. } => Some(sliding_mode_damping(&design)),
+            },
+            value: objective.value(&point)?,
+            sticks_at_zero: design.friction().static_force > design.friction().kinetic_force,
+        })
+    }
+
+    /// `scenario` with the envelope's parameters set to `values` (in axis order).
+    fn point(&self, scenario: &Scenario, values: &[f64]) -> Scenario {
+        let mut point = *scenario;
+        for (axis, &v) in self.axes.iter().zip(values) {
+            axis.field.set(&mut point, v);
+        }
+        point
+    }
+
+    /// Every point of a grid with `per_interval` evenly spaced values on each
+    /// interval axis (ends included) and every listed value, last axis fastest.
+    fn grid(&self, per_interval: usize) -> Vec<Vec<f64>> {
+        let choices: Vec<Vec<f64>> = self
+            .axes
+            .iter()
+            .map(|a| match &a.extent {
+                Extent::Interval(lo, hi) if lo == hi => vec![*lo],
+                Extent::Interval(lo, hi) => crate::boundary::linspace(*lo, *hi, per_interval).collect(),
+                Extent::Values(v) => v.clone(),
+            })
+            .collect();
+        let mut points = vec![Vec::new()];
+        for values in &choices {
+            points = points
+                .into_iter()
+                .flat_map(|p| {
+                    values.iter().map(move |&v| {
+                        let mut q = p.clone();
+                        q.push(v);
+                        q
+                    })
+                })
+                .collect();
+        }
+        points
+    }
+
+    /// The lowest `objective` over [`Envelope::grid`] and where it is, evaluated in parallel.
+    fn lowest_on_grid(
+        &self,
+        scenario: &Scenario,
+        objective: Objective,
+        per_interval: usize,
+    ) -> Result<(f64, Vec<f64>), Error> {
+        let values = self.evaluate(scenario, objective, &self.grid(per_interval))?;
+        let (value, at) = values
+            .into_iter()
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .expect("an envelope has at least one point");
+        Ok((value, at))
+    }
+
+    /// `objective` at each of `points`, in parallel, with the points.
+    fn evaluate(
+        &self,
+        scenario: &Scenario,
+        objective: Objective,
+        points: &[Vec<f64>],
+    ) -> Result<Vec<(f64, Vec<f64>)>, Error> {
+        use rayon::prelude::*;
+        points
+            .par_iter()
+            .map(|p| Ok((objective.value(&self.point(scenario, p))?, p.clone())))
+            .collect()
+    }
+
+    /// How many points [`Envelope::verify`] evaluates.
+    pub fn verification_size(&self, numerical: bool) -> usize {
+        self.grid(self.verification_points(numerical)).len()
+    }
+
+    /// Per interval axis: [`VERIFY_POINTS`], fewer only where the product over
+    /// three or more axes of a numerical model would pass [`VERIFY_BUDGET`].
+    fn verification_points(&self, numerical: bool) -> usize {
+        let intervals = self
+            .axes
+            .iter()
+            .filter(|a| matches!(a.extent, Extent::Interval(lo, hi) if lo < hi))
+            .count() as u32;
+        let listed: usize = self
+            .axes
+            .iter()
+            .map(|a| match &a.extent {
+                Extent::Values(v) => v.len(),
+                Extent::Interval(..) => 1,
+            })
+            .product();
+        let mut n = VERIFY_POINTS;
+        while numerical && n > SEARCH_POINTS && listed.saturating_mul(n.saturating_pow(intervals)) > VERIFY_BUDGET {
+            n -= 1;
+        }
+        n
+    }
+
+    /// An independent check of an answer over the whole envelope: `objective`
+    /// at every point of a dense grid ([`VERIFY_POINTS`] per interval axis,
+    /// ends included, and every listed value), then coordinate searches from
+    /// the lowest few of them, where a narrow dip between grid points would be.
+    /// The returned point is the lowest found.
+    pub fn verify(&self, scenario: &Scenario, objective: Objective) -> Result<Verification, Error> {
+        if self.axes.is_empty() {
+            return Ok(Verification {
+                samples: 1,
+                worst: self.worst_at(scenario, objective, Vec::new())?,
+            });
+        }
+        let (_, method, _) = scenario.resolve()?;
+        let numerical = method.engine == crate::problem::Engine::Numerical;
+        let per_interval = self.verification_points(numerical);
+        let grid = self.grid(per_interval);
+        let mut values = self.evaluate(scenario, objective, &grid)?;
+        let mut samples = values.len();
+        values.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (mut worst, mut at) = values[0].clone();
+        for (start_value, start) in values.into_iter().take(3) {
+            let (mut value, mut here) = (start_value, start);
+            for (j, axis) in self.axes.iter().enumerate() {
+                let Extent::Interval(lo, hi) = axis.extent else {
+                    continue;
+                };
+                if lo == hi {
+                    continue;
+                }
+                // Within one grid cell either side of the point.
+                let cell = (hi - lo) / (per_interval - 1) as f64;
+                let (a, b) = ((here[j] - cell).max(lo), (here[j] + cell).min(hi));
+                let (v, m) = minimise_along(&self.point(scenario, &here), objective, axis.field, a, b, 5)?;
+                samples += 5 + 60;
+                if m < value {
+                    (value, here[j]) = (m, v);
+                }
+            }
+            if value < worst {
+                (worst, at) = (value, here);
+            }
+        }
+        Ok(Verification {
+            samples,
+            worst: self.worst_at(scenario, objective, at)?,
+        })
+    }
+}
+
+/// Interval points of the worst-point search for models whose ordering is not known.
+pub const SEARCH_POINTS: usize = 17;
+/// Interval points of a verification (at least 64 intervals, ends included).
+pub const VERIFY_POINTS: usize = 65;
+/// The most points a verification of a numerical model evaluates before it
+/// thins the grid (never below [`SEARCH_POINTS`] per interval).
+pub const VERIFY_BUDGET: usize = 1 << 14;
+
+/// The result of [`Envelope::verify`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verification {
+    /// How many points were evaluated.
+    pub samples: usize,
+    /// The lowest point found.
+    pub worst: WorstPoint,
+}
+
+/// What a worst point is worst in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Objective {
+    /// The velocity margin `M`.
+    Margin,
+    /// `min(M − target, ζ_s)`, with `ζ_s` the damping ratio of the least-damped
+    /// mode of steady sliding ([`sliding_mode_damping`]): negative where the block
+    /// sticks or where steady sliding is unstable.
+    SteadySliding {
+        /// The required velocity margin.
+        target: f64,
+    },
+}
+
+impl Objective {
+    /// The objective's value at a scenario.
+    pub fn value(self, scenario: &Scenario) -> Result<f64, Error> {
+        match self {
+            Objective::Margin => margin(scenario),
+            Objective::SteadySliding { target } => {
+                let (design, _) = scenario.validate()?;
+                let mode = sliding_mode_damping(&design);
+                // The margin of the target is added back so that the value stays a margin.
+                Ok((margin(scenario)? - target).min(mode) + target)
+            }
+        }
+    }
+
+    /// Whether the β/ζ ordering of the module docs holds for this objective at
+    /// this scenario: the stiction model's margin, and `ζ_s = min(ζ, 1)`, which
+    /// rises with ζ like the margin.
+    fn ordering_known(self, scenario: &Scenario) -> Result<bool, InputError> {
+        let (design, _) = scenario.validate()?;
+        Ok(design.friction().model == FrictionModel::Stiction)
     }
 }
 
@@ -239,16 +481,23 @@ fn known_worst_end(scenario: &Scenario, axis: &EnvelopeAxis) -> Result<Option<f6
     })
 }
 
-/// The lowest margin along one parameter in `[lo, hi]`: a scan of 17 points,
-/// then golden-section search around the lowest.
-fn minimise_along(scenario: &Scenario, field: Field, lo: f64, hi: f64) -> Result<(f64, f64), Error> {
+/// The lowest `objective` along one parameter in `[lo, hi]`: a scan of
+/// `scan` points, then golden-section search around the lowest.
+fn minimise_along(
+    scenario: &Scenario,
+    objective: Objective,
+    field: Field,
+    lo: f64,
+    hi: f64,
+    scan: usize,
+) -> Result<(f64, f64), Error> {
     let at = |v: f64| -> Result<f64, Error> {
         let mut point = *scenario;
         field.set(&mut point, v);
-        margin(&point)
+        objective.value(&point)
     };
-    let n = 16;
-    let grid: Vec<f64> = (0..=n).map(|i| lo + (hi - lo) * i as f64 / n as f64).collect();
+    let n = scan - 1;
+    let grid: Vec<f64> = crate::boundary::linspace(lo, hi, scan).collect();
     let values: Vec<f64> = grid.iter().map(|&v| at(v)).collect::<Result<_, _>>()?;
     let i = (0..=n).min_by(|&a, &b| values[a].total_cmp(&values[b])).unwrap_or(0);
     let (mut a, mut b) = (grid[i.saturating_sub(1)], grid[(i + 1).min(n)]);

@@ -110,3 +110,98 @@ pub fn log_gradient(scenario: &Scenario, fields: &[Field]) -> Result<(f64, Vec<f
     let m = margin(scenario)?;
     Ok((m, central_differences(at, &logs, m, (&lower, &upper))?))
 }
+
+/// The damping ratio of the least-damped mode of steady sliding at `v = u`
+/// (–), from the motion linearised about it: `min −Re λ / |λ|` over its
+/// eigenvalues `λ`, in `[−1, 1]`. Steady sliding is linearly stable exactly
+/// when it is `> 0`; a small perturbation then decays, and the motion, once no
+/// longer sticking, settles to `v = u`.
+///
+/// With `δs = δ(y − x)`, every friction law gives `m δv̇ = k δs − c δv − δF`:
+///
+/// - **stiction, stribeck**: `δF = g′(u) δv` with `g` the sliding curve, so
+///   `m λ² + (c + g′) λ + k = 0`; for stiction `g′ = 0` and the ratio is
+///   `min(ζ, 1)`.
+/// - **lugre**: with `a = σ0 u / g(u)` and `b = u g′(u) / g(u)`, the bristle
+///   obeys `δż = b δv − a δz` and `δF = (σ0 − σ1 a) δz + (σ1 b + σ2) δv`,
+///   which gives `m λ³ + (m a + C) λ² + (k + a (c + σ2 + g′)) λ + k a = 0`,
+///   `C = c + σ1 b + σ2`.
+///
+/// The damper's placement does not matter: at `v = u` both give `−c δv`.
+pub fn sliding_mode_damping(design: &crate::params::Design) -> f64 {
+    use crate::friction::FrictionLaw;
+    let (m, k, c, u) = (
+        design.mass(),
+        design.stiffness(),
+        design.damping(),
+        design.drive_velocity(),
+    );
+    let friction = design.friction();
+    let slope = friction.sliding_slope(u);
+    let roots = match friction.law {
+        FrictionLaw::Stiction | FrictionLaw::Stribeck { .. } => quadratic_roots(1.0, (c + slope) / m, k / m).to_vec(),
+        FrictionLaw::Lugre {
+            sigma0, sigma1, sigma2, ..
+        } => {
+            // `g` here is the bristle's steady curve, without the viscous σ2 v.
+            let g = friction.sliding_magnitude(u) - sigma2 * u;
+            let g_slope = slope - sigma2;
+            let a = sigma0 * u / g;
+            let b = u * g_slope / g;
+            let big_c = c + sigma1 * b + sigma2;
+            cubic_roots((m * a + big_c) / m, (k + a * (c + sigma2 + g_slope)) / m, k * a / m)
+        }
+    };
+    roots
+        .iter()
+        .map(|&(re, im)| {
+            let size = re.hypot(im);
+            if size == 0.0 {
+                0.0
+            } else {
+                -re / size
+            }
+        })
+        .fold(1.0, f64::min)
+}
+
+/// The roots `(re, im)` of `a λ² + b λ + c`, written so that neither cancels.
+fn quadratic_roots(a: f64, b: f64, c: f64) -> [(f64, f64); 2] {
+    let discriminant = b * b - 4.0 * a * c;
+    if discriminant >= 0.0 {
+        let q = -0.5 * (b + b.signum() * discriminant.sqrt());
+        if q == 0.0 {
+            return [(0.0, 0.0), (0.0, 0.0)];
+        }
+        [(q / a, 0.0), (c / q, 0.0)]
+    } else {
+        let im = 0.5 * (-discriminant).sqrt() / a;
+        [(-0.5 * b / a, im), (-0.5 * b / a, -im)]
+    }
+}
+
+/// The roots of the monic cubic `λ³ + p λ² + q λ + r` with `r > 0`: the real
+/// root below 0 by bisection to one ulp (robust for the stiff LuGre bristle,
+/// whose root is far from the others), then the deflated quadratic.
+fn cubic_roots(p: f64, q: f64, r: f64) -> Vec<(f64, f64)> {
+    let f = |x: f64| ((x + p) * x + q) * x + r;
+    // f(0) = r > 0 and f(−∞) < 0: a root lies in [−bound, 0] (Cauchy's bound).
+    let bound = 1.0 + p.abs().max(q.abs()).max(r.abs());
+    let (mut lo, mut hi) = (-bound, 0.0);
+    for _ in 0..2100 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if f(mid) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let root = 0.5 * (lo + hi);
+    // λ³ + p λ² + q λ + r = (λ − root)(λ² + (p + root) λ + (−r / root)).
+    let mut roots = vec![(root, 0.0)];
+    roots.extend(quadratic_roots(1.0, p + root, -r / root));
+    roots
+}

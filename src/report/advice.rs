@@ -2,7 +2,7 @@
 
 use serde_json::{json, Map, Value};
 
-use crate::advisor::{DesignAnswer, MinDamping, Status};
+use crate::advisor::{Checked, Criterion, DesignAnswer, MinDamping, Status};
 use crate::envelope::WorstPoint;
 use crate::report::{format_significant, metrics_json_value, table::metrics_lines, CSV_DIGITS};
 use crate::safe_region::AxisRange;
@@ -12,10 +12,56 @@ fn status_name(status: Status) -> &'static str {
         Status::Optimal => "optimal",
         Status::Infeasible => "infeasible",
         Status::MaxIterations => "max_iterations",
+        Status::Unverified => "unverified",
     }
 }
 
+/// How an answer was checked, for a table.
+fn checked_text(checked: &Checked) -> String {
+    match checked.points {
+        0 => "not checked (no answer to check)".to_string(),
+        1 => "re-evaluated at the operating point".to_string(),
+        n => format!(
+            "re-evaluated at {n} points of the envelope{}",
+            if checked.rounds > 1 {
+                format!(" ({} search rounds)", checked.rounds)
+            } else {
+                String::new()
+            }
+        ),
+    }
+}
+
+fn checked_json(checked: &Checked) -> Value {
+    json!({"points": checked.points, "rounds": checked.rounds})
+}
+
+/// The worst point's lines beyond its margin: the steady-sliding mode.
+fn mode_text(worst: &WorstPoint) -> String {
+    match worst.mode_damping {
+        Some(z) => format!(
+            "  sliding mode   damping ratio {} of steady sliding there ({})\n",
+            format_significant(z, 7),
+            if z > 0.0 {
+                "stable"
+            } else {
+                "unstable: a lasting oscillation"
+            }
+        ),
+        None => String::new(),
+    }
+}
+
+/// The worst point's parameters, and its sliding mode's damping where the criterion uses it.
 fn worst_point_json(worst: &WorstPoint) -> Value {
+    let mut point = worst_point_values_json(worst);
+    if let (Some(z), Value::Object(map)) = (worst.mode_damping, &mut point) {
+        map.insert("sliding_mode_damping".into(), json!(z));
+    }
+    point
+}
+
+fn worst_point_values_json(worst: &WorstPoint) -> Value {
     Value::Object(
         worst
             .values
@@ -40,6 +86,8 @@ fn worst_point_text(worst: &WorstPoint) -> String {
 pub fn min_damping_json(answer: &MinDamping) -> String {
     let value = json!({
         "status": status_name(answer.status),
+        "criterion": answer.criterion.name(),
+        "checked": checked_json(&answer.checked),
         "damping_ratio": answer.damping_ratio,
         "damping": answer.damping,
         "margin": answer.margin,
@@ -49,21 +97,32 @@ pub fn min_damping_json(answer: &MinDamping) -> String {
 }
 
 pub fn min_damping_table(answer: &MinDamping, target: f64) -> String {
+    let steady = answer.criterion == Criterion::SteadySliding;
     let verdict = match answer.status {
+        Status::Optimal if target == 0.0 && steady => {
+            "stick-slip vanishes and steady sliding is stable for any damping above".to_string()
+        }
         Status::Optimal if target == 0.0 => "stick-slip vanishes for any damping above".to_string(),
         Status::Optimal => format!(
-            "least damping with a velocity margin ≥ {}",
-            format_significant(target, 6)
+            "least damping with a velocity margin ≥ {}{}",
+            format_significant(target, 6),
+            if steady { " and stable steady sliding" } else { "" }
         ),
-        Status::Infeasible => "no damping within the bound reaches the margin; at the bound".to_string(),
+        Status::Infeasible => "no damping within the bound meets the requirement; at the bound".to_string(),
         Status::MaxIterations => "search stopped at its iteration limit at".to_string(),
+        Status::Unverified => {
+            "UNVERIFIED: the search's answer misses the requirement at the worst point below".to_string()
+        }
     };
     format!(
-        "{verdict}:\n  damping_ratio  {}\n  damping        {} N·s/m\n  margin         {}\n  worst point    {}\n",
+        "{verdict}:\n  damping_ratio  {}\n  damping        {} N·s/m\n  margin         {}\n  worst point    {}\n{}  criterion      {}\n  checked        {}\n",
         format_significant(answer.damping_ratio, 10),
         format_significant(answer.damping, 10),
         format_significant(answer.margin, 7),
-        worst_point_text(&answer.worst_point)
+        worst_point_text(&answer.worst_point),
+        mode_text(&answer.worst_point),
+        answer.criterion.name(),
+        checked_text(&answer.checked),
     )
 }
 
@@ -84,12 +143,20 @@ pub fn min_damping_csv(answer: &MinDamping) -> String {
         header.push(format!("worst.{}", f.path()));
         row.push(format_significant(*v, CSV_DIGITS));
     }
+    if let Some(z) = answer.worst_point.mode_damping {
+        header.push("worst.sliding_mode_damping".into());
+        row.push(format_significant(z, CSV_DIGITS));
+    }
+    header.extend(["criterion".into(), "checked_points".into()]);
+    row.extend([answer.criterion.name().into(), answer.checked.points.to_string()]);
     format!("{}\n{}\n", header.join(","), row.join(","))
 }
 
 pub fn design_json(answer: &DesignAnswer) -> String {
     let value = json!({
         "status": status_name(answer.status),
+        "criterion": answer.criterion.name(),
+        "checked": checked_json(&answer.checked),
         "parameters": Value::Object(answer.parameters.iter().map(|(p, v)| (p.to_string(), json!(v))).collect()),
         "changes": answer.changes,
         "cost": answer.cost,
@@ -110,12 +177,15 @@ pub fn design_json(answer: &DesignAnswer) -> String {
 
 pub fn design_table(answer: &DesignAnswer, target: f64) -> String {
     let mut out = format!(
-        "status: {}   cost {}   worst-case margin {} (required {})\nworst point: {}\n\nchanges:\n",
+        "status: {}   cost {}   worst-case margin {} (required {})\nworst point: {}\n{}criterion: {}, checked: {}\n\nchanges:\n",
         status_name(answer.status),
         format_significant(answer.cost, 6),
         format_significant(answer.margin, 6),
         format_significant(target, 6),
-        worst_point_text(&answer.worst_point)
+        worst_point_text(&answer.worst_point),
+        mode_text(&answer.worst_point).trim_start(),
+        answer.criterion.name(),
+        checked_text(&answer.checked),
     );
     for c in &answer.changes {
         out.push_str(&format!(
