@@ -622,8 +622,8 @@ impl Advisor {
         Ok((g, central_differences(|y| self.slack(y), y, g, (&lo, &hi))?))
     }
 
-    /// One subproblem: the step `d` and its elastic violation `t`.
-    fn step(&self, y: &[f64], g: f64, gradient: &[f64], radius: f64, penalty: f64) -> Result<Vec<f64>, Error> {
+    /// One subproblem: the step `d`, or `None` where clarabel ends it unsolved.
+    fn step(&self, y: &[f64], g: f64, gradient: &[f64], radius: f64, penalty: f64) -> Result<Option<Vec<f64>>, Error> {
         let n = y.len();
         let (lo, hi) = self.bounds();
         let y0: Vec<f64> = self.vary.iter().map(|v| v.coordinate(v.initial)).collect();
@@ -695,8 +695,10 @@ impl Advisor {
             .map_err(|e| Error::Numerical(format!("clarabel setup: {e:?}")))?;
         solver.solve();
         match solver.solution.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(solver.solution.x[..n].to_vec()),
-            status => Err(Error::Numerical(format!("the SQP subproblem ended with {status:?}"))),
+            SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Some(solver.solution.x[..n].to_vec())),
+            // A subproblem the solver could not finish only proposes no step:
+            // the trust region shrinks, as for a rejected step.
+            _ => Ok(None),
         }
     }
 
@@ -711,7 +713,17 @@ impl Advisor {
             let steepest = gradient.iter().fold(0.0f64, |m, d| m.max(d.abs()));
             penalty = penalty.max(100.0 * total_weight / steepest.max(1e-6));
             let merit = |y: &[f64], g: f64| self.cost_of(y) + penalty * (-g).max(0.0);
-            let d = self.step(&y, g, &gradient, radius, penalty)?;
+            let Some(d) = self.step(&y, g, &gradient, radius, penalty)? else {
+                radius *= 0.25;
+                if radius < 1e-12 {
+                    return Ok(SqpEnd {
+                        y,
+                        iterations: iteration,
+                        converged: false,
+                    });
+                }
+                continue;
+            };
             let trial: Vec<f64> = y.iter().zip(&d).map(|(a, b)| a + b).collect();
             let linear_g = g + gradient.iter().zip(&d).map(|(a, b)| a * b).sum::<f64>();
             let predicted = merit(&y, g) - (self.cost_of(&trial) + penalty * (-linear_g).max(0.0));
@@ -916,7 +928,7 @@ impl Advisor {
         }
         // Never costlier than the best one-parameter change.
         if let Some(best) = best_alternative {
-            if chosen.as_ref().is_none_or(|c| best.cost < c.1) {
+            if chosen.as_ref().is_none_or(|c| best.cost <= c.1) {
                 chosen = Some((with_best(best), best.cost, 0, true));
             }
         }

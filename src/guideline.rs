@@ -474,14 +474,26 @@ impl Guideline {
             claim: "Damping alone can remove stick-slip when nothing else may change.",
             shows: match min_damping.status {
                 Status::Optimal => format!(
-                    "a damping ratio above {} (c = {} N·s/m) removes stick-slip{}",
+                    "a damping ratio above {} (c = {} N·s/m) removes stick-slip{}{}",
                     n(min_damping.damping_ratio),
                     n(min_damping.damping),
+                    if min_damping.criterion == crate::advisor::Criterion::SteadySliding {
+                        " and leaves steady sliding stable"
+                    } else {
+                        ""
+                    },
                     if advisor.envelope.axes.is_empty() {
                         String::new()
                     } else {
-                        " over the whole envelope".to_string()
+                        format!(
+                            " over the whole envelope (checked at {} points)",
+                            min_damping.checked.points
+                        )
                     }
+                ),
+                Status::Unverified => format!(
+                    "the least damping found (ζ = {}) failed its check over the envelope",
+                    n(min_damping.damping_ratio)
                 ),
                 _ => format!(
                     "no damping ratio up to {} removes stick-slip",

@@ -214,11 +214,31 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
     let md = &g.min_damping;
     b.push(Block::Paragraph(match md.status {
         Status::Optimal => format!(
-            "Stick-slip vanishes for a damping ratio above ζ = {} (c = {} N·s/m){}, with a velocity margin of at least {}.",
+            "Stick-slip vanishes{} for a damping ratio above ζ = {} (c = {} N·s/m){}, with a velocity margin of at least {}.",
+            if md.criterion == crate::advisor::Criterion::SteadySliding {
+                " and steady sliding is stable"
+            } else {
+                ""
+            },
             format_significant(md.damping_ratio, 7),
             format_significant(md.damping, 7),
-            if g.envelope_text.is_empty() { String::new() } else { " over the whole envelope".into() },
+            if g.envelope_text.is_empty() {
+                String::new()
+            } else {
+                format!(" over the whole envelope (re-evaluated at {} points of it)", md.checked.points)
+            },
             n(g.margin_target)
+        ),
+        Status::Unverified => format!(
+            "The least damping found, ζ = {}, failed its check over the envelope: at {} the velocity margin is {}.",
+            format_significant(md.damping_ratio, 7),
+            md.worst_point
+                .values
+                .iter()
+                .map(|(f, v)| format!("{} = {}", f.path(), n(*v)))
+                .collect::<Vec<_>>()
+                .join(", "),
+            n(md.margin)
         ),
         _ => format!("No damping ratio up to {} removes stick-slip.", n(md.damping_ratio)),
     }));
