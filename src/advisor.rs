@@ -804,25 +804,17 @@ impl Advisor {
         };
         let p0 = v.initial.clamp(v.min, v.max);
         let g0 = at(p0)?;
-        if self.meets(g0) {
-            return Ok(Alternative {
-                param: v.field.path(),
-                status: Status::Optimal,
-                new: p0,
-                cost: v.cost_of(p0),
-                margin: g0 + self.target,
-            });
-        }
+
         let mut fractions: Vec<f64> = (1..=32)
             .map(|k| k as f64 / 32.0)
             .chain((6..=52).map(|j| 0.5f64.powi(j)))
             .collect();
         fractions.sort_by(f64::total_cmp);
         let y0 = v.coordinate(p0);
-        let mut best: Option<(f64, f64)> = None;
+        let mut best: Option<(f64, f64)> = self.meets(g0).then(|| (p0, v.cost_of(p0)));
         let mut best_infeasible = (p0, g0);
         for end in [v.min, v.max] {
-            if end == p0 {
+            if end == p0 || best.is_some_and(|(p, _)| p == p0) {
                 continue;
             }
             let span = v.coordinate(end) - y0;
@@ -845,21 +837,18 @@ impl Advisor {
                 previous = t;
             }
         }
-        Ok(match best {
-            Some((p, cost)) => Alternative {
-                param: v.field.path(),
-                status: Status::Optimal,
-                new: p,
-                cost,
-                margin: at(p)? + self.target,
-            },
-            None => Alternative {
-                param: v.field.path(),
-                status: Status::Infeasible,
-                new: best_infeasible.0,
-                cost: v.cost_of(best_infeasible.0),
-                margin: best_infeasible.1 + self.target,
-            },
+        let (status, p) = match best {
+            Some((p, _)) => (Status::Optimal, p),
+            None => (Status::Infeasible, best_infeasible.0),
+        };
+        let mut s = self.base;
+        v.field.set(&mut s, p);
+        Ok(Alternative {
+            param: v.field.path(),
+            status,
+            new: p,
+            cost: v.cost_of(p),
+            margin: self.worst(&s)?.margin,
         })
     }
 
