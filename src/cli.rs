@@ -1,7 +1,7 @@
 //! The command line: raw arguments (clap) → a validated problem → results →
 //! rendered text on stdout and files written atomically.
 
-use std::io::Write;
+use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -13,7 +13,7 @@ use crate::figures::{default_figures, FigureData};
 use crate::guideline::Guideline;
 use crate::numbers::format_significant;
 use crate::output::{self, AtomicFile};
-use crate::problem::{read_text, Override, Problem, ProblemSpec};
+use crate::problem::{Override, Problem, ProblemSpec};
 use crate::report;
 use crate::report::document;
 use crate::safe_region;
@@ -126,17 +126,27 @@ pub struct ProblemArgs {
     pub format: Option<Format>,
 }
 
+/// The text of a problem file, at most [`output::MAX_PROBLEM_FILE`] bytes.
+fn read_problem(path: &Path) -> Result<String, Error> {
+    output::read_capped(path, output::MAX_PROBLEM_FILE)
+}
+
+/// The problem of `file` with `overrides` applied, parsed but not yet validated.
+fn load_spec(file: &Path, overrides: &[Override]) -> Result<ProblemSpec, Error> {
+    ProblemSpec::parse(&read_problem(file)?, &file.display().to_string(), overrides)
+}
+
 impl ProblemArgs {
     fn load(&self) -> Result<Problem, Error> {
-        Problem::load(&self.file, &self.overrides)
-    }
-
-    fn load_spec(&self) -> Result<ProblemSpec, Error> {
-        ProblemSpec::parse(
-            &read_text(&self.file)?,
+        Problem::from_toml_str(
+            &read_problem(&self.file)?,
             &self.file.display().to_string(),
             &self.overrides,
         )
+    }
+
+    fn load_spec(&self) -> Result<ProblemSpec, Error> {
+        load_spec(&self.file, &self.overrides)
     }
 }
 
@@ -154,7 +164,7 @@ pub struct SweepArgs {
     #[arg(long)]
     pub plot: bool,
     /// Run only the K-th of N deterministic parts (K from 1).
-    #[arg(long, value_name = "K/N")]
+    #[arg(long, value_name = "K/N", conflicts_with = "shards")]
     pub shard: Option<Shard>,
     /// Number of parts when a job array picks the part (SLURM_ARRAY_TASK_ID, JOB_COMPLETION_INDEX).
     #[arg(long, value_name = "N")]
@@ -290,17 +300,16 @@ fn run_command(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
         Command::Merge(args) => merge(args)?,
         Command::Report(args) => report(args)?,
         Command::Check(args) => {
-            let spec = ProblemSpec::parse(
-                &read_text(&args.file)?,
-                &args.file.display().to_string(),
-                &args.overrides,
-            )?;
+            let spec = load_spec(&args.file, &args.overrides)?;
             let summary = crate::check::check(&spec).map_err(Error::Several)?;
             writeln!(stdout, "{}: valid ({summary})", args.file.display()).map_err(stdout_error)?;
         }
         Command::Completions { shell } => {
             let mut command = <Cli as clap::CommandFactory>::command();
-            clap_complete::generate(*shell, &mut command, "stickslip", stdout);
+            // clap_complete panics on a failed write: generate into memory, then write.
+            let mut script = Vec::new();
+            clap_complete::generate(*shell, &mut command, "stickslip", &mut script);
+            stdout.write_all(&script).map_err(stdout_error)?;
         }
         Command::Schema => {
             let schema = schemars::schema_for!(ProblemSpec);
@@ -605,6 +614,7 @@ fn progress_bar(points: u64) -> ProgressBar {
 
 /// What `sweep --shard` writes beside its rows so that `merge` can check and order the parts.
 #[derive(Debug, serde::Serialize, serde::Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 struct ShardManifest {
     shard: u64,
     shards: u64,
@@ -614,13 +624,22 @@ struct ShardManifest {
     format: String,
     /// FNV-1a hash of the effective problem (after --set), so parts of different sweeps are not joined.
     problem_hash: String,
+    /// Rows in the rows file (`end_point - first_point`).
+    rows: u64,
+    /// FNV-1a hash of the rows file's bytes, so a damaged or replaced file is refused.
+    checksum: String,
 }
 
-fn fnv1a(text: &str) -> String {
-    let hash = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
-    });
-    format!("{hash:016x}")
+/// A 64-bit FNV-1a hash in the 16 hex digits of a manifest.
+fn hex_fnv1a(bytes: &[u8]) -> String {
+    format!("{:016x}", output::fnv1a(output::FNV1A_START, bytes))
+}
+
+/// The most worker threads: a CPU-bound sweep gains nothing from more than a
+/// few per core, and every thread costs a stack (100 000 of them hung).
+fn max_threads() -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+    (4 * cores).max(64)
 }
 
 fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
@@ -642,6 +661,15 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
         Some(shard) => Some(shard),
         None => Shard::from_environment(args.shards, |name| std::env::var(name).ok()).map_err(Error::from)?,
     };
+    if let (None, Some(n)) = (shard, args.shards) {
+        // Outside a job array no variable picks the part: running all of them is not what was asked.
+        return Err(Error::from(InputError::new(
+            "--shards",
+            n,
+            "given inside a job array only (JOB_COMPLETION_INDEX or SLURM_ARRAY_TASK_ID set); use --shard K/N to run one part by hand",
+        ))
+        .into());
+    }
     if shard.is_some() && args.out.is_none() {
         return Err(Error::from(InputError::new(
             "--out",
@@ -660,6 +688,14 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
     }
     if args.threads == Some(0) {
         return Err(Error::from(InputError::new("--threads", 0, "a whole number ≥ 1")).into());
+    }
+    if let Some(n) = args.threads.filter(|&n| n > max_threads()) {
+        return Err(Error::from(InputError::new(
+            "--threads",
+            n,
+            format!("a whole number from 1 to {} (4 per core, at least 64)", max_threads()),
+        ))
+        .into());
     }
     let total = sweep.grid.len();
     let range = shard.map_or(0..total, |s| s.range(total));
@@ -713,13 +749,15 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
                 buffered.flush().map_err(stdout_error)?;
             }
             Some(dir) => {
-                output::create_dir(dir)?;
+                let out_dir = output::OutputDir::create(dir)?;
                 let rows_path = dir.join(format!("sweep.{}", format.extension()));
-                let mut file = AtomicFile::create(&rows_path)?;
-                write_rows(&mut file)?;
-                file.commit()?;
+                let mut rows = AtomicFile::create(&rows_path)?;
+                write_rows(&mut rows)?;
+                let checksum = format!("{:016x}", rows.fnv1a());
+                // Rows, figures and manifest replace the earlier ones together or not at all.
+                let mut files = vec![rows];
                 for (name, svg) in &figures {
-                    output::write_atomic(&dir.join(name), svg.as_bytes())?;
+                    files.push(AtomicFile::with_bytes(&dir.join(name), svg.as_bytes())?);
                 }
                 if let Some(shard) = shard {
                     let manifest = ShardManifest {
@@ -729,11 +767,15 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
                         first_point: range.start,
                         end_point: range.end,
                         format: format.extension().to_string(),
-                        problem_hash: fnv1a(&toml::to_string(&spec).unwrap_or_default()),
+                        problem_hash: hex_fnv1a(toml::to_string(&spec).unwrap_or_default().as_bytes()),
+                        rows: range.end - range.start,
+                        checksum,
                     };
                     let json = serde_json::to_string_pretty(&manifest)? + "\n";
-                    output::write_atomic(&dir.join("shard.json"), json.as_bytes())?;
+                    files.push(AtomicFile::with_bytes(&dir.join("shard.json"), json.as_bytes())?);
                 }
+                output::commit_all(files)?;
+                out_dir.keep();
                 note(format!(
                     "wrote {} ({} points){}",
                     rows_path.display(),
@@ -752,11 +794,7 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
 }
 
 fn report(args: &ReportArgs) -> anyhow::Result<()> {
-    let spec = ProblemSpec::parse(
-        &read_text(&args.file)?,
-        &args.file.display().to_string(),
-        &args.overrides,
-    )?;
+    let spec = load_spec(&args.file, &args.overrides)?;
     let guideline = Guideline::compute(&spec)?;
     let mut command = format!("stickslip report {}", args.file.display());
     for o in &args.overrides {
@@ -767,7 +805,7 @@ fn report(args: &ReportArgs) -> anyhow::Result<()> {
     let blocks = document::blocks(&guideline, &command);
     let html = document::html(&guideline, &figures, &blocks);
     let markdown = document::markdown(&guideline, &figures, &blocks);
-    output::create_dir(&args.out)?;
+    let out_dir = output::OutputDir::create(&args.out)?;
     let mut files: Vec<(PathBuf, Vec<u8>)> = figures
         .iter()
         .map(|f| (args.out.join(&f.file), f.svg.clone().into_bytes()))
@@ -776,6 +814,7 @@ fn report(args: &ReportArgs) -> anyhow::Result<()> {
     files.push((args.out.join("report.html"), html.into_bytes()));
     let borrowed: Vec<(&Path, Vec<u8>)> = files.iter().map(|(p, b)| (p.as_path(), b.clone())).collect();
     output::write_all(&borrowed)?;
+    out_dir.keep();
     note(format!(
         "wrote {} and {} with {} figures",
         args.out.join("report.html").display(),
@@ -785,7 +824,87 @@ fn report(args: &ReportArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The largest `shard.json` merge reads: a real one is a few hundred bytes.
+const MAX_MANIFEST: u64 = 64 << 10;
+/// The longest line of a rows file merge reads: a row of every field and
+/// metric is well under 4 KiB; a longer line is damage, not data.
+const MAX_ROW: usize = 1 << 20;
+
+/// `path` made absolute, with symbolic links and `..` resolved as far as it exists.
+fn resolved(path: &Path) -> PathBuf {
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut existing = absolute.as_path();
+    let mut rest = Vec::new();
+    loop {
+        if let Ok(canonical) = std::fs::canonicalize(existing) {
+            return rest.iter().rev().fold(canonical, |p, name| p.join(name));
+        }
+        match (existing.file_name(), existing.parent()) {
+            (Some(name), Some(parent)) => {
+                rest.push(name.to_owned());
+                existing = parent;
+            }
+            _ => return absolute,
+        }
+    }
+}
+
+/// An error of merge that names the shard directory and what is wrong with it.
+fn bad_shard(dir: &Path, what: impl std::fmt::Display, allowed: impl Into<String>) -> anyhow::Error {
+    Error::from(InputError::new("merge", format!("{}: {what}", dir.display()), allowed)).into()
+}
+
+/// A manifest that cannot describe a part of a real sweep.
+fn check_manifest(m: &ShardManifest, dir: &Path) -> anyhow::Result<()> {
+    if m.shards == 0 || !(1..=m.shards).contains(&m.shard) {
+        return Err(bad_shard(
+            dir,
+            format!("shard {} of {}", m.shard, m.shards),
+            "a shard K of N with 1 ≤ K ≤ N, as sweep --shard K/N wrote it",
+        ));
+    }
+    if m.format != "csv" && m.format != "json" {
+        return Err(bad_shard(dir, format!("format {:?}", m.format), "\"csv\" or \"json\""));
+    }
+    let range = Shard {
+        index: m.shard,
+        count: m.shards,
+    }
+    .range(m.points);
+    if (m.first_point, m.end_point) != (range.start, range.end) || m.rows != range.end - range.start {
+        return Err(bad_shard(
+            dir,
+            format!("points {} to {} ({} rows)", m.first_point, m.end_point, m.rows),
+            format!(
+                "points {} to {} ({} rows), shard {} of {} of a sweep of {} points",
+                range.start,
+                range.end,
+                range.end - range.start,
+                m.shard,
+                m.shards,
+                m.points
+            ),
+        ));
+    }
+    Ok(())
+}
+
 fn merge(args: &MergeArgs) -> anyhow::Result<()> {
+    let out = resolved(&args.out);
+    for dir in &args.shards {
+        let shard = resolved(dir);
+        if out.starts_with(&shard) || shard.starts_with(&out) {
+            return Err(Error::from(InputError::new(
+                "--out",
+                args.out.display(),
+                format!(
+                    "a directory apart from the shards' (it is, lies in or holds the shard directory {})",
+                    dir.display()
+                ),
+            ))
+            .into());
+        }
+    }
     let mut parts = Vec::new();
     for dir in &args.shards {
         let manifest_path = dir.join("shard.json");
@@ -797,89 +916,197 @@ fn merge(args: &MergeArgs) -> anyhow::Result<()> {
             ))
             .into());
         }
-        let manifest: ShardManifest = serde_json::from_str(&read_text(&manifest_path)?).map_err(|e| Error::Syntax {
+        let text = output::read_capped(&manifest_path, MAX_MANIFEST)?;
+        let manifest: ShardManifest = serde_json::from_str(&text).map_err(|e| Error::Syntax {
             origin: manifest_path.display().to_string(),
             message: format!("not a shard manifest: {e}"),
         })?;
-        parts.push((manifest, dir));
+        check_manifest(&manifest, dir)?;
+        parts.push((manifest, dir.as_path()));
     }
     parts.sort_by_key(|(m, _)| m.shard);
     let first = &parts[0].0;
-    let bad = |value: String, allowed: &str| -> anyhow::Error {
-        Error::from(InputError::new("merge", value, allowed)).into()
-    };
     for (m, dir) in &parts {
         if (m.shards, m.points, &m.format, &m.problem_hash)
             != (first.shards, first.points, &first.format, &first.problem_hash)
         {
-            return Err(bad(
-                dir.display().to_string(),
+            return Err(Error::from(InputError::new(
+                "merge",
+                dir.display(),
                 "shards of the same sweep (same problem, --set, format and shard count)",
-            ));
+            ))
+            .into());
         }
     }
+    // Compared without building 1..=N: N comes from a file and may be 2^64 - 1.
     let indices: Vec<u64> = parts.iter().map(|(m, _)| m.shard).collect();
-    if indices != (1..=first.shards).collect::<Vec<_>>() {
-        return Err(bad(
+    if !indices.iter().copied().eq(1..=first.shards) {
+        return Err(Error::from(InputError::new(
+            "merge",
             format!("shards {indices:?}"),
-            &format!("each of the shards 1 to {} exactly once", first.shards),
-        ));
+            format!("each of the shards 1 to {} exactly once", first.shards),
+        ))
+        .into());
     }
-    output::create_dir(&args.out)?;
+    let out_dir = output::OutputDir::create(&args.out)?;
     let name = format!("sweep.{}", first.format);
     let out_path = args.out.join(&name);
     let mut out = AtomicFile::create(&out_path)?;
-    let io = |source| Error::Io {
-        path: out_path.clone(),
-        source,
-    };
     let json = first.format == "json";
     let (open, close) = json_frame();
-    let mut rows_written = 0u64;
-    for (k, (_, dir)) in parts.iter().enumerate() {
-        let text = read_text(&dir.join(&name))?;
-        if json {
-            let body = text
-                .strip_prefix(open)
-                .and_then(|t| t.strip_suffix(close))
-                .unwrap_or(&text);
-            if k == 0 {
-                out.write_all(open.as_bytes()).map_err(io)?;
+    if json {
+        out.write_all(open.as_bytes()).map_err(|e| io_error(&out_path, e))?;
+    }
+    let mut header: Option<Vec<u8>> = None;
+    let mut written = 0u64;
+    for (m, dir) in &parts {
+        let rows_path = dir.join(&name);
+        let file = std::fs::File::open(&rows_path).map_err(|e| io_error(&rows_path, e))?;
+        let mut reader = std::io::BufReader::with_capacity(1 << 20, file);
+        let mut line = Vec::new();
+        let mut hash = output::FNV1A_START;
+        let (mut rows, mut lines, mut closed) = (0u64, 0u64, false);
+        loop {
+            line.clear();
+            let n = std::io::Read::take(&mut reader, MAX_ROW as u64 + 1)
+                .read_until(b'\n', &mut line)
+                .map_err(|e| io_error(&rows_path, e))?;
+            if n == 0 {
+                break;
             }
-            for line in body.lines() {
-                let row = line.strip_suffix(',').unwrap_or(line);
-                rows_written += 1;
-                let comma = if rows_written < first.points { "," } else { "" };
-                writeln!(out, "{row}{comma}").map_err(io)?;
+            hash = output::fnv1a(hash, &line);
+            lines += 1;
+            if line.len() > MAX_ROW {
+                return Err(bad_shard(
+                    dir,
+                    format!("line {lines} of {name} is longer than {MAX_ROW} bytes"),
+                    "rows as the sweep wrote them",
+                ));
             }
-        } else {
-            let mut lines = text.split_inclusive('\n');
-            let header = lines.next().unwrap_or("");
-            if k == 0 {
-                out.write_all(header.as_bytes()).map_err(io)?;
+            if line.last() != Some(&b'\n') {
+                return Err(bad_shard(
+                    dir,
+                    format!("{name} ends inside line {lines}"),
+                    "a whole rows file as the sweep wrote it (this one was cut short)",
+                ));
             }
-            for line in lines {
-                rows_written += 1;
-                out.write_all(line.as_bytes()).map_err(io)?;
+            if closed {
+                return Err(bad_shard(
+                    dir,
+                    format!("line {lines} of {name} follows the closing ]"),
+                    "a JSON array and nothing after it",
+                ));
             }
+            if lines == 1 {
+                let expected = if json { open.as_bytes() } else { line.as_slice() };
+                match &header {
+                    _ if line != expected => {
+                        return Err(bad_shard(
+                            dir,
+                            format!("{name} does not begin with \"[\""),
+                            "a JSON array",
+                        ))
+                    }
+                    Some(h) if !json && *h != line => {
+                        return Err(bad_shard(
+                            dir,
+                            format!("the header of {name} differs from the first shard's"),
+                            "the same columns in every shard",
+                        ))
+                    }
+                    Some(_) => {}
+                    None => {
+                        if !json {
+                            out.write_all(&line).map_err(|e| io_error(&out_path, e))?;
+                        }
+                        header = Some(line.clone());
+                    }
+                }
+                continue;
+            }
+            if json && line == close.as_bytes() {
+                closed = true;
+                continue;
+            }
+            rows += 1;
+            if rows > m.rows {
+                return Err(bad_shard(
+                    dir,
+                    format!("{name} has more than {} rows", m.rows),
+                    format!("{} rows, as its shard.json says", m.rows),
+                ));
+            }
+            let body = &line[..line.len() - 1];
+            if json {
+                let row = body.strip_suffix(b",").unwrap_or(body);
+                if !serde_json::from_slice::<serde_json::Value>(row).is_ok_and(|v| v.is_object()) {
+                    return Err(bad_shard(
+                        dir,
+                        format!("line {lines} of {name} is not a JSON object"),
+                        "one JSON object per row",
+                    ));
+                }
+                written += 1;
+                let comma = if written < first.points { ",\n" } else { "\n" };
+                out.write_all(row).map_err(|e| io_error(&out_path, e))?;
+                out.write_all(comma.as_bytes()).map_err(|e| io_error(&out_path, e))?;
+            } else {
+                let columns = |l: &[u8]| l.iter().filter(|&&b| b == b',').count();
+                if header.as_deref().map(columns) != Some(columns(&line)) {
+                    return Err(bad_shard(
+                        dir,
+                        format!("line {lines} of {name} has another number of columns than the header"),
+                        "one value per column in every row",
+                    ));
+                }
+                written += 1;
+                out.write_all(&line).map_err(|e| io_error(&out_path, e))?;
+            }
+        }
+        if json && !closed && lines > 0 {
+            return Err(bad_shard(
+                dir,
+                format!("{name} has no closing \"]\""),
+                "a whole JSON array",
+            ));
+        }
+        if rows != m.rows {
+            return Err(bad_shard(
+                dir,
+                format!("{name} has {rows} rows"),
+                format!("{} rows, as its shard.json says (a truncated or edited shard)", m.rows),
+            ));
+        }
+        let checksum = format!("{hash:016x}");
+        if checksum != m.checksum {
+            return Err(bad_shard(
+                dir,
+                format!("{name} has checksum {checksum}"),
+                format!(
+                    "the checksum {} of its shard.json (the file changed after the sweep wrote it)",
+                    m.checksum
+                ),
+            ));
         }
     }
     if json {
-        out.write_all(close.as_bytes()).map_err(io)?;
-    }
-    if rows_written != first.points {
-        return Err(bad(
-            format!("{rows_written} rows"),
-            &format!("{} rows, one per point", first.points),
-        ));
+        out.write_all(close.as_bytes()).map_err(|e| io_error(&out_path, e))?;
     }
     out.commit()?;
+    out_dir.keep();
     note(format!(
-        "wrote {} ({rows_written} points from {} shards)",
+        "wrote {} ({written} points from {} shards)",
         out_path.display(),
         parts.len()
     ));
     Ok(())
+}
+
+fn io_error(path: &Path, source: std::io::Error) -> Error {
+    Error::Io {
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
 /// The exit code for an error: 2 for bad input, 1 for anything else.

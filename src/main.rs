@@ -1,12 +1,25 @@
+use std::io::Write;
 use std::process::ExitCode;
 
 use clap::Parser;
 use stickslip::cli::{exit_code, run, Cli};
 
 fn main() -> ExitCode {
+    // Before any thread starts, so that every thread inherits the blocked signals.
+    stickslip::output::clean_up_on_signals();
     let cli = Cli::parse();
     let mut stdout = std::io::stdout().lock();
-    match run(&cli, &mut stdout) {
+    // The last line may still sit in stdout's buffer: a failure to flush it is a failure to write.
+    let result = run(&cli, &mut stdout).and_then(|()| {
+        stdout.flush().map_err(|source| {
+            stickslip::Error::Io {
+                path: "standard output".into(),
+                source,
+            }
+            .into()
+        })
+    });
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         // A reader that stops early (`| head`) is not an error of ours.
         Err(error) if is_broken_pipe(&error) => ExitCode::SUCCESS,

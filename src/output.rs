@@ -1,32 +1,142 @@
-//! The one place that writes files. Every file is written atomically: into a
-//! temporary file in the same directory, which is then renamed over the
-//! target, so a failed or interrupted run never leaves a half-written result
-//! and earlier results stay intact.
+//! The one place that writes files (and reads the ones a user hands over,
+//! with a size limit). A file is written into a temporary sibling of its
+//! target, which is renamed over the target only once everything of a run
+//! has been written, so a failed or interrupted run never leaves a
+//! half-written result and earlier results stay intact.
+//!
+//! What is at the output path decides how it is written: a new or regular
+//! file is replaced by rename (keeping an existing file's permission bits and
+//! owner); a symbolic link is followed and its final target replaced (the
+//! link stays a link); a device, FIFO or socket cannot be replaced and is
+//! written in place; a directory is refused. Temporary files are removed on
+//! every exit path: errors and panics by [`Drop`], SIGINT, SIGTERM and SIGHUP
+//! by [`clean_up_on_signals`]; so is an output directory the run created
+//! and left empty ([`OutputDir`]).
 
 use std::fs::{self, File, OpenOptions};
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Mutex, MutexGuard};
 
-use crate::error::Error;
+use crate::error::{Error, InputError};
 
-/// A file being written: bytes go to a temporary sibling until [`commit`]
-/// renames it over the target. Dropped without a commit, it removes itself.
+/// Temporary files of this process that exist right now. Files are created,
+/// renamed and removed while holding the lock, so the signal handler, which
+/// holds it until the process ends, sees a consistent set.
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live() -> MutexGuard<'static, Vec<PathBuf>> {
+    LIVE.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+fn forget(live: &mut Vec<PathBuf>, path: &Path) {
+    live.retain(|p| p != path);
+}
+
+/// The offset basis of the 64-bit FNV-1a hash.
+pub const FNV1A_START: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// The 64-bit FNV-1a hash of `bytes`, continued from `hash` (start with
+/// [`FNV1A_START`]). Not cryptographic: it catches damage, not forgery.
+pub fn fnv1a(hash: u64, bytes: &[u8]) -> u64 {
+    bytes
+        .iter()
+        .fold(hash, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
+}
+
+fn io_error(path: &Path, source: std::io::Error) -> Error {
+    Error::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// The longest chain of symbolic links followed (the kernel's own limit).
+const MAX_LINKS: usize = 40;
+
+/// How a path is written, decided by what is there now.
+enum Plan {
+    /// Replaced by rename: `target` is the path after following symbolic
+    /// links; `existing` is the metadata of a regular file there.
+    Replace {
+        target: PathBuf,
+        existing: Option<fs::Metadata>,
+    },
+    /// A device, FIFO or socket: written in place through the path as given.
+    InPlace,
+}
+
+fn plan(path: &Path) -> Result<Plan, Error> {
+    let directory = || {
+        Error::from(InputError::new(
+            path.display().to_string(),
+            "a directory",
+            "a file to write (a new or regular file, a symbolic link to one, or a device)",
+        ))
+    };
+    // The followed metadata first: a link into /proc/self/fd names a pipe
+    // that has no path of its own, which only the kernel can follow.
+    match fs::metadata(path) {
+        Ok(m) if m.is_dir() => return Err(directory()),
+        Ok(m) if !m.is_file() => return Ok(Plan::InPlace),
+        _ => {}
+    }
+    let mut target = path.to_path_buf();
+    for _ in 0..MAX_LINKS {
+        match fs::symlink_metadata(&target) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Plan::Replace { target, existing: None }),
+            Err(e) => return Err(io_error(path, e)),
+            Ok(m) if m.file_type().is_symlink() => {
+                let link = fs::read_link(&target).map_err(|e| io_error(path, e))?;
+                target = match target.parent() {
+                    Some(parent) if link.is_relative() => parent.join(link),
+                    _ => link,
+                };
+            }
+            Ok(m) if m.is_dir() => return Err(directory()),
+            Ok(m) if m.is_file() => {
+                return Ok(Plan::Replace {
+                    target,
+                    existing: Some(m),
+                })
+            }
+            Ok(_) => return Ok(Plan::InPlace),
+        }
+    }
+    Err(InputError::new(
+        path.display().to_string(),
+        format!("a chain of more than {MAX_LINKS} symbolic links"),
+        "a file to write",
+    )
+    .into())
+}
+
+/// A file being written: bytes go to a temporary sibling of the target until
+/// [`commit`] (or [`commit_all`]) renames it over the target. Dropped
+/// without a commit, it removes itself.
 ///
 /// [`commit`]: AtomicFile::commit
 pub struct AtomicFile {
+    /// The path as given, for messages.
+    path: PathBuf,
+    /// The path the temporary file replaces (links followed).
     target: PathBuf,
-    temporary: PathBuf,
+    /// `None` for a file written in place.
+    temporary: Option<PathBuf>,
     writer: Option<BufWriter<File>>,
+    hash: u64,
+    /// Whether a regular file was at the target before.
+    replaces: bool,
 }
 
 /// A name in `path`'s directory that no other writer of this process or any
 /// other uses at the same time.
-fn temporary_sibling(path: &Path) -> PathBuf {
+fn temporary_sibling(path: &Path, suffix: &str) -> PathBuf {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let name = path.file_name().map_or("output".into(), |n| n.to_string_lossy());
     let unique = format!(
-        ".{name}.{}.{}.tmp",
+        ".{name}.{}.{}.{suffix}",
         std::process::id(),
         COUNTER.fetch_add(1, Ordering::Relaxed)
     );
@@ -35,41 +145,89 @@ fn temporary_sibling(path: &Path) -> PathBuf {
 
 impl AtomicFile {
     pub fn create(path: &Path) -> Result<AtomicFile, Error> {
-        let temporary = temporary_sibling(path);
-        let file = OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&temporary)
-            .map_err(|source| Error::Io {
-                path: path.to_path_buf(),
-                source,
-            })?;
+        let (file, target, temporary, replaces) = match plan(path)? {
+            Plan::InPlace => {
+                let file = OpenOptions::new()
+                    .write(true)
+                    .open(path)
+                    .map_err(|e| io_error(path, e))?;
+                (file, path.to_path_buf(), None, false)
+            }
+            Plan::Replace { target, existing } => {
+                let temporary = temporary_sibling(&target, "tmp");
+                let mut live = live();
+                let file = OpenOptions::new()
+                    .write(true)
+                    .create_new(true)
+                    .open(&temporary)
+                    .map_err(|e| io_error(path, e))?;
+                live.push(temporary.clone());
+                drop(live);
+                if let Some(existing) = &existing {
+                    keep_permissions(&file, existing).map_err(|e| io_error(path, e))?;
+                }
+                (file, target, Some(temporary), existing.is_some())
+            }
+        };
         Ok(AtomicFile {
-            target: path.to_path_buf(),
+            path: path.to_path_buf(),
+            target,
             temporary,
             writer: Some(BufWriter::with_capacity(1 << 20, file)),
+            hash: FNV1A_START,
+            replaces,
         })
     }
 
+    /// A file holding `bytes`, not yet committed.
+    pub fn with_bytes(path: &Path, bytes: &[u8]) -> Result<AtomicFile, Error> {
+        let mut file = AtomicFile::create(path)?;
+        file.write_all(bytes).map_err(|e| file.io(e))?;
+        Ok(file)
+    }
+
+    /// The FNV-1a hash of the bytes written so far.
+    pub fn fnv1a(&self) -> u64 {
+        self.hash
+    }
+
     fn io(&self, source: std::io::Error) -> Error {
-        Error::Io {
-            path: self.target.clone(),
-            source,
+        io_error(&self.path, source)
+    }
+
+    /// Flush (and sync a temporary file), so that only the rename is left.
+    fn finish(&mut self) -> Result<(), Error> {
+        let writer = self.writer.as_mut().expect("not yet committed");
+        writer.flush().map_err(|e| io_error(&self.path, e))?;
+        if self.temporary.is_some() {
+            writer.get_ref().sync_all().map_err(|e| io_error(&self.path, e))?;
         }
+        Ok(())
     }
 
     /// Flush, sync and rename over the target.
-    pub fn commit(mut self) -> Result<(), Error> {
-        let writer = self.writer.take().expect("not yet committed");
-        let file = writer.into_inner().map_err(|e| self.io(e.into_error()))?;
-        file.sync_all().map_err(|e| self.io(e))?;
-        fs::rename(&self.temporary, &self.target).map_err(|e| self.io(e))
+    pub fn commit(self) -> Result<(), Error> {
+        commit_all(vec![self])
     }
+}
+
+/// The existing file's permission bits and (where allowed) owner on its replacement.
+fn keep_permissions(file: &File, existing: &fs::Metadata) -> std::io::Result<()> {
+    use std::os::unix::fs::MetadataExt;
+    file.set_permissions(existing.permissions())?;
+    let now = file.metadata()?;
+    if (now.uid(), now.gid()) != (existing.uid(), existing.gid()) {
+        // Only root may give a file away; anyone else keeps their own.
+        let _ = std::os::unix::fs::fchown(file, Some(existing.uid()), Some(existing.gid()));
+    }
+    Ok(())
 }
 
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.writer.as_mut().expect("not yet committed").write(buf)
+        let n = self.writer.as_mut().expect("not yet committed").write(buf)?;
+        self.hash = fnv1a(self.hash, &buf[..n]);
+        Ok(n)
     }
     fn flush(&mut self) -> std::io::Result<()> {
         self.writer.as_mut().expect("not yet committed").flush()
@@ -78,32 +236,211 @@ impl Write for AtomicFile {
 
 impl Drop for AtomicFile {
     fn drop(&mut self) {
-        if self.writer.take().is_some() {
-            let _ = fs::remove_file(&self.temporary);
+        self.writer.take();
+        if let Some(temporary) = self.temporary.take() {
+            let mut live = live();
+            let _ = fs::remove_file(&temporary);
+            forget(&mut live, &temporary);
         }
     }
 }
 
-/// Write `bytes` to `path` atomically.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    let mut file = AtomicFile::create(path)?;
-    file.write_all(bytes).map_err(|e| file.io(e))?;
-    file.commit()
+/// Commit several files as a set: all are flushed first (any failure leaves
+/// every target as it was), then all are renamed; if a rename fails, the
+/// targets already replaced get their earlier content back. Files written
+/// in place (devices, FIFOs) have no earlier content to keep.
+pub fn commit_all(mut files: Vec<AtomicFile>) -> Result<(), Error> {
+    for (i, file) in files.iter().enumerate() {
+        if let Some(other) = files[..i].iter().find(|o| o.target == file.target) {
+            return Err(InputError::new(
+                file.path.display().to_string(),
+                format!("also given as {}", other.path.display()),
+                "a different file for every output",
+            )
+            .into());
+        }
+    }
+    for file in &mut files {
+        file.finish()?;
+    }
+    // Renamed under the lock: a signal arriving now waits until the set is whole.
+    let mut live = live();
+    let mut backups: Vec<Option<PathBuf>> = Vec::new();
+    let mut failure = None;
+    for file in &files {
+        let Some(temporary) = &file.temporary else {
+            backups.push(None);
+            continue;
+        };
+        // A hard link keeps the earlier content reachable for a roll-back.
+        let backup = file
+            .replaces
+            .then(|| temporary_sibling(&file.target, "old"))
+            .and_then(|backup| fs::hard_link(&file.target, &backup).ok().map(|()| backup));
+        if let Err(e) = fs::rename(temporary, &file.target) {
+            if let Some(backup) = backup {
+                let _ = fs::remove_file(backup);
+            }
+            failure = Some(file.io(e));
+            break;
+        }
+        backups.push(backup);
+    }
+    let renamed = backups.len();
+    for (file, backup) in files.iter().zip(&backups) {
+        match (failure.is_some(), backup) {
+            (true, Some(backup)) => {
+                let _ = fs::rename(backup, &file.target);
+            }
+            (true, None) if file.temporary.is_some() && !file.replaces => {
+                let _ = fs::remove_file(&file.target);
+            }
+            (false, Some(backup)) => {
+                let _ = fs::remove_file(backup);
+            }
+            _ => {}
+        }
+    }
+    for (k, file) in files.iter_mut().enumerate() {
+        file.writer.take();
+        if let Some(temporary) = file.temporary.take() {
+            if k >= renamed {
+                let _ = fs::remove_file(&temporary);
+            }
+            forget(&mut live, &temporary);
+        }
+    }
+    failure.map_or(Ok(()), Err)
 }
 
-/// Write several files, none of them before all their contents exist; each
-/// one atomically.
+/// Write `bytes` to `path` atomically.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    AtomicFile::with_bytes(path, bytes)?.commit()
+}
+
+/// Write several files as a set: every temporary file is written before any
+/// target is replaced (see [`commit_all`]).
 pub fn write_all(files: &[(&Path, Vec<u8>)]) -> Result<(), Error> {
+    let mut pending = Vec::with_capacity(files.len());
     for (path, bytes) in files {
-        write_atomic(path, bytes)?;
+        pending.push(AtomicFile::with_bytes(path, bytes)?);
     }
-    Ok(())
+    commit_all(pending)
 }
 
 /// Create an output directory (and its parents).
 pub fn create_dir(path: &Path) -> Result<(), Error> {
-    fs::create_dir_all(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
+    fs::create_dir_all(path).map_err(|source| io_error(path, source))
+}
+
+/// An output directory, created if missing; one this run created is removed
+/// again, if still empty, when the run fails or is interrupted, unless kept.
+pub struct OutputDir {
+    created: Option<PathBuf>,
+}
+
+impl OutputDir {
+    pub fn create(path: &Path) -> Result<OutputDir, Error> {
+        if fs::symlink_metadata(path).is_ok() {
+            create_dir(path)?;
+            return Ok(OutputDir { created: None });
+        }
+        let mut live = live();
+        create_dir(path)?;
+        live.push(path.to_path_buf());
+        Ok(OutputDir {
+            created: Some(path.to_path_buf()),
+        })
+    }
+
+    /// The run succeeded: the directory stays.
+    pub fn keep(mut self) {
+        if let Some(path) = self.created.take() {
+            forget(&mut live(), &path);
+        }
+    }
+}
+
+impl Drop for OutputDir {
+    fn drop(&mut self) {
+        if let Some(path) = self.created.take() {
+            let mut live = live();
+            let _ = fs::remove_dir(&path);
+            forget(&mut live, &path);
+        }
+    }
+}
+
+/// Remove what this process has in progress: temporary files, then the
+/// directories created for them (newest first, so files go before their directory).
+fn remove_live(live: &[PathBuf]) {
+    for path in live.iter().rev() {
+        if fs::remove_file(path).is_err() {
+            let _ = fs::remove_dir(path);
+        }
+    }
+}
+
+/// The largest problem file read: far beyond any real one, and a bound on
+/// the memory a wrong path such as /dev/zero can take.
+pub const MAX_PROBLEM_FILE: u64 = 16 << 20;
+
+/// The UTF-8 text of the file at `path`, which may hold at most `limit` bytes.
+pub fn read_capped(path: &Path, limit: u64) -> Result<String, Error> {
+    let file = File::open(path).map_err(|e| io_error(path, e))?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| io_error(path, e))?;
+    if bytes.len() as u64 > limit {
+        return Err(InputError::new(
+            path.display().to_string(),
+            format!("more than {} bytes", limit),
+            format!("a file of at most {} bytes ({} MiB)", limit, limit >> 20),
+        )
+        .into());
+    }
+    String::from_utf8(bytes).map_err(|e| Error::Syntax {
+        origin: path.display().to_string(),
+        message: format!(
+            "not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ),
     })
 }
+
+/// Remove this process's temporary files and exit with 128 + the signal
+/// number on SIGINT, SIGTERM or SIGHUP. Call it before any other thread
+/// starts: the signals are blocked in every thread (threads inherit the
+/// mask) and taken by one thread that waits for them, so the clean-up runs
+/// as ordinary code rather than in a signal handler.
+#[cfg(unix)]
+pub fn clean_up_on_signals() {
+    // SAFETY: plain libc calls on a zeroed, then initialised, signal set.
+    unsafe {
+        let mut set: libc::sigset_t = std::mem::zeroed();
+        libc::sigemptyset(&mut set);
+        for signal in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+            libc::sigaddset(&mut set, signal);
+        }
+        if libc::pthread_sigmask(libc::SIG_BLOCK, &set, std::ptr::null_mut()) != 0 {
+            return;
+        }
+        let waiter = std::thread::Builder::new().name("signals".into()).spawn(move || loop {
+            let mut signal = 0;
+            if libc::sigwait(&set, &mut signal) == 0 {
+                // Held until the process ends: nothing new is created or renamed.
+                let live = live();
+                remove_live(&live);
+                std::process::exit(128 + signal);
+            }
+        });
+        if waiter.is_err() {
+            libc::pthread_sigmask(libc::SIG_UNBLOCK, &set, std::ptr::null_mut());
+        }
+    }
+}
+
+/// Without Unix signals there is nothing to set up.
+#[cfg(not(unix))]
+pub fn clean_up_on_signals() {}
