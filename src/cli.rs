@@ -961,7 +961,16 @@ fn merge(args: &MergeArgs) -> anyhow::Result<()> {
     let mut written = 0u64;
     for (m, dir) in &parts {
         let rows_path = dir.join(&name);
-        let file = std::fs::File::open(&rows_path).map_err(|e| io_error(&rows_path, e))?;
+        let file = match std::fs::File::open(&rows_path) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Err(bad_shard(
+                    dir,
+                    format!("no {name}"),
+                    "a shard directory as the sweep wrote it",
+                ))
+            }
+            opened => opened.map_err(|e| io_error(&rows_path, e))?,
+        };
         let mut reader = std::io::BufReader::with_capacity(1 << 20, file);
         let mut line = Vec::new();
         let mut hash = output::FNV1A_START;

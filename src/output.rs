@@ -321,6 +321,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
 /// Write several files as a set: every temporary file is written before any
 /// target is replaced (see [`commit_all`]).
 pub fn write_all(files: &[(&Path, Vec<u8>)]) -> Result<(), Error> {
+    // Every path is checked before anything is written, even in place.
+    for (path, _) in files {
+        plan(path)?;
+    }
     let mut pending = Vec::with_capacity(files.len());
     for (path, bytes) in files {
         pending.push(AtomicFile::with_bytes(path, bytes)?);
