@@ -890,21 +890,6 @@ fn check_manifest(m: &ShardManifest, dir: &Path) -> anyhow::Result<()> {
 }
 
 fn merge(args: &MergeArgs) -> anyhow::Result<()> {
-    let out = resolved(&args.out);
-    for dir in &args.shards {
-        let shard = resolved(dir);
-        if out.starts_with(&shard) || shard.starts_with(&out) {
-            return Err(Error::from(InputError::new(
-                "--out",
-                args.out.display(),
-                format!(
-                    "a directory apart from the shards' (it is, lies in or holds the shard directory {})",
-                    dir.display()
-                ),
-            ))
-            .into());
-        }
-    }
     let mut parts = Vec::new();
     for dir in &args.shards {
         let manifest_path = dir.join("shard.json");
@@ -923,6 +908,22 @@ fn merge(args: &MergeArgs) -> anyhow::Result<()> {
         })?;
         check_manifest(&manifest, dir)?;
         parts.push((manifest, dir.as_path()));
+    }
+    // Checked before anything is created: --out among the shards would overwrite one.
+    let out = resolved(&args.out);
+    for dir in &args.shards {
+        let shard = resolved(dir);
+        if out.starts_with(&shard) || shard.starts_with(&out) {
+            return Err(Error::from(InputError::new(
+                "--out",
+                args.out.display(),
+                format!(
+                    "a directory apart from the shards' (it is, lies in or holds the shard directory {})",
+                    dir.display()
+                ),
+            ))
+            .into());
+        }
     }
     parts.sort_by_key(|(m, _)| m.shard);
     let first = &parts[0].0;

@@ -418,7 +418,6 @@ pub fn read_capped(path: &Path, limit: u64) -> Result<String, Error> {
 /// starts: the signals are blocked in every thread (threads inherit the
 /// mask) and taken by one thread that waits for them, so the clean-up runs
 /// as ordinary code rather than in a signal handler.
-#[cfg(unix)]
 pub fn clean_up_on_signals() {
     // SAFETY: plain libc calls on a zeroed, then initialised, signal set.
     unsafe {
@@ -444,7 +443,3 @@ pub fn clean_up_on_signals() {
         }
     }
 }
-
-/// Without Unix signals there is nothing to set up.
-#[cfg(not(unix))]
-pub fn clean_up_on_signals() {}
