@@ -442,12 +442,27 @@ fn defect_04_a_report_that_cannot_be_written_leaves_the_earlier_report_intact() 
         .assert()
         .code(2)
         .stderr(predicate::str::contains("report.html = a directory"));
-    for (name, bytes) in &before {
-        if name != "report.html" {
-            assert_eq!(&std::fs::read(out.join(name)).unwrap(), bytes, "{name} changed");
+    let unchanged = || {
+        for (name, bytes) in &before {
+            if name != "report.html" {
+                assert_eq!(&std::fs::read(out.join(name)).unwrap(), bytes, "{name} changed");
+            }
         }
-    }
-    assert_eq!(names(&out), before.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>());
+        assert_eq!(names(&out), before.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>());
+    };
+    unchanged();
+    // report.html a link into a missing directory: its temporary file cannot be created (exit 1).
+    std::fs::remove_dir(out.join("report.html")).unwrap();
+    std::os::unix::fs::symlink(dir.path().join("missing").join("report.html"), out.join("report.html")).unwrap();
+    stickslip()
+        .arg("report")
+        .arg(problem("guideline-report.toml"))
+        .args(["--set", "system.mass=2", "--out"])
+        .arg(&out)
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("report.html: No such file or directory"));
+    unchanged();
 }
 
 #[test]
@@ -458,7 +473,15 @@ fn defect_09_problem_files_are_capped_at_16_mib() {
         .assert()
         .code(2)
         .stderr("error: /dev/zero = more than 16777216 bytes: must be a file of at most 16777216 bytes (16 MiB)\n");
-    for command in ["check", "sweep", "report"] {
+    for command in [
+        "check",
+        "sweep",
+        "report",
+        "compare",
+        "min-damping",
+        "design",
+        "safe-region",
+    ] {
         let mut run = stickslip();
         run.args([command, "/dev/zero"]);
         if command == "report" {
