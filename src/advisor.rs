@@ -176,6 +176,10 @@ pub struct Advisor {
     pub max_iterations: u32,
     pub vary: Vec<Variable>,
     pub criterion: Criterion,
+    /// How much more than the requirement the search asks for: 0, raised
+    /// when a check fails by a hair (an interior minimum over the envelope
+    /// that the search resolves to its rounding).
+    pub search_slack: f64,
 }
 
 /// How an answer was checked: an independent re-evaluation over the envelope.
@@ -313,6 +317,7 @@ impl Advisor {
             max_iterations,
             vary,
             criterion,
+            search_slack: 0.0,
         })
     }
 
@@ -331,8 +336,11 @@ impl Advisor {
 
     /// Run `query` until an independent check over the envelope agrees with it:
     /// a failed check adds the point it found to the search (an outer
-    /// approximation of the semi-infinite constraint) and runs again; after
-    /// [`CHECK_ROUNDS`] rounds the answer is `unverified` at that point.
+    /// approximation of the semi-infinite constraint) and runs again, asking
+    /// for a hair more than the requirement (`search_slack`: at least 1e-12,
+    /// twice the shortfall, ten times the last) so that an interior minimum
+    /// resolved to its rounding is not missed again; after [`CHECK_ROUNDS`]
+    /// rounds the answer is `unverified` at that point.
     /// `answered(answer)` gives the answer's status and scenario, `mark` marks it
     /// checked (or unverified at a worst point).
     fn verified<T>(
@@ -373,6 +381,8 @@ impl Advisor {
                 .envelope
                 .probes
                 .push(check.worst.values.iter().map(|&(_, v)| v).collect());
+            let shortfall = (self.target - check.worst.value).max(0.0);
+            advisor.search_slack = (10.0 * advisor.search_slack).max(2.0 * shortfall).max(1e-12);
         }
         unreachable!("the last round returns")
     }
@@ -381,12 +391,14 @@ impl Advisor {
     /// margin of exactly 0 where that does not stick (`F_s = F_c`).
     pub fn accepts(&self, worst: &WorstPoint) -> bool {
         let slack = worst.value - self.target;
-        self.meets(slack) || (slack == 0.0 && self.target == 0.0 && !worst.sticks_at_zero)
+        slack > 0.0 || (slack == 0.0 && (self.target > 0.0 || !worst.sticks_at_zero))
     }
 
     /// Whether a margin slack `g = M − M_target` meets the requirement: `M ≥ M_target`,
     /// strictly for the default target 0 (at `M = 0` the block touches `v = 0` and sticks).
+    /// The search asks for `search_slack` more (see [`Advisor::verified`]).
     pub fn meets(&self, slack: f64) -> bool {
+        let slack = slack - self.search_slack;
         slack > 0.0 || (slack == 0.0 && self.target > 0.0)
     }
 }

@@ -117,54 +117,15 @@ impl Envelope {
 
     /// Check that every corner and listed value of the envelope is a valid design.
     pub fn validate(&self, scenario: &Scenario) -> Result<(), InputError> {
-        let mut failure = None;
-        self.for_each_corner(scenario, &mut |point, _| {
-            if failure.is_none() {
-                failure = point.validate().err();
-            }
-        });
-        failure.map_or(Ok(()), |e| {
-            Err(InputError {
-                field: format!("envelope corner: {}", e.field),
-                ..e
-            })
-        })
-    }
-
-    /// Call `f` at every combination of interval ends and listed values.
-    fn for_each_corner(&self, scenario: &Scenario, f: &mut dyn FnMut(&Scenario, &[f64])) {
-        let choices: Vec<Vec<f64>> = self
-            .axes
-            .iter()
-            .map(|a| match &a.extent {
-                Extent::Interval(lo, hi) if lo == hi => vec![*lo],
-                Extent::Interval(lo, hi) => vec![*lo, *hi],
-                Extent::Values(v) => v.clone(),
-            })
-            .collect();
-        let mut index = vec![0usize; choices.len()];
-        let mut values = vec![0.0; choices.len()];
-        loop {
-            let mut point = *scenario;
-            for (k, axis) in self.axes.iter().enumerate() {
-                values[k] = choices[k][index[k]];
-                axis.field.set(&mut point, values[k]);
-            }
-            f(&point, &values);
-            // Next combination, last axis fastest.
-            let mut k = choices.len();
-            loop {
-                if k == 0 {
-                    return;
-                }
-                k -= 1;
-                index[k] += 1;
-                if index[k] < choices[k].len() {
-                    break;
-                }
-                index[k] = 0;
+        for corner in self.grid(2) {
+            if let Err(e) = self.point(scenario, &corner).validate() {
+                return Err(InputError {
+                    field: format!("envelope corner: {}", e.field),
+                    ..e
+                });
             }
         }
+        Ok(())
     }
 
     /// The lowest velocity margin of `scenario` over the envelope and where it is.

@@ -130,7 +130,12 @@ fn defect_01_the_stiction_model_keeps_its_exact_worst_point_and_is_checked_the_s
 /// sticking at 200 random points of its envelope, re-simulated with the engine.
 #[test]
 fn defect_01_property_every_optimal_answer_is_free_of_stick_slip_over_its_envelope() {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(10);
+    // A fixed seed in CI; fresh inputs in long runs (PROPTEST_CASES), printed to reproduce.
+    let seed = match std::env::var("PROPTEST_CASES") {
+        Ok(_) => rand::random(),
+        Err(_) => 10,
+    };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let cases = common::cases(16) as usize;
     let (mut optimal, mut points) = (0, 0);
     for case in 0..cases {
@@ -167,7 +172,7 @@ fn defect_01_property_every_optimal_answer_is_free_of_stick_slip_over_its_envelo
         );
         let advisor = Advisor::from_spec(&spec(&text)).unwrap();
         let answer = advisor.min_damping().unwrap();
-        assert_ne!(answer.status, Status::Unverified, "{text}");
+        assert_ne!(answer.status, Status::Unverified, "seed {seed}:\n{text}");
         if answer.status != Status::Optimal {
             continue;
         }
@@ -187,7 +192,7 @@ fn defect_01_property_every_optimal_answer_is_free_of_stick_slip_over_its_envelo
             points += 1;
         }
     }
-    eprintln!("{cases} cases, {optimal} optimal answers, re-simulated at {points} points");
+    eprintln!("seed {seed}: {cases} cases, {optimal} optimal answers, re-simulated at {points} points");
     assert!(optimal >= cases / 2, "only {optimal} of {cases} cases were optimal");
 }
 
