@@ -410,3 +410,47 @@ fn defect_16_the_sliding_mode_matches_the_closed_forms() {
     let mode = sliding_mode_damping(&lugre);
     assert!((mode - quasi_static).abs() < 0.05, "{mode} vs {quasi_static}");
 }
+
+/// The same for `design`: an `optimal` change of damping and stiffness is free
+/// of sticking at 100 random points of its envelope.
+#[test]
+fn defect_01_property_every_optimal_design_is_free_of_stick_slip_over_its_envelope() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let mut optimal = 0;
+    for case in 0..common::cases(3) {
+        let lugre = case % 3 == 1;
+        let friction = if lugre {
+            "model = \"lugre\"\nkinetic_force = 1.0\nstatic_force = 1.5\nsigma0 = 1e5\nsigma1 = 316\nsigma2 = 0.4\nstribeck_velocity = 0.1\n"
+                .to_string()
+        } else {
+            format!(
+                "model = \"stribeck\"\nkinetic_force = 1.0\nstatic_force = {}\nstribeck_velocity = {}\nstribeck_exponent = 2.0\nviscous = 0.0\n",
+                rng.gen_range(1.2..1.8),
+                rng.gen_range(0.05..0.2)
+            )
+        };
+        let (u_lo, u_hi) = (rng.gen_range(0.03..0.08), rng.gen_range(0.2..0.4));
+        let text = format!(
+            "[system]\nmass = 1.0\nstiffness = 2.0\ndamping = 0.4\ndrive_velocity = 0.1\n[friction]\n{friction}\
+             [envelope]\nsystem.drive_velocity = {{ from = {u_lo}, to = {u_hi} }}\n\
+             [[design.vary]]\nparam = \"system.damping\"\nmin = 0.1\nmax = 10\n\
+             [[design.vary]]\nparam = \"system.stiffness\"\nmin = 0.5\nmax = 50\ncost = 0.5\n"
+        );
+        let answer = Advisor::from_spec(&spec(&text)).unwrap().design().unwrap();
+        assert_ne!(answer.status, Status::Unverified, "{text}");
+        if answer.status != Status::Optimal {
+            continue;
+        }
+        optimal += 1;
+        for _ in 0..100 {
+            let mut s = answer.scenario;
+            Field::DriveVelocity.set(&mut s, rng.gen_range(u_lo..=u_hi));
+            assert!(
+                !sticks(&s),
+                "{text}\nsticks at u = {:?}",
+                s.design.system.drive_velocity
+            );
+        }
+    }
+    assert!(optimal >= 2, "only {optimal} optimal designs");
+}
