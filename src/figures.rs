@@ -3,7 +3,7 @@
 //! reference paper's Figs. 4–6) and on a fine grid (for the heat map), with
 //! the exact stick-slip boundary traced by root finding on the margin.
 
-use crate::boundary::{linspace, trace, Branches};
+use crate::boundary::{costly, linspace, trace, Branches};
 use crate::error::InputError;
 use crate::fields::Field;
 use crate::metrics::{metric_unit, METRIC_NAMES};
@@ -11,10 +11,10 @@ use crate::numbers::format_significant;
 use crate::problem::{FigureSpec, Scenario};
 use crate::sweep::{dotted_leaves, number, Scale, Sweep};
 
-/// Resolution of the heat map (cells per axis) and of the boundary trace.
+/// Resolution of the heat map and of the boundary trace on it (cells per
+/// axis), for closed-form and for integrated margins.
 const MAP_CELLS: usize = 101;
-const BOUNDARY_COLUMNS: usize = 241;
-const BOUNDARY_SCAN: usize = 97;
+const COSTLY_MAP_CELLS: usize = 21;
 
 /// One axis of a figure.
 #[derive(Debug, Clone, PartialEq)]
@@ -104,6 +104,23 @@ fn figure_axis(sweep: &Sweep, path: &str, field_name: &str) -> Result<FigureAxis
 impl FigureData {
     /// Compute figure `number` (from 1, for messages) of `sweep`.
     pub fn compute(sweep: &Sweep, spec: &FigureSpec, number_in_file: usize) -> Result<FigureData, InputError> {
+        // A numerical engine costs milliseconds per design: a coarser map.
+        let cells = if costly(&sweep.base) {
+            COSTLY_MAP_CELLS
+        } else {
+            MAP_CELLS
+        };
+        Self::compute_on(sweep, spec, number_in_file, cells)
+    }
+
+    /// [`FigureData::compute`] with a heat map (and boundary grid) of `cells × cells` points.
+    pub fn compute_on(
+        sweep: &Sweep,
+        spec: &FigureSpec,
+        number_in_file: usize,
+        cells: usize,
+    ) -> Result<FigureData, InputError> {
+        let cells = cells.max(2);
         let at = |key: &str| format!("figure[{number_in_file}].{key}");
         let x = figure_axis(sweep, &spec.x, &at("x"))?;
         let y = figure_axis(sweep, &spec.y, &at("y"))?;
@@ -154,18 +171,11 @@ impl FigureData {
                 .collect()
         };
         let surface = grid(&x.values, &y.values);
-        // A numerical engine costs milliseconds per design: a coarser map and boundary.
-        let numerical = base
-            .resolve()
-            .is_ok_and(|(_, method, _)| method.engine == crate::problem::Engine::Numerical);
-        let (cells, columns, scan) = if numerical {
-            (21, 31, 25)
-        } else {
-            (MAP_CELLS, BOUNDARY_COLUMNS, BOUNDARY_SCAN)
-        };
         let (map_x, map_y) = (x.fine(cells), y.fine(cells));
         let map = grid(&map_x, &map_y);
-        let boundary = trace(&base, (x.field, x.range()), (y.field, y.range()), columns, scan, 0.0);
+        // The boundary on the map's own grid, so that it crosses exactly the
+        // cells whose corners lie on different sides of M = 0.
+        let boundary = trace(&base, (x.field, &map_x), (y.field, &map_y), 0.0).branches;
         let fixed_text: Vec<String> = fixed
             .iter()
             .map(|(f, v)| match f.unit() {

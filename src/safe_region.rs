@@ -8,7 +8,7 @@
 //!   root of `M(ζ; β) = 0` — separates stick-slip (below) from smooth
 //!   sliding (above) for every design.
 
-use crate::boundary::{linspace, trace, Branches};
+use crate::boundary::{costly, linspace, trace, Branches};
 use crate::error::{Error, InputError};
 use crate::fields::Field;
 use crate::margin::{brent_root, margin, margin_with};
@@ -117,8 +117,11 @@ pub fn safe_intervals(scenario: &Scenario, axis: &AxisRange, target: f64) -> Res
     Ok(intervals)
 }
 
-/// The boundary in two parameters, and a coarse map of the safe side
-/// (`map[i][j]`: margin above target at `xs[i]`, `ys[j]`).
+/// The boundary in two parameters and the map of the safe side, on one grid:
+/// `safe[i][j]` is whether the margin exceeds the target at `xs[i]`, `ys[j]`
+/// (`None`: not a valid design), and every boundary segment lies in a cell
+/// of that grid whose corners differ.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Boundary2d {
     pub x: AxisRange,
     pub y: AxisRange,
@@ -128,34 +131,29 @@ pub struct Boundary2d {
     pub safe: Vec<Vec<Option<bool>>>,
 }
 
+/// Nodes per axis of a safe-region map: fine for closed-form margins, coarse
+/// where each margin is an integration.
+const MAP_NODES: usize = 121;
+const COSTLY_MAP_NODES: usize = 81;
+
 pub fn boundary_2d(scenario: &Scenario, x: AxisRange, y: AxisRange, target: f64) -> Boundary2d {
-    let branches = trace(
-        scenario,
-        (x.field, (x.lo, x.hi)),
-        (y.field, (y.lo, y.hi)),
-        241,
-        97,
-        target,
-    );
-    // The shading only shows which side is safe; the boundary line itself is exact.
-    let (xs, ys) = (x.samples(61), y.samples(61));
-    let safe = xs
+    let nodes = if costly(scenario) { COSTLY_MAP_NODES } else { MAP_NODES };
+    boundary_2d_on(scenario, x, y, target, nodes)
+}
+
+/// [`boundary_2d`] on a grid of `nodes × nodes` samples of the two ranges.
+pub fn boundary_2d_on(scenario: &Scenario, x: AxisRange, y: AxisRange, target: f64, nodes: usize) -> Boundary2d {
+    let (xs, ys) = (x.samples(nodes.max(2)), y.samples(nodes.max(2)));
+    let traced = trace(scenario, (x.field, &xs), (y.field, &ys), target);
+    let safe = traced
+        .excess
         .iter()
-        .map(|&xv| {
-            ys.iter()
-                .map(|&yv| {
-                    let mut p = *scenario;
-                    x.field.set(&mut p, xv);
-                    y.field.set(&mut p, yv);
-                    margin(&p).ok().map(|m| m > target)
-                })
-                .collect()
-        })
+        .map(|column| column.iter().map(|g| g.map(|g| g > 0.0)).collect())
         .collect();
     Boundary2d {
         x,
         y,
-        branches,
+        branches: traced.branches,
         xs,
         ys,
         safe,

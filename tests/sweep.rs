@@ -356,7 +356,7 @@ fn figures_are_written_and_their_boundary_lies_on_zero_margin() {
     for (i, figure) in spec.figure.iter().enumerate() {
         let data = FigureData::compute(&sweep, figure, i + 1).unwrap();
         assert_eq!(data.boundary.len(), 1, "one boundary curve");
-        assert!(data.boundary[0].len() > 200);
+        assert!(data.boundary[0].len() > 100, "{} points", data.boundary[0].len());
         let mut base = sweep.base;
         for &(f, v) in &data.fixed {
             f.set(&mut base, v);
