@@ -93,6 +93,8 @@ impl Envelope {
             }
             axes.push(EnvelopeAxis { field, extent });
         }
+        let fields: Vec<Field> = axes.iter().map(|a| a.field).collect();
+        crate::fields::refuse_both_of_a_pair(&fields, "envelope")?;
         Ok(Envelope { axes })
     }
 

@@ -6,7 +6,7 @@
 use std::fmt;
 
 use crate::error::InputError;
-use crate::params::Design;
+use crate::params::{Design, EXCLUSIVE_PAIRS};
 use crate::problem::Scenario;
 
 /// A numeric field of a problem file.
@@ -85,7 +85,9 @@ impl Field {
     }
 
     /// Set this field of `scenario` to `value`; the other field of an either-or
-    /// pair is cleared, as `--set` does.
+    /// pair is cleared, as `--set` does. A sweep or envelope axis therefore
+    /// replaces its partner given as a fixed value in `[system]`/`[friction]`
+    /// (an axis of `friction.mu` beside `kinetic_force = 5` simulates μ).
     pub fn set(self, scenario: &mut Scenario, value: f64) {
         let (s, f) = (&mut scenario.design.system, &mut scenario.design.friction);
         match self {
@@ -105,6 +107,16 @@ impl Field {
 }
 
 impl Field {
+    /// The other field of this field's either-or pair (`system.damping` for
+    /// `system.damping_ratio`, …), from the problem format's table of pairs.
+    pub fn partner(self) -> Option<Field> {
+        EXCLUSIVE_PAIRS.iter().find_map(|&(a, b)| match self.path() {
+            p if p == a => Self::lookup(b),
+            p if p == b => Self::lookup(a),
+            _ => None,
+        })
+    }
+
     /// The value of this field in a validated design (and its simulated
     /// `duration` for [`Field::Duration`]).
     pub fn value_in(self, design: &Design, duration: f64) -> f64 {
@@ -129,4 +141,20 @@ impl fmt::Display for Field {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.path())
     }
+}
+
+/// Refuse both fields of an either-or pair among `fields`, the parameters of
+/// one section (`sweep`, `envelope`): setting one clears the other, so only
+/// the later would act while both are reported.
+pub fn refuse_both_of_a_pair(fields: &[Field], section: &str) -> Result<(), InputError> {
+    for (i, field) in fields.iter().enumerate() {
+        if let Some(partner) = field.partner().filter(|p| fields[..i].contains(p)) {
+            return Err(InputError::new(
+                format!("{section}.{field}"),
+                format!("given beside {section}.{partner}"),
+                format!("one of {section}.{partner} and {section}.{field}, not both (either sets the same quantity)"),
+            ));
+        }
+    }
+    Ok(())
 }

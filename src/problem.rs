@@ -12,8 +12,10 @@ use serde::{Deserialize, Serialize};
 use crate::engine::Method;
 use crate::error::{Error, InputError};
 use crate::exact::Motion;
+use crate::fields::Field;
 use crate::metrics::Metrics;
 use crate::params::{Design, DesignSpec, FrictionSpec, SystemSpec, EXCLUSIVE_PAIRS};
+use crate::sweep::dotted_leaves;
 
 /// Most rows a time series (`--series`, `--plot`) may have.
 pub const MAX_SERIES_ROWS: f64 = 1e7;
@@ -179,6 +181,42 @@ pub fn set_path(table: &mut toml::Table, path: &str, value: toml::Value) -> Resu
     Ok(())
 }
 
+/// Refuse a `--set` of a parameter that `[sweep]` or `[envelope]` varies, or
+/// of its either-or partner: the axis replaces the value at every point, so
+/// the override would be silently ignored.
+fn refuse_overrides_of_axes(spec: &ProblemSpec, overrides: &[Override]) -> Result<(), Error> {
+    for o in overrides {
+        let Ok(field) = Field::from_path(&o.path, "--set") else {
+            continue;
+        };
+        for (section, table) in [("sweep", &spec.sweep), ("envelope", &spec.envelope)] {
+            let mut leaves = Vec::new();
+            if let Some(table) = table {
+                dotted_leaves(table, "", &mut leaves);
+            }
+            for (path, _) in leaves {
+                let Ok(axis) = Field::from_path(&path, section) else {
+                    continue;
+                };
+                let hint = if axis == field {
+                    format!("change the {section} entry instead, e.g. --set {section}.{path}=[{}]", o.value)
+                } else {
+                    format!("{path} and {} are one either-or pair; change the {section} entry instead", o.path)
+                };
+                if axis == field || Some(axis) == field.partner() {
+                    return Err(Error::Override {
+                        assignment: o.written.clone(),
+                        message: format!(
+                            "[{section}] {path} varies this parameter at every point, so the value would be ignored; {hint}"
+                        ),
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 fn syntax(origin: &str, error: toml::de::Error) -> Error {
     Error::Syntax {
         origin: origin.to_string(),
@@ -204,6 +242,7 @@ impl ProblemSpec {
             spec = ProblemSpec::deserialize(toml::Value::Table(table.clone()))
                 .map_err(|e| fail(e.message().trim_end().to_string()))?;
         }
+        refuse_overrides_of_axes(&spec, overrides)?;
         Ok(spec)
     }
 

@@ -211,6 +211,8 @@ impl Grid {
                 ));
             }
         }
+        let fields: Vec<Field> = axes.iter().map(|a| a.field).collect();
+        crate::fields::refuse_both_of_a_pair(&fields, "sweep")?;
         let points = axes
             .iter()
             .try_fold(1u64, |n, a| n.checked_mul(a.values.len() as u64))

@@ -186,3 +186,91 @@ fn defect_15_stribeck_sweep_map_boundary_reaches_every_sticking_cell() {
         data.boundary
     );
 }
+
+const SEED: &str = "[system]\nmass = 1.0\nstiffness = 2.0\ndamping_ratio = 0.141\ndrive_velocity = 0.1\n\
+                    [friction]\nmu = 0.1\nstatic_ratio = 1.5\n";
+
+/// Run `stickslip args… FILE` on `text` written to a scratch file.
+fn run_on(text: &str, args: &[&str]) -> std::process::Output {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("p.toml");
+    std::fs::write(&file, text).unwrap();
+    let mut cmd = stickslip();
+    cmd.arg(args[0]).arg(&file).args(&args[1..]).current_dir(dir.path());
+    cmd.output().unwrap()
+}
+
+fn stderr_of(out: &std::process::Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn defect_08_either_or_pairs_in_sweep_and_envelope_are_refused_naming_both() {
+    let sweep = format!("{SEED}[sweep]\nfriction.mu = [0.1]\nfriction.kinetic_force = [1.0]\n");
+    let out = run_on(&sweep, &["sweep"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr_of(&out));
+    let err = stderr_of(&out);
+    assert!(err.contains("sweep.friction.kinetic_force") && err.contains("sweep.friction.mu"), "{err}");
+    assert!(out.stdout.is_empty());
+    for (first, second) in [
+        ("system.damping_ratio = [0.1]", "system.damping = [0.5]"),
+        ("friction.static_force = [2.0]", "friction.static_ratio = [1.2]"),
+    ] {
+        let text = format!("{SEED}[envelope]\n{first}\n{second}\n");
+        let out = run_on(&text, &["min-damping"]);
+        assert_eq!(out.status.code(), Some(2), "{}", stderr_of(&out));
+        let err = stderr_of(&out);
+        let path = |s: &str| format!("envelope.{}", s.split(' ').next().unwrap());
+        assert!(err.contains(&path(first)) && err.contains(&path(second)), "{err}");
+        // check reports it too.
+        let out = run_on(&text, &["check"]);
+        assert_eq!(out.status.code(), Some(2), "{}", stderr_of(&out));
+    }
+    // An axis beside its partner held fixed in [friction]: the axis wins and
+    // the fixed partner is not simulated (Field::set clears it).
+    let text = SEED.replace("mu = 0.1\n", "kinetic_force = 5.0\n") + "[sweep]\nfriction.mu = [0.1]\n";
+    let s = spec(&text);
+    let swept = Sweep::from_spec(&s).unwrap().metrics_at(0).unwrap();
+    let with_mu = spec(SEED).scenario().metrics().unwrap();
+    let with_force = spec(&SEED.replace("mu = 0.1\n", "kinetic_force = 5.0\n")).scenario().metrics().unwrap();
+    assert_eq!(swept, with_mu);
+    assert_ne!(swept, with_force);
+}
+
+#[test]
+fn defect_17_set_of_a_parameter_held_in_envelope_or_sweep_is_refused() {
+    let slideway = problem_path("guideline-slideway.toml");
+    for set in ["friction.static_ratio=1.4", "friction.static_force=1.4"] {
+        let out = stickslip()
+            .args(["min-damping", slideway.to_str().unwrap(), "--set", set])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{set}: {}", stderr_of(&out));
+        let err = stderr_of(&out);
+        assert!(err.contains(&format!("--set {set}")) && err.contains("[envelope] friction.static_ratio"), "{err}");
+        assert!(out.stdout.is_empty());
+    }
+    // The envelope entry itself may be overridden: then it is the worst point.
+    let out = stickslip()
+        .args([
+            "min-damping",
+            slideway.to_str().unwrap(),
+            "--format",
+            "json",
+            "--set",
+            "envelope.friction.static_ratio=[1.4]",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr_of(&out));
+    let json = String::from_utf8(out.stdout).unwrap();
+    assert!(json.contains("1.4") && !json.contains("1.5"), "{json}");
+    let out = stickslip()
+        .args(["sweep", problem_path("seed-sweep.toml").to_str().unwrap(), "--set", "friction.mu=0.2"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr_of(&out));
+    let err = stderr_of(&out);
+    assert!(err.contains("--set friction.mu=0.2") && err.contains("[sweep] friction.mu"), "{err}");
+    assert!(out.stdout.is_empty());
+}
