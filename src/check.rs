@@ -6,9 +6,14 @@ use crate::advisor::Advisor;
 use crate::engine::Method;
 use crate::error::{Error, InputError};
 use crate::fields::Field;
+use crate::figures::validate_figures;
+use crate::guideline::validate_report;
 use crate::metrics::METRIC_NAMES;
 use crate::problem::ProblemSpec;
 use crate::sweep::{dotted_leaves, Sweep};
+
+/// Most sweep points `check` validates (an even sample of larger grids).
+pub const MAX_CHECKED_POINTS: u64 = 1 << 20;
 
 /// A summary of a valid problem, or every problem found.
 pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
@@ -28,25 +33,38 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
             Err(e) => errors.push(e.into()),
         }
     }
+    let mut figures_checked = false;
     if spec.sweep.is_some() {
         match Sweep::from_spec(spec) {
             Ok(sweep) => {
-                summary.push(format!("a sweep of {} points", sweep.grid.len()));
-                if design.is_some() || sweep.grid.len() <= 1 << 24 {
-                    match rayon::ThreadPoolBuilder::new().build() {
-                        Ok(pool) => {
-                            if let Err(e) = sweep.validate(0..sweep.grid.len(), &pool) {
-                                errors.push(e);
-                            }
+                let total = sweep.grid.len();
+                summary.push(format!("a sweep of {total} points"));
+                // Bounded work whatever the grid's size: beyond the limit an
+                // even sample of the grid is checked, and the summary says so.
+                match rayon::ThreadPoolBuilder::new().build() {
+                    Ok(pool) => {
+                        if let Err(e) = sweep.validate_sample(MAX_CHECKED_POINTS, &pool) {
+                            errors.push(e);
                         }
-                        Err(e) => errors.push(Error::Numerical(format!("no thread pool: {e}"))),
+                        if total > MAX_CHECKED_POINTS {
+                            summary.push(format!(
+                                "{MAX_CHECKED_POINTS} of its points checked, evenly spread (the limit of check; \
+                                 sweep checks every point of its range before it starts)"
+                            ));
+                        }
                     }
+                    Err(e) => errors.push(Error::Numerical(format!("no thread pool: {e}"))),
                 }
+                // The same checks as sweep --plot.
+                if let Err(e) = validate_figures(&sweep, &spec.figure) {
+                    errors.push(e.into());
+                }
+                figures_checked = true;
             }
             Err(e) => errors.push(e.into()),
         }
     }
-    for (i, figure) in spec.figure.iter().enumerate() {
+    for (i, figure) in spec.figure.iter().enumerate().filter(|_| !figures_checked) {
         let at = |key: &str| format!("figure[{}].{key}", i + 1);
         for (key, path) in [("x", &figure.x), ("y", &figure.y)] {
             if let Err(e) = Field::from_value(path, &at(key)) {
@@ -71,22 +89,29 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
         }
     }
     if let Some(report) = &spec.report {
-        if let Some(n) = report.samples {
-            if !(11..=1001).contains(&n) {
-                errors.push(InputError::new("report.samples", n, "a whole number from 11 to 1001").into());
+        if design.is_some() {
+            // The same checks as report.
+            if let Err(e) = validate_report(spec) {
+                errors.push(e.into());
             }
-        }
-        for (section, table) in [
-            ("report.range", &report.range),
-            ("report.damping_table", &report.damping_table),
-        ] {
-            let mut leaves = Vec::new();
-            if let Some(t) = table {
-                dotted_leaves(t, "", &mut leaves);
+        } else {
+            if let Some(n) = report.samples {
+                if !(11..=1001).contains(&n) {
+                    errors.push(InputError::new("report.samples", n, "a whole number from 11 to 1001").into());
+                }
             }
-            for (path, _) in leaves {
-                if let Err(e) = Field::from_path(&path, section) {
-                    errors.push(e.into());
+            for (section, table) in [
+                ("report.range", &report.range),
+                ("report.damping_table", &report.damping_table),
+            ] {
+                let mut leaves = Vec::new();
+                if let Some(t) = table {
+                    dotted_leaves(t, "", &mut leaves);
+                }
+                for (path, _) in leaves {
+                    if let Err(e) = Field::from_path(&path, section) {
+                        errors.push(e.into());
+                    }
                 }
             }
         }

@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::advisor::Advisor;
 use crate::error::{Error, InputError};
-use crate::figures::{default_figures, FigureData};
+use crate::figures::{default_figures, validate_figures};
 use crate::guideline::Guideline;
 use crate::numbers::format_significant;
 use crate::output::{self, AtomicFile};
@@ -678,8 +678,8 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
             } else {
                 spec.figure.clone()
             };
-            for (i, figure) in specs.iter().enumerate() {
-                let data = FigureData::compute(&sweep, figure, i + 1).map_err(Error::from)?;
+            for figure in validate_figures(&sweep, &specs).map_err(Error::from)? {
+                let data = figure.data();
                 let surface = report::plot::sweep_surface_svg(&data).map_err(anyhow::Error::msg)?;
                 let map = report::plot::sweep_map_svg(&data).map_err(anyhow::Error::msg)?;
                 figures.push((format!("{}-surface.svg", data.name), surface));

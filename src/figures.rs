@@ -101,31 +101,44 @@ fn figure_axis(sweep: &Sweep, path: &str, field_name: &str) -> Result<FigureAxis
     })
 }
 
-impl FigureData {
-    /// Compute figure `number` (from 1, for messages) of `sweep`.
-    pub fn compute(sweep: &Sweep, spec: &FigureSpec, number_in_file: usize) -> Result<FigureData, InputError> {
-        // A numerical engine costs milliseconds per design: a coarser map.
-        let cells = if costly(&sweep.base) {
-            COSTLY_MAP_CELLS
-        } else {
-            MAP_CELLS
-        };
-        Self::compute_on(sweep, spec, number_in_file, cells)
-    }
+/// Most points of a figure's surface (the sweep's values of its two axes).
+pub const MAX_SURFACE_POINTS: usize = 1_000_000;
 
-    /// [`FigureData::compute`] with a heat map (and boundary grid) of `cells × cells` points.
-    pub fn compute_on(
-        sweep: &Sweep,
-        spec: &FigureSpec,
-        number_in_file: usize,
-        cells: usize,
-    ) -> Result<FigureData, InputError> {
-        let cells = cells.max(2);
+/// A `[[figure]]` whose every input is checked: what `check` and
+/// `sweep --plot` both validate before anything is computed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    x: FigureAxis,
+    y: FigureAxis,
+    metric: &'static str,
+    fixed: Vec<(Field, f64)>,
+    /// The sweep's base with the fixed values set.
+    base: Scenario,
+    name: String,
+}
+
+impl Figure {
+    /// Check figure `number_in_file` (from 1, for messages) of `sweep`.
+    pub fn validate(sweep: &Sweep, spec: &FigureSpec, number_in_file: usize) -> Result<Figure, InputError> {
         let at = |key: &str| format!("figure[{number_in_file}].{key}");
         let x = figure_axis(sweep, &spec.x, &at("x"))?;
         let y = figure_axis(sweep, &spec.y, &at("y"))?;
+        // Both axes are swept, and a sweep holds one field of each either-or pair.
         if x.field == y.field {
             return Err(InputError::new(at("y"), &spec.y, "a parameter other than figure.x"));
+        }
+        let surface_points = x.values.len().saturating_mul(y.values.len());
+        if surface_points > MAX_SURFACE_POINTS {
+            return Err(InputError::new(
+                at("y"),
+                format!(
+                    "{} (a surface of {} × {} swept values)",
+                    spec.y,
+                    x.values.len(),
+                    y.values.len()
+                ),
+                format!("axes whose swept values make at most {MAX_SURFACE_POINTS} surface points"),
+            ));
         }
         let metric_name = spec.metric.as_deref().unwrap_or("sticking_time");
         let metric = METRIC_NAMES
@@ -140,25 +153,111 @@ impl FigureData {
                 fixed.push((axis.field, axis.values[0]));
             }
         }
+        let mut given: Vec<(Field, String, f64)> = Vec::new();
         if let Some(table) = &spec.fixed {
             let mut leaves = Vec::new();
             dotted_leaves(table, "", &mut leaves);
             for (path, value) in leaves {
                 let field = Field::from_path(&path, &at("fixed"))?;
                 let name = at(&format!("fixed.{path}"));
-                if field == x.field || field == y.field {
+                // Setting an axis's partner would be undone at every point.
+                let axes = [x.field, y.field];
+                if axes.contains(&field) {
                     return Err(InputError::new(name, value, "a parameter other than the figure's axes"));
                 }
-                let v = number(value, &name, "a finite number")?;
-                match fixed.iter_mut().find(|(f, _)| *f == field) {
-                    Some(slot) => slot.1 = v,
-                    None => fixed.push((field, v)),
+                if let Some(partner) = field.partner().filter(|p| axes.contains(p)) {
+                    return Err(InputError::new(
+                        name,
+                        value,
+                        format!("a parameter other than the figure's axes and their either-or partners ({partner} is an axis)"),
+                    ));
                 }
+                let v = number(value, &name, "a finite number")?;
+                given.push((field, name, v));
+            }
+        }
+        let fields: Vec<Field> = given.iter().map(|g| g.0).collect();
+        crate::fields::refuse_both_of_a_pair(&fields, &at("fixed"))?;
+        for &(field, _, v) in &given {
+            // A fixed value takes the place of its own or its partner's swept value.
+            match fixed
+                .iter_mut()
+                .find(|(f, _)| *f == field || Some(*f) == field.partner())
+            {
+                Some(slot) => *slot = (field, v),
+                None => fixed.push((field, v)),
             }
         }
         for &(field, v) in &fixed {
             field.set(&mut base, v);
         }
+        // Fixed values are design values: every point of the surface must be a design.
+        for &xv in &x.values {
+            for &yv in &y.values {
+                let mut point = base;
+                x.field.set(&mut point, xv);
+                y.field.set(&mut point, yv);
+                if let Err(e) = point.validate() {
+                    let culprit = given.iter().find(|(f, _, _)| f.path() == e.field);
+                    return Err(match culprit {
+                        Some((_, name, _)) => InputError {
+                            field: name.clone(),
+                            ..e
+                        },
+                        None => InputError {
+                            field: format!(
+                                "{} (at {} = {}, {} = {})",
+                                e.field,
+                                x.field,
+                                format_significant(xv, 6),
+                                y.field,
+                                format_significant(yv, 6)
+                            ),
+                            ..e
+                        },
+                    });
+                }
+            }
+        }
+        let short = |f: Field| f.path().rsplit('.').next().unwrap_or("").to_string();
+        let name = format!("{metric}-{}-{}", short(x.field), short(y.field));
+        Ok(Figure {
+            x,
+            y,
+            metric,
+            fixed,
+            base,
+            name,
+        })
+    }
+
+    /// The file-name stem of the figure's SVGs.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The figure's data, the heat map as fine as the engine's cost allows.
+    pub fn data(&self) -> FigureData {
+        // A numerical engine costs milliseconds per design: a coarser map.
+        let cells = if costly(&self.base) {
+            COSTLY_MAP_CELLS
+        } else {
+            MAP_CELLS
+        };
+        self.data_on(cells)
+    }
+
+    /// The figure's data with a heat map (and boundary grid) of `cells × cells` points.
+    pub fn data_on(&self, cells: usize) -> FigureData {
+        let cells = cells.max(2);
+        let Figure {
+            x,
+            y,
+            metric,
+            fixed,
+            base,
+            name,
+        } = self.clone();
         let value_at = |xv: f64, yv: f64| {
             let mut point = base;
             x.field.set(&mut point, xv);
@@ -183,8 +282,7 @@ impl FigureData {
                 unit => format!("{} = {} {unit}", f.path(), format_significant(*v, 6)),
             })
             .collect();
-        let short = |f: Field| f.path().rsplit('.').next().unwrap_or("").to_string();
-        Ok(FigureData {
+        FigureData {
             title: format!(
                 "{metric} over {} and {}{}{}",
                 x.field.path(),
@@ -192,7 +290,7 @@ impl FigureData {
                 if fixed_text.is_empty() { "" } else { " — " },
                 fixed_text.join(", ")
             ),
-            name: format!("{metric}-{}-{}", short(x.field), short(y.field)),
+            name,
             metric,
             metric_unit: metric_unit(metric).unwrap_or(""),
             x,
@@ -203,6 +301,38 @@ impl FigureData {
             map_y,
             map,
             boundary,
-        })
+        }
+    }
+}
+
+/// Check every figure of `sweep`; figures that would write the same files
+/// (the same metric and axes, different fixed values) are told apart by
+/// their number in the file, e.g. `sticking_time-mu-damping_ratio-figure2`.
+pub fn validate_figures(sweep: &Sweep, specs: &[FigureSpec]) -> Result<Vec<Figure>, InputError> {
+    let mut figures: Vec<Figure> = Vec::with_capacity(specs.len());
+    for (i, spec) in specs.iter().enumerate() {
+        let mut figure = Figure::validate(sweep, spec, i + 1)?;
+        if figures.iter().any(|f| f.name == figure.name) {
+            figure.name = format!("{}-figure{}", figure.name, i + 1);
+        }
+        figures.push(figure);
+    }
+    Ok(figures)
+}
+
+impl FigureData {
+    /// Compute figure `number_in_file` (from 1, for messages) of `sweep`.
+    pub fn compute(sweep: &Sweep, spec: &FigureSpec, number_in_file: usize) -> Result<FigureData, InputError> {
+        Ok(Figure::validate(sweep, spec, number_in_file)?.data())
+    }
+
+    /// [`FigureData::compute`] with a heat map (and boundary grid) of `cells × cells` points.
+    pub fn compute_on(
+        sweep: &Sweep,
+        spec: &FigureSpec,
+        number_in_file: usize,
+        cells: usize,
+    ) -> Result<FigureData, InputError> {
+        Ok(Figure::validate(sweep, spec, number_in_file)?.data_on(cells))
     }
 }

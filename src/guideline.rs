@@ -358,7 +358,11 @@ fn report_range(spec: &ProblemSpec, design: &Design, field: Field) -> Result<(f6
     }
 }
 
-fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<DampingTable>, Error> {
+/// Most cells of `[report] damping_table` (each a min-damping query).
+pub const MAX_DAMPING_TABLE_CELLS: usize = 1024;
+
+/// The two parameters of `[report] damping_table` and their values, checked.
+fn damping_table_axes(spec: &ProblemSpec) -> Result<Option<[(Field, Vec<f64>); 2]>, InputError> {
     let Some(table) = spec.report.as_ref().and_then(|r| r.damping_table.as_ref()) else {
         return Ok(None);
     };
@@ -369,8 +373,7 @@ fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<Damping
             "report.damping_table",
             format!("{} parameters", leaves.len()),
             "exactly two parameters with lists of values",
-        )
-        .into());
+        ));
     }
     let mut axes = Vec::new();
     for (path, value) in leaves {
@@ -381,12 +384,83 @@ fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<Damping
                 .iter()
                 .map(|v| number(v, &name, "a finite number"))
                 .collect::<Result<_, _>>()?,
-            other => return Err(InputError::new(name, other, "a non-empty list of finite numbers").into()),
+            other => return Err(InputError::new(name, other, "a non-empty list of finite numbers")),
         };
         axes.push((field, values));
     }
     let columns = axes.pop().expect("two axes");
     let rows = axes.pop().expect("two axes");
+    if rows.0.partner() == Some(columns.0) {
+        return Err(InputError::new(
+            format!("report.damping_table.{}", columns.0),
+            format!("given beside report.damping_table.{}", rows.0),
+            "two parameters that are not one either-or pair",
+        ));
+    }
+    let cells = rows.1.len().saturating_mul(columns.1.len());
+    if cells > MAX_DAMPING_TABLE_CELLS {
+        return Err(InputError::new(
+            "report.damping_table",
+            format!("{} × {} values", rows.1.len(), columns.1.len()),
+            format!("at most {MAX_DAMPING_TABLE_CELLS} cells"),
+        ));
+    }
+    // Every cell must be a design.
+    let base = spec.scenario();
+    for &r in &rows.1 {
+        for &c in &columns.1 {
+            let mut point = base;
+            rows.0.set(&mut point, r);
+            columns.0.set(&mut point, c);
+            point.validate().map_err(|e| InputError {
+                field: format!("report.damping_table: {}", e.field),
+                ..e
+            })?;
+        }
+    }
+    Ok(Some([rows, columns]))
+}
+
+/// Everything of `[report]` that can go wrong before any computation: the
+/// samples, the trend ranges and the damping table. `report` and `check`
+/// both call it.
+pub fn validate_report(spec: &ProblemSpec) -> Result<(), InputError> {
+    let (design, _) = spec.scenario().validate()?;
+    let samples = spec.report.as_ref().and_then(|r| r.samples).unwrap_or(101);
+    if !(11..=1001).contains(&samples) {
+        return Err(InputError::new(
+            "report.samples",
+            samples,
+            "a whole number from 11 to 1001",
+        ));
+    }
+    if let Some(table) = spec.report.as_ref().and_then(|r| r.range.as_ref()) {
+        let mut leaves = Vec::new();
+        dotted_leaves(table, "", &mut leaves);
+        for (path, _) in leaves {
+            // A range of a parameter without a trend would be ignored.
+            let field = Field::from_path(&path, "report.range")?;
+            if !TREND_FIELDS.contains(&field) {
+                let trends: Vec<&str> = TREND_FIELDS.iter().map(|f| f.path()).collect();
+                return Err(InputError::new(
+                    format!("report.range.{path}"),
+                    "not a trend parameter",
+                    format!("one of {}", trends.join(", ")),
+                ));
+            }
+        }
+    }
+    for field in TREND_FIELDS {
+        report_range(spec, &design, field)?;
+    }
+    damping_table_axes(spec)?;
+    Ok(())
+}
+
+fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<DampingTable>, Error> {
+    let Some([rows, columns]) = damping_table_axes(spec)? else {
+        return Ok(None);
+    };
     let mut cells = Vec::new();
     for &r in &rows.1 {
         let mut row = Vec::new();
@@ -408,6 +482,7 @@ fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<Damping
 impl Guideline {
     pub fn compute(spec: &ProblemSpec) -> Result<Guideline, Error> {
         let (design, _) = spec.scenario().validate()?;
+        validate_report(spec)?;
         // Trends vary one parameter with the others held as the reference
         // paper holds them: μ at a fixed F_s/F_c, F_s/F_c at a fixed μ, ζ as a
         // ratio. Express the design so, whatever form the file gives it in.
@@ -424,9 +499,6 @@ impl Guideline {
             .method
             .sample(&problem.design, problem.duration, problem.output_step)?;
         let samples = spec.report.as_ref().and_then(|r| r.samples).unwrap_or(101);
-        if !(11..=1001).contains(&samples) {
-            return Err(InputError::new("report.samples", samples, "a whole number from 11 to 1001").into());
-        }
         let mut trends = Vec::new();
         let mut ranges = Vec::new();
         for field in TREND_FIELDS {

@@ -199,9 +199,15 @@ fn refuse_overrides_of_axes(spec: &ProblemSpec, overrides: &[Override]) -> Resul
                     continue;
                 };
                 let hint = if axis == field {
-                    format!("change the {section} entry instead, e.g. --set {section}.{path}=[{}]", o.value)
+                    format!(
+                        "change the {section} entry instead, e.g. --set {section}.{path}=[{}]",
+                        o.value
+                    )
                 } else {
-                    format!("{path} and {} are one either-or pair; change the {section} entry instead", o.path)
+                    format!(
+                        "{path} and {} are one either-or pair; change the {section} entry instead",
+                        o.path
+                    )
                 };
                 if axis == field || Some(axis) == field.partner() {
                     return Err(Error::Override {

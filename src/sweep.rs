@@ -409,12 +409,31 @@ impl Sweep {
     /// Check every point of `range` before any work starts; the first invalid
     /// point (lowest index) is reported with its parameters.
     pub fn validate(&self, range: Range<u64>, pool: &ThreadPool) -> Result<(), Error> {
-        for batch in batches(range) {
+        let start = range.start;
+        self.validate_points(range.end - range.start, |k| start + k, pool)
+    }
+
+    /// Check `count` points spread evenly over the grid, both ends included
+    /// (every point when the grid has no more): bounded work for any grid.
+    pub fn validate_sample(&self, count: u64, pool: &ThreadPool) -> Result<(), Error> {
+        let total = self.grid.len();
+        if total <= count || count < 2 {
+            return self.validate(0..total.min(count), pool);
+        }
+        let last = u128::from(total - 1);
+        let spacing = u128::from(count - 1);
+        self.validate_points(count, |k| (u128::from(k) * last / spacing) as u64, pool)
+    }
+
+    /// Check points `index(0), …, index(count − 1)` in that order.
+    fn validate_points(&self, count: u64, index: impl Fn(u64) -> u64 + Sync, pool: &ThreadPool) -> Result<(), Error> {
+        for batch in batches(0..count) {
             let first_bad = pool.install(|| {
                 batch.par_iter().find_map_first(|chunk| {
                     let mut values = vec![0.0; self.grid.axes.len()];
                     chunk
                         .clone()
+                        .map(&index)
                         .find_map(|i| self.scenario_at(i, &mut values).validate().err().map(|e| (i, e)))
                 })
             });

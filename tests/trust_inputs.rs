@@ -210,7 +210,10 @@ fn defect_08_either_or_pairs_in_sweep_and_envelope_are_refused_naming_both() {
     let out = run_on(&sweep, &["sweep"]);
     assert_eq!(out.status.code(), Some(2), "{}", stderr_of(&out));
     let err = stderr_of(&out);
-    assert!(err.contains("sweep.friction.kinetic_force") && err.contains("sweep.friction.mu"), "{err}");
+    assert!(
+        err.contains("sweep.friction.kinetic_force") && err.contains("sweep.friction.mu"),
+        "{err}"
+    );
     assert!(out.stdout.is_empty());
     for (first, second) in [
         ("system.damping_ratio = [0.1]", "system.damping = [0.5]"),
@@ -232,7 +235,10 @@ fn defect_08_either_or_pairs_in_sweep_and_envelope_are_refused_naming_both() {
     let s = spec(&text);
     let swept = Sweep::from_spec(&s).unwrap().metrics_at(0).unwrap();
     let with_mu = spec(SEED).scenario().metrics().unwrap();
-    let with_force = spec(&SEED.replace("mu = 0.1\n", "kinetic_force = 5.0\n")).scenario().metrics().unwrap();
+    let with_force = spec(&SEED.replace("mu = 0.1\n", "kinetic_force = 5.0\n"))
+        .scenario()
+        .metrics()
+        .unwrap();
     assert_eq!(swept, with_mu);
     assert_ne!(swept, with_force);
 }
@@ -247,7 +253,10 @@ fn defect_17_set_of_a_parameter_held_in_envelope_or_sweep_is_refused() {
             .unwrap();
         assert_eq!(out.status.code(), Some(2), "{set}: {}", stderr_of(&out));
         let err = stderr_of(&out);
-        assert!(err.contains(&format!("--set {set}")) && err.contains("[envelope] friction.static_ratio"), "{err}");
+        assert!(
+            err.contains(&format!("--set {set}")) && err.contains("[envelope] friction.static_ratio"),
+            "{err}"
+        );
         assert!(out.stdout.is_empty());
     }
     // The envelope entry itself may be overridden: then it is the worst point.
@@ -266,11 +275,132 @@ fn defect_17_set_of_a_parameter_held_in_envelope_or_sweep_is_refused() {
     let json = String::from_utf8(out.stdout).unwrap();
     assert!(json.contains("1.4") && !json.contains("1.5"), "{json}");
     let out = stickslip()
-        .args(["sweep", problem_path("seed-sweep.toml").to_str().unwrap(), "--set", "friction.mu=0.2"])
+        .args([
+            "sweep",
+            problem_path("seed-sweep.toml").to_str().unwrap(),
+            "--set",
+            "friction.mu=0.2",
+        ])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2), "{}", stderr_of(&out));
     let err = stderr_of(&out);
-    assert!(err.contains("--set friction.mu=0.2") && err.contains("[sweep] friction.mu"), "{err}");
+    assert!(
+        err.contains("--set friction.mu=0.2") && err.contains("[sweep] friction.mu"),
+        "{err}"
+    );
     assert!(out.stdout.is_empty());
+}
+
+const SMALL_SWEEP: &str = "[sweep]\nfriction.static_ratio = [1.1, 1.5, 1.8]\nsystem.damping_ratio = [0.0, 0.3, 0.6]\n";
+
+/// `check` and the command that would use the section (`sweep --plot`,
+/// `report`) both refuse `text` with exit 2, naming `needle`.
+fn check_and_run_refuse(text: &str, command: &[&str], needle: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    let mut args: Vec<&str> = command.to_vec();
+    args.extend(["--out", out_dir.to_str().unwrap()]);
+    for args in [vec!["check"], args] {
+        let out = run_on(text, &args);
+        let err = stderr_of(&out);
+        assert_eq!(out.status.code(), Some(2), "{args:?} on\n{text}\n{err}");
+        assert!(err.contains(needle), "{args:?}: {err} lacks {needle}");
+    }
+    assert!(!out_dir.exists(), "nothing written");
+}
+
+#[test]
+fn defect_12_check_runs_the_validation_of_sweep_plot_and_report() {
+    let figure = |body: &str| format!("{SEED}{SMALL_SWEEP}[[figure]]\n{body}\n");
+    let plot = ["sweep", "--plot"];
+    for (body, needle) in [
+        ("x = \"friction.mu\"\ny = \"system.damping_ratio\"", "figure[1].x"),
+        (
+            "x = \"system.damping_ratio\"\ny = \"system.damping_ratio\"",
+            "figure[1].y",
+        ),
+        (
+            "x = \"friction.static_ratio\"\ny = \"system.damping_ratio\"\nfixed.friction.mu = \"a\"",
+            "figure[1].fixed.friction.mu",
+        ),
+        (
+            "x = \"friction.static_ratio\"\ny = \"system.damping_ratio\"\nfixed.system.mass = -1",
+            "figure[1].fixed.system.mass = -1",
+        ),
+        (
+            "x = \"friction.static_ratio\"\ny = \"system.damping_ratio\"\nfixed.system.damping = 0.1",
+            "figure[1].fixed.system.damping",
+        ),
+    ] {
+        check_and_run_refuse(&figure(body), &plot, needle);
+    }
+    let report = |body: &str| format!("{SEED}[report]\n{body}\n");
+    for (body, needle) in [
+        (
+            "range.friction.mu = { from = 0.5, to = 0.1 }",
+            "report.range.friction.mu.to",
+        ),
+        (
+            "range.friction.mu = { from = 0.2, to = 0.2 }",
+            "report.range.friction.mu.to",
+        ),
+        (
+            "range.system.mass = { from = 0.5, to = 2.0 }",
+            "report.range.system.mass",
+        ),
+        (
+            "damping_table.friction.static_ratio = [1.2, 1.4]",
+            "report.damping_table",
+        ),
+        (
+            "damping_table.friction.static_ratio = [1.2, 0.4]\ndamping_table.friction.mu = [0.1]",
+            "friction.static_ratio = 0.4",
+        ),
+    ] {
+        check_and_run_refuse(&report(body), &["report"], needle);
+    }
+    // A valid file is still valid.
+    let out = run_on(
+        &figure("x = \"friction.static_ratio\"\ny = \"system.damping_ratio\""),
+        &["check"],
+    );
+    assert!(out.status.success(), "{}", stderr_of(&out));
+}
+
+#[test]
+fn defect_12_figures_differing_only_in_fixed_write_distinct_files() {
+    let text = format!(
+        "{SEED}[sweep]\nfriction.static_ratio = [1.1, 1.8]\nsystem.damping_ratio = [0.0, 0.6]\nfriction.mu = [0.1, 0.3]\n\
+         [[figure]]\nx = \"friction.static_ratio\"\ny = \"system.damping_ratio\"\nfixed.friction.mu = 0.1\n\
+         [[figure]]\nx = \"friction.static_ratio\"\ny = \"system.damping_ratio\"\nfixed.friction.mu = 0.3\n"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    let out = run_on(&text, &["sweep", "--plot", "--out", out_dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr_of(&out));
+    let read = |name: &str| std::fs::read_to_string(out_dir.join(name)).unwrap();
+    for kind in ["surface", "map"] {
+        let first = read(&format!("sticking_time-static_ratio-damping_ratio-{kind}.svg"));
+        let second = read(&format!("sticking_time-static_ratio-damping_ratio-figure2-{kind}.svg"));
+        assert!(first.contains("friction.mu = 0.1") && second.contains("friction.mu = 0.3"));
+    }
+}
+
+#[test]
+fn defect_09_check_of_a_huge_grid_is_bounded_and_finds_a_bad_point_past_its_start() {
+    let huge = "[sweep]\nfriction.static_ratio = { from = 1.1, to = 1.8, steps = 10000000 }\n\
+                system.damping_ratio = { from = 0.0, to = 1.0, steps = 10000000 }\n";
+    let out = run_on(&format!("{SEED}{huge}"), &["check"]);
+    assert!(out.status.success(), "{}", stderr_of(&out));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("100000000000000 points") && text.contains("1048576 of its points checked"),
+        "{text}"
+    );
+    // The bad mass is in the second half of the grid: far beyond any prefix a bounded check could read.
+    let bad = format!("{SEED}[sweep]\nsystem.mass = [1.0, -1.0]\n{}", &huge[8..]);
+    let out = run_on(&bad, &["check"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr_of(&out));
+    assert!(stderr_of(&out).contains("system.mass = -1"), "{}", stderr_of(&out));
 }
