@@ -216,7 +216,7 @@ pub struct SafeRegionArgs {
     /// Second parameter (overrides [safe_region] y).
     #[arg(long, value_name = "PATH")]
     pub y: Option<String>,
-    /// Directory for the boundary CSV and SVG (two parameters) or the universal chart (none).
+    /// Directory for the safe intervals' CSV and SVG (one parameter), the boundary's (two) or the universal chart's (none).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
 }
@@ -406,9 +406,38 @@ fn safe_region(args: &SafeRegionArgs) -> anyhow::Result<String> {
     match (x, y) {
         (Some(x), None) => {
             let axis = safe_region::axis_range(&spec, &x, "--x").map_err(Error::from)?;
-            let intervals = safe_region::safe_intervals(&scenario, &axis, target)?;
+            let sampled = safe_region::safe_intervals_sampled(&scenario, &axis, target)?;
+            let intervals = &sampled.intervals;
+            let mut csv = format!("{0}.safe_from,{0}.safe_to\n", axis.field.path());
+            for (a, b) in intervals {
+                csv.push_str(&format!(
+                    "{},{}\n",
+                    format_significant(*a, 12),
+                    format_significant(*b, 12)
+                ));
+            }
+            if let Some(dir) = &args.out {
+                let title = format!(
+                    "safe intervals of {} (velocity margin > {})",
+                    axis.field.path(),
+                    format_significant(target, 6)
+                );
+                let svg = report::plot::safe_intervals_svg(&sampled, &axis, target, current(axis.field), &title)
+                    .map_err(anyhow::Error::msg)?;
+                output::create_dir(dir)?;
+                output::write_all(&[
+                    (&dir.join("safe-intervals.csv"), csv.clone().into_bytes()),
+                    (&dir.join("safe-intervals.svg"), svg.into_bytes()),
+                ])?;
+            }
             Ok(match format {
-                Format::Table => report::advice::intervals_text(&axis, &intervals, current(axis.field)),
+                Format::Table => {
+                    let mut text = report::advice::intervals_text(&axis, intervals, current(axis.field));
+                    if let Some(dir) = &args.out {
+                        text.push_str(&format!("written to {}\n", dir.display()));
+                    }
+                    text
+                }
                 Format::Json => {
                     let value = serde_json::json!({
                         "param": axis.field.path(),
@@ -419,17 +448,7 @@ fn safe_region(args: &SafeRegionArgs) -> anyhow::Result<String> {
                     });
                     serde_json::to_string_pretty(&value)? + "\n"
                 }
-                Format::Csv => {
-                    let mut out = format!("{0}.safe_from,{0}.safe_to\n", axis.field.path());
-                    for (a, b) in intervals {
-                        out.push_str(&format!(
-                            "{},{}\n",
-                            format_significant(a, 12),
-                            format_significant(b, 12)
-                        ));
-                    }
-                    out
-                }
+                Format::Csv => csv,
             })
         }
         (Some(x), Some(y)) => {

@@ -96,6 +96,20 @@ pub fn axis_range(spec: &ProblemSpec, path: &str, flag: &str) -> Result<AxisRang
 
 /// The safe intervals of one parameter: where the margin exceeds `target`.
 pub fn safe_intervals(scenario: &Scenario, axis: &AxisRange, target: f64) -> Result<Vec<(f64, f64)>, Error> {
+    Ok(safe_intervals_sampled(scenario, axis, target)?.intervals)
+}
+
+/// The safe intervals of one parameter and the margin they were found on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SafeIntervals {
+    /// `(from, to)`: the margin exceeds the target in between.
+    pub intervals: Vec<(f64, f64)>,
+    /// `(value, margin)` at the samples of the axis that were scanned for sign changes.
+    pub samples: Vec<(f64, f64)>,
+}
+
+/// [`safe_intervals`] with the scanned margin, for a figure.
+pub fn safe_intervals_sampled(scenario: &Scenario, axis: &AxisRange, target: f64) -> Result<SafeIntervals, Error> {
     let points = axis.samples(401);
     let g = |v: f64| margin_with(scenario, axis.field, v).map(|m| m - target);
     let values: Vec<f64> = points.iter().map(|&v| g(v)).collect::<Result<_, _>>()?;
@@ -114,7 +128,8 @@ pub fn safe_intervals(scenario: &Scenario, axis: &AxisRange, target: f64) -> Res
     if let Some(s) = start {
         intervals.push((s, axis.hi));
     }
-    Ok(intervals)
+    let samples = points.into_iter().zip(values).map(|(v, g)| (v, g + target)).collect();
+    Ok(SafeIntervals { intervals, samples })
 }
 
 /// The boundary in two parameters and the map of the safe side, on one grid:

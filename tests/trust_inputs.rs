@@ -404,3 +404,32 @@ fn defect_09_check_of_a_huge_grid_is_bounded_and_finds_a_bad_point_past_its_star
     assert_eq!(out.status.code(), Some(2), "{}", stderr_of(&out));
     assert!(stderr_of(&out).contains("system.mass = -1"), "{}", stderr_of(&out));
 }
+
+#[test]
+fn defect_14_safe_region_of_one_parameter_writes_its_out_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("region");
+    let out = stickslip()
+        .args(["safe-region", problem_path("safe-region.toml").to_str().unwrap()])
+        .args(["--x", "system.drive_velocity", "--out", out_dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr_of(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("written to"));
+    let csv = std::fs::read_to_string(out_dir.join("safe-intervals.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some("system.drive_velocity.safe_from,system.drive_velocity.safe_to")
+    );
+    // The written intervals are the printed ones.
+    let printed = stickslip()
+        .args(["safe-region", problem_path("safe-region.toml").to_str().unwrap()])
+        .args(["--x", "system.drive_velocity", "--format", "csv"])
+        .output()
+        .unwrap();
+    assert_eq!(csv.as_bytes(), &printed.stdout[..]);
+    assert!(csv.lines().count() >= 2, "{csv}");
+    let svg = std::fs::read_to_string(out_dir.join("safe-intervals.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("system.drive_velocity [m/s]") && svg.contains("no stick-slip"));
+}

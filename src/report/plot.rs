@@ -5,7 +5,7 @@ use plotters::prelude::*;
 
 use crate::figures::FigureData;
 use crate::guideline::Trend;
-use crate::safe_region::Boundary2d;
+use crate::safe_region::{AxisRange, Boundary2d, SafeIntervals};
 use crate::trajectory::State;
 
 /// The legend of a 2-D chart, in one style for every figure.
@@ -389,6 +389,83 @@ pub fn safe_region_svg(region: &Boundary2d, design: (f64, f64), title: &str) -> 
             .map_err(draw_error)?
             .label("stick-slip")
             .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], STICK_FILL.filled()));
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        root.present().map_err(draw_error)?;
+    }
+    Ok(svg)
+}
+
+/// The margin along one parameter with its safe intervals shaded green,
+/// the target as a dashed line and the current design marked.
+pub fn safe_intervals_svg(
+    region: &SafeIntervals,
+    axis: &AxisRange,
+    target: f64,
+    current: f64,
+    title: &str,
+) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_error)?;
+        let root = root.titled(title, ("sans-serif", 18)).map_err(draw_error)?;
+        let y = range_of(
+            region
+                .samples
+                .iter()
+                .map(|s| s.1)
+                .filter(|m| m.is_finite())
+                .chain([target]),
+        );
+        let mut chart = ChartBuilder::on(&root)
+            .margin(15)
+            .x_label_area_size(50)
+            .y_label_area_size(70)
+            .build_cartesian_2d(axis.lo..axis.hi, y.clone())
+            .map_err(draw_error)?;
+        chart
+            .configure_mesh()
+            .x_desc(axis.field.label())
+            .y_desc("velocity margin v_min/u [–]")
+            .label_style(("sans-serif", 14))
+            .light_line_style(BLACK.mix(0.05))
+            .draw()
+            .map_err(draw_error)?;
+        chart
+            .draw_series(
+                region
+                    .intervals
+                    .iter()
+                    .map(|&(a, b)| Rectangle::new([(a, y.start), (b, y.end)], SAFE_FILL.filled())),
+            )
+            .map_err(draw_error)?
+            .label("no stick-slip")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], SAFE_FILL.filled()));
+        chart
+            .draw_series(LineSeries::new(region.samples.iter().copied(), BLACK.stroke_width(2)))
+            .map_err(draw_error)?
+            .label("velocity margin")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+        chart
+            .draw_series(DashedLineSeries::new(
+                vec![(axis.lo, target), (axis.hi, target)],
+                8,
+                5,
+                ShapeStyle::from(&RED).stroke_width(2),
+            ))
+            .map_err(draw_error)?
+            .label("target")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+        if (axis.lo..=axis.hi).contains(&current) {
+            chart
+                .draw_series(LineSeries::new(
+                    vec![(current, y.start), (current, y.end)],
+                    BLUE.stroke_width(2),
+                ))
+                .map_err(draw_error)?
+                .label("current design")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+        }
         draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         root.present().map_err(draw_error)?;
     }
