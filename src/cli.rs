@@ -512,7 +512,7 @@ fn safe_region(args: &SafeRegionArgs) -> anyhow::Result<String> {
         }
         (None, Some(_)) => Err(Error::from(InputError::new("--y", "given without --x", "--x PATH first")).into()),
         (None, None) => {
-            let beta = design.friction_drop();
+            let beta = safe_region::chart_friction_drop(&design).map_err(Error::from)?;
             let zeta = design.damping_ratio();
             let critical = safe_region::critical_damping_ratio(beta)?;
             let curve = safe_region::universal_chart((1.5 * beta).max(3.0), 301)?;

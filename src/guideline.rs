@@ -22,7 +22,9 @@ use crate::margin::brent_root;
 use crate::metrics::Metrics;
 use crate::params::Design;
 use crate::problem::{ProblemSpec, Scenario};
-use crate::safe_region::{boundary_2d, critical_damping_ratio, universal_chart, AxisRange, Boundary2d};
+use crate::safe_region::{
+    boundary_2d, chart_friction_drop, critical_damping_ratio, universal_chart, AxisRange, Boundary2d,
+};
 use crate::sweep::{dotted_leaves, number, RangeTable};
 use crate::trajectory::State;
 
@@ -583,7 +585,7 @@ impl Guideline {
             .map(|f| boundary_2d(&base, axis(f), axis(Field::DampingRatio), advisor.target))
             .into_iter()
             .collect();
-        let beta = design.friction_drop();
+        let beta = chart_friction_drop(&design)?;
         let critical = critical_damping_ratio(beta)?;
         let chart = universal_chart((1.5 * beta).max(3.0), 301)?;
         let own_vary = spec.design.as_ref().is_some_and(|d| !d.vary.is_empty());

@@ -12,7 +12,8 @@ use crate::boundary::{costly, linspace, trace, Branches};
 use crate::error::{Error, InputError};
 use crate::fields::Field;
 use crate::margin::{brent_root, margin, margin_with};
-use crate::params::{DesignSpec, FrictionSpec, SystemSpec};
+use crate::numbers::format_significant;
+use crate::params::{Design, DesignSpec, FrictionSpec, SystemSpec};
 use crate::problem::{ProblemSpec, Scenario};
 use crate::sweep::{dotted_leaves, RangeTable};
 
@@ -200,6 +201,29 @@ pub fn critical_damping_ratio(beta: f64) -> Result<f64, Error> {
         simulation: Default::default(),
     };
     brent_root(|zeta| margin(&unit(zeta)), 0.0, 1.0)
+}
+
+/// The friction drop `β = (F_s − F_c)/(u √(k m))` that places a design on
+/// the universal chart; an error naming the values it comes from when it
+/// overflows (a tiny `u √(k m)`), since the chart cannot place the design then.
+pub fn chart_friction_drop(design: &Design) -> Result<f64, InputError> {
+    let beta = design.friction_drop();
+    if beta.is_finite() {
+        return Ok(beta);
+    }
+    let f = design.friction();
+    let n = |v: f64| format_significant(v, 6);
+    Err(InputError::new(
+        "the friction drop β = (F_s − F_c)/(u √(k m))",
+        format!(
+            "{beta} (F_s − F_c = {} N, system.drive_velocity = {} m/s, system.stiffness = {} N/m, system.mass = {} kg)",
+            n(f.static_force - f.kinetic_force),
+            n(design.drive_velocity()),
+            n(design.stiffness()),
+            n(design.mass())
+        ),
+        "finite for the universal chart: u √(k m) is too small next to F_s − F_c to place this design",
+    ))
 }
 
 /// `(β, ζ*(β))` on `count` points of `[0, beta_max]`.

@@ -433,3 +433,26 @@ fn defect_14_safe_region_of_one_parameter_writes_its_out_directory() {
     let svg = std::fs::read_to_string(out_dir.join("safe-intervals.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("system.drive_velocity [m/s]") && svg.contains("no stick-slip"));
 }
+
+#[test]
+fn defect_13_safe_region_chart_names_the_overflowing_friction_drop_and_its_written_values() {
+    let out = stickslip()
+        .args(["safe-region", problem_path("safe-region.toml").to_str().unwrap()])
+        .args([
+            "--set",
+            "system.stiffness=1e-300",
+            "--set",
+            "system.drive_velocity=1e-300",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr_of(&out));
+    let err = stderr_of(&out);
+    assert!(!err.contains("static_force = inf"), "{err}");
+    assert!(
+        err.contains("friction drop β")
+            && err.contains("system.drive_velocity = 1e-300 m/s")
+            && err.contains("system.stiffness = 1e-300 N/m"),
+        "{err}"
+    );
+}
