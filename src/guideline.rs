@@ -363,8 +363,11 @@ fn report_range(spec: &ProblemSpec, design: &Design, field: Field) -> Result<(f6
 /// Most cells of `[report] damping_table` (each a min-damping query).
 pub const MAX_DAMPING_TABLE_CELLS: usize = 1024;
 
+/// A parameter of the damping table and its values.
+type TableAxis = (Field, Vec<f64>);
+
 /// The two parameters of `[report] damping_table` and their values, checked.
-fn damping_table_axes(spec: &ProblemSpec) -> Result<Option<[(Field, Vec<f64>); 2]>, InputError> {
+fn damping_table_axes(spec: &ProblemSpec) -> Result<Option<[TableAxis; 2]>, InputError> {
     let Some(table) = spec.report.as_ref().and_then(|r| r.damping_table.as_ref()) else {
         return Ok(None);
     };
