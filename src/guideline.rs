@@ -426,6 +426,17 @@ fn damping_table_axes(spec: &ProblemSpec) -> Result<Option<[TableAxis; 2]>, Inpu
     Ok(Some([rows, columns]))
 }
 
+/// The scenario the trends vary: the others held as the reference paper
+/// holds them, μ at a fixed F_s/F_c, F_s/F_c at a fixed μ, ζ as a ratio,
+/// whatever form the file gives the design in.
+fn trend_base(spec: &ProblemSpec, design: &Design) -> Scenario {
+    let mut base = spec.scenario();
+    for field in [Field::DampingRatio, Field::Mu, Field::StaticRatio] {
+        field.set(&mut base, field.value_in(design, 0.0));
+    }
+    base
+}
+
 /// Everything of `[report]` that can go wrong before any computation: the
 /// samples, the trend ranges and the damping table. `report` and `check`
 /// both call it.
@@ -455,8 +466,22 @@ pub fn validate_report(spec: &ProblemSpec) -> Result<(), InputError> {
             }
         }
     }
+    let base = trend_base(spec, &design);
     for field in TREND_FIELDS {
-        report_range(spec, &design, field)?;
+        let (lo, hi) = report_range(spec, &design, field)?;
+        // A trend's ends must be designs (the constraints are bounds, so its inside is then too).
+        for (key, value) in [("from", lo), ("to", hi)] {
+            let mut point = base;
+            field.set(&mut point, value);
+            point.validate().map_err(|e| InputError {
+                field: if e.field == field.path() {
+                    format!("report.range.{field}.{key}")
+                } else {
+                    format!("report.range.{field}.{key}: {}", e.field)
+                },
+                ..e
+            })?;
+        }
     }
     damping_table_axes(spec)?;
     Ok(())
@@ -488,13 +513,7 @@ impl Guideline {
     pub fn compute(spec: &ProblemSpec) -> Result<Guideline, Error> {
         let (design, _) = spec.scenario().validate()?;
         validate_report(spec)?;
-        // Trends vary one parameter with the others held as the reference
-        // paper holds them: μ at a fixed F_s/F_c, F_s/F_c at a fixed μ, ζ as a
-        // ratio. Express the design so, whatever form the file gives it in.
-        let mut base = spec.scenario();
-        for field in [Field::DampingRatio, Field::Mu, Field::StaticRatio] {
-            field.set(&mut base, field.value_in(&design, 0.0));
-        }
+        let base = trend_base(spec, &design);
         // The design's own engine (numerical for Stribeck and LuGre), and a
         // time response of a size the series guard allows.
         let problem = spec.validate()?;
