@@ -119,9 +119,37 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
     if let Some(region) = &spec.safe_region {
         for (key, path) in [("x", &region.x), ("y", &region.y)] {
             if let Some(path) = path {
-                if let Err(e) = Field::from_value(path, &format!("safe_region.{key}")) {
+                let flag = format!("safe_region.{key}");
+                // With a valid design, the same check as safe-region (axis and its range).
+                let checked = if design.is_some() {
+                    crate::safe_region::axis_range(spec, path, &flag).map(|_| ())
+                } else {
+                    Field::from_value(path, &flag).map(|_| ())
+                };
+                if let Err(e) = checked {
                     errors.push(e.into());
                 }
+            }
+        }
+        if let (Some(x), Some(y)) = (&region.x, &region.y) {
+            if x == y {
+                errors.push(InputError::new("safe_region.y", y, "a parameter other than safe_region.x").into());
+            }
+        }
+        let mut leaves = Vec::new();
+        if let Some(t) = &region.range {
+            dotted_leaves(t, "", &mut leaves);
+        }
+        // Ranges of the axes were checked with them.
+        let axes = [region.x.as_deref(), region.y.as_deref()];
+        for (path, _) in leaves.into_iter().filter(|(p, _)| !axes.contains(&Some(p.as_str()))) {
+            let name = format!("safe_region.range.{path}");
+            let checked = match Field::from_path(&path, "safe_region.range") {
+                Ok(_) if design.is_some() => crate::safe_region::axis_range(spec, &path, &name).map(|_| ()),
+                other => other.map(|_| ()),
+            };
+            if let Err(e) = checked {
+                errors.push(e.into());
             }
         }
     }

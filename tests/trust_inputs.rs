@@ -456,3 +456,37 @@ fn defect_13_safe_region_chart_names_the_overflowing_friction_drop_and_its_writt
         "{err}"
     );
 }
+
+#[test]
+fn defect_12_check_runs_the_validation_of_safe_region() {
+    for (section, needle, run) in [
+        (
+            "x = \"system.damping_ratio\"\nrange.system.damping_ratio = { from = 0.5, to = 0.1 }",
+            "safe_region.range.system.damping_ratio.to",
+            &["safe-region"][..],
+        ),
+        // A range is checked even while no axis uses it: it is wrong as written.
+        (
+            "range.friction.mu = { from = 0.2, to = 0.2 }",
+            "safe_region.range.friction.mu.to",
+            &["safe-region", "--x", "friction.mu"][..],
+        ),
+        (
+            "x = \"simulation.duration\"",
+            "safe_region.x = simulation.duration",
+            &["safe-region"][..],
+        ),
+        (
+            "x = \"friction.mu\"\ny = \"friction.mu\"",
+            "safe_region.y = friction.mu",
+            &["safe-region"][..],
+        ),
+    ] {
+        let text = format!("{SEED}[safe_region]\n{section}\n");
+        let out = run_on(&text, &["check"]);
+        assert_eq!(out.status.code(), Some(2), "{section}: {}", stderr_of(&out));
+        assert!(stderr_of(&out).contains(needle), "{section}: {}", stderr_of(&out));
+        let out = run_on(&text, run);
+        assert_eq!(out.status.code(), Some(2), "{run:?} refuses it too: {section}");
+    }
+}
