@@ -237,7 +237,7 @@ impl Advisor {
                     "a design parameter (not simulation.duration or system.gravity)",
                 ));
             }
-            if let Some(held) = [Some(field), partner(field)]
+            if let Some(held) = [Some(field), field.partner()]
                 .into_iter()
                 .flatten()
                 .find(|&f| envelope.contains(f))
@@ -254,7 +254,7 @@ impl Advisor {
             }
             if let Some(other) = vary
                 .iter()
-                .find(|w| w.field == field || Some(w.field) == partner(field))
+                .find(|w| w.field == field || Some(w.field) == field.partner())
             {
                 return Err(InputError::new(
                     name("param"),
@@ -401,20 +401,6 @@ impl Advisor {
         let slack = slack - self.search_slack;
         slack > 0.0 || (slack == 0.0 && self.target > 0.0)
     }
-}
-
-/// The other form of an either-or pair (`damping_ratio` and `damping`, …).
-fn partner(field: Field) -> Option<Field> {
-    crate::params::EXCLUSIVE_PAIRS.iter().find_map(|&(a, b)| {
-        let other = if field.path() == a {
-            b
-        } else if field.path() == b {
-            a
-        } else {
-            return None;
-        };
-        FIELDS.iter().find(|(_, path, _)| *path == other).map(|(f, _, _)| *f)
-    })
 }
 
 /// Search rounds before an answer that still fails its check is `unverified`.

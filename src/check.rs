@@ -6,9 +6,14 @@ use crate::advisor::Advisor;
 use crate::engine::Method;
 use crate::error::{Error, InputError};
 use crate::fields::Field;
+use crate::figures::validate_figures;
+use crate::guideline::validate_report;
 use crate::metrics::METRIC_NAMES;
 use crate::problem::ProblemSpec;
 use crate::sweep::{dotted_leaves, Sweep};
+
+/// Most sweep points `check` validates (an even sample of larger grids).
+pub const MAX_CHECKED_POINTS: u64 = 1 << 20;
 
 /// A summary of a valid problem, or every problem found.
 pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
@@ -28,25 +33,38 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
             Err(e) => errors.push(e.into()),
         }
     }
+    let mut figures_checked = false;
     if spec.sweep.is_some() {
         match Sweep::from_spec(spec) {
             Ok(sweep) => {
-                summary.push(format!("a sweep of {} points", sweep.grid.len()));
-                if design.is_some() || sweep.grid.len() <= 1 << 24 {
-                    match rayon::ThreadPoolBuilder::new().build() {
-                        Ok(pool) => {
-                            if let Err(e) = sweep.validate(0..sweep.grid.len(), &pool) {
-                                errors.push(e);
-                            }
+                let total = sweep.grid.len();
+                summary.push(format!("a sweep of {total} points"));
+                // Bounded work whatever the grid's size: beyond the limit an
+                // even sample of the grid is checked, and the summary says so.
+                match rayon::ThreadPoolBuilder::new().build() {
+                    Ok(pool) => {
+                        if let Err(e) = sweep.validate_sample(MAX_CHECKED_POINTS, &pool) {
+                            errors.push(e);
                         }
-                        Err(e) => errors.push(Error::Numerical(format!("no thread pool: {e}"))),
+                        if total > MAX_CHECKED_POINTS {
+                            summary.push(format!(
+                                "{MAX_CHECKED_POINTS} of its points checked, evenly spread (the limit of check; \
+                                 sweep checks every point of its range before it starts)"
+                            ));
+                        }
                     }
+                    Err(e) => errors.push(Error::Numerical(format!("no thread pool: {e}"))),
                 }
+                // The same checks as sweep --plot.
+                if let Err(e) = validate_figures(&sweep, &spec.figure) {
+                    errors.push(e.into());
+                }
+                figures_checked = true;
             }
             Err(e) => errors.push(e.into()),
         }
     }
-    for (i, figure) in spec.figure.iter().enumerate() {
+    for (i, figure) in spec.figure.iter().enumerate().filter(|_| !figures_checked) {
         let at = |key: &str| format!("figure[{}].{key}", i + 1);
         for (key, path) in [("x", &figure.x), ("y", &figure.y)] {
             if let Err(e) = Field::from_value(path, &at(key)) {
@@ -71,22 +89,29 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
         }
     }
     if let Some(report) = &spec.report {
-        if let Some(n) = report.samples {
-            if !(11..=1001).contains(&n) {
-                errors.push(InputError::new("report.samples", n, "a whole number from 11 to 1001").into());
+        if design.is_some() {
+            // The same checks as report.
+            if let Err(e) = validate_report(spec) {
+                errors.push(e.into());
             }
-        }
-        for (section, table) in [
-            ("report.range", &report.range),
-            ("report.damping_table", &report.damping_table),
-        ] {
-            let mut leaves = Vec::new();
-            if let Some(t) = table {
-                dotted_leaves(t, "", &mut leaves);
+        } else {
+            if let Some(n) = report.samples {
+                if !(11..=1001).contains(&n) {
+                    errors.push(InputError::new("report.samples", n, "a whole number from 11 to 1001").into());
+                }
             }
-            for (path, _) in leaves {
-                if let Err(e) = Field::from_path(&path, section) {
-                    errors.push(e.into());
+            for (section, table) in [
+                ("report.range", &report.range),
+                ("report.damping_table", &report.damping_table),
+            ] {
+                let mut leaves = Vec::new();
+                if let Some(t) = table {
+                    dotted_leaves(t, "", &mut leaves);
+                }
+                for (path, _) in leaves {
+                    if let Err(e) = Field::from_path(&path, section) {
+                        errors.push(e.into());
+                    }
                 }
             }
         }
@@ -94,9 +119,37 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
     if let Some(region) = &spec.safe_region {
         for (key, path) in [("x", &region.x), ("y", &region.y)] {
             if let Some(path) = path {
-                if let Err(e) = Field::from_value(path, &format!("safe_region.{key}")) {
+                let flag = format!("safe_region.{key}");
+                // With a valid design, the same check as safe-region (axis and its range).
+                let checked = if design.is_some() {
+                    crate::safe_region::axis_range(spec, path, &flag).map(|_| ())
+                } else {
+                    Field::from_value(path, &flag).map(|_| ())
+                };
+                if let Err(e) = checked {
                     errors.push(e.into());
                 }
+            }
+        }
+        if let (Some(x), Some(y)) = (&region.x, &region.y) {
+            if x == y {
+                errors.push(InputError::new("safe_region.y", y, "a parameter other than safe_region.x").into());
+            }
+        }
+        let mut leaves = Vec::new();
+        if let Some(t) = &region.range {
+            dotted_leaves(t, "", &mut leaves);
+        }
+        // Ranges of the axes were checked with them.
+        let axes = [region.x.as_deref(), region.y.as_deref()];
+        for (path, _) in leaves.into_iter().filter(|(p, _)| !axes.contains(&Some(p.as_str()))) {
+            let name = format!("safe_region.range.{path}");
+            let checked = match Field::from_path(&path, "safe_region.range") {
+                Ok(_) if design.is_some() => crate::safe_region::axis_range(spec, &path, &name).map(|_| ()),
+                other => other.map(|_| ()),
+            };
+            if let Err(e) = checked {
+                errors.push(e.into());
             }
         }
     }

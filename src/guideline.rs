@@ -22,7 +22,9 @@ use crate::margin::brent_root;
 use crate::metrics::Metrics;
 use crate::params::Design;
 use crate::problem::{ProblemSpec, Scenario};
-use crate::safe_region::{boundary_2d, critical_damping_ratio, universal_chart, AxisRange, Boundary2d};
+use crate::safe_region::{
+    boundary_2d, chart_friction_drop, critical_damping_ratio, universal_chart, AxisRange, Boundary2d,
+};
 use crate::sweep::{dotted_leaves, number, RangeTable};
 use crate::trajectory::State;
 
@@ -358,7 +360,14 @@ fn report_range(spec: &ProblemSpec, design: &Design, field: Field) -> Result<(f6
     }
 }
 
-fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<DampingTable>, Error> {
+/// Most cells of `[report] damping_table` (each a min-damping query).
+pub const MAX_DAMPING_TABLE_CELLS: usize = 1024;
+
+/// A parameter of the damping table and its values.
+type TableAxis = (Field, Vec<f64>);
+
+/// The two parameters of `[report] damping_table` and their values, checked.
+fn damping_table_axes(spec: &ProblemSpec) -> Result<Option<[TableAxis; 2]>, InputError> {
     let Some(table) = spec.report.as_ref().and_then(|r| r.damping_table.as_ref()) else {
         return Ok(None);
     };
@@ -369,8 +378,7 @@ fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<Damping
             "report.damping_table",
             format!("{} parameters", leaves.len()),
             "exactly two parameters with lists of values",
-        )
-        .into());
+        ));
     }
     let mut axes = Vec::new();
     for (path, value) in leaves {
@@ -381,12 +389,108 @@ fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<Damping
                 .iter()
                 .map(|v| number(v, &name, "a finite number"))
                 .collect::<Result<_, _>>()?,
-            other => return Err(InputError::new(name, other, "a non-empty list of finite numbers").into()),
+            other => return Err(InputError::new(name, other, "a non-empty list of finite numbers")),
         };
         axes.push((field, values));
     }
     let columns = axes.pop().expect("two axes");
     let rows = axes.pop().expect("two axes");
+    if rows.0.partner() == Some(columns.0) {
+        return Err(InputError::new(
+            format!("report.damping_table.{}", columns.0),
+            format!("given beside report.damping_table.{}", rows.0),
+            "two parameters that are not one either-or pair",
+        ));
+    }
+    let cells = rows.1.len().saturating_mul(columns.1.len());
+    if cells > MAX_DAMPING_TABLE_CELLS {
+        return Err(InputError::new(
+            "report.damping_table",
+            format!("{} × {} values", rows.1.len(), columns.1.len()),
+            format!("at most {MAX_DAMPING_TABLE_CELLS} cells"),
+        ));
+    }
+    // Every cell must be a design.
+    let base = spec.scenario();
+    for &r in &rows.1 {
+        for &c in &columns.1 {
+            let mut point = base;
+            rows.0.set(&mut point, r);
+            columns.0.set(&mut point, c);
+            point.validate().map_err(|e| InputError {
+                field: format!("report.damping_table: {}", e.field),
+                ..e
+            })?;
+        }
+    }
+    Ok(Some([rows, columns]))
+}
+
+/// The scenario the trends vary: the others held as the reference paper
+/// holds them, μ at a fixed F_s/F_c, F_s/F_c at a fixed μ, ζ as a ratio,
+/// whatever form the file gives the design in.
+fn trend_base(spec: &ProblemSpec, design: &Design) -> Scenario {
+    let mut base = spec.scenario();
+    for field in [Field::DampingRatio, Field::Mu, Field::StaticRatio] {
+        field.set(&mut base, field.value_in(design, 0.0));
+    }
+    base
+}
+
+/// Everything of `[report]` that can go wrong before any computation: the
+/// samples, the trend ranges and the damping table. `report` and `check`
+/// both call it.
+pub fn validate_report(spec: &ProblemSpec) -> Result<(), InputError> {
+    let (design, _) = spec.scenario().validate()?;
+    let samples = spec.report.as_ref().and_then(|r| r.samples).unwrap_or(101);
+    if !(11..=1001).contains(&samples) {
+        return Err(InputError::new(
+            "report.samples",
+            samples,
+            "a whole number from 11 to 1001",
+        ));
+    }
+    if let Some(table) = spec.report.as_ref().and_then(|r| r.range.as_ref()) {
+        let mut leaves = Vec::new();
+        dotted_leaves(table, "", &mut leaves);
+        for (path, _) in leaves {
+            // A range of a parameter without a trend would be ignored.
+            let field = Field::from_path(&path, "report.range")?;
+            if !TREND_FIELDS.contains(&field) {
+                let trends: Vec<&str> = TREND_FIELDS.iter().map(|f| f.path()).collect();
+                return Err(InputError::new(
+                    format!("report.range.{path}"),
+                    "not a trend parameter",
+                    format!("one of {}", trends.join(", ")),
+                ));
+            }
+        }
+    }
+    let base = trend_base(spec, &design);
+    for field in TREND_FIELDS {
+        let (lo, hi) = report_range(spec, &design, field)?;
+        // A trend's ends must be designs (the constraints are bounds, so its inside is then too).
+        for (key, value) in [("from", lo), ("to", hi)] {
+            let mut point = base;
+            field.set(&mut point, value);
+            point.validate().map_err(|e| InputError {
+                field: if e.field == field.path() {
+                    format!("report.range.{field}.{key}")
+                } else {
+                    format!("report.range.{field}.{key}: {}", e.field)
+                },
+                ..e
+            })?;
+        }
+    }
+    damping_table_axes(spec)?;
+    Ok(())
+}
+
+fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<DampingTable>, Error> {
+    let Some([rows, columns]) = damping_table_axes(spec)? else {
+        return Ok(None);
+    };
     let mut cells = Vec::new();
     for &r in &rows.1 {
         let mut row = Vec::new();
@@ -408,13 +512,8 @@ fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<Damping
 impl Guideline {
     pub fn compute(spec: &ProblemSpec) -> Result<Guideline, Error> {
         let (design, _) = spec.scenario().validate()?;
-        // Trends vary one parameter with the others held as the reference
-        // paper holds them: μ at a fixed F_s/F_c, F_s/F_c at a fixed μ, ζ as a
-        // ratio. Express the design so, whatever form the file gives it in.
-        let mut base = spec.scenario();
-        for field in [Field::DampingRatio, Field::Mu, Field::StaticRatio] {
-            field.set(&mut base, field.value_in(&design, 0.0));
-        }
+        validate_report(spec)?;
+        let base = trend_base(spec, &design);
         // The design's own engine (numerical for Stribeck and LuGre), and a
         // time response of a size the series guard allows.
         let problem = spec.validate()?;
@@ -424,9 +523,6 @@ impl Guideline {
             .method
             .sample(&problem.design, problem.duration, problem.output_step)?;
         let samples = spec.report.as_ref().and_then(|r| r.samples).unwrap_or(101);
-        if !(11..=1001).contains(&samples) {
-            return Err(InputError::new("report.samples", samples, "a whole number from 11 to 1001").into());
-        }
         let mut trends = Vec::new();
         let mut ranges = Vec::new();
         for field in TREND_FIELDS {
@@ -523,7 +619,7 @@ impl Guideline {
             .map(|f| boundary_2d(&base, axis(f), axis(Field::DampingRatio), advisor.target))
             .into_iter()
             .collect();
-        let beta = design.friction_drop();
+        let beta = chart_friction_drop(&design)?;
         let critical = critical_damping_ratio(beta)?;
         let chart = universal_chart((1.5 * beta).max(3.0), 301)?;
         let own_vary = spec.design.as_ref().is_some_and(|d| !d.vary.is_empty());

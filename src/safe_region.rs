@@ -8,11 +8,12 @@
 //!   root of `M(ζ; β) = 0` — separates stick-slip (below) from smooth
 //!   sliding (above) for every design.
 
-use crate::boundary::{linspace, trace, Branches};
+use crate::boundary::{costly, linspace, trace, Branches};
 use crate::error::{Error, InputError};
 use crate::fields::Field;
 use crate::margin::{brent_root, margin, margin_with};
-use crate::params::{DesignSpec, FrictionSpec, SystemSpec};
+use crate::numbers::format_significant;
+use crate::params::{Design, DesignSpec, FrictionSpec, SystemSpec};
 use crate::problem::{ProblemSpec, Scenario};
 use crate::sweep::{dotted_leaves, RangeTable};
 
@@ -96,6 +97,20 @@ pub fn axis_range(spec: &ProblemSpec, path: &str, flag: &str) -> Result<AxisRang
 
 /// The safe intervals of one parameter: where the margin exceeds `target`.
 pub fn safe_intervals(scenario: &Scenario, axis: &AxisRange, target: f64) -> Result<Vec<(f64, f64)>, Error> {
+    Ok(safe_intervals_sampled(scenario, axis, target)?.intervals)
+}
+
+/// The safe intervals of one parameter and the margin they were found on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SafeIntervals {
+    /// `(from, to)`: the margin exceeds the target in between.
+    pub intervals: Vec<(f64, f64)>,
+    /// `(value, margin)` at the samples of the axis that were scanned for sign changes.
+    pub samples: Vec<(f64, f64)>,
+}
+
+/// [`safe_intervals`] with the scanned margin, for a figure.
+pub fn safe_intervals_sampled(scenario: &Scenario, axis: &AxisRange, target: f64) -> Result<SafeIntervals, Error> {
     let points = axis.samples(401);
     let g = |v: f64| margin_with(scenario, axis.field, v).map(|m| m - target);
     let values: Vec<f64> = points.iter().map(|&v| g(v)).collect::<Result<_, _>>()?;
@@ -114,11 +129,15 @@ pub fn safe_intervals(scenario: &Scenario, axis: &AxisRange, target: f64) -> Res
     if let Some(s) = start {
         intervals.push((s, axis.hi));
     }
-    Ok(intervals)
+    let samples = points.into_iter().zip(values).map(|(v, g)| (v, g + target)).collect();
+    Ok(SafeIntervals { intervals, samples })
 }
 
-/// The boundary in two parameters, and a coarse map of the safe side
-/// (`map[i][j]`: margin above target at `xs[i]`, `ys[j]`).
+/// The boundary in two parameters and the map of the safe side, on one grid:
+/// `safe[i][j]` is whether the margin exceeds the target at `xs[i]`, `ys[j]`
+/// (`None`: not a valid design), and every boundary segment lies in a cell
+/// of that grid whose corners differ.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Boundary2d {
     pub x: AxisRange,
     pub y: AxisRange,
@@ -128,34 +147,29 @@ pub struct Boundary2d {
     pub safe: Vec<Vec<Option<bool>>>,
 }
 
+/// Nodes per axis of a safe-region map: fine for closed-form margins, coarse
+/// where each margin is an integration.
+const MAP_NODES: usize = 121;
+const COSTLY_MAP_NODES: usize = 81;
+
 pub fn boundary_2d(scenario: &Scenario, x: AxisRange, y: AxisRange, target: f64) -> Boundary2d {
-    let branches = trace(
-        scenario,
-        (x.field, (x.lo, x.hi)),
-        (y.field, (y.lo, y.hi)),
-        241,
-        97,
-        target,
-    );
-    // The shading only shows which side is safe; the boundary line itself is exact.
-    let (xs, ys) = (x.samples(61), y.samples(61));
-    let safe = xs
+    let nodes = if costly(scenario) { COSTLY_MAP_NODES } else { MAP_NODES };
+    boundary_2d_on(scenario, x, y, target, nodes)
+}
+
+/// [`boundary_2d`] on a grid of `nodes × nodes` samples of the two ranges.
+pub fn boundary_2d_on(scenario: &Scenario, x: AxisRange, y: AxisRange, target: f64, nodes: usize) -> Boundary2d {
+    let (xs, ys) = (x.samples(nodes.max(2)), y.samples(nodes.max(2)));
+    let traced = trace(scenario, (x.field, &xs), (y.field, &ys), target);
+    let safe = traced
+        .excess
         .iter()
-        .map(|&xv| {
-            ys.iter()
-                .map(|&yv| {
-                    let mut p = *scenario;
-                    x.field.set(&mut p, xv);
-                    y.field.set(&mut p, yv);
-                    margin(&p).ok().map(|m| m > target)
-                })
-                .collect()
-        })
+        .map(|column| column.iter().map(|g| g.map(|g| g > 0.0)).collect())
         .collect();
     Boundary2d {
         x,
         y,
-        branches,
+        branches: traced.branches,
         xs,
         ys,
         safe,
@@ -187,6 +201,29 @@ pub fn critical_damping_ratio(beta: f64) -> Result<f64, Error> {
         simulation: Default::default(),
     };
     brent_root(|zeta| margin(&unit(zeta)), 0.0, 1.0)
+}
+
+/// The friction drop `β = (F_s − F_c)/(u √(k m))` that places a design on
+/// the universal chart; an error naming the values it comes from when it
+/// overflows (a tiny `u √(k m)`), since the chart cannot place the design then.
+pub fn chart_friction_drop(design: &Design) -> Result<f64, InputError> {
+    let beta = design.friction_drop();
+    if beta.is_finite() {
+        return Ok(beta);
+    }
+    let f = design.friction();
+    let n = |v: f64| format_significant(v, 6);
+    Err(InputError::new(
+        "the friction drop β = (F_s − F_c)/(u √(k m))",
+        format!(
+            "{beta} (F_s − F_c = {} N, system.drive_velocity = {} m/s, system.stiffness = {} N/m, system.mass = {} kg)",
+            n(f.static_force - f.kinetic_force),
+            n(design.drive_velocity()),
+            n(design.stiffness()),
+            n(design.mass())
+        ),
+        "finite for the universal chart: u √(k m) is too small next to F_s − F_c to place this design",
+    ))
 }
 
 /// `(β, ζ*(β))` on `count` points of `[0, beta_max]`.
