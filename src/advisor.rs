@@ -28,7 +28,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use serde::{Deserialize, Serialize};
 
-use crate::envelope::{Envelope, Objective, WorstPoint};
+use crate::envelope::{Envelope, Objective, Verification, WorstPoint};
 use crate::error::{Error, InputError};
 use crate::fields::{Field, FIELDS};
 use crate::margin::central_differences;
@@ -337,8 +337,8 @@ impl Advisor {
     /// Run `query` until an independent check over the envelope agrees with it:
     /// a failed check adds the point it found to the search (an outer
     /// approximation of the semi-infinite constraint) and runs again, asking
-    /// for a hair more than the requirement (`search_slack`: at least 1e-12,
-    /// twice the shortfall, ten times the last) so that an interior minimum
+    /// for a hair more than the requirement (`search_slack`: 1e-12, then ten
+    /// times the last, at most 1e-8) so that an interior minimum
     /// resolved to its rounding is not missed again; after [`CHECK_ROUNDS`]
     /// rounds the answer is `unverified` at that point.
     /// `answered(answer)` gives the answer's status and scenario, `mark` marks it
@@ -377,12 +377,17 @@ impl Advisor {
                 mark(&mut answer, checked, Some(check.worst));
                 return Ok(answer);
             }
+            // The check's worst point and every grid point that misses join the search.
+            let missing = check
+                .lowest
+                .iter()
+                .filter(|(value, _)| !self.meets(value - self.target))
+                .map(|(_, values)| values.clone());
             advisor
                 .envelope
                 .probes
-                .push(check.worst.values.iter().map(|&(_, v)| v).collect());
-            let shortfall = (self.target - check.worst.value).max(0.0);
-            advisor.search_slack = (10.0 * advisor.search_slack).max(2.0 * shortfall).max(1e-12);
+                .extend(std::iter::once(check.worst.values.iter().map(|&(_, v)| v).collect()).chain(missing));
+            advisor.search_slack = (10.0 * advisor.search_slack).clamp(1e-12, 1e-8);
         }
         unreachable!("the last round returns")
     }
@@ -404,14 +409,14 @@ impl Advisor {
 }
 
 /// Search rounds before an answer that still fails its check is `unverified`.
-pub const CHECK_ROUNDS: u32 = 4;
+pub const CHECK_ROUNDS: u32 = 6;
 
 /// The least `x` in `(lo, hi]` for which `meets(x)` holds, given that it holds
 /// at `hi` and not at `lo`, to a relative `1e-13`. Bisection: robust where the
 /// margin jumps (a steep Stribeck curve) or is flat (a target of 1 is met by
 /// every ζ ≥ 1), and geometric while the bracket spans more than a factor of
 /// two, so that a bound of 1e15 costs a few dozen steps, not a lost answer.
-pub fn least_meeting(meets: impl Fn(f64) -> Result<bool, Error>, lo: f64, hi: f64) -> Result<f64, Error> {
+pub fn least_meeting(mut meets: impl FnMut(f64) -> Result<bool, Error>, lo: f64, hi: f64) -> Result<f64, Error> {
     let (mut a, mut b) = (lo, hi);
     for _ in 0..4096 {
         let mid = if a <= 0.0 {
@@ -440,6 +445,10 @@ pub fn least_meeting(meets: impl Fn(f64) -> Result<bool, Error>, lo: f64, hi: f6
 #[derive(Debug, Clone, PartialEq)]
 pub struct MinDamping {
     pub status: Status,
+    /// The form of the damping held over the envelope: [`Field::DampingRatio`]
+    /// or [`Field::Damping`], as the problem gives it. Where the envelope varies
+    /// the mass or stiffness, only this form is valid over all of it.
+    pub held: Field,
     /// What the damping had to achieve.
     pub criterion: Criterion,
     /// How the answer was checked.
@@ -458,19 +467,26 @@ impl Advisor {
     /// damping varies in the form the problem gives it (ratio or coefficient).
     /// An `optimal` answer has passed [`Envelope::verify`].
     pub fn min_damping(&self) -> Result<MinDamping, Error> {
-        let field = self.damping_field();
-        self.verified(
+        if let Some(held) = [Field::Damping, Field::DampingRatio]
+            .into_iter()
+            .find(|&f| self.envelope.contains(f))
+        {
+            return Err(InputError::new(
+                format!("envelope.{}", held.path()),
+                "given",
+                "absent for min-damping, which searches the damping itself (design can keep it in [envelope])",
+            )
+            .into());
+        }
+        let answer = self.verified(
             Advisor::min_damping_once,
             |answer| {
                 // The value printed is the value checked.
-                let mut s = self.base;
-                let value = if field == Field::Damping {
-                    answer.damping
-                } else {
-                    answer.damping_ratio
+                let value = match answer.held {
+                    Field::Damping => answer.damping,
+                    _ => answer.damping_ratio,
                 };
-                field.set(&mut s, value);
-                (answer.status, s)
+                (answer.status, self.with_damping(value))
             },
             |answer, checked, failed| {
                 answer.checked = checked;
@@ -480,7 +496,11 @@ impl Advisor {
                     answer.worst_point = worst;
                 }
             },
-        )
+        )?;
+        if answer.status == Status::Unverified {
+            return self.min_damping_by_checks(answer);
+        }
+        Ok(answer)
     }
 
     /// The damping field min-damping varies: the form the problem gives.
@@ -492,43 +512,102 @@ impl Advisor {
         }
     }
 
-    fn min_damping_once(&self) -> Result<MinDamping, Error> {
+    /// The damping ratio per unit of the searched field, and the coefficient per ratio.
+    fn damping_scales(&self) -> Result<(f64, f64), Error> {
         let (design, _) = self.base.validate()?;
         let coefficient_per_ratio = 2.0 * (design.stiffness() * design.mass()).sqrt();
-        let field = self.damping_field();
-        let per_ratio = if field == Field::Damping {
+        let per_ratio = if self.damping_field() == Field::Damping {
             coefficient_per_ratio
         } else {
             1.0
         };
+        Ok((per_ratio, coefficient_per_ratio))
+    }
+
+    /// A min-damping answer at `v` (in the searched field's unit).
+    fn damping_answer(&self, status: Status, v: f64, worst: WorstPoint) -> Result<MinDamping, Error> {
+        let (per_ratio, coefficient_per_ratio) = self.damping_scales()?;
+        let ratio = v / per_ratio;
+        let field = self.damping_field();
+        Ok(MinDamping {
+            status,
+            criterion: self.criterion,
+            checked: Checked { points: 0, rounds: 0 },
+            damping_ratio: if field == Field::DampingRatio { v } else { ratio },
+            damping: if field == Field::Damping {
+                v
+            } else {
+                ratio * coefficient_per_ratio
+            },
+            held: field,
+            margin: worst.margin,
+            worst_point: worst,
+        })
+    }
+
+    /// `self.base` with the searched damping field at `v`.
+    fn with_damping(&self, v: f64) -> Scenario {
+        let mut s = self.base;
+        self.damping_field().set(&mut s, v);
+        s
+    }
+
+    fn min_damping_once(&self) -> Result<MinDamping, Error> {
+        let (per_ratio, _) = self.damping_scales()?;
         let hi = self.max_damping_ratio * per_ratio;
-        let at = |v: f64| -> Result<WorstPoint, Error> {
-            let mut s = self.base;
-            field.set(&mut s, v);
-            self.worst(&s)
-        };
-        let answer = |status, v: f64, worst: WorstPoint| {
-            let ratio = v / per_ratio;
-            MinDamping {
-                status,
-                criterion: self.criterion,
-                checked: Checked { points: 0, rounds: 0 },
-                damping_ratio: ratio,
-                damping: ratio * coefficient_per_ratio,
-                margin: worst.margin,
-                worst_point: worst,
-            }
-        };
+        let at = |v: f64| self.worst(&self.with_damping(v));
         let at_zero = at(0.0)?;
         if self.accepts(&at_zero) {
-            return Ok(answer(Status::Optimal, 0.0, at_zero));
+            return self.damping_answer(Status::Optimal, 0.0, at_zero);
         }
         let at_hi = at(hi)?;
         if !self.meets(at_hi.value - self.target) {
-            return Ok(answer(Status::Infeasible, hi, at_hi));
+            return self.damping_answer(Status::Infeasible, hi, at_hi);
         }
         let v = least_meeting(|v| Ok(self.meets(at(v)?.value - self.target)), 0.0, hi)?;
-        Ok(answer(Status::Optimal, v, at(v)?))
+        self.damping_answer(Status::Optimal, v, at(v)?)
+    }
+
+    /// When the search's answers keep failing their check (a margin that is
+    /// not monotone in the damping across the envelope: a sticking band that
+    /// moves with it), the check itself decides: bisection on "passes the
+    /// check" between the last damping that failed it and the bound.
+    fn min_damping_by_checks(&self, failed: MinDamping) -> Result<MinDamping, Error> {
+        let (per_ratio, _) = self.damping_scales()?;
+        let hi = self.max_damping_ratio * per_ratio;
+        let lo = match self.damping_field() {
+            Field::Damping => failed.damping,
+            _ => failed.damping_ratio,
+        };
+        let check = |v: f64| self.envelope.verify(&self.with_damping(v), self.objective());
+        let mut points = failed.checked.points;
+        let mut count = |c: &Verification| {
+            points += c.samples;
+        };
+        let at_hi = check(hi)?;
+        count(&at_hi);
+        let (status, v, worst) = if !self.accepts(&at_hi.worst) {
+            (Status::Infeasible, hi, at_hi.worst)
+        } else {
+            let v = least_meeting(
+                |v| {
+                    let c = check(v)?;
+                    count(&c);
+                    Ok(self.accepts(&c.worst))
+                },
+                lo,
+                hi,
+            )?;
+            let last = check(v)?;
+            count(&last);
+            (Status::Optimal, v, last.worst)
+        };
+        let mut answer = self.damping_answer(status, v, worst)?;
+        answer.checked = Checked {
+            points,
+            rounds: CHECK_ROUNDS + 1,
+        };
+        Ok(answer)
     }
 }
 

@@ -126,9 +126,9 @@ pub struct ProblemArgs {
     pub format: Option<Format>,
 }
 
-/// The text of a problem file, at most [`output::MAX_PROBLEM_FILE`] bytes.
+/// The text of a problem file, at most [`crate::problem::MAX_PROBLEM_FILE`] bytes.
 fn read_problem(path: &Path) -> Result<String, Error> {
-    output::read_capped(path, output::MAX_PROBLEM_FILE)
+    crate::problem::read_capped(path, crate::problem::MAX_PROBLEM_FILE)
 }
 
 /// The problem of `file` with `overrides` applied, parsed but not yet validated.
@@ -920,7 +920,7 @@ fn merge(args: &MergeArgs) -> anyhow::Result<()> {
             ))
             .into());
         }
-        let text = output::read_capped(&manifest_path, MAX_MANIFEST)?;
+        let text = crate::problem::read_capped(&manifest_path, MAX_MANIFEST)?;
         let manifest: ShardManifest = serde_json::from_str(&text).map_err(|e| Error::Syntax {
             origin: manifest_path.display().to_string(),
             message: format!("not a shard manifest: {e}"),

@@ -54,8 +54,10 @@ pub struct WorstPoint {
     pub values: Vec<(Field, f64)>,
     /// The velocity margin there.
     pub margin: f64,
-    /// With the steady-sliding objective: the damping ratio of the
-    /// least-damped mode of steady sliding there (–).
+    /// The damping ratio of the least-damped mode of steady sliding there
+    /// (–), for the steady-sliding objective and every friction model but
+    /// stiction (whose mode is plain `min(ζ, 1)`): ≤ 0 means that, sticking or
+    /// not, an oscillation lasts.
     pub mode_damping: Option<f64>,
     /// The objective's value there (the velocity margin for [`Objective::Margin`]).
     pub value: f64,
@@ -216,9 +218,9 @@ impl Envelope {
         Ok(WorstPoint {
             values: self.axes.iter().map(|a| a.field).zip(values).collect(),
             margin: margin(&point)?,
-            mode_damping: match objective {
-                Objective::Margin => None,
-                Objective::SteadySliding { .. } => Some(sliding_mode_damping(&design)),
+            mode_damping: match (objective, design.friction().model) {
+                (Objective::Margin, FrictionModel::Stiction) => None,
+                _ => Some(sliding_mode_damping(&design)),
             },
             value: objective.value(&point)?,
             sticks_at_zero: design.friction().static_force > design.friction().kinetic_force,
@@ -326,9 +328,11 @@ impl Envelope {
     /// The returned point is the lowest found.
     pub fn verify(&self, scenario: &Scenario, objective: Objective) -> Result<Verification, Error> {
         if self.axes.is_empty() {
+            let worst = self.worst_at(scenario, objective, Vec::new())?;
             return Ok(Verification {
                 samples: 1,
-                worst: self.worst_at(scenario, objective, Vec::new())?,
+                lowest: vec![(worst.value, Vec::new())],
+                worst,
             });
         }
         let (_, method, _) = scenario.resolve()?;
@@ -338,6 +342,7 @@ impl Envelope {
         let mut values = self.evaluate(scenario, objective, &grid)?;
         let mut samples = values.len();
         values.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let lowest: Vec<(f64, Vec<f64>)> = values.iter().take(LOWEST_KEPT).cloned().collect();
         let (mut worst, mut at) = values[0].clone();
         for (start_value, start) in values.into_iter().take(3) {
             let (mut value, mut here) = (start_value, start);
@@ -364,6 +369,7 @@ impl Envelope {
         Ok(Verification {
             samples,
             worst: self.worst_at(scenario, objective, at)?,
+            lowest,
         })
     }
 }
@@ -383,7 +389,13 @@ pub struct Verification {
     pub samples: usize,
     /// The lowest point found.
     pub worst: WorstPoint,
+    /// The lowest points of the grid (at most [`LOWEST_KEPT`], lowest first),
+    /// values in axis order with the objective there.
+    pub lowest: Vec<(f64, Vec<f64>)>,
 }
+
+/// Grid points a verification hands back beside its worst point.
+pub const LOWEST_KEPT: usize = 8;
 
 /// What a worst point is worst in.
 #[derive(Debug, Clone, Copy, PartialEq)]

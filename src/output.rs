@@ -14,7 +14,7 @@
 //! and left empty ([`OutputDir`]).
 
 use std::fs::{self, File, OpenOptions};
-use std::io::{BufWriter, Read, Write};
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Mutex, MutexGuard};
@@ -383,34 +383,6 @@ fn remove_live(live: &[PathBuf]) {
             let _ = fs::remove_dir(path);
         }
     }
-}
-
-/// The largest problem file read: far beyond any real one, and a bound on
-/// the memory a wrong path such as /dev/zero can take.
-pub const MAX_PROBLEM_FILE: u64 = 16 << 20;
-
-/// The UTF-8 text of the file at `path`, which may hold at most `limit` bytes.
-pub fn read_capped(path: &Path, limit: u64) -> Result<String, Error> {
-    let file = File::open(path).map_err(|e| io_error(path, e))?;
-    let mut bytes = Vec::new();
-    file.take(limit + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| io_error(path, e))?;
-    if bytes.len() as u64 > limit {
-        return Err(InputError::new(
-            path.display().to_string(),
-            format!("more than {} bytes", limit),
-            format!("a file of at most {} bytes ({} MiB)", limit, limit >> 20),
-        )
-        .into());
-    }
-    String::from_utf8(bytes).map_err(|e| Error::Syntax {
-        origin: path.display().to_string(),
-        message: format!(
-            "not UTF-8 text (invalid byte at offset {})",
-            e.utf8_error().valid_up_to()
-        ),
-    })
 }
 
 /// Remove this process's temporary files and exit with 128 + the signal

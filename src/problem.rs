@@ -321,7 +321,11 @@ impl Problem {
 
     /// Read, parse and validate a problem file.
     pub fn load(path: &Path, overrides: &[Override]) -> Result<Self, Error> {
-        Self::from_toml_str(&read_text(path)?, &path.display().to_string(), overrides)
+        Self::from_toml_str(
+            &read_capped(path, MAX_PROBLEM_FILE)?,
+            &path.display().to_string(),
+            overrides,
+        )
     }
 
     /// Check that a time series of this problem stays within [`MAX_SERIES_ROWS`].
@@ -356,12 +360,32 @@ impl Problem {
     }
 }
 
-/// Read a UTF-8 text file; non-UTF-8 content is bad input, not an I/O failure.
-pub fn read_text(path: &Path) -> Result<String, Error> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+/// The largest problem file read: far beyond any real one, and a bound on
+/// the memory a wrong path such as /dev/zero can take.
+pub const MAX_PROBLEM_FILE: u64 = 16 << 20;
+
+/// The UTF-8 text of the file at `path`, which may hold at most `limit` bytes.
+pub fn read_capped(path: &Path, limit: u64) -> Result<String, Error> {
+    let file = std::fs::File::open(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })?;
+    let mut bytes = Vec::new();
+    use std::io::Read;
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    if bytes.len() as u64 > limit {
+        return Err(InputError::new(
+            path.display().to_string(),
+            format!("more than {} bytes", limit),
+            format!("a file of at most {} bytes ({} MiB)", limit, limit >> 20),
+        )
+        .into());
+    }
     String::from_utf8(bytes).map_err(|e| Error::Syntax {
         origin: path.display().to_string(),
         message: format!(

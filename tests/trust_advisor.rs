@@ -454,3 +454,103 @@ fn defect_01_property_every_optimal_design_is_free_of_stick_slip_over_its_envelo
     }
     assert!(optimal >= 2, "only {optimal} optimal designs");
 }
+
+#[test]
+fn finding_01_a_damping_ratio_held_over_a_mass_envelope_says_its_coefficient_is_nominal_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("mass.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "{}[envelope]\nsystem.mass = {{ from = 0.5, to = 5.0 }}\n",
+            text_of("min-damping.toml")
+        ),
+    )
+    .unwrap();
+    let answer = json_of(&["min-damping"], &file);
+    assert_eq!(answer["held"], "system.damping_ratio");
+    assert_eq!(answer["damping_at_nominal_only"], true);
+    let table = stickslip().arg("min-damping").arg(&file).output().unwrap();
+    assert!(String::from_utf8(table.stdout)
+        .unwrap()
+        .contains("at the nominal mass and stiffness only"));
+    // The ratio it holds is free of sticking at the heaviest mass; the nominal coefficient is not.
+    let mut s = spec(&std::fs::read_to_string(&file).unwrap()).scenario();
+    Field::Mass.set(&mut s, 5.0);
+    Field::DampingRatio.set(&mut s, answer["damping_ratio"].as_f64().unwrap() * (1.0 + 1e-9));
+    assert!(!sticks(&s));
+    Field::Damping.set(&mut s, answer["damping"].as_f64().unwrap());
+    assert!(sticks(&s));
+}
+
+#[test]
+fn finding_02_min_damping_refuses_the_damping_in_its_envelope() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("clash.toml");
+    for axis in [
+        "system.damping = { from = 0.1, to = 0.5 }",
+        "system.damping_ratio = [0.1, 0.2]",
+    ] {
+        std::fs::write(&file, format!("{}[envelope]\n{axis}\n", text_of("min-damping.toml"))).unwrap();
+        let path = axis.split(' ').next().unwrap();
+        stickslip()
+            .arg("min-damping")
+            .arg(&file)
+            .assert()
+            .code(2)
+            .stderr(format!(
+                "error: envelope.{path} = given: must be absent for min-damping, which searches the damping \
+             itself (design can keep it in [envelope])\n"
+            ));
+    }
+}
+
+#[test]
+fn finding_03_a_margin_not_monotone_in_the_damping_still_gets_a_verified_answer() {
+    // A sharp Stribeck curve whose sticking band moves to higher u as c grows:
+    // the search's answers fail their check round after round, and the check
+    // itself then decides by bisection.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("band.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "{}\n[envelope]\nsystem.drive_velocity = {{ from = 0.001, to = 1.0 }}\n[design]\ncriterion = \"no_sticking\"\nmax_damping_ratio = 30\n",
+            text_of("stribeck-unstable.toml")
+                .replace("stribeck_exponent = 2.0", "stribeck_exponent = 8.0")
+                .replace("stribeck_velocity = 0.1", "stribeck_velocity = 0.01")
+        ),
+    )
+    .unwrap();
+    let answer = json_of(&["min-damping"], &file);
+    assert_eq!(answer["status"], "optimal");
+    assert_eq!(answer["checked"]["rounds"], stickslip::advisor::CHECK_ROUNDS + 1);
+    let base = spec(&std::fs::read_to_string(&file).unwrap()).scenario();
+    let c = answer["damping"].as_f64().unwrap();
+    for k in 0..=60 {
+        let mut s = base;
+        Field::Damping.set(&mut s, c);
+        Field::DriveVelocity.set(&mut s, 0.001 * 1000f64.powf(k as f64 / 60.0));
+        assert!(!sticks(&s), "sticks at u = {:?}", s.design.system.drive_velocity);
+    }
+}
+
+#[test]
+fn finding_04_a_no_sticking_answer_warns_of_a_lasting_oscillation() {
+    let out = stickslip()
+        .arg("min-damping")
+        .arg(problem("stribeck-unstable.toml"))
+        .args(["--set", "design.criterion=no_sticking"])
+        .output()
+        .unwrap();
+    let table = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        table.contains("warning        steady sliding is unstable there"),
+        "{table}"
+    );
+    let answer = json_of(
+        &["min-damping", "--set", "design.criterion=no_sticking"],
+        &problem("stribeck-unstable.toml"),
+    );
+    assert!(answer["worst_point"]["sliding_mode_damping"].as_f64().unwrap() < 0.0);
+}

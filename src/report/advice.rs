@@ -4,6 +4,7 @@ use serde_json::{json, Map, Value};
 
 use crate::advisor::{Checked, Criterion, DesignAnswer, MinDamping, Status};
 use crate::envelope::WorstPoint;
+use crate::fields::Field;
 use crate::report::{format_significant, metrics_json_value, table::metrics_lines, CSV_DIGITS};
 use crate::safe_region::AxisRange;
 
@@ -36,20 +37,33 @@ fn checked_json(checked: &Checked) -> Value {
     json!({"points": checked.points, "rounds": checked.rounds})
 }
 
-/// The worst point's lines beyond its margin: the steady-sliding mode.
+/// The worst point's lines beyond its margin: the steady-sliding mode, and a
+/// warning where an oscillation lasts although the block no longer sticks.
 fn mode_text(worst: &WorstPoint) -> String {
     match worst.mode_damping {
+        Some(z) if z > 0.0 => format!(
+            "  sliding mode   damping ratio {} of steady sliding there (stable)\n",
+            format_significant(z, 7)
+        ),
         Some(z) => format!(
-            "  sliding mode   damping ratio {} of steady sliding there ({})\n",
-            format_significant(z, 7),
-            if z > 0.0 {
-                "stable"
-            } else {
-                "unstable: a lasting oscillation"
-            }
+            "  sliding mode   damping ratio {} of steady sliding there (unstable: a lasting oscillation)\n  \
+             warning        steady sliding is unstable there: even without sticking, a friction-induced\n                 \
+             oscillation lasts (design.criterion = \"steady_sliding\" removes it too)\n",
+            format_significant(z, 7)
         ),
         None => String::new(),
     }
+}
+
+/// Whether the damping coefficient of a ratio held over an envelope that
+/// varies the mass or stiffness is a value at the nominal point only.
+fn coefficient_is_nominal(answer: &MinDamping) -> bool {
+    answer.held == Field::DampingRatio
+        && answer
+            .worst_point
+            .values
+            .iter()
+            .any(|(f, _)| matches!(f, Field::Mass | Field::Stiffness))
 }
 
 /// The worst point's parameters, and its sliding mode's damping where the criterion uses it.
@@ -90,6 +104,8 @@ pub fn min_damping_json(answer: &MinDamping) -> String {
         "checked": checked_json(&answer.checked),
         "damping_ratio": answer.damping_ratio,
         "damping": answer.damping,
+        "held": answer.held.path(),
+        "damping_at_nominal_only": coefficient_is_nominal(answer),
         "margin": answer.margin,
         "worst_point": worst_point_json(&answer.worst_point),
     });
@@ -115,9 +131,14 @@ pub fn min_damping_table(answer: &MinDamping, target: f64) -> String {
         }
     };
     format!(
-        "{verdict}:\n  damping_ratio  {}\n  damping        {} N·s/m\n  margin         {}\n  worst point    {}\n{}  criterion      {}\n  checked        {}\n",
+        "{verdict}:\n  damping_ratio  {}\n  damping        {} N·s/m{}\n  margin         {}\n  worst point    {}\n{}  criterion      {}\n  checked        {}\n",
         format_significant(answer.damping_ratio, 10),
         format_significant(answer.damping, 10),
+        if coefficient_is_nominal(answer) {
+            " at the nominal mass and stiffness only\n                 (the damping ratio is what holds over the envelope)"
+        } else {
+            ""
+        },
         format_significant(answer.margin, 7),
         worst_point_text(&answer.worst_point),
         mode_text(&answer.worst_point),
