@@ -408,6 +408,24 @@ impl Advisor {
     }
 }
 
+/// Record how an answer was checked; one that failed is `unverified`, with
+/// the point where it failed as its worst point.
+fn mark_checked(
+    status: &mut Status,
+    record: &mut Checked,
+    worst_point: &mut WorstPoint,
+    margin: &mut f64,
+    checked: Checked,
+    failed: Option<WorstPoint>,
+) {
+    *record = checked;
+    if let Some(worst) = failed {
+        *status = Status::Unverified;
+        *margin = worst.margin;
+        *worst_point = worst;
+    }
+}
+
 /// Search rounds before an answer that still fails its check is `unverified`.
 pub const CHECK_ROUNDS: u32 = 6;
 
@@ -489,12 +507,14 @@ impl Advisor {
                 (answer.status, self.with_damping(value))
             },
             |answer, checked, failed| {
-                answer.checked = checked;
-                if let Some(worst) = failed {
-                    answer.status = Status::Unverified;
-                    answer.margin = worst.margin;
-                    answer.worst_point = worst;
-                }
+                mark_checked(
+                    &mut answer.status,
+                    &mut answer.checked,
+                    &mut answer.worst_point,
+                    &mut answer.margin,
+                    checked,
+                    failed,
+                )
             },
         )?;
         if answer.status == Status::Unverified {
@@ -936,12 +956,14 @@ impl Advisor {
             Advisor::design_once,
             |answer| (answer.status, answer.scenario),
             |answer, checked, failed| {
-                answer.checked = checked;
-                if let Some(worst) = failed {
-                    answer.status = Status::Unverified;
-                    answer.margin = worst.margin;
-                    answer.worst_point = worst;
-                }
+                mark_checked(
+                    &mut answer.status,
+                    &mut answer.checked,
+                    &mut answer.worst_point,
+                    &mut answer.margin,
+                    checked,
+                    failed,
+                )
             },
         )
     }
