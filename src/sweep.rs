@@ -274,11 +274,15 @@ impl Shard {
     /// The shard picked by a job array: Slurm's `SLURM_ARRAY_TASK_ID` (less
     /// `SLURM_ARRAY_TASK_MIN`, default 0) of `SLURM_ARRAY_TASK_COUNT` or
     /// `shards`, or a Kubernetes indexed job's `JOB_COMPLETION_INDEX` (from 0)
-    /// of `shards`. `None` outside a job array.
+    /// of `shards`; both set, they must pick the same shard. `None` outside a
+    /// job array.
     pub fn from_environment(
         shards: Option<u64>,
         var: impl Fn(&str) -> Option<String>,
     ) -> Result<Option<Shard>, InputError> {
+        if shards == Some(0) {
+            return Err(InputError::new("--shards", 0, "a whole number ≥ 1"));
+        }
         let read = |name: &str| -> Result<Option<u64>, InputError> {
             var(name)
                 .map(|v| {
@@ -288,33 +292,66 @@ impl Shard {
                 })
                 .transpose()
         };
-        let (position, count_var) = if let Some(id) = read("SLURM_ARRAY_TASK_ID")? {
-            let min = read("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
-            let offset = id.checked_sub(min).ok_or_else(|| {
-                InputError::new(
-                    "SLURM_ARRAY_TASK_ID",
-                    id,
-                    format!("a task id ≥ SLURM_ARRAY_TASK_MIN = {min}"),
-                )
-            })?;
-            (offset, read("SLURM_ARRAY_TASK_COUNT")?)
-        } else if let Some(index) = read("JOB_COMPLETION_INDEX")? {
-            (index, None)
-        } else {
-            return Ok(None);
+        // Each variable set: its name, value, how it counts, and the 0-based position it gives.
+        let slurm = match read("SLURM_ARRAY_TASK_ID")? {
+            Some(id) => {
+                let min = read("SLURM_ARRAY_TASK_MIN")?;
+                let first = min.unwrap_or(0);
+                let position = id.checked_sub(first).ok_or_else(|| {
+                    InputError::new(
+                        "SLURM_ARRAY_TASK_ID",
+                        id,
+                        format!("a task id ≥ SLURM_ARRAY_TASK_MIN = {first}"),
+                    )
+                })?;
+                let base = match min {
+                    Some(min) => format!("counted from SLURM_ARRAY_TASK_MIN = {min}"),
+                    None => "0-based, as SLURM_ARRAY_TASK_MIN is not set".to_string(),
+                };
+                Some(("SLURM_ARRAY_TASK_ID", id, base, first, position))
+            }
+            None => None,
         };
-        let count = shards.or(count_var).ok_or_else(|| {
-            InputError::new(
-                "--shards",
-                "missing",
-                "the number of shards of the job array (--shards N)",
-            )
-        })?;
+        let kubernetes =
+            read("JOB_COMPLETION_INDEX")?.map(|index| ("JOB_COMPLETION_INDEX", index, "0-based".to_string(), 0, index));
+        let (name, value, base, first, position) = match (slurm, kubernetes) {
+            (Some(s), Some(k)) if s.4 != k.4 => {
+                return Err(InputError::new(
+                    format!("{}, {}", s.0, k.0),
+                    format!("{}, {} (shard {}, shard {})", s.1, k.1, s.4 + 1, k.4 + 1),
+                    "the same shard from both (or only one of them set)",
+                ))
+            }
+            (Some(s), _) => s,
+            (None, Some(k)) => k,
+            (None, None) => return Ok(None),
+        };
+        // Only Slurm tells the count; --shards wins over it.
+        let slurm_count = if name == "SLURM_ARRAY_TASK_ID" {
+            read("SLURM_ARRAY_TASK_COUNT")?
+        } else {
+            None
+        };
+        let (count, counted_by) = match (shards, slurm_count) {
+            (Some(n), _) => (n, "--shards"),
+            (None, Some(0)) => return Err(InputError::new("SLURM_ARRAY_TASK_COUNT", 0, "a whole number ≥ 1")),
+            (None, Some(n)) => (n, "SLURM_ARRAY_TASK_COUNT"),
+            (None, None) => {
+                return Err(InputError::new(
+                    "--shards",
+                    "missing",
+                    "the number of shards of the job array (--shards N)",
+                ))
+            }
+        };
         if position >= count {
             return Err(InputError::new(
-                "shard index",
-                position + 1,
-                format!("a shard from 1 to {count}"),
+                name,
+                format!("{value} ({base}), which gives shard {}", position + 1),
+                format!(
+                    "a value from {first} to {} (shards 1 to {count}, as {counted_by} = {count})",
+                    first + (count - 1)
+                ),
             ));
         }
         Ok(Some(Shard {
