@@ -74,14 +74,7 @@ impl Envelope {
         let mut axes: Vec<EnvelopeAxis> = Vec::new();
         for (path, value) in leaves {
             let name = format!("envelope.{path}");
-            let field = Field::from_path(&path, "envelope")?;
-            if field == Field::Duration {
-                return Err(InputError::new(
-                    name,
-                    "simulation.duration",
-                    "a parameter of the design",
-                ));
-            }
+            let field = Field::design_path(&path, "envelope")?;
             let extent = match value {
                 toml::Value::Array(items) if !items.is_empty() => {
                     Extent::Values(items.iter().map(|v| number(v, &name, FORM)).collect::<Result<_, _>>()?)

@@ -48,6 +48,31 @@ impl Field {
             .ok_or_else(|| InputError::new(format!("{context}.{path}"), "unknown parameter", Self::allowed()))
     }
 
+    /// A parameter of the design (any field but `simulation.duration`) at a
+    /// problem-file path, for sections that vary the design (`[envelope]`).
+    pub fn design_path(path: &str, context: &str) -> Result<Field, InputError> {
+        match Self::lookup(path) {
+            Some(field) if field != Field::Duration => Ok(field),
+            found => {
+                let known: Vec<&str> = FIELDS
+                    .iter()
+                    .filter(|(f, _, _)| *f != Field::Duration)
+                    .map(|(_, p, _)| *p)
+                    .collect();
+                let value = if found.is_some() {
+                    "not a parameter of the design"
+                } else {
+                    "unknown parameter"
+                };
+                Err(InputError::new(
+                    format!("{context}.{path}"),
+                    value,
+                    format!("a parameter of the design, one of {}", known.join(", ")),
+                ))
+            }
+        }
+    }
+
     /// The field named by the value of `key` (e.g. `figure.x = "friction.mu"`, `--x`).
     pub fn from_value(path: &str, key: &str) -> Result<Field, InputError> {
         Self::lookup(path).ok_or_else(|| InputError::new(key, path, Self::allowed()))

@@ -137,9 +137,18 @@ impl std::str::FromStr for Override {
         if path.is_empty() || path.split('.').any(|part| part.trim().is_empty()) {
             return Err(format!("`{path}` is not a parameter path such as system.mass"));
         }
+        let value = parse_value(text.trim());
+        // TOML has no float beyond f64's range: such a number would be read as a string.
+        if let toml::Value::String(t) = &value {
+            if t.parse::<f64>().is_ok_and(f64::is_infinite) && !t.to_ascii_lowercase().contains("inf") {
+                return Err(format!(
+                    "`{t}` is a number out of the range of double precision (magnitude at most 1.8e308)"
+                ));
+            }
+        }
         Ok(Override {
             path: path.to_string(),
-            value: parse_value(text.trim()),
+            value,
             written: s.to_string(),
         })
     }
