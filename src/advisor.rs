@@ -945,7 +945,12 @@ impl Advisor {
             .iter()
             .zip(&y)
             .map(|(v, &yi)| {
-                let new = v.value(yi);
+                // The start itself, exactly (exp(ln p) need not give p back).
+                let new = if yi == v.coordinate(v.initial) {
+                    v.initial
+                } else {
+                    v.value(yi)
+                };
                 Change {
                     param: v.field.path(),
                     old: v.initial,

@@ -2,10 +2,28 @@
 
 use serde_json::{json, Map, Value};
 
-use crate::advisor::{Checked, Criterion, DesignAnswer, MinDamping, Status};
+use crate::advisor::{Change, Checked, Criterion, DesignAnswer, MinDamping, Status};
 use crate::envelope::WorstPoint;
 use crate::report::{format_significant, metrics_json_value, table::metrics_lines, CSV_DIGITS};
 use crate::safe_region::AxisRange;
+
+/// The changes that change something (a vary left at its start is no change),
+/// and the parameters left as they were.
+fn split_changes(answer: &DesignAnswer) -> (Vec<&Change>, Vec<&Change>) {
+    answer.changes.iter().partition(|c| c.new != c.old)
+}
+
+/// The line naming the varied parameters left unchanged, with their exact values.
+fn unchanged_text(unchanged: &[&Change]) -> String {
+    if unchanged.is_empty() {
+        return String::new();
+    }
+    let list: Vec<String> = unchanged
+        .iter()
+        .map(|c| format!("{} = {}", c.param, format_significant(c.old, CSV_DIGITS)))
+        .collect();
+    format!("  (unchanged: {})\n", list.join(", "))
+}
 
 fn status_name(status: Status) -> &'static str {
     match status {
@@ -158,7 +176,8 @@ pub fn design_json(answer: &DesignAnswer) -> String {
         "criterion": answer.criterion.name(),
         "checked": checked_json(&answer.checked),
         "parameters": Value::Object(answer.parameters.iter().map(|(p, v)| (p.to_string(), json!(v))).collect()),
-        "changes": answer.changes,
+        "changes": split_changes(answer).0,
+        "unchanged": split_changes(answer).1.iter().map(|c| c.param).collect::<Vec<_>>(),
         "cost": answer.cost,
         "margin": answer.margin,
         "worst_point": worst_point_json(&answer.worst_point),
@@ -187,7 +206,11 @@ pub fn design_table(answer: &DesignAnswer, target: f64) -> String {
         answer.criterion.name(),
         checked_text(&answer.checked),
     );
-    for c in &answer.changes {
+    let (changes, unchanged) = split_changes(answer);
+    if changes.is_empty() {
+        out.push_str("  none\n");
+    }
+    for c in changes {
         out.push_str(&format!(
             "  {:<24} {:>12} → {:<12} ({:+.2}%)  cost {}\n",
             c.param,
@@ -197,6 +220,7 @@ pub fn design_table(answer: &DesignAnswer, target: f64) -> String {
             format_significant(c.cost, 6)
         ));
     }
+    out.push_str(&unchanged_text(&unchanged));
     out.push_str("\none-parameter alternatives, cheapest first:\n");
     for a in &answer.alternatives {
         out.push_str(&format!(
@@ -216,6 +240,7 @@ pub fn design_table(answer: &DesignAnswer, target: f64) -> String {
 pub fn design_csv(answer: &DesignAnswer) -> String {
     let mut out =
         String::from("param,old,new,relative_change,cost,alternative_status,alternative_new,alternative_cost\n");
+    // A row for every varied parameter, changed or not: its alternative is on the same row.
     for c in &answer.changes {
         let alt = answer.alternatives.iter().find(|a| a.param == c.param);
         out.push_str(&format!(
