@@ -341,7 +341,17 @@ fn advisor(problem: &ProblemArgs, margin: Option<f64>) -> Result<Advisor, Error>
     if let Some(m) = margin {
         spec.design.get_or_insert_with(Default::default).margin = Some(m);
     }
-    Ok(Advisor::from_spec(&spec)?)
+    Advisor::from_spec(&spec).map_err(|e| match margin {
+        // The value came from the flag, not the file: name the flag, and the
+        // number in the shortest form that reads back as it (`-1e-9`).
+        Some(m) if e.field == "design.margin" => InputError {
+            field: "--margin".into(),
+            value: format!("{m:?}"),
+            ..e
+        }
+        .into(),
+        _ => e.into(),
+    })
 }
 
 fn compare(args: &CompareArgs) -> anyhow::Result<String> {
@@ -433,7 +443,7 @@ fn safe_region(args: &SafeRegionArgs) -> anyhow::Result<String> {
                 );
                 let svg = report::plot::safe_intervals_svg(&sampled, &axis, target, current(axis.field), &title)
                     .map_err(anyhow::Error::msg)?;
-                output::create_dir(dir)?;
+                output::create_dir("--out", dir)?;
                 output::write_all(&[
                     (&dir.join("safe-intervals.csv"), csv.clone().into_bytes()),
                     (&dir.join("safe-intervals.svg"), svg.into_bytes()),
@@ -489,7 +499,7 @@ fn safe_region(args: &SafeRegionArgs) -> anyhow::Result<String> {
                 let svg =
                     report::plot::safe_region_svg(&region, (current(x_axis.field), current(y_axis.field)), &title)
                         .map_err(anyhow::Error::msg)?;
-                output::create_dir(dir)?;
+                output::create_dir("--out", dir)?;
                 output::write_all(&[
                     (&dir.join("safe-region.csv"), csv.clone().into_bytes()),
                     (&dir.join("safe-region.svg"), svg.into_bytes()),
@@ -540,7 +550,7 @@ fn safe_region(args: &SafeRegionArgs) -> anyhow::Result<String> {
                     "universal stick-slip chart of the stiction model",
                 )
                 .map_err(anyhow::Error::msg)?;
-                output::create_dir(dir)?;
+                output::create_dir("--out", dir)?;
                 output::write_all(&[
                     (&dir.join("universal-chart.csv"), csv.into_bytes()),
                     (&dir.join("universal-chart.svg"), svg.into_bytes()),
@@ -705,10 +715,7 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
         ))
         .into());
     }
-    if args.threads == Some(0) {
-        return Err(Error::from(InputError::new("--threads", 0, "a whole number ≥ 1")).into());
-    }
-    if let Some(n) = args.threads.filter(|&n| n > max_threads()) {
+    if let Some(n) = args.threads.filter(|&n| n == 0 || n > max_threads()) {
         return Err(Error::from(InputError::new(
             "--threads",
             n,
@@ -768,15 +775,26 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
                 buffered.flush().map_err(stdout_error)?;
             }
             Some(dir) => {
-                let out_dir = output::OutputDir::create(dir)?;
                 let rows_path = dir.join(format!("sweep.{}", format.extension()));
+                let manifest_path = dir.join("shard.json");
+                // Every output is checked before the rows are computed (a figure or the
+                // manifest may be a link to the problem file); a directory created
+                // for them is removed again on failure.
+                let figure_paths: Vec<PathBuf> = figures.iter().map(|(name, _)| dir.join(name)).collect();
+                let mut paths: Vec<&Path> = vec![&rows_path];
+                paths.extend(figure_paths.iter().map(PathBuf::as_path));
+                if shard.is_some() {
+                    paths.push(&manifest_path);
+                }
+                let out_dir = output::OutputDir::create("--out", dir)?;
+                output::check_outputs(&paths)?;
                 let mut rows = AtomicFile::create(&rows_path)?;
                 write_rows(&mut rows)?;
                 let checksum = format!("{:016x}", rows.fnv1a());
                 // Rows, figures and manifest replace the earlier ones together or not at all.
                 let mut files = vec![rows];
-                for (name, svg) in &figures {
-                    files.push(AtomicFile::with_bytes(&dir.join(name), svg.as_bytes())?);
+                for ((_, svg), path) in figures.iter().zip(&figure_paths) {
+                    files.push(AtomicFile::with_bytes(path, svg.as_bytes())?);
                 }
                 if let Some(shard) = shard {
                     let manifest = ShardManifest {
@@ -791,7 +809,7 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
                         checksum,
                     };
                     let json = serde_json::to_string_pretty(&manifest)? + "\n";
-                    files.push(AtomicFile::with_bytes(&dir.join("shard.json"), json.as_bytes())?);
+                    files.push(AtomicFile::with_bytes(&manifest_path, json.as_bytes())?);
                 }
                 output::commit_all(files)?;
                 out_dir.keep();
@@ -824,7 +842,7 @@ fn report(args: &ReportArgs) -> anyhow::Result<()> {
     let blocks = document::blocks(&guideline, &command);
     let html = document::html(&guideline, &figures, &blocks);
     let markdown = document::markdown(&guideline, &figures, &blocks);
-    let out_dir = output::OutputDir::create(&args.out)?;
+    let out_dir = output::OutputDir::create("--out", &args.out)?;
     let mut files: Vec<(PathBuf, Vec<u8>)> = figures
         .iter()
         .map(|f| (args.out.join(&f.file), f.svg.clone().into_bytes()))
@@ -968,8 +986,12 @@ fn merge(args: &MergeArgs) -> anyhow::Result<()> {
         ))
         .into());
     }
-    let out_dir = output::OutputDir::create(&args.out)?;
     let name = format!("sweep.{}", first.format);
+    // The shards' rows are read only after the output is created: protect them now.
+    for (_, dir) in &parts {
+        output::protect_input(&dir.join(&name));
+    }
+    let out_dir = output::OutputDir::create("--out", &args.out)?;
     let out_path = args.out.join(&name);
     let mut out = AtomicFile::create(&out_path)?;
     let json = first.format == "json";

@@ -7,7 +7,22 @@ use stickslip::cli::{exit_code, run, Cli};
 fn main() -> ExitCode {
     // Before any thread starts, so that every thread inherits the blocked signals.
     stickslip::output::clean_up_on_signals();
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // --help and --version go to stdout: a failure to write them is a failure.
+        Err(e) if !e.use_stderr() => {
+            let written = e.print().and_then(|()| std::io::stdout().flush());
+            return match written {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(source) if source.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+                Err(source) => {
+                    eprintln!("error: standard output: {source}");
+                    ExitCode::FAILURE
+                }
+            };
+        }
+        Err(e) => e.exit(),
+    };
     let mut stdout = std::io::stdout().lock();
     // The last line may still sit in stdout's buffer: a failure to flush it is a failure to write.
     let result = run(&cli, &mut stdout).and_then(|()| {

@@ -10,8 +10,9 @@
 //! link stays a link); a device, FIFO or socket cannot be replaced and is
 //! written in place; a directory is refused. Temporary files are removed on
 //! every exit path: errors and panics by [`Drop`], SIGINT, SIGTERM and SIGHUP
-//! by [`clean_up_on_signals`]; so is an output directory the run created
-//! and left empty ([`OutputDir`]).
+//! by [`clean_up_on_signals`]; so are the output directories the run created
+//! and left empty ([`OutputDir`]). No output replaces a file the run reads
+//! ([`protect_input`]) or a file without any write permission.
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{BufWriter, Read, Write};
@@ -32,6 +33,40 @@ fn live() -> MutexGuard<'static, Vec<PathBuf>> {
 
 fn forget(live: &mut Vec<PathBuf>, path: &Path) {
     live.retain(|p| p != path);
+}
+
+/// The files this run reads (device and inode, and the path as given):
+/// an output that is one of them, directly or through links, is refused,
+/// since replacing it would destroy the input.
+static INPUTS: Mutex<Vec<(u64, u64, PathBuf)>> = Mutex::new(Vec::new());
+
+/// Protect the existing regular file at `path` (links followed) from being
+/// written by this run: every file read is protected, and a command calls
+/// this for inputs it reads only after its outputs are created.
+pub fn protect_input(path: &Path) {
+    if let Ok(m) = fs::metadata(path) {
+        protect(&m, path);
+    }
+}
+
+fn protect(m: &fs::Metadata, path: &Path) {
+    use std::os::unix::fs::MetadataExt;
+    if m.is_file() {
+        let mut inputs = INPUTS.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        if !inputs.iter().any(|(dev, ino, _)| (*dev, *ino) == (m.dev(), m.ino())) {
+            inputs.push((m.dev(), m.ino(), path.to_path_buf()));
+        }
+    }
+}
+
+/// The input that the existing file `m` is, if any.
+fn input_at(m: &fs::Metadata) -> Option<PathBuf> {
+    use std::os::unix::fs::MetadataExt;
+    let inputs = INPUTS.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    inputs
+        .iter()
+        .find(|(dev, ino, _)| (*dev, *ino) == (m.dev(), m.ino()))
+        .map(|(_, _, path)| path.clone())
 }
 
 /// The offset basis of the 64-bit FNV-1a hash.
@@ -96,10 +131,11 @@ fn plan(path: &Path) -> Result<Plan, Error> {
             }
             Ok(m) if m.is_dir() => return Err(directory()),
             Ok(m) if m.is_file() => {
+                refuse_to_replace(path, &target, &m)?;
                 return Ok(Plan::Replace {
                     target,
                     existing: Some(m),
-                })
+                });
             }
             Ok(_) => return Ok(Plan::InPlace),
         }
@@ -110,6 +146,71 @@ fn plan(path: &Path) -> Result<Plan, Error> {
         "a file to write",
     )
     .into())
+}
+
+/// An existing regular file that may not be replaced: an input of this run,
+/// or one that nobody may write (mode without any write bit; root could
+/// replace it, but a file made read-only is meant to stay as it is).
+fn refuse_to_replace(path: &Path, target: &Path, m: &fs::Metadata) -> Result<(), Error> {
+    use std::os::unix::fs::PermissionsExt;
+    if let Some(input) = input_at(m) {
+        let through = if target == path {
+            String::new()
+        } else {
+            format!(" (through symbolic links: {})", target.display())
+        };
+        return Err(InputError::new(
+            path.display().to_string(),
+            format!("the input file {}{through}", input.display()),
+            format!(
+                "an output apart from the command's inputs (writing it would destroy {})",
+                input.display()
+            ),
+        )
+        .into());
+    }
+    let mode = m.permissions().mode() & 0o7777;
+    if mode & 0o222 == 0 {
+        return Err(InputError::new(
+            path.display().to_string(),
+            format!("a read-only file (mode {mode:04o})"),
+            "a new path or a file with write permission (remove it or make it writable first)",
+        )
+        .into());
+    }
+    Ok(())
+}
+
+/// Check a set of output paths before anything is computed or written:
+/// each can be written (see [`AtomicFile::create`]) and none is given twice.
+pub fn check_outputs(paths: &[&Path]) -> Result<(), Error> {
+    let mut targets: Vec<(PathBuf, &Path)> = Vec::with_capacity(paths.len());
+    for &path in paths {
+        let target = match plan(path)? {
+            Plan::Replace { target, .. } => target,
+            Plan::InPlace => path.to_path_buf(),
+        };
+        refuse_twice(path, &target, targets.iter().map(|(t, p)| (t.as_path(), *p)))?;
+        targets.push((target, path));
+    }
+    Ok(())
+}
+
+/// The error for `path` (whose target is `target`) when an earlier output already has that target.
+fn refuse_twice<'a>(
+    path: &Path,
+    target: &Path,
+    mut earlier: impl Iterator<Item = (&'a Path, &'a Path)>,
+) -> Result<(), Error> {
+    match earlier.find(|(t, _)| *t == target) {
+        Some((_, other)) => Err(InputError::new(
+            path.display().to_string(),
+            format!("also given as {}", other.display()),
+            "a different file for every output",
+        )
+        .into()),
+        None => Ok(()),
+    }
 }
 
 /// A file being written: bytes go to a temporary sibling of the target until
@@ -251,14 +352,8 @@ impl Drop for AtomicFile {
 /// in place (devices, FIFOs) have no earlier content to keep.
 pub fn commit_all(mut files: Vec<AtomicFile>) -> Result<(), Error> {
     for (i, file) in files.iter().enumerate() {
-        if let Some(other) = files[..i].iter().find(|o| o.target == file.target) {
-            return Err(InputError::new(
-                file.path.display().to_string(),
-                format!("also given as {}", other.path.display()),
-                "a different file for every output",
-            )
-            .into());
-        }
+        let earlier = files[..i].iter().map(|o| (o.target.as_path(), o.path.as_path()));
+        refuse_twice(&file.path, &file.target, earlier)?;
     }
     for file in &mut files {
         file.finish()?;
@@ -322,9 +417,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
 /// target is replaced (see [`commit_all`]).
 pub fn write_all(files: &[(&Path, Vec<u8>)]) -> Result<(), Error> {
     // Every path is checked before anything is written, even in place.
-    for (path, _) in files {
-        plan(path)?;
-    }
+    check_outputs(&files.iter().map(|(path, _)| *path).collect::<Vec<_>>())?;
     let mut pending = Vec::with_capacity(files.len());
     for (path, bytes) in files {
         pending.push(AtomicFile::with_bytes(path, bytes)?);
@@ -332,43 +425,85 @@ pub fn write_all(files: &[(&Path, Vec<u8>)]) -> Result<(), Error> {
     commit_all(pending)
 }
 
-/// Create an output directory (and its parents).
-pub fn create_dir(path: &Path) -> Result<(), Error> {
+/// The error for an output directory (given with `flag`, e.g. `--out`) whose
+/// path holds something other than a directory.
+fn not_a_directory(flag: &str, path: &Path) -> Option<Error> {
+    let what = match fs::metadata(path) {
+        Ok(m) if m.is_dir() => return None,
+        Ok(m) if m.is_file() => "an existing file",
+        Ok(_) => "an existing special file",
+        // Nothing there (or a dangling link, which create_dir reports with its path).
+        Err(_) => return None,
+    };
+    Some(
+        InputError::new(
+            flag,
+            path.display(),
+            format!("a directory, new or existing ({} is {what})", path.display()),
+        )
+        .into(),
+    )
+}
+
+/// Check that the output directory `path` (given with `flag`) is a directory or can be one.
+fn check_dir(flag: &str, path: &Path) -> Result<(), Error> {
+    not_a_directory(flag, path).map_or(Ok(()), Err)
+}
+
+/// Create the output directory `path` (given with `flag`) and its parents.
+pub fn create_dir(flag: &str, path: &Path) -> Result<(), Error> {
+    check_dir(flag, path)?;
     fs::create_dir_all(path).map_err(|source| io_error(path, source))
 }
 
-/// An output directory, created if missing; one this run created is removed
-/// again, if still empty, when the run fails or is interrupted, unless kept.
+/// An output directory, created if missing; the levels this run created are
+/// removed again, if still empty, when the run fails or is interrupted, unless kept.
 pub struct OutputDir {
-    created: Option<PathBuf>,
+    /// The directories created, outermost first.
+    created: Vec<PathBuf>,
 }
 
 impl OutputDir {
-    pub fn create(path: &Path) -> Result<OutputDir, Error> {
-        if fs::symlink_metadata(path).is_ok() {
-            create_dir(path)?;
-            return Ok(OutputDir { created: None });
+    pub fn create(flag: &str, path: &Path) -> Result<OutputDir, Error> {
+        check_dir(flag, path)?;
+        // The levels missing now, outermost first: each is created (and
+        // registered for the clean-up on signals) one at a time.
+        let mut missing: Vec<&Path> = path
+            .ancestors()
+            .take_while(|p| !p.as_os_str().is_empty() && fs::symlink_metadata(p).is_err())
+            .collect();
+        missing.reverse();
+        let mut dir = OutputDir { created: Vec::new() };
+        for level in missing {
+            let mut live = live();
+            match fs::create_dir(level) {
+                Ok(()) => {
+                    live.push(level.to_path_buf());
+                    dir.created.push(level.to_path_buf());
+                }
+                // Made by another process meanwhile: not ours to remove.
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+                Err(source) => return Err(io_error(level, source)),
+            }
         }
-        let mut live = live();
-        create_dir(path)?;
-        live.push(path.to_path_buf());
-        Ok(OutputDir {
-            created: Some(path.to_path_buf()),
-        })
+        create_dir(flag, path)?;
+        Ok(dir)
     }
 
-    /// The run succeeded: the directory stays.
+    /// The run succeeded: the directories stay.
     pub fn keep(mut self) {
-        if let Some(path) = self.created.take() {
-            forget(&mut live(), &path);
+        let mut live = live();
+        for path in self.created.drain(..) {
+            forget(&mut live, &path);
         }
     }
 }
 
 impl Drop for OutputDir {
     fn drop(&mut self) {
-        if let Some(path) = self.created.take() {
-            let mut live = live();
+        let mut live = live();
+        // Innermost first: a parent is empty only once its child is gone.
+        for path in self.created.drain(..).rev() {
             let _ = fs::remove_dir(&path);
             forget(&mut live, &path);
         }
@@ -392,6 +527,9 @@ pub const MAX_PROBLEM_FILE: u64 = 16 << 20;
 /// The UTF-8 text of the file at `path`, which may hold at most `limit` bytes.
 pub fn read_capped(path: &Path, limit: u64) -> Result<String, Error> {
     let file = File::open(path).map_err(|e| io_error(path, e))?;
+    if let Ok(m) = file.metadata() {
+        protect(&m, path);
+    }
     let mut bytes = Vec::new();
     file.take(limit + 1)
         .read_to_end(&mut bytes)
