@@ -567,6 +567,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<String> {
         format_significant(problem.duration, 7)
     ));
     let metrics = problem.method.metrics(&problem.design, problem.duration)?;
+    metrics.undetermined_reason().into_iter().for_each(detail);
     let mut files: Vec<(&Path, Vec<u8>)> = Vec::new();
     if args.series.is_some() || args.plot.is_some() {
         problem.check_series_size().map_err(Error::from)?;

@@ -70,8 +70,12 @@ impl Method {
                 let mut metrics = numerical::metrics_of(&run, duration, design.drive_velocity(), margin)?;
                 if let FrictionLaw::Stribeck { .. } = design.friction().law {
                     let f = design.friction();
-                    metrics.sliding_stability_margin =
-                        Some(design.damping() + f.sliding_slope(design.drive_velocity()));
+                    let stability = design.damping() + f.sliding_slope(design.drive_velocity());
+                    metrics.sliding_stability_margin = Some(stability);
+                    // A linearly unstable slide cannot be where the motion settles.
+                    if stability < 0.0 {
+                        metrics.steady_sliding = Some(false);
+                    }
                 }
                 Ok(metrics)
             }
@@ -86,6 +90,26 @@ impl Method {
         }
     }
 
+    /// Whether the motion of `design` settles to steady sliding at `v = u`
+    /// (no stick-slip, and the oscillation after the last break-away decays);
+    /// see [`steady_sliding`].
+    pub fn steady_sliding(&self, design: &Design) -> Result<bool, Error> {
+        if self.engine == Engine::Exact {
+            // The free oscillation after the last break-away decays exactly when ζ > 0.
+            return Ok(self.margin(design)? > 0.0 && design.damping_ratio() > 0.0);
+        }
+        if self.margin(design)? <= 0.0 {
+            return Ok(false);
+        }
+        if let FrictionLaw::Stribeck { .. } = design.friction().law {
+            if design.damping() + design.friction().sliding_slope(design.drive_velocity()) <= 0.0 {
+                return Ok(false);
+            }
+        }
+        let metrics = self.metrics(design, self.default_duration(design))?;
+        Ok(metrics.steady_sliding.unwrap_or(false))
+    }
+
     /// The velocity margin of `design` (DESIGN §2).
     pub fn margin(&self, design: &Design) -> Result<f64, Error> {
         match self.engine {
@@ -96,4 +120,19 @@ impl Method {
             Engine::Numerical => numerical::velocity_margin(design, self.tolerances),
         }
     }
+}
+
+/// Whether `design` simulated by `method` settles to steady sliding at
+/// `v = u`: no stick-slip, and an oscillation that decays.
+///
+/// The route is the cheapest correct one. Exact engine (stiction): without
+/// stick-slip (`velocity_margin > 0`) the block slides for ever after its last
+/// break-away as a free oscillator, which decays exactly when ζ > 0, so no
+/// simulation is needed. Numerical engine: a negative margin is stick-slip;
+/// a Stribeck slide with `c + dF/dv(u) ≤ 0` is linearly unstable, so a
+/// friction-induced oscillation remains; otherwise the design is simulated
+/// for its default duration and the run's velocity swings must shrink (or
+/// the slip settles onto the steady slide).
+pub fn steady_sliding(design: &Design, method: &Method) -> Result<bool, Error> {
+    method.steady_sliding(design)
 }

@@ -165,6 +165,14 @@ impl StictionModel {
     pub fn kinetic_force(&self) -> f64 {
         self.kinetic_force
     }
+    /// Damping ratio `ζ` of the free oscillation.
+    pub fn damping_ratio(&self) -> f64 {
+        self.oscillator.zeta
+    }
+    /// Undamped natural angular frequency `ω` (rad/s).
+    pub fn natural_frequency(&self) -> f64 {
+        self.oscillator.omega
+    }
 
     /// The part of the applied force that the damper adds while the block is at rest (N).
     pub fn damper_force_at_rest(&self) -> f64 {

@@ -155,13 +155,16 @@ impl Trend {
                 boundary.push(edge);
             }
         }
-        let on_side: Vec<usize> = (0..values.len()).filter(|&i| stick_slip[i]).collect();
+        let on_side: Vec<usize> = (0..values.len())
+            .filter(|&i| stick_slip[i] && metrics[i].sticking_time.is_some())
+            .collect();
         let xs: Vec<f64> = on_side.iter().map(|&i| values[i]).collect();
-        let ts: Vec<f64> = on_side.iter().map(|&i| metrics[i].sticking_time).collect();
+        let ts: Vec<f64> = on_side.iter().filter_map(|&i| metrics[i].sticking_time).collect();
         let fs: Vec<f64> = on_side.iter().filter_map(|&i| metrics[i].frequency).collect();
         Ok(Trend {
             field,
-            sticking_time: metrics.iter().map(|m| m.sticking_time).collect(),
+            // NaN where a run was too short to see the cycle: the plot breaks the line there.
+            sticking_time: metrics.iter().map(|m| m.sticking_time.unwrap_or(f64::NAN)).collect(),
             frequency: metrics.iter().map(|m| m.frequency).collect(),
             values,
             stick_slip,

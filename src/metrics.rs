@@ -2,18 +2,22 @@
 
 use serde::Serialize;
 
-use crate::exact::Motion;
+use crate::exact::{Motion, SlipOutcome};
 
 /// Stick-slip metrics of one design. Times in s, velocities in m/s.
 ///
-/// All quantities describe the motion itself and are exact for the stiction
-/// model; only `stick_count` depends on the simulated duration.
+/// The exact engine describes the motion itself, so its cycle metrics do not
+/// depend on the simulated duration. A numerical run only sees what happens
+/// before its end: a metric it could not observe is `None` (null in JSON,
+/// empty in CSV, "—" in tables) and [`Metrics::undetermined_reason`] says why,
+/// rather than a confident value that the run never saw.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Metrics {
     /// From t = 0 to the first break-away (s).
     pub freezing_time: f64,
-    /// Duration of one stick phase of the steady cycle (s); 0 when the block never sticks again.
-    pub sticking_time: f64,
+    /// Duration of one stick phase of the steady cycle (s); 0 when the block
+    /// never sticks again; `None` when the run ended before a steady cycle.
+    pub sticking_time: Option<f64>,
     /// Duration of the slip phase of the steady cycle (s); `None` without stick-slip.
     pub slip_time: Option<f64>,
     /// Stick + slip of the steady cycle (s); `None` without stick-slip.
@@ -26,12 +30,72 @@ pub struct Metrics {
     pub stick_count: u64,
     /// `v_min / u` of the free oscillation after a break-away at `F_s`: `> 0` ⇔ no stick-slip.
     pub velocity_margin: f64,
-    /// Whether the steady motion is stick-slip.
+    /// Whether the steady motion is stick-slip; it follows the sign of
+    /// `velocity_margin`, which does not depend on the simulated duration.
     pub stick_slip: bool,
     /// Stribeck only: `c + dF/dv` at `v = u` (N·s/m); steady sliding is
     /// linearly unstable when it is negative.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sliding_stability_margin: Option<f64>,
+    /// Half the peak-to-peak swing of the velocity (m/s) over the last two
+    /// velocity extrema of the run: about 0 when the motion settles to steady
+    /// sliding, half the peak velocity for stick-slip (the block rests at
+    /// v = 0), constant for a lasting oscillation. `None` when the run ended
+    /// before a full swing.
+    pub velocity_amplitude: Option<f64>,
+    /// Whether the motion settles to steady sliding at `v = u`: no stick-slip
+    /// and an oscillation that decays. `None` when the run was too short to tell.
+    pub steady_sliding: Option<bool>,
+    /// Why some metrics are `None` although they exist for the design.
+    #[serde(skip)]
+    pub undetermined: Option<Undetermined>,
+}
+
+/// What a run ended before seeing, for the metrics it leaves undetermined.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Undetermined {
+    /// The simulated time (s).
+    pub duration: f64,
+    pub missing: Missing,
+}
+
+/// The part of the motion a run did not reach.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Missing {
+    /// A complete stick-slip cycle (two break-aways and the stick between).
+    SteadyCycle,
+    /// Two velocity extrema after the last break-away.
+    VelocitySwing,
+}
+
+impl Undetermined {
+    /// The metrics left undetermined (those of them that are `None`).
+    pub fn metrics(&self) -> &'static [&'static str] {
+        match self.missing {
+            Missing::SteadyCycle => &[
+                "sticking_time",
+                "slip_time",
+                "period",
+                "frequency",
+                "velocity_amplitude",
+                "steady_sliding",
+            ],
+            Missing::VelocitySwing => &["velocity_amplitude", "steady_sliding"],
+        }
+    }
+
+    /// One sentence for `--verbose`.
+    pub fn reason(&self) -> String {
+        let what = match self.missing {
+            Missing::SteadyCycle => "a complete stick-slip cycle (two break-aways and the stick between them)",
+            Missing::VelocitySwing => "two velocity extrema after the last break-away",
+        };
+        format!(
+            "the run of {} s ended before {what}, so {} cannot be told; raise simulation.duration",
+            crate::numbers::format_significant(self.duration, 7),
+            self.metrics().join(", ")
+        )
+    }
 }
 
 /// Every metric's name and unit, in output order.
@@ -46,6 +110,10 @@ pub const METRICS: [(&str, &str); 9] = [
     ("velocity_margin", ""),
     ("stick_slip", ""),
 ];
+
+/// The metrics of the steady oscillation, shown after [`METRICS`] by
+/// `simulate` (kept out of sweep rows, whose columns stay as they were).
+pub const OSCILLATION_METRICS: [(&str, &str); 2] = [("velocity_amplitude", "m/s"), ("steady_sliding", "")];
 
 /// The metric names, in output order.
 pub const METRIC_NAMES: [&str; 9] = {
@@ -75,18 +143,56 @@ impl Metrics {
     /// Metrics of an exact motion simulated until `duration` (s).
     pub fn of_motion(motion: &Motion, duration: f64) -> Self {
         let cycle = motion.steady_cycle();
+        let stick_slip = cycle.is_some();
+        let zeta = motion.model.damping_ratio();
+        let amplitude = velocity_amplitude(motion, duration);
         Metrics {
             freezing_time: motion.freezing_time,
-            sticking_time: cycle.map_or(0.0, |c| c.sticking_time),
+            sticking_time: Some(cycle.map_or(0.0, |c| c.sticking_time)),
             slip_time: cycle.map(|c| c.slip_time),
             period: cycle.map(|c| c.period()),
             frequency: cycle.map(|c| 1.0 / c.period()),
             peak_velocity: motion.peak_velocity(),
             stick_count: motion.stick_count(duration),
             velocity_margin: motion.steady_slip.velocity_margin,
-            stick_slip: cycle.is_some(),
+            stick_slip,
             sliding_stability_margin: None,
+            velocity_amplitude: amplitude,
+            // The free oscillation after the last break-away decays exactly when ζ > 0.
+            steady_sliding: Some(!stick_slip && zeta > 0.0),
+            undetermined: amplitude.is_none().then_some(Undetermined {
+                duration,
+                missing: Missing::VelocitySwing,
+            }),
         }
+    }
+
+    /// Why some metrics are undetermined (the run was too short to see
+    /// them); `None` when every metric is known.
+    pub fn undetermined_reason(&self) -> Option<String> {
+        self.undetermined.map(|u| u.reason())
+    }
+
+    /// Whether metric `name` is `None` because the run was too short to see it.
+    pub fn is_undetermined(&self, name: &str) -> bool {
+        self.undetermined.is_some_and(|u| u.metrics().contains(&name))
+    }
+
+    /// The steady-oscillation metrics, in [`OSCILLATION_METRICS`] order.
+    pub fn oscillation_values(&self) -> [MetricValue; 2] {
+        [
+            MetricValue::Number(self.velocity_amplitude),
+            match self.steady_sliding {
+                Some(b) => MetricValue::Flag(b),
+                None => MetricValue::Number(None),
+            },
+        ]
+    }
+
+    /// `(name, unit, value)` of the steady-oscillation metrics.
+    pub fn oscillation_entries(&self) -> [(&'static str, &'static str, MetricValue); 2] {
+        let values = self.oscillation_values();
+        std::array::from_fn(|i| (OSCILLATION_METRICS[i].0, OSCILLATION_METRICS[i].1, values[i]))
     }
 
     /// Every metric's value, in [`METRICS`] order.
@@ -94,7 +200,7 @@ impl Metrics {
         use MetricValue::*;
         [
             Number(Some(self.freezing_time)),
-            Number(Some(self.sticking_time)),
+            Number(self.sticking_time),
             Number(self.slip_time),
             Number(self.period),
             Number(self.frequency),
@@ -121,4 +227,41 @@ impl Metrics {
             MetricValue::Flag(b) => Some(f64::from(u8::from(b))),
         }
     }
+}
+
+/// The exact velocity amplitude of a stiction motion at `duration` (s): half
+/// the swing between the last two velocity extrema of the run.
+///
+/// In stick-slip the velocity swings between rest and the steady peak. Without
+/// it, the block slides for ever after its last break-away, and `e = v − u`
+/// is the free oscillator: for ζ < 1 its extrema fall every half damped
+/// period `π/ω_d` after the first peak and alternate in sign, each `ρ =
+/// exp(−πζ/√(1−ζ²))` times the one before, so the last two within the run,
+/// numbers `K − 1` and `K`, give `e_peak ρ^(K−1) (1 + ρ)/2`. For ζ ≥ 1 there is
+/// no swing and the distance from steady sliding, `|e|` at the end, is given.
+fn velocity_amplitude(motion: &Motion, duration: f64) -> Option<f64> {
+    let model = &motion.model;
+    let u = model.drive_velocity();
+    if motion.steady_cycle().is_some() {
+        return Some(0.5 * motion.steady_slip.peak_velocity);
+    }
+    let (start, slip): (f64, &SlipOutcome) = match motion.steady_start() {
+        Some(start) => (start, &motion.steady_slip),
+        None => (motion.freezing_time, &motion.first_slip),
+    };
+    let tau = duration - start;
+    let zeta = model.damping_ratio();
+    if zeta >= 1.0 {
+        let (e, _) = model.slip_state(slip.breakaway_force, tau.max(0.0));
+        return Some(e.abs());
+    }
+    let peak_time = slip.peak_time?;
+    let half_period = std::f64::consts::PI / (model.natural_frequency() * ((1.0 - zeta) * (1.0 + zeta)).sqrt());
+    let extrema = ((tau - peak_time) / half_period).floor();
+    if extrema.is_nan() || extrema < 1.0 {
+        return None;
+    }
+    let log_shrink = -zeta * std::f64::consts::PI / ((1.0 - zeta) * (1.0 + zeta)).sqrt();
+    let e_peak = slip.peak_velocity - u;
+    Some(e_peak * ((extrema - 1.0) * log_shrink).exp() * 0.5 * (1.0 + log_shrink.exp()))
 }

@@ -22,6 +22,17 @@ pub fn format_significant(x: f64, digits: usize) -> String {
     }
 }
 
+/// A number as written back to the user in a message: the shortest digits
+/// that read back to the same `f64`, in exponent notation outside `[1e-5, 1e15)`
+/// (`-1e300`, not 301 digits).
+pub fn format_shortest(x: f64) -> String {
+    if !x.is_finite() || x == 0.0 || (1e-5..1e15).contains(&x.abs()) {
+        x.to_string()
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// The decimal digits (trailing zeros removed) and the decimal exponent of
 /// `|x|` rounded to `digits` significant digits, by scaling with an exact
 /// power of ten (one rounding); `None` where no exact power fits.

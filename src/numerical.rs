@@ -22,10 +22,11 @@
 
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod};
 
-use crate::error::Error;
+use crate::error::{Error, InputError};
+use crate::numbers::format_significant;
 use crate::exact::Motion;
 use crate::friction::{Friction, FrictionLaw};
-use crate::metrics::Metrics;
+use crate::metrics::{Metrics, Missing, Undetermined};
 use crate::params::{DamperPlacement, Design};
 use crate::trajectory::{Mode, State};
 
@@ -67,11 +68,117 @@ pub struct Event {
 }
 
 /// A numerical run: its events, samples on request, and the largest velocity seen.
+///
+/// Only the events the metrics need are kept (the opening up to the first
+/// slip's peak, and the latest ones); those in between are counted and
+/// dropped, so a long run holds a bounded number of them.
 #[derive(Debug, Clone, Default)]
 pub struct Run {
     pub events: Vec<Event>,
     pub samples: Vec<State>,
     pub max_velocity: f64,
+    /// Velocity at the end of the run (m/s).
+    pub end_velocity: f64,
+    /// When the slip had settled to steady sliding (s): from there on the
+    /// run is the exact steady slide and was not integrated.
+    pub settled_at: Option<f64>,
+    /// Solver steps taken, bounded by [`MAX_RUN_STEPS`].
+    pub steps: u64,
+    dropped: DroppedEvents,
+}
+
+/// What [`Run::drop_old_events`] removed, as far as `stick_count` needs it.
+#[derive(Debug, Clone, Copy, Default)]
+struct DroppedEvents {
+    /// Time of the last dropped event (s).
+    until: f64,
+    /// Whether a break-away was seen before the kept tail.
+    break_seen: bool,
+    /// Dropped slip peaks with a dropped stick after them.
+    closed: u64,
+    /// Dropped slip peaks without a stick after them among the dropped events.
+    open: u64,
+    /// Event count at which to look for events to drop again.
+    next_check: usize,
+}
+
+/// Events kept at the end of a run at least; older ones past the opening
+/// and the last three slips are dropped.
+const KEPT_EVENTS: usize = 1024;
+
+/// Solver steps of one numerical run at most: about ten seconds of work. It
+/// bounds a run whose duration is huge compared with its cycles.
+pub const MAX_RUN_STEPS: u64 = 20_000_000;
+
+impl Run {
+    /// Drop the events between the opening (up to the first slip peak above
+    /// `u`) and the latest [`KEPT_EVENTS`], counting the slips among them.
+    fn drop_old_events(&mut self, u: f64) {
+        // Checked again only when the list has doubled: amortised O(1) per event.
+        if self.events.len() < (4 * KEPT_EVENTS).max(self.dropped.next_check) {
+            return;
+        }
+        self.dropped.next_check = 2 * self.events.len();
+        let is_slip_peak = |e: &Event| e.kind == EventKind::Peak && e.v > u;
+        // Before the first slip peak nothing else is needed (LuGre bristles
+        // ring through thousands of extrema while stuck); after it, the
+        // opening up to that peak is kept for the freezing time.
+        let head = self.events.iter().position(is_slip_peak).map_or(0, |i| i + 1);
+        // The tail holds the last three slips whole (from the break-away
+        // before their peak), which the steady cycle needs.
+        let peaks: Vec<usize> = (head..self.events.len()).filter(|&i| is_slip_peak(&self.events[i])).collect();
+        let slips_start = match peaks.len().checked_sub(3).map(|k| peaks[k]) {
+            Some(third_last) => (head..third_last)
+                .rev()
+                .find(|&i| self.events[i].kind == EventKind::BreakAway)
+                .unwrap_or(head),
+            None => head,
+        };
+        let tail = slips_start.min(self.events.len() - KEPT_EVENTS);
+        if head >= tail {
+            return;
+        }
+        let d = &mut self.dropped;
+        d.break_seen |= self.events[..head].iter().any(|e| e.kind == EventKind::BreakAway);
+        for e in &self.events[head..tail] {
+            match e.kind {
+                EventKind::BreakAway => d.break_seen = true,
+                EventKind::Stick => {
+                    d.closed += d.open;
+                    d.open = 0;
+                }
+                _ if is_slip_peak(e) && d.break_seen => d.open += 1,
+                _ => {}
+            }
+            d.until = e.t;
+        }
+        self.events.drain(head..tail);
+        self.dropped.next_check = 2 * self.events.len();
+    }
+
+    /// One more solver step at time `t` of a run until `duration`; an error
+    /// naming the duration once the budget is spent, or as soon as the pace so
+    /// far (checked at every power of two from 2²⁰ steps) says it will be.
+    fn count_step(&mut self, t: f64, duration: f64) -> Result<(), Error> {
+        self.steps += 1;
+        let checkpoint = self.steps >= 1 << 20 && self.steps.is_power_of_two();
+        let projected = self.steps as f64 * duration / t.max(f64::MIN_POSITIVE);
+        if self.steps > MAX_RUN_STEPS || (checkpoint && projected > MAX_RUN_STEPS as f64) {
+            return Err(InputError::new(
+                "simulation.duration",
+                format_significant(duration, 6),
+                format!(
+                    "at most about {} s for this design: the numerical engine's budget is {MAX_RUN_STEPS} \
+                     solver steps per run, and {} steps simulated {} s",
+                    format_significant(t * MAX_RUN_STEPS as f64 / self.steps as f64, 2),
+                    self.steps,
+                    format_significant(t, 3)
+                ),
+            )
+            .into());
+        }
+        Ok(())
+    }
 }
 
 /// The constants of the equation of motion.
@@ -117,6 +224,36 @@ impl Plant {
     fn time_of_force_at_rest(&self, x: f64, force: f64) -> f64 {
         (force - self.c_drive * self.u) / (self.k * self.u) + x / self.u
     }
+
+    /// Whether steady sliding at `v = u` is linearly stable: the damping
+    /// outweighs a falling friction curve, `c + dF/dv(u) > 0`.
+    fn sliding_is_stable(&self) -> bool {
+        self.c_drive + self.c_ground + self.friction.sliding_slope(self.u) > 0.0
+    }
+
+    /// The state of steady sliding at time `t`: `v = u`, the spring holding
+    /// friction and the ground damper, `k s = F(u) + c_g u`.
+    fn steady_sliding_at(&self, t: f64) -> State {
+        let friction_force = self.friction.sliding_magnitude(self.u);
+        State {
+            t,
+            x: self.u * t - (friction_force + self.c_ground * self.u) / self.k,
+            v: self.u,
+            friction_force,
+            mode: Mode::Slip,
+        }
+    }
+}
+
+/// How a slip of a model with true sticking ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum SlipEnd {
+    /// At rest at `(t, x)`.
+    Stick(f64, f64),
+    /// At the end of the run, still sliding.
+    RunEnd,
+    /// Settled to linearly stable steady sliding at time `t`: it slides for ever.
+    Settled(f64),
 }
 
 impl Plant {
@@ -231,7 +368,7 @@ fn integrate_slip<T>(
 }
 
 /// Integrate a slip of a model with true sticking from `(t0, x0, v = 0)`
-/// in direction `sign`, until it sticks (returns `Some((t, x))`) or `until`.
+/// in direction `sign`, until it sticks, settles to steady sliding, or `until`.
 #[allow(clippy::too_many_arguments)]
 fn slip(
     plant: &Plant,
@@ -242,7 +379,7 @@ fn slip(
     tol: Tolerances,
     run: &mut Run,
     sample: Option<(f64, &mut u64)>,
-) -> Result<Option<(f64, f64)>, Error> {
+) -> Result<SlipEnd, Error> {
     let p = *plant;
     let acceleration = p.slip_acceleration(sign);
     let (t_start, x_start, v_start) = p.after_breakaway(t0, x0, sign);
@@ -260,12 +397,21 @@ fn slip(
             run.samples
                 .extend(grid_times(next, step, until, true).into_iter().map(at_rest));
         }
-        return Ok(None);
+        return Ok(SlipEnd::RunEnd);
     }
+    // Once the velocity and acceleration are within the solver's noise of
+    // steady sliding, a linearly stable slide stays there: the rest of the
+    // run is exact steady sliding and need not be integrated (a slow drive
+    // would otherwise take millions of steps). The noise floor includes the
+    // rounding of the stretch `u t − x` at large times.
+    let omega = (p.k / p.m).sqrt();
+    let settles = sign > 0.0 && p.sliding_is_stable();
+    let settle_tolerance = |t: f64| 10.0 * (tol.atol + tol.rtol) * p.u + 16.0 * f64::EPSILON * omega * p.u * t.abs();
     // Event functions, signed so that forward motion is positive: the velocity
     // (a stick where it reaches 0) and the acceleration (velocity extrema).
     let mut previous = (sign * v_start, sign * acceleration(t_start, x_start, v_start));
     integrate_slip(&p, sign, (t_start, x_start, v_start), tol, |dense, t_before, t_now| {
+        run.count_step(t_now, until)?;
         let [x_now, v_now] = dense(t_now)?;
         run.max_velocity = run.max_velocity.max(v_now * sign);
         let now = (sign * v_now, sign * acceleration(t_now, x_now, v_now));
@@ -303,6 +449,11 @@ fn slip(
         previous = now;
         let stick = stick_at.filter(|&t| t <= until);
         let finished = stick.is_none() && t_now >= until;
+        let settled = stick.is_none()
+            && !finished
+            && settles
+            && (v_now - p.u).abs() <= settle_tolerance(t_now)
+            && (now.1 / omega).abs() <= settle_tolerance(t_now);
         let end = stick.unwrap_or(if finished { until } else { t_now });
         if let Some((step, next)) = sample.as_mut() {
             for t in grid_times(next, *step, end, stick.is_none()) {
@@ -323,8 +474,12 @@ fn slip(
             }
         }
         Ok(match stick {
-            Some(t) => Some(Some((t, dense(t)?[0]))),
-            None if finished => Some(None),
+            Some(t) => Some(SlipEnd::Stick(t, dense(t)?[0])),
+            None if finished => {
+                run.end_velocity = dense(until)?[1];
+                Some(SlipEnd::RunEnd)
+            }
+            None if settled => Some(SlipEnd::Settled(t_now)),
             None => None,
         })
     })
@@ -385,7 +540,7 @@ fn run_sticking(design: &Design, duration: f64, tol: Tolerances, step: Option<f6
         }
         let sample = step.map(|s| (s, &mut next_grid));
         match slip(&plant, t_break, x, 1.0, duration, tol, &mut run, sample)? {
-            Some((t_stick, x_stick)) => {
+            SlipEnd::Stick(t_stick, x_stick) => {
                 let force = plant.applied(t_stick, x_stick, 0.0);
                 if force.abs() < fs {
                     run.events.push(Event {
@@ -397,8 +552,19 @@ fn run_sticking(design: &Design, duration: f64, tol: Tolerances, step: Option<f6
                 // |F_e| ≥ F_s at v = 0 breaks away at once; the loop does it.
                 t = t_stick;
                 x = x_stick;
+                run.end_velocity = 0.0;
+                run.drop_old_events(plant.u);
             }
-            None => break,
+            SlipEnd::RunEnd => break,
+            SlipEnd::Settled(t_settled) => {
+                run.settled_at = Some(t_settled);
+                run.end_velocity = plant.u;
+                if let Some(step) = step {
+                    let times = grid_times(&mut next_grid, step, duration, true);
+                    run.samples.extend(times.into_iter().map(|t| plant.steady_sliding_at(t)));
+                }
+                break;
+            }
         }
     }
     Ok(run)
@@ -490,6 +656,7 @@ fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>)
     loop {
         solver.step().map_err(solver_error)?;
         let t_now = solver.state().t;
+        run.count_step(t_now, duration)?;
         let y_now = [solver.state().y[0], solver.state().y[1], solver.state().y[2]];
         run.max_velocity = run.max_velocity.max(y_now[1]);
         let now = (t_now, events_at(t_now, &y_now));
@@ -534,6 +701,7 @@ fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>)
         }
         found.sort_by(|a, b| a.t.total_cmp(&b.t));
         run.events.extend(found.into_iter().filter(|e| e.t <= duration));
+        run.drop_old_events(p.u);
         previous = now;
         let finished = t_now >= duration;
         let end = if finished { duration } else { t_now };
@@ -559,6 +727,7 @@ fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>)
         }
         last_t = end;
         if finished {
+            run.end_velocity = solver.interpolate(duration).map_err(solver_error)?[1];
             break;
         }
     }
@@ -629,13 +798,23 @@ pub fn default_duration(design: &Design) -> f64 {
 /// upward crossing of the stuck threshold before the peak, its stick the
 /// first downward crossing after it. Crossings between (bristle ringing
 /// around a LuGre threshold) belong to the stick phase.
+///
+/// Whether the motion is stick-slip follows the velocity `margin` (`≤ 0` ⇔
+/// stick-slip), which does not depend on the duration; a metric the run
+/// ended too early to observe is `None`, with the reason in
+/// [`Metrics::undetermined`]. The velocity amplitude is half the swing
+/// between the last two velocity extrema after the last break-away (half the
+/// slip's peak in stick-slip, where the block rests at `v = 0`); the motion
+/// counts as settling when that swing shrinks from one half cycle to the
+/// next, or is below `10⁻⁶ u`.
 pub fn metrics_of(run: &Run, duration: f64, drive_velocity: f64, margin: f64) -> Result<Metrics, Error> {
+    let u = drive_velocity;
     let times = |kind: EventKind| -> Vec<f64> { run.events.iter().filter(|e| e.kind == kind).map(|e| e.t).collect() };
     let (breaks, sticks) = (times(EventKind::BreakAway), times(EventKind::Stick));
     let slip_peaks: Vec<f64> = run
         .events
         .iter()
-        .filter(|e| e.kind == EventKind::Peak && e.v > drive_velocity)
+        .filter(|e| e.kind == EventKind::Peak && e.v > u)
         .map(|e| e.t)
         .collect();
     let never = || {
@@ -643,7 +822,7 @@ pub fn metrics_of(run: &Run, duration: f64, drive_velocity: f64, margin: f64) ->
             "the block never broke away within the simulated {duration} s; raise simulation.duration"
         ))
     };
-    // (break-away, peak, stick) of each slip; the stick is None past the end of the run.
+    // (break-away, stick) of each slip; the stick is None past the end of the run.
     let slips: Vec<(f64, Option<f64>)> = slip_peaks
         .iter()
         .filter_map(|&p| {
@@ -655,9 +834,12 @@ pub fn metrics_of(run: &Run, duration: f64, drive_velocity: f64, margin: f64) ->
         Some(&(b, _)) => b,
         None => *breaks.first().ok_or_else(never)?,
     };
+    let dropped = run.dropped;
+    // A window across the dropped events would pair a stick and a break-away of different cycles.
     let cycle = slips.windows(2).rev().find_map(|w| {
         let (stick, (next_break, next_stick)) = (w[0].1?, w[1]);
-        Some((next_break - stick, next_stick? - next_break))
+        let across = stick <= dropped.until && next_break > dropped.until && dropped.until > 0.0;
+        (!across).then_some((next_break - stick, next_break, next_stick?))
     });
     let peak = run
         .events
@@ -665,16 +847,88 @@ pub fn metrics_of(run: &Run, duration: f64, drive_velocity: f64, margin: f64) ->
         .filter(|e| e.kind == EventKind::Peak)
         .map(|e| e.v)
         .fold(run.max_velocity, f64::max);
-    Ok(Metrics {
+    let open_closed = sticks.last().is_some_and(|&s| s > dropped.until);
+    let stick_count = slips.iter().filter(|s| s.1.is_some()).count() as u64
+        + dropped.closed
+        + if open_closed { dropped.open } else { 0 };
+    let stick_slip = margin <= 0.0;
+    let undetermined = |missing| Some(Undetermined { duration, missing });
+    let mut metrics = Metrics {
         freezing_time,
-        sticking_time: cycle.map_or(0.0, |c| c.0),
-        slip_time: cycle.map(|c| c.1),
-        period: cycle.map(|c| c.0 + c.1),
-        frequency: cycle.map(|c| 1.0 / (c.0 + c.1)),
+        sticking_time: Some(0.0),
+        slip_time: None,
+        period: None,
+        frequency: None,
         peak_velocity: peak,
-        stick_count: slips.iter().filter(|s| s.1.is_some()).count() as u64,
+        stick_count,
         velocity_margin: margin,
-        stick_slip: cycle.is_some(),
+        stick_slip,
         sliding_stability_margin: None,
-    })
+        velocity_amplitude: None,
+        steady_sliding: None,
+        undetermined: None,
+    };
+    if stick_slip {
+        metrics.steady_sliding = Some(false);
+        match cycle {
+            Some((sticking, start, end)) => {
+                let slip = end - start;
+                metrics.sticking_time = Some(sticking);
+                metrics.slip_time = Some(slip);
+                metrics.period = Some(sticking + slip);
+                metrics.frequency = Some(1.0 / (sticking + slip));
+                let swing = run
+                    .events
+                    .iter()
+                    .filter(|e| e.kind == EventKind::Peak && e.t > start && e.t < end)
+                    .map(|e| e.v)
+                    .fold(0.0, f64::max);
+                metrics.velocity_amplitude = Some(0.5 * swing);
+            }
+            None => {
+                metrics.sticking_time = None;
+                metrics.steady_sliding = None;
+                metrics.undetermined = undetermined(Missing::SteadyCycle);
+            }
+        }
+        return Ok(metrics);
+    }
+    // Without stick-slip the block slides for ever after its last break-away.
+    if run.settled_at.is_some() {
+        metrics.velocity_amplitude = Some(0.0);
+        metrics.steady_sliding = Some(true);
+        return Ok(metrics);
+    }
+    let last_break = breaks.last().copied().unwrap_or(freezing_time);
+    let extrema: Vec<f64> = run
+        .events
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::Peak | EventKind::Trough) && e.t > last_break)
+        .map(|e| e.v)
+        .collect();
+    let tiny = 1e-6 * u;
+    match extrema.as_slice() {
+        [.., a, b, c] => {
+            let (earlier, last) = ((b - a).abs(), (c - b).abs());
+            metrics.velocity_amplitude = Some(0.5 * last);
+            metrics.steady_sliding = Some(0.5 * last <= tiny || last < earlier * (1.0 - 1e-6));
+        }
+        [.., b, c] => {
+            metrics.velocity_amplitude = Some(0.5 * (c - b).abs());
+            if 0.5 * (c - b).abs() <= tiny {
+                metrics.steady_sliding = Some(true);
+            } else {
+                metrics.undetermined = undetermined(Missing::VelocitySwing);
+            }
+        }
+        // No swing: overdamped (the margin's oscillation has no minimum
+        // either, so it is exactly 1), or the run ended too early to see one.
+        _ if margin == 1.0 && duration - last_break > 0.0 => {
+            let distance = (run.end_velocity - u).abs();
+            metrics.velocity_amplitude = Some(distance);
+            metrics.steady_sliding = Some(true);
+        }
+        _ => metrics.undetermined = undetermined(Missing::VelocitySwing),
+    }
+    Ok(metrics)
 }

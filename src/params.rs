@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
 use crate::friction::{Friction, FrictionLaw, FrictionModel};
-use crate::numbers::format_significant;
+use crate::numbers::{format_shortest, format_significant};
 
 /// Standard gravity (m/s²), the default of `system.gravity`.
 pub const STANDARD_GRAVITY: f64 = 9.81;
@@ -161,9 +161,134 @@ fn check(value: f64, field: &str, ok: bool, allowed: &str) -> Result<f64, InputE
     if value.is_finite() && ok {
         Ok(value)
     } else {
-        Err(InputError::new(field, value, allowed))
+        Err(InputError::new(field, format_shortest(value), allowed))
     }
 }
+
+/// Derived time scales, ratios and lengths must lie within this range: the
+/// engines square and exponentiate them, and beyond it they overflow to
+/// infinite times or NaN states.
+const SCALE_RANGE: (f64, f64) = (1e-100, 1e100);
+
+/// `Err` unless the derived quantity `10^log10` lies in [`SCALE_RANGE`]
+/// (`lower = false`: only its upper end applies).
+fn scale(log10: f64, lower: bool, fields: &[(&str, f64)], what: &str, unit: &str) -> Result<(), InputError> {
+    let (lo, hi) = (SCALE_RANGE.0.log10(), SCALE_RANGE.1.log10());
+    if log10 <= hi && (!lower || log10 >= lo) {
+        return Ok(());
+    }
+    let names: Vec<&str> = fields.iter().map(|f| f.0).collect();
+    let values: Vec<String> = fields.iter().map(|f| format_shortest(f.1)).collect();
+    let exponent = log10.floor();
+    let magnitude = format!(
+        "{}e{}",
+        format_significant(10f64.powf(log10 - exponent), 2),
+        exponent as i64
+    );
+    let range = if lower {
+        format!("[{:e}, {:e}]", SCALE_RANGE.0, SCALE_RANGE.1)
+    } else {
+        format!("(0, {:e}]", SCALE_RANGE.1)
+    };
+    Err(InputError::new(
+        names.join(", "),
+        values.join(", "),
+        format!("a design whose {what} (here about {magnitude}{unit}) is within {range}{unit}"),
+    ))
+}
+
+/// Refuse designs whose derived scales overflow or underflow (a natural
+/// period of 1e100 s gives infinite times, a damping ratio of 1e300 NaN states).
+fn check_scales(d: &Design) -> Result<(), InputError> {
+    let l = f64::log10;
+    let (m, k, u, c) = (d.mass, d.stiffness, d.drive_velocity, d.damping);
+    let (fc, fs) = (d.friction.kinetic_force, d.friction.static_force);
+    scale(
+        l(2.0 * std::f64::consts::PI) + 0.5 * (l(m) - l(k)),
+        true,
+        &[("system.mass", m), ("system.stiffness", k)],
+        "natural period 2π √(m/k)",
+        " s",
+    )?;
+    scale(
+        l(fs) - l(k) - l(u),
+        true,
+        &[
+            ("friction.static_force", fs),
+            ("system.stiffness", k),
+            ("system.drive_velocity", u),
+        ],
+        "freezing-time scale F_s/(k u)",
+        " s",
+    )?;
+    scale(
+        l(fs) - l(k),
+        true,
+        &[("friction.static_force", fs), ("system.stiffness", k)],
+        "spring stretch at break-away F_s/k",
+        " m",
+    )?;
+    if c > 0.0 {
+        scale(
+            l(c) - l(2.0) - 0.5 * (l(k) + l(m)),
+            false,
+            &[("system.damping", c), ("system.stiffness", k), ("system.mass", m)],
+            "damping ratio ζ = c/(2 √(k m))",
+            "",
+        )?;
+    }
+    if fs > fc {
+        scale(
+            l(fs - fc) - l(u) - 0.5 * (l(k) + l(m)),
+            false,
+            &[
+                ("friction.static_force", fs),
+                ("system.drive_velocity", u),
+                ("system.stiffness", k),
+                ("system.mass", m),
+            ],
+            "friction drop β = (F_s − F_c)/(u √(k m))",
+            "",
+        )?;
+    }
+    if let FrictionLaw::Lugre {
+        sigma0, stuck_velocity, ..
+    } = d.friction.law
+    {
+        // Stiffer bristles make the system too stiff for the BDF solver
+        // (σ0/k = 5e11 fails outright); 1e9 k still runs within the step budget.
+        if sigma0 > MAX_BRISTLE_RATIO * k {
+            return Err(InputError::new(
+                "friction.sigma0",
+                format_shortest(sigma0),
+                format!(
+                    "a finite number > 0 (N/m) of at most {:e} × system.stiffness = {} N/m",
+                    MAX_BRISTLE_RATIO,
+                    format_significant(MAX_BRISTLE_RATIO * k, 12)
+                ),
+            ));
+        }
+        // The block counts as stuck below the threshold: at or near the drive
+        // velocity even steady sliding would count as stuck, and no duration helps.
+        if stuck_velocity > MAX_STUCK_FRACTION * u {
+            return Err(InputError::new(
+                "friction.stuck_velocity",
+                format_shortest(stuck_velocity),
+                format!(
+                    "a finite number > 0 (m/s) well below the drive velocity: at most u/10 = {} m/s",
+                    format_significant(MAX_STUCK_FRACTION * u, 12)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The stiffest LuGre bristles allowed, as a multiple of the spring stiffness.
+const MAX_BRISTLE_RATIO: f64 = 1e9;
+
+/// The largest LuGre stuck threshold, as a fraction of the drive velocity.
+const MAX_STUCK_FRACTION: f64 = 0.1;
 
 fn positive(value: f64, field: &str, unit: &str) -> Result<f64, InputError> {
     check(value, field, value > 0.0, &format!("a finite number > 0 ({unit})"))
@@ -215,7 +340,7 @@ fn friction_law(f: &FrictionSpec, model: FrictionModel) -> Result<FrictionLaw, I
                 let owners: Vec<&str> = models.iter().map(|m| m.name()).collect();
                 return Err(InputError::new(
                     format!("friction.{key}"),
-                    v,
+                    format_shortest(v),
                     format!(
                         "absent with model = \"{}\" (it belongs to model {})",
                         model.name(),
@@ -378,7 +503,7 @@ impl DesignSpec {
         else {
             return Err(errors);
         };
-        Ok(Design {
+        let design = Design {
             mass,
             stiffness,
             damping,
@@ -391,6 +516,8 @@ impl DesignSpec {
                 kinetic_force,
                 static_force,
             },
-        })
+        };
+        check_scales(&design).map_err(|e| vec![e])?;
+        Ok(design)
     }
 }

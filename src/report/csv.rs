@@ -5,9 +5,11 @@ use crate::report::{format_significant, metric_cell, CSV_DIGITS};
 use crate::trajectory::State;
 
 /// Header and one row of metrics.
+/// The steady-oscillation metrics follow the others (sweep rows leave them out).
 pub fn metrics_csv(metrics: &Metrics) -> String {
-    let row: Vec<String> = metrics.entries().into_iter().map(|(_, _, v)| metric_cell(v)).collect();
-    format!("{}\n{}\n", METRIC_NAMES.join(","), row.join(","))
+    let entries = metrics.entries().into_iter().chain(metrics.oscillation_entries());
+    let (names, row): (Vec<&str>, Vec<String>) = entries.map(|(name, _, v)| (name, metric_cell(v))).unzip();
+    format!("{}\n{}\n", names.join(","), row.join(","))
 }
 
 /// One sweep point: parameter values, then metrics.

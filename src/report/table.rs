@@ -31,9 +31,10 @@ pub fn simulation_table(title: Option<&str>, design: &Design, metrics: &Metrics)
 /// One line per metric: name, value and unit.
 pub fn metrics_lines(metrics: &Metrics) -> String {
     let mut out = String::new();
-    for (name, unit, value) in metrics.entries() {
+    for (name, unit, value) in metrics.entries().into_iter().chain(metrics.oscillation_entries()) {
         let text = match value {
             MetricValue::Number(Some(x)) => format!("{} {unit}", format_significant(x, 7)),
+            MetricValue::Number(None) if metrics.is_undetermined(name) => "undetermined".to_string(),
             MetricValue::Number(None) => "—".to_string(),
             MetricValue::Count(n) => n.to_string(),
             MetricValue::Flag(true) => "yes".to_string(),
