@@ -107,7 +107,11 @@ fn lugre(c: &mut Criterion) {
     for (name, a, b) in [
         ("period", reference.period.unwrap(), baseline.period.unwrap()),
         ("peak_velocity", reference.peak_velocity, baseline.peak_velocity),
-        ("sticking_time", reference.sticking_time, baseline.sticking_time),
+        (
+            "sticking_time",
+            reference.sticking_time.unwrap(),
+            baseline.sticking_time.unwrap(),
+        ),
         ("slip_time", reference.slip_time.unwrap(), baseline.slip_time.unwrap()),
         ("freezing_time", reference.freezing_time, baseline.freezing_time),
     ] {

@@ -48,7 +48,7 @@ fn throughput(c: &mut Criterion) {
                     (0..points as usize)
                         .into_par_iter()
                         .with_min_len(4096)
-                        .map(|i| million.metrics_at(i as u64).unwrap().sticking_time)
+                        .map(|i| million.metrics_at(i as u64).unwrap().sticking_time.unwrap_or(0.0))
                         .sum::<f64>()
                 })
             })

@@ -23,10 +23,10 @@
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod};
 
 use crate::error::{Error, InputError};
-use crate::numbers::format_significant;
 use crate::exact::Motion;
 use crate::friction::{Friction, FrictionLaw};
 use crate::metrics::{Metrics, Missing, Undetermined};
+use crate::numbers::format_significant;
 use crate::params::{DamperPlacement, Design};
 use crate::trajectory::{Mode, State};
 
@@ -126,7 +126,9 @@ impl Run {
         let head = self.events.iter().position(is_slip_peak).map_or(0, |i| i + 1);
         // The tail holds the last three slips whole (from the break-away
         // before their peak), which the steady cycle needs.
-        let peaks: Vec<usize> = (head..self.events.len()).filter(|&i| is_slip_peak(&self.events[i])).collect();
+        let peaks: Vec<usize> = (head..self.events.len())
+            .filter(|&i| is_slip_peak(&self.events[i]))
+            .collect();
         let slips_start = match peaks.len().checked_sub(3).map(|k| peaks[k]) {
             Some(third_last) => (head..third_last)
                 .rev()
@@ -561,7 +563,8 @@ fn run_sticking(design: &Design, duration: f64, tol: Tolerances, step: Option<f6
                 run.end_velocity = plant.u;
                 if let Some(step) = step {
                     let times = grid_times(&mut next_grid, step, duration, true);
-                    run.samples.extend(times.into_iter().map(|t| plant.steady_sliding_at(t)));
+                    run.samples
+                        .extend(times.into_iter().map(|t| plant.steady_sliding_at(t)));
                 }
                 break;
             }

@@ -15,7 +15,7 @@ fn seed_sample_matches_the_exact_reference_values() {
     let m = simulate(&seed_design());
     assert_relative_eq!(m.freezing_time, 7.158096, max_relative = 1e-6);
     assert_relative_eq!(m.slip_time.unwrap(), 2.825159, max_relative = 1e-6);
-    assert_relative_eq!(m.sticking_time, 3.562297, max_relative = 1e-6);
+    assert_relative_eq!(m.sticking_time.unwrap(), 3.562297, max_relative = 1e-6);
     assert_relative_eq!(m.period.unwrap(), 6.387456, max_relative = 1e-6);
     assert_relative_eq!(m.frequency.unwrap(), 1.0 / 6.387456, max_relative = 1e-6);
     assert!(m.stick_slip);
@@ -38,7 +38,7 @@ fn freezing_time_is_closed_form_for_both_dampers() {
     // The steady cycle is the same for both placements (DESIGN §1).
     let (a, b) = (simulate(&drive), simulate(&ground));
     assert_relative_eq!(a.period.unwrap(), b.period.unwrap(), max_relative = 1e-12);
-    assert_relative_eq!(a.sticking_time, b.sticking_time, max_relative = 1e-12);
+    assert_relative_eq!(a.sticking_time.unwrap(), b.sticking_time.unwrap(), max_relative = 1e-12);
     assert_relative_eq!(a.peak_velocity, b.peak_velocity, max_relative = 1e-12);
 }
 
@@ -53,7 +53,7 @@ fn undamped_sticking_time_is_twice_the_friction_drop_over_k_u() {
         let f = d.friction();
         let m = simulate(&d);
         assert_relative_eq!(
-            m.sticking_time,
+            m.sticking_time.unwrap(),
             2.0 * (f.static_force - f.kinetic_force) / (k * u),
             max_relative = 1e-12
         );
@@ -133,9 +133,9 @@ fn brute_force_simulation_agrees_on_random_designs_in_every_regime() {
                 exact.slip_time
             );
             assert!(
-                (stick - exact.sticking_time).abs() < tol,
+                (stick - exact.sticking_time.unwrap()).abs() < tol,
                 "stick {label}: {stick} vs {}",
-                exact.sticking_time
+                exact.sticking_time.unwrap()
             );
         }
         assert_eq!(exact.stick_slip, brute.last_cycle().is_some(), "stick-slip {label}");
@@ -287,7 +287,7 @@ fn equal_static_and_kinetic_friction_gives_no_stick_slip() {
         let d = design(1.0, 2.0, zeta, 0.1, 0.2, 1.0, DamperPlacement::Drive);
         let m = simulate(&d);
         assert!(!m.stick_slip, "ζ = {zeta}");
-        assert_eq!(m.sticking_time, 0.0);
+        assert_eq!(m.sticking_time.unwrap(), 0.0);
         assert_eq!(m.period, None);
         if zeta > 0.0 {
             assert!(m.velocity_margin > 0.0);

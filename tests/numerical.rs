@@ -36,7 +36,7 @@ fn the_numerical_stiction_path_reproduces_the_exact_engine() {
         let (e, n) = (metrics(&exact), metrics(&numerical));
         for (a, b, what) in [
             (e.freezing_time, n.freezing_time, "freezing"),
-            (e.sticking_time, n.sticking_time, "sticking"),
+            (e.sticking_time.unwrap(), n.sticking_time.unwrap(), "sticking"),
             (e.slip_time.unwrap(), n.slip_time.unwrap(), "slip"),
             (e.period.unwrap(), n.period.unwrap(), "period"),
         ] {
@@ -69,7 +69,7 @@ fn lugre_reproduces_the_1995_example_and_its_period_ignores_the_stuck_threshold(
             m.peak_velocity
         );
         periods.push(m.period.unwrap());
-        onsets.push((m.freezing_time, m.sticking_time));
+        onsets.push((m.freezing_time, m.sticking_time.unwrap()));
     }
     let spread = periods.iter().fold(0.0f64, |a, p| a.max((p / periods[0] - 1.0).abs()));
     assert!(spread < 1e-5, "period moves with the threshold: {periods:?}");

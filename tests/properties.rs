@@ -54,17 +54,17 @@ proptest! {
         let d = build(p);
         let m = simulate(&d);
         prop_assert!(m.freezing_time.is_finite() && m.freezing_time >= 0.0);
-        prop_assert!(m.sticking_time.is_finite() && m.sticking_time >= 0.0);
+        prop_assert!(m.sticking_time.unwrap().is_finite() && m.sticking_time.unwrap() >= 0.0);
         prop_assert!(m.peak_velocity.is_finite() && m.peak_velocity >= d.drive_velocity() * (1.0 - 1e-12));
         prop_assert!(m.velocity_margin.is_finite() && m.velocity_margin <= 1.0 + 1e-12);
         match (m.stick_slip, m.period, m.slip_time, m.frequency) {
             (true, Some(period), Some(slip), Some(frequency)) => {
                 prop_assert!(period.is_finite() && slip > 0.0 && frequency > 0.0);
-                prop_assert!(m.sticking_time < period, "0 ≤ sticking_time < period");
-                prop_assert!((slip + m.sticking_time - period).abs() <= 1e-12 * period);
+                prop_assert!(m.sticking_time.unwrap() < period, "0 ≤ sticking_time < period");
+                prop_assert!((slip + m.sticking_time.unwrap() - period).abs() <= 1e-12 * period);
                 prop_assert!(m.stick_count >= 1);
             }
-            (false, None, None, None) => prop_assert_eq!(m.sticking_time, 0.0),
+            (false, None, None, None) => prop_assert_eq!(m.sticking_time.unwrap(), 0.0),
             other => prop_assert!(false, "inconsistent: {:?}", other),
         }
         // The exact engine: stick-slip exactly when the margin is negative (or zero with F_s > F_c).
@@ -109,7 +109,7 @@ proptest! {
         // carry a relative error of about ε/β² (README, numerical limits).
         let beta = d.friction_drop();
         let conditioning = 1e-8 + 1e-14 / (beta * beta).max(1e-300);
-        prop_assert!(close(m1.sticking_time, m0.sticking_time * s, conditioning), "sticking {} vs {} (β = {beta})", m1.sticking_time, m0.sticking_time * s);
+        prop_assert!(close(m1.sticking_time.unwrap(), m0.sticking_time.unwrap() * s, conditioning), "sticking {} vs {} (β = {beta})", m1.sticking_time.unwrap(), m0.sticking_time.unwrap() * s);
         prop_assert!(close(m1.peak_velocity, m0.peak_velocity * length / s, 1e-8));
         prop_assert!((m1.velocity_margin - m0.velocity_margin).abs() < 1e-8 * m0.velocity_margin.abs().max(1.0));
         if let (Some(p0), Some(p1)) = (m0.period, m1.period) {

@@ -126,7 +126,7 @@ fn the_claims_table_states_numbers_computed_directly_through_the_library() {
             .iter()
             .map(|&x| (x, at(x)))
             .filter(|(_, m)| m.stick_slip)
-            .map(|(x, m)| (x, m.sticking_time))
+            .map(|(x, m)| (x, m.sticking_time.unwrap()))
             .collect();
         let (x, y): (Vec<f64>, Vec<f64>) = side.into_iter().unzip();
         let (slope, r2) = regression(&x, &y);

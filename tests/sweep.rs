@@ -58,7 +58,7 @@ fn the_paper_sweep_matches_the_engine_called_directly() {
         let d = common::design(1.0, 2.0, zeta, u, mu, ratio, DamperPlacement::Drive);
         let m = simulate(&d);
         let rel = |a: f64, b: f64| (a - b).abs() <= 1e-11 * b.abs().max(1e-300);
-        assert!(rel(row[col("sticking_time")], m.sticking_time), "row {i}");
+        assert!(rel(row[col("sticking_time")], m.sticking_time.unwrap()), "row {i}");
         assert!(rel(row[col("freezing_time")], m.freezing_time), "row {i}");
         assert!(rel(row[col("velocity_margin")], m.velocity_margin), "row {i}");
         if m.stick_slip {
@@ -371,6 +371,6 @@ fn figures_are_written_and_their_boundary_lies_on_zero_margin() {
         let mut point = base;
         data.x.field.set(&mut point, data.x.values[1]);
         data.y.field.set(&mut point, data.y.values[0]);
-        assert_eq!(data.surface[1][0], point.metrics().unwrap().sticking_time);
+        assert_eq!(data.surface[1][0], point.metrics().unwrap().sticking_time.unwrap());
     }
 }

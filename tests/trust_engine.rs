@@ -1,0 +1,234 @@
+//! Regressions of issue #10 in the engines: short numerical runs, bounded
+//! work, non-finite results, messages, and lasting oscillations.
+
+use std::path::{Path, PathBuf};
+
+use assert_cmd::Command;
+use stickslip::engine::{steady_sliding, Method};
+use stickslip::Problem;
+
+fn problem(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("problems").join(name)
+}
+
+/// The problem file `name` with `--set` overrides, validated.
+fn load(name: &str, sets: &[&str]) -> Problem {
+    let overrides: Vec<stickslip::Override> = sets.iter().map(|s| s.parse().unwrap()).collect();
+    Problem::load(&problem(name), &overrides).unwrap()
+}
+
+/// `stickslip simulate NAME ARGS…`: (exit code, stdout, stderr).
+fn simulate(name: &str, args: &[&str]) -> (i32, String, String) {
+    let out = Command::cargo_bin("stickslip")
+        .unwrap()
+        .arg("simulate")
+        .arg(problem(name))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+fn json(text: &str) -> serde_json::Value {
+    serde_json::from_str(text).unwrap()
+}
+
+#[test]
+fn defect_05_a_short_numerical_run_leaves_the_cycle_undetermined_and_follows_the_margin() {
+    let short = ["--set", "simulation.duration=12", "--format", "json"];
+    let (code, out, _) = simulate(
+        "seed-sample.toml",
+        &[&short[..], &["--set", "simulation.engine=numerical"]].concat(),
+    );
+    assert_eq!(code, 0);
+    let numerical = json(&out);
+    assert_eq!(numerical["stick_slip"], true, "{numerical}");
+    assert!(numerical["velocity_margin"].as_f64().unwrap() < 0.0);
+    for name in [
+        "sticking_time",
+        "slip_time",
+        "period",
+        "frequency",
+        "velocity_amplitude",
+    ] {
+        assert!(numerical[name].is_null(), "{name} must be undetermined: {numerical}");
+    }
+    // The exact engine knows the cycle whatever the duration; both agree on the verdict.
+    let exact = json(&simulate("seed-sample.toml", &short).1);
+    assert_eq!(exact["stick_slip"], true);
+    assert!((exact["sticking_time"].as_f64().unwrap() - 3.562297).abs() < 1e-6);
+    assert_eq!(exact["freezing_time"], numerical["freezing_time"]);
+    // The table says so, and --verbose says why.
+    let (_, table, why) = simulate(
+        "seed-sample.toml",
+        &[
+            "--set",
+            "simulation.duration=12",
+            "--set",
+            "simulation.engine=numerical",
+            "--verbose",
+        ],
+    );
+    assert!(table.contains("sticking_time    undetermined"), "{table}");
+    assert!(why.contains("ended before a complete stick-slip cycle"), "{why}");
+    // A normal duration determines everything, as before.
+    let full = json(
+        &simulate(
+            "seed-sample.toml",
+            &["--set", "simulation.engine=numerical", "--format", "json"],
+        )
+        .1,
+    );
+    assert!(
+        (full["sticking_time"].as_f64().unwrap() - 3.562297).abs() < 1e-6,
+        "{full}"
+    );
+}
+
+#[test]
+fn defect_09_numerical_work_is_bounded() {
+    // A duration of 1e12 s is refused by name within a fraction of the budget.
+    let (code, out, err) = simulate(
+        "seed-sample.toml",
+        &[
+            "--set",
+            "simulation.duration=1e12",
+            "--set",
+            "simulation.engine=numerical",
+        ],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(out.is_empty());
+    assert!(
+        err.starts_with("error: simulation.duration = 1000000000000: must be at most about")
+            && err.contains("solver steps per run"),
+        "{err}"
+    );
+    // A creeping drive settles to steady sliding: the slide is not integrated for 3.7e7 s.
+    let slow = load("stribeck-unstable.toml", &["system.drive_velocity=1e-7"]);
+    let m = slow.method.metrics(&slow.design, slow.duration).unwrap();
+    assert!(!m.stick_slip && m.steady_sliding == Some(true), "{m:?}");
+    assert_eq!(m.velocity_amplitude, Some(0.0));
+    assert!(slow.duration > 3e7, "{}", slow.duration);
+}
+
+#[test]
+fn defect_10_designs_whose_scales_overflow_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let plot = dir.path().join("x.svg");
+    let (code, _, err) = simulate(
+        "seed-sample.toml",
+        &[
+            "--set",
+            "system.stiffness=1e-200",
+            "--set",
+            "system.drive_velocity=1e-200",
+            "--plot",
+            plot.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("system.stiffness") && err.contains("1e-200") && err.contains("1e100"),
+        "{err}"
+    );
+    assert!(!plot.exists());
+    let series = dir.path().join("s.csv");
+    let (code, _, err) = simulate(
+        "seed-sample.toml",
+        &[
+            "--set",
+            "system.damping_ratio=1e300",
+            "--series",
+            series.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("damping ratio") && err.contains("1e300"), "{err}");
+    assert!(!series.exists());
+    // Up to the edge of the range every series value is finite.
+    let edge = load("seed-sample.toml", &["system.damping_ratio=1e90"]);
+    let samples = edge.method.sample(&edge.design, 10.0, 1.0).unwrap();
+    assert!(samples
+        .iter()
+        .all(|s| s.t.is_finite() && s.x.is_finite() && s.v.is_finite()));
+}
+
+#[test]
+fn defect_13_messages_show_short_numbers_and_the_limit_that_helps() {
+    let (code, _, err) = simulate("seed-sample.toml", &["--set", "system.mass=-1e300"]);
+    assert_eq!(code, 2);
+    assert_eq!(err, "error: system.mass = -1e300: must be a finite number > 0 (kg)\n");
+    // A stuck threshold above the drive velocity: raising the duration cannot help.
+    let (code, _, err) = simulate("lugre-1995.toml", &["--set", "friction.stuck_velocity=1"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("friction.stuck_velocity = 1") && err.contains("below the drive velocity"),
+        "{err}"
+    );
+    assert!(!err.contains("duration"), "{err}");
+    // Bristles too stiff to integrate: an input error naming sigma0 and its range.
+    let (code, _, err) = simulate("lugre-1995.toml", &["--set", "friction.sigma0=1e12"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("friction.sigma0") && err.contains("at most 1e9 × system.stiffness"),
+        "{err}"
+    );
+}
+
+#[test]
+fn defect_16_a_lasting_oscillation_is_not_steady_sliding() {
+    let lasting = load(
+        "stribeck-unstable.toml",
+        &["system.damping=3.0", "simulation.duration=300"],
+    );
+    let m = lasting.method.metrics(&lasting.design, lasting.duration).unwrap();
+    assert!(!m.stick_slip, "{m:?}");
+    assert!(m.sliding_stability_margin.unwrap() < 0.0);
+    assert_eq!(m.steady_sliding, Some(false));
+    // The velocity swings between about 0.01 and 0.18 m/s.
+    let amplitude = m.velocity_amplitude.unwrap();
+    assert!((0.08..0.095).contains(&amplitude), "{amplitude}");
+    assert!(!steady_sliding(&lasting.design, &lasting.method).unwrap());
+    // Stiction without a friction drop: ζ > 0 decays to steady sliding, ζ = 0 never does.
+    for (zeta, settles) in [("0.141", true), ("0", false)] {
+        let p = load(
+            "seed-sample.toml",
+            &["friction.static_ratio=1", &format!("system.damping_ratio={zeta}")],
+        );
+        let m = p.method.metrics(&p.design, p.duration).unwrap();
+        assert!(!m.stick_slip);
+        assert_eq!(m.steady_sliding, Some(settles), "ζ = {zeta}");
+        assert_eq!(steady_sliding(&p.design, &p.method).unwrap(), settles, "ζ = {zeta}");
+        let a = m.velocity_amplitude.unwrap();
+        if settles {
+            assert!(a < 1e-6, "{a}");
+        } else {
+            // Undamped: the velocity swings between 0 and 2u for ever.
+            assert!((a - 0.1).abs() < 1e-12, "{a}");
+        }
+        // The numerical engine measures the same from its record.
+        let numerical = Method {
+            engine: stickslip::problem::Engine::Numerical,
+            ..p.method
+        };
+        let n = numerical.metrics(&p.design, p.duration).unwrap();
+        assert_eq!(n.steady_sliding, Some(settles), "numerical ζ = {zeta}: {n:?}");
+        assert!((n.velocity_amplitude.unwrap() - a).abs() < 1e-4, "{n:?} vs {a}");
+    }
+    // Stick-slip: the swing from rest to the peak.
+    let seed = load("seed-sample.toml", &[]);
+    let m = seed.method.metrics(&seed.design, seed.duration).unwrap();
+    assert_eq!(m.velocity_amplitude, Some(0.5 * m.peak_velocity));
+    assert_eq!(m.steady_sliding, Some(false));
+    // Sweep rows keep their columns; simulate's CSV adds the two at the end.
+    let (_, csv, _) = simulate("seed-sample.toml", &["--format", "csv"]);
+    assert!(csv.starts_with(
+        "freezing_time,sticking_time,slip_time,period,frequency,peak_velocity,stick_count,velocity_margin,stick_slip,velocity_amplitude,steady_sliding\n"
+    ));
+    assert_eq!(stickslip::metrics::METRIC_NAMES.len(), 9);
+}
