@@ -40,7 +40,11 @@ impl Method {
         let tolerance = |value: Option<f64>, field: &str, default: f64| match value {
             None => Ok(default),
             Some(v) if v.is_finite() && v > 0.0 && v <= 0.01 => Ok(v),
-            Some(v) => Err(InputError::new(field, v, "a number in (0, 0.01]")),
+            Some(v) => Err(InputError::new(
+                field,
+                crate::numbers::format_shortest(v),
+                "a number in (0, 0.01]",
+            )),
         };
         let defaults = Tolerances::default();
         Ok(Method {
