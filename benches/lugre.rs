@@ -106,7 +106,11 @@ fn lugre(c: &mut Criterion) {
     // The baseline must reach the same metrics to 1% to be a fair baseline.
     for (name, a, b) in [
         ("period", reference.period.unwrap(), baseline.period.unwrap()),
-        ("peak_velocity", reference.peak_velocity, baseline.peak_velocity),
+        (
+            "peak_velocity",
+            reference.peak_velocity.unwrap(),
+            baseline.peak_velocity.unwrap(),
+        ),
         (
             "sticking_time",
             reference.sticking_time.unwrap(),

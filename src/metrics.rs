@@ -24,8 +24,9 @@ pub struct Metrics {
     pub period: Option<f64>,
     /// `1 / period` (Hz); `None` without stick-slip.
     pub frequency: Option<f64>,
-    /// The block's largest velocity (m/s), or its supremum if only approached.
-    pub peak_velocity: f64,
+    /// The block's largest velocity (m/s), or its supremum if only approached;
+    /// `None` when the run ended before the first slip's velocity peak.
+    pub peak_velocity: Option<f64>,
     /// Stick phases after the first break-away within the simulated time.
     pub stick_count: u64,
     /// `v_min / u` of the free oscillation after a break-away at `F_s`: `> 0` ⇔ no stick-slip.
@@ -69,10 +70,11 @@ pub enum Missing {
 }
 
 impl Undetermined {
-    /// The metrics left undetermined (those of them that are `None`).
+    /// The metrics the run may leave undetermined (those of them that are `None`).
     pub fn metrics(&self) -> &'static [&'static str] {
         match self.missing {
             Missing::SteadyCycle => &[
+                "peak_velocity",
                 "sticking_time",
                 "slip_time",
                 "period",
@@ -80,12 +82,12 @@ impl Undetermined {
                 "velocity_amplitude",
                 "steady_sliding",
             ],
-            Missing::VelocitySwing => &["velocity_amplitude", "steady_sliding"],
+            Missing::VelocitySwing => &["peak_velocity", "velocity_amplitude", "steady_sliding"],
         }
     }
 
-    /// One sentence for `--verbose`.
-    pub fn reason(&self) -> String {
+    /// One sentence for `--verbose`, naming the metrics in `unknown`.
+    fn reason(&self, unknown: &[&str]) -> String {
         let what = match self.missing {
             Missing::SteadyCycle => "a complete stick-slip cycle (two break-aways and the stick between them)",
             Missing::VelocitySwing => "two velocity extrema after the last break-away",
@@ -93,7 +95,7 @@ impl Undetermined {
         format!(
             "the run of {} s ended before {what}, so {} cannot be told; raise simulation.duration",
             crate::numbers::format_significant(self.duration, 7),
-            self.metrics().join(", ")
+            unknown.join(", ")
         )
     }
 }
@@ -152,7 +154,7 @@ impl Metrics {
             slip_time: cycle.map(|c| c.slip_time),
             period: cycle.map(|c| c.period()),
             frequency: cycle.map(|c| 1.0 / c.period()),
-            peak_velocity: motion.peak_velocity(),
+            peak_velocity: Some(motion.peak_velocity()),
             stick_count: motion.stick_count(duration),
             velocity_margin: motion.steady_slip.velocity_margin,
             stick_slip,
@@ -170,10 +172,17 @@ impl Metrics {
     /// Why some metrics are undetermined (the run was too short to see
     /// them); `None` when every metric is known.
     pub fn undetermined_reason(&self) -> Option<String> {
-        self.undetermined.map(|u| u.reason())
+        let unknown: Vec<&str> = self
+            .entries()
+            .into_iter()
+            .chain(self.oscillation_entries())
+            .filter(|&(name, _, value)| value == MetricValue::Number(None) && self.is_undetermined(name))
+            .map(|(name, _, _)| name)
+            .collect();
+        self.undetermined.map(|u| u.reason(&unknown))
     }
 
-    /// Whether metric `name` is `None` because the run was too short to see it.
+    /// Whether metric `name`, if `None`, is so because the run was too short to see it.
     pub fn is_undetermined(&self, name: &str) -> bool {
         self.undetermined.is_some_and(|u| u.metrics().contains(&name))
     }
@@ -204,7 +213,7 @@ impl Metrics {
             Number(self.slip_time),
             Number(self.period),
             Number(self.frequency),
-            Number(Some(self.peak_velocity)),
+            Number(self.peak_velocity),
             Count(self.stick_count),
             Number(Some(self.velocity_margin)),
             Flag(self.stick_slip),

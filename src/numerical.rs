@@ -820,9 +820,12 @@ pub fn metrics_of(run: &Run, duration: f64, drive_velocity: f64, margin: f64) ->
         .filter(|e| e.kind == EventKind::Peak && e.v > u)
         .map(|e| e.t)
         .collect();
+    // Too short a run to see the block move at all is the duration's fault.
     let never = || {
-        Error::Numerical(format!(
-            "the block never broke away within the simulated {duration} s; raise simulation.duration"
+        Error::from(InputError::new(
+            "simulation.duration",
+            format_significant(duration, 7),
+            "longer than the time to the first break-away (the block was still stuck at the end of the run)",
         ))
     };
     // (break-away, stick) of each slip; the stick is None past the end of the run.
@@ -844,12 +847,16 @@ pub fn metrics_of(run: &Run, duration: f64, drive_velocity: f64, margin: f64) ->
         let across = stick <= dropped.until && next_break > dropped.until && dropped.until > 0.0;
         (!across).then_some((next_break - stick, next_break, next_stick?))
     });
-    let peak = run
-        .events
-        .iter()
-        .filter(|e| e.kind == EventKind::Peak)
-        .map(|e| e.v)
-        .fold(run.max_velocity, f64::max);
+    // A margin below 1 comes from a free oscillation with a peak: a run
+    // without one ended before it, and its largest velocity is not the peak.
+    let peak_seen = run.events.iter().any(|e| e.kind == EventKind::Peak);
+    let peak = (peak_seen || margin >= 1.0).then(|| {
+        run.events
+            .iter()
+            .filter(|e| e.kind == EventKind::Peak)
+            .map(|e| e.v)
+            .fold(run.max_velocity, f64::max)
+    });
     let open_closed = sticks.last().is_some_and(|&s| s > dropped.until);
     let stick_count = slips.iter().filter(|s| s.1.is_some()).count() as u64
         + dropped.closed

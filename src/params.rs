@@ -199,7 +199,7 @@ fn scale(log10: f64, lower: bool, fields: &[(&str, f64)], what: &str, unit: &str
 
 /// Refuse designs whose derived scales overflow or underflow (a natural
 /// period of 1e100 s gives infinite times, a damping ratio of 1e300 NaN states).
-fn check_scales(d: &Design) -> Result<(), InputError> {
+fn check_scales(d: &Design, ratio_given: bool) -> Result<(), InputError> {
     let l = f64::log10;
     let (m, k, u, c) = (d.mass, d.stiffness, d.drive_velocity, d.damping);
     let (fc, fs) = (d.friction.kinetic_force, d.friction.static_force);
@@ -229,10 +229,13 @@ fn check_scales(d: &Design) -> Result<(), InputError> {
         " m",
     )?;
     if c > 0.0 {
+        let zeta = d.damping_ratio();
+        let given_ratio = [("system.damping_ratio", zeta)];
+        let given_damping = [("system.damping", c), ("system.stiffness", k), ("system.mass", m)];
         scale(
             l(c) - l(2.0) - 0.5 * (l(k) + l(m)),
             false,
-            &[("system.damping", c), ("system.stiffness", k), ("system.mass", m)],
+            if ratio_given { &given_ratio } else { &given_damping },
             "damping ratio ζ = c/(2 √(k m))",
             "",
         )?;
@@ -517,7 +520,7 @@ impl DesignSpec {
                 static_force,
             },
         };
-        check_scales(&design).map_err(|e| vec![e])?;
+        check_scales(&design, s.damping_ratio.is_some()).map_err(|e| vec![e])?;
         Ok(design)
     }
 }

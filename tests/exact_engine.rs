@@ -39,7 +39,7 @@ fn freezing_time_is_closed_form_for_both_dampers() {
     let (a, b) = (simulate(&drive), simulate(&ground));
     assert_relative_eq!(a.period.unwrap(), b.period.unwrap(), max_relative = 1e-12);
     assert_relative_eq!(a.sticking_time.unwrap(), b.sticking_time.unwrap(), max_relative = 1e-12);
-    assert_relative_eq!(a.peak_velocity, b.peak_velocity, max_relative = 1e-12);
+    assert_relative_eq!(a.peak_velocity.unwrap(), b.peak_velocity.unwrap(), max_relative = 1e-12);
 }
 
 #[test]
@@ -140,20 +140,20 @@ fn brute_force_simulation_agrees_on_random_designs_in_every_regime() {
         }
         assert_eq!(exact.stick_slip, brute.last_cycle().is_some(), "stick-slip {label}");
         if exact.stick_slip || zeta < 1.0 {
-            assert_relative_eq!(brute.peak_velocity, exact.peak_velocity, max_relative = 1e-6);
+            assert_relative_eq!(brute.peak_velocity, exact.peak_velocity.unwrap(), max_relative = 1e-6);
         } else {
             // Overdamped: the supremum may only be approached; the brute force sees a bit less.
             assert!(
-                brute.peak_velocity <= exact.peak_velocity * (1.0 + 1e-9),
+                brute.peak_velocity <= exact.peak_velocity.unwrap() * (1.0 + 1e-9),
                 "peak {label}: brute {} exact {}",
                 brute.peak_velocity,
-                exact.peak_velocity
+                exact.peak_velocity.unwrap()
             );
             assert!(
-                brute.peak_velocity >= exact.peak_velocity * (1.0 - 1e-2),
+                brute.peak_velocity >= exact.peak_velocity.unwrap() * (1.0 - 1e-2),
                 "peak {label}: brute {} exact {}",
                 brute.peak_velocity,
-                exact.peak_velocity
+                exact.peak_velocity.unwrap()
             );
         }
     }
@@ -271,7 +271,11 @@ fn results_are_continuous_across_critical_damping() {
         let reference = simulate(&at(1.0));
         for zeta in [1.0 - 1e-12, 1.0 + 1e-12, 1.0 - 1e-9, 1.0 + 1e-9] {
             let m = simulate(&at(zeta));
-            assert_relative_eq!(m.peak_velocity, reference.peak_velocity, max_relative = 1e-7);
+            assert_relative_eq!(
+                m.peak_velocity.unwrap(),
+                reference.peak_velocity.unwrap(),
+                max_relative = 1e-7
+            );
             assert_relative_eq!(m.velocity_margin, reference.velocity_margin, max_relative = 1e-7);
             assert_relative_eq!(m.freezing_time, reference.freezing_time, max_relative = 1e-7);
             assert!(!m.stick_slip);

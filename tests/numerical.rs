@@ -42,7 +42,7 @@ fn the_numerical_stiction_path_reproduces_the_exact_engine() {
         ] {
             assert!((a - b).abs() < 1e-6, "{name} {what}: exact {a}, numerical {b}");
         }
-        assert!((e.peak_velocity - n.peak_velocity).abs() < 1e-8);
+        assert!((e.peak_velocity.unwrap() - n.peak_velocity.unwrap()).abs() < 1e-8);
         assert!((e.velocity_margin - n.velocity_margin).abs() < 1e-7);
         assert_eq!(e.stick_count, n.stick_count);
         assert_eq!(e.stick_slip, n.stick_slip);
@@ -64,9 +64,9 @@ fn lugre_reproduces_the_1995_example_and_its_period_ignores_the_stuck_threshold(
             m.period
         );
         assert!(
-            (m.peak_velocity / 0.370 - 1.0).abs() < 0.005,
+            (m.peak_velocity.unwrap() / 0.370 - 1.0).abs() < 0.005,
             "peak {} at {threshold}",
-            m.peak_velocity
+            m.peak_velocity.unwrap()
         );
         periods.push(m.period.unwrap());
         onsets.push((m.freezing_time, m.sticking_time.unwrap()));

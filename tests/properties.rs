@@ -55,7 +55,7 @@ proptest! {
         let m = simulate(&d);
         prop_assert!(m.freezing_time.is_finite() && m.freezing_time >= 0.0);
         prop_assert!(m.sticking_time.unwrap().is_finite() && m.sticking_time.unwrap() >= 0.0);
-        prop_assert!(m.peak_velocity.is_finite() && m.peak_velocity >= d.drive_velocity() * (1.0 - 1e-12));
+        prop_assert!(m.peak_velocity.unwrap().is_finite() && m.peak_velocity.unwrap() >= d.drive_velocity() * (1.0 - 1e-12));
         prop_assert!(m.velocity_margin.is_finite() && m.velocity_margin <= 1.0 + 1e-12);
         match (m.stick_slip, m.period, m.slip_time, m.frequency) {
             (true, Some(period), Some(slip), Some(frequency)) => {
@@ -110,7 +110,7 @@ proptest! {
         let beta = d.friction_drop();
         let conditioning = 1e-8 + 1e-14 / (beta * beta).max(1e-300);
         prop_assert!(close(m1.sticking_time.unwrap(), m0.sticking_time.unwrap() * s, conditioning), "sticking {} vs {} (β = {beta})", m1.sticking_time.unwrap(), m0.sticking_time.unwrap() * s);
-        prop_assert!(close(m1.peak_velocity, m0.peak_velocity * length / s, 1e-8));
+        prop_assert!(close(m1.peak_velocity.unwrap(), m0.peak_velocity.unwrap() * length / s, 1e-8));
         prop_assert!((m1.velocity_margin - m0.velocity_margin).abs() < 1e-8 * m0.velocity_margin.abs().max(1.0));
         if let (Some(p0), Some(p1)) = (m0.period, m1.period) {
             prop_assert!(close(p1, p0 * s, 1e-8));
@@ -123,8 +123,8 @@ proptest! {
         let (below, at_one, above) = (at(1.0 - epsilon), at(1.0), at(1.0 + epsilon));
         prop_assert!((below.velocity_margin - at_one.velocity_margin).abs() < 1e-5);
         prop_assert!((above.velocity_margin - at_one.velocity_margin).abs() < 1e-5);
-        prop_assert!((below.peak_velocity / at_one.peak_velocity - 1.0).abs() < 1e-5);
-        prop_assert!((above.peak_velocity / at_one.peak_velocity - 1.0).abs() < 1e-5);
+        prop_assert!((below.peak_velocity.unwrap() / at_one.peak_velocity.unwrap() - 1.0).abs() < 1e-5);
+        prop_assert!((above.peak_velocity.unwrap() / at_one.peak_velocity.unwrap() - 1.0).abs() < 1e-5);
     }
 
     #[test]

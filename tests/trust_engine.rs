@@ -75,6 +75,33 @@ fn defect_05_a_short_numerical_run_leaves_the_cycle_undetermined_and_follows_the
     );
     assert!(table.contains("sticking_time    undetermined"), "{table}");
     assert!(why.contains("ended before a complete stick-slip cycle"), "{why}");
+    // Ended after the break-away but before the velocity peak: the peak is unknown too.
+    let (_, out, _) = simulate(
+        "seed-sample.toml",
+        &[
+            "--set",
+            "simulation.duration=7.5",
+            "--set",
+            "simulation.engine=numerical",
+            "--format",
+            "json",
+        ],
+    );
+    let early = json(&out);
+    assert!(
+        early["peak_velocity"].is_null() && early["stick_slip"] == true,
+        "{early}"
+    );
+    // Ended before the block moved: the duration is at fault (exit 2), not the solver.
+    let (code, _, err) = simulate(
+        "seed-sample.toml",
+        &["--set", "simulation.duration=5", "--set", "simulation.engine=numerical"],
+    );
+    assert_eq!(code, 2);
+    assert!(
+        err.starts_with("error: simulation.duration = 5: must be longer than the time to the first break-away"),
+        "{err}"
+    );
     // A normal duration determines everything, as before.
     let full = json(
         &simulate(
@@ -223,7 +250,7 @@ fn defect_16_a_lasting_oscillation_is_not_steady_sliding() {
     // Stick-slip: the swing from rest to the peak.
     let seed = load("seed-sample.toml", &[]);
     let m = seed.method.metrics(&seed.design, seed.duration).unwrap();
-    assert_eq!(m.velocity_amplitude, Some(0.5 * m.peak_velocity));
+    assert_eq!(m.velocity_amplitude, Some(0.5 * m.peak_velocity.unwrap()));
     assert_eq!(m.steady_sliding, Some(false));
     // Sweep rows keep their columns; simulate's CSV adds the two at the end.
     let (_, csv, _) = simulate("seed-sample.toml", &["--format", "csv"]);
