@@ -46,6 +46,9 @@ impl Method {
                 "a number in (0, 0.01]",
             )),
         };
+        if engine == Engine::Numerical {
+            numerical::check_resolution(design)?;
+        }
         let defaults = Tolerances::default();
         Ok(Method {
             engine,

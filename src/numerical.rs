@@ -305,6 +305,13 @@ fn locate(g: impl Fn(f64) -> Result<f64, Error>, lo: f64, hi: f64) -> Result<Opt
 /// Steps of one solver call, effectively unlimited (the stop time bounds a run).
 const MAX_STEPS: usize = 50_000_000;
 
+/// The smallest step the solver may take for an oscillation with `m/k =
+/// mass_over_stiffness` (s²): the solver's default, an absolute `f64::EPSILON`
+/// seconds, would stop every design whose period is below about 1e-12 s.
+fn min_timestep(mass_over_stiffness: f64) -> f64 {
+    f64::EPSILON * mass_over_stiffness.sqrt().min(1.0)
+}
+
 /// Samples every `step` on `(from, to]`, advancing `next` (a grid index).
 fn grid_times(next: &mut u64, step: f64, to: f64, inclusive: bool) -> Vec<f64> {
     let mut out = Vec::new();
@@ -353,6 +360,7 @@ fn integrate_slip<T>(
         .build()
         .map_err(solver_error)?;
     problem.ode_options.max_number_timesteps = MAX_STEPS;
+    problem.ode_options.min_timestep = min_timestep(p.m / p.k);
     let mut solver = problem.tsit45().map_err(solver_error)?;
     let mut t_before = t_start;
     loop {
@@ -649,6 +657,7 @@ fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>)
         .build()
         .map_err(solver_error)?;
     problem.ode_options.max_number_timesteps = MAX_STEPS;
+    problem.ode_options.min_timestep = min_timestep(p.m / (p.k + sigma0));
     let mut solver = problem.bdf::<NalgebraLU<f64>>().map_err(solver_error)?;
     let mut run = Run::default();
     let mut next_grid = 0u64;
@@ -737,8 +746,42 @@ fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>)
     Ok(run)
 }
 
+/// The longest freezing-time scale `F_s/(k u)` the numerical engine takes, in
+/// natural periods `2π √(m/k)`.
+pub const MAX_PERIODS_PER_FREEZE: f64 = 1e10;
+
+/// Refuse a design the numerical engine cannot resolve in time: a slip
+/// lasts a few natural periods and happens at times of order `F_s/(k u)`;
+/// beyond [`MAX_PERIODS_PER_FREEZE`] periods a solver step falls below the
+/// rounding of the time itself and the run stalls (the exact engine has no
+/// such limit).
+pub fn check_resolution(design: &Design) -> Result<(), InputError> {
+    let (m, k, u) = (design.mass(), design.stiffness(), design.drive_velocity());
+    let fs = design.friction().static_force;
+    let periods = fs / (k * u) / (2.0 * std::f64::consts::PI * (m / k).sqrt());
+    if periods <= MAX_PERIODS_PER_FREEZE {
+        return Ok(());
+    }
+    Err(InputError::new(
+        "system.mass, system.stiffness, system.drive_velocity, friction.static_force",
+        format!(
+            "{}, {}, {}, {}",
+            format_significant(m, 12),
+            format_significant(k, 12),
+            format_significant(u, 12),
+            format_significant(fs, 12)
+        ),
+        format!(
+            "a design whose freezing-time scale F_s/(k u) is at most {MAX_PERIODS_PER_FREEZE:e} natural periods \
+             2π √(m/k) for the numerical engine (here {}): it cannot resolve a slip that short at such times",
+            format_significant(periods, 2)
+        ),
+    ))
+}
+
 /// A numerical run of `design` until `duration`, sampled every `step` if given.
 pub fn run(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -> Result<Run, Error> {
+    check_resolution(design)?;
     match design.friction().law {
         FrictionLaw::Lugre { .. } => run_lugre(design, duration, tol, step),
         _ => run_sticking(design, duration, tol, step),

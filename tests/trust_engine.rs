@@ -135,6 +135,11 @@ fn defect_09_numerical_work_is_bounded() {
             && err.contains("solver steps per run"),
         "{err}"
     );
+    // A slip far shorter than the rounding of the time it happens at would
+    // stall the solver: refused by name before any step.
+    let (code, _, err) = simulate("stribeck-unstable.toml", &["--set", "system.mass=1e-40"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("system.mass") && err.contains("natural periods"), "{err}");
     // A creeping drive settles to steady sliding: the slide is not integrated for 3.7e7 s.
     let slow = load("stribeck-unstable.toml", &["system.drive_velocity=1e-7"]);
     let m = slow.method.metrics(&slow.design, slow.duration).unwrap();
