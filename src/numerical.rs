@@ -409,14 +409,19 @@ fn slip(
         }
         return Ok(SlipEnd::RunEnd);
     }
-    // Once the velocity and acceleration are within the solver's noise of
+    // Once position and velocity are within the solver's own tolerances of
     // steady sliding, a linearly stable slide stays there: the rest of the
     // run is exact steady sliding and need not be integrated (a slow drive
-    // would otherwise take millions of steps). The noise floor includes the
+    // would otherwise take millions of steps). The tolerances include the
     // rounding of the stretch `u t − x` at large times.
-    let omega = (p.k / p.m).sqrt();
     let settles = sign > 0.0 && p.sliding_is_stable();
-    let settle_tolerance = |t: f64| 10.0 * (tol.atol + tol.rtol) * p.u + 16.0 * f64::EPSILON * omega * p.u * t.abs();
+    let near_steady_sliding = |t: f64, x: f64, v: f64| {
+        let rounding = 16.0 * f64::EPSILON * p.u * t.abs();
+        let omega = (p.k / p.m).sqrt();
+        let x_tolerance = tol.atol * p.friction.static_force / p.k + tol.rtol * x.abs() + rounding;
+        let v_tolerance = (tol.atol + tol.rtol) * p.u + omega * rounding;
+        (x - p.steady_sliding_at(t).x).abs() <= x_tolerance && (v - p.u).abs() <= v_tolerance
+    };
     // Event functions, signed so that forward motion is positive: the velocity
     // (a stick where it reaches 0) and the acceleration (velocity extrema).
     let mut previous = (sign * v_start, sign * acceleration(t_start, x_start, v_start));
@@ -459,11 +464,7 @@ fn slip(
         previous = now;
         let stick = stick_at.filter(|&t| t <= until);
         let finished = stick.is_none() && t_now >= until;
-        let settled = stick.is_none()
-            && !finished
-            && settles
-            && (v_now - p.u).abs() <= settle_tolerance(t_now)
-            && (now.1 / omega).abs() <= settle_tolerance(t_now);
+        let settled = stick.is_none() && !finished && settles && near_steady_sliding(t_now, x_now, v_now);
         let end = stick.unwrap_or(if finished { until } else { t_now });
         if let Some((step, next)) = sample.as_mut() {
             for t in grid_times(next, *step, end, stick.is_none()) {
