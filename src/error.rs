@@ -20,9 +20,20 @@ impl InputError {
     pub fn new(field: impl Into<String>, value: impl fmt::Display, allowed: impl Into<String>) -> Self {
         InputError {
             field: field.into(),
-            value: value.to_string(),
+            value: readable_number(value.to_string()),
             allowed: allowed.into(),
         }
+    }
+}
+
+/// `f64`'s `Display` writes every digit of a huge or tiny number (`-1e300`
+/// as 301 digits); such a value is shown in its shortest exponent form. The
+/// number read back is the same, so nothing the user wrote is changed.
+fn readable_number(text: String) -> String {
+    const LONGEST_PLAIN: usize = 22;
+    match text.parse::<f64>() {
+        Ok(x) if text.len() > LONGEST_PLAIN && x.is_finite() => crate::numbers::format_shortest(x),
+        _ => text,
     }
 }
 

@@ -195,6 +195,12 @@ fn defect_13_messages_show_short_numbers_and_the_limit_that_helps() {
     let (code, _, err) = simulate("seed-sample.toml", &["--set", "system.mass=-1e300"]);
     assert_eq!(code, 2);
     assert_eq!(err, "error: system.mass = -1e300: must be a finite number > 0 (kg)\n");
+    // The same wherever an input error is raised.
+    let (_, _, err) = simulate("seed-sample.toml", &["--set", "simulation.output_step=-1e-300"]);
+    assert_eq!(
+        err,
+        "error: simulation.output_step = -1e-300: must be a finite number > 0 (s)\n"
+    );
     // A stuck threshold above the drive velocity: raising the duration cannot help.
     let (code, _, err) = simulate("lugre-1995.toml", &["--set", "friction.stuck_velocity=1"]);
     assert_eq!(code, 2, "{err}");
