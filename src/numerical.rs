@@ -19,6 +19,12 @@
 //! The velocity margin carries the forward-slip dynamics on past `v = 0`, as
 //! the closed form does: a slip from a break-away at `F_s`, integrated with
 //! forward friction until the velocity minimum after its first peak.
+//!
+//! **Bounded work.** A run takes at most [`MAX_RUN_STEPS`] solver steps
+//! (refused early, naming `simulation.duration`, when its pace says it
+//! would take more) and keeps a bounded number of events; a linearly stable
+//! slide that has settled onto `v = u` within the tolerances is continued
+//! as exact steady sliding instead of being integrated.
 
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod};
 
