@@ -46,6 +46,7 @@ impl Method {
                 "a number in (0, 0.01]",
             )),
         };
+        design.check_time_scales()?;
         if engine == Engine::Numerical {
             numerical::check_resolution(design)?;
         }
@@ -69,6 +70,7 @@ impl Method {
 
     /// The metrics of `design` simulated until `duration`.
     pub fn metrics(&self, design: &Design, duration: f64) -> Result<Metrics, Error> {
+        design.check_time_scales()?;
         match self.engine {
             Engine::Exact => Ok(Metrics::of_motion(&Motion::new(design), duration)),
             Engine::Numerical => {
@@ -91,6 +93,7 @@ impl Method {
 
     /// Samples every `step` on `[0, duration]` with every event instant.
     pub fn sample(&self, design: &Design, duration: f64, step: f64) -> Result<Vec<State>, Error> {
+        design.check_time_scales()?;
         match self.engine {
             Engine::Exact => Ok(Motion::new(design).sample(duration, step)),
             Engine::Numerical => Ok(numerical::run(design, duration, self.tolerances, Some(step))?.samples),

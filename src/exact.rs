@@ -59,7 +59,12 @@ impl Oscillator {
         } else if q == 0.0 {
             Regime::Critical
         } else {
-            let root = (-q).sqrt();
+            // √(ζ² − 1); past ζ ≈ 1e154 the product overflows, and ζ √((1 − 1/ζ)(1 + 1/ζ)) does not.
+            let root = if q.is_finite() {
+                (-q).sqrt()
+            } else {
+                zeta * ((1.0 - 1.0 / zeta) * (1.0 + 1.0 / zeta)).sqrt()
+            };
             Regime::Over {
                 omega_h: omega * root,
                 slow_root: -omega / (zeta + root),

@@ -766,10 +766,65 @@ pub fn check_resolution(design: &Design) -> Result<(), InputError> {
     let (m, k, u) = (design.mass(), design.stiffness(), design.drive_velocity());
     let fs = design.friction().static_force;
     let periods = fs / (k * u) / (2.0 * std::f64::consts::PI * (m / k).sqrt());
-    if periods <= MAX_PERIODS_PER_FREEZE {
-        return Ok(());
+    if periods > MAX_PERIODS_PER_FREEZE {
+        return Err(resolution_error(m, k, u, fs, periods));
     }
-    Err(InputError::new(
+    let zeta = design.damping_ratio();
+    if !matches!(design.friction().law, FrictionLaw::Lugre { .. }) && zeta > MAX_EXPLICIT_DAMPING_RATIO {
+        // The explicit solver takes about 4πζ steps per natural period when the damper is stiff.
+        return Err(InputError::new(
+            "system.damping_ratio",
+            format_significant(zeta, 12),
+            format!(
+                "at most {MAX_EXPLICIT_DAMPING_RATIO:e} for the numerical engine (its explicit solver needs about \
+                 4πζ steps per natural period); the exact engine takes any ζ for the stiction model"
+            ),
+        ));
+    }
+    if let FrictionLaw::Lugre {
+        sigma0, stuck_velocity, ..
+    } = design.friction().law
+    {
+        // Stiffer bristles make the system too stiff for the BDF solver
+        // (σ0/k = 5e11 fails outright); 1e9 k still runs within the step budget.
+        if sigma0 > MAX_BRISTLE_RATIO * k {
+            return Err(InputError::new(
+                "friction.sigma0",
+                crate::numbers::format_shortest(sigma0),
+                format!(
+                    "a finite number > 0 (N/m) of at most {:e} × system.stiffness = {} N/m",
+                    MAX_BRISTLE_RATIO,
+                    format_significant(MAX_BRISTLE_RATIO * k, 12)
+                ),
+            ));
+        }
+        // The block counts as stuck below the threshold: at or near the drive
+        // velocity even steady sliding would count as stuck, and no duration helps.
+        if stuck_velocity > MAX_STUCK_FRACTION * u {
+            return Err(InputError::new(
+                "friction.stuck_velocity",
+                crate::numbers::format_shortest(stuck_velocity),
+                format!(
+                    "a finite number > 0 (m/s) well below the drive velocity: at most u/10 = {} m/s",
+                    format_significant(MAX_STUCK_FRACTION * u, 12)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The largest damping ratio the explicit (tsit45) slip integration takes.
+pub const MAX_EXPLICIT_DAMPING_RATIO: f64 = 1e4;
+
+/// The stiffest LuGre bristles allowed, as a multiple of the spring stiffness.
+const MAX_BRISTLE_RATIO: f64 = 1e9;
+
+/// The largest LuGre stuck threshold, as a fraction of the drive velocity.
+const MAX_STUCK_FRACTION: f64 = 0.1;
+
+fn resolution_error(m: f64, k: f64, u: f64, fs: f64, periods: f64) -> InputError {
+    InputError::new(
         "system.mass, system.stiffness, system.drive_velocity, friction.static_force",
         format!(
             "{}, {}, {}, {}",
@@ -783,7 +838,7 @@ pub fn check_resolution(design: &Design) -> Result<(), InputError> {
              2π √(m/k) for the numerical engine (here {}): it cannot resolve a slip that short at such times",
             format_significant(periods, 2)
         ),
-    ))
+    )
 }
 
 /// A numerical run of `design` until `duration`, sampled every `step` if given.

@@ -146,6 +146,13 @@ impl Design {
     pub fn friction(&self) -> Friction {
         self.friction
     }
+    /// Check that the design's derived scales (natural period, freezing time
+    /// `F_s/(k u)`, stretch `F_s/k`, damping ratio and rate, friction drop β)
+    /// fit `f64`, as every simulation needs.
+    pub fn check_time_scales(&self) -> Result<(), InputError> {
+        check_scales(self)
+    }
+
     /// The dimensionless friction drop `β = (F_s − F_c) / (u √(k m))` (DESIGN §2).
     pub fn friction_drop(&self) -> f64 {
         (self.friction.static_force - self.friction.kinetic_force)
@@ -165,30 +172,40 @@ fn check(value: f64, field: &str, ok: bool, allowed: &str) -> Result<f64, InputE
     }
 }
 
-/// Derived time scales, ratios and lengths must lie within this range: the
-/// engines square and exponentiate them, and beyond it they overflow to
-/// infinite times or NaN states.
-const SCALE_RANGE: (f64, f64) = (1e-100, 1e100);
+/// Derived time scales, ratios and lengths of a simulated design must lie
+/// within this range: beyond it they overflow or underflow `f64` (a freezing
+/// time of 1e400 s is infinite).
+const SCALE_RANGE: (f64, f64) = (1e-300, 1e300);
 
-/// `Err` unless the derived quantity `10^log10` lies in [`SCALE_RANGE`]
-/// (`lower = false`: only its upper end applies).
-fn scale(log10: f64, lower: bool, fields: &[(&str, f64)], what: &str, unit: &str) -> Result<(), InputError> {
-    let (lo, hi) = (SCALE_RANGE.0.log10(), SCALE_RANGE.1.log10());
-    if log10 <= hi && (!lower || log10 >= lo) {
+/// The damping ratio and rate `c/m` at most: the closed form multiplies the
+/// rate by the break-away acceleration, which grows with it (ζ = 1e300 gave
+/// NaN positions).
+const DAMPING_LIMIT: f64 = 1e150;
+
+/// `Err` unless the derived quantity `10^log10` lies in `[lo, hi]` (no lower
+/// end when `lo` is `None`).
+fn scale(
+    log10: f64,
+    (lo, hi): (Option<f64>, f64),
+    fields: &[(&str, f64)],
+    what: &str,
+    unit: &str,
+) -> Result<(), InputError> {
+    // The slack absorbs the rounding of the logarithms at the range's ends.
+    if log10 <= hi.log10() + 1e-9 && lo.is_none_or(|lo| log10 >= lo.log10() - 1e-9) {
         return Ok(());
     }
     let names: Vec<&str> = fields.iter().map(|f| f.0).collect();
-    let values: Vec<String> = fields.iter().map(|f| format_shortest(f.1)).collect();
+    let values: Vec<String> = fields.iter().map(|f| format_significant(f.1, 12)).collect();
     let exponent = log10.floor();
     let magnitude = format!(
         "{}e{}",
         format_significant(10f64.powf(log10 - exponent), 2),
         exponent as i64
     );
-    let range = if lower {
-        format!("[{:e}, {:e}]", SCALE_RANGE.0, SCALE_RANGE.1)
-    } else {
-        format!("(0, {:e}]", SCALE_RANGE.1)
+    let range = match lo {
+        Some(lo) => format!("[{lo:e}, {hi:e}]"),
+        None => format!("(0, {hi:e}]"),
     };
     Err(InputError::new(
         names.join(", "),
@@ -197,22 +214,23 @@ fn scale(log10: f64, lower: bool, fields: &[(&str, f64)], what: &str, unit: &str
     ))
 }
 
-/// Refuse designs whose derived scales overflow or underflow (a natural
-/// period of 1e100 s gives infinite times, a damping ratio of 1e300 NaN states).
-fn check_scales(d: &Design, ratio_given: bool) -> Result<(), InputError> {
+/// Refuse to simulate designs whose derived scales overflow or underflow
+/// (k = u = 1e-200 gives a freezing time of 1e400 s, infinite). Margins
+/// need none of these scales, so the advisor may still search such designs.
+fn check_scales(d: &Design) -> Result<(), InputError> {
     let l = f64::log10;
     let (m, k, u, c) = (d.mass, d.stiffness, d.drive_velocity, d.damping);
     let (fc, fs) = (d.friction.kinetic_force, d.friction.static_force);
     scale(
         l(2.0 * std::f64::consts::PI) + 0.5 * (l(m) - l(k)),
-        true,
+        (Some(SCALE_RANGE.0), SCALE_RANGE.1),
         &[("system.mass", m), ("system.stiffness", k)],
         "natural period 2π √(m/k)",
         " s",
     )?;
     scale(
         l(fs) - l(k) - l(u),
-        true,
+        (Some(SCALE_RANGE.0), SCALE_RANGE.1),
         &[
             ("friction.static_force", fs),
             ("system.stiffness", k),
@@ -223,27 +241,31 @@ fn check_scales(d: &Design, ratio_given: bool) -> Result<(), InputError> {
     )?;
     scale(
         l(fs) - l(k),
-        true,
+        (Some(SCALE_RANGE.0), SCALE_RANGE.1),
         &[("friction.static_force", fs), ("system.stiffness", k)],
         "spring stretch at break-away F_s/k",
         " m",
     )?;
     if c > 0.0 {
-        let zeta = d.damping_ratio();
-        let given_ratio = [("system.damping_ratio", zeta)];
-        let given_damping = [("system.damping", c), ("system.stiffness", k), ("system.mass", m)];
         scale(
             l(c) - l(2.0) - 0.5 * (l(k) + l(m)),
-            false,
-            if ratio_given { &given_ratio } else { &given_damping },
+            (None, DAMPING_LIMIT),
+            &[("system.damping_ratio", d.damping_ratio()), ("system.damping", c)],
             "damping ratio ζ = c/(2 √(k m))",
             "",
+        )?;
+        scale(
+            l(c) - l(m),
+            (None, DAMPING_LIMIT),
+            &[("system.damping", c), ("system.mass", m)],
+            "damping rate c/m",
+            " 1/s",
         )?;
     }
     if fs > fc {
         scale(
             l(fs - fc) - l(u) - 0.5 * (l(k) + l(m)),
-            false,
+            (None, SCALE_RANGE.1),
             &[
                 ("friction.static_force", fs),
                 ("system.drive_velocity", u),
@@ -254,44 +276,8 @@ fn check_scales(d: &Design, ratio_given: bool) -> Result<(), InputError> {
             "",
         )?;
     }
-    if let FrictionLaw::Lugre {
-        sigma0, stuck_velocity, ..
-    } = d.friction.law
-    {
-        // Stiffer bristles make the system too stiff for the BDF solver
-        // (σ0/k = 5e11 fails outright); 1e9 k still runs within the step budget.
-        if sigma0 > MAX_BRISTLE_RATIO * k {
-            return Err(InputError::new(
-                "friction.sigma0",
-                format_shortest(sigma0),
-                format!(
-                    "a finite number > 0 (N/m) of at most {:e} × system.stiffness = {} N/m",
-                    MAX_BRISTLE_RATIO,
-                    format_significant(MAX_BRISTLE_RATIO * k, 12)
-                ),
-            ));
-        }
-        // The block counts as stuck below the threshold: at or near the drive
-        // velocity even steady sliding would count as stuck, and no duration helps.
-        if stuck_velocity > MAX_STUCK_FRACTION * u {
-            return Err(InputError::new(
-                "friction.stuck_velocity",
-                format_shortest(stuck_velocity),
-                format!(
-                    "a finite number > 0 (m/s) well below the drive velocity: at most u/10 = {} m/s",
-                    format_significant(MAX_STUCK_FRACTION * u, 12)
-                ),
-            ));
-        }
-    }
     Ok(())
 }
-
-/// The stiffest LuGre bristles allowed, as a multiple of the spring stiffness.
-const MAX_BRISTLE_RATIO: f64 = 1e9;
-
-/// The largest LuGre stuck threshold, as a fraction of the drive velocity.
-const MAX_STUCK_FRACTION: f64 = 0.1;
 
 fn positive(value: f64, field: &str, unit: &str) -> Result<f64, InputError> {
     check(value, field, value > 0.0, &format!("a finite number > 0 ({unit})"))
@@ -520,7 +506,6 @@ impl DesignSpec {
                 static_force,
             },
         };
-        check_scales(&design, s.damping_ratio.is_some()).map_err(|e| vec![e])?;
         Ok(design)
     }
 }

@@ -165,7 +165,7 @@ fn defect_10_designs_whose_scales_overflow_are_refused_by_name() {
     );
     assert_eq!(code, 2, "{err}");
     assert!(
-        err.contains("system.stiffness") && err.contains("1e-200") && err.contains("1e100"),
+        err.contains("system.stiffness") && err.contains("1e-200") && err.contains("F_s/(k u)"),
         "{err}"
     );
     assert!(!plot.exists());
@@ -182,8 +182,8 @@ fn defect_10_designs_whose_scales_overflow_are_refused_by_name() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("damping ratio") && err.contains("1e300"), "{err}");
     assert!(!series.exists());
-    // Up to the edge of the range every series value is finite.
-    let edge = load("seed-sample.toml", &["system.damping_ratio=1e90"]);
+    // Within the range every series value is finite, however overdamped.
+    let edge = load("seed-sample.toml", &["system.damping_ratio=1e100"]);
     let samples = edge.method.sample(&edge.design, 10.0, 1.0).unwrap();
     assert!(samples
         .iter()
