@@ -46,10 +46,6 @@ impl Method {
                 "a number in (0, 0.01]",
             )),
         };
-        design.check_time_scales()?;
-        if engine == Engine::Numerical {
-            numerical::check_resolution(design)?;
-        }
         let defaults = Tolerances::default();
         Ok(Method {
             engine,
@@ -68,7 +64,10 @@ impl Method {
         }
     }
 
-    /// The metrics of `design` simulated until `duration`.
+    /// The metrics of `design` simulated until `duration`. A design whose
+    /// derived scales do not fit `f64` is refused here and in [`Method::sample`],
+    /// where times are computed, not in [`Method::of`]: margins need none of
+    /// them, and the advisor searches bounds such as ζ ≤ 1e300.
     pub fn metrics(&self, design: &Design, duration: f64) -> Result<Metrics, Error> {
         design.check_time_scales()?;
         match self.engine {
