@@ -59,7 +59,12 @@ impl Oscillator {
         } else if q == 0.0 {
             Regime::Critical
         } else {
-            let root = (-q).sqrt();
+            // √(ζ² − 1); past ζ ≈ 1e154 the product overflows, and ζ √((1 − 1/ζ)(1 + 1/ζ)) does not.
+            let root = if q.is_finite() {
+                (-q).sqrt()
+            } else {
+                zeta * ((1.0 - 1.0 / zeta) * (1.0 + 1.0 / zeta)).sqrt()
+            };
             Regime::Over {
                 omega_h: omega * root,
                 slow_root: -omega / (zeta + root),
@@ -164,6 +169,14 @@ impl StictionModel {
     }
     pub fn kinetic_force(&self) -> f64 {
         self.kinetic_force
+    }
+    /// Damping ratio `ζ` of the free oscillation.
+    pub fn damping_ratio(&self) -> f64 {
+        self.oscillator.zeta
+    }
+    /// Undamped natural angular frequency `ω` (rad/s).
+    pub fn natural_frequency(&self) -> f64 {
+        self.oscillator.omega
     }
 
     /// The part of the applied force that the damper adds while the block is at rest (N).

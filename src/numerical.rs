@@ -19,13 +19,20 @@
 //! The velocity margin carries the forward-slip dynamics on past `v = 0`, as
 //! the closed form does: a slip from a break-away at `F_s`, integrated with
 //! forward friction until the velocity minimum after its first peak.
+//!
+//! **Bounded work.** A run takes at most [`MAX_RUN_STEPS`] solver steps
+//! (refused early, naming `simulation.duration`, when its pace says it
+//! would take more) and keeps a bounded number of events; a linearly stable
+//! slide that has settled onto `v = u` within the tolerances is continued
+//! as exact steady sliding instead of being integrated.
 
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod};
 
-use crate::error::Error;
+use crate::error::{Error, InputError};
 use crate::exact::Motion;
 use crate::friction::{Friction, FrictionLaw};
-use crate::metrics::Metrics;
+use crate::metrics::{Metrics, Missing, Undetermined};
+use crate::numbers::format_significant;
 use crate::params::{DamperPlacement, Design};
 use crate::trajectory::{Mode, State};
 
@@ -67,11 +74,119 @@ pub struct Event {
 }
 
 /// A numerical run: its events, samples on request, and the largest velocity seen.
+///
+/// Only the events the metrics need are kept (the opening up to the first
+/// slip's peak, and the latest ones); those in between are counted and
+/// dropped, so a long run holds a bounded number of them.
 #[derive(Debug, Clone, Default)]
 pub struct Run {
     pub events: Vec<Event>,
     pub samples: Vec<State>,
     pub max_velocity: f64,
+    /// Velocity at the end of the run (m/s).
+    pub end_velocity: f64,
+    /// When the slip had settled to steady sliding (s): from there on the
+    /// run is the exact steady slide and was not integrated.
+    pub settled_at: Option<f64>,
+    /// Solver steps taken, bounded by [`MAX_RUN_STEPS`].
+    pub steps: u64,
+    dropped: DroppedEvents,
+}
+
+/// What [`Run::drop_old_events`] removed, as far as `stick_count` needs it.
+#[derive(Debug, Clone, Copy, Default)]
+struct DroppedEvents {
+    /// Time of the last dropped event (s).
+    until: f64,
+    /// Whether a break-away was seen before the kept tail.
+    break_seen: bool,
+    /// Dropped slip peaks with a dropped stick after them.
+    closed: u64,
+    /// Dropped slip peaks without a stick after them among the dropped events.
+    open: u64,
+    /// Event count at which to look for events to drop again.
+    next_check: usize,
+}
+
+/// Events kept at the end of a run at least; older ones past the opening
+/// and the last three slips are dropped.
+const KEPT_EVENTS: usize = 1024;
+
+/// Solver steps of one numerical run at most: about ten seconds of work. It
+/// bounds a run whose duration is huge compared with its cycles.
+pub const MAX_RUN_STEPS: u64 = 20_000_000;
+
+impl Run {
+    /// Drop the events between the opening (up to the first slip peak above
+    /// `u`) and the latest [`KEPT_EVENTS`], counting the slips among them.
+    fn drop_old_events(&mut self, u: f64) {
+        // Checked again only when the list has doubled: amortised O(1) per event.
+        if self.events.len() < (4 * KEPT_EVENTS).max(self.dropped.next_check) {
+            return;
+        }
+        self.dropped.next_check = 2 * self.events.len();
+        let is_slip_peak = |e: &Event| e.kind == EventKind::Peak && e.v > u;
+        // Before the first slip peak nothing else is needed (LuGre bristles
+        // ring through thousands of extrema while stuck); after it, the
+        // opening up to that peak is kept for the freezing time.
+        let head = self.events.iter().position(is_slip_peak).map_or(0, |i| i + 1);
+        // The tail holds the last three slips whole (from the break-away
+        // before their peak), which the steady cycle needs.
+        let peaks: Vec<usize> = (head..self.events.len())
+            .filter(|&i| is_slip_peak(&self.events[i]))
+            .collect();
+        let slips_start = match peaks.len().checked_sub(3).map(|k| peaks[k]) {
+            Some(third_last) => (head..third_last)
+                .rev()
+                .find(|&i| self.events[i].kind == EventKind::BreakAway)
+                .unwrap_or(head),
+            None => head,
+        };
+        let tail = slips_start.min(self.events.len() - KEPT_EVENTS);
+        if head >= tail {
+            return;
+        }
+        let d = &mut self.dropped;
+        d.break_seen |= self.events[..head].iter().any(|e| e.kind == EventKind::BreakAway);
+        for e in &self.events[head..tail] {
+            match e.kind {
+                EventKind::BreakAway => d.break_seen = true,
+                EventKind::Stick => {
+                    d.closed += d.open;
+                    d.open = 0;
+                }
+                _ if is_slip_peak(e) && d.break_seen => d.open += 1,
+                _ => {}
+            }
+            d.until = e.t;
+        }
+        self.events.drain(head..tail);
+        self.dropped.next_check = 2 * self.events.len();
+    }
+
+    /// One more solver step at time `t` of a run until `duration`; an error
+    /// naming the duration once the budget is spent, or as soon as the pace so
+    /// far (checked at every power of two from 2²⁰ steps) says it will be.
+    fn count_step(&mut self, t: f64, duration: f64) -> Result<(), Error> {
+        self.steps += 1;
+        let checkpoint = self.steps >= 1 << 20 && self.steps.is_power_of_two();
+        let projected = self.steps as f64 * duration / t.max(f64::MIN_POSITIVE);
+        if self.steps > MAX_RUN_STEPS || (checkpoint && projected > MAX_RUN_STEPS as f64) {
+            return Err(InputError::new(
+                "simulation.duration",
+                format_significant(duration, 6),
+                format!(
+                    "at most about {} s for this design: the numerical engine's budget is {MAX_RUN_STEPS} \
+                     solver steps per run, and {} steps simulated {} s",
+                    format_significant(t * MAX_RUN_STEPS as f64 / self.steps as f64, 2),
+                    self.steps,
+                    format_significant(t, 3)
+                ),
+            )
+            .into());
+        }
+        Ok(())
+    }
 }
 
 /// The constants of the equation of motion.
@@ -117,6 +232,36 @@ impl Plant {
     fn time_of_force_at_rest(&self, x: f64, force: f64) -> f64 {
         (force - self.c_drive * self.u) / (self.k * self.u) + x / self.u
     }
+
+    /// Whether steady sliding at `v = u` is linearly stable: the damping
+    /// outweighs a falling friction curve, `c + dF/dv(u) > 0`.
+    fn sliding_is_stable(&self) -> bool {
+        self.c_drive + self.c_ground + self.friction.sliding_slope(self.u) > 0.0
+    }
+
+    /// The state of steady sliding at time `t`: `v = u`, the spring holding
+    /// friction and the ground damper, `k s = F(u) + c_g u`.
+    fn steady_sliding_at(&self, t: f64) -> State {
+        let friction_force = self.friction.sliding_magnitude(self.u);
+        State {
+            t,
+            x: self.u * t - (friction_force + self.c_ground * self.u) / self.k,
+            v: self.u,
+            friction_force,
+            mode: Mode::Slip,
+        }
+    }
+}
+
+/// How a slip of a model with true sticking ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum SlipEnd {
+    /// At rest at `(t, x)`.
+    Stick(f64, f64),
+    /// At the end of the run, still sliding.
+    RunEnd,
+    /// Settled to linearly stable steady sliding at time `t`: it slides for ever.
+    Settled(f64),
 }
 
 impl Plant {
@@ -166,6 +311,13 @@ fn locate(g: impl Fn(f64) -> Result<f64, Error>, lo: f64, hi: f64) -> Result<Opt
 /// Steps of one solver call, effectively unlimited (the stop time bounds a run).
 const MAX_STEPS: usize = 50_000_000;
 
+/// The smallest step the solver may take for an oscillation with `m/k =
+/// mass_over_stiffness` (s²): the solver's default, an absolute `f64::EPSILON`
+/// seconds, would stop every design whose period is below about 1e-12 s.
+fn min_timestep(mass_over_stiffness: f64) -> f64 {
+    f64::EPSILON * mass_over_stiffness.sqrt().min(1.0)
+}
+
 /// Samples every `step` on `(from, to]`, advancing `next` (a grid index).
 fn grid_times(next: &mut u64, step: f64, to: f64, inclusive: bool) -> Vec<f64> {
     let mut out = Vec::new();
@@ -214,6 +366,7 @@ fn integrate_slip<T>(
         .build()
         .map_err(solver_error)?;
     problem.ode_options.max_number_timesteps = MAX_STEPS;
+    problem.ode_options.min_timestep = min_timestep(p.m / p.k);
     let mut solver = problem.tsit45().map_err(solver_error)?;
     let mut t_before = t_start;
     loop {
@@ -231,7 +384,7 @@ fn integrate_slip<T>(
 }
 
 /// Integrate a slip of a model with true sticking from `(t0, x0, v = 0)`
-/// in direction `sign`, until it sticks (returns `Some((t, x))`) or `until`.
+/// in direction `sign`, until it sticks, settles to steady sliding, or `until`.
 #[allow(clippy::too_many_arguments)]
 fn slip(
     plant: &Plant,
@@ -242,7 +395,7 @@ fn slip(
     tol: Tolerances,
     run: &mut Run,
     sample: Option<(f64, &mut u64)>,
-) -> Result<Option<(f64, f64)>, Error> {
+) -> Result<SlipEnd, Error> {
     let p = *plant;
     let acceleration = p.slip_acceleration(sign);
     let (t_start, x_start, v_start) = p.after_breakaway(t0, x0, sign);
@@ -260,12 +413,26 @@ fn slip(
             run.samples
                 .extend(grid_times(next, step, until, true).into_iter().map(at_rest));
         }
-        return Ok(None);
+        return Ok(SlipEnd::RunEnd);
     }
+    // Once position and velocity are within the solver's own tolerances of
+    // steady sliding, a linearly stable slide stays there: the rest of the
+    // run is exact steady sliding and need not be integrated (a slow drive
+    // would otherwise take millions of steps). The tolerances include the
+    // rounding of the stretch `u t − x` at large times.
+    let settles = sign > 0.0 && p.sliding_is_stable();
+    let near_steady_sliding = |t: f64, x: f64, v: f64| {
+        let rounding = 16.0 * f64::EPSILON * p.u * t.abs();
+        let omega = (p.k / p.m).sqrt();
+        let x_tolerance = tol.atol * p.friction.static_force / p.k + tol.rtol * x.abs() + rounding;
+        let v_tolerance = (tol.atol + tol.rtol) * p.u + omega * rounding;
+        (x - p.steady_sliding_at(t).x).abs() <= x_tolerance && (v - p.u).abs() <= v_tolerance
+    };
     // Event functions, signed so that forward motion is positive: the velocity
     // (a stick where it reaches 0) and the acceleration (velocity extrema).
     let mut previous = (sign * v_start, sign * acceleration(t_start, x_start, v_start));
     integrate_slip(&p, sign, (t_start, x_start, v_start), tol, |dense, t_before, t_now| {
+        run.count_step(t_now, until)?;
         let [x_now, v_now] = dense(t_now)?;
         run.max_velocity = run.max_velocity.max(v_now * sign);
         let now = (sign * v_now, sign * acceleration(t_now, x_now, v_now));
@@ -303,6 +470,7 @@ fn slip(
         previous = now;
         let stick = stick_at.filter(|&t| t <= until);
         let finished = stick.is_none() && t_now >= until;
+        let settled = stick.is_none() && !finished && settles && near_steady_sliding(t_now, x_now, v_now);
         let end = stick.unwrap_or(if finished { until } else { t_now });
         if let Some((step, next)) = sample.as_mut() {
             for t in grid_times(next, *step, end, stick.is_none()) {
@@ -323,8 +491,12 @@ fn slip(
             }
         }
         Ok(match stick {
-            Some(t) => Some(Some((t, dense(t)?[0]))),
-            None if finished => Some(None),
+            Some(t) => Some(SlipEnd::Stick(t, dense(t)?[0])),
+            None if finished => {
+                run.end_velocity = dense(until)?[1];
+                Some(SlipEnd::RunEnd)
+            }
+            None if settled => Some(SlipEnd::Settled(t_now)),
             None => None,
         })
     })
@@ -385,7 +557,7 @@ fn run_sticking(design: &Design, duration: f64, tol: Tolerances, step: Option<f6
         }
         let sample = step.map(|s| (s, &mut next_grid));
         match slip(&plant, t_break, x, 1.0, duration, tol, &mut run, sample)? {
-            Some((t_stick, x_stick)) => {
+            SlipEnd::Stick(t_stick, x_stick) => {
                 let force = plant.applied(t_stick, x_stick, 0.0);
                 if force.abs() < fs {
                     run.events.push(Event {
@@ -397,8 +569,20 @@ fn run_sticking(design: &Design, duration: f64, tol: Tolerances, step: Option<f6
                 // |F_e| ≥ F_s at v = 0 breaks away at once; the loop does it.
                 t = t_stick;
                 x = x_stick;
+                run.end_velocity = 0.0;
+                run.drop_old_events(plant.u);
             }
-            None => break,
+            SlipEnd::RunEnd => break,
+            SlipEnd::Settled(t_settled) => {
+                run.settled_at = Some(t_settled);
+                run.end_velocity = plant.u;
+                if let Some(step) = step {
+                    let times = grid_times(&mut next_grid, step, duration, true);
+                    run.samples
+                        .extend(times.into_iter().map(|t| plant.steady_sliding_at(t)));
+                }
+                break;
+            }
         }
     }
     Ok(run)
@@ -480,6 +664,7 @@ fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>)
         .build()
         .map_err(solver_error)?;
     problem.ode_options.max_number_timesteps = MAX_STEPS;
+    problem.ode_options.min_timestep = min_timestep(p.m / (p.k + sigma0));
     let mut solver = problem.bdf::<NalgebraLU<f64>>().map_err(solver_error)?;
     let mut run = Run::default();
     let mut next_grid = 0u64;
@@ -490,6 +675,7 @@ fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>)
     loop {
         solver.step().map_err(solver_error)?;
         let t_now = solver.state().t;
+        run.count_step(t_now, duration)?;
         let y_now = [solver.state().y[0], solver.state().y[1], solver.state().y[2]];
         run.max_velocity = run.max_velocity.max(y_now[1]);
         let now = (t_now, events_at(t_now, &y_now));
@@ -534,6 +720,7 @@ fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>)
         }
         found.sort_by(|a, b| a.t.total_cmp(&b.t));
         run.events.extend(found.into_iter().filter(|e| e.t <= duration));
+        run.drop_old_events(p.u);
         previous = now;
         let finished = t_now >= duration;
         let end = if finished { duration } else { t_now };
@@ -559,14 +746,104 @@ fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>)
         }
         last_t = end;
         if finished {
+            run.end_velocity = solver.interpolate(duration).map_err(solver_error)?[1];
             break;
         }
     }
     Ok(run)
 }
 
+/// The longest freezing-time scale `F_s/(k u)` the numerical engine takes, in
+/// natural periods `2π √(m/k)`.
+pub const MAX_PERIODS_PER_FREEZE: f64 = 1e10;
+
+/// Refuse a design the numerical engine cannot resolve in time: a slip
+/// lasts a few natural periods and happens at times of order `F_s/(k u)`;
+/// beyond [`MAX_PERIODS_PER_FREEZE`] periods a solver step falls below the
+/// rounding of the time itself and the run stalls (the exact engine has no
+/// such limit).
+pub fn check_resolution(design: &Design) -> Result<(), InputError> {
+    let (m, k, u) = (design.mass(), design.stiffness(), design.drive_velocity());
+    let fs = design.friction().static_force;
+    let periods = fs / (k * u) / (2.0 * std::f64::consts::PI * (m / k).sqrt());
+    if periods > MAX_PERIODS_PER_FREEZE {
+        return Err(resolution_error(m, k, u, fs, periods));
+    }
+    let zeta = design.damping_ratio();
+    if !matches!(design.friction().law, FrictionLaw::Lugre { .. }) && zeta > MAX_EXPLICIT_DAMPING_RATIO {
+        // The explicit solver takes about 4πζ steps per natural period when the damper is stiff.
+        return Err(InputError::new(
+            "system.damping_ratio",
+            format_significant(zeta, 12),
+            format!(
+                "at most {MAX_EXPLICIT_DAMPING_RATIO:e} for the numerical engine (its explicit solver needs about \
+                 4πζ steps per natural period); the exact engine takes any ζ for the stiction model"
+            ),
+        ));
+    }
+    if let FrictionLaw::Lugre {
+        sigma0, stuck_velocity, ..
+    } = design.friction().law
+    {
+        // Stiffer bristles make the system too stiff for the BDF solver
+        // (σ0/k = 5e11 fails outright); 1e9 k still runs within the step budget.
+        if sigma0 > MAX_BRISTLE_RATIO * k {
+            return Err(InputError::new(
+                "friction.sigma0",
+                crate::numbers::format_shortest(sigma0),
+                format!(
+                    "a finite number > 0 (N/m) of at most {:e} × system.stiffness = {} N/m",
+                    MAX_BRISTLE_RATIO,
+                    format_significant(MAX_BRISTLE_RATIO * k, 12)
+                ),
+            ));
+        }
+        // The block counts as stuck below the threshold: at or near the drive
+        // velocity even steady sliding would count as stuck, and no duration helps.
+        if stuck_velocity > MAX_STUCK_FRACTION * u {
+            return Err(InputError::new(
+                "friction.stuck_velocity",
+                crate::numbers::format_shortest(stuck_velocity),
+                format!(
+                    "a finite number > 0 (m/s) well below the drive velocity: at most u/10 = {} m/s",
+                    format_significant(MAX_STUCK_FRACTION * u, 12)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The largest damping ratio the explicit (tsit45) slip integration takes.
+pub const MAX_EXPLICIT_DAMPING_RATIO: f64 = 1e4;
+
+/// The stiffest LuGre bristles allowed, as a multiple of the spring stiffness.
+const MAX_BRISTLE_RATIO: f64 = 1e9;
+
+/// The largest LuGre stuck threshold, as a fraction of the drive velocity.
+const MAX_STUCK_FRACTION: f64 = 0.1;
+
+fn resolution_error(m: f64, k: f64, u: f64, fs: f64, periods: f64) -> InputError {
+    InputError::new(
+        "system.mass, system.stiffness, system.drive_velocity, friction.static_force",
+        format!(
+            "{}, {}, {}, {}",
+            format_significant(m, 12),
+            format_significant(k, 12),
+            format_significant(u, 12),
+            format_significant(fs, 12)
+        ),
+        format!(
+            "a design whose freezing-time scale F_s/(k u) is at most {MAX_PERIODS_PER_FREEZE:e} natural periods \
+             2π √(m/k) for the numerical engine (here {}): it cannot resolve a slip that short at such times",
+            format_significant(periods, 2)
+        ),
+    )
+}
+
 /// A numerical run of `design` until `duration`, sampled every `step` if given.
 pub fn run(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -> Result<Run, Error> {
+    check_resolution(design)?;
     match design.friction().law {
         FrictionLaw::Lugre { .. } => run_lugre(design, duration, tol, step),
         _ => run_sticking(design, duration, tol, step),
@@ -629,21 +906,34 @@ pub fn default_duration(design: &Design) -> f64 {
 /// upward crossing of the stuck threshold before the peak, its stick the
 /// first downward crossing after it. Crossings between (bristle ringing
 /// around a LuGre threshold) belong to the stick phase.
+///
+/// Whether the motion is stick-slip follows the velocity `margin` (`≤ 0` ⇔
+/// stick-slip), which does not depend on the duration; a metric the run
+/// ended too early to observe is `None`, with the reason in
+/// [`Metrics::undetermined`]. The velocity amplitude is half the swing
+/// between the last two velocity extrema after the last break-away (half the
+/// slip's peak in stick-slip, where the block rests at `v = 0`); the motion
+/// counts as settling when that swing shrinks from one half cycle to the
+/// next, or is below `10⁻⁶ u`.
 pub fn metrics_of(run: &Run, duration: f64, drive_velocity: f64, margin: f64) -> Result<Metrics, Error> {
+    let u = drive_velocity;
     let times = |kind: EventKind| -> Vec<f64> { run.events.iter().filter(|e| e.kind == kind).map(|e| e.t).collect() };
     let (breaks, sticks) = (times(EventKind::BreakAway), times(EventKind::Stick));
     let slip_peaks: Vec<f64> = run
         .events
         .iter()
-        .filter(|e| e.kind == EventKind::Peak && e.v > drive_velocity)
+        .filter(|e| e.kind == EventKind::Peak && e.v > u)
         .map(|e| e.t)
         .collect();
+    // Too short a run to see the block move at all is the duration's fault.
     let never = || {
-        Error::Numerical(format!(
-            "the block never broke away within the simulated {duration} s; raise simulation.duration"
+        Error::from(InputError::new(
+            "simulation.duration",
+            format_significant(duration, 7),
+            "longer than the time to the first break-away (the block was still stuck at the end of the run)",
         ))
     };
-    // (break-away, peak, stick) of each slip; the stick is None past the end of the run.
+    // (break-away, stick) of each slip; the stick is None past the end of the run.
     let slips: Vec<(f64, Option<f64>)> = slip_peaks
         .iter()
         .filter_map(|&p| {
@@ -655,26 +945,105 @@ pub fn metrics_of(run: &Run, duration: f64, drive_velocity: f64, margin: f64) ->
         Some(&(b, _)) => b,
         None => *breaks.first().ok_or_else(never)?,
     };
+    let dropped = run.dropped;
+    // A window across the dropped events would pair a stick and a break-away of different cycles.
     let cycle = slips.windows(2).rev().find_map(|w| {
         let (stick, (next_break, next_stick)) = (w[0].1?, w[1]);
-        Some((next_break - stick, next_stick? - next_break))
+        let across = stick <= dropped.until && next_break > dropped.until && dropped.until > 0.0;
+        (!across).then_some((next_break - stick, next_break, next_stick?))
     });
-    let peak = run
+    // A margin below 1 comes from a free oscillation with a peak: a run
+    // without one ended before it, and its largest velocity is not the peak.
+    let peak_seen = run.events.iter().any(|e| e.kind == EventKind::Peak);
+    let peak = (peak_seen || margin >= 1.0).then(|| {
+        run.events
+            .iter()
+            .filter(|e| e.kind == EventKind::Peak)
+            .map(|e| e.v)
+            .fold(run.max_velocity, f64::max)
+    });
+    let open_closed = sticks.last().is_some_and(|&s| s > dropped.until);
+    let stick_count = slips.iter().filter(|s| s.1.is_some()).count() as u64
+        + dropped.closed
+        + if open_closed { dropped.open } else { 0 };
+    let stick_slip = margin <= 0.0;
+    let undetermined = |missing| Some(Undetermined { duration, missing });
+    let mut metrics = Metrics {
+        freezing_time,
+        sticking_time: Some(0.0),
+        slip_time: None,
+        period: None,
+        frequency: None,
+        peak_velocity: peak,
+        stick_count,
+        velocity_margin: margin,
+        stick_slip,
+        sliding_stability_margin: None,
+        velocity_amplitude: None,
+        steady_sliding: None,
+        undetermined: None,
+    };
+    if stick_slip {
+        metrics.steady_sliding = Some(false);
+        match cycle {
+            Some((sticking, start, end)) => {
+                let slip = end - start;
+                metrics.sticking_time = Some(sticking);
+                metrics.slip_time = Some(slip);
+                metrics.period = Some(sticking + slip);
+                metrics.frequency = Some(1.0 / (sticking + slip));
+                let swing = run
+                    .events
+                    .iter()
+                    .filter(|e| e.kind == EventKind::Peak && e.t > start && e.t < end)
+                    .map(|e| e.v)
+                    .fold(0.0, f64::max);
+                metrics.velocity_amplitude = Some(0.5 * swing);
+            }
+            None => {
+                metrics.sticking_time = None;
+                metrics.steady_sliding = None;
+                metrics.undetermined = undetermined(Missing::SteadyCycle);
+            }
+        }
+        return Ok(metrics);
+    }
+    // Without stick-slip the block slides for ever after its last break-away.
+    if run.settled_at.is_some() {
+        metrics.velocity_amplitude = Some(0.0);
+        metrics.steady_sliding = Some(true);
+        return Ok(metrics);
+    }
+    let last_break = breaks.last().copied().unwrap_or(freezing_time);
+    let extrema: Vec<f64> = run
         .events
         .iter()
-        .filter(|e| e.kind == EventKind::Peak)
+        .filter(|e| matches!(e.kind, EventKind::Peak | EventKind::Trough) && e.t > last_break)
         .map(|e| e.v)
-        .fold(run.max_velocity, f64::max);
-    Ok(Metrics {
-        freezing_time,
-        sticking_time: cycle.map_or(0.0, |c| c.0),
-        slip_time: cycle.map(|c| c.1),
-        period: cycle.map(|c| c.0 + c.1),
-        frequency: cycle.map(|c| 1.0 / (c.0 + c.1)),
-        peak_velocity: peak,
-        stick_count: slips.iter().filter(|s| s.1.is_some()).count() as u64,
-        velocity_margin: margin,
-        stick_slip: cycle.is_some(),
-        sliding_stability_margin: None,
-    })
+        .collect();
+    let tiny = 1e-6 * u;
+    match extrema.as_slice() {
+        [.., a, b, c] => {
+            let (earlier, last) = ((b - a).abs(), (c - b).abs());
+            metrics.velocity_amplitude = Some(0.5 * last);
+            metrics.steady_sliding = Some(0.5 * last <= tiny || last < earlier * (1.0 - 1e-6));
+        }
+        [.., b, c] => {
+            metrics.velocity_amplitude = Some(0.5 * (c - b).abs());
+            if 0.5 * (c - b).abs() <= tiny {
+                metrics.steady_sliding = Some(true);
+            } else {
+                metrics.undetermined = undetermined(Missing::VelocitySwing);
+            }
+        }
+        // No swing: overdamped (the margin's oscillation has no minimum
+        // either, so it is exactly 1), or the run ended too early to see one.
+        _ if margin == 1.0 && duration - last_break > 0.0 => {
+            let distance = (run.end_velocity - u).abs();
+            metrics.velocity_amplitude = Some(distance);
+            metrics.steady_sliding = Some(true);
+        }
+        _ => metrics.undetermined = undetermined(Missing::VelocitySwing),
+    }
+    Ok(metrics)
 }

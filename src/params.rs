@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
 use crate::friction::{Friction, FrictionLaw, FrictionModel};
-use crate::numbers::format_significant;
+use crate::numbers::{format_shortest, format_significant};
 
 /// Standard gravity (m/s²), the default of `system.gravity`.
 pub const STANDARD_GRAVITY: f64 = 9.81;
@@ -146,6 +146,13 @@ impl Design {
     pub fn friction(&self) -> Friction {
         self.friction
     }
+    /// Check that the design's derived scales (natural period, freezing time
+    /// `F_s/(k u)`, stretch `F_s/k`, damping ratio and rate, friction drop β)
+    /// fit `f64`, as every simulation needs.
+    pub fn check_time_scales(&self) -> Result<(), InputError> {
+        check_scales(self)
+    }
+
     /// The dimensionless friction drop `β = (F_s − F_c) / (u √(k m))` (DESIGN §2).
     pub fn friction_drop(&self) -> f64 {
         (self.friction.static_force - self.friction.kinetic_force)
@@ -161,8 +168,115 @@ fn check(value: f64, field: &str, ok: bool, allowed: &str) -> Result<f64, InputE
     if value.is_finite() && ok {
         Ok(value)
     } else {
-        Err(InputError::new(field, value, allowed))
+        Err(InputError::new(field, format_shortest(value), allowed))
     }
+}
+
+/// Derived time scales, ratios and lengths of a simulated design must lie
+/// within this range: beyond it they overflow or underflow `f64` (a freezing
+/// time of 1e400 s is infinite).
+const SCALE_RANGE: (f64, f64) = (1e-300, 1e300);
+
+/// The damping ratio and rate `c/m` at most: the closed form multiplies the
+/// rate by the break-away acceleration, which grows with it (ζ = 1e300 gave
+/// NaN positions).
+const DAMPING_LIMIT: f64 = 1e150;
+
+/// `Err` unless the derived quantity `10^log10` lies in `[lo, hi]` (no lower
+/// end when `lo` is `None`).
+fn scale(
+    log10: f64,
+    (lo, hi): (Option<f64>, f64),
+    fields: &[(&str, f64)],
+    what: &str,
+    unit: &str,
+) -> Result<(), InputError> {
+    // The slack absorbs the rounding of the logarithms at the range's ends.
+    if log10 <= hi.log10() + 1e-9 && lo.is_none_or(|lo| log10 >= lo.log10() - 1e-9) {
+        return Ok(());
+    }
+    let names: Vec<&str> = fields.iter().map(|f| f.0).collect();
+    let values: Vec<String> = fields.iter().map(|f| format_significant(f.1, 12)).collect();
+    let exponent = log10.floor();
+    let magnitude = format!(
+        "{}e{}",
+        format_significant(10f64.powf(log10 - exponent), 2),
+        exponent as i64
+    );
+    let range = match lo {
+        Some(lo) => format!("[{lo:e}, {hi:e}]"),
+        None => format!("(0, {hi:e}]"),
+    };
+    Err(InputError::new(
+        names.join(", "),
+        values.join(", "),
+        format!("a design whose {what} (here about {magnitude}{unit}) is within {range}{unit}"),
+    ))
+}
+
+/// Refuse to simulate designs whose derived scales overflow or underflow
+/// (k = u = 1e-200 gives a freezing time of 1e400 s, infinite). Margins
+/// need none of these scales, so the advisor may still search such designs.
+fn check_scales(d: &Design) -> Result<(), InputError> {
+    let l = f64::log10;
+    let (m, k, u, c) = (d.mass, d.stiffness, d.drive_velocity, d.damping);
+    let (fc, fs) = (d.friction.kinetic_force, d.friction.static_force);
+    scale(
+        l(2.0 * std::f64::consts::PI) + 0.5 * (l(m) - l(k)),
+        (Some(SCALE_RANGE.0), SCALE_RANGE.1),
+        &[("system.mass", m), ("system.stiffness", k)],
+        "natural period 2π √(m/k)",
+        " s",
+    )?;
+    scale(
+        l(fs) - l(k) - l(u),
+        (Some(SCALE_RANGE.0), SCALE_RANGE.1),
+        &[
+            ("friction.static_force", fs),
+            ("system.stiffness", k),
+            ("system.drive_velocity", u),
+        ],
+        "freezing-time scale F_s/(k u)",
+        " s",
+    )?;
+    scale(
+        l(fs) - l(k),
+        (Some(SCALE_RANGE.0), SCALE_RANGE.1),
+        &[("friction.static_force", fs), ("system.stiffness", k)],
+        "spring stretch at break-away F_s/k",
+        " m",
+    )?;
+    if c > 0.0 {
+        scale(
+            l(c) - l(2.0) - 0.5 * (l(k) + l(m)),
+            (None, DAMPING_LIMIT),
+            &[("system.damping_ratio", d.damping_ratio()), ("system.damping", c)],
+            "damping ratio ζ = c/(2 √(k m))",
+            "",
+        )?;
+        scale(
+            l(c) - l(m),
+            (None, DAMPING_LIMIT),
+            &[("system.damping", c), ("system.mass", m)],
+            "damping rate c/m",
+            " 1/s",
+        )?;
+    }
+    if fs > fc {
+        scale(
+            l(fs - fc) - l(u) - 0.5 * (l(k) + l(m)),
+            (None, SCALE_RANGE.1),
+            &[
+                ("friction.static_force", fs),
+                ("system.drive_velocity", u),
+                ("system.stiffness", k),
+                ("system.mass", m),
+            ],
+            "friction drop β = (F_s − F_c)/(u √(k m))",
+            "",
+        )?;
+    }
+    Ok(())
 }
 
 fn positive(value: f64, field: &str, unit: &str) -> Result<f64, InputError> {
@@ -215,7 +329,7 @@ fn friction_law(f: &FrictionSpec, model: FrictionModel) -> Result<FrictionLaw, I
                 let owners: Vec<&str> = models.iter().map(|m| m.name()).collect();
                 return Err(InputError::new(
                     format!("friction.{key}"),
-                    v,
+                    format_shortest(v),
                     format!(
                         "absent with model = \"{}\" (it belongs to model {})",
                         model.name(),
@@ -378,7 +492,7 @@ impl DesignSpec {
         else {
             return Err(errors);
         };
-        Ok(Design {
+        let design = Design {
             mass,
             stiffness,
             damping,
@@ -391,6 +505,7 @@ impl DesignSpec {
                 kinetic_force,
                 static_force,
             },
-        })
+        };
+        Ok(design)
     }
 }

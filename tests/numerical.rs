@@ -36,13 +36,13 @@ fn the_numerical_stiction_path_reproduces_the_exact_engine() {
         let (e, n) = (metrics(&exact), metrics(&numerical));
         for (a, b, what) in [
             (e.freezing_time, n.freezing_time, "freezing"),
-            (e.sticking_time, n.sticking_time, "sticking"),
+            (e.sticking_time.unwrap(), n.sticking_time.unwrap(), "sticking"),
             (e.slip_time.unwrap(), n.slip_time.unwrap(), "slip"),
             (e.period.unwrap(), n.period.unwrap(), "period"),
         ] {
             assert!((a - b).abs() < 1e-6, "{name} {what}: exact {a}, numerical {b}");
         }
-        assert!((e.peak_velocity - n.peak_velocity).abs() < 1e-8);
+        assert!((e.peak_velocity.unwrap() - n.peak_velocity.unwrap()).abs() < 1e-8);
         assert!((e.velocity_margin - n.velocity_margin).abs() < 1e-7);
         assert_eq!(e.stick_count, n.stick_count);
         assert_eq!(e.stick_slip, n.stick_slip);
@@ -64,12 +64,12 @@ fn lugre_reproduces_the_1995_example_and_its_period_ignores_the_stuck_threshold(
             m.period
         );
         assert!(
-            (m.peak_velocity / 0.370 - 1.0).abs() < 0.005,
+            (m.peak_velocity.unwrap() / 0.370 - 1.0).abs() < 0.005,
             "peak {} at {threshold}",
-            m.peak_velocity
+            m.peak_velocity.unwrap()
         );
         periods.push(m.period.unwrap());
-        onsets.push((m.freezing_time, m.sticking_time));
+        onsets.push((m.freezing_time, m.sticking_time.unwrap()));
     }
     let spread = periods.iter().fold(0.0f64, |a, p| a.max((p / periods[0] - 1.0).abs()));
     assert!(spread < 1e-5, "period moves with the threshold: {periods:?}");
