@@ -320,12 +320,14 @@ fn run_command(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
             stdout.write_all(text.as_bytes()).map_err(stdout_error)?;
         }
         Command::MinDamping(args) => {
-            let text = min_damping(args)?;
+            let (text, status) = min_damping(args)?;
             stdout.write_all(text.as_bytes()).map_err(stdout_error)?;
+            refuse_unverified(status)?;
         }
         Command::Design(args) => {
-            let text = design(args)?;
+            let (text, status) = design(args)?;
             stdout.write_all(text.as_bytes()).map_err(stdout_error)?;
+            refuse_unverified(status)?;
         }
         Command::SafeRegion(args) => {
             let text = safe_region(args)?;
@@ -384,24 +386,37 @@ fn compare(args: &CompareArgs) -> anyhow::Result<String> {
     })
 }
 
-fn min_damping(args: &MinDampingArgs) -> anyhow::Result<String> {
+/// An answer that failed its check is printed (with the point where it
+/// fails), but the run exits 1: there is no answer to trust.
+fn refuse_unverified(status: crate::advisor::Status) -> anyhow::Result<()> {
+    if status == crate::advisor::Status::Unverified {
+        anyhow::bail!(
+            "the answer failed its check over the envelope at the worst point printed; no answer can be trusted"
+        );
+    }
+    Ok(())
+}
+
+fn min_damping(args: &MinDampingArgs) -> anyhow::Result<(String, crate::advisor::Status)> {
     let advisor = advisor(&args.problem, args.margin)?;
     let answer = advisor.min_damping()?;
-    Ok(match args.problem.format.unwrap_or(Format::Table) {
+    let text = match args.problem.format.unwrap_or(Format::Table) {
         Format::Table => report::advice::min_damping_table(&answer, advisor.target),
         Format::Json => report::advice::min_damping_json(&answer),
         Format::Csv => report::advice::min_damping_csv(&answer),
-    })
+    };
+    Ok((text, answer.status))
 }
 
-fn design(args: &DesignArgs) -> anyhow::Result<String> {
+fn design(args: &DesignArgs) -> anyhow::Result<(String, crate::advisor::Status)> {
     let advisor = advisor(&args.problem, args.margin)?;
     let answer = advisor.design()?;
-    Ok(match args.problem.format.unwrap_or(Format::Table) {
+    let text = match args.problem.format.unwrap_or(Format::Table) {
         Format::Table => report::advice::design_table(&answer, advisor.target),
         Format::Json => report::advice::design_json(&answer),
         Format::Csv => report::advice::design_csv(&answer),
-    })
+    };
+    Ok((text, answer.status))
 }
 
 fn safe_region(args: &SafeRegionArgs) -> anyhow::Result<String> {

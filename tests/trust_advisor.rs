@@ -554,3 +554,27 @@ fn finding_04_a_no_sticking_answer_warns_of_a_lasting_oscillation() {
     );
     assert!(answer["worst_point"]["sliding_mode_damping"].as_f64().unwrap() < 0.0);
 }
+
+/// The linearised criterion against an independent route: the LuGre bristle
+/// model simulated for 300 s, whose measured oscillation either decays or lasts.
+#[test]
+fn defect_16_the_sliding_mode_agrees_with_the_simulated_lugre_oscillation() {
+    let mut s = spec(&text_of("lugre-1995.toml")).scenario();
+    // A Stribeck velocity of 0.1 m/s makes the steady curve fall at u = 0.1 m/s.
+    s.design.friction.stribeck_velocity = Some(0.1);
+    Field::Duration.set(&mut s, 300.0);
+    let mut seen = (0, 0);
+    for c in [2.5, 2.8, 3.0, 3.6, 4.0, 5.0] {
+        Field::Damping.set(&mut s, c);
+        let mode = sliding_mode_damping(&s.validate().unwrap().0);
+        let metrics = s.metrics().unwrap();
+        assert!(!metrics.stick_slip, "c = {c}");
+        assert_eq!(metrics.steady_sliding, Some(mode > 0.0), "c = {c}: mode damping {mode}");
+        if mode > 0.0 {
+            seen.0 += 1;
+        } else {
+            seen.1 += 1;
+        }
+    }
+    assert!(seen.0 >= 2 && seen.1 >= 2, "{seen:?}");
+}
