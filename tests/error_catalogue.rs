@@ -10,7 +10,7 @@
 //! more cases per place; the places not reachable from input are named in
 //! `UNREACHABLE` below.
 
-use assert_cmd::Command;
+mod common;
 
 enum Input {
     Text(&'static str),
@@ -199,7 +199,7 @@ fn every_rule_gives_its_exact_message_and_exit_code() {
         let dir = tempfile::tempdir().unwrap();
         std::fs::write(dir.path().join("file"), "x").unwrap();
         let root = dir.path().display().to_string();
-        let mut command = Command::cargo_bin("stickslip").unwrap();
+        let mut command = common::stickslip();
         command.arg(case.command);
         if let Some(problem) = &case.problem {
             let path = dir.path().join("p.toml");
@@ -210,14 +210,6 @@ fn every_rule_gives_its_exact_message_and_exit_code() {
             command.arg(path);
         }
         command.args(case.args.iter().map(|a| a.replace("OUT", &root)));
-        for name in [
-            "SLURM_ARRAY_TASK_ID",
-            "SLURM_ARRAY_TASK_MIN",
-            "SLURM_ARRAY_TASK_COUNT",
-            "JOB_COMPLETION_INDEX",
-        ] {
-            command.env_remove(name);
-        }
         command.envs(case.env.iter().copied());
         let out = command.output().unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr).replace(&root, "DIR");

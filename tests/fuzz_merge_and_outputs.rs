@@ -33,16 +33,7 @@ fn problem(name: &str) -> PathBuf {
 }
 
 fn run(args: &[&std::ffi::OsStr]) -> Output {
-    let mut command = std::process::Command::new(assert_cmd::cargo::cargo_bin("stickslip"));
-    for name in [
-        "SLURM_ARRAY_TASK_ID",
-        "SLURM_ARRAY_TASK_MIN",
-        "SLURM_ARRAY_TASK_COUNT",
-        "JOB_COMPLETION_INDEX",
-    ] {
-        command.env_remove(name);
-    }
-    command.arg("-q").args(args).output().unwrap()
+    common::stickslip().arg("-q").args(args).output().unwrap()
 }
 
 fn rng(salt: u64) -> (ChaCha8Rng, u64) {

@@ -2,6 +2,9 @@
 //! an output that is an input (F5), job-array messages (F7), messages that
 //! name what the user wrote (F8), and leftovers and special outputs (F10).
 
+mod common;
+
+use common::stickslip;
 use std::os::unix::fs::{symlink, PermissionsExt};
 use std::path::{Path, PathBuf};
 
@@ -10,20 +13,6 @@ use predicates::prelude::*;
 
 fn problem(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("problems").join(name)
-}
-
-/// The binary, outside any job array whatever the test's environment.
-fn stickslip() -> Command {
-    let mut command = Command::cargo_bin("stickslip").unwrap();
-    for name in [
-        "SLURM_ARRAY_TASK_ID",
-        "SLURM_ARRAY_TASK_MIN",
-        "SLURM_ARRAY_TASK_COUNT",
-        "JOB_COMPLETION_INDEX",
-    ] {
-        command.env_remove(name);
-    }
-    command
 }
 
 /// A copy of the problem `name` in `dir`, and its text.

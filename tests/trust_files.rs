@@ -4,29 +4,18 @@
 //! input and thread counts are bounded (9), completions on a full device (11)
 //! and --shards outside a job array (14).
 
+mod common;
+
+use common::stickslip;
 use std::io::Write;
 use std::os::unix::fs::{FileTypeExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 
-use assert_cmd::Command;
 use predicates::prelude::*;
 use stickslip::output;
 
 fn problem(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("problems").join(name)
-}
-
-fn stickslip() -> Command {
-    let mut command = Command::cargo_bin("stickslip").unwrap();
-    for name in [
-        "SLURM_ARRAY_TASK_ID",
-        "SLURM_ARRAY_TASK_MIN",
-        "SLURM_ARRAY_TASK_COUNT",
-        "JOB_COMPLETION_INDEX",
-    ] {
-        command.env_remove(name);
-    }
-    command
 }
 
 /// Every name in `dir`, sorted (temporary files start with a dot).

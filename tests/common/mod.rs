@@ -48,3 +48,17 @@ pub fn seed() -> proptest::test_runner::RngSeed {
         Err(_) => proptest::test_runner::RngSeed::Fixed(2026),
     }
 }
+
+/// The binary, outside any job array whatever the test's environment.
+pub fn stickslip() -> assert_cmd::Command {
+    let mut command = assert_cmd::Command::cargo_bin("stickslip").unwrap();
+    for name in [
+        "SLURM_ARRAY_TASK_ID",
+        "SLURM_ARRAY_TASK_MIN",
+        "SLURM_ARRAY_TASK_COUNT",
+        "JOB_COMPLETION_INDEX",
+    ] {
+        command.env_remove(name);
+    }
+    command
+}
