@@ -341,21 +341,17 @@ impl Advisor {
     /// times the last, at most 1e-8) so that an interior minimum
     /// resolved to its rounding is not missed again; after [`CHECK_ROUNDS`]
     /// rounds the answer is `unverified` at that point.
-    /// `answered(answer)` gives the answer's status and scenario, `mark` marks it
-    /// checked (or unverified at a worst point).
-    fn verified<T>(
+    /// `scenario_of(answer)` gives the answer's design and simulation settings.
+    fn verified<T: Checkable>(
         &self,
         query: impl Fn(&Advisor) -> Result<T, Error>,
-        answered: impl Fn(&T) -> (Status, Scenario),
-        mark: impl Fn(&mut T, Checked, Option<WorstPoint>),
+        scenario_of: impl Fn(&T) -> Scenario,
     ) -> Result<T, Error> {
         let mut advisor = self.clone();
         for round in 1..=CHECK_ROUNDS {
             let mut answer = query(&advisor)?;
-            let (status, scenario) = answered(&answer);
-            if !matches!(status, Status::Optimal | Status::MaxIterations) {
-                mark(
-                    &mut answer,
+            if !matches!(answer.status(), Status::Optimal | Status::MaxIterations) {
+                answer.record(
                     Checked {
                         points: 0,
                         rounds: round,
@@ -364,17 +360,17 @@ impl Advisor {
                 );
                 return Ok(answer);
             }
-            let check = self.envelope.verify(&scenario, self.objective())?;
+            let check = self.envelope.verify(&scenario_of(&answer), self.objective())?;
             let checked = Checked {
                 points: check.samples,
                 rounds: round,
             };
             if self.accepts(&check.worst) {
-                mark(&mut answer, checked, None);
+                answer.record(checked, None);
                 return Ok(answer);
             }
             if round == CHECK_ROUNDS || self.envelope.axes.is_empty() {
-                mark(&mut answer, checked, Some(check.worst));
+                answer.record(checked, Some(check.worst));
                 return Ok(answer);
             }
             // The check's worst point and every grid point that misses join the search.
@@ -408,23 +404,34 @@ impl Advisor {
     }
 }
 
-/// Record how an answer was checked; one that failed is `unverified`, with
-/// the point where it failed as its worst point.
-fn mark_checked(
-    status: &mut Status,
-    record: &mut Checked,
-    worst_point: &mut WorstPoint,
-    margin: &mut f64,
-    checked: Checked,
-    failed: Option<WorstPoint>,
-) {
-    *record = checked;
-    if let Some(worst) = failed {
-        *status = Status::Unverified;
-        *margin = worst.margin;
-        *worst_point = worst;
-    }
+/// What [`Advisor::verified`] needs of an answer: its status, and where to
+/// record how it was checked.
+trait Checkable {
+    fn status(&self) -> Status;
+    /// Record the check; one that failed makes the answer `unverified`, with
+    /// the point where it failed as its worst point.
+    fn record(&mut self, checked: Checked, failed: Option<WorstPoint>);
 }
+
+macro_rules! checkable {
+    ($answer:ty) => {
+        impl Checkable for $answer {
+            fn status(&self) -> Status {
+                self.status
+            }
+            fn record(&mut self, checked: Checked, failed: Option<WorstPoint>) {
+                self.checked = checked;
+                if let Some(worst) = failed {
+                    self.status = Status::Unverified;
+                    self.margin = worst.margin;
+                    self.worst_point = worst;
+                }
+            }
+        }
+    };
+}
+checkable!(MinDamping);
+checkable!(DesignAnswer);
 
 /// Search rounds before an answer that still fails its check is `unverified`.
 pub const CHECK_ROUNDS: u32 = 6;
@@ -496,27 +503,14 @@ impl Advisor {
             )
             .into());
         }
-        let answer = self.verified(
-            Advisor::min_damping_once,
-            |answer| {
-                // The value printed is the value checked.
-                let value = match answer.held {
-                    Field::Damping => answer.damping,
-                    _ => answer.damping_ratio,
-                };
-                (answer.status, self.with_damping(value))
-            },
-            |answer, checked, failed| {
-                mark_checked(
-                    &mut answer.status,
-                    &mut answer.checked,
-                    &mut answer.worst_point,
-                    &mut answer.margin,
-                    checked,
-                    failed,
-                )
-            },
-        )?;
+        let answer = self.verified(Advisor::min_damping_once, |answer| {
+            // The value printed is the value checked.
+            let value = match answer.held {
+                Field::Damping => answer.damping,
+                _ => answer.damping_ratio,
+            };
+            self.with_damping(value)
+        })?;
         if answer.status == Status::Unverified {
             return self.min_damping_by_checks(answer);
         }
@@ -952,20 +946,7 @@ impl Advisor {
     /// The cheapest change of the varied parameters that reaches the margin
     /// over the envelope. An `optimal` answer has passed [`Envelope::verify`].
     pub fn design(&self) -> Result<DesignAnswer, Error> {
-        self.verified(
-            Advisor::design_once,
-            |answer| (answer.status, answer.scenario),
-            |answer, checked, failed| {
-                mark_checked(
-                    &mut answer.status,
-                    &mut answer.checked,
-                    &mut answer.worst_point,
-                    &mut answer.margin,
-                    checked,
-                    failed,
-                )
-            },
-        )
+        self.verified(Advisor::design_once, |answer| answer.scenario)
     }
 
     fn design_once(&self) -> Result<DesignAnswer, Error> {

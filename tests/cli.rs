@@ -1,16 +1,16 @@
 //! The command line end to end: outputs, files, and the exact error messages.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::problem;
+
+use std::path::Path;
 
 use assert_cmd::Command;
 use predicates::prelude::*;
 
 fn stickslip() -> Command {
     Command::cargo_bin("stickslip").expect("binary built")
-}
-
-fn problem(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("problems").join(name)
 }
 
 fn stdout_of(args: &[&str]) -> String {

@@ -20,6 +20,8 @@
 
 mod common;
 
+use common::problem;
+
 use std::os::unix::fs::{FileTypeExt, OpenOptionsExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -27,10 +29,6 @@ use std::process::Output;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-fn problem(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("problems").join(name)
-}
 
 fn run(args: &[&std::ffi::OsStr]) -> Output {
     common::stickslip().arg("-q").args(args).output().unwrap()

@@ -2,22 +2,11 @@
 //! and nothing half-written, the same input gives byte-identical output, and
 //! every command's help shows a working example.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::{names, problem};
 
 use assert_cmd::Command;
-
-fn problem(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("problems").join(name)
-}
-
-fn names(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
-}
 
 #[test]
 fn a_write_that_fails_midway_leaves_the_earlier_result_intact() {

@@ -5,6 +5,8 @@
 
 mod common;
 
+use common::problem;
+
 use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
@@ -14,10 +16,6 @@ use stickslip::fields::Field;
 use stickslip::margin::sliding_mode_damping;
 use stickslip::problem::Scenario;
 use stickslip::ProblemSpec;
-
-fn problem(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("problems").join(name)
-}
 
 fn text_of(name: &str) -> String {
     std::fs::read_to_string(problem(name)).unwrap()

@@ -4,16 +4,14 @@
 
 mod common;
 
+use common::{names, problem};
+
 use common::stickslip;
 use std::os::unix::fs::{symlink, PermissionsExt};
 use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
 use predicates::prelude::*;
-
-fn problem(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("problems").join(name)
-}
 
 /// A copy of the problem `name` in `dir`, and its text.
 fn copy(name: &str, dir: &Path) -> (PathBuf, Vec<u8>) {
@@ -342,16 +340,6 @@ fn finding_08_threads_errors_give_one_range() {
     let zero = message("0");
     assert!(zero.starts_with("a whole number from 1 to "), "{zero}");
     assert_eq!(zero, message("100000"));
-}
-
-/// Every name in `dir`, sorted.
-fn names(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
 }
 
 /// Interrupt a long sweep into `out` (relative to `dir`) once its rows file is being written.

@@ -1,15 +1,13 @@
 //! Regressions of issue #10 in the engines: short numerical runs, bounded
 //! work, non-finite results, messages, and lasting oscillations.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::problem;
 
 use assert_cmd::Command;
 use stickslip::engine::{steady_sliding, Method};
 use stickslip::Problem;
-
-fn problem(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("problems").join(name)
-}
 
 /// The problem file `name` with `--set` overrides, validated.
 fn load(name: &str, sets: &[&str]) -> Problem {

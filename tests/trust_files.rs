@@ -6,6 +6,8 @@
 
 mod common;
 
+use common::{names, problem};
+
 use common::stickslip;
 use std::io::Write;
 use std::os::unix::fs::{FileTypeExt, PermissionsExt};
@@ -13,20 +15,6 @@ use std::path::{Path, PathBuf};
 
 use predicates::prelude::*;
 use stickslip::output;
-
-fn problem(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("problems").join(name)
-}
-
-/// Every name in `dir`, sorted (temporary files start with a dot).
-fn names(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
-}
 
 /// The shards 1..=n of the seed sweep in `root/s1` … `root/sn`.
 fn shards(root: &Path, n: u64, format: &str) -> Vec<PathBuf> {
