@@ -301,6 +301,7 @@ fn run_command(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
         Command::Report(args) => report(args)?,
         Command::Check(args) => {
             let spec = load_spec(&args.file, &args.overrides)?;
+            spec.refuse_overrides_of_axes(&args.overrides, &["sweep", "envelope"])?;
             let summary = crate::check::check(&spec).map_err(Error::Several)?;
             writeln!(stdout, "{}: valid ({summary})", args.file.display()).map_err(stdout_error)?;
         }
@@ -340,6 +341,7 @@ fn run_command(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
 /// The advisor of a problem, with `--margin` applied as an override of `design.margin`.
 fn advisor(problem: &ProblemArgs, margin: Option<f64>) -> Result<Advisor, Error> {
     let mut spec = problem.load_spec()?;
+    spec.refuse_overrides_of_axes(&problem.overrides, &["envelope"])?;
     if let Some(m) = margin {
         spec.design.get_or_insert_with(Default::default).margin = Some(m);
     }
@@ -689,6 +691,7 @@ fn max_threads() -> usize {
 
 fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
     let spec = args.problem.load_spec()?;
+    spec.refuse_overrides_of_axes(&args.problem.overrides, &["sweep"])?;
     let sweep = Sweep::from_spec(&spec).map_err(Error::from)?;
     let format = match args.problem.format.unwrap_or(Format::Csv) {
         Format::Csv => RowFormat::Csv,
@@ -848,6 +851,7 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
 
 fn report(args: &ReportArgs) -> anyhow::Result<()> {
     let spec = load_spec(&args.file, &args.overrides)?;
+    spec.refuse_overrides_of_axes(&args.overrides, &["envelope"])?;
     let guideline = Guideline::compute(&spec)?;
     let mut command = format!("stickslip report {}", args.file.display());
     for o in &args.overrides {

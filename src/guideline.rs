@@ -594,6 +594,10 @@ impl Guideline {
                     "the least damping found (ζ = {}) failed its check over the envelope",
                     n(min_damping.damping_ratio)
                 ),
+                _ if min_damping.criterion == crate::advisor::Criterion::SteadySliding => format!(
+                    "no damping ratio up to {} both removes stick-slip and makes steady sliding stable",
+                    n(advisor.max_damping_ratio)
+                ),
                 _ => format!(
                     "no damping ratio up to {} removes stick-slip",
                     n(advisor.max_damping_ratio)

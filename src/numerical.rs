@@ -857,6 +857,9 @@ pub fn run(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -
 /// would otherwise hold a sticking block near `v = 0` and hide how far it is
 /// from smooth sliding.
 pub fn velocity_margin(design: &Design, tol: Tolerances) -> Result<f64, Error> {
+    // What the engine cannot resolve in a run it cannot in a margin either:
+    // refused at once by name, not after minutes of solver steps.
+    check_resolution(design)?;
     let p = Plant::new(design);
     let u = p.u;
     // Forward friction for every v: the slip continued as if it could not stick.

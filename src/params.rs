@@ -204,13 +204,13 @@ fn scale(
         exponent as i64
     );
     let range = match lo {
-        Some(lo) => format!("[{lo:e}, {hi:e}]"),
-        None => format!("(0, {hi:e}]"),
+        Some(lo) => format!("within [{lo:e}, {hi:e}]"),
+        None => format!("at most {hi:e}"),
     };
     Err(InputError::new(
         names.join(", "),
         values.join(", "),
-        format!("a design whose {what} (here about {magnitude}{unit}) is within {range}{unit}"),
+        format!("a design whose {what} (here about {magnitude}{unit}) is {range}{unit}"),
     ))
 }
 

@@ -190,46 +190,54 @@ pub fn set_path(table: &mut toml::Table, path: &str, value: toml::Value) -> Resu
     Ok(())
 }
 
-/// Refuse a `--set` of a parameter that `[sweep]` or `[envelope]` varies, or
-/// of its either-or partner: the axis replaces the value at every point, so
-/// the override would be silently ignored.
-fn refuse_overrides_of_axes(spec: &ProblemSpec, overrides: &[Override]) -> Result<(), Error> {
-    for o in overrides {
-        let Ok(field) = Field::from_path(&o.path, "--set") else {
-            continue;
-        };
-        for (section, table) in [("sweep", &spec.sweep), ("envelope", &spec.envelope)] {
-            let mut leaves = Vec::new();
-            if let Some(table) = table {
-                dotted_leaves(table, "", &mut leaves);
-            }
-            for (path, _) in leaves {
-                let Ok(axis) = Field::from_path(&path, section) else {
+impl ProblemSpec {
+    /// Refuse a `--set` of a parameter that one of `sections` (`"sweep"`,
+    /// `"envelope"`) varies, or of its either-or partner: for a command that
+    /// reads that section the axis replaces the value at every point, so the
+    /// override would be silently ignored. (Commands that work on the nominal
+    /// design, such as `simulate`, take such a `--set` as it is.)
+    pub fn refuse_overrides_of_axes(&self, overrides: &[Override], sections: &[&str]) -> Result<(), Error> {
+        let spec = self;
+        for o in overrides {
+            let Ok(field) = Field::from_path(&o.path, "--set") else {
+                continue;
+            };
+            for (section, table) in [("sweep", &spec.sweep), ("envelope", &spec.envelope)] {
+                if !sections.contains(&section) {
                     continue;
-                };
-                let hint = if axis == field {
-                    format!(
-                        "change the {section} entry instead, e.g. --set {section}.{path}=[{}]",
-                        o.value
-                    )
-                } else {
-                    format!(
-                        "{path} and {} are one either-or pair; change the {section} entry instead",
-                        o.path
-                    )
-                };
-                if axis == field || Some(axis) == field.partner() {
-                    return Err(Error::Override {
+                }
+                let mut leaves = Vec::new();
+                if let Some(table) = table {
+                    dotted_leaves(table, "", &mut leaves);
+                }
+                for (path, _) in leaves {
+                    let Ok(axis) = Field::from_path(&path, section) else {
+                        continue;
+                    };
+                    let hint = if axis == field {
+                        format!(
+                            "change the {section} entry instead, e.g. --set {section}.{path}=[{}]",
+                            o.value
+                        )
+                    } else {
+                        format!(
+                            "{path} and {} are one either-or pair; change the {section} entry instead",
+                            o.path
+                        )
+                    };
+                    if axis == field || Some(axis) == field.partner() {
+                        return Err(Error::Override {
                         assignment: o.written.clone(),
                         message: format!(
                             "[{section}] {path} varies this parameter at every point, so the value would be ignored; {hint}"
                         ),
                     });
+                    }
                 }
             }
         }
+        Ok(())
     }
-    Ok(())
 }
 
 fn syntax(origin: &str, error: toml::de::Error) -> Error {
@@ -257,7 +265,6 @@ impl ProblemSpec {
             spec = ProblemSpec::deserialize(toml::Value::Table(table.clone()))
                 .map_err(|e| fail(e.message().trim_end().to_string()))?;
         }
-        refuse_overrides_of_axes(&spec, overrides)?;
         Ok(spec)
     }
 
@@ -313,6 +320,19 @@ impl Scenario {
         let method = Method::of(&self.simulation, &design)?;
         let duration = duration.unwrap_or_else(|| method.default_duration(&design));
         Ok((design, method, duration))
+    }
+
+    /// [`Scenario::resolve`], and the limits of simulating it: derived time
+    /// scales that fit a double, and for the numerical engine what its solvers
+    /// resolve. `sweep` and `check` run this on every point before any work,
+    /// so a point the engine would refuse is refused up front.
+    pub fn validate_for_simulation(&self) -> Result<(), InputError> {
+        let (design, method, _) = self.resolve()?;
+        design.check_time_scales()?;
+        if method.engine == Engine::Numerical {
+            crate::numerical::check_resolution(&design)?;
+        }
+        Ok(())
     }
 
     /// The metrics of this scenario.

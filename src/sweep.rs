@@ -468,10 +468,12 @@ impl Sweep {
             let first_bad = pool.install(|| {
                 batch.par_iter().find_map_first(|chunk| {
                     let mut values = vec![0.0; self.grid.axes.len()];
-                    chunk
-                        .clone()
-                        .map(&index)
-                        .find_map(|i| self.scenario_at(i, &mut values).validate().err().map(|e| (i, e)))
+                    chunk.clone().map(&index).find_map(|i| {
+                        self.scenario_at(i, &mut values)
+                            .validate_for_simulation()
+                            .err()
+                            .map(|e| (i, e))
+                    })
                 })
             });
             if let Some((index, reason)) = first_bad {

@@ -576,3 +576,100 @@ fn defect_16_the_sliding_mode_agrees_with_the_simulated_lugre_oscillation() {
     }
     assert!(seen.0 >= 2 && seen.1 >= 2, "{seen:?}");
 }
+
+#[test]
+fn finding_n7_commands_on_the_nominal_design_take_a_set_of_an_enveloped_parameter() {
+    let slideway = problem("guideline-slideway.toml");
+    // simulate works on the nominal design: the --set is what it simulates.
+    let out = stickslip()
+        .arg("simulate")
+        .arg(&slideway)
+        .args(["--set", "friction.static_ratio=1.3", "--format", "json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // The advisor reads the envelope, where the value would be ignored.
+    stickslip()
+        .arg("min-damping")
+        .arg(&slideway)
+        .args(["--set", "friction.static_ratio=1.3"])
+        .assert()
+        .code(2);
+}
+
+#[test]
+fn finding_n2_a_stribeck_report_names_its_criterion_and_keeps_the_stiction_chart_to_stiction() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("stribeck-report.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "{}\n[report]\nrange.system.damping_ratio = {{ from = 0.0, to = 1.5 }}\nsamples = 11\n",
+            text_of("stribeck-unstable.toml")
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    stickslip()
+        .arg("-q")
+        .arg("report")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("makes steady sliding stable"), "{md}");
+    assert!(md.contains("holds for the stiction model only"), "{md}");
+    assert!(!md.contains("so the design sticks") && !md.contains("so the design is free"));
+}
+
+#[test]
+fn finding_n8_a_damping_ratio_beyond_its_scale_says_at_most() {
+    stickslip()
+        .arg("simulate")
+        .arg(problem("min-damping.toml"))
+        .args(["--set", "system.damping_ratio=1e200"])
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("is at most 1e150"));
+}
+
+#[test]
+fn finding_n5_n6_points_the_numerical_engine_cannot_resolve_are_refused_at_once_by_check_and_every_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("limits.toml");
+    // m = 1e-12 makes ζ = 1.4e5 > 1e4, beyond the explicit slip integration.
+    std::fs::write(
+        &file,
+        format!(
+            "{}\n[sweep]\nsystem.mass = [1.0, 1e-12]\n",
+            text_of("stribeck-unstable.toml")
+        ),
+    )
+    .unwrap();
+    for command in ["check", "sweep"] {
+        stickslip()
+            .arg(command)
+            .arg(&file)
+            .assert()
+            .code(2)
+            .stderr(predicates::str::contains(
+                "must be at most 1e4 for the numerical engine",
+            ));
+    }
+    std::fs::write(
+        &file,
+        format!(
+            "{}\n[envelope]\nsystem.mass = {{ from = 1e-9, to = 1.0 }}\n[design]\ncriterion = \"no_sticking\"\n",
+            text_of("stribeck-unstable.toml")
+        ),
+    )
+    .unwrap();
+    stickslip()
+        .arg("min-damping")
+        .arg(&file)
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("for the numerical engine"));
+}

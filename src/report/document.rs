@@ -240,6 +240,13 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
                 .join(", "),
             n(md.margin)
         ),
+        _ if md.criterion == crate::advisor::Criterion::SteadySliding => format!(
+            "No damping ratio up to {} both removes stick-slip and makes steady sliding stable (the criterion \
+             steady_sliding, the default for a falling friction curve: without sticking, a friction-induced \
+             oscillation would last); at that bound the sliding mode's damping ratio is {}.",
+            n(md.damping_ratio),
+            md.worst_point.mode_damping.map_or("unknown".to_string(), n),
+        ),
         _ => format!("No damping ratio up to {} removes stick-slip.", n(md.damping_ratio)),
     }));
     if let Some(t) = &g.damping_table {
@@ -277,18 +284,29 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
     for i in 0..g.maps.len() {
         b.push(Block::Figure(maps_start + i));
     }
-    b.push(Block::Paragraph(format!(
-        "On the universal chart this design sits at β = {}, ζ = {}; the critical damping ratio there is ζ*(β) = {}, \
-         so the design {}.",
-        n(g.beta),
-        n(g.design.damping_ratio()),
-        format_significant(g.critical_damping_ratio, 7),
-        if g.design.damping_ratio() > g.critical_damping_ratio {
-            "is free of stick-slip"
-        } else {
-            "sticks"
-        }
-    )));
+    let model = g.design.friction().model;
+    b.push(Block::Paragraph(if model == crate::friction::FrictionModel::Stiction {
+        format!(
+            "On the universal chart this design sits at β = {}, ζ = {}; the critical damping ratio there is ζ*(β) = {}, \
+             so the design {}.",
+            n(g.beta),
+            n(g.design.damping_ratio()),
+            format_significant(g.critical_damping_ratio, 7),
+            if g.design.damping_ratio() > g.critical_damping_ratio {
+                "is free of stick-slip"
+            } else {
+                "sticks"
+            }
+        )
+    } else {
+        format!(
+            "The universal chart holds for the stiction model only: this {} design is drawn at β = {}, ζ = {} for \
+             orientation, but its own boundary is the one in the maps above, not ζ*(β).",
+            model.name(),
+            n(g.beta),
+            n(g.design.damping_ratio()),
+        )
+    }));
     b.push(Block::Figure(maps_start + g.maps.len()));
     b.push(Block::Heading {
         id: "recommendations",
