@@ -617,8 +617,8 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<String> {
         "{} friction, {:?} engine (rtol {}, atol {}), simulated for {} s",
         problem.design.friction().model.name(),
         problem.method.engine,
-        problem.method.tolerances.rtol,
-        problem.method.tolerances.atol,
+        crate::numbers::format_shortest(problem.method.tolerances.rtol),
+        crate::numbers::format_shortest(problem.method.tolerances.atol),
         format_significant(problem.duration, 7)
     ));
     let metrics = problem.method.metrics(&problem.design, problem.duration)?;
