@@ -443,6 +443,14 @@ fn slip(
         };
         let stick_at = if previous.0 > 0.0 && now.0 <= 0.0 {
             locate(velocity, t_before, t_now)?
+        } else if previous.0 > 0.0 && previous.1 < 0.0 && now.1 > 0.0 {
+            // A velocity that dips to 0 and back within one step has two roots
+            // and no sign change at the step's ends; the trough between them
+            // (at or below 0) shows the stick.
+            match locate(accel, t_before, t_now)? {
+                Some(trough) if velocity(trough)? <= 0.0 => locate(velocity, t_before, trough)?,
+                _ => None,
+            }
         } else {
             None
         };
@@ -559,14 +567,16 @@ fn run_sticking(design: &Design, duration: f64, tol: Tolerances, step: Option<f6
         match slip(&plant, t_break, x, 1.0, duration, tol, &mut run, sample)? {
             SlipEnd::Stick(t_stick, x_stick) => {
                 let force = plant.applied(t_stick, x_stick, 0.0);
-                if force.abs() < fs {
+                // The block rests until F_e rises to F_s (the exact engine's
+                // stick, forward break-aways only): a stick even when F_e ≤ −F_s.
+                if force < fs {
                     run.events.push(Event {
                         t: t_stick,
                         kind: EventKind::Stick,
                         v: 0.0,
                     });
                 }
-                // |F_e| ≥ F_s at v = 0 breaks away at once; the loop does it.
+                // F_e ≥ F_s at v = 0 breaks away at once; the loop does it.
                 t = t_stick;
                 x = x_stick;
                 run.end_velocity = 0.0;

@@ -268,3 +268,83 @@ fn defect_16_a_lasting_oscillation_is_not_steady_sliding() {
     ));
     assert_eq!(stickslip::metrics::METRIC_NAMES.len(), 9);
 }
+
+/// The metrics and a series of `problem`, from the same run settings.
+fn metrics_and_series(problem: &Problem, step: f64) -> (stickslip::Metrics, Vec<stickslip::trajectory::State>) {
+    let metrics = problem.method.metrics(&problem.design, problem.duration).unwrap();
+    let series = problem.method.sample(&problem.design, problem.duration, step).unwrap();
+    (metrics, series)
+}
+
+/// Times at which the series goes from stick to slip (its break-aways after the first).
+fn series_breakaways(series: &[stickslip::trajectory::State]) -> Vec<f64> {
+    use stickslip::trajectory::Mode;
+    series
+        .windows(2)
+        .filter(|w| w[0].mode == Mode::Stick && w[1].mode == Mode::Slip)
+        .map(|w| w[1].t)
+        .collect()
+}
+
+#[test]
+fn finding_n1_fast_stribeck_stick_slip_is_counted_and_its_cycle_measured() {
+    let problem = load(
+        "stribeck-unstable.toml",
+        &["system.stiffness=5000", "simulation.duration=2"],
+    );
+    use stickslip::trajectory::Mode;
+    let (metrics, series) = metrics_and_series(&problem, 1e-5);
+    let breaks = series_breakaways(&series);
+    assert!(breaks.len() > 10, "{breaks:?}");
+    let series_period = breaks[breaks.len() - 1] - breaks[breaks.len() - 2];
+    assert!(metrics.stick_count > 0, "{metrics:?}");
+    let sticks = series
+        .windows(2)
+        .filter(|w| w[0].mode == Mode::Slip && w[1].mode == Mode::Stick)
+        .count();
+    assert_eq!(metrics.stick_count, sticks as u64, "{metrics:?}");
+    let period = metrics.period.expect("a period");
+    assert!(
+        (period - series_period).abs() < 0.01 * series_period,
+        "{period} vs {series_period}"
+    );
+    let sticking = metrics.sticking_time.expect("a sticking time");
+    assert!((sticking - 6.67e-3).abs() < 0.05e-3, "{sticking}");
+    // The default 300 s run holds thousands of cycles: no "raise simulation.duration".
+    let (code, out, err) = simulate(
+        "stribeck-unstable.toml",
+        &["--set", "system.stiffness=5000", "--format", "json", "-v"],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("raise simulation.duration"), "{err}");
+    assert!(json(&out)["stick_count"].as_u64().unwrap() > 3000, "{out}");
+}
+
+#[test]
+fn finding_n1_numerical_stiction_agrees_with_the_exact_engine_at_high_stiffness() {
+    // At ζ = 1e-4 the velocity dips just below 0 at the end of a slip, within
+    // one solver step: the stick must still be found.
+    let sets = [
+        "system.stiffness=5000",
+        "system.damping_ratio=0.0001",
+        "simulation.rtol=1e-10",
+        "simulation.atol=1e-10",
+    ];
+    let metrics = |engine: &str| {
+        let p = load("seed-sample.toml", &[&sets[..], &[engine]].concat());
+        p.method.metrics(&p.design, p.duration).unwrap()
+    };
+    let (exact, numerical) = (
+        metrics("simulation.engine=exact"),
+        metrics("simulation.engine=numerical"),
+    );
+    assert!(exact.stick_slip && numerical.stick_slip);
+    assert_eq!(exact.stick_count, numerical.stick_count);
+    for (name, a, b) in [
+        ("period", exact.period, numerical.period),
+        ("sticking_time", exact.sticking_time, numerical.sticking_time),
+    ] {
+        let (a, b) = (a.unwrap(), b.unwrap());
+        assert!((a - b).abs() <= 1e-6 * a, "{name}: exact {a}, numerical {b}");
+    }
+}
