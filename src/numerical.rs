@@ -434,7 +434,9 @@ fn slip(
     integrate_slip(&p, sign, (t_start, x_start, v_start), tol, |dense, t_before, t_now| {
         run.count_step(t_now, until)?;
         let [x_now, v_now] = dense(t_now)?;
-        run.max_velocity = run.max_velocity.max(v_now * sign);
+        // The last step ends past the run: its state there is not the run's.
+        let v_last = if t_now > until { dense(until)?[1] } else { v_now };
+        run.max_velocity = run.max_velocity.max(v_last * sign);
         let now = (sign * v_now, sign * acceleration(t_now, x_now, v_now));
         let velocity = |t: f64| Ok(sign * dense(t)?[1]);
         let accel = |t: f64| {
@@ -465,7 +467,7 @@ fn slip(
         } else {
             None
         };
-        if let Some(t) = extremum {
+        if let Some(t) = extremum.filter(|&t| t <= until) {
             let v = dense(t)?[1];
             let kind = if previous.1 > 0.0 {
                 EventKind::Peak
@@ -687,12 +689,18 @@ fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>)
         let t_now = solver.state().t;
         run.count_step(t_now, duration)?;
         let y_now = [solver.state().y[0], solver.state().y[1], solver.state().y[2]];
-        run.max_velocity = run.max_velocity.max(y_now[1]);
         let now = (t_now, events_at(t_now, &y_now));
         let state = |t: f64| -> Result<[f64; 3], Error> {
             let y = solver.interpolate(t).map_err(solver_error)?;
             Ok([y[0], y[1], y[2]])
         };
+        // The last step ends past the run: its state there is not the run's.
+        let v_last = if t_now > duration {
+            state(duration)?[1]
+        } else {
+            y_now[1]
+        };
+        run.max_velocity = run.max_velocity.max(v_last);
         let mut found = Vec::new();
         let crossing = if (previous.1 .0 > 0.0) != (now.1 .0 > 0.0) {
             locate(|t| Ok(state(t)?[1] - stuck_velocity), previous.0, now.0)?
@@ -715,7 +723,7 @@ fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>)
         } else {
             None
         };
-        if let Some(t) = extremum {
+        if let Some(t) = extremum.filter(|&t| t <= duration) {
             let v = state(t)?[1];
             run.max_velocity = run.max_velocity.max(v);
             found.push(Event {
@@ -908,6 +916,10 @@ pub fn default_duration(design: &Design) -> f64 {
     }
 }
 
+/// How close to the drive velocity, as a fraction of it, an overdamped run
+/// must end for its slide to count as settling there.
+const NEAR_DRIVE: f64 = 0.01;
+
 /// Metrics of a numerical run (DESIGN §4), the steady cycle being the last
 /// complete one in the run.
 ///
@@ -1047,8 +1059,10 @@ pub fn metrics_of(run: &Run, duration: f64, drive_velocity: f64, margin: f64) ->
             }
         }
         // No swing: overdamped (the margin's oscillation has no minimum
-        // either, so it is exactly 1), or the run ended too early to see one.
-        _ if margin == 1.0 && duration - last_break > 0.0 => {
+        // either, so it is exactly 1) and the run came close to v = u, or it
+        // ended too early to tell (a slow creep towards u that is still far
+        // from it says neither how far it swings nor where it settles).
+        _ if margin == 1.0 && duration - last_break > 0.0 && (run.end_velocity - u).abs() <= NEAR_DRIVE * u => {
             let distance = (run.end_velocity - u).abs();
             metrics.velocity_amplitude = Some(distance);
             metrics.steady_sliding = Some(true);

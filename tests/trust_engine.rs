@@ -348,3 +348,57 @@ fn finding_n1_numerical_stiction_agrees_with_the_exact_engine_at_high_stiffness(
         assert!((a - b).abs() <= 1e-6 * a, "{name}: exact {a}, numerical {b}");
     }
 }
+
+#[test]
+fn finding_n3_lugre_peak_velocity_is_the_peak_of_the_computed_motion() {
+    // The shipped design: the reported peak is the largest velocity of a fine series.
+    let problem = load("lugre-1995.toml", &[]);
+    let (metrics, series) = metrics_and_series(&problem, 1e-3);
+    let series_peak = series.iter().map(|s| s.v).fold(f64::MIN, f64::max);
+    let peak = metrics.peak_velocity.unwrap();
+    assert!(
+        (peak - series_peak).abs() <= 1e-3 * series_peak,
+        "{peak} vs {series_peak}"
+    );
+    // A light block is kicked at break-away by the bristle damping: as the
+    // bristles relax from F_s/σ0 to F_c/σ0, the term σ1 ż delivers the impulse
+    // σ1 (F_s − F_c)/σ0 = 1.46e-3 N·s within microseconds (LuGre with a
+    // constant σ1 is not passive), so v reaches about 1.46e-3/m. A 1e-4 s series
+    // steps over that spike, but its positions show it: x jumps by millimetres
+    // in one sample, far more than its sampled velocities allow.
+    let light = load("lugre-1995.toml", &["system.mass=1e-6", "simulation.duration=8"]);
+    let (metrics, series) = metrics_and_series(&light, 1e-4);
+    let peak = metrics.peak_velocity.unwrap();
+    // Where the series jumps, and the bristle force just before it.
+    let jump = series
+        .windows(2)
+        .max_by(|a, b| {
+            let speed = |w: &[stickslip::trajectory::State]| (w[1].x - w[0].x) / (w[1].t - w[0].t);
+            speed(a).total_cmp(&speed(b))
+        })
+        .unwrap();
+    let mean_speed = (jump[1].x - jump[0].x) / (jump[1].t - jump[0].t);
+    let kick = 316.22776601683796 * (jump[0].friction_force - 1.0) / 1e5 / 1e-6;
+    assert!((peak - kick).abs() < 0.1 * kick, "{peak} vs {kick}");
+    let sampled = series.iter().map(|s| s.v).fold(f64::MIN, f64::max);
+    assert!(mean_speed > 20.0 * sampled, "{mean_speed} vs {sampled}");
+    assert!(peak >= mean_speed, "{peak} vs {mean_speed}");
+}
+
+#[test]
+fn finding_n4_a_creep_that_never_reaches_the_drive_velocity_leaves_the_oscillation_undetermined() {
+    for set in ["system.damping=1e3", "friction.sigma2=1e3"] {
+        let problem = load("lugre-1995.toml", &[set]);
+        let (metrics, series) = metrics_and_series(&problem, 0.1);
+        assert!(metrics.velocity_amplitude.is_none(), "{set}: {metrics:?}");
+        assert!(metrics.steady_sliding.is_none(), "{set}: {metrics:?}");
+        assert!(metrics.undetermined_reason().is_some(), "{set}");
+        // The peak of a monotone rise is its value at the end of the run.
+        let last = series.last().unwrap();
+        assert_eq!(last.t, problem.duration);
+        assert!(last.v < 0.5 * 0.1, "{set}: {last:?}");
+        let peak = metrics.peak_velocity.unwrap();
+        assert!(series.iter().all(|s| s.v <= peak * (1.0 + 1e-9)), "{set}: {peak}");
+        assert!((peak - last.v).abs() <= 1e-6 * last.v, "{set}: {peak} vs {}", last.v);
+    }
+}
