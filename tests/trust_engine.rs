@@ -268,3 +268,137 @@ fn defect_16_a_lasting_oscillation_is_not_steady_sliding() {
     ));
     assert_eq!(stickslip::metrics::METRIC_NAMES.len(), 9);
 }
+
+/// The metrics and a series of `problem`, from the same run settings.
+fn metrics_and_series(problem: &Problem, step: f64) -> (stickslip::Metrics, Vec<stickslip::trajectory::State>) {
+    let metrics = problem.method.metrics(&problem.design, problem.duration).unwrap();
+    let series = problem.method.sample(&problem.design, problem.duration, step).unwrap();
+    (metrics, series)
+}
+
+/// Times at which the series goes from stick to slip (its break-aways after the first).
+fn series_breakaways(series: &[stickslip::trajectory::State]) -> Vec<f64> {
+    use stickslip::trajectory::Mode;
+    series
+        .windows(2)
+        .filter(|w| w[0].mode == Mode::Stick && w[1].mode == Mode::Slip)
+        .map(|w| w[1].t)
+        .collect()
+}
+
+#[test]
+fn finding_n1_fast_stribeck_stick_slip_is_counted_and_its_cycle_measured() {
+    let problem = load(
+        "stribeck-unstable.toml",
+        &["system.stiffness=5000", "simulation.duration=2"],
+    );
+    use stickslip::trajectory::Mode;
+    let (metrics, series) = metrics_and_series(&problem, 1e-5);
+    let breaks = series_breakaways(&series);
+    assert!(breaks.len() > 10, "{breaks:?}");
+    let series_period = breaks[breaks.len() - 1] - breaks[breaks.len() - 2];
+    assert!(metrics.stick_count > 0, "{metrics:?}");
+    let sticks = series
+        .windows(2)
+        .filter(|w| w[0].mode == Mode::Slip && w[1].mode == Mode::Stick)
+        .count();
+    assert_eq!(metrics.stick_count, sticks as u64, "{metrics:?}");
+    let period = metrics.period.expect("a period");
+    assert!(
+        (period - series_period).abs() < 0.01 * series_period,
+        "{period} vs {series_period}"
+    );
+    let sticking = metrics.sticking_time.expect("a sticking time");
+    assert!((sticking - 6.67e-3).abs() < 0.05e-3, "{sticking}");
+    // The default 300 s run holds thousands of cycles: no "raise simulation.duration".
+    let (code, out, err) = simulate(
+        "stribeck-unstable.toml",
+        &["--set", "system.stiffness=5000", "--format", "json", "-v"],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(!err.contains("raise simulation.duration"), "{err}");
+    assert!(json(&out)["stick_count"].as_u64().unwrap() > 3000, "{out}");
+}
+
+#[test]
+fn finding_n1_numerical_stiction_agrees_with_the_exact_engine_at_high_stiffness() {
+    // At ζ = 1e-4 the velocity dips just below 0 at the end of a slip, within
+    // one solver step: the stick must still be found.
+    let sets = [
+        "system.stiffness=5000",
+        "system.damping_ratio=0.0001",
+        "simulation.rtol=1e-10",
+        "simulation.atol=1e-10",
+    ];
+    let metrics = |engine: &str| {
+        let p = load("seed-sample.toml", &[&sets[..], &[engine]].concat());
+        p.method.metrics(&p.design, p.duration).unwrap()
+    };
+    let (exact, numerical) = (
+        metrics("simulation.engine=exact"),
+        metrics("simulation.engine=numerical"),
+    );
+    assert!(exact.stick_slip && numerical.stick_slip);
+    assert_eq!(exact.stick_count, numerical.stick_count);
+    for (name, a, b) in [
+        ("period", exact.period, numerical.period),
+        ("sticking_time", exact.sticking_time, numerical.sticking_time),
+    ] {
+        let (a, b) = (a.unwrap(), b.unwrap());
+        assert!((a - b).abs() <= 1e-6 * a, "{name}: exact {a}, numerical {b}");
+    }
+}
+
+#[test]
+fn finding_n3_lugre_peak_velocity_is_the_peak_of_the_computed_motion() {
+    // The shipped design: the reported peak is the largest velocity of a fine series.
+    let problem = load("lugre-1995.toml", &[]);
+    let (metrics, series) = metrics_and_series(&problem, 1e-3);
+    let series_peak = series.iter().map(|s| s.v).fold(f64::MIN, f64::max);
+    let peak = metrics.peak_velocity.unwrap();
+    assert!(
+        (peak - series_peak).abs() <= 1e-3 * series_peak,
+        "{peak} vs {series_peak}"
+    );
+    // A light block is kicked at break-away by the bristle damping: as the
+    // bristles relax from F_s/σ0 to F_c/σ0, the term σ1 ż delivers the impulse
+    // σ1 (F_s − F_c)/σ0 = 1.46e-3 N·s within microseconds (LuGre with a
+    // constant σ1 is not passive), so v reaches about 1.46e-3/m. A 1e-4 s series
+    // steps over that spike, but its positions show it: x jumps by millimetres
+    // in one sample, far more than its sampled velocities allow.
+    let light = load("lugre-1995.toml", &["system.mass=1e-6", "simulation.duration=8"]);
+    let (metrics, series) = metrics_and_series(&light, 1e-4);
+    let peak = metrics.peak_velocity.unwrap();
+    // Where the series jumps, and the bristle force just before it.
+    let jump = series
+        .windows(2)
+        .max_by(|a, b| {
+            let speed = |w: &[stickslip::trajectory::State]| (w[1].x - w[0].x) / (w[1].t - w[0].t);
+            speed(a).total_cmp(&speed(b))
+        })
+        .unwrap();
+    let mean_speed = (jump[1].x - jump[0].x) / (jump[1].t - jump[0].t);
+    let kick = 316.22776601683796 * (jump[0].friction_force - 1.0) / 1e5 / 1e-6;
+    assert!((peak - kick).abs() < 0.1 * kick, "{peak} vs {kick}");
+    let sampled = series.iter().map(|s| s.v).fold(f64::MIN, f64::max);
+    assert!(mean_speed > 20.0 * sampled, "{mean_speed} vs {sampled}");
+    assert!(peak >= mean_speed, "{peak} vs {mean_speed}");
+}
+
+#[test]
+fn finding_n4_a_creep_that_never_reaches_the_drive_velocity_leaves_the_oscillation_undetermined() {
+    for set in ["system.damping=1e3", "friction.sigma2=1e3"] {
+        let problem = load("lugre-1995.toml", &[set]);
+        let (metrics, series) = metrics_and_series(&problem, 0.1);
+        assert!(metrics.velocity_amplitude.is_none(), "{set}: {metrics:?}");
+        assert!(metrics.steady_sliding.is_none(), "{set}: {metrics:?}");
+        assert!(metrics.undetermined_reason().is_some(), "{set}");
+        // The peak of a monotone rise is its value at the end of the run.
+        let last = series.last().unwrap();
+        assert_eq!(last.t, problem.duration);
+        assert!(last.v < 0.5 * 0.1, "{set}: {last:?}");
+        let peak = metrics.peak_velocity.unwrap();
+        assert!(series.iter().all(|s| s.v <= peak * (1.0 + 1e-9)), "{set}: {peak}");
+        assert!((peak - last.v).abs() <= 1e-6 * last.v, "{set}: {peak} vs {}", last.v);
+    }
+}
