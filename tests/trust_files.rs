@@ -350,14 +350,7 @@ fn defect_04_a_failed_rename_restores_the_set_and_leaves_no_temporary_file() {
 fn defect_04_sigint_during_sweep_leaves_no_temporary_file() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("results");
-    stickslip()
-        .arg("-q")
-        .arg("sweep")
-        .arg(problem("seed-sweep.toml"))
-        .arg("--out")
-        .arg(&out)
-        .assert()
-        .success();
+    common::run_into("sweep", "seed-sweep.toml", &out);
     let earlier = std::fs::read(out.join("sweep.csv")).unwrap();
     for (signal, code) in [("-INT", 130), ("-TERM", 143)] {
         // 2.7 million points: several seconds of rows after the temporary file appears.
@@ -395,14 +388,7 @@ fn defect_04_sigint_during_sweep_leaves_no_temporary_file() {
 fn defect_04_a_report_that_cannot_be_written_leaves_the_earlier_report_intact() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
-    stickslip()
-        .arg("-q")
-        .arg("report")
-        .arg(problem("guideline-report.toml"))
-        .arg("--out")
-        .arg(&out)
-        .assert()
-        .success();
+    common::run_into("report", "guideline-report.toml", &out);
     let before: Vec<(String, Vec<u8>)> = names(&out)
         .into_iter()
         .map(|n| (n.clone(), std::fs::read(out.join(&n)).unwrap()))

@@ -79,3 +79,16 @@ pub fn names(dir: &std::path::Path) -> Vec<String> {
     v.sort();
     v
 }
+
+/// Run `stickslip -q COMMAND problems/PROBLEM --out OUT`, which must succeed:
+/// the earlier result that a failing run must leave intact.
+pub fn run_into(command: &str, problem_name: &str, out: &std::path::Path) {
+    stickslip()
+        .arg("-q")
+        .arg(command)
+        .arg(problem(problem_name))
+        .arg("--out")
+        .arg(out)
+        .assert()
+        .success();
+}
