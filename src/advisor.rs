@@ -143,6 +143,10 @@ impl Variable {
     /// The value of a coordinate, held to the bounds (`y · scale` of a bound
     /// can round past it, or underflow to 0 over a range of 1e-300 to 1e300).
     fn value(&self, y: f64) -> f64 {
+        // The start itself, exactly (exp(ln p) need not give p back).
+        if y == self.coordinate(self.initial) {
+            return self.initial;
+        }
         let p = match self.model {
             CostModel::Log => y.exp(),
             CostModel::Linear => y * self.scale(),
@@ -503,13 +507,9 @@ impl Advisor {
             )
             .into());
         }
+        // The value printed is the value checked.
         let answer = self.verified(Advisor::min_damping_once, |answer| {
-            // The value printed is the value checked.
-            let value = match answer.held {
-                Field::Damping => answer.damping,
-                _ => answer.damping_ratio,
-            };
-            self.with_damping(value)
+            self.with_damping(answer.searched_value())
         })?;
         if answer.status == Status::Unverified {
             return self.min_damping_by_checks(answer);
@@ -547,7 +547,7 @@ impl Advisor {
             status,
             criterion: self.criterion,
             checked: Checked { points: 0, rounds: 0 },
-            damping_ratio: if field == Field::DampingRatio { v } else { ratio },
+            damping_ratio: ratio,
             damping: if field == Field::Damping {
                 v
             } else {
@@ -589,10 +589,7 @@ impl Advisor {
     fn min_damping_by_checks(&self, failed: MinDamping) -> Result<MinDamping, Error> {
         let (per_ratio, _) = self.damping_scales()?;
         let hi = self.max_damping_ratio * per_ratio;
-        let lo = match self.damping_field() {
-            Field::Damping => failed.damping,
-            _ => failed.damping_ratio,
-        };
+        let lo = failed.searched_value();
         let check = |v: f64| self.envelope.verify(&self.with_damping(v), self.objective());
         let mut points = failed.checked.points;
         let mut count = |c: &Verification| {
@@ -622,6 +619,17 @@ impl Advisor {
             rounds: CHECK_ROUNDS + 1,
         };
         Ok(answer)
+    }
+}
+
+impl MinDamping {
+    /// The answer in the form the search varied: the coefficient where the
+    /// problem gives `damping`, else the ratio.
+    pub fn searched_value(&self) -> f64 {
+        match self.held {
+            Field::Damping => self.damping,
+            _ => self.damping_ratio,
+        }
     }
 }
 
@@ -888,11 +896,12 @@ impl Advisor {
     /// away does not hide a nearby answer), then [`least_meeting`].
     fn alternative(&self, index: usize) -> Result<Alternative, Error> {
         let v = self.vary[index];
-        let at = |p: f64| -> Result<f64, Error> {
+        let worst_at = |p: f64| -> Result<WorstPoint, Error> {
             let mut s = self.base;
             v.field.set(&mut s, p);
-            Ok(self.worst(&s)?.value - self.target)
+            self.worst(&s)
         };
+        let at = |p: f64| -> Result<f64, Error> { Ok(worst_at(p)?.value - self.target) };
         let p0 = v.initial.clamp(v.min, v.max);
         let g0 = at(p0)?;
 
@@ -932,14 +941,12 @@ impl Advisor {
             Some((p, _)) => (Status::Optimal, p),
             None => (Status::Infeasible, best_infeasible.0),
         };
-        let mut s = self.base;
-        v.field.set(&mut s, p);
         Ok(Alternative {
             param: v.field.path(),
             status,
             new: p,
             cost: v.cost_of(p),
-            margin: self.worst(&s)?.margin,
+            margin: worst_at(p)?.margin,
         })
     }
 
@@ -1027,12 +1034,7 @@ impl Advisor {
             .iter()
             .zip(&y)
             .map(|(v, &yi)| {
-                // The start itself, exactly (exp(ln p) need not give p back).
-                let new = if yi == v.coordinate(v.initial) {
-                    v.initial
-                } else {
-                    v.value(yi)
-                };
+                let new = v.value(yi);
                 Change {
                     param: v.field.path(),
                     old: v.initial,

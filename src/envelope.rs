@@ -175,7 +175,7 @@ impl Envelope {
                     continue;
                 };
                 let point = sub.point(&base, &at);
-                let (v, m) = minimise_along(&point, objective, axis.field, lo, hi, SEARCH_POINTS)?;
+                let (v, m, _) = minimise_along(&point, objective, axis.field, lo, hi, SEARCH_POINTS)?;
                 if m < worst - 1e-15 * worst.abs().max(1.0) {
                     worst = m;
                     at[j] = v;
@@ -208,14 +208,15 @@ impl Envelope {
     fn worst_at(&self, scenario: &Scenario, objective: Objective, values: Vec<f64>) -> Result<WorstPoint, Error> {
         let point = self.point(scenario, &values);
         let (design, _) = point.validate()?;
+        let velocity_margin = margin(&point)?;
         Ok(WorstPoint {
             values: self.axes.iter().map(|a| a.field).zip(values).collect(),
-            margin: margin(&point)?,
+            margin: velocity_margin,
             mode_damping: match (objective, design.friction().model) {
                 (Objective::Margin, FrictionModel::Stiction) => None,
                 _ => Some(sliding_mode_damping(&design)),
             },
-            value: objective.value(&point)?,
+            value: objective.of(velocity_margin, &design),
             sticks_at_zero: design.friction().static_force > design.friction().kinetic_force,
         })
     }
@@ -286,11 +287,6 @@ impl Envelope {
             .collect()
     }
 
-    /// How many points [`Envelope::verify`] evaluates.
-    pub fn verification_size(&self, numerical: bool) -> usize {
-        self.grid(self.verification_points(numerical)).len()
-    }
-
     /// Per interval axis: [`VERIFY_POINTS`], fewer only where the product over
     /// three or more axes of a numerical model would pass [`VERIFY_BUDGET`].
     fn verification_points(&self, numerical: bool) -> usize {
@@ -349,8 +345,8 @@ impl Envelope {
                 // Within one grid cell either side of the point.
                 let cell = (hi - lo) / (per_interval - 1) as f64;
                 let (a, b) = ((here[j] - cell).max(lo), (here[j] + cell).min(hi));
-                let (v, m) = minimise_along(&self.point(scenario, &here), objective, axis.field, a, b, 5)?;
-                samples += 5 + 60;
+                let (v, m, evaluations) = minimise_along(&self.point(scenario, &here), objective, axis.field, a, b, 5)?;
+                samples += evaluations;
                 if m < value {
                     (value, here[j]) = (m, v);
                 }
@@ -407,13 +403,20 @@ pub enum Objective {
 impl Objective {
     /// The objective's value at a scenario.
     pub fn value(self, scenario: &Scenario) -> Result<f64, Error> {
+        let velocity_margin = margin(scenario)?;
         match self {
-            Objective::Margin => margin(scenario),
+            Objective::Margin => Ok(velocity_margin),
+            Objective::SteadySliding { .. } => Ok(self.of(velocity_margin, &scenario.validate()?.0)),
+        }
+    }
+
+    /// The objective of a design whose velocity margin is `velocity_margin`.
+    fn of(self, velocity_margin: f64, design: &crate::params::Design) -> f64 {
+        match self {
+            Objective::Margin => velocity_margin,
+            // The target is added back so that the value stays a margin.
             Objective::SteadySliding { target } => {
-                let (design, _) = scenario.validate()?;
-                let mode = sliding_mode_damping(&design);
-                // The margin of the target is added back so that the value stays a margin.
-                Ok((margin(scenario)? - target).min(mode) + target)
+                (velocity_margin - target).min(sliding_mode_damping(design)) + target
             }
         }
     }
@@ -450,7 +453,8 @@ fn known_worst_end(scenario: &Scenario, axis: &EnvelopeAxis) -> Result<Option<f6
 }
 
 /// The lowest `objective` along one parameter in `[lo, hi]`: a scan of
-/// `scan` points, then golden-section search around the lowest.
+/// `scan` points, then golden-section search around the lowest. Returns the
+/// value of the parameter there, the objective, and how many times it was evaluated.
 fn minimise_along(
     scenario: &Scenario,
     objective: Objective,
@@ -458,8 +462,10 @@ fn minimise_along(
     lo: f64,
     hi: f64,
     scan: usize,
-) -> Result<(f64, f64), Error> {
+) -> Result<(f64, f64, usize), Error> {
+    let evaluations = std::cell::Cell::new(0);
     let at = |v: f64| -> Result<f64, Error> {
+        evaluations.set(evaluations.get() + 1);
         let mut point = *scenario;
         field.set(&mut point, v);
         objective.value(&point)
@@ -492,5 +498,5 @@ fn minimise_along(
             best = (v, m);
         }
     }
-    Ok(best)
+    Ok((best.0, best.1, evaluations.get()))
 }
