@@ -77,8 +77,7 @@ impl Method {
                 let margin = numerical::velocity_margin(design, self.tolerances)?;
                 let mut metrics = numerical::metrics_of(&run, duration, design.drive_velocity(), margin)?;
                 if let FrictionLaw::Stribeck { .. } = design.friction().law {
-                    let f = design.friction();
-                    let stability = design.damping() + f.sliding_slope(design.drive_velocity());
+                    let stability = design.sliding_stability_margin();
                     metrics.sliding_stability_margin = Some(stability);
                     // A linearly unstable slide cannot be where the motion settles.
                     if stability < 0.0 {
@@ -111,7 +110,7 @@ impl Method {
             return Ok(false);
         }
         if let FrictionLaw::Stribeck { .. } = design.friction().law {
-            if design.damping() + design.friction().sliding_slope(design.drive_velocity()) <= 0.0 {
+            if design.sliding_stability_margin() <= 0.0 {
                 return Ok(false);
             }
         }

@@ -408,11 +408,6 @@ pub fn commit_all(mut files: Vec<AtomicFile>) -> Result<(), Error> {
     failure.map_or(Ok(()), Err)
 }
 
-/// Write `bytes` to `path` atomically.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    AtomicFile::with_bytes(path, bytes)?.commit()
-}
-
 /// Write several files as a set: every temporary file is written before any
 /// target is replaced (see [`commit_all`]).
 pub fn write_all(files: &[(&Path, Vec<u8>)]) -> Result<(), Error> {
@@ -524,9 +519,7 @@ fn remove_live(live: &[PathBuf]) {
 /// so that no output of the run replaces it.
 pub fn read_input(path: &Path, limit: u64) -> Result<String, Error> {
     let text = crate::problem::read_capped(path, limit)?;
-    if let Ok(m) = fs::metadata(path) {
-        protect(&m, path);
-    }
+    protect_input(path);
     Ok(text)
 }
 

@@ -153,7 +153,13 @@ impl Design {
         check_scales(self)
     }
 
-    /// The dimensionless friction drop `β = (F_s − F_c) / (u √(k m))` (DESIGN §2).
+    /// `c + dF/dv` at `v = u` (N·s/m): steady sliding is linearly unstable
+    /// where the sliding friction falls faster than the damping holds it.
+    pub fn sliding_stability_margin(&self) -> f64 {
+        self.damping + self.friction.sliding_slope(self.drive_velocity)
+    }
+
+    /// The dimensionless friction drop `β = (F_s − F_c) / (u √(k m))`.
     pub fn friction_drop(&self) -> f64 {
         (self.friction.static_force - self.friction.kinetic_force)
             / (self.drive_velocity * (self.stiffness * self.mass).sqrt())

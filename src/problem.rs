@@ -197,43 +197,43 @@ impl ProblemSpec {
     /// override would be silently ignored. (Commands that work on the nominal
     /// design, such as `simulate`, take such a `--set` as it is.)
     pub fn refuse_overrides_of_axes(&self, overrides: &[Override], sections: &[&str]) -> Result<(), Error> {
-        let spec = self;
+        let mut axes = Vec::new();
+        for (section, table) in [("sweep", &self.sweep), ("envelope", &self.envelope)] {
+            if let (true, Some(table)) = (sections.contains(&section), table) {
+                let mut leaves = Vec::new();
+                dotted_leaves(table, "", &mut leaves);
+                for (path, _) in leaves {
+                    if let Ok(axis) = Field::from_path(&path, section) {
+                        axes.push((section, path, axis));
+                    }
+                }
+            }
+        }
         for o in overrides {
             let Ok(field) = Field::from_path(&o.path, "--set") else {
                 continue;
             };
-            for (section, table) in [("sweep", &spec.sweep), ("envelope", &spec.envelope)] {
-                if !sections.contains(&section) {
-                    continue;
-                }
-                let mut leaves = Vec::new();
-                if let Some(table) = table {
-                    dotted_leaves(table, "", &mut leaves);
-                }
-                for (path, _) in leaves {
-                    let Ok(axis) = Field::from_path(&path, section) else {
-                        continue;
-                    };
-                    let hint = if axis == field {
-                        format!(
-                            "change the {section} entry instead, e.g. --set {section}.{path}=[{}]",
-                            o.value
-                        )
-                    } else {
-                        format!(
-                            "{path} and {} are one either-or pair; change the {section} entry instead",
-                            o.path
-                        )
-                    };
-                    if axis == field || Some(axis) == field.partner() {
-                        return Err(Error::Override {
-                        assignment: o.written.clone(),
-                        message: format!(
-                            "[{section}] {path} varies this parameter at every point, so the value would be ignored; {hint}"
-                        ),
-                    });
-                    }
-                }
+            let held = axes
+                .iter()
+                .find(|(_, _, axis)| *axis == field || Some(*axis) == field.partner());
+            if let Some((section, path, axis)) = held {
+                let hint = if *axis == field {
+                    format!(
+                        "change the {section} entry instead, e.g. --set {section}.{path}=[{}]",
+                        o.value
+                    )
+                } else {
+                    format!(
+                        "{path} and {} are one either-or pair; change the {section} entry instead",
+                        o.path
+                    )
+                };
+                return Err(Error::Override {
+                    assignment: o.written.clone(),
+                    message: format!(
+                        "[{section}] {path} varies this parameter at every point, so the value would be ignored; {hint}"
+                    ),
+                });
             }
         }
         Ok(())
