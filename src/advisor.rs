@@ -1,4 +1,4 @@
-//! The design advisor (DESIGN §5): the least damping that removes
+//! The design advisor: the least damping that removes
 //! stick-slip, and the cheapest change of parameters within bounds, both
 //! with a required velocity margin over an operating envelope.
 //!

@@ -118,7 +118,7 @@ impl Method {
         Ok(metrics.steady_sliding.unwrap_or(false))
     }
 
-    /// The velocity margin of `design` (DESIGN §2).
+    /// The velocity margin of `design` (defined in `crate::margin`).
     pub fn margin(&self, design: &Design) -> Result<f64, Error> {
         match self.engine {
             Engine::Exact => {

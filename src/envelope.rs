@@ -1,4 +1,4 @@
-//! Operating envelopes (DESIGN §5): parameters that vary in service, each
+//! Operating envelopes: parameters that vary in service, each
 //! over an interval or a list of values. A design is safe only if its
 //! velocity margin reaches the target at every point of the envelope.
 //!

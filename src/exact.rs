@@ -1,4 +1,4 @@
-//! The exact solution of the stiction model (DESIGN §2).
+//! The exact solution of the stiction model.
 //!
 //! While the block slides forward, its velocity relative to the driver,
 //! `e = v − u`, obeys the free damped oscillator

@@ -1,4 +1,4 @@
-//! Friction models (DESIGN §1). A closed set, so an enum.
+//! Friction models. A closed set, so an enum.
 //!
 //! **stiction** (Karnopp-type switching, the reference paper's Eq. 2): while
 //! the block is stuck (`v = 0`) friction balances the applied force `F_e` as

@@ -1,4 +1,4 @@
-//! The numbers of a guideline report (DESIGN §5): trends of sticking time and
+//! The numbers of a guideline report: trends of sticking time and
 //! frequency against each parameter with fitted slopes, the reference
 //! paper's conclusions checked one by one, least damping over the envelope
 //! and against two parameters, safe-region maps, the universal chart, and

@@ -30,7 +30,7 @@
 //! # Ok::<(), stickslip::Error>(())
 //! ```
 //!
-//! Data flows through one module per stage (DESIGN §6): [`problem`] (parse,
+//! Data flows through one module per stage: [`problem`] (parse,
 //! validate) → [`params`] (a validated [`Design`]) → [`friction`] →
 //! [`exact`] (the engine) → [`trajectory`] → [`metrics`] → [`report`]
 //! (pure renderers) → [`output`] (atomic files) → [`cli`].

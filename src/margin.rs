@@ -1,4 +1,4 @@
-//! The velocity margin as the objective of design queries (DESIGN §2, §5).
+//! The velocity margin as the objective of design queries.
 //!
 //! `M = v_min / u` of the free oscillation after a break-away at `F_s`, with
 //! the slip continued past `v = 0`: continuous in every parameter, `M > 0`
@@ -82,7 +82,7 @@ pub fn central_differences(
 }
 
 /// The margin and its gradient `∂M/∂ln p` with respect to the log of each of
-/// `fields` (DESIGN §5: the design advisor's constraint and its slope). The
+/// `fields` (the design advisor's constraint and its slope). The
 /// margin is smooth in every parameter (except where a steep Stribeck curve
 /// makes it jump), so careful central differences in `ln p` suffice; at
 /// `F_s/F_c = 1`, where the ratio cannot fall, the difference is one-sided.

@@ -1,4 +1,4 @@
-//! The stick-slip metrics (DESIGN §4): one definition, used by every command.
+//! The stick-slip metrics: one definition, used by every command.
 
 use serde::Serialize;
 

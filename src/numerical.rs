@@ -1,4 +1,4 @@
-//! The numerical engine (DESIGN §3) for friction laws without a closed form:
+//! The numerical engine for friction laws without a closed form:
 //! Stribeck (and stiction, as a check on the exact engine) with true
 //! sticking, and the stiff LuGre bristle model. Integration by `diffsol`
 //! with error control and dense output; events are roots located on the
@@ -870,7 +870,7 @@ pub fn run(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -
 
 /// The velocity margin `v_min/u` of a slip from a break-away at `F_s`,
 /// carried on past `v = 0` with forward friction, until the velocity minimum
-/// after its first peak (DESIGN §2). For LuGre the forward friction is its
+/// after its first peak (the definition of `crate::margin`). For LuGre the forward friction is its
 /// steady-state curve `g(v) + σ2 v` (bristles in equilibrium): the bristles
 /// would otherwise hold a sticking block near `v = 0` and hide how far it is
 /// from smooth sliding.
@@ -923,7 +923,7 @@ pub fn default_duration(design: &Design) -> f64 {
 /// must end for its slide to count as settling there.
 const NEAR_DRIVE: f64 = 0.01;
 
-/// Metrics of a numerical run (DESIGN §4), the steady cycle being the last
+/// Metrics of a numerical run (defined in `crate::metrics`), the steady cycle being the last
 /// complete one in the run.
 ///
 /// Every slip of a stick-slip cycle overtakes the driver, so each slip is

@@ -1,4 +1,4 @@
-//! A validated design: the parameters of DESIGN §1 in SI units.
+//! A validated design: the parameters of the model in SI units.
 //!
 //! [`DesignSpec`] is what a user writes (the `[system]` and `[friction]`
 //! sections of a problem file, with their either-or pairs); [`Design`] is what

@@ -1,4 +1,4 @@
-//! Problem files (DESIGN §7): TOML text → overrides → typed sections → a
+//! Problem files: TOML text → overrides → typed sections → a
 //! validated [`Problem`].
 //!
 //! Parsing is done twice on purpose: once from the text, so that type errors

@@ -1,4 +1,4 @@
-//! Safe regions (DESIGN §5): where the velocity margin exceeds its target.
+//! Safe regions: where the velocity margin exceeds its target.
 //!
 //! - one parameter: the safe intervals, their ends found by root finding;
 //! - two parameters: the boundary curve, traced by root finding

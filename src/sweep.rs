@@ -1,4 +1,4 @@
-//! Parameter sweeps (DESIGN §5, §8): a Cartesian grid over any numeric
+//! Parameter sweeps: a Cartesian grid over any numeric
 //! parameters, evaluated in parallel, streamed in a fixed order so that the
 //! output is byte-identical for any thread count and any sharding.
 //!

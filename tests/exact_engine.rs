@@ -35,7 +35,7 @@ fn freezing_time_is_closed_form_for_both_dampers() {
         max_relative = 1e-15
     );
     assert_relative_eq!(simulate(&ground).freezing_time, fs / (k * u), max_relative = 1e-15);
-    // The steady cycle is the same for both placements (DESIGN §1).
+    // The steady cycle is the same for both placements.
     let (a, b) = (simulate(&drive), simulate(&ground));
     assert_relative_eq!(a.period.unwrap(), b.period.unwrap(), max_relative = 1e-12);
     assert_relative_eq!(a.sticking_time.unwrap(), b.sticking_time.unwrap(), max_relative = 1e-12);
