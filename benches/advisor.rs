@@ -3,7 +3,7 @@
 //! evaluation as the unit of work.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use stickslip::advisor::Advisor;
+use stickslip::query::advisor::Advisor;
 use stickslip::ProblemSpec;
 
 fn read(name: &str) -> String {
@@ -16,7 +16,7 @@ fn queries(c: &mut Criterion) {
     let mut group = c.benchmark_group("advisor");
     group.bench_function("one_design_margin", |b| {
         let spec = ProblemSpec::parse(&min_damping, "bench", &[]).unwrap();
-        b.iter(|| stickslip::margin::margin(black_box(&spec.scenario())).unwrap())
+        b.iter(|| stickslip::query::margin::margin(black_box(&spec.scenario())).unwrap())
     });
     group.bench_function("min_damping_seed", |b| {
         b.iter(|| {

@@ -5,8 +5,8 @@
 //! library's own metric assembly, so they are measured by one definition.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use stickslip::friction::FrictionLaw;
-use stickslip::numerical::{metrics_of, Event, EventKind, Run};
+use stickslip::engine::numerical::{metrics_of, Event, EventKind, Run};
+use stickslip::model::friction::FrictionLaw;
 use stickslip::{Metrics, ProblemSpec};
 
 /// The largest step tried (5e-4, 1e-3, 2e-3, 5e-3, 1e-2 s) that reaches every
@@ -23,7 +23,7 @@ fn fixed_step(spec: &ProblemSpec, duration: f64, h: f64) -> Metrics {
     };
     let u = design.drive_velocity();
     // The library's own LuGre equations: only the integrator differs.
-    let (derivatives, _) = stickslip::numerical::lugre_system(&design).unwrap();
+    let (derivatives, _) = stickslip::engine::numerical::lugre_system(&design).unwrap();
     let rhs = |t: f64, y: [f64; 3]| derivatives(t, &y);
     let mut run = Run::default();
     let mut y = [0.0; 3];

@@ -3,7 +3,7 @@
 //! to a file does), and the reference paper's 675-point study in process.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use stickslip::sweep::{RowFormat, Sweep};
+use stickslip::query::sweep::{RowFormat, Sweep};
 use stickslip::ProblemSpec;
 
 const MILLION: &str = r#"

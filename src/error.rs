@@ -32,7 +32,7 @@ impl InputError {
 fn readable_number(text: String) -> String {
     const LONGEST_PLAIN: usize = 22;
     match text.parse::<f64>() {
-        Ok(x) if text.len() > LONGEST_PLAIN && x.is_finite() => crate::numbers::format_shortest(x),
+        Ok(x) if text.len() > LONGEST_PLAIN && x.is_finite() => crate::numerics::format::format_shortest(x),
         _ => text,
     }
 }

@@ -35,38 +35,21 @@
 //! [`exact`] (the engine) → [`trajectory`] → [`metrics`] → [`report`]
 //! (pure renderers) → [`output`] (atomic files) → [`cli`].
 
-pub mod advisor;
-pub mod boundary;
-pub mod check;
-pub mod cli;
-pub mod compare;
 pub mod engine;
-pub mod envelope;
 pub mod error;
-pub mod exact;
-pub mod fields;
-pub mod figures;
-pub mod friction;
-pub mod guideline;
-pub mod margin;
-pub mod metrics;
-pub mod numbers;
-pub mod numerical;
-pub mod output;
-pub mod params;
+pub mod io;
+pub mod model;
+pub mod numerics;
 pub mod problem;
+pub mod query;
 pub mod report;
-pub mod roots;
-pub mod safe_region;
-pub mod sweep;
-pub mod trajectory;
 
+pub use engine::exact::Motion;
+pub use engine::metrics::Metrics;
 pub use error::{Error, InputError};
-pub use exact::Motion;
-pub use friction::{Friction, FrictionModel};
-pub use metrics::Metrics;
-pub use params::{DamperPlacement, Design, DesignSpec, FrictionSpec, SystemSpec};
-pub use problem::{Override, Problem, ProblemSpec};
+pub use model::design::{DamperPlacement, Design, DesignSpec, FrictionSpec, SystemSpec};
+pub use model::friction::{Friction, FrictionModel};
+pub use problem::spec::{Override, Problem, ProblemSpec};
 
 /// The metrics of a design, simulated for its default duration (five steady
 /// cycles after the first break-away, or 200 s without stick-slip).

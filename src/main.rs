@@ -2,11 +2,13 @@ use std::io::Write;
 use std::process::ExitCode;
 
 use clap::Parser;
-use stickslip::cli::{exit_code, run, Cli};
+
+mod cli;
+use cli::{exit_code, run, Cli};
 
 fn main() -> ExitCode {
     // Before any thread starts, so that every thread inherits the blocked signals.
-    stickslip::output::clean_up_on_signals();
+    stickslip::io::files::clean_up_on_signals();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         // --help and --version go to stdout: a failure to write them is a failure.

@@ -7,12 +7,12 @@ use std::path::Path;
 
 use assert_cmd::Command;
 use common::brute_force;
-use stickslip::advisor::{Advisor, Status};
-use stickslip::envelope::Envelope;
-use stickslip::fields::Field;
-use stickslip::margin::margin;
-use stickslip::problem::Scenario;
-use stickslip::safe_region::{axis_range, boundary_2d, critical_damping_ratio, safe_intervals};
+use stickslip::problem::fields::Field;
+use stickslip::problem::spec::Scenario;
+use stickslip::query::advisor::{Advisor, Status};
+use stickslip::query::envelope::Envelope;
+use stickslip::query::margin::margin;
+use stickslip::query::safe_region::{axis_range, boundary_2d, critical_damping_ratio, safe_intervals};
 use stickslip::{simulate, DamperPlacement, Motion, ProblemSpec};
 
 fn spec(text: &str) -> ProblemSpec {
@@ -81,7 +81,7 @@ fn min_damping_agrees_with_a_brute_force_bisection_and_sits_on_the_boundary() {
 #[test]
 fn min_damping_with_a_margin_reaches_it_exactly() {
     let mut s = spec(SEED);
-    s.design = Some(stickslip::advisor::AdvisorSpec {
+    s.design = Some(stickslip::query::advisor::AdvisorSpec {
         margin: Some(0.1),
         ..Default::default()
     });
@@ -142,7 +142,7 @@ fn worst_points_are_no_better_than_dense_grids() {
             .axes
             .iter()
             .map(|a| match a.extent {
-                stickslip::envelope::Extent::Interval(lo, hi) => (a.field, lo, hi),
+                stickslip::query::envelope::Extent::Interval(lo, hi) => (a.field, lo, hi),
                 _ => unreachable!(),
             })
             .collect();
@@ -432,7 +432,7 @@ fn the_margin_gradient_in_log_parameters_matches_the_beta_zeta_chain_rule() {
         Field::StaticRatio,
         Field::DampingRatio,
     ];
-    let (m, g) = stickslip::margin::log_gradient(&s, &fields).unwrap();
+    let (m, g) = stickslip::query::margin::log_gradient(&s, &fields).unwrap();
     assert!((m - simulate(&common::seed_design()).velocity_margin).abs() < 1e-15);
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * a.abs().max(b.abs());
     assert!(close(g[0], -g[1]) && close(g[2], 2.0 * g[0]) && close(g[3], -g[2]));

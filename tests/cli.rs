@@ -31,8 +31,8 @@ fn simulate_prints_the_seed_metrics_in_every_format() {
     insta::assert_snapshot!("simulate_csv", stdout_of(&["simulate", seed, "--format", "csv"]));
     let json: serde_json::Value = serde_json::from_str(&stdout_of(&["simulate", seed, "--format", "json"])).unwrap();
     let keys: Vec<&str> = json.as_object().unwrap().keys().map(String::as_str).collect();
-    let mut expected = stickslip::metrics::METRIC_NAMES.to_vec();
-    expected.extend(stickslip::metrics::OSCILLATION_METRICS.map(|(name, _)| name));
+    let mut expected = stickslip::engine::metrics::METRIC_NAMES.to_vec();
+    expected.extend(stickslip::engine::metrics::OSCILLATION_METRICS.map(|(name, _)| name));
     expected.sort();
     let mut sorted = keys.clone();
     sorted.sort();

@@ -7,7 +7,7 @@ mod common;
 use approx::assert_relative_eq;
 use common::{brute_force, design, seed_design};
 use rand::{Rng, SeedableRng};
-use stickslip::trajectory::Mode;
+use stickslip::engine::trajectory::Mode;
 use stickslip::{simulate, simulate_for, DamperPlacement, Design, Motion};
 
 #[test]

@@ -7,9 +7,9 @@
 mod common;
 
 use proptest::prelude::*;
-use stickslip::advisor::Advisor;
-use stickslip::guideline::Guideline;
-use stickslip::sweep::Sweep;
+use stickslip::query::advisor::Advisor;
+use stickslip::query::guideline::Guideline;
+use stickslip::query::sweep::Sweep;
 use stickslip::{Override, ProblemSpec};
 
 fn shipped() -> Vec<String> {

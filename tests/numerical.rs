@@ -7,8 +7,8 @@ mod common;
 use std::path::Path;
 
 use assert_cmd::Command;
-use stickslip::compare::{as_model, compare};
-use stickslip::friction::FrictionModel;
+use stickslip::model::friction::FrictionModel;
+use stickslip::query::compare::{as_model, compare};
 use stickslip::{Metrics, ProblemSpec};
 
 fn problem(name: &str) -> ProblemSpec {
@@ -31,7 +31,7 @@ fn the_numerical_stiction_path_reproduces_the_exact_engine() {
     for name in ["seed-sample.toml", "lugre-1995-stiction.toml"] {
         let exact = problem(name);
         let numerical = with(&exact, |s| {
-            s.simulation.engine = Some(stickslip::problem::Engine::Numerical)
+            s.simulation.engine = Some(stickslip::problem::spec::Engine::Numerical)
         });
         let (e, n) = (metrics(&exact), metrics(&numerical));
         for (a, b, what) in [
@@ -88,8 +88,8 @@ fn halving_rtol_changes_no_metric_by_more_than_a_tenth_of_a_percent() {
         );
         for ((metric, _, x), (_, _, y)) in a.entries().into_iter().zip(b.entries()) {
             if let (
-                stickslip::metrics::MetricValue::Number(Some(x)),
-                stickslip::metrics::MetricValue::Number(Some(y)),
+                stickslip::engine::metrics::MetricValue::Number(Some(x)),
+                stickslip::engine::metrics::MetricValue::Number(Some(y)),
             ) = (x, y)
             {
                 assert!(
@@ -207,7 +207,7 @@ fn regression_min_damping_lands_on_the_safe_side_of_a_jumping_margin() {
     // LuGre's steady-state curve rises steeply to F_s near v = 0, so the
     // margin jumps across 0 (−0.017 to +0.022 between c = 0.3316 and 0.332).
     // Brent may stop on either side of a jump; the answer must be the safe one.
-    let advisor = stickslip::advisor::Advisor::from_spec(&problem("lugre-1995.toml")).unwrap();
+    let advisor = stickslip::query::advisor::Advisor::from_spec(&problem("lugre-1995.toml")).unwrap();
     let answer = advisor.min_damping().unwrap();
     assert!(answer.margin > 0.0, "margin {}", answer.margin);
     assert!((answer.damping - 0.3316).abs() < 1e-3, "c = {}", answer.damping);

@@ -6,7 +6,7 @@
 mod common;
 
 use proptest::prelude::*;
-use stickslip::advisor::Advisor;
+use stickslip::query::advisor::Advisor;
 use stickslip::{simulate, DamperPlacement, Design, DesignSpec, FrictionSpec, Motion, ProblemSpec, SystemSpec};
 
 fn log_uniform(lo: f64, hi: f64) -> impl Strategy<Value = f64> {

@@ -46,7 +46,7 @@ fn regression(x: &[f64], y: &[f64]) -> (f64, f64) {
 }
 
 fn four_digits(x: f64) -> String {
-    stickslip::numbers::format_significant(x, 4)
+    stickslip::numerics::format::format_significant(x, 4)
 }
 
 #[test]
@@ -190,7 +190,7 @@ fn the_claims_table_states_numbers_computed_directly_through_the_library() {
             let z = edge(&|z| seed(z, ratio, u, 0.1).stick_slip, 0.0, 1.0);
             assert_eq!(
                 cells[i][j + 1],
-                stickslip::numbers::format_significant(z, 5),
+                stickslip::numerics::format::format_significant(z, 5),
                 "F_s/F_c {ratio}, u {u}"
             );
         }
@@ -259,6 +259,9 @@ fn regression_a_report_for_a_numerical_model_given_by_forces() {
     let lugre = spec.scenario().metrics().unwrap();
     assert_eq!(
         period[1],
-        format!("{} s", stickslip::numbers::format_significant(lugre.period.unwrap(), 7))
+        format!(
+            "{} s",
+            stickslip::numerics::format::format_significant(lugre.period.unwrap(), 7)
+        )
     );
 }

@@ -9,10 +9,10 @@ use std::path::{Path, PathBuf};
 use assert_cmd::Command;
 use common::brute_force;
 use predicates::prelude::*;
-use stickslip::fields::Field;
-use stickslip::figures::FigureData;
-use stickslip::margin::margin;
-use stickslip::sweep::{Grid, Shard, Sweep};
+use stickslip::problem::fields::Field;
+use stickslip::query::figures::FigureData;
+use stickslip::query::margin::margin;
+use stickslip::query::sweep::{Grid, Shard, Sweep};
 use stickslip::{simulate, DamperPlacement, Motion, ProblemSpec};
 
 fn stickslip() -> Command {

@@ -11,10 +11,10 @@ use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
 use rand::{Rng, SeedableRng};
-use stickslip::advisor::{Advisor, Criterion, Status};
-use stickslip::fields::Field;
-use stickslip::margin::sliding_mode_damping;
-use stickslip::problem::Scenario;
+use stickslip::problem::fields::Field;
+use stickslip::problem::spec::Scenario;
+use stickslip::query::advisor::{Advisor, Criterion, Status};
+use stickslip::query::margin::sliding_mode_damping;
 use stickslip::ProblemSpec;
 
 fn text_of(name: &str) -> String {
@@ -107,7 +107,7 @@ fn defect_01_stribeck_envelope_min_damping_is_not_optimal_where_the_block_still_
             let mut s = base;
             Field::Damping.set(&mut s, 0.98 * c);
             Field::DriveVelocity.set(&mut s, 0.01 + 0.29 * k as f64 / 200.0);
-            stickslip::margin::margin(&s).unwrap() <= 0.0
+            stickslip::query::margin::margin(&s).unwrap() <= 0.0
         })
         .collect();
     assert!(below.iter().any(|&b| b));
@@ -522,7 +522,7 @@ fn finding_03_a_margin_not_monotone_in_the_damping_still_gets_a_verified_answer(
     .unwrap();
     let answer = json_of(&["min-damping"], &file);
     assert_eq!(answer["status"], "optimal");
-    assert_eq!(answer["checked"]["rounds"], stickslip::advisor::CHECK_ROUNDS + 1);
+    assert_eq!(answer["checked"]["rounds"], stickslip::query::advisor::CHECK_ROUNDS + 1);
     let base = spec(&std::fs::read_to_string(&file).unwrap()).scenario();
     let c = answer["damping"].as_f64().unwrap();
     for k in 0..=60 {

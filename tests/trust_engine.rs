@@ -6,7 +6,7 @@ mod common;
 use common::problem;
 
 use assert_cmd::Command;
-use stickslip::engine::{steady_sliding, Method};
+use stickslip::engine::method::{steady_sliding, Method};
 use stickslip::Problem;
 
 /// The problem file `name` with `--set` overrides, validated.
@@ -249,7 +249,7 @@ fn defect_16_a_lasting_oscillation_is_not_steady_sliding() {
         }
         // The numerical engine measures the same from its record.
         let numerical = Method {
-            engine: stickslip::problem::Engine::Numerical,
+            engine: stickslip::problem::spec::Engine::Numerical,
             ..p.method
         };
         let n = numerical.metrics(&p.design, p.duration).unwrap();
@@ -266,19 +266,19 @@ fn defect_16_a_lasting_oscillation_is_not_steady_sliding() {
     assert!(csv.starts_with(
         "freezing_time,sticking_time,slip_time,period,frequency,peak_velocity,stick_count,velocity_margin,stick_slip,velocity_amplitude,steady_sliding\n"
     ));
-    assert_eq!(stickslip::metrics::METRIC_NAMES.len(), 9);
+    assert_eq!(stickslip::engine::metrics::METRIC_NAMES.len(), 9);
 }
 
 /// The metrics and a series of `problem`, from the same run settings.
-fn metrics_and_series(problem: &Problem, step: f64) -> (stickslip::Metrics, Vec<stickslip::trajectory::State>) {
+fn metrics_and_series(problem: &Problem, step: f64) -> (stickslip::Metrics, Vec<stickslip::engine::trajectory::State>) {
     let metrics = problem.method.metrics(&problem.design, problem.duration).unwrap();
     let series = problem.method.sample(&problem.design, problem.duration, step).unwrap();
     (metrics, series)
 }
 
 /// Times at which the series goes from stick to slip (its break-aways after the first).
-fn series_breakaways(series: &[stickslip::trajectory::State]) -> Vec<f64> {
-    use stickslip::trajectory::Mode;
+fn series_breakaways(series: &[stickslip::engine::trajectory::State]) -> Vec<f64> {
+    use stickslip::engine::trajectory::Mode;
     series
         .windows(2)
         .filter(|w| w[0].mode == Mode::Stick && w[1].mode == Mode::Slip)
@@ -292,7 +292,7 @@ fn finding_n1_fast_stribeck_stick_slip_is_counted_and_its_cycle_measured() {
         "stribeck-unstable.toml",
         &["system.stiffness=5000", "simulation.duration=2"],
     );
-    use stickslip::trajectory::Mode;
+    use stickslip::engine::trajectory::Mode;
     let (metrics, series) = metrics_and_series(&problem, 1e-5);
     let breaks = series_breakaways(&series);
     assert!(breaks.len() > 10, "{breaks:?}");
@@ -373,7 +373,7 @@ fn finding_n3_lugre_peak_velocity_is_the_peak_of_the_computed_motion() {
     let jump = series
         .windows(2)
         .max_by(|a, b| {
-            let speed = |w: &[stickslip::trajectory::State]| (w[1].x - w[0].x) / (w[1].t - w[0].t);
+            let speed = |w: &[stickslip::engine::trajectory::State]| (w[1].x - w[0].x) / (w[1].t - w[0].t);
             speed(a).total_cmp(&speed(b))
         })
         .unwrap();

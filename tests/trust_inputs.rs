@@ -4,13 +4,13 @@
 use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
-use stickslip::boundary::Branches;
-use stickslip::fields::Field;
-use stickslip::figures::FigureData;
-use stickslip::margin::margin;
-use stickslip::problem::Scenario;
-use stickslip::safe_region::{axis_range, boundary_2d_on};
-use stickslip::sweep::Sweep;
+use stickslip::problem::fields::Field;
+use stickslip::problem::spec::Scenario;
+use stickslip::query::boundary::Branches;
+use stickslip::query::figures::FigureData;
+use stickslip::query::margin::margin;
+use stickslip::query::safe_region::{axis_range, boundary_2d_on};
+use stickslip::query::sweep::Sweep;
 use stickslip::ProblemSpec;
 
 fn stickslip() -> Command {
@@ -148,7 +148,7 @@ fn defect_15_stribeck_sweep_map_boundary_reaches_every_sticking_cell() {
            system.drive_velocity = { from = 0.05, to = 0.5, steps = 4 }\n";
     let s = spec(&text);
     let sweep = Sweep::from_spec(&s).unwrap();
-    let figure = stickslip::problem::FigureSpec {
+    let figure = stickslip::problem::spec::FigureSpec {
         x: "system.damping".into(),
         y: "system.drive_velocity".into(),
         ..Default::default()

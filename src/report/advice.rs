@@ -2,11 +2,11 @@
 
 use serde_json::{json, Map, Value};
 
-use crate::advisor::{Change, Checked, Criterion, DesignAnswer, MinDamping, Status};
-use crate::envelope::WorstPoint;
-use crate::fields::Field;
+use crate::problem::fields::Field;
+use crate::query::advisor::{Change, Checked, Criterion, DesignAnswer, MinDamping, Status};
+use crate::query::envelope::WorstPoint;
+use crate::query::safe_region::AxisRange;
 use crate::report::{format_significant, metrics_json_value, table::metrics_lines, CSV_DIGITS};
-use crate::safe_region::AxisRange;
 
 /// The changes that change something (a vary left at its start is no change),
 /// and the parameters left as they were.

@@ -1,8 +1,8 @@
 //! CSV renderers. Numbers at [`CSV_DIGITS`] significant digits.
 
-use crate::metrics::{Metrics, METRIC_NAMES};
+use crate::engine::metrics::{Metrics, METRIC_NAMES};
+use crate::engine::trajectory::State;
 use crate::report::{format_significant, metric_cell, CSV_DIGITS};
-use crate::trajectory::State;
 
 /// Header and one row of metrics.
 /// The steady-oscillation metrics follow the others (sweep rows leave them out).
@@ -43,9 +43,9 @@ pub fn series_csv(samples: &[State]) -> String {
 }
 
 /// One row of metrics per model, then one row of relative differences to the first model per model.
-pub fn comparison_csv(results: &[(crate::friction::FrictionModel, Metrics)]) -> String {
-    use crate::compare::relative_difference;
-    use crate::metrics::MetricValue;
+pub fn comparison_csv(results: &[(crate::model::friction::FrictionModel, Metrics)]) -> String {
+    use crate::engine::metrics::MetricValue;
+    use crate::query::compare::relative_difference;
     let mut out = format!("model,row,{}\n", METRIC_NAMES.join(","));
     for (model, m) in results {
         let cells: Vec<String> = m.entries().into_iter().map(|(_, _, v)| metric_cell(v)).collect();

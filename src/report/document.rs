@@ -3,10 +3,10 @@
 //! Markdown (figures as SVG files beside it). Every string from the problem
 //! file is escaped in the HTML.
 
-use crate::advisor::Status;
-use crate::guideline::{Guideline, Verdict};
-use crate::metrics::MetricValue;
-use crate::numbers::format_significant;
+use crate::engine::metrics::MetricValue;
+use crate::numerics::format::format_significant;
+use crate::query::advisor::Status;
+use crate::query::guideline::{Guideline, Verdict};
 use crate::report::plot;
 
 /// A figure: its file name beside the Markdown, caption and SVG text.
@@ -215,7 +215,7 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
     b.push(Block::Paragraph(match md.status {
         Status::Optimal => format!(
             "Stick-slip vanishes{} for a damping ratio above ζ = {} (c = {} N·s/m){}, with a velocity margin of at least {}.",
-            if md.criterion == crate::advisor::Criterion::SteadySliding {
+            if md.criterion == crate::query::advisor::Criterion::SteadySliding {
                 " and steady sliding is stable"
             } else {
                 ""
@@ -240,7 +240,7 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
                 .join(", "),
             n(md.margin)
         ),
-        _ if md.criterion == crate::advisor::Criterion::SteadySliding => format!(
+        _ if md.criterion == crate::query::advisor::Criterion::SteadySliding => format!(
             "No damping ratio up to {} both removes stick-slip and makes steady sliding stable (the criterion \
              steady_sliding, the default for a falling friction curve: without sticking, a friction-induced \
              oscillation would last); at that bound the sliding mode's damping ratio is {}.",
@@ -285,7 +285,7 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
         b.push(Block::Figure(maps_start + i));
     }
     let model = g.design.friction().model;
-    b.push(Block::Paragraph(if model == crate::friction::FrictionModel::Stiction {
+    b.push(Block::Paragraph(if model == crate::model::friction::FrictionModel::Stiction {
         format!(
             "On the universal chart this design sits at β = {}, ζ = {}; the critical damping ratio there is ζ*(β) = {}, \
              so the design {}.",

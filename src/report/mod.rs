@@ -1,5 +1,5 @@
 //! Pure renderers: each turns results into text or bytes and touches no file
-//! (files are written in one place, [`crate::output`]).
+//! (files are written in one place, [`crate::io::files`]).
 
 pub mod advice;
 pub mod csv;
@@ -7,9 +7,9 @@ pub mod document;
 pub mod plot;
 pub mod table;
 
-use crate::metrics::{MetricValue, Metrics};
-pub use crate::numbers::format_significant;
-use crate::sweep::Grid;
+use crate::engine::metrics::{MetricValue, Metrics};
+pub use crate::numerics::format::format_significant;
+use crate::query::sweep::Grid;
 
 /// Significant digits of numbers in CSV and table outputs.
 pub const CSV_DIGITS: usize = 12;
@@ -70,8 +70,8 @@ pub fn metrics_json(metrics: &Metrics) -> String {
 }
 
 /// Metrics of several models, and each one's relative differences to the first.
-pub fn comparison_json(results: &[(crate::friction::FrictionModel, Metrics)]) -> String {
-    use crate::compare::relative_difference;
+pub fn comparison_json(results: &[(crate::model::friction::FrictionModel, Metrics)]) -> String {
+    use crate::query::compare::relative_difference;
     let first = results.first().map(|r| r.1.values());
     let models: Vec<serde_json::Value> = results
         .iter()

@@ -3,10 +3,10 @@
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
-use crate::figures::FigureData;
-use crate::guideline::Trend;
-use crate::safe_region::{AxisRange, Boundary2d, SafeIntervals};
-use crate::trajectory::State;
+use crate::engine::trajectory::State;
+use crate::query::figures::FigureData;
+use crate::query::guideline::Trend;
+use crate::query::safe_region::{AxisRange, Boundary2d, SafeIntervals};
 
 /// The legend of a 2-D chart, in one style for every figure.
 fn draw_legend<'a, DB: DrawingBackend + 'a>(

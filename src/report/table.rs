@@ -1,7 +1,7 @@
 //! Readable text tables.
 
-use crate::metrics::{MetricValue, Metrics};
-use crate::params::Design;
+use crate::engine::metrics::{MetricValue, Metrics};
+use crate::model::design::Design;
 use crate::report::format_significant;
 
 /// The design's parameters and its metrics, as a table for a terminal.
@@ -58,8 +58,8 @@ pub fn metrics_lines(metrics: &Metrics) -> String {
 
 /// Metrics of several models side by side, with the relative difference of
 /// each to the first model.
-pub fn comparison_table(results: &[(crate::friction::FrictionModel, Metrics)]) -> String {
-    use crate::compare::relative_difference;
+pub fn comparison_table(results: &[(crate::model::friction::FrictionModel, Metrics)]) -> String {
+    use crate::query::compare::relative_difference;
     let mut out = format!("{:<18}", "metric");
     for (i, (model, _)) in results.iter().enumerate() {
         out.push_str(&format!("{:>16}", model.name()));
@@ -69,7 +69,11 @@ pub fn comparison_table(results: &[(crate::friction::FrictionModel, Metrics)]) -
     }
     out.push('\n');
     let first = results.first().map(|r| r.1.values());
-    for (k, (name, unit, _)) in crate::metrics::METRICS.iter().map(|(n, u)| (n, u, ())).enumerate() {
+    for (k, (name, unit, _)) in crate::engine::metrics::METRICS
+        .iter()
+        .map(|(n, u)| (n, u, ()))
+        .enumerate()
+    {
         out.push_str(&format!(
             "{:<18}",
             format!(

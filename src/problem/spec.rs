@@ -9,13 +9,13 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::engine::Method;
+use crate::engine::exact::Motion;
+use crate::engine::method::Method;
+use crate::engine::metrics::Metrics;
 use crate::error::{Error, InputError};
-use crate::exact::Motion;
-use crate::fields::Field;
-use crate::metrics::Metrics;
-use crate::params::{Design, DesignSpec, FrictionSpec, SystemSpec, EXCLUSIVE_PAIRS};
-use crate::sweep::dotted_leaves;
+use crate::model::design::{Design, DesignSpec, FrictionSpec, SystemSpec, EXCLUSIVE_PAIRS};
+use crate::problem::fields::Field;
+use crate::query::sweep::dotted_leaves;
 
 /// Most rows a time series (`--series`, `--plot`) may have.
 pub const MAX_SERIES_ROWS: f64 = 1e7;
@@ -59,16 +59,16 @@ pub struct ProblemSpec {
     pub friction: FrictionSpec,
     #[serde(default)]
     pub simulation: SimulationSpec,
-    /// `[sweep]`: parameter paths (TOML dotted keys) mapped to lists or ranges; see [`crate::sweep`].
+    /// `[sweep]`: parameter paths (TOML dotted keys) mapped to lists or ranges; see [`crate::query::sweep`].
     #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub sweep: Option<toml::Table>,
-    /// `[envelope]`: parameters that vary in service; see [`crate::envelope`].
+    /// `[envelope]`: parameters that vary in service; see [`crate::query::envelope`].
     #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub envelope: Option<toml::Table>,
     /// `[design]`: the required margin and what the design advisor may change.
-    pub design: Option<crate::advisor::AdvisorSpec>,
+    pub design: Option<crate::query::advisor::AdvisorSpec>,
     /// `[report]`: ranges and tables of the guideline report.
-    pub report: Option<crate::guideline::ReportSpec>,
+    pub report: Option<crate::query::guideline::ReportSpec>,
     /// `[safe_region]`: axes and ranges of safe-region maps.
     pub safe_region: Option<SafeRegionSpec>,
     /// `[[figure]]`: figures of a sweep.
@@ -330,7 +330,7 @@ impl Scenario {
         let (design, method, _) = self.resolve()?;
         design.check_time_scales()?;
         if method.engine == Engine::Numerical {
-            crate::numerical::check_resolution(&design)?;
+            crate::engine::numerical::check_resolution(&design)?;
         }
         Ok(())
     }
@@ -365,10 +365,10 @@ impl Problem {
         if events > MAX_SERIES_ROWS / 2.0 {
             return Err(InputError::new(
                 "simulation.duration",
-                crate::numbers::format_significant(self.duration, 6),
+                crate::numerics::format::format_significant(self.duration, 6),
                 format!(
                     "short enough for a series of at most {MAX_SERIES_ROWS} rows (this one has about {} stick-slip events)",
-                    crate::numbers::format_significant(events, 3)
+                    crate::numerics::format::format_significant(events, 3)
                 ),
             ));
         }
@@ -379,8 +379,8 @@ impl Problem {
                 self.output_step,
                 format!(
                     "a step ≥ {} s, so that the series of {} s has at most {} rows",
-                    crate::numbers::format_significant(2.0 * self.duration / MAX_SERIES_ROWS, 6),
-                    crate::numbers::format_significant(self.duration, 6),
+                    crate::numerics::format::format_significant(2.0 * self.duration / MAX_SERIES_ROWS, 6),
+                    crate::numerics::format::format_significant(self.duration, 6),
                     MAX_SERIES_ROWS
                 ),
             ));

@@ -6,8 +6,8 @@
 use std::fmt;
 
 use crate::error::InputError;
-use crate::params::{Design, EXCLUSIVE_PAIRS};
-use crate::problem::Scenario;
+use crate::model::design::{Design, EXCLUSIVE_PAIRS};
+use crate::problem::spec::Scenario;
 
 /// A numeric field of a problem file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

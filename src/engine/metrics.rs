@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use crate::exact::{Motion, SlipOutcome};
+use crate::engine::exact::{Motion, SlipOutcome};
 
 /// Stick-slip metrics of one design. Times in s, velocities in m/s.
 ///
@@ -94,7 +94,7 @@ impl Undetermined {
         };
         format!(
             "the run of {} s ended before {what}, so {} cannot be told; raise simulation.duration",
-            crate::numbers::format_significant(self.duration, 7),
+            crate::numerics::format::format_significant(self.duration, 7),
             unknown.join(", ")
         )
     }

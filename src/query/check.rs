@@ -2,15 +2,15 @@
 //! every problem reported at once (a field that depends on a bad one is not
 //! judged again).
 
-use crate::advisor::Advisor;
-use crate::engine::Method;
+use crate::engine::method::Method;
+use crate::engine::metrics::METRIC_NAMES;
 use crate::error::{Error, InputError};
-use crate::fields::Field;
-use crate::figures::validate_figures;
-use crate::guideline::validate_report;
-use crate::metrics::METRIC_NAMES;
-use crate::problem::ProblemSpec;
-use crate::sweep::{dotted_leaves, Sweep};
+use crate::problem::fields::Field;
+use crate::problem::spec::ProblemSpec;
+use crate::query::advisor::Advisor;
+use crate::query::figures::validate_figures;
+use crate::query::guideline::validate_report;
+use crate::query::sweep::{dotted_leaves, Sweep};
 
 /// Most sweep points `check` validates (an even sample of larger grids).
 pub const MAX_CHECKED_POINTS: u64 = 1 << 20;
@@ -122,7 +122,7 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
                 let flag = format!("safe_region.{key}");
                 // With a valid design, the same check as safe-region (axis and its range).
                 let checked = if design.is_some() {
-                    crate::safe_region::axis_range(spec, path, &flag).map(|_| ())
+                    crate::query::safe_region::axis_range(spec, path, &flag).map(|_| ())
                 } else {
                     Field::from_value(path, &flag).map(|_| ())
                 };
@@ -145,7 +145,7 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
         for (path, _) in leaves.into_iter().filter(|(p, _)| !axes.contains(&Some(p.as_str()))) {
             let name = format!("safe_region.range.{path}");
             let checked = match Field::from_path(&path, "safe_region.range") {
-                Ok(_) if design.is_some() => crate::safe_region::axis_range(spec, &path, &name).map(|_| ()),
+                Ok(_) if design.is_some() => crate::query::safe_region::axis_range(spec, &path, &name).map(|_| ()),
                 other => other.map(|_| ()),
             };
             if let Err(e) = checked {

@@ -19,11 +19,11 @@ use std::ops::Range;
 use rayon::prelude::*;
 use rayon::ThreadPool;
 
+use crate::engine::metrics::Metrics;
 use crate::error::{Error, InputError};
-use crate::fields::Field;
-use crate::metrics::Metrics;
-use crate::numbers::format_significant;
-use crate::problem::{ProblemSpec, Scenario};
+use crate::numerics::format::format_significant;
+use crate::problem::fields::Field;
+use crate::problem::spec::{ProblemSpec, Scenario};
 use crate::report::{csv::sweep_csv_row, json_sweep_row};
 
 /// How an axis's values were spaced (figures use it for their sampling).
@@ -212,7 +212,7 @@ impl Grid {
             }
         }
         let fields: Vec<Field> = axes.iter().map(|a| a.field).collect();
-        crate::fields::refuse_both_of_a_pair(&fields, "sweep")?;
+        crate::problem::fields::refuse_both_of_a_pair(&fields, "sweep")?;
         let points = axes
             .iter()
             .try_fold(1u64, |n, a| n.checked_mul(a.values.len() as u64))
@@ -496,7 +496,7 @@ impl Sweep {
     /// The header line of the CSV output.
     pub fn csv_header(&self) -> String {
         let mut names: Vec<&str> = self.grid.axes.iter().map(|a| a.field.path()).collect();
-        names.extend(crate::metrics::METRIC_NAMES);
+        names.extend(crate::engine::metrics::METRIC_NAMES);
         names.join(",") + "\n"
     }
 

@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-use crate::exact::Motion;
+use crate::engine::exact::Motion;
 
 /// Whether the block is stuck or sliding.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -25,8 +25,8 @@
 //! While stuck, the applied force `F_e` (spring, plus `c u` for the "drive"
 //! damper) rises at `k u`, so every stick phase lasts `(F_s − F_e)/(k u)`.
 
-use crate::params::{DamperPlacement, Design};
-use crate::roots::newton_bracketed;
+use crate::model::design::{DamperPlacement, Design};
+use crate::numerics::roots::newton_bracketed;
 
 /// The damping regime of an oscillator, with the frequencies each one needs.
 #[derive(Debug, Clone, Copy)]

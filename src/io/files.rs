@@ -515,10 +515,10 @@ fn remove_live(live: &[PathBuf]) {
     }
 }
 
-/// Read an input of the run ([`crate::problem::read_capped`]) and record it,
+/// Read an input of the run ([`crate::problem::spec::read_capped`]) and record it,
 /// so that no output of the run replaces it.
 pub fn read_input(path: &Path, limit: u64) -> Result<String, Error> {
-    let text = crate::problem::read_capped(path, limit)?;
+    let text = crate::problem::spec::read_capped(path, limit)?;
     protect_input(path);
     Ok(text)
 }

@@ -17,11 +17,11 @@
 //! searched: corners, then a scan and golden-section refinement per axis.
 
 use crate::error::{Error, InputError};
-use crate::fields::Field;
-use crate::friction::FrictionModel;
-use crate::margin::{margin, sliding_mode_damping};
-use crate::problem::Scenario;
-use crate::sweep::{dotted_leaves, number, RangeTable};
+use crate::model::friction::FrictionModel;
+use crate::problem::fields::Field;
+use crate::problem::spec::Scenario;
+use crate::query::margin::{margin, sliding_mode_damping};
+use crate::query::sweep::{dotted_leaves, number, RangeTable};
 
 /// How one envelope parameter varies.
 #[derive(Debug, Clone, PartialEq)]
@@ -101,7 +101,7 @@ impl Envelope {
             axes.push(EnvelopeAxis { field, extent });
         }
         let fields: Vec<Field> = axes.iter().map(|a| a.field).collect();
-        crate::fields::refuse_both_of_a_pair(&fields, "envelope")?;
+        crate::problem::fields::refuse_both_of_a_pair(&fields, "envelope")?;
         Ok(Envelope {
             axes,
             probes: Vec::new(),
@@ -238,7 +238,7 @@ impl Envelope {
             .iter()
             .map(|a| match &a.extent {
                 Extent::Interval(lo, hi) if lo == hi => vec![*lo],
-                Extent::Interval(lo, hi) => crate::boundary::linspace(*lo, *hi, per_interval).collect(),
+                Extent::Interval(lo, hi) => crate::query::boundary::linspace(*lo, *hi, per_interval).collect(),
                 Extent::Values(v) => v.clone(),
             })
             .collect();
@@ -325,7 +325,7 @@ impl Envelope {
             });
         }
         let (_, method, _) = scenario.resolve()?;
-        let numerical = method.engine == crate::problem::Engine::Numerical;
+        let numerical = method.engine == crate::problem::spec::Engine::Numerical;
         let per_interval = self.verification_points(numerical);
         let grid = self.grid(per_interval);
         let mut values = self.evaluate(scenario, objective, &grid)?;
@@ -411,7 +411,7 @@ impl Objective {
     }
 
     /// The objective of a design whose velocity margin is `velocity_margin`.
-    fn of(self, velocity_margin: f64, design: &crate::params::Design) -> f64 {
+    fn of(self, velocity_margin: f64, design: &crate::model::design::Design) -> f64 {
         match self {
             Objective::Margin => velocity_margin,
             // The target is added back so that the value stays a margin.
@@ -471,7 +471,7 @@ fn minimise_along(
         objective.value(&point)
     };
     let n = scan - 1;
-    let grid: Vec<f64> = crate::boundary::linspace(lo, hi, scan).collect();
+    let grid: Vec<f64> = crate::query::boundary::linspace(lo, hi, scan).collect();
     let values: Vec<f64> = grid.iter().map(|&v| at(v)).collect::<Result<_, _>>()?;
     let i = (0..=n).min_by(|&a, &b| values[a].total_cmp(&values[b])).unwrap_or(0);
     let (mut a, mut b) = (grid[i.saturating_sub(1)], grid[(i + 1).min(n)]);

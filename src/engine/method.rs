@@ -2,14 +2,14 @@
 //! numerical engine for Stribeck and LuGre (and for stiction on request).
 //! Every command gets metrics, series and margins through here.
 
+use crate::engine::exact::{Motion, StictionModel};
+use crate::engine::metrics::Metrics;
+use crate::engine::numerical::{self, Tolerances};
+use crate::engine::trajectory::State;
 use crate::error::{Error, InputError};
-use crate::exact::{Motion, StictionModel};
-use crate::friction::FrictionLaw;
-use crate::metrics::Metrics;
-use crate::numerical::{self, Tolerances};
-use crate::params::Design;
-use crate::problem::{Engine, SimulationSpec};
-use crate::trajectory::State;
+use crate::model::design::Design;
+use crate::model::friction::FrictionLaw;
+use crate::problem::spec::{Engine, SimulationSpec};
 
 /// How a design is simulated.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,7 +42,7 @@ impl Method {
             Some(v) if v.is_finite() && v > 0.0 && v <= 0.01 => Ok(v),
             Some(v) => Err(InputError::new(
                 field,
-                crate::numbers::format_shortest(v),
+                crate::numerics::format::format_shortest(v),
                 "a number in (0, 0.01]",
             )),
         };
@@ -118,7 +118,7 @@ impl Method {
         Ok(metrics.steady_sliding.unwrap_or(false))
     }
 
-    /// The velocity margin of `design` (defined in `crate::margin`).
+    /// The velocity margin of `design` (defined in `crate::query::margin`).
     pub fn margin(&self, design: &Design) -> Result<f64, Error> {
         match self.engine {
             Engine::Exact => {

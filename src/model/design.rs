@@ -8,8 +8,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
-use crate::friction::{Friction, FrictionLaw, FrictionModel};
-use crate::numbers::{format_shortest, format_significant};
+use crate::model::friction::{Friction, FrictionLaw, FrictionModel};
+use crate::numerics::format::{format_shortest, format_significant};
 
 /// Standard gravity (m/s²), the default of `system.gravity`.
 pub const STANDARD_GRAVITY: f64 = 9.81;

@@ -8,11 +8,11 @@
 //! system: to the stiction model it becomes damping to ground (the reference
 //! paper's validation against the LuGre paper, made measurable).
 
+use crate::engine::metrics::Metrics;
 use crate::error::{Error, InputError};
-use crate::friction::FrictionModel;
-use crate::metrics::Metrics;
-use crate::params::DamperPlacement;
-use crate::problem::ProblemSpec;
+use crate::model::design::DamperPlacement;
+use crate::model::friction::FrictionModel;
+use crate::problem::spec::ProblemSpec;
 
 /// The problem under another friction model.
 pub fn as_model(spec: &ProblemSpec, target: FrictionModel) -> Result<ProblemSpec, InputError> {

@@ -15,18 +15,18 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::advisor::{Advisor, AdvisorSpec, DesignAnswer, MinDamping, Status, VarySpec};
+use crate::engine::metrics::Metrics;
+use crate::engine::trajectory::State;
 use crate::error::{Error, InputError};
-use crate::fields::Field;
-use crate::margin::brent_root;
-use crate::metrics::Metrics;
-use crate::params::Design;
-use crate::problem::{ProblemSpec, Scenario};
-use crate::safe_region::{
+use crate::model::design::Design;
+use crate::problem::fields::Field;
+use crate::problem::spec::{ProblemSpec, Scenario};
+use crate::query::advisor::{Advisor, AdvisorSpec, DesignAnswer, MinDamping, Status, VarySpec};
+use crate::query::margin::brent_root;
+use crate::query::safe_region::{
     boundary_2d, chart_friction_drop, critical_damping_ratio, universal_chart, AxisRange, Boundary2d,
 };
-use crate::sweep::{dotted_leaves, number, RangeTable};
-use crate::trajectory::State;
+use crate::query::sweep::{dotted_leaves, number, RangeTable};
 
 /// The `[report]` section as written.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -124,7 +124,7 @@ pub struct Trend {
 
 impl Trend {
     pub fn compute(base: &Scenario, field: Field, lo: f64, hi: f64, samples: usize) -> Result<Trend, Error> {
-        let values: Vec<f64> = crate::boundary::linspace(lo, hi, samples).collect();
+        let values: Vec<f64> = crate::query::boundary::linspace(lo, hi, samples).collect();
         let at = |v: f64| -> Result<Metrics, Error> {
             let mut s = *base;
             field.set(&mut s, v);
@@ -212,7 +212,7 @@ pub struct Claim {
 pub const LINEAR_R_SQUARED: f64 = 0.99;
 
 fn n(x: f64) -> String {
-    crate::numbers::format_significant(x, 4)
+    crate::numerics::format::format_significant(x, 4)
 }
 
 fn trend_claim(claim: &'static str, trend: &Trend, want: Direction, linear: bool) -> Claim {
@@ -242,7 +242,7 @@ fn trend_claim(claim: &'static str, trend: &Trend, want: Direction, linear: bool
         "sticking time {} with {name}: slope {} s per unit, R² = {} over {name} ∈ [{}, {}]",
         word(trend.sticking_direction),
         n(fit.slope),
-        crate::numbers::format_significant(fit.r_squared, 4),
+        crate::numerics::format::format_significant(fit.r_squared, 4),
         n(fit.from),
         n(fit.to)
     );
@@ -576,7 +576,7 @@ impl Guideline {
                     "a damping ratio above {} (c = {} N·s/m) removes stick-slip{}{}",
                     n(min_damping.damping_ratio),
                     n(min_damping.damping),
-                    if min_damping.criterion == crate::advisor::Criterion::SteadySliding {
+                    if min_damping.criterion == crate::query::advisor::Criterion::SteadySliding {
                         " and leaves steady sliding stable"
                     } else {
                         ""
@@ -594,7 +594,7 @@ impl Guideline {
                     "the least damping found (ζ = {}) failed its check over the envelope",
                     n(min_damping.damping_ratio)
                 ),
-                _ if min_damping.criterion == crate::advisor::Criterion::SteadySliding => format!(
+                _ if min_damping.criterion == crate::query::advisor::Criterion::SteadySliding => format!(
                     "no damping ratio up to {} both removes stick-slip and makes steady sliding stable",
                     n(advisor.max_damping_ratio)
                 ),
@@ -655,10 +655,10 @@ impl Guideline {
             .axes
             .iter()
             .map(|a| match &a.extent {
-                crate::envelope::Extent::Interval(lo, hi) => {
+                crate::query::envelope::Extent::Interval(lo, hi) => {
                     format!("{} from {} to {} {}", a.field.path(), n(*lo), n(*hi), a.field.unit())
                 }
-                crate::envelope::Extent::Values(v) => {
+                crate::query::envelope::Extent::Values(v) => {
                     format!(
                         "{} ∈ {{{}}} {}",
                         a.field.path(),

@@ -9,10 +9,10 @@
 //! joined into one polyline and every segment stays inside a cell whose
 //! corners change side.
 
-use crate::fields::Field;
-use crate::friction::FrictionModel;
-use crate::margin::{margin, parameter_root};
-use crate::problem::{Engine, Scenario};
+use crate::model::friction::FrictionModel;
+use crate::problem::fields::Field;
+use crate::problem::spec::{Engine, Scenario};
+use crate::query::margin::{margin, parameter_root};
 
 /// The boundary as branches: each a connected polyline of `M = level`
 /// (closed curves repeat their first point at the end).

@@ -9,8 +9,8 @@ use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::brent::BrentRoot;
 
 use crate::error::Error;
-use crate::fields::Field;
-use crate::problem::Scenario;
+use crate::problem::fields::Field;
+use crate::problem::spec::Scenario;
 
 /// The velocity margin of a scenario's design, by the scenario's engine.
 pub fn margin(scenario: &Scenario) -> Result<f64, Error> {
@@ -128,8 +128,8 @@ pub fn log_gradient(scenario: &Scenario, fields: &[Field]) -> Result<(f64, Vec<f
 ///   `C = c + σ1 b + σ2`.
 ///
 /// The damper's placement does not matter: at `v = u` both give `−c δv`.
-pub fn sliding_mode_damping(design: &crate::params::Design) -> f64 {
-    use crate::friction::FrictionLaw;
+pub fn sliding_mode_damping(design: &crate::model::design::Design) -> f64 {
+    use crate::model::friction::FrictionLaw;
     let (m, k, c, u) = (
         design.mass(),
         design.stiffness(),

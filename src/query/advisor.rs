@@ -28,12 +28,12 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use serde::{Deserialize, Serialize};
 
-use crate::envelope::{Envelope, Objective, Verification, WorstPoint};
+use crate::engine::metrics::Metrics;
 use crate::error::{Error, InputError};
-use crate::fields::{Field, FIELDS};
-use crate::margin::central_differences;
-use crate::metrics::Metrics;
-use crate::problem::{ProblemSpec, Scenario};
+use crate::problem::fields::{Field, FIELDS};
+use crate::problem::spec::{ProblemSpec, Scenario};
+use crate::query::envelope::{Envelope, Objective, Verification, WorstPoint};
+use crate::query::margin::central_differences;
 
 /// How the cost of changing a parameter grows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema)]
@@ -223,7 +223,7 @@ impl Advisor {
             ));
         }
         let criterion = section.criterion.unwrap_or(match design.friction().model {
-            crate::friction::FrictionModel::Stiction => Criterion::NoSticking,
+            crate::model::friction::FrictionModel::Stiction => Criterion::NoSticking,
             _ => Criterion::SteadySliding,
         });
         let max_iterations = section.max_iterations.unwrap_or(100);

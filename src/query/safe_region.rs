@@ -2,20 +2,20 @@
 //!
 //! - one parameter: the safe intervals, their ends found by root finding;
 //! - two parameters: the boundary curve, traced by root finding
-//!   ([`crate::boundary`]), with a coarse map of which side is safe;
+//!   ([`crate::query::boundary`]), with a coarse map of which side is safe;
 //! - none: the universal chart. For the stiction model the margin depends on
 //!   `β = (F_s − F_c)/(u √(k m))` and `ζ` only, so one curve `ζ*(β)` — the
 //!   root of `M(ζ; β) = 0` — separates stick-slip (below) from smooth
 //!   sliding (above) for every design.
 
-use crate::boundary::{costly, linspace, trace, Branches};
 use crate::error::{Error, InputError};
-use crate::fields::Field;
-use crate::margin::{brent_root, margin, margin_with};
-use crate::numbers::format_significant;
-use crate::params::{Design, DesignSpec, FrictionSpec, SystemSpec};
-use crate::problem::{ProblemSpec, Scenario};
-use crate::sweep::{dotted_leaves, RangeTable};
+use crate::model::design::{Design, DesignSpec, FrictionSpec, SystemSpec};
+use crate::numerics::format::format_significant;
+use crate::problem::fields::Field;
+use crate::problem::spec::{ProblemSpec, Scenario};
+use crate::query::boundary::{costly, linspace, trace, Branches};
+use crate::query::margin::{brent_root, margin, margin_with};
+use crate::query::sweep::{dotted_leaves, RangeTable};
 
 /// The range of a safe-region axis.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -3,13 +3,13 @@
 //! reference paper's Figs. 4–6) and on a fine grid (for the heat map), with
 //! the exact stick-slip boundary traced by root finding on the margin.
 
-use crate::boundary::{costly, linspace, trace, Branches};
+use crate::engine::metrics::{metric_unit, METRIC_NAMES};
 use crate::error::InputError;
-use crate::fields::Field;
-use crate::metrics::{metric_unit, METRIC_NAMES};
-use crate::numbers::format_significant;
-use crate::problem::{FigureSpec, Scenario};
-use crate::sweep::{dotted_leaves, number, Scale, Sweep};
+use crate::numerics::format::format_significant;
+use crate::problem::fields::Field;
+use crate::problem::spec::{FigureSpec, Scenario};
+use crate::query::boundary::{costly, linspace, trace, Branches};
+use crate::query::sweep::{dotted_leaves, number, Scale, Sweep};
 
 /// Resolution of the heat map and of the boundary trace on it (cells per
 /// axis), for closed-form and for integrated margins.
@@ -177,7 +177,7 @@ impl Figure {
             }
         }
         let fields: Vec<Field> = given.iter().map(|g| g.0).collect();
-        crate::fields::refuse_both_of_a_pair(&fields, &at("fixed"))?;
+        crate::problem::fields::refuse_both_of_a_pair(&fields, &at("fixed"))?;
         for &(field, _, v) in &given {
             // A fixed value takes the place of its own or its partner's swept value.
             match fixed

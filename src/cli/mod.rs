@@ -7,17 +7,17 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::advisor::Advisor;
-use crate::error::{Error, InputError};
-use crate::figures::{default_figures, validate_figures};
-use crate::guideline::Guideline;
-use crate::numbers::format_significant;
-use crate::output::{self, AtomicFile};
-use crate::problem::{Override, Problem, ProblemSpec};
-use crate::report;
-use crate::report::document;
-use crate::safe_region;
-use crate::sweep::{json_frame, RowFormat, Shard, Sweep};
+use stickslip::error::{Error, InputError};
+use stickslip::io::files::{self, AtomicFile};
+use stickslip::numerics::format::format_significant;
+use stickslip::problem::spec::{Override, Problem, ProblemSpec};
+use stickslip::query::advisor::Advisor;
+use stickslip::query::figures::{default_figures, validate_figures};
+use stickslip::query::guideline::Guideline;
+use stickslip::query::safe_region;
+use stickslip::query::sweep::{json_frame, RowFormat, Shard, Sweep};
+use stickslip::report;
+use stickslip::report::document;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -126,9 +126,9 @@ pub struct ProblemArgs {
     pub format: Option<Format>,
 }
 
-/// The text of a problem file, at most [`crate::problem::MAX_PROBLEM_FILE`] bytes.
+/// The text of a problem file, at most [`stickslip::problem::spec::MAX_PROBLEM_FILE`] bytes.
 fn read_problem(path: &Path) -> Result<String, Error> {
-    output::read_input(path, crate::problem::MAX_PROBLEM_FILE)
+    files::read_input(path, stickslip::problem::spec::MAX_PROBLEM_FILE)
 }
 
 /// The problem of `file` with `overrides` applied, parsed but not yet validated.
@@ -188,7 +188,7 @@ pub enum ModelArg {
     Lugre,
 }
 
-impl From<ModelArg> for crate::friction::FrictionModel {
+impl From<ModelArg> for stickslip::model::friction::FrictionModel {
     fn from(m: ModelArg) -> Self {
         match m {
             ModelArg::Stiction => Self::Stiction,
@@ -302,7 +302,7 @@ fn run_command(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
         Command::Check(args) => {
             let spec = load_spec(&args.file, &args.overrides)?;
             spec.refuse_overrides_of_axes(&args.overrides, &["sweep", "envelope"])?;
-            let summary = crate::check::check(&spec).map_err(Error::Several)?;
+            let summary = stickslip::query::check::check(&spec).map_err(Error::Several)?;
             writeln!(stdout, "{}: valid ({summary})", args.file.display()).map_err(stdout_error)?;
         }
         Command::Completions { shell } => {
@@ -359,7 +359,7 @@ fn advisor(problem: &ProblemArgs, margin: Option<f64>) -> Result<Advisor, Error>
 }
 
 fn compare(args: &CompareArgs) -> anyhow::Result<String> {
-    use crate::friction::FrictionModel;
+    use stickslip::model::friction::FrictionModel;
     let spec = args.problem.load_spec()?;
     let models: Vec<FrictionModel> = if args.models.is_empty() {
         let own = spec.friction.model.unwrap_or_default();
@@ -372,7 +372,7 @@ fn compare(args: &CompareArgs) -> anyhow::Result<String> {
         // Only the models the file has the parameters for.
         all.into_iter()
             .filter(|m| {
-                crate::compare::as_model(&spec, *m)
+                stickslip::query::compare::as_model(&spec, *m)
                     .and_then(|s| s.scenario().validate())
                     .is_ok()
             })
@@ -380,7 +380,7 @@ fn compare(args: &CompareArgs) -> anyhow::Result<String> {
     } else {
         args.models.iter().map(|&m| m.into()).collect()
     };
-    let results = crate::compare::compare(&spec, &models)?;
+    let results = stickslip::query::compare::compare(&spec, &models)?;
     Ok(match args.problem.format.unwrap_or(Format::Table) {
         Format::Table => report::table::comparison_table(&results),
         Format::Json => report::comparison_json(&results),
@@ -390,8 +390,8 @@ fn compare(args: &CompareArgs) -> anyhow::Result<String> {
 
 /// An answer that failed its check is printed (with the point where it
 /// fails), but the run exits 1: there is no answer to trust.
-fn refuse_unverified(status: crate::advisor::Status) -> anyhow::Result<()> {
-    if status == crate::advisor::Status::Unverified {
+fn refuse_unverified(status: stickslip::query::advisor::Status) -> anyhow::Result<()> {
+    if status == stickslip::query::advisor::Status::Unverified {
         anyhow::bail!(
             "the answer failed its check over the envelope at the worst point printed; no answer can be trusted"
         );
@@ -399,7 +399,7 @@ fn refuse_unverified(status: crate::advisor::Status) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn min_damping(args: &MinDampingArgs) -> anyhow::Result<(String, crate::advisor::Status)> {
+fn min_damping(args: &MinDampingArgs) -> anyhow::Result<(String, stickslip::query::advisor::Status)> {
     let advisor = advisor(&args.problem, args.margin)?;
     let answer = advisor.min_damping()?;
     let text = match args.problem.format.unwrap_or(Format::Table) {
@@ -410,7 +410,7 @@ fn min_damping(args: &MinDampingArgs) -> anyhow::Result<(String, crate::advisor:
     Ok((text, answer.status))
 }
 
-fn design(args: &DesignArgs) -> anyhow::Result<(String, crate::advisor::Status)> {
+fn design(args: &DesignArgs) -> anyhow::Result<(String, stickslip::query::advisor::Status)> {
     let advisor = advisor(&args.problem, args.margin)?;
     let answer = advisor.design()?;
     let text = match args.problem.format.unwrap_or(Format::Table) {
@@ -438,7 +438,7 @@ fn safe_region(args: &SafeRegionArgs) -> anyhow::Result<String> {
     let x = args.x.clone().or(section.x);
     let y = args.y.clone().or(section.y);
     let format = args.problem.format.unwrap_or(Format::Table);
-    let current = |field: crate::fields::Field| field.value_in(&design, duration.unwrap_or(0.0));
+    let current = |field: stickslip::problem::fields::Field| field.value_in(&design, duration.unwrap_or(0.0));
     match (x, y) {
         (Some(x), None) => {
             let axis = safe_region::axis_range(&spec, &x, "--x").map_err(Error::from)?;
@@ -460,8 +460,8 @@ fn safe_region(args: &SafeRegionArgs) -> anyhow::Result<String> {
                 );
                 let svg = report::plot::safe_intervals_svg(&sampled, &axis, target, current(axis.field), &title)
                     .map_err(anyhow::Error::msg)?;
-                output::create_dir("--out", dir)?;
-                output::write_all(&[
+                files::create_dir("--out", dir)?;
+                files::write_all(&[
                     (&dir.join("safe-intervals.csv"), csv.clone().into_bytes()),
                     (&dir.join("safe-intervals.svg"), svg.into_bytes()),
                 ])?;
@@ -516,8 +516,8 @@ fn safe_region(args: &SafeRegionArgs) -> anyhow::Result<String> {
                 let svg =
                     report::plot::safe_region_svg(&region, (current(x_axis.field), current(y_axis.field)), &title)
                         .map_err(anyhow::Error::msg)?;
-                output::create_dir("--out", dir)?;
-                output::write_all(&[
+                files::create_dir("--out", dir)?;
+                files::write_all(&[
                     (&dir.join("safe-region.csv"), csv.clone().into_bytes()),
                     (&dir.join("safe-region.svg"), svg.into_bytes()),
                 ])?;
@@ -567,13 +567,13 @@ fn safe_region(args: &SafeRegionArgs) -> anyhow::Result<String> {
                     "universal stick-slip chart of the stiction model",
                 )
                 .map_err(anyhow::Error::msg)?;
-                output::create_dir("--out", dir)?;
-                output::write_all(&[
+                files::create_dir("--out", dir)?;
+                files::write_all(&[
                     (&dir.join("universal-chart.csv"), csv.into_bytes()),
                     (&dir.join("universal-chart.svg"), svg.into_bytes()),
                 ])?;
             }
-            let margin = crate::margin::margin(&scenario)?;
+            let margin = stickslip::query::margin::margin(&scenario)?;
             Ok(match format {
                 Format::Json => {
                     serde_json::to_string_pretty(&serde_json::json!({
@@ -617,8 +617,8 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<String> {
         "{} friction, {:?} engine (rtol {}, atol {}), simulated for {} s",
         problem.design.friction().model.name(),
         problem.method.engine,
-        crate::numbers::format_shortest(problem.method.tolerances.rtol),
-        crate::numbers::format_shortest(problem.method.tolerances.atol),
+        stickslip::numerics::format::format_shortest(problem.method.tolerances.rtol),
+        stickslip::numerics::format::format_shortest(problem.method.tolerances.atol),
         format_significant(problem.duration, 7)
     ));
     let metrics = problem.method.metrics(&problem.design, problem.duration)?;
@@ -639,7 +639,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<String> {
             files.push((path, svg.into_bytes()));
         }
     }
-    output::write_all(&files)?;
+    files::write_all(&files)?;
     Ok(match args.problem.format.unwrap_or(Format::Table) {
         Format::Table => report::table::simulation_table(problem.title.as_deref(), &problem.design, &metrics),
         Format::Json => report::metrics_json(&metrics),
@@ -679,7 +679,7 @@ struct ShardManifest {
 
 /// A 64-bit FNV-1a hash in the 16 hex digits of a manifest.
 fn hex_fnv1a(bytes: &[u8]) -> String {
-    format!("{:016x}", output::fnv1a(output::FNV1A_START, bytes))
+    format!("{:016x}", files::fnv1a(files::FNV1A_START, bytes))
 }
 
 /// The most worker threads: a CPU-bound sweep gains nothing from more than a
@@ -805,8 +805,8 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
                 if shard.is_some() {
                     paths.push(&manifest_path);
                 }
-                let out_dir = output::OutputDir::create("--out", dir)?;
-                output::check_outputs(&paths)?;
+                let out_dir = files::OutputDir::create("--out", dir)?;
+                files::check_outputs(&paths)?;
                 let mut rows = AtomicFile::create(&rows_path)?;
                 write_rows(&mut rows)?;
                 let checksum = format!("{:016x}", rows.fnv1a());
@@ -830,7 +830,7 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
                     let json = serde_json::to_string_pretty(&manifest)? + "\n";
                     files.push(AtomicFile::with_bytes(&manifest_path, json.as_bytes())?);
                 }
-                output::commit_all(files)?;
+                files::commit_all(files)?;
                 out_dir.keep();
                 note(format!(
                     "wrote {} ({} points){}",
@@ -862,7 +862,7 @@ fn report(args: &ReportArgs) -> anyhow::Result<()> {
     let blocks = document::blocks(&guideline, &command);
     let html = document::html(&guideline, &figures, &blocks);
     let markdown = document::markdown(&guideline, &figures, &blocks);
-    let out_dir = output::OutputDir::create("--out", &args.out)?;
+    let out_dir = files::OutputDir::create("--out", &args.out)?;
     let mut files: Vec<(PathBuf, Vec<u8>)> = figures
         .iter()
         .map(|f| (args.out.join(&f.file), f.svg.clone().into_bytes()))
@@ -870,7 +870,7 @@ fn report(args: &ReportArgs) -> anyhow::Result<()> {
     files.push((args.out.join("report.md"), markdown.into_bytes()));
     files.push((args.out.join("report.html"), html.into_bytes()));
     let borrowed: Vec<(&Path, Vec<u8>)> = files.iter().map(|(p, b)| (p.as_path(), b.clone())).collect();
-    output::write_all(&borrowed)?;
+    files::write_all(&borrowed)?;
     out_dir.keep();
     note(format!(
         "wrote {} and {} with {} figures",
@@ -958,7 +958,7 @@ fn merge(args: &MergeArgs) -> anyhow::Result<()> {
             ))
             .into());
         }
-        let text = output::read_input(&manifest_path, MAX_MANIFEST)?;
+        let text = files::read_input(&manifest_path, MAX_MANIFEST)?;
         let manifest: ShardManifest = serde_json::from_str(&text).map_err(|e| Error::Syntax {
             origin: manifest_path.display().to_string(),
             message: format!("not a shard manifest: {e}"),
@@ -1009,9 +1009,9 @@ fn merge(args: &MergeArgs) -> anyhow::Result<()> {
     let name = format!("sweep.{}", first.format);
     // The shards' rows are read only after the output is created: protect them now.
     for (_, dir) in &parts {
-        output::protect_input(&dir.join(&name));
+        files::protect_input(&dir.join(&name));
     }
-    let out_dir = output::OutputDir::create("--out", &args.out)?;
+    let out_dir = files::OutputDir::create("--out", &args.out)?;
     let out_path = args.out.join(&name);
     let mut out = AtomicFile::create(&out_path)?;
     let json = first.format == "json";
@@ -1035,7 +1035,7 @@ fn merge(args: &MergeArgs) -> anyhow::Result<()> {
         };
         let mut reader = std::io::BufReader::with_capacity(1 << 20, file);
         let mut line = Vec::new();
-        let mut hash = output::FNV1A_START;
+        let mut hash = files::FNV1A_START;
         let (mut rows, mut lines, mut closed) = (0u64, 0u64, false);
         loop {
             line.clear();
@@ -1045,7 +1045,7 @@ fn merge(args: &MergeArgs) -> anyhow::Result<()> {
             if n == 0 {
                 break;
             }
-            hash = output::fnv1a(hash, &line);
+            hash = files::fnv1a(hash, &line);
             lines += 1;
             if line.len() > MAX_ROW {
                 return Err(bad_shard(

@@ -28,13 +28,13 @@
 
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod};
 
+use crate::engine::exact::Motion;
+use crate::engine::metrics::{Metrics, Missing, Undetermined};
+use crate::engine::trajectory::{Mode, State};
 use crate::error::{Error, InputError};
-use crate::exact::Motion;
-use crate::friction::{Friction, FrictionLaw};
-use crate::metrics::{Metrics, Missing, Undetermined};
-use crate::numbers::format_significant;
-use crate::params::{DamperPlacement, Design};
-use crate::trajectory::{Mode, State};
+use crate::model::design::{DamperPlacement, Design};
+use crate::model::friction::{Friction, FrictionLaw};
+use crate::numerics::format::format_significant;
 
 type M = NalgebraMat<f64>;
 
@@ -305,7 +305,7 @@ fn locate(g: impl Fn(f64) -> Result<f64, Error>, lo: f64, hi: f64) -> Result<Opt
     if (a > 0.0) == (b > 0.0) {
         return Ok(None);
     }
-    crate::margin::brent_root(g, lo, hi).map(Some)
+    crate::query::margin::brent_root(g, lo, hi).map(Some)
 }
 
 /// Steps of one solver call, effectively unlimited (the stop time bounds a run).
@@ -808,7 +808,7 @@ pub fn check_resolution(design: &Design) -> Result<(), InputError> {
         if sigma0 > MAX_BRISTLE_RATIO * k {
             return Err(InputError::new(
                 "friction.sigma0",
-                crate::numbers::format_shortest(sigma0),
+                crate::numerics::format::format_shortest(sigma0),
                 format!(
                     "a finite number > 0 (N/m) of at most {:e} × system.stiffness = {} N/m",
                     MAX_BRISTLE_RATIO,
@@ -821,7 +821,7 @@ pub fn check_resolution(design: &Design) -> Result<(), InputError> {
         if stuck_velocity > MAX_STUCK_FRACTION * u {
             return Err(InputError::new(
                 "friction.stuck_velocity",
-                crate::numbers::format_shortest(stuck_velocity),
+                crate::numerics::format::format_shortest(stuck_velocity),
                 format!(
                     "a finite number > 0 (m/s) well below the drive velocity: at most u/10 = {} m/s",
                     format_significant(MAX_STUCK_FRACTION * u, 12)
@@ -870,7 +870,7 @@ pub fn run(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -
 
 /// The velocity margin `v_min/u` of a slip from a break-away at `F_s`,
 /// carried on past `v = 0` with forward friction, until the velocity minimum
-/// after its first peak (the definition of `crate::margin`). For LuGre the forward friction is its
+/// after its first peak (the definition of `crate::query::margin`). For LuGre the forward friction is its
 /// steady-state curve `g(v) + σ2 v` (bristles in equilibrium): the bristles
 /// would otherwise hold a sticking block near `v = 0` and hide how far it is
 /// from smooth sliding.
@@ -923,7 +923,7 @@ pub fn default_duration(design: &Design) -> f64 {
 /// must end for its slide to count as settling there.
 const NEAR_DRIVE: f64 = 0.01;
 
-/// Metrics of a numerical run (defined in `crate::metrics`), the steady cycle being the last
+/// Metrics of a numerical run (defined in `crate::engine::metrics`), the steady cycle being the last
 /// complete one in the run.
 ///
 /// Every slip of a stick-slip cycle overtakes the driver, so each slip is

@@ -1,0 +1,4 @@
+//! The physical model: a design's parameters and its friction law.
+
+pub mod design;
+pub mod friction;
