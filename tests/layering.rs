@@ -725,6 +725,16 @@ fn unranked(rs_files: &[String], top_folders: &[String]) -> Vec<String> {
     failures
 }
 
+/// Lines of `#[path = …]` attributes: this test maps a file to its module by its place under src/,
+/// which such an attribute would silently break.
+fn path_attributes(src: &str) -> Vec<usize> {
+    let t = tokens(src);
+    t.windows(4)
+        .filter(|w| w.iter().map(|tok| tok.text.as_str()).eq(["#", "[", "path", "="]))
+        .map(|w| w[0].line)
+        .collect()
+}
+
 // ---------------------------------------------------------------------------------------------
 // Reading the package's own tree.
 
@@ -850,10 +860,16 @@ fn no_circle_among_binary_files() {
 #[test]
 fn every_file_is_in_a_ranked_module() {
     let tree = read_tree();
-    fail_with(
-        "files outside the rank table",
-        &unranked(&tree.rs_files, &tree.top_folders),
-    );
+    let mut failures = unranked(&tree.rs_files, &tree.top_folders);
+    for file in tree.library.files.iter().chain(&tree.binary.files) {
+        for line in path_attributes(&file.text) {
+            failures.push(format!(
+                "{}:{line}: a #[path] attribute puts a module where its file's place does not say: move the file",
+                file.rel
+            ));
+        }
+    }
+    fail_with("files outside the rank table", &failures);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1120,4 +1136,25 @@ fn the_rank_table_check_names_unranked_files_folders_and_stale_ranks() {
             .any(|f| f.starts_with("RANKS lists `io`, but there is no src/io.rs")),
         "{stale:#?}"
     );
+}
+
+#[test]
+fn scanner_reads_dollar_crate_raw_identifiers_and_path_attributes() {
+    let src = "macro_rules! run { () => { $crate::engine::run() } }\n\
+               fn r#type() -> crate::model::r#loop::Design { todo!() }\n\
+               let x = r#match::y;\n\
+               #[path = \"other.rs\"]\nmod moved;";
+    let krate = snippet_crate(&[
+        ("src/lib.rs", ""),
+        ("src/engine.rs", ""),
+        ("src/model.rs", ""),
+        ("src/model/loop.rs", ""),
+        ("src/query.rs", src),
+    ]);
+    assert_eq!(
+        absolute_names(&krate, "src/query.rs"),
+        ["engine::run", "model::loop::Design"]
+    );
+    assert_eq!(krate.deepest(&module("model::loop::Design")), module("model::loop"));
+    assert_eq!(path_attributes(src), [4]);
 }
