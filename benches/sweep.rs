@@ -3,7 +3,8 @@
 //! to a file does), and the reference paper's 675-point study in process.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use stickslip::query::sweep::{RowFormat, Sweep};
+use stickslip::query::sweep::{Sweep, Workers};
+use stickslip::report::rows::RowFormat;
 use stickslip::ProblemSpec;
 
 const MILLION: &str = r#"
@@ -32,12 +33,13 @@ fn throughput(c: &mut Criterion) {
     group.sample_size(10);
     group.throughput(Throughput::Elements(points));
     for threads in [1, 2] {
+        let workers = Workers::new(Some(threads)).unwrap();
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         group.bench_function(format!("csv_{threads}_threads"), |b| {
             b.iter(|| {
                 let mut sink = std::io::sink();
                 million
-                    .write_rows(0..points, RowFormat::Csv, &mut sink, &|_| {}, &pool)
+                    .write_rows(0..points, &RowFormat::Csv, &mut sink, &|_| {}, &workers)
                     .unwrap();
             })
         });
@@ -58,15 +60,15 @@ fn throughput(c: &mut Criterion) {
 
     let paper =
         sweep_of(&std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/seed-sweep.toml")).unwrap());
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let workers = Workers::new(Some(2)).unwrap();
     let mut group = c.benchmark_group("paper_sweep_675");
     group.throughput(Throughput::Elements(paper.grid.len()));
     group.bench_function("validate_and_csv", |b| {
         b.iter(|| {
             let mut out = Vec::with_capacity(1 << 17);
-            paper.validate(0..paper.grid.len(), &pool).unwrap();
+            paper.validate(0..paper.grid.len(), &workers).unwrap();
             paper
-                .write_rows(0..paper.grid.len(), RowFormat::Csv, &mut out, &|_| {}, &pool)
+                .write_rows(0..paper.grid.len(), &RowFormat::Csv, &mut out, &|_| {}, &workers)
                 .unwrap();
             out
         })

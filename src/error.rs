@@ -79,6 +79,12 @@ pub enum Error {
     },
 }
 
+impl From<crate::numerics::roots::NoRoot> for Error {
+    fn from(failure: crate::numerics::roots::NoRoot) -> Self {
+        Error::Numerical(failure.0)
+    }
+}
+
 impl Error {
     /// True when the user's input is at fault (exit code 2), false for
     /// environment failures such as I/O (exit code 1).

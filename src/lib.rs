@@ -49,16 +49,17 @@ pub use engine::metrics::Metrics;
 pub use error::{Error, InputError};
 pub use model::design::{DamperPlacement, Design, DesignSpec, FrictionSpec, SystemSpec};
 pub use model::friction::{Friction, FrictionModel};
-pub use problem::spec::{Override, Problem, ProblemSpec};
+pub use problem::overrides::Override;
+pub use problem::spec::{Problem, ProblemSpec};
 
 /// The metrics of a design, simulated for its default duration (five steady
 /// cycles after the first break-away, or 200 s without stick-slip).
 pub fn simulate(design: &Design) -> Metrics {
     let motion = Motion::new(design);
-    Metrics::of_motion(&motion, motion.default_duration())
+    motion.metrics(motion.default_duration())
 }
 
 /// The metrics of a design simulated for `duration` seconds.
 pub fn simulate_for(design: &Design, duration: f64) -> Metrics {
-    Metrics::of_motion(&Motion::new(design), duration)
+    Motion::new(design).metrics(duration)
 }

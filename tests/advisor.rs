@@ -8,7 +8,7 @@ use std::path::Path;
 use assert_cmd::Command;
 use common::brute_force;
 use stickslip::problem::fields::Field;
-use stickslip::problem::spec::Scenario;
+use stickslip::problem::scenario::Scenario;
 use stickslip::query::advisor::{Advisor, Status};
 use stickslip::query::envelope::Envelope;
 use stickslip::query::margin::margin;
@@ -81,7 +81,7 @@ fn min_damping_agrees_with_a_brute_force_bisection_and_sits_on_the_boundary() {
 #[test]
 fn min_damping_with_a_margin_reaches_it_exactly() {
     let mut s = spec(SEED);
-    s.design = Some(stickslip::query::advisor::AdvisorSpec {
+    s.design = Some(stickslip::problem::spec::AdvisorSpec {
         margin: Some(0.1),
         ..Default::default()
     });

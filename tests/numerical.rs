@@ -31,7 +31,7 @@ fn the_numerical_stiction_path_reproduces_the_exact_engine() {
     for name in ["seed-sample.toml", "lugre-1995-stiction.toml"] {
         let exact = problem(name);
         let numerical = with(&exact, |s| {
-            s.simulation.engine = Some(stickslip::problem::spec::Engine::Numerical)
+            s.simulation.engine = Some(stickslip::engine::method::Engine::Numerical)
         });
         let (e, n) = (metrics(&exact), metrics(&numerical));
         for (a, b, what) in [

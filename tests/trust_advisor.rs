@@ -12,8 +12,9 @@ use std::path::{Path, PathBuf};
 use assert_cmd::Command;
 use rand::{Rng, SeedableRng};
 use stickslip::problem::fields::Field;
-use stickslip::problem::spec::Scenario;
-use stickslip::query::advisor::{Advisor, Criterion, Status};
+use stickslip::problem::scenario::Scenario;
+use stickslip::problem::spec::Criterion;
+use stickslip::query::advisor::{Advisor, Status};
 use stickslip::query::margin::sliding_mode_damping;
 use stickslip::ProblemSpec;
 

@@ -249,7 +249,7 @@ fn defect_16_a_lasting_oscillation_is_not_steady_sliding() {
         }
         // The numerical engine measures the same from its record.
         let numerical = Method {
-            engine: stickslip::problem::spec::Engine::Numerical,
+            engine: stickslip::engine::method::Engine::Numerical,
             ..p.method
         };
         let n = numerical.metrics(&p.design, p.duration).unwrap();

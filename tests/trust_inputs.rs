@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
 use stickslip::problem::fields::Field;
-use stickslip::problem::spec::Scenario;
+use stickslip::problem::scenario::Scenario;
 use stickslip::query::boundary::Branches;
 use stickslip::query::figures::FigureData;
 use stickslip::query::margin::margin;

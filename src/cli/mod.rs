@@ -10,14 +10,16 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use stickslip::error::{Error, InputError};
 use stickslip::io::files::{self, AtomicFile};
 use stickslip::numerics::format::format_significant;
-use stickslip::problem::spec::{Override, Problem, ProblemSpec};
+use stickslip::problem::overrides::Override;
+use stickslip::problem::spec::{Problem, ProblemSpec};
 use stickslip::query::advisor::Advisor;
 use stickslip::query::figures::{default_figures, validate_figures};
 use stickslip::query::guideline::Guideline;
 use stickslip::query::safe_region;
-use stickslip::query::sweep::{json_frame, RowFormat, Shard, Sweep};
+use stickslip::query::sweep::{Shard, Sweep, Workers};
 use stickslip::report;
 use stickslip::report::document;
+use stickslip::report::rows::{json_frame, RowFormat};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -744,13 +746,9 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
     }
     let total = sweep.grid.len();
     let range = shard.map_or(0..total, |s| s.range(total));
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = args.threads {
-        pool = pool.num_threads(n);
-    }
-    let pool = pool.build()?;
+    let workers = Workers::new(args.threads)?;
     {
-        sweep.validate(range.clone(), &pool)?;
+        sweep.validate(range.clone(), &workers)?;
         // Figures are computed before any rows, so that a bad figure fails the run early.
         let mut figures = Vec::new();
         if args.plot {
@@ -770,22 +768,15 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
         let bar = progress_bar(range.end - range.start);
         let progress = |n: u64| bar.inc(n);
         let write_rows = |sink: &mut dyn Write| -> Result<(), Error> {
-            let (open, close) = json_frame();
             let frame = |sink: &mut dyn Write, text: &str| {
                 sink.write_all(text.as_bytes()).map_err(|source| Error::Io {
                     path: "sweep output".into(),
                     source,
                 })
             };
-            match format {
-                RowFormat::Csv => frame(sink, &sweep.csv_header())?,
-                RowFormat::Json => frame(sink, open)?,
-            }
-            sweep.write_rows(range.clone(), format, sink, &progress, &pool)?;
-            if format == RowFormat::Json {
-                frame(sink, close)?;
-            }
-            Ok(())
+            frame(sink, &format.head(&sweep.grid))?;
+            sweep.write_rows(range.clone(), &format, sink, &progress, &workers)?;
+            frame(sink, format.tail())
         };
         match &args.out {
             None => {

@@ -25,6 +25,7 @@
 //! While stuck, the applied force `F_e` (spring, plus `c u` for the "drive"
 //! damper) rises at `k u`, so every stick phase lasts `(F_s − F_e)/(k u)`.
 
+use crate::engine::metrics::{Metrics, Missing, Undetermined};
 use crate::model::design::{DamperPlacement, Design};
 use crate::numerics::roots::newton_bracketed;
 
@@ -413,5 +414,71 @@ impl Motion {
             (None, Some(start)) => start + 200.0,
             (None, None) => self.freezing_time + 200.0,
         }
+    }
+}
+
+impl Motion {
+    /// The metrics of this motion simulated until `duration` (s).
+    pub fn metrics(&self, duration: f64) -> Metrics {
+        let cycle = self.steady_cycle();
+        let stick_slip = cycle.is_some();
+        let zeta = self.model.damping_ratio();
+        let amplitude = self.velocity_amplitude(duration);
+        Metrics {
+            freezing_time: self.freezing_time,
+            sticking_time: Some(cycle.map_or(0.0, |c| c.sticking_time)),
+            slip_time: cycle.map(|c| c.slip_time),
+            period: cycle.map(|c| c.period()),
+            frequency: cycle.map(|c| 1.0 / c.period()),
+            peak_velocity: Some(self.peak_velocity()),
+            stick_count: self.stick_count(duration),
+            velocity_margin: self.steady_slip.velocity_margin,
+            stick_slip,
+            sliding_stability_margin: None,
+            velocity_amplitude: amplitude,
+            // The free oscillation after the last break-away decays exactly when ζ > 0.
+            steady_sliding: Some(!stick_slip && zeta > 0.0),
+            undetermined: amplitude.is_none().then_some(Undetermined {
+                duration,
+                missing: Missing::VelocitySwing,
+            }),
+        }
+    }
+
+    /// The exact velocity amplitude of a stiction motion at `duration` (s): half
+    /// the swing between the last two velocity extrema of the run.
+    ///
+    /// In stick-slip the velocity swings between rest and the steady peak. Without
+    /// it, the block slides for ever after its last break-away, and `e = v − u`
+    /// is the free oscillator: for ζ < 1 its extrema fall every half damped
+    /// period `π/ω_d` after the first peak and alternate in sign, each `ρ =
+    /// exp(−πζ/√(1−ζ²))` times the one before, so the last two within the run,
+    /// numbers `K − 1` and `K`, give `e_peak ρ^(K−1) (1 + ρ)/2`. For ζ ≥ 1 there is
+    /// no swing and the distance from steady sliding, `|e|` at the end, is given.
+    fn velocity_amplitude(&self, duration: f64) -> Option<f64> {
+        let model = &self.model;
+        let u = model.drive_velocity();
+        if self.steady_cycle().is_some() {
+            return Some(0.5 * self.steady_slip.peak_velocity);
+        }
+        let (start, slip): (f64, &SlipOutcome) = match self.steady_start() {
+            Some(start) => (start, &self.steady_slip),
+            None => (self.freezing_time, &self.first_slip),
+        };
+        let tau = duration - start;
+        let zeta = model.damping_ratio();
+        if zeta >= 1.0 {
+            let (e, _) = model.slip_state(slip.breakaway_force, tau.max(0.0));
+            return Some(e.abs());
+        }
+        let peak_time = slip.peak_time?;
+        let half_period = std::f64::consts::PI / (model.natural_frequency() * ((1.0 - zeta) * (1.0 + zeta)).sqrt());
+        let extrema = ((tau - peak_time) / half_period).floor();
+        if extrema.is_nan() || extrema < 1.0 {
+            return None;
+        }
+        let log_shrink = -zeta * std::f64::consts::PI / ((1.0 - zeta) * (1.0 + zeta)).sqrt();
+        let e_peak = slip.peak_velocity - u;
+        Some(e_peak * ((extrema - 1.0) * log_shrink).exp() * 0.5 * (1.0 + log_shrink.exp()))
     }
 }

@@ -9,7 +9,34 @@ use crate::engine::trajectory::State;
 use crate::error::{Error, InputError};
 use crate::model::design::Design;
 use crate::model::friction::FrictionLaw;
-use crate::problem::spec::{Engine, SimulationSpec};
+use serde::{Deserialize, Serialize};
+
+/// The `[simulation]` section as written.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// Simulated time (s), > 0. Default: five steady cycles after the first
+    /// break-away, or 200 s after the last break-away without stick-slip.
+    pub duration: Option<f64>,
+    /// Time step of the time series (s), > 0. Default: duration / 2000.
+    pub output_step: Option<f64>,
+    /// `exact` (stiction only, the default there) or `numerical` (always for stribeck and lugre).
+    pub engine: Option<Engine>,
+    /// Relative tolerance of the numerical engine, in (0, 0.01], default 1e-8.
+    pub rtol: Option<f64>,
+    /// Absolute tolerance of the numerical engine, relative to each state's scale, in (0, 0.01], default 1e-8.
+    pub atol: Option<f64>,
+}
+
+/// Which engine simulates a design.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Engine {
+    /// The closed-form solution of the stiction model.
+    Exact,
+    /// Integration with event location (diffsol).
+    Numerical,
+}
 
 /// How a design is simulated.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -71,7 +98,7 @@ impl Method {
     pub fn metrics(&self, design: &Design, duration: f64) -> Result<Metrics, Error> {
         design.check_time_scales()?;
         match self.engine {
-            Engine::Exact => Ok(Metrics::of_motion(&Motion::new(design), duration)),
+            Engine::Exact => Ok(Motion::new(design).metrics(duration)),
             Engine::Numerical => {
                 let run = numerical::run(design, duration, self.tolerances, None)?;
                 let margin = numerical::velocity_margin(design, self.tolerances)?;

@@ -2,8 +2,6 @@
 
 use serde::Serialize;
 
-use crate::engine::exact::{Motion, SlipOutcome};
-
 /// Stick-slip metrics of one design. Times in s, velocities in m/s.
 ///
 /// The exact engine describes the motion itself, so its cycle metrics do not
@@ -142,33 +140,6 @@ pub enum MetricValue {
 }
 
 impl Metrics {
-    /// Metrics of an exact motion simulated until `duration` (s).
-    pub fn of_motion(motion: &Motion, duration: f64) -> Self {
-        let cycle = motion.steady_cycle();
-        let stick_slip = cycle.is_some();
-        let zeta = motion.model.damping_ratio();
-        let amplitude = velocity_amplitude(motion, duration);
-        Metrics {
-            freezing_time: motion.freezing_time,
-            sticking_time: Some(cycle.map_or(0.0, |c| c.sticking_time)),
-            slip_time: cycle.map(|c| c.slip_time),
-            period: cycle.map(|c| c.period()),
-            frequency: cycle.map(|c| 1.0 / c.period()),
-            peak_velocity: Some(motion.peak_velocity()),
-            stick_count: motion.stick_count(duration),
-            velocity_margin: motion.steady_slip.velocity_margin,
-            stick_slip,
-            sliding_stability_margin: None,
-            velocity_amplitude: amplitude,
-            // The free oscillation after the last break-away decays exactly when ζ > 0.
-            steady_sliding: Some(!stick_slip && zeta > 0.0),
-            undetermined: amplitude.is_none().then_some(Undetermined {
-                duration,
-                missing: Missing::VelocitySwing,
-            }),
-        }
-    }
-
     /// Why some metrics are undetermined (the run was too short to see
     /// them); `None` when every metric is known.
     pub fn undetermined_reason(&self) -> Option<String> {
@@ -236,41 +207,4 @@ impl Metrics {
             MetricValue::Flag(b) => Some(f64::from(u8::from(b))),
         }
     }
-}
-
-/// The exact velocity amplitude of a stiction motion at `duration` (s): half
-/// the swing between the last two velocity extrema of the run.
-///
-/// In stick-slip the velocity swings between rest and the steady peak. Without
-/// it, the block slides for ever after its last break-away, and `e = v − u`
-/// is the free oscillator: for ζ < 1 its extrema fall every half damped
-/// period `π/ω_d` after the first peak and alternate in sign, each `ρ =
-/// exp(−πζ/√(1−ζ²))` times the one before, so the last two within the run,
-/// numbers `K − 1` and `K`, give `e_peak ρ^(K−1) (1 + ρ)/2`. For ζ ≥ 1 there is
-/// no swing and the distance from steady sliding, `|e|` at the end, is given.
-fn velocity_amplitude(motion: &Motion, duration: f64) -> Option<f64> {
-    let model = &motion.model;
-    let u = model.drive_velocity();
-    if motion.steady_cycle().is_some() {
-        return Some(0.5 * motion.steady_slip.peak_velocity);
-    }
-    let (start, slip): (f64, &SlipOutcome) = match motion.steady_start() {
-        Some(start) => (start, &motion.steady_slip),
-        None => (motion.freezing_time, &motion.first_slip),
-    };
-    let tau = duration - start;
-    let zeta = model.damping_ratio();
-    if zeta >= 1.0 {
-        let (e, _) = model.slip_state(slip.breakaway_force, tau.max(0.0));
-        return Some(e.abs());
-    }
-    let peak_time = slip.peak_time?;
-    let half_period = std::f64::consts::PI / (model.natural_frequency() * ((1.0 - zeta) * (1.0 + zeta)).sqrt());
-    let extrema = ((tau - peak_time) / half_period).floor();
-    if extrema.is_nan() || extrema < 1.0 {
-        return None;
-    }
-    let log_shrink = -zeta * std::f64::consts::PI / ((1.0 - zeta) * (1.0 + zeta)).sqrt();
-    let e_peak = slip.peak_velocity - u;
-    Some(e_peak * ((extrema - 1.0) * log_shrink).exp() * 0.5 * (1.0 + log_shrink.exp()))
 }

@@ -305,7 +305,7 @@ fn locate(g: impl Fn(f64) -> Result<f64, Error>, lo: f64, hi: f64) -> Result<Opt
     if (a > 0.0) == (b > 0.0) {
         return Ok(None);
     }
-    crate::query::margin::brent_root(g, lo, hi).map(Some)
+    crate::numerics::roots::brent_root(g, lo, hi).map(Some)
 }
 
 /// Steps of one solver call, effectively unlimited (the stop time bounds a run).

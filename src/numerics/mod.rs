@@ -3,3 +3,4 @@
 
 pub mod format;
 pub mod roots;
+pub mod spacing;

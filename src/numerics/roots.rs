@@ -1,5 +1,9 @@
 //! Root finding on closed-form functions: a bracketed, safeguarded Newton
-//! iteration that converges to machine precision.
+//! iteration that converges to machine precision; Brent's method (argmin)
+//! for functions that may fail; bisection for a yes/no test.
+
+use argmin::core::{CostFunction, Executor, State};
+use argmin::solver::brent::BrentRoot;
 
 /// The root of `f` between `below`, where `f < 0`, and `above`, where
 /// `f > 0` (either may be the larger), starting from `guess`. `f_df` returns
@@ -52,6 +56,84 @@ pub fn newton_bracketed(f_df: impl Fn(f64) -> (f64, f64), below: f64, above: f64
         }
     }
     t
+}
+
+/// Why [`brent_root`] found no root; the caller's error type holds it
+/// (`From<NoRoot>`), so that numerics stays below every other layer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoRoot(pub String);
+
+impl std::fmt::Display for NoRoot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// A function of one parameter, for argmin.
+struct Along<F>(F);
+
+impl<E, F> CostFunction for Along<F>
+where
+    F: Fn(f64) -> Result<f64, E>,
+    E: std::error::Error + Send + Sync + 'static,
+{
+    type Param = f64;
+    type Output = f64;
+    fn cost(&self, value: &f64) -> Result<f64, argmin::core::Error> {
+        Ok((self.0)(*value)?)
+    }
+}
+
+/// The root of `f` in `[lo, hi]` (where `f` changes sign) by Brent's method,
+/// argmin's `BrentRoot`, to an absolute tolerance of `1e-13 · max(|lo|, |hi|)`.
+/// An error of `f` is returned as it is.
+pub fn brent_root<E>(f: impl Fn(f64) -> Result<f64, E>, lo: f64, hi: f64) -> Result<f64, E>
+where
+    E: std::error::Error + From<NoRoot> + Send + Sync + 'static,
+{
+    let tolerance = 1e-13 * lo.abs().max(hi.abs()).max(f64::MIN_POSITIVE);
+    let result = Executor::new(Along(f), BrentRoot::new(lo, hi, tolerance))
+        .configure(|state| state.max_iters(200))
+        .run()
+        .map_err(|e| match e.downcast::<E>() {
+            Ok(error) => error,
+            Err(other) => E::from(NoRoot(format!("root in [{lo}, {hi}]: {other}"))),
+        })?;
+    result
+        .state()
+        .get_best_param()
+        .copied()
+        .ok_or_else(|| E::from(NoRoot(format!("no root in [{lo}, {hi}]"))))
+}
+
+/// The least `x` in `(lo, hi]` for which `meets(x)` holds, given that it holds
+/// at `hi` and not at `lo`, to a relative `1e-13`. Bisection: robust where the
+/// margin jumps (a steep Stribeck curve) or is flat (a target of 1 is met by
+/// every ζ ≥ 1), and geometric while the bracket spans more than a factor of
+/// two, so that a bound of 1e15 costs a few dozen steps, not a lost answer.
+pub fn least_meeting<E>(mut meets: impl FnMut(f64) -> Result<bool, E>, lo: f64, hi: f64) -> Result<f64, E> {
+    let (mut a, mut b) = (lo, hi);
+    for _ in 0..4096 {
+        let mid = if a <= 0.0 {
+            if b <= 1e-300 {
+                break;
+            }
+            b * 1e-3
+        } else if b > 2.0 * a {
+            (a.sqrt() * b.sqrt()).clamp(a, b)
+        } else {
+            a + 0.5 * (b - a)
+        };
+        if !(mid > a && mid < b) || b - a <= 1e-13 * b {
+            break;
+        }
+        if meets(mid)? {
+            b = mid;
+        } else {
+            a = mid;
+        }
+    }
+    Ok(b)
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@ use std::fmt;
 
 use crate::error::InputError;
 use crate::model::design::{Design, EXCLUSIVE_PAIRS};
-use crate::problem::spec::Scenario;
+use crate::problem::scenario::Scenario;
 
 /// A numeric field of a problem file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

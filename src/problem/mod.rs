@@ -2,4 +2,7 @@
 //! overrides, parameter paths, and validation into designs and methods.
 
 pub mod fields;
+pub mod overrides;
+pub mod scenario;
 pub mod spec;
+pub mod tables;

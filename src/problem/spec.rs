@@ -11,41 +11,16 @@ use serde::{Deserialize, Serialize};
 
 use crate::engine::exact::Motion;
 use crate::engine::method::Method;
-use crate::engine::metrics::Metrics;
+use crate::engine::method::SimulationSpec;
 use crate::error::{Error, InputError};
-use crate::model::design::{Design, DesignSpec, FrictionSpec, SystemSpec, EXCLUSIVE_PAIRS};
+use crate::model::design::{Design, DesignSpec, FrictionSpec, SystemSpec};
 use crate::problem::fields::Field;
-use crate::query::sweep::dotted_leaves;
+use crate::problem::overrides::{set_path, Override};
+use crate::problem::scenario::Scenario;
+use crate::problem::tables::dotted_leaves;
 
 /// Most rows a time series (`--series`, `--plot`) may have.
 pub const MAX_SERIES_ROWS: f64 = 1e7;
-
-/// The `[simulation]` section as written.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct SimulationSpec {
-    /// Simulated time (s), > 0. Default: five steady cycles after the first
-    /// break-away, or 200 s after the last break-away without stick-slip.
-    pub duration: Option<f64>,
-    /// Time step of the time series (s), > 0. Default: duration / 2000.
-    pub output_step: Option<f64>,
-    /// `exact` (stiction only, the default there) or `numerical` (always for stribeck and lugre).
-    pub engine: Option<Engine>,
-    /// Relative tolerance of the numerical engine, in (0, 0.01], default 1e-8.
-    pub rtol: Option<f64>,
-    /// Absolute tolerance of the numerical engine, relative to each state's scale, in (0, 0.01], default 1e-8.
-    pub atol: Option<f64>,
-}
-
-/// Which engine simulates a design.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(rename_all = "lowercase")]
-pub enum Engine {
-    /// The closed-form solution of the stiction model.
-    Exact,
-    /// Integration with event location (diffsol).
-    Numerical,
-}
 
 /// A whole problem file as written.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -60,20 +35,109 @@ pub struct ProblemSpec {
     #[serde(default)]
     pub simulation: SimulationSpec,
     /// `[sweep]`: parameter paths (TOML dotted keys) mapped to lists or ranges; see [`crate::query::sweep`].
+    // The schema's text predates the layers; it changes with the schema's own issue, not here.
+    #[schemars(
+        description = "`[sweep]`: parameter paths (TOML dotted keys) mapped to lists or ranges; see [`crate::sweep`]."
+    )]
     #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub sweep: Option<toml::Table>,
     /// `[envelope]`: parameters that vary in service; see [`crate::query::envelope`].
+    #[schemars(description = "`[envelope]`: parameters that vary in service; see [`crate::envelope`].")]
     #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub envelope: Option<toml::Table>,
     /// `[design]`: the required margin and what the design advisor may change.
-    pub design: Option<crate::query::advisor::AdvisorSpec>,
+    pub design: Option<AdvisorSpec>,
     /// `[report]`: ranges and tables of the guideline report.
-    pub report: Option<crate::query::guideline::ReportSpec>,
+    pub report: Option<ReportSpec>,
     /// `[safe_region]`: axes and ranges of safe-region maps.
     pub safe_region: Option<SafeRegionSpec>,
     /// `[[figure]]`: figures of a sweep.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub figure: Vec<FigureSpec>,
+}
+
+/// How the cost of changing a parameter grows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum CostModel {
+    /// `cost · |ln(new/old)|`: relative change.
+    #[default]
+    Log,
+    /// `cost · |new − old|`, in the parameter's unit.
+    Linear,
+}
+
+/// One `[[design.vary]]` entry as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct VarySpec {
+    /// Parameter path, e.g. `system.damping_ratio`.
+    pub param: String,
+    /// Lower bound, in the parameter's unit.
+    pub min: f64,
+    /// Upper bound, in the parameter's unit.
+    pub max: f64,
+    /// Weight of a change, > 0, default 1.
+    pub cost: Option<f64>,
+    /// Default `log`.
+    pub cost_model: Option<CostModel>,
+}
+
+/// The `[design]` section as written.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AdvisorSpec {
+    /// Required velocity margin `M_target` in `[0, 1]`, default 0: the
+    /// stick-slip boundary itself (every design strictly above it is free of stick-slip).
+    pub margin: Option<f64>,
+    /// Largest damping ratio min-damping may propose, > 0, default 1.
+    pub max_damping_ratio: Option<f64>,
+    /// Most SQP iterations of `design`, default 100.
+    pub max_iterations: Option<u32>,
+    /// What counts as cured: `no_sticking` (the block never sticks again) or
+    /// `steady_sliding` (it never sticks and steady sliding is stable, so any
+    /// oscillation decays). Default `steady_sliding` for the models with a
+    /// falling friction curve (stribeck, lugre), `no_sticking` for stiction.
+    pub criterion: Option<Criterion>,
+    /// The parameters `design` may change.
+    #[serde(default)]
+    pub vary: Vec<VarySpec>,
+}
+
+/// What a design must achieve at every point of the envelope.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Criterion {
+    /// The velocity margin reaches the target: the block never sticks again.
+    NoSticking,
+    /// As `no_sticking`, and steady sliding is linearly stable (the damping
+    /// ratio of its least-damped mode is > 0): a friction-induced oscillation
+    /// without sticking decays instead of lasting for ever.
+    SteadySliding,
+}
+
+impl Criterion {
+    /// Its name in problem files and output.
+    pub fn name(self) -> &'static str {
+        match self {
+            Criterion::NoSticking => "no_sticking",
+            Criterion::SteadySliding => "steady_sliding",
+        }
+    }
+}
+
+/// The `[report]` section as written.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ReportSpec {
+    /// Ranges of the trends, dotted keys: `range.friction.mu = { from, to }`.
+    #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
+    pub range: Option<toml::Table>,
+    /// Two parameters with lists of values: least damping over both.
+    #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
+    pub damping_table: Option<toml::Table>,
+    /// Points per trend, 11 to 1001, default 101.
+    pub samples: Option<u32>,
 }
 
 /// The `[safe_region]` section as written.
@@ -115,79 +179,6 @@ pub struct Problem {
     pub duration: f64,
     /// Time step of the time series (s), finite and > 0.
     pub output_step: f64,
-}
-
-/// One `--set path=value` override. The value is read as a TOML value
-/// (`0.2`, `"ground"`, `true`); text that is not TOML is taken as a string.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Override {
-    pub path: String,
-    pub value: toml::Value,
-    /// The override as the user wrote it, for messages.
-    pub written: String,
-}
-
-impl std::str::FromStr for Override {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let (path, text) = s
-            .split_once('=')
-            .ok_or_else(|| format!("`{s}` is not of the form path=value (e.g. friction.mu=0.2)"))?;
-        let path = path.trim();
-        if path.is_empty() || path.split('.').any(|part| part.trim().is_empty()) {
-            return Err(format!("`{path}` is not a parameter path such as system.mass"));
-        }
-        let value = parse_value(text.trim());
-        // TOML has no float beyond f64's range: such a number would be read as a string.
-        if let toml::Value::String(t) = &value {
-            if t.parse::<f64>().is_ok_and(f64::is_infinite) && !t.to_ascii_lowercase().contains("inf") {
-                return Err(format!(
-                    "`{t}` is a number out of the range of double precision (magnitude at most 1.8e308)"
-                ));
-            }
-        }
-        Ok(Override {
-            path: path.to_string(),
-            value,
-            written: s.to_string(),
-        })
-    }
-}
-
-/// A TOML value from its text; text that is no TOML value is a string.
-pub fn parse_value(text: &str) -> toml::Value {
-    toml::from_str::<toml::Table>(&format!("value = {text}"))
-        .ok()
-        .and_then(|mut table| table.remove("value"))
-        .unwrap_or_else(|| toml::Value::String(text.to_string()))
-}
-
-/// Set `path` (dotted, e.g. `friction.mu`) to `value` in a TOML table, making
-/// the tables on the way. Setting one field of an either-or pair removes the other.
-pub fn set_path(table: &mut toml::Table, path: &str, value: toml::Value) -> Result<(), String> {
-    let parts: Vec<&str> = path.split('.').map(str::trim).collect();
-    let (last, parents) = parts.split_last().ok_or("empty path")?;
-    let mut current = table;
-    for (depth, part) in parents.iter().enumerate() {
-        let entry = current
-            .entry(part.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        current = entry
-            .as_table_mut()
-            .ok_or_else(|| format!("`{}` is not a section", parts[..=depth].join(".")))?;
-    }
-    for (first, second) in EXCLUSIVE_PAIRS {
-        let other = if path == first {
-            second
-        } else if path == second {
-            first
-        } else {
-            continue;
-        };
-        current.remove(other.rsplit('.').next().unwrap_or(other));
-    }
-    current.insert(last.to_string(), value);
-    Ok(())
 }
 
 impl ProblemSpec {
@@ -289,56 +280,6 @@ impl ProblemSpec {
             duration,
             output_step: self.simulation.output_step.unwrap_or(duration / 2000.0),
         })
-    }
-}
-
-/// The numeric part of a problem — design and simulation settings — as
-/// written, cheap to copy: one per sweep point or trial design.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Scenario {
-    pub design: DesignSpec,
-    pub simulation: SimulationSpec,
-}
-
-impl Scenario {
-    /// Check the design and the simulation settings; the duration stays
-    /// `None` when it is to be the motion's default.
-    pub fn validate(&self) -> Result<(Design, Option<f64>), InputError> {
-        let design = self.design.validate()?;
-        let positive = |value: Option<f64>, field: &str| match value {
-            Some(v) if !(v.is_finite() && v > 0.0) => Err(InputError::new(field, v, "a finite number > 0 (s)")),
-            _ => Ok(value),
-        };
-        let duration = positive(self.simulation.duration, "simulation.duration")?;
-        positive(self.simulation.output_step, "simulation.output_step")?;
-        Ok((design, duration))
-    }
-
-    /// The design, its simulation method and duration.
-    pub fn resolve(&self) -> Result<(Design, Method, f64), InputError> {
-        let (design, duration) = self.validate()?;
-        let method = Method::of(&self.simulation, &design)?;
-        let duration = duration.unwrap_or_else(|| method.default_duration(&design));
-        Ok((design, method, duration))
-    }
-
-    /// [`Scenario::resolve`], and the limits of simulating it: derived time
-    /// scales that fit a double, and for the numerical engine what its solvers
-    /// resolve. `sweep` and `check` run this on every point before any work,
-    /// so a point the engine would refuse is refused up front.
-    pub fn validate_for_simulation(&self) -> Result<(), InputError> {
-        let (design, method, _) = self.resolve()?;
-        design.check_time_scales()?;
-        if method.engine == Engine::Numerical {
-            crate::engine::numerical::check_resolution(&design)?;
-        }
-        Ok(())
-    }
-
-    /// The metrics of this scenario.
-    pub fn metrics(&self) -> Result<Metrics, Error> {
-        let (design, method, duration) = self.resolve()?;
-        method.metrics(&design, duration)
     }
 }
 

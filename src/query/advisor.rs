@@ -26,84 +26,16 @@
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use crate::engine::metrics::Metrics;
 use crate::error::{Error, InputError};
+use crate::numerics::roots::least_meeting;
 use crate::problem::fields::{Field, FIELDS};
-use crate::problem::spec::{ProblemSpec, Scenario};
+use crate::problem::scenario::Scenario;
+use crate::problem::spec::{CostModel, Criterion, ProblemSpec};
 use crate::query::envelope::{Envelope, Objective, Verification, WorstPoint};
 use crate::query::margin::central_differences;
-
-/// How the cost of changing a parameter grows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(rename_all = "lowercase")]
-pub enum CostModel {
-    /// `cost · |ln(new/old)|`: relative change.
-    #[default]
-    Log,
-    /// `cost · |new − old|`, in the parameter's unit.
-    Linear,
-}
-
-/// One `[[design.vary]]` entry as written.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct VarySpec {
-    /// Parameter path, e.g. `system.damping_ratio`.
-    pub param: String,
-    /// Lower bound, in the parameter's unit.
-    pub min: f64,
-    /// Upper bound, in the parameter's unit.
-    pub max: f64,
-    /// Weight of a change, > 0, default 1.
-    pub cost: Option<f64>,
-    /// Default `log`.
-    pub cost_model: Option<CostModel>,
-}
-
-/// The `[design]` section as written.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct AdvisorSpec {
-    /// Required velocity margin `M_target` in `[0, 1]`, default 0: the
-    /// stick-slip boundary itself (every design strictly above it is free of stick-slip).
-    pub margin: Option<f64>,
-    /// Largest damping ratio min-damping may propose, > 0, default 1.
-    pub max_damping_ratio: Option<f64>,
-    /// Most SQP iterations of `design`, default 100.
-    pub max_iterations: Option<u32>,
-    /// What counts as cured: `no_sticking` (the block never sticks again) or
-    /// `steady_sliding` (it never sticks and steady sliding is stable, so any
-    /// oscillation decays). Default `steady_sliding` for the models with a
-    /// falling friction curve (stribeck, lugre), `no_sticking` for stiction.
-    pub criterion: Option<Criterion>,
-    /// The parameters `design` may change.
-    #[serde(default)]
-    pub vary: Vec<VarySpec>,
-}
-
-/// What a design must achieve at every point of the envelope.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum Criterion {
-    /// The velocity margin reaches the target: the block never sticks again.
-    NoSticking,
-    /// As `no_sticking`, and steady sliding is linearly stable (the damping
-    /// ratio of its least-damped mode is > 0): a friction-induced oscillation
-    /// without sticking decays instead of lasting for ever.
-    SteadySliding,
-}
-
-impl Criterion {
-    /// Its name in problem files and output.
-    pub fn name(self) -> &'static str {
-        match self {
-            Criterion::NoSticking => "no_sticking",
-            Criterion::SteadySliding => "steady_sliding",
-        }
-    }
-}
 
 /// A result's status: outcomes, not errors.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -440,36 +372,6 @@ checkable!(DesignAnswer);
 /// Search rounds before an answer that still fails its check is `unverified`.
 pub const CHECK_ROUNDS: u32 = 6;
 
-/// The least `x` in `(lo, hi]` for which `meets(x)` holds, given that it holds
-/// at `hi` and not at `lo`, to a relative `1e-13`. Bisection: robust where the
-/// margin jumps (a steep Stribeck curve) or is flat (a target of 1 is met by
-/// every ζ ≥ 1), and geometric while the bracket spans more than a factor of
-/// two, so that a bound of 1e15 costs a few dozen steps, not a lost answer.
-pub fn least_meeting(mut meets: impl FnMut(f64) -> Result<bool, Error>, lo: f64, hi: f64) -> Result<f64, Error> {
-    let (mut a, mut b) = (lo, hi);
-    for _ in 0..4096 {
-        let mid = if a <= 0.0 {
-            if b <= 1e-300 {
-                break;
-            }
-            b * 1e-3
-        } else if b > 2.0 * a {
-            (a.sqrt() * b.sqrt()).clamp(a, b)
-        } else {
-            a + 0.5 * (b - a)
-        };
-        if !(mid > a && mid < b) || b - a <= 1e-13 * b {
-            break;
-        }
-        if meets(mid)? {
-            b = mid;
-        } else {
-            a = mid;
-        }
-    }
-    Ok(b)
-}
-
 /// The answer of min-damping.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MinDamping {
@@ -578,7 +480,7 @@ impl Advisor {
         if !self.meets(at_hi.value - self.target) {
             return self.damping_answer(Status::Infeasible, hi, at_hi);
         }
-        let v = least_meeting(|v| Ok(self.meets(at(v)?.value - self.target)), 0.0, hi)?;
+        let v = least_meeting::<Error>(|v| Ok(self.meets(at(v)?.value - self.target)), 0.0, hi)?;
         self.damping_answer(Status::Optimal, v, at(v)?)
     }
 
@@ -600,7 +502,7 @@ impl Advisor {
         let (status, v, worst) = if !self.accepts(&at_hi.worst) {
             (Status::Infeasible, hi, at_hi.worst)
         } else {
-            let v = least_meeting(
+            let v = least_meeting::<Error>(
                 |v| {
                     let c = check(v)?;
                     count(&c);
@@ -885,7 +787,7 @@ impl Advisor {
                 return Ok(y);
             }
         }
-        let s = least_meeting(|s| Ok(self.meets(self.slack(&along(s))?)), 0.0, reach)?;
+        let s = least_meeting::<Error>(|s| Ok(self.meets(self.slack(&along(s))?)), 0.0, reach)?;
         Ok(along(s))
     }
 
@@ -927,7 +829,7 @@ impl Advisor {
                     best_infeasible = (p, g);
                 }
                 if self.meets(g) {
-                    let t = least_meeting(|t| Ok(self.meets(at(value_at(t))?)), previous, t)?;
+                    let t = least_meeting::<Error>(|t| Ok(self.meets(at(value_at(t))?)), previous, t)?;
                     let p = value_at(t);
                     if best.is_none_or(|(_, c)| v.cost_of(p) < c) {
                         best = Some((p, v.cost_of(p)));

@@ -9,26 +9,15 @@
 //! joined into one polyline and every segment stays inside a cell whose
 //! corners change side.
 
+use crate::engine::method::Engine;
 use crate::model::friction::FrictionModel;
 use crate::problem::fields::Field;
-use crate::problem::spec::{Engine, Scenario};
+use crate::problem::scenario::Scenario;
 use crate::query::margin::{margin, parameter_root};
 
 /// The boundary as branches: each a connected polyline of `M = level`
 /// (closed curves repeat their first point at the end).
 pub type Branches = Vec<Vec<(f64, f64)>>;
-
-/// Points `lo..=hi`, `count` of them, evenly spaced.
-pub fn linspace(lo: f64, hi: f64, count: usize) -> impl Iterator<Item = f64> {
-    let last = count.saturating_sub(1).max(1) as f64;
-    (0..count).map(move |i| {
-        if i + 1 == count {
-            hi
-        } else {
-            lo + (hi - lo) * i as f64 / last
-        }
-    })
-}
 
 /// Whether a scenario's designs are integrated (a millisecond each) rather
 /// than solved in closed form: maps and traces use coarser grids then. Read

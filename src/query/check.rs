@@ -7,10 +7,11 @@ use crate::engine::metrics::METRIC_NAMES;
 use crate::error::{Error, InputError};
 use crate::problem::fields::Field;
 use crate::problem::spec::ProblemSpec;
+use crate::problem::tables::dotted_leaves;
 use crate::query::advisor::Advisor;
 use crate::query::figures::validate_figures;
 use crate::query::guideline::validate_report;
-use crate::query::sweep::{dotted_leaves, Sweep};
+use crate::query::sweep::{Sweep, Workers};
 
 /// Most sweep points `check` validates (an even sample of larger grids).
 pub const MAX_CHECKED_POINTS: u64 = 1 << 20;
@@ -41,9 +42,9 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
                 summary.push(format!("a sweep of {total} points"));
                 // Bounded work whatever the grid's size: beyond the limit an
                 // even sample of the grid is checked, and the summary says so.
-                match rayon::ThreadPoolBuilder::new().build() {
-                    Ok(pool) => {
-                        if let Err(e) = sweep.validate_sample(MAX_CHECKED_POINTS, &pool) {
+                match Workers::new(None) {
+                    Ok(workers) => {
+                        if let Err(e) = sweep.validate_sample(MAX_CHECKED_POINTS, &workers) {
                             errors.push(e);
                         }
                         if total > MAX_CHECKED_POINTS {
@@ -53,7 +54,7 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
                             ));
                         }
                     }
-                    Err(e) => errors.push(Error::Numerical(format!("no thread pool: {e}"))),
+                    Err(e) => errors.push(e),
                 }
                 // The same checks as sweep --plot.
                 if let Err(e) = validate_figures(&sweep, &spec.figure) {

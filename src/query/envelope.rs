@@ -19,9 +19,9 @@
 use crate::error::{Error, InputError};
 use crate::model::friction::FrictionModel;
 use crate::problem::fields::Field;
-use crate::problem::spec::Scenario;
+use crate::problem::scenario::Scenario;
+use crate::problem::tables::{dotted_leaves, number, RangeTable};
 use crate::query::margin::{margin, sliding_mode_damping};
-use crate::query::sweep::{dotted_leaves, number, RangeTable};
 
 /// How one envelope parameter varies.
 #[derive(Debug, Clone, PartialEq)]
@@ -238,7 +238,7 @@ impl Envelope {
             .iter()
             .map(|a| match &a.extent {
                 Extent::Interval(lo, hi) if lo == hi => vec![*lo],
-                Extent::Interval(lo, hi) => crate::query::boundary::linspace(*lo, *hi, per_interval).collect(),
+                Extent::Interval(lo, hi) => crate::numerics::spacing::linspace(*lo, *hi, per_interval).collect(),
                 Extent::Values(v) => v.clone(),
             })
             .collect();
@@ -325,7 +325,7 @@ impl Envelope {
             });
         }
         let (_, method, _) = scenario.resolve()?;
-        let numerical = method.engine == crate::problem::spec::Engine::Numerical;
+        let numerical = method.engine == crate::engine::method::Engine::Numerical;
         let per_interval = self.verification_points(numerical);
         let grid = self.grid(per_interval);
         let mut values = self.evaluate(scenario, objective, &grid)?;
@@ -471,7 +471,7 @@ fn minimise_along(
         objective.value(&point)
     };
     let n = scan - 1;
-    let grid: Vec<f64> = crate::query::boundary::linspace(lo, hi, scan).collect();
+    let grid: Vec<f64> = crate::numerics::spacing::linspace(lo, hi, scan).collect();
     let values: Vec<f64> = grid.iter().map(|&v| at(v)).collect::<Result<_, _>>()?;
     let i = (0..=n).min_by(|&a, &b| values[a].total_cmp(&values[b])).unwrap_or(0);
     let (mut a, mut b) = (grid[i.saturating_sub(1)], grid[(i + 1).min(n)]);

@@ -6,10 +6,13 @@
 use crate::engine::metrics::{metric_unit, METRIC_NAMES};
 use crate::error::InputError;
 use crate::numerics::format::format_significant;
+use crate::numerics::spacing::linspace;
 use crate::problem::fields::Field;
-use crate::problem::spec::{FigureSpec, Scenario};
-use crate::query::boundary::{costly, linspace, trace, Branches};
-use crate::query::sweep::{dotted_leaves, number, Scale, Sweep};
+use crate::problem::scenario::Scenario;
+use crate::problem::spec::FigureSpec;
+use crate::problem::tables::{dotted_leaves, number};
+use crate::query::boundary::{costly, trace, Branches};
+use crate::query::sweep::{Scale, Sweep};
 
 /// Resolution of the heat map and of the boundary trace on it (cells per
 /// axis), for closed-form and for integrated margins.

@@ -13,34 +13,22 @@
 //! samples = 101
 //! ```
 
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use crate::engine::metrics::Metrics;
 use crate::engine::trajectory::State;
 use crate::error::{Error, InputError};
 use crate::model::design::Design;
+use crate::numerics::roots::brent_root;
 use crate::problem::fields::Field;
-use crate::problem::spec::{ProblemSpec, Scenario};
-use crate::query::advisor::{Advisor, AdvisorSpec, DesignAnswer, MinDamping, Status, VarySpec};
-use crate::query::margin::brent_root;
+use crate::problem::scenario::Scenario;
+use crate::problem::spec::ProblemSpec;
+use crate::problem::spec::{AdvisorSpec, VarySpec};
+use crate::problem::tables::{dotted_leaves, number, RangeTable};
+use crate::query::advisor::{Advisor, DesignAnswer, MinDamping, Status};
 use crate::query::safe_region::{
     boundary_2d, chart_friction_drop, critical_damping_ratio, universal_chart, AxisRange, Boundary2d,
 };
-use crate::query::sweep::{dotted_leaves, number, RangeTable};
-
-/// The `[report]` section as written.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct ReportSpec {
-    /// Ranges of the trends, dotted keys: `range.friction.mu = { from, to }`.
-    #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
-    pub range: Option<toml::Table>,
-    /// Two parameters with lists of values: least damping over both.
-    #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
-    pub damping_table: Option<toml::Table>,
-    /// Points per trend, 11 to 1001, default 101.
-    pub samples: Option<u32>,
-}
 
 /// The four parameters whose trends the reference paper discusses.
 pub const TREND_FIELDS: [Field; 4] = [Field::DampingRatio, Field::StaticRatio, Field::DriveVelocity, Field::Mu];
@@ -124,7 +112,7 @@ pub struct Trend {
 
 impl Trend {
     pub fn compute(base: &Scenario, field: Field, lo: f64, hi: f64, samples: usize) -> Result<Trend, Error> {
-        let values: Vec<f64> = crate::query::boundary::linspace(lo, hi, samples).collect();
+        let values: Vec<f64> = crate::numerics::spacing::linspace(lo, hi, samples).collect();
         let at = |v: f64| -> Result<Metrics, Error> {
             let mut s = *base;
             field.set(&mut s, v);
@@ -576,7 +564,7 @@ impl Guideline {
                     "a damping ratio above {} (c = {} N·s/m) removes stick-slip{}{}",
                     n(min_damping.damping_ratio),
                     n(min_damping.damping),
-                    if min_damping.criterion == crate::query::advisor::Criterion::SteadySliding {
+                    if min_damping.criterion == crate::problem::spec::Criterion::SteadySliding {
                         " and leaves steady sliding stable"
                     } else {
                         ""
@@ -594,7 +582,7 @@ impl Guideline {
                     "the least damping found (ζ = {}) failed its check over the envelope",
                     n(min_damping.damping_ratio)
                 ),
-                _ if min_damping.criterion == crate::query::advisor::Criterion::SteadySliding => format!(
+                _ if min_damping.criterion == crate::problem::spec::Criterion::SteadySliding => format!(
                     "no damping ratio up to {} both removes stick-slip and makes steady sliding stable",
                     n(advisor.max_damping_ratio)
                 ),

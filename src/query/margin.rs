@@ -5,12 +5,10 @@
 //! exactly when there is no stick-slip. Sticking time, which jumps at the
 //! boundary from at least `(F_s − F_c)/(k u)` to 0, is never searched on.
 
-use argmin::core::{CostFunction, Executor, State};
-use argmin::solver::brent::BrentRoot;
-
 use crate::error::Error;
+use crate::numerics::roots::brent_root;
 use crate::problem::fields::Field;
-use crate::problem::spec::Scenario;
+use crate::problem::scenario::Scenario;
 
 /// The velocity margin of a scenario's design, by the scenario's engine.
 pub fn margin(scenario: &Scenario) -> Result<f64, Error> {
@@ -23,35 +21,6 @@ pub fn margin_with(scenario: &Scenario, field: Field, value: f64) -> Result<f64,
     let mut scenario = *scenario;
     field.set(&mut scenario, value);
     margin(&scenario)
-}
-
-/// A function of one parameter, for argmin.
-struct Along<F>(F);
-
-impl<F: Fn(f64) -> Result<f64, Error>> CostFunction for Along<F> {
-    type Param = f64;
-    type Output = f64;
-    fn cost(&self, value: &f64) -> Result<f64, argmin::core::Error> {
-        Ok((self.0)(*value)?)
-    }
-}
-
-/// The root of `f` in `[lo, hi]` (where `f` changes sign) by Brent's method,
-/// argmin's `BrentRoot`, to an absolute tolerance of `1e-13 · max(|lo|, |hi|)`.
-pub fn brent_root(f: impl Fn(f64) -> Result<f64, Error>, lo: f64, hi: f64) -> Result<f64, Error> {
-    let tolerance = 1e-13 * lo.abs().max(hi.abs()).max(f64::MIN_POSITIVE);
-    let result = Executor::new(Along(f), BrentRoot::new(lo, hi, tolerance))
-        .configure(|state| state.max_iters(200))
-        .run()
-        .map_err(|e| match e.downcast::<Error>() {
-            Ok(error) => error,
-            Err(other) => Error::Numerical(format!("root in [{lo}, {hi}]: {other}")),
-        })?;
-    result
-        .state()
-        .get_best_param()
-        .copied()
-        .ok_or_else(|| Error::Numerical(format!("no root in [{lo}, {hi}]")))
 }
 
 /// The value of `field` in `[lo, hi]` where the margin equals `target`;

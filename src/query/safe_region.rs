@@ -11,11 +11,14 @@
 use crate::error::{Error, InputError};
 use crate::model::design::{Design, DesignSpec, FrictionSpec, SystemSpec};
 use crate::numerics::format::format_significant;
+use crate::numerics::roots::brent_root;
+use crate::numerics::spacing::linspace;
 use crate::problem::fields::Field;
-use crate::problem::spec::{ProblemSpec, Scenario};
-use crate::query::boundary::{costly, linspace, trace, Branches};
-use crate::query::margin::{brent_root, margin, margin_with};
-use crate::query::sweep::{dotted_leaves, RangeTable};
+use crate::problem::scenario::Scenario;
+use crate::problem::spec::ProblemSpec;
+use crate::problem::tables::{dotted_leaves, RangeTable};
+use crate::query::boundary::{costly, trace, Branches};
+use crate::query::margin::{margin, margin_with};
 
 /// The range of a safe-region axis.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -17,14 +17,14 @@ use std::io::Write;
 use std::ops::Range;
 
 use rayon::prelude::*;
-use rayon::ThreadPool;
 
 use crate::engine::metrics::Metrics;
 use crate::error::{Error, InputError};
 use crate::numerics::format::format_significant;
 use crate::problem::fields::Field;
-use crate::problem::spec::{ProblemSpec, Scenario};
-use crate::report::{csv::sweep_csv_row, json_sweep_row};
+use crate::problem::scenario::Scenario;
+use crate::problem::spec::ProblemSpec;
+use crate::problem::tables::{dotted_leaves, number, RangeTable};
 
 /// How an axis's values were spaced (figures use it for their sampling).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,74 +46,6 @@ pub struct Axis {
 pub struct Grid {
     pub axes: Vec<Axis>,
     points: u64,
-}
-
-/// Leaves of a TOML table written with dotted keys, with their full paths.
-/// A table holding `from`, `to` or `steps` is a range, hence a leaf.
-pub fn dotted_leaves<'a>(table: &'a toml::Table, prefix: &str, out: &mut Vec<(String, &'a toml::Value)>) {
-    for (key, value) in table {
-        let path = if prefix.is_empty() {
-            key.clone()
-        } else {
-            format!("{prefix}.{key}")
-        };
-        match value {
-            toml::Value::Table(inner) if !["from", "to", "steps"].iter().any(|k| inner.contains_key(*k)) => {
-                dotted_leaves(inner, &path, out)
-            }
-            _ => out.push((path, value)),
-        }
-    }
-}
-
-/// A TOML number as `f64`, or an error naming `field`.
-pub fn number(value: &toml::Value, field: &str, allowed: &str) -> Result<f64, InputError> {
-    let x = match value {
-        toml::Value::Float(x) => *x,
-        toml::Value::Integer(i) => *i as f64,
-        other => return Err(InputError::new(field, other, allowed)),
-    };
-    if x.is_finite() {
-        Ok(x)
-    } else {
-        Err(InputError::new(field, x, allowed))
-    }
-}
-
-/// Check the keys of a range table `name = { ... }` and read its numbers.
-pub struct RangeTable<'a> {
-    table: &'a toml::Table,
-    name: String,
-}
-
-impl<'a> RangeTable<'a> {
-    /// A range table whose keys must all be among `allowed`.
-    pub fn new(table: &'a toml::Table, name: &str, allowed: &[&str]) -> Result<Self, InputError> {
-        if let Some(key) = table.keys().find(|k| !allowed.contains(&k.as_str())) {
-            return Err(InputError::new(
-                format!("{name}.{key}"),
-                "unknown key",
-                format!("one of {}", allowed.join(", ")),
-            ));
-        }
-        Ok(RangeTable {
-            table,
-            name: name.to_string(),
-        })
-    }
-
-    /// The number at `key`; `missing` tells what the whole table must be.
-    pub fn number(&self, key: &str, missing: &str) -> Result<f64, InputError> {
-        let field = format!("{}.{key}", self.name);
-        self.table
-            .get(key)
-            .ok_or_else(|| InputError::new(&field, "missing", missing))
-            .and_then(|v| number(v, &field, "a finite number"))
-    }
-
-    pub fn get(&self, key: &str) -> Option<&'a toml::Value> {
-        self.table.get(key)
-    }
 }
 
 const AXIS_FORM: &str = "a non-empty list of finite numbers, or { from, to, steps } with an optional scale = \"log\"";
@@ -368,19 +300,30 @@ pub struct Sweep {
     pub grid: Grid,
 }
 
-/// Output formats of a sweep.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RowFormat {
-    Csv,
-    Json,
+/// Renders one evaluated point of a sweep as text; the renderers of
+/// `report` implement it, so that a sweep knows no output format.
+pub trait RowRenderer: Sync {
+    /// Append the row of point `values` (one per axis of `grid`) with its
+    /// `metrics` to `out`; `more` tells whether rows follow in this range.
+    fn row(&self, grid: &Grid, values: &[f64], metrics: &Metrics, more: bool, out: &mut String);
 }
 
-impl RowFormat {
-    pub fn extension(self) -> &'static str {
-        match self {
-            RowFormat::Csv => "csv",
-            RowFormat::Json => "json",
+/// The worker threads a sweep runs on.
+pub struct Workers {
+    pool: rayon::ThreadPool,
+}
+
+impl Workers {
+    /// `threads` workers, or one per core when `None`.
+    pub fn new(threads: Option<usize>) -> Result<Workers, Error> {
+        let mut builder = rayon::ThreadPoolBuilder::new();
+        if let Some(n) = threads {
+            builder = builder.num_threads(n);
         }
+        let pool = builder
+            .build()
+            .map_err(|e| Error::Numerical(format!("no thread pool: {e}")))?;
+        Ok(Workers { pool })
     }
 }
 
@@ -445,27 +388,27 @@ impl Sweep {
 
     /// Check every point of `range` before any work starts; the first invalid
     /// point (lowest index) is reported with its parameters.
-    pub fn validate(&self, range: Range<u64>, pool: &ThreadPool) -> Result<(), Error> {
+    pub fn validate(&self, range: Range<u64>, workers: &Workers) -> Result<(), Error> {
         let start = range.start;
-        self.validate_points(range.end - range.start, |k| start + k, pool)
+        self.validate_points(range.end - range.start, |k| start + k, workers)
     }
 
     /// Check `count` points spread evenly over the grid, both ends included
     /// (every point when the grid has no more): bounded work for any grid.
-    pub fn validate_sample(&self, count: u64, pool: &ThreadPool) -> Result<(), Error> {
+    pub fn validate_sample(&self, count: u64, workers: &Workers) -> Result<(), Error> {
         let total = self.grid.len();
         if total <= count || count < 2 {
-            return self.validate(0..total.min(count), pool);
+            return self.validate(0..total.min(count), workers);
         }
         let last = u128::from(total - 1);
         let spacing = u128::from(count - 1);
-        self.validate_points(count, |k| (u128::from(k) * last / spacing) as u64, pool)
+        self.validate_points(count, |k| (u128::from(k) * last / spacing) as u64, workers)
     }
 
     /// Check points `index(0), …, index(count − 1)` in that order.
-    fn validate_points(&self, count: u64, index: impl Fn(u64) -> u64 + Sync, pool: &ThreadPool) -> Result<(), Error> {
+    fn validate_points(&self, count: u64, index: impl Fn(u64) -> u64 + Sync, workers: &Workers) -> Result<(), Error> {
         for batch in batches(0..count) {
-            let first_bad = pool.install(|| {
+            let first_bad = workers.pool.install(|| {
                 batch.par_iter().find_map_first(|chunk| {
                     let mut values = vec![0.0; self.grid.axes.len()];
                     chunk.clone().map(&index).find_map(|i| {
@@ -493,14 +436,7 @@ impl Sweep {
         self.scenario_at(index, &mut values).metrics()
     }
 
-    /// The header line of the CSV output.
-    pub fn csv_header(&self) -> String {
-        let mut names: Vec<&str> = self.grid.axes.iter().map(|a| a.field.path()).collect();
-        names.extend(crate::engine::metrics::METRIC_NAMES);
-        names.join(",") + "\n"
-    }
-
-    fn render_chunk(&self, range: Range<u64>, format: RowFormat, last: u64) -> Result<String, Error> {
+    fn render_chunk(&self, range: Range<u64>, rows: &dyn RowRenderer, last: u64) -> Result<String, Error> {
         let mut text = String::with_capacity(160 * (range.end - range.start) as usize);
         let mut values = vec![0.0; self.grid.axes.len()];
         for i in range {
@@ -512,25 +448,21 @@ impl Sweep {
                     parameters: self.describe(i),
                     reason: Box::new(reason),
                 })?;
-            match format {
-                RowFormat::Csv => sweep_csv_row(&values, &metrics, &mut text),
-                RowFormat::Json => json_sweep_row(&self.grid, &values, &metrics, i < last, &mut text),
-            }
+            rows.row(&self.grid, &values, &metrics, i < last, &mut text);
         }
         Ok(text)
     }
 
-    /// Evaluate the points of `range` and write their rows, in index order,
-    /// to `sink`; `progress` is told how many points are done. JSON rows are
-    /// separated by commas within `range`, so that every shard is a valid
-    /// array once framed by `[` and `]` (see [`json_frame`]).
+    /// Evaluate the points of `range` and write their rows, rendered by
+    /// `rows`, in index order to `sink`; `progress` is told how many points
+    /// are done. The output is the same for any number of workers.
     pub fn write_rows(
         &self,
         range: Range<u64>,
-        format: RowFormat,
+        rows: &dyn RowRenderer,
         sink: &mut dyn Write,
         progress: &dyn Fn(u64),
-        pool: &ThreadPool,
+        workers: &Workers,
     ) -> Result<(), Error> {
         let io = |source| Error::Io {
             path: "sweep output".into(),
@@ -538,10 +470,10 @@ impl Sweep {
         };
         let last = range.end.saturating_sub(1);
         for batch in batches(range) {
-            let texts: Vec<Result<String, Error>> = pool.install(|| {
+            let texts: Vec<Result<String, Error>> = workers.pool.install(|| {
                 batch
                     .par_iter()
-                    .map(|r| self.render_chunk(r.clone(), format, last))
+                    .map(|r| self.render_chunk(r.clone(), rows, last))
                     .collect()
             });
             for (text, r) in texts.into_iter().zip(&batch) {
@@ -551,9 +483,4 @@ impl Sweep {
         }
         Ok(())
     }
-}
-
-/// The text before and after the rows of an output.
-pub fn json_frame() -> (&'static str, &'static str) {
-    ("[\n", "]\n")
 }

@@ -3,7 +3,8 @@
 use serde_json::{json, Map, Value};
 
 use crate::problem::fields::Field;
-use crate::query::advisor::{Change, Checked, Criterion, DesignAnswer, MinDamping, Status};
+use crate::problem::spec::Criterion;
+use crate::query::advisor::{Change, Checked, DesignAnswer, MinDamping, Status};
 use crate::query::envelope::WorstPoint;
 use crate::query::safe_region::AxisRange;
 use crate::report::{format_significant, metrics_json_value, table::metrics_lines, CSV_DIGITS};

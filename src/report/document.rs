@@ -215,7 +215,7 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
     b.push(Block::Paragraph(match md.status {
         Status::Optimal => format!(
             "Stick-slip vanishes{} for a damping ratio above ζ = {} (c = {} N·s/m){}, with a velocity margin of at least {}.",
-            if md.criterion == crate::query::advisor::Criterion::SteadySliding {
+            if md.criterion == crate::problem::spec::Criterion::SteadySliding {
                 " and steady sliding is stable"
             } else {
                 ""
@@ -240,7 +240,7 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
                 .join(", "),
             n(md.margin)
         ),
-        _ if md.criterion == crate::query::advisor::Criterion::SteadySliding => format!(
+        _ if md.criterion == crate::problem::spec::Criterion::SteadySliding => format!(
             "No damping ratio up to {} both removes stick-slip and makes steady sliding stable (the criterion \
              steady_sliding, the default for a falling friction curve: without sticking, a friction-induced \
              oscillation would last); at that bound the sliding mode's damping ratio is {}.",

@@ -5,6 +5,7 @@ pub mod advice;
 pub mod csv;
 pub mod document;
 pub mod plot;
+pub mod rows;
 pub mod table;
 
 use crate::engine::metrics::{MetricValue, Metrics};

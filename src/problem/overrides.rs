@@ -1,0 +1,76 @@
+//! `--set path=value` overrides of a problem file.
+
+use crate::model::design::EXCLUSIVE_PAIRS;
+
+/// One `--set path=value` override. The value is read as a TOML value
+/// (`0.2`, `"ground"`, `true`); text that is not TOML is taken as a string.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    pub path: String,
+    pub value: toml::Value,
+    /// The override as the user wrote it, for messages.
+    pub written: String,
+}
+
+impl std::str::FromStr for Override {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let (path, text) = s
+            .split_once('=')
+            .ok_or_else(|| format!("`{s}` is not of the form path=value (e.g. friction.mu=0.2)"))?;
+        let path = path.trim();
+        if path.is_empty() || path.split('.').any(|part| part.trim().is_empty()) {
+            return Err(format!("`{path}` is not a parameter path such as system.mass"));
+        }
+        let value = parse_value(text.trim());
+        // TOML has no float beyond f64's range: such a number would be read as a string.
+        if let toml::Value::String(t) = &value {
+            if t.parse::<f64>().is_ok_and(f64::is_infinite) && !t.to_ascii_lowercase().contains("inf") {
+                return Err(format!(
+                    "`{t}` is a number out of the range of double precision (magnitude at most 1.8e308)"
+                ));
+            }
+        }
+        Ok(Override {
+            path: path.to_string(),
+            value,
+            written: s.to_string(),
+        })
+    }
+}
+
+/// A TOML value from its text; text that is no TOML value is a string.
+pub fn parse_value(text: &str) -> toml::Value {
+    toml::from_str::<toml::Table>(&format!("value = {text}"))
+        .ok()
+        .and_then(|mut table| table.remove("value"))
+        .unwrap_or_else(|| toml::Value::String(text.to_string()))
+}
+
+/// Set `path` (dotted, e.g. `friction.mu`) to `value` in a TOML table, making
+/// the tables on the way. Setting one field of an either-or pair removes the other.
+pub fn set_path(table: &mut toml::Table, path: &str, value: toml::Value) -> Result<(), String> {
+    let parts: Vec<&str> = path.split('.').map(str::trim).collect();
+    let (last, parents) = parts.split_last().ok_or("empty path")?;
+    let mut current = table;
+    for (depth, part) in parents.iter().enumerate() {
+        let entry = current
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        current = entry
+            .as_table_mut()
+            .ok_or_else(|| format!("`{}` is not a section", parts[..=depth].join(".")))?;
+    }
+    for (first, second) in EXCLUSIVE_PAIRS {
+        let other = if path == first {
+            second
+        } else if path == second {
+            first
+        } else {
+            continue;
+        };
+        current.remove(other.rsplit('.').next().unwrap_or(other));
+    }
+    current.insert(last.to_string(), value);
+    Ok(())
+}
