@@ -14,7 +14,7 @@ use std::os::unix::fs::{FileTypeExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 
 use predicates::prelude::*;
-use stickslip::io::files;
+use stickslip::io::files as output;
 
 /// The shards 1..=n of the seed sweep in `root/s1` … `root/sn`.
 fn shards(root: &Path, n: u64, format: &str) -> Vec<PathBuf> {
