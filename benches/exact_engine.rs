@@ -36,7 +36,7 @@ fn per_design(c: &mut Criterion) {
     group.finish();
 
     let seed = common::seed_design();
-    let duration = Motion::new(&seed).default_duration();
+    let duration = Motion::new(&seed).unwrap().default_duration();
     let period_scale = 2.0 * std::f64::consts::PI / seed.natural_frequency();
     let mut baseline = c.benchmark_group("per_design_baseline");
     baseline.sample_size(10);

@@ -23,7 +23,7 @@
 //!     "example",
 //!     &[],
 //! )?;
-//! let metrics = stickslip::simulate(&problem.design);
+//! let metrics = stickslip::simulate(&problem.design)?;
 //! assert!(metrics.stick_slip);
 //! assert!((metrics.freezing_time - 7.158096).abs() < 1e-6);
 //! assert!((metrics.period.unwrap() - 6.387456).abs() < 1e-6);
@@ -45,6 +45,7 @@ pub mod query;
 pub mod report;
 
 pub use engine::exact::Motion;
+pub use engine::method::{Method, SimulationSpec};
 pub use engine::metrics::Metrics;
 pub use error::{Error, InputError};
 pub use model::design::{DamperPlacement, Design, DesignSpec, FrictionSpec, SystemSpec};
@@ -52,14 +53,17 @@ pub use model::friction::{Friction, FrictionModel};
 pub use problem::overrides::Override;
 pub use problem::spec::{Problem, ProblemSpec};
 
-/// The metrics of a design, simulated for its default duration (five steady
-/// cycles after the first break-away, or 200 s without stick-slip).
-pub fn simulate(design: &Design) -> Metrics {
-    let motion = Motion::new(design);
-    motion.metrics(motion.default_duration())
+/// The metrics of a design by its own engine — the exact solution for the
+/// stiction model, the numerical engine at its default tolerances for
+/// Stribeck and LuGre — simulated for the engine's default duration (five
+/// steady cycles after the first break-away, or 200 s without stick-slip;
+/// half as long again for the numerical models).
+pub fn simulate(design: &Design) -> Result<Metrics, Error> {
+    let method = Method::of(&SimulationSpec::default(), design)?;
+    method.metrics(design, method.default_duration(design))
 }
 
-/// The metrics of a design simulated for `duration` seconds.
-pub fn simulate_for(design: &Design, duration: f64) -> Metrics {
-    Motion::new(design).metrics(duration)
+/// The metrics of a design by its own engine, simulated for `duration` (s).
+pub fn simulate_for(design: &Design, duration: f64) -> Result<Metrics, Error> {
+    Method::of(&SimulationSpec::default(), design)?.metrics(design, duration)
 }

@@ -7,13 +7,14 @@ use std::path::Path;
 
 use assert_cmd::Command;
 use common::brute_force;
+use common::{motion, simulate};
 use stickslip::problem::fields::Field;
 use stickslip::problem::scenario::Scenario;
 use stickslip::query::advisor::{Advisor, Status};
 use stickslip::query::envelope::Envelope;
 use stickslip::query::margin::margin;
 use stickslip::query::safe_region::{axis_range, boundary_2d, critical_damping_ratio, safe_intervals};
-use stickslip::{simulate, DamperPlacement, Motion, ProblemSpec};
+use stickslip::{DamperPlacement, ProblemSpec};
 
 fn spec(text: &str) -> ProblemSpec {
     ProblemSpec::parse(text, "test", &[]).unwrap()
@@ -30,7 +31,7 @@ fn problem_file(name: &str) -> String {
 fn brute_sticks(mass: f64, k: f64, zeta: f64, u: f64, mu: f64, ratio: f64) -> bool {
     let d = common::design(mass, k, zeta, u, mu, ratio, DamperPlacement::Drive);
     let period = 2.0 * std::f64::consts::PI / d.natural_frequency();
-    let duration = Motion::new(&d).freezing_time + 3.0 * period;
+    let duration = motion(&d).freezing_time + 3.0 * period;
     !brute_force::simulate(&d, period * 2e-5, duration).sticks.is_empty()
 }
 

@@ -6,9 +6,10 @@ mod common;
 
 use approx::assert_relative_eq;
 use common::{brute_force, design, seed_design};
+use common::{motion, simulate, simulate_for};
 use rand::{Rng, SeedableRng};
 use stickslip::engine::trajectory::Mode;
-use stickslip::{simulate, simulate_for, DamperPlacement, Design, Motion};
+use stickslip::{DamperPlacement, Design};
 
 #[test]
 fn seed_sample_matches_the_exact_reference_values() {
@@ -110,7 +111,7 @@ fn brute_force_simulation_agrees_on_random_designs_in_every_regime() {
         } else {
             3
         }] += 1;
-        let motion = Motion::new(d);
+        let motion = motion(d);
         let duration = motion.default_duration();
         let exact = simulate_for(d, duration);
         let period_scale = 2.0 * std::f64::consts::PI / d.natural_frequency();
@@ -178,7 +179,7 @@ const GAUSS: [(f64, f64); 8] = [
 
 /// Work of the driver against friction and damper dissipation plus stored energy.
 fn energy_balance(d: &Design, duration: f64) -> (f64, f64) {
-    let motion = Motion::new(d);
+    let motion = motion(d);
     let (k, c, m, u) = (d.stiffness(), d.damping(), d.mass(), d.drive_velocity());
     let drive = d.damper() == DamperPlacement::Drive;
     let (mut driver_work, mut damper_loss) = (0.0, 0.0);
@@ -217,7 +218,7 @@ fn energy_balance_closes_over_whole_simulations() {
     let mut designs = random_designs(10);
     designs.push(seed_design());
     for d in &designs {
-        let duration = Motion::new(d).default_duration();
+        let duration = motion(d).default_duration();
         let (work, accounted) = energy_balance(d, duration);
         assert_relative_eq!(work, accounted, max_relative = 1e-9);
     }
@@ -252,7 +253,7 @@ fn designs_next_to_critical_damping_are_classified_like_the_brute_force() {
             let exact = simulate(&d);
             assert_eq!(exact.stick_slip, sticks, "ζ = {zeta}");
             assert_eq!(exact.velocity_margin < 0.0, sticks, "ζ = {zeta}");
-            let duration = Motion::new(&d).default_duration();
+            let duration = motion(&d).default_duration();
             let brute = brute_force::simulate(&d, 1e-4, duration);
             assert_eq!(
                 brute.sticks.len() >= 2,
@@ -304,7 +305,7 @@ fn a_block_that_breaks_away_at_once_starts_from_the_relaxed_spring() {
     // c u ≥ F_s with the damper on the drive side: no freezing time.
     let d = design(1.0, 2.0, 1.5, 0.5, 0.05, 1.2, DamperPlacement::Drive);
     assert!(d.damping() * d.drive_velocity() >= d.friction().static_force);
-    let motion = Motion::new(&d);
+    let motion = motion(&d);
     let m = simulate(&d);
     assert_eq!(m.freezing_time, 0.0);
     let first = motion.phases(1.0).find(|p| p.mode == Mode::Slip).unwrap();
@@ -319,7 +320,7 @@ fn a_block_that_breaks_away_at_once_starts_from_the_relaxed_spring() {
 #[test]
 fn series_contains_every_event_instant_and_is_continuous() {
     let d = seed_design();
-    let motion = Motion::new(&d);
+    let motion = motion(&d);
     let duration = motion.default_duration();
     let samples = motion.sample(duration, 0.05);
     let phases: Vec<_> = motion.phases(duration).collect();

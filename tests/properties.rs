@@ -5,9 +5,10 @@
 
 mod common;
 
+use common::{motion, simulate};
 use proptest::prelude::*;
 use stickslip::query::advisor::Advisor;
-use stickslip::{simulate, DamperPlacement, Design, DesignSpec, FrictionSpec, Motion, ProblemSpec, SystemSpec};
+use stickslip::{DamperPlacement, Design, DesignSpec, FrictionSpec, ProblemSpec, SystemSpec};
 
 fn log_uniform(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
     (lo.ln()..hi.ln()).prop_map(f64::exp)
@@ -130,7 +131,7 @@ proptest! {
     #[test]
     fn series_are_finite_ordered_and_contain_the_events(p in any_design()) {
         let d = build(p);
-        let motion = Motion::new(&d);
+        let motion = motion(&d);
         let duration = motion.default_duration();
         let samples = motion.sample(duration, duration / 500.0);
         prop_assert!(samples.windows(2).all(|w| w[0].t < w[1].t));
@@ -198,7 +199,7 @@ fn regression_stuck_friction_never_exceeds_static_friction() {
         1.009371250297715,
         DamperPlacement::Ground,
     );
-    let motion = Motion::new(&d);
+    let motion = motion(&d);
     let duration = motion.default_duration();
     let fs = d.friction().static_force;
     assert!(motion
@@ -211,6 +212,6 @@ fn regression_stuck_friction_never_exceeds_static_friction() {
 fn regression_stick_count_saturates_instead_of_wrapping() {
     // At a duration of 1e300 s the cycle count passes u64::MAX; wrapping to 0
     // hid 3.7e19 events from the series guard, and a report then sampled for ever.
-    let m = stickslip::simulate_for(&common::seed_design(), 1e300);
+    let m = common::simulate_for(&common::seed_design(), 1e300);
     assert_eq!(m.stick_count, u64::MAX);
 }

@@ -7,8 +7,9 @@ mod common;
 use std::path::Path;
 
 use assert_cmd::Command;
+use common::simulate;
 use scraper::{Html, Selector};
-use stickslip::{simulate, DamperPlacement};
+use stickslip::DamperPlacement;
 
 fn select<'a>(doc: &'a Html, css: &str) -> Vec<scraper::ElementRef<'a>> {
     doc.select(&Selector::parse(css).unwrap()).collect()

@@ -8,12 +8,13 @@ use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
 use common::brute_force;
+use common::{motion, simulate};
 use predicates::prelude::*;
 use stickslip::problem::fields::Field;
 use stickslip::query::figures::FigureData;
 use stickslip::query::margin::margin;
 use stickslip::query::sweep::{Grid, Shard, Sweep};
-use stickslip::{simulate, DamperPlacement, Motion, ProblemSpec};
+use stickslip::{DamperPlacement, ProblemSpec};
 
 fn stickslip() -> Command {
     Command::cargo_bin("stickslip").expect("binary built")
@@ -70,7 +71,7 @@ fn the_paper_sweep_matches_the_engine_called_directly() {
         // Spot checks against the brute force, one point in 45.
         if i % 45 == 7 {
             let h = 2.0 * std::f64::consts::PI / d.natural_frequency() * 1e-5;
-            let brute = brute_force::simulate(&d, h, Motion::new(&d).default_duration());
+            let brute = brute_force::simulate(&d, h, motion(&d).default_duration());
             assert!((brute.freezing_time().unwrap() - row[col("freezing_time")]).abs() < 1e-6);
             match brute.last_cycle() {
                 Some((_, stick)) => assert!((stick - row[col("sticking_time")]).abs() < 1e-6, "row {i}"),

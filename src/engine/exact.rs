@@ -26,7 +26,9 @@
 //! damper) rises at `k u`, so every stick phase lasts `(F_s − F_e)/(k u)`.
 
 use crate::engine::metrics::{Metrics, Missing, Undetermined};
+use crate::error::InputError;
 use crate::model::design::{DamperPlacement, Design};
+use crate::model::friction::FrictionLaw;
 use crate::numerics::roots::newton_bracketed;
 
 /// The damping regime of an oscillator, with the frequencies each one needs.
@@ -331,7 +333,25 @@ impl SteadyCycle {
 }
 
 impl Motion {
-    pub fn new(design: &Design) -> Self {
+    /// The exact motion of a stiction design; an error for a Stribeck or
+    /// LuGre design, whose motion only the numerical engine gives (see
+    /// [`crate::engine::method::Method`]).
+    pub fn new(design: &Design) -> Result<Motion, InputError> {
+        let law = design.friction().law;
+        if law != FrictionLaw::Stiction {
+            return Err(InputError::new(
+                "friction.model",
+                design.friction().model.name(),
+                "\"stiction\" for the exact engine (simulate the others with their own engine)",
+            ));
+        }
+        Ok(Motion::of_stiction_forces(design))
+    }
+
+    /// The exact motion under the design's static and kinetic forces alone,
+    /// whatever its friction law: the engines use it for estimates (default
+    /// durations, series sizes), never as a result of a Stribeck or LuGre design.
+    pub(crate) fn of_stiction_forces(design: &Design) -> Self {
         let model = StictionModel::new(design);
         let initial_force = model.applied_force_at_rest(0.0);
         let freezing_time = model.stick_duration(initial_force);

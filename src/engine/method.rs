@@ -86,7 +86,7 @@ impl Method {
     /// The default simulated time (s).
     pub fn default_duration(&self, design: &Design) -> f64 {
         match self.engine {
-            Engine::Exact => Motion::new(design).default_duration(),
+            Engine::Exact => Motion::of_stiction_forces(design).default_duration(),
             Engine::Numerical => numerical::default_duration(design),
         }
     }
@@ -98,7 +98,7 @@ impl Method {
     pub fn metrics(&self, design: &Design, duration: f64) -> Result<Metrics, Error> {
         design.check_time_scales()?;
         match self.engine {
-            Engine::Exact => Ok(Motion::new(design).metrics(duration)),
+            Engine::Exact => Ok(Motion::of_stiction_forces(design).metrics(duration)),
             Engine::Numerical => {
                 let run = numerical::run(design, duration, self.tolerances, None)?;
                 let margin = numerical::velocity_margin(design, self.tolerances)?;
@@ -120,7 +120,7 @@ impl Method {
     pub fn sample(&self, design: &Design, duration: f64, step: f64) -> Result<Vec<State>, Error> {
         design.check_time_scales()?;
         match self.engine {
-            Engine::Exact => Ok(Motion::new(design).sample(duration, step)),
+            Engine::Exact => Ok(Motion::of_stiction_forces(design).sample(duration, step)),
             Engine::Numerical => Ok(numerical::run(design, duration, self.tolerances, Some(step))?.samples),
         }
     }

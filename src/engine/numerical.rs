@@ -912,7 +912,7 @@ pub fn velocity_margin(design: &Design, tol: Tolerances) -> Result<f64, Error> {
 /// stiction model with the same forces (the same for stiction itself), with
 /// room for slower cycles for the other laws.
 pub fn default_duration(design: &Design) -> f64 {
-    let stiction = Motion::new(design).default_duration();
+    let stiction = Motion::of_stiction_forces(design).default_duration();
     match design.friction().law {
         FrictionLaw::Stiction => stiction,
         _ => 1.5 * stiction,

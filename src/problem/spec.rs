@@ -302,7 +302,7 @@ impl Problem {
     pub fn check_series_size(&self) -> Result<(), InputError> {
         // Every stick and break-away adds a row beside the grid; the stiction
         // model's count estimates it for every friction model.
-        let events = 2.0 * Motion::new(&self.design).stick_count(self.duration) as f64 + 2.0;
+        let events = 2.0 * Motion::of_stiction_forces(&self.design).stick_count(self.duration) as f64 + 2.0;
         if events > MAX_SERIES_ROWS / 2.0 {
             return Err(InputError::new(
                 "simulation.duration",

@@ -3,7 +3,22 @@
 
 pub mod brute_force;
 
-use stickslip::{DamperPlacement, Design, DesignSpec, FrictionModel, FrictionSpec, SystemSpec};
+use stickslip::{DamperPlacement, Design, DesignSpec, FrictionModel, FrictionSpec, Metrics, Motion, SystemSpec};
+
+/// The metrics of a stiction design by its own (exact) engine, which cannot fail.
+pub fn simulate(design: &Design) -> Metrics {
+    stickslip::simulate(design).expect("the exact engine solves every stiction design")
+}
+
+/// [`simulate`] for `duration` seconds.
+pub fn simulate_for(design: &Design, duration: f64) -> Metrics {
+    stickslip::simulate_for(design, duration).expect("the exact engine solves every stiction design")
+}
+
+/// The exact motion of a stiction design.
+pub fn motion(design: &Design) -> Motion {
+    Motion::new(design).expect("a stiction design")
+}
 
 /// A stiction design from the reference paper's parameters.
 pub fn design(mass: f64, stiffness: f64, zeta: f64, u: f64, mu: f64, ratio: f64, damper: DamperPlacement) -> Design {
