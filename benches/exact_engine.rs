@@ -29,7 +29,7 @@ fn per_design(c: &mut Criterion) {
     group.bench_function("exact", |b| {
         b.iter(|| {
             for d in &designs {
-                black_box(simulate(black_box(d)));
+                black_box(simulate(black_box(d)).unwrap());
             }
         })
     });
@@ -48,7 +48,7 @@ fn per_design(c: &mut Criterion) {
             |b, &h| b.iter(|| black_box(common::brute_force::simulate(black_box(&seed), h, duration))),
         );
     }
-    baseline.bench_function("exact_seed", |b| b.iter(|| black_box(simulate(black_box(&seed)))));
+    baseline.bench_function("exact_seed", |b| b.iter(|| black_box(simulate(black_box(&seed)).unwrap())));
     baseline.finish();
 }
 
