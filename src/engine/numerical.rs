@@ -33,7 +33,7 @@ use crate::engine::metrics::{Metrics, Missing, Undetermined};
 use crate::engine::trajectory::{Mode, State};
 use crate::error::{Error, InputError};
 use crate::model::design::{DamperPlacement, Design};
-use crate::model::friction::{Friction, FrictionLaw};
+use crate::model::friction::{lugre_g, Friction, FrictionLaw};
 use crate::numerics::format::format_significant;
 
 type M = NalgebraMat<f64>;
@@ -600,7 +600,6 @@ fn run_sticking(design: &Design, duration: f64, tol: Tolerances, step: Option<f6
     Ok(run)
 }
 
-/// A LuGre run: one stiff system, stuck while `v` is below the threshold.
 /// The LuGre system of a design: `(x, v, z)` rates at time `t`, and the
 /// friction force of a state; `None` unless the design has LuGre friction.
 /// (Public so that the benchmark's fixed-step baseline integrates the very same system.)
@@ -620,7 +619,7 @@ pub fn lugre_system(
         return None;
     };
     let (fc, fs) = (p.friction.kinetic_force, p.friction.static_force);
-    let g = move |v: f64| fc + (fs - fc) * (-(v / stribeck_velocity).powi(2)).exp();
+    let g = move |v: f64| lugre_g(fc, fs, stribeck_velocity, v);
     let friction_of = move |y: &[f64]| {
         let z_rate = y[1] - sigma0 * y[1].abs() * y[2] / g(y[1]);
         sigma0 * y[2] + sigma1 * z_rate + sigma2 * y[1]
@@ -636,6 +635,7 @@ pub fn lugre_system(
     Some((derivatives, friction_of))
 }
 
+/// A LuGre run: one stiff system, stuck while `v` is below the threshold.
 fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -> Result<Run, Error> {
     let p = Plant::new(design);
     let (

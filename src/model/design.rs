@@ -92,6 +92,13 @@ pub struct DesignSpec {
     pub friction: FrictionSpec,
 }
 
+/// The critical damping `2 √(k m)` (N·s/m) of stiffness `k` (N/m) and mass
+/// `m` (kg): the viscous damping `c` of damping ratio `ζ = 1`, so that
+/// `c = ζ · critical_damping(k, m)`.
+pub fn critical_damping(stiffness: f64, mass: f64) -> f64 {
+    2.0 * (stiffness * mass).sqrt()
+}
+
 /// The either-or pairs of the problem format: giving one replaces the other.
 pub const EXCLUSIVE_PAIRS: [(&str, &str); 3] = [
     ("system.damping_ratio", "system.damping"),
@@ -124,9 +131,9 @@ impl Design {
     pub fn damping(&self) -> f64 {
         self.damping
     }
-    /// Damping ratio `ζ = c / (2 √(k m))`.
+    /// Damping ratio `ζ = c / (2 √(k m))` (–).
     pub fn damping_ratio(&self) -> f64 {
-        self.damping / (2.0 * (self.stiffness * self.mass).sqrt())
+        self.damping / critical_damping(self.stiffness, self.mass)
     }
     /// Undamped natural angular frequency `ω = √(k/m)` (rad/s).
     pub fn natural_frequency(&self) -> f64 {
@@ -422,7 +429,7 @@ impl DesignSpec {
         let damping = match one_of(s.damping_ratio, s.damping, EXCLUSIVE_PAIRS[0]) {
             Err(e) => take(Err(e)),
             Ok(Ok(ratio)) => take(non_negative(ratio, "system.damping_ratio", "dimensionless"))
-                .and_then(|ratio| Some(2.0 * (stiffness? * mass?).sqrt() * ratio)),
+                .and_then(|ratio| Some(critical_damping(stiffness?, mass?) * ratio)),
             Ok(Err(coefficient)) => take(non_negative(coefficient, "system.damping", "N·s/m")),
         }
         .and_then(|c| take(check(c, "system.damping", c.is_finite(), "a finite number ≥ 0 (N·s/m)")));

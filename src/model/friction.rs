@@ -64,6 +64,14 @@ pub enum FrictionLaw {
     },
 }
 
+/// LuGre's steady-state friction curve `g(v) = F_c + (F_s − F_c) exp(−(v/v_s)²)`
+/// (N) at velocity `v` (m/s), from the kinetic force `F_c` (N), the static
+/// force `F_s` (N) and the Stribeck velocity `v_s` (m/s). It sets the bristle
+/// deflection of steady sliding, `z = g(v)/σ0`; even in `v`.
+pub fn lugre_g(kinetic_force: f64, static_force: f64, stribeck_velocity: f64, v: f64) -> f64 {
+    kinetic_force + (static_force - kinetic_force) * (-(v / stribeck_velocity).powi(2)).exp()
+}
+
 /// The friction of a validated design.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Friction {
@@ -91,7 +99,7 @@ impl Friction {
                 stribeck_velocity,
                 sigma2,
                 ..
-            } => fc + (fs - fc) * (-(speed / stribeck_velocity).powi(2)).exp() + sigma2 * speed,
+            } => lugre_g(fc, fs, stribeck_velocity, speed) + sigma2 * speed,
         }
     }
 

@@ -114,19 +114,27 @@ impl Field {
     /// replaces its partner given as a fixed value in `[system]`/`[friction]`
     /// (an axis of `friction.mu` beside `kinetic_force = 5` simulates μ).
     pub fn set(self, scenario: &mut Scenario, value: f64) {
+        *self.slot(scenario) = Some(value);
+        if let Some(partner) = self.partner() {
+            *partner.slot(scenario) = None;
+        }
+    }
+
+    /// Where this field is written in a scenario.
+    fn slot(self, scenario: &mut Scenario) -> &mut Option<f64> {
         let (s, f) = (&mut scenario.design.system, &mut scenario.design.friction);
         match self {
-            Field::Mass => s.mass = Some(value),
-            Field::Stiffness => s.stiffness = Some(value),
-            Field::DampingRatio => (s.damping_ratio, s.damping) = (Some(value), None),
-            Field::Damping => (s.damping, s.damping_ratio) = (Some(value), None),
-            Field::DriveVelocity => s.drive_velocity = Some(value),
-            Field::Gravity => s.gravity = Some(value),
-            Field::Mu => (f.mu, f.kinetic_force) = (Some(value), None),
-            Field::KineticForce => (f.kinetic_force, f.mu) = (Some(value), None),
-            Field::StaticRatio => (f.static_ratio, f.static_force) = (Some(value), None),
-            Field::StaticForce => (f.static_force, f.static_ratio) = (Some(value), None),
-            Field::Duration => scenario.simulation.duration = Some(value),
+            Field::Mass => &mut s.mass,
+            Field::Stiffness => &mut s.stiffness,
+            Field::DampingRatio => &mut s.damping_ratio,
+            Field::Damping => &mut s.damping,
+            Field::DriveVelocity => &mut s.drive_velocity,
+            Field::Gravity => &mut s.gravity,
+            Field::Mu => &mut f.mu,
+            Field::KineticForce => &mut f.kinetic_force,
+            Field::StaticRatio => &mut f.static_ratio,
+            Field::StaticForce => &mut f.static_force,
+            Field::Duration => &mut scenario.simulation.duration,
         }
     }
 }
@@ -140,6 +148,12 @@ impl Field {
             p if p == b => Self::lookup(a),
             _ => None,
         })
+    }
+
+    /// Whether `other` sets the same quantity as this field: it is this field
+    /// or its either-or partner.
+    pub fn same_quantity(self, other: Field) -> bool {
+        other == self || Some(other) == self.partner()
     }
 
     /// The value of this field in a validated design (and its simulated

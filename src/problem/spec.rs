@@ -204,9 +204,7 @@ impl ProblemSpec {
             let Ok(field) = Field::from_path(&o.path, "--set") else {
                 continue;
             };
-            let held = axes
-                .iter()
-                .find(|(_, _, axis)| *axis == field || Some(*axis) == field.partner());
+            let held = axes.iter().find(|(_, _, axis)| field.same_quantity(*axis));
             if let Some((section, path, axis)) = held {
                 let hint = if *axis == field {
                     format!(

@@ -188,10 +188,7 @@ impl Advisor {
                     },
                 ));
             }
-            if let Some(other) = vary
-                .iter()
-                .find(|w| w.field == field || Some(w.field) == field.partner())
-            {
+            if let Some(other) = vary.iter().find(|w| field.same_quantity(w.field)) {
                 return Err(InputError::new(
                     name("param"),
                     &v.param,
@@ -431,7 +428,7 @@ impl Advisor {
     /// The damping ratio per unit of the searched field, and the coefficient per ratio.
     fn damping_scales(&self) -> Result<(f64, f64), Error> {
         let (design, _) = self.base.validate()?;
-        let coefficient_per_ratio = 2.0 * (design.stiffness() * design.mass()).sqrt();
+        let coefficient_per_ratio = crate::model::design::critical_damping(design.stiffness(), design.mass());
         let per_ratio = if self.damping_field() == Field::Damping {
             coefficient_per_ratio
         } else {

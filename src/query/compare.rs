@@ -68,7 +68,7 @@ pub fn as_model(spec: &ProblemSpec, target: FrictionModel) -> Result<ProblemSpec
             (Some(c), _) => c,
             (None, Some(z)) if z > 0.0 => {
                 let (m, k) = (s.mass.unwrap_or(0.0), s.stiffness.unwrap_or(0.0));
-                2.0 * z * (k * m).sqrt()
+                z * crate::model::design::critical_damping(k, m)
             }
             _ => 0.0,
         };

@@ -80,7 +80,10 @@ pub fn axis_range(spec: &ProblemSpec, path: &str, flag: &str) -> Result<AxisRang
             let value = field.value_in(&design, duration.unwrap_or(0.0));
             match field {
                 Field::DampingRatio => (0.0, 1.2),
-                Field::Damping => (0.0, 1.2 * 2.0 * (design.stiffness() * design.mass()).sqrt()),
+                Field::Damping => (
+                    0.0,
+                    1.2 * crate::model::design::critical_damping(design.stiffness(), design.mass()),
+                ),
                 Field::StaticRatio => (1.0, (2.0 * value).max(2.0)),
                 Field::StaticForce => {
                     let fc = design.friction().kinetic_force;
