@@ -23,7 +23,7 @@
 //!     "example",
 //!     &[],
 //! )?;
-//! let metrics = stickslip::simulate(&problem.design)?;
+//! let metrics = stickslip::simulate(problem.design())?;
 //! assert!(metrics.stick_slip);
 //! assert!((metrics.freezing_time - 7.158096).abs() < 1e-6);
 //! assert!((metrics.period.unwrap() - 6.387456).abs() < 1e-6);

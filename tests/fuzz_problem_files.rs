@@ -49,7 +49,7 @@ fn exercise(text: &str) {
     };
     let _ = spec
         .validate()
-        .map(|p| p.method.metrics(&p.design, p.duration.min(1e4)));
+        .map(|p| p.method().metrics(p.design(), p.duration().min(1e4)));
     if let Ok(sweep) = Sweep::from_spec(&spec) {
         // Only small grids: the point is the code path, not the work.
         if sweep.grid.len() <= 64 {

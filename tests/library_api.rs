@@ -32,22 +32,22 @@ fn defect_simulate_runs_the_designs_own_engine() {
     // 6.36 s and −1.13.
     let problem = shipped("lugre-1995.toml");
     let cli = cli_metrics("lugre-1995.toml");
-    let library = stickslip::simulate_for(&problem.design, problem.duration).unwrap();
+    let library = stickslip::simulate_for(problem.design(), problem.duration()).unwrap();
     let period = library.period.unwrap();
     assert!((period - cli["period"].as_f64().unwrap()).abs() < 1e-9 * period);
     assert!((library.velocity_margin - cli["velocity_margin"].as_f64().unwrap()).abs() < 1e-9);
     assert!((period - 6.3627).abs() < 1e-3, "period {period}");
     assert!((library.velocity_margin + 1.1345).abs() < 1e-3);
     // Its default duration reaches the same steady cycle.
-    let default = stickslip::simulate(&problem.design).unwrap();
+    let default = stickslip::simulate(problem.design()).unwrap();
     assert!((default.period.unwrap() - period).abs() < 1e-6 * period);
     // The exact engine refuses the LuGre design instead of answering for its stiction forces.
-    let refused = Motion::new(&problem.design).unwrap_err();
+    let refused = Motion::new(problem.design()).unwrap_err();
     assert_eq!(refused.field, "friction.model");
     assert_eq!(refused.value, "lugre");
     // A stiction design is still solved exactly, through the same call.
     let stiction = shipped("lugre-1995-stiction.toml");
-    let exact = stickslip::simulate_for(&stiction.design, stiction.duration).unwrap();
+    let exact = stickslip::simulate_for(stiction.design(), stiction.duration()).unwrap();
     let cli = cli_metrics("lugre-1995-stiction.toml");
     assert_eq!(exact.period, cli["period"].as_f64());
     assert_eq!(exact.velocity_margin, cli["velocity_margin"].as_f64().unwrap());

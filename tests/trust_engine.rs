@@ -6,7 +6,7 @@ mod common;
 use common::problem;
 
 use assert_cmd::Command;
-use stickslip::engine::method::{steady_sliding, Method};
+use stickslip::engine::method::steady_sliding;
 use stickslip::Problem;
 
 /// The problem file `name` with `--set` overrides, validated.
@@ -140,10 +140,10 @@ fn defect_09_numerical_work_is_bounded() {
     assert!(err.contains("system.mass") && err.contains("natural periods"), "{err}");
     // A creeping drive settles to steady sliding: the slide is not integrated for 3.7e7 s.
     let slow = load("stribeck-unstable.toml", &["system.drive_velocity=1e-7"]);
-    let m = slow.method.metrics(&slow.design, slow.duration).unwrap();
+    let m = slow.method().metrics(slow.design(), slow.duration()).unwrap();
     assert!(!m.stick_slip && m.steady_sliding == Some(true), "{m:?}");
     assert_eq!(m.velocity_amplitude, Some(0.0));
-    assert!(slow.duration > 3e7, "{}", slow.duration);
+    assert!(slow.duration() > 3e7, "{}", slow.duration());
 }
 
 #[test]
@@ -182,7 +182,7 @@ fn defect_10_designs_whose_scales_overflow_are_refused_by_name() {
     assert!(!series.exists());
     // Within the range every series value is finite, however overdamped.
     let edge = load("seed-sample.toml", &["system.damping_ratio=1e100"]);
-    let samples = edge.method.sample(&edge.design, 10.0, 1.0).unwrap();
+    let samples = edge.method().sample(edge.design(), 10.0, 1.0).unwrap();
     assert!(samples
         .iter()
         .all(|s| s.t.is_finite() && s.x.is_finite() && s.v.is_finite()));
@@ -222,24 +222,24 @@ fn defect_16_a_lasting_oscillation_is_not_steady_sliding() {
         "stribeck-unstable.toml",
         &["system.damping=3.0", "simulation.duration=300"],
     );
-    let m = lasting.method.metrics(&lasting.design, lasting.duration).unwrap();
+    let m = lasting.method().metrics(lasting.design(), lasting.duration()).unwrap();
     assert!(!m.stick_slip, "{m:?}");
     assert!(m.sliding_stability_margin.unwrap() < 0.0);
     assert_eq!(m.steady_sliding, Some(false));
     // The velocity swings between about 0.01 and 0.18 m/s.
     let amplitude = m.velocity_amplitude.unwrap();
     assert!((0.08..0.095).contains(&amplitude), "{amplitude}");
-    assert!(!steady_sliding(&lasting.design, &lasting.method).unwrap());
+    assert!(!steady_sliding(lasting.design(), lasting.method()).unwrap());
     // Stiction without a friction drop: ζ > 0 decays to steady sliding, ζ = 0 never does.
     for (zeta, settles) in [("0.141", true), ("0", false)] {
         let p = load(
             "seed-sample.toml",
             &["friction.static_ratio=1", &format!("system.damping_ratio={zeta}")],
         );
-        let m = p.method.metrics(&p.design, p.duration).unwrap();
+        let m = p.method().metrics(p.design(), p.duration()).unwrap();
         assert!(!m.stick_slip);
         assert_eq!(m.steady_sliding, Some(settles), "ζ = {zeta}");
-        assert_eq!(steady_sliding(&p.design, &p.method).unwrap(), settles, "ζ = {zeta}");
+        assert_eq!(steady_sliding(p.design(), p.method()).unwrap(), settles, "ζ = {zeta}");
         let a = m.velocity_amplitude.unwrap();
         if settles {
             assert!(a < 1e-6, "{a}");
@@ -248,17 +248,14 @@ fn defect_16_a_lasting_oscillation_is_not_steady_sliding() {
             assert!((a - 0.1).abs() < 1e-12, "{a}");
         }
         // The numerical engine measures the same from its record.
-        let numerical = Method {
-            engine: stickslip::engine::method::Engine::Numerical,
-            ..p.method
-        };
-        let n = numerical.metrics(&p.design, p.duration).unwrap();
+        let numerical = p.method().with_numerical_engine();
+        let n = numerical.metrics(p.design(), p.duration()).unwrap();
         assert_eq!(n.steady_sliding, Some(settles), "numerical ζ = {zeta}: {n:?}");
         assert!((n.velocity_amplitude.unwrap() - a).abs() < 1e-4, "{n:?} vs {a}");
     }
     // Stick-slip: the swing from rest to the peak.
     let seed = load("seed-sample.toml", &[]);
-    let m = seed.method.metrics(&seed.design, seed.duration).unwrap();
+    let m = seed.method().metrics(seed.design(), seed.duration()).unwrap();
     assert_eq!(m.velocity_amplitude, Some(0.5 * m.peak_velocity.unwrap()));
     assert_eq!(m.steady_sliding, Some(false));
     // Sweep rows keep their columns; simulate's CSV adds the two at the end.
@@ -271,8 +268,11 @@ fn defect_16_a_lasting_oscillation_is_not_steady_sliding() {
 
 /// The metrics and a series of `problem`, from the same run settings.
 fn metrics_and_series(problem: &Problem, step: f64) -> (stickslip::Metrics, Vec<stickslip::engine::trajectory::State>) {
-    let metrics = problem.method.metrics(&problem.design, problem.duration).unwrap();
-    let series = problem.method.sample(&problem.design, problem.duration, step).unwrap();
+    let metrics = problem.method().metrics(problem.design(), problem.duration()).unwrap();
+    let series = problem
+        .method()
+        .sample(problem.design(), problem.duration(), step)
+        .unwrap();
     (metrics, series)
 }
 
@@ -332,7 +332,7 @@ fn finding_n1_numerical_stiction_agrees_with_the_exact_engine_at_high_stiffness(
     ];
     let metrics = |engine: &str| {
         let p = load("seed-sample.toml", &[&sets[..], &[engine]].concat());
-        p.method.metrics(&p.design, p.duration).unwrap()
+        p.method().metrics(p.design(), p.duration()).unwrap()
     };
     let (exact, numerical) = (
         metrics("simulation.engine=exact"),
@@ -395,7 +395,7 @@ fn finding_n4_a_creep_that_never_reaches_the_drive_velocity_leaves_the_oscillati
         assert!(metrics.undetermined_reason().is_some(), "{set}");
         // The peak of a monotone rise is its value at the end of the run.
         let last = series.last().unwrap();
-        assert_eq!(last.t, problem.duration);
+        assert_eq!(last.t, problem.duration());
         assert!(last.v < 0.5 * 0.1, "{set}: {last:?}");
         let peak = metrics.peak_velocity.unwrap();
         assert!(series.iter().all(|s| s.v <= peak * (1.0 + 1e-9)), "{set}: {peak}");

@@ -38,14 +38,33 @@ pub enum Engine {
     Numerical,
 }
 
-/// How a design is simulated.
+/// How a design is simulated: the engine and its tolerances, checked against
+/// the design's friction model by [`Method::of`] (the exact engine only for
+/// stiction; tolerances in (0, 0.01]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Method {
-    pub engine: Engine,
-    pub tolerances: Tolerances,
+    engine: Engine,
+    tolerances: Tolerances,
 }
 
 impl Method {
+    /// The engine that simulates the design.
+    pub fn engine(&self) -> Engine {
+        self.engine
+    }
+    /// The numerical engine's tolerances (unused by the exact engine).
+    pub fn tolerances(&self) -> Tolerances {
+        self.tolerances
+    }
+    /// This method with the numerical engine and the same tolerances: valid
+    /// for every design, as the numerical engine solves every friction model.
+    pub fn with_numerical_engine(self) -> Method {
+        Method {
+            engine: Engine::Numerical,
+            ..self
+        }
+    }
+
     /// The method the `[simulation]` section asks for, checked against the model.
     pub fn of(simulation: &SimulationSpec, design: &Design) -> Result<Method, InputError> {
         let exact_possible = design.friction().law == FrictionLaw::Stiction;

@@ -42,7 +42,7 @@ impl Scenario {
     pub fn validate_for_simulation(&self) -> Result<(), InputError> {
         let (design, method, _) = self.resolve()?;
         design.check_time_scales()?;
-        if method.engine == Engine::Numerical {
+        if method.engine() == Engine::Numerical {
             crate::engine::numerical::check_resolution(&design)?;
         }
         Ok(())

@@ -168,17 +168,40 @@ pub struct FigureSpec {
     pub fixed: Option<toml::Table>,
 }
 
-/// A validated problem: the design and how long to simulate it.
+/// A validated problem: the design, how to simulate it and for how long.
+/// Built only by [`ProblemSpec::validate`], so every field is in range.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Problem {
-    pub title: Option<String>,
-    pub design: Design,
-    /// The engine and its tolerances.
-    pub method: Method,
-    /// Simulated time (s), finite and > 0.
-    pub duration: f64,
-    /// Time step of the time series (s), finite and > 0.
-    pub output_step: f64,
+    title: Option<String>,
+    design: Design,
+    method: Method,
+    duration: f64,
+    output_step: f64,
+}
+
+impl Problem {
+    /// The problem's `title`, if it has one.
+    pub fn title(&self) -> Option<&str> {
+        self.title.as_deref()
+    }
+    /// The validated design (SI units).
+    pub fn design(&self) -> &Design {
+        &self.design
+    }
+    /// The engine and its tolerances, from `[simulation]` and the friction model.
+    pub fn method(&self) -> &Method {
+        &self.method
+    }
+    /// Simulated time (s), finite and > 0: `simulation.duration`, or the
+    /// method's default for the design when that is absent.
+    pub fn duration(&self) -> f64 {
+        self.duration
+    }
+    /// Time step of the time series (s), finite and > 0: `simulation.output_step`,
+    /// default the duration / 2000.
+    pub fn output_step(&self) -> f64 {
+        self.output_step
+    }
 }
 
 impl ProblemSpec {

@@ -325,7 +325,7 @@ impl Envelope {
             });
         }
         let (_, method, _) = scenario.resolve()?;
-        let numerical = method.engine == crate::engine::method::Engine::Numerical;
+        let numerical = method.engine() == crate::engine::method::Engine::Numerical;
         let per_interval = self.verification_points(numerical);
         let grid = self.grid(per_interval);
         let mut values = self.evaluate(scenario, objective, &grid)?;

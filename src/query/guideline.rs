@@ -509,10 +509,10 @@ impl Guideline {
         // time response of a size the series guard allows.
         let problem = spec.validate()?;
         problem.check_series_size()?;
-        let metrics = problem.method.metrics(&problem.design, problem.duration)?;
+        let metrics = problem.method().metrics(problem.design(), problem.duration())?;
         let response = problem
-            .method
-            .sample(&problem.design, problem.duration, problem.output_step)?;
+            .method()
+            .sample(problem.design(), problem.duration(), problem.output_step())?;
         let samples = spec.report.as_ref().and_then(|r| r.samples).unwrap_or(101);
         let mut trends = Vec::new();
         let mut ranges = Vec::new();
