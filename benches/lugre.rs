@@ -18,7 +18,7 @@ const STEP: f64 = 2e-3;
 /// threshold crossings and velocity extrema by linear interpolation.
 fn fixed_step(spec: &ProblemSpec, duration: f64, h: f64) -> Metrics {
     let (design, _) = spec.scenario().validate().unwrap();
-    let FrictionLaw::Lugre { stuck_velocity, .. } = design.friction().law else {
+    let FrictionLaw::Lugre { stuck_velocity, .. } = design.friction().law() else {
         panic!("LuGre")
     };
     let u = design.drive_velocity();

@@ -28,7 +28,7 @@ fn seed_sample_matches_the_exact_reference_values() {
 fn freezing_time_is_closed_form_for_both_dampers() {
     let drive = seed_design();
     let ground = design(1.0, 2.0, 0.141, 0.1, 0.1, 1.5, DamperPlacement::Ground);
-    let fs = drive.friction().static_force;
+    let fs = drive.friction().static_force();
     let (k, u, c) = (drive.stiffness(), drive.drive_velocity(), drive.damping());
     assert_relative_eq!(
         simulate(&drive).freezing_time,
@@ -55,7 +55,7 @@ fn undamped_sticking_time_is_twice_the_friction_drop_over_k_u() {
         let m = simulate(&d);
         assert_relative_eq!(
             m.sticking_time.unwrap(),
-            2.0 * (f.static_force - f.kinetic_force) / (k * u),
+            2.0 * (f.static_force() - f.kinetic_force()) / (k * u),
             max_relative = 1e-12
         );
         // Undamped: the slip lasts until the velocity returns to zero at the mirror point.
@@ -208,7 +208,7 @@ fn energy_balance(d: &Design, duration: f64) -> (f64, f64) {
     }
     let last_phase = motion.phases(duration).last().unwrap();
     let end = motion.state_in(&last_phase, duration);
-    let friction_loss = d.friction().kinetic_force * end.x;
+    let friction_loss = d.friction().kinetic_force() * end.x;
     let stored = 0.5 * k * (u * duration - end.x).powi(2) + 0.5 * m * end.v * end.v;
     (driver_work, friction_loss + damper_loss + stored)
 }
@@ -304,7 +304,7 @@ fn equal_static_and_kinetic_friction_gives_no_stick_slip() {
 fn a_block_that_breaks_away_at_once_starts_from_the_relaxed_spring() {
     // c u ≥ F_s with the damper on the drive side: no freezing time.
     let d = design(1.0, 2.0, 1.5, 0.5, 0.05, 1.2, DamperPlacement::Drive);
-    assert!(d.damping() * d.drive_velocity() >= d.friction().static_force);
+    assert!(d.damping() * d.drive_velocity() >= d.friction().static_force());
     let motion = motion(&d);
     let m = simulate(&d);
     assert_eq!(m.freezing_time, 0.0);

@@ -28,7 +28,7 @@ fn any_design() -> impl Strategy<Value = (f64, f64, f64, f64, f64, f64, bool)> {
 }
 
 fn fs_of(d: &Design) -> f64 {
-    d.friction().static_force
+    d.friction().static_force()
 }
 
 fn build((m, k, zeta, u, mu, r, drive): (f64, f64, f64, f64, f64, f64, bool)) -> Design {
@@ -70,7 +70,7 @@ proptest! {
         }
         // The exact engine: stick-slip exactly when the margin is negative (or zero with F_s > F_c).
         let f = d.friction();
-        let sticks = m.velocity_margin < 0.0 || (m.velocity_margin == 0.0 && f.static_force > f.kinetic_force);
+        let sticks = m.velocity_margin < 0.0 || (m.velocity_margin == 0.0 && f.static_force() > f.kinetic_force());
         prop_assert_eq!(m.stick_slip, sticks);
         let json = serde_json::to_string(&m).unwrap();
         prop_assert!(!json.contains("NaN") && !json.contains("inf"));
@@ -93,8 +93,8 @@ proptest! {
                 ..Default::default()
             },
             friction: FrictionSpec {
-                kinetic_force: Some(d.friction().kinetic_force * a * length / (s * s)),
-                static_force: Some(d.friction().static_force * a * length / (s * s)),
+                kinetic_force: Some(d.friction().kinetic_force() * a * length / (s * s)),
+                static_force: Some(d.friction().static_force() * a * length / (s * s)),
                 ..Default::default()
             },
         }
@@ -140,7 +140,7 @@ proptest! {
         // motion) and the friction never exceeds F_s.
         let scale = samples.iter().fold(0.0f64, |m, s| m.max(s.x.abs())) + (fs_of(&d) + d.damping() * d.drive_velocity()) / d.stiffness();
         prop_assert!(samples.windows(2).all(|w| w[1].x >= w[0].x - 1e-12 * scale));
-        let fs = d.friction().static_force;
+        let fs = d.friction().static_force();
         prop_assert!(samples.iter().all(|s| s.friction_force <= fs * (1.0 + 1e-9) && s.friction_force >= -fs));
     }
 }
@@ -155,7 +155,7 @@ proptest! {
         let text = format!(
             "[system]\nmass = {}\nstiffness = {}\ndamping_ratio = 0.1\ndrive_velocity = {}\ndamper = \"{}\"\n\
              [friction]\nkinetic_force = {}\nstatic_force = {}\n",
-            d.mass(), d.stiffness(), d.drive_velocity(), d.damper().name(), f.kinetic_force, f.static_force
+            d.mass(), d.stiffness(), d.drive_velocity(), d.damper().name(), f.kinetic_force(), f.static_force()
         );
         let answer = Advisor::from_spec(&ProblemSpec::parse(&text, "prop", &[]).unwrap()).unwrap().min_damping().unwrap();
         prop_assert!(answer.damping_ratio.is_finite() && answer.damping_ratio >= 0.0 && answer.damping_ratio < 1.0);
@@ -201,7 +201,7 @@ fn regression_stuck_friction_never_exceeds_static_friction() {
     );
     let motion = motion(&d);
     let duration = motion.default_duration();
-    let fs = d.friction().static_force;
+    let fs = d.friction().static_force();
     assert!(motion
         .sample(duration, duration / 500.0)
         .iter()

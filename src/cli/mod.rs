@@ -617,7 +617,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<String> {
     let problem = args.problem.load()?;
     detail(format!(
         "{} friction, {:?} engine (rtol {}, atol {}), simulated for {} s",
-        problem.design().friction().model.name(),
+        problem.design().friction().model().name(),
         problem.method().engine(),
         stickslip::numerics::format::format_shortest(problem.method().tolerances().rtol),
         stickslip::numerics::format::format_shortest(problem.method().tolerances().atol),

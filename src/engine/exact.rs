@@ -157,8 +157,8 @@ impl StictionModel {
             stiffness: design.stiffness(),
             damping: design.damping(),
             drive_velocity: design.drive_velocity(),
-            kinetic_force: friction.kinetic_force,
-            static_force: friction.static_force,
+            kinetic_force: friction.kinetic_force(),
+            static_force: friction.static_force(),
             damper: design.damper(),
             oscillator: Oscillator::new(design.natural_frequency(), design.damping_ratio()),
         }
@@ -337,11 +337,11 @@ impl Motion {
     /// LuGre design, whose motion only the numerical engine gives (see
     /// [`crate::engine::method::Method`]).
     pub fn new(design: &Design) -> Result<Motion, InputError> {
-        let law = design.friction().law;
+        let law = design.friction().law();
         if law != FrictionLaw::Stiction {
             return Err(InputError::new(
                 "friction.model",
-                design.friction().model.name(),
+                design.friction().model().name(),
                 "\"stiction\" for the exact engine (simulate the others with their own engine)",
             ));
         }

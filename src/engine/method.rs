@@ -67,7 +67,7 @@ impl Method {
 
     /// The method the `[simulation]` section asks for, checked against the model.
     pub fn of(simulation: &SimulationSpec, design: &Design) -> Result<Method, InputError> {
-        let exact_possible = design.friction().law == FrictionLaw::Stiction;
+        let exact_possible = design.friction().law() == FrictionLaw::Stiction;
         let engine = simulation.engine.unwrap_or(if exact_possible {
             Engine::Exact
         } else {
@@ -79,7 +79,7 @@ impl Method {
                 "exact",
                 format!(
                     "\"numerical\" for model {} (the exact engine solves the stiction model)",
-                    design.friction().model.name()
+                    design.friction().model().name()
                 ),
             ));
         }
@@ -122,7 +122,7 @@ impl Method {
                 let run = numerical::run(design, duration, self.tolerances, None)?;
                 let margin = numerical::velocity_margin(design, self.tolerances)?;
                 let mut metrics = numerical::metrics_of(&run, duration, design.drive_velocity(), margin)?;
-                if let FrictionLaw::Stribeck { .. } = design.friction().law {
+                if let FrictionLaw::Stribeck { .. } = design.friction().law() {
                     let stability = design.sliding_stability_margin();
                     metrics.sliding_stability_margin = Some(stability);
                     // A linearly unstable slide cannot be where the motion settles.
@@ -155,7 +155,7 @@ impl Method {
         if self.margin(design)? <= 0.0 {
             return Ok(false);
         }
-        if let FrictionLaw::Stribeck { .. } = design.friction().law {
+        if let FrictionLaw::Stribeck { .. } = design.friction().law() {
             if design.sliding_stability_margin() <= 0.0 {
                 return Ok(false);
             }

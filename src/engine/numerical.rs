@@ -351,7 +351,7 @@ fn integrate_slip<T>(
     let mut problem = OdeBuilder::<M>::new()
         .t0(t_start)
         .rtol(tol.rtol)
-        .atol([tol.atol * p.friction.static_force / p.k, tol.atol * p.u])
+        .atol([tol.atol * p.friction.static_force() / p.k, tol.atol * p.u])
         .rhs(move |y: &[f64], _p: &[f64], t: f64, dy: &mut [f64]| {
             dy[0] = y[1];
             dy[1] = acceleration(t, y[0], y[1]);
@@ -424,7 +424,7 @@ fn slip(
     let near_steady_sliding = |t: f64, x: f64, v: f64| {
         let rounding = 16.0 * f64::EPSILON * p.u * t.abs();
         let omega = (p.k / p.m).sqrt();
-        let x_tolerance = tol.atol * p.friction.static_force / p.k + tol.rtol * x.abs() + rounding;
+        let x_tolerance = tol.atol * p.friction.static_force() / p.k + tol.rtol * x.abs() + rounding;
         let v_tolerance = (tol.atol + tol.rtol) * p.u + omega * rounding;
         (x - p.steady_sliding_at(t).x).abs() <= x_tolerance && (v - p.u).abs() <= v_tolerance
     };
@@ -515,7 +515,7 @@ fn slip(
 /// A run of a model with true sticking (stiction or Stribeck).
 fn run_sticking(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -> Result<Run, Error> {
     let plant = Plant::new(design);
-    let fs = plant.friction.static_force;
+    let fs = plant.friction.static_force();
     let mut run = Run::default();
     let mut next_grid = 0u64;
     let (mut t, mut x) = (0.0f64, 0.0f64);
@@ -614,11 +614,11 @@ pub fn lugre_system(
         sigma2,
         stribeck_velocity,
         ..
-    } = p.friction.law
+    } = p.friction.law()
     else {
         return None;
     };
-    let (fc, fs) = (p.friction.kinetic_force, p.friction.static_force);
+    let (fc, fs) = (p.friction.kinetic_force(), p.friction.static_force());
     let g = move |v: f64| lugre_g(fc, fs, stribeck_velocity, v);
     let friction_of = move |y: &[f64]| {
         let z_rate = y[1] - sigma0 * y[1].abs() * y[2] / g(y[1]);
@@ -643,11 +643,11 @@ fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>)
             sigma0, stuck_velocity, ..
         },
         Some((derivatives, friction_of)),
-    ) = (p.friction.law, lugre_system(design))
+    ) = (p.friction.law(), lugre_system(design))
     else {
         return Err(Error::Numerical("run_lugre needs the LuGre law".into()));
     };
-    let fs = p.friction.static_force;
+    let fs = p.friction.static_force();
     let scales = [fs / p.k, p.u, fs / sigma0];
     let mut problem = OdeBuilder::<M>::new()
         .rtol(tol.rtol)
@@ -782,13 +782,13 @@ pub const MAX_PERIODS_PER_FREEZE: f64 = 1e10;
 /// such limit).
 pub fn check_resolution(design: &Design) -> Result<(), InputError> {
     let (m, k, u) = (design.mass(), design.stiffness(), design.drive_velocity());
-    let fs = design.friction().static_force;
+    let fs = design.friction().static_force();
     let periods = fs / (k * u) / (2.0 * std::f64::consts::PI * (m / k).sqrt());
     if periods > MAX_PERIODS_PER_FREEZE {
         return Err(resolution_error(m, k, u, fs, periods));
     }
     let zeta = design.damping_ratio();
-    if !matches!(design.friction().law, FrictionLaw::Lugre { .. }) && zeta > MAX_EXPLICIT_DAMPING_RATIO {
+    if !matches!(design.friction().law(), FrictionLaw::Lugre { .. }) && zeta > MAX_EXPLICIT_DAMPING_RATIO {
         // The explicit solver takes about 4πζ steps per natural period when the damper is stiff.
         return Err(InputError::new(
             "system.damping_ratio",
@@ -801,7 +801,7 @@ pub fn check_resolution(design: &Design) -> Result<(), InputError> {
     }
     if let FrictionLaw::Lugre {
         sigma0, stuck_velocity, ..
-    } = design.friction().law
+    } = design.friction().law()
     {
         // Stiffer bristles make the system too stiff for the BDF solver
         // (σ0/k = 5e11 fails outright); 1e9 k still runs within the step budget.
@@ -862,7 +862,7 @@ fn resolution_error(m: f64, k: f64, u: f64, fs: f64, periods: f64) -> InputError
 /// A numerical run of `design` until `duration`, sampled every `step` if given.
 pub fn run(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -> Result<Run, Error> {
     check_resolution(design)?;
-    match design.friction().law {
+    match design.friction().law() {
         FrictionLaw::Lugre { .. } => run_lugre(design, duration, tol, step),
         _ => run_sticking(design, duration, tol, step),
     }
@@ -882,7 +882,7 @@ pub fn velocity_margin(design: &Design, tol: Tolerances) -> Result<f64, Error> {
     let u = p.u;
     // Forward friction for every v: the slip continued as if it could not stick.
     let acceleration = p.slip_acceleration(1.0);
-    let x_rest = -(p.friction.static_force - p.c_drive * p.u) / p.k;
+    let x_rest = -(p.friction.static_force() - p.c_drive * p.u) / p.k;
     let start = p.after_breakaway(0.0, x_rest, 1.0);
     let horizon = 200.0 * 2.0 * std::f64::consts::PI * (p.m / p.k).sqrt();
     // The acceleration's second sign change is the velocity minimum after the first peak.
@@ -913,7 +913,7 @@ pub fn velocity_margin(design: &Design, tol: Tolerances) -> Result<f64, Error> {
 /// room for slower cycles for the other laws.
 pub fn default_duration(design: &Design) -> f64 {
     let stiction = Motion::of_stiction_forces(design).default_duration();
-    match design.friction().law {
+    match design.friction().law() {
         FrictionLaw::Stiction => stiction,
         _ => 1.5 * stiction,
     }

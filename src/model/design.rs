@@ -168,7 +168,7 @@ impl Design {
 
     /// The dimensionless friction drop `β = (F_s − F_c) / (u √(k m))`.
     pub fn friction_drop(&self) -> f64 {
-        (self.friction.static_force - self.friction.kinetic_force)
+        (self.friction.static_force() - self.friction.kinetic_force())
             / (self.drive_velocity * (self.stiffness * self.mass).sqrt())
     }
 }
@@ -233,7 +233,7 @@ fn scale(
 fn check_scales(d: &Design) -> Result<(), InputError> {
     let l = f64::log10;
     let (m, k, u, c) = (d.mass, d.stiffness, d.drive_velocity, d.damping);
-    let (fc, fs) = (d.friction.kinetic_force, d.friction.static_force);
+    let (fc, fs) = (d.friction.kinetic_force(), d.friction.static_force());
     scale(
         l(2.0 * std::f64::consts::PI) + 0.5 * (l(m) - l(k)),
         (Some(SCALE_RANGE.0), SCALE_RANGE.1),
@@ -512,12 +512,7 @@ impl DesignSpec {
             drive_velocity,
             damper: s.damper.unwrap_or_default(),
             gravity,
-            friction: Friction {
-                model,
-                law,
-                kinetic_force,
-                static_force,
-            },
+            friction: Friction::new(model, law, kinetic_force, static_force),
         };
         Ok(design)
     }

@@ -72,20 +72,47 @@ pub fn lugre_g(kinetic_force: f64, static_force: f64, stribeck_velocity: f64, v:
     kinetic_force + (static_force - kinetic_force) * (-(v / stribeck_velocity).powi(2)).exp()
 }
 
-/// The friction of a validated design.
+/// The friction of a validated design: built only by
+/// [`DesignSpec::validate`](crate::model::design::DesignSpec::validate), so
+/// `0 < F_c ≤ F_s` and the law's parameters are in range.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Friction {
-    pub model: FrictionModel,
-    pub law: FrictionLaw,
-    /// Kinetic (Coulomb) friction force `F_c` (N), > 0.
-    pub kinetic_force: f64,
-    /// Static friction force `F_s` (N), `F_s ≥ F_c`.
-    pub static_force: f64,
+    model: FrictionModel,
+    law: FrictionLaw,
+    kinetic_force: f64,
+    static_force: f64,
 }
 
 impl Friction {
+    /// Friction of a validated design; the caller has checked every value.
+    pub(crate) fn new(model: FrictionModel, law: FrictionLaw, kinetic_force: f64, static_force: f64) -> Friction {
+        Friction {
+            model,
+            law,
+            kinetic_force,
+            static_force,
+        }
+    }
+    /// Which friction model acts.
+    pub fn model(&self) -> FrictionModel {
+        self.model
+    }
+    /// The model's parameters beyond `F_c` and `F_s`.
+    pub fn law(&self) -> FrictionLaw {
+        self.law
+    }
+    /// Kinetic (Coulomb) friction force `F_c` (N), > 0.
+    pub fn kinetic_force(&self) -> f64 {
+        self.kinetic_force
+    }
+    /// Static friction force `F_s` (N), `F_s ≥ F_c`.
+    pub fn static_force(&self) -> f64 {
+        self.static_force
+    }
+
     /// Magnitude of the sliding friction (N) at speed `|v|` (m/s), for the
-    /// models with true sticking; the steady-state curve `g(v)` for LuGre.
+    /// models with true sticking; for LuGre the steady-state friction
+    /// `g(|v|) + σ2 |v|` (bristles at rest, `z = g/σ0`).
     pub fn sliding_magnitude(&self, speed: f64) -> f64 {
         let (fc, fs) = (self.kinetic_force, self.static_force);
         match self.law {

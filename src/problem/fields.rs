@@ -167,10 +167,10 @@ impl Field {
             Field::Damping => design.damping(),
             Field::DriveVelocity => design.drive_velocity(),
             Field::Gravity => design.gravity(),
-            Field::Mu => f.kinetic_force / (design.mass() * design.gravity()),
-            Field::KineticForce => f.kinetic_force,
-            Field::StaticRatio => f.static_force / f.kinetic_force,
-            Field::StaticForce => f.static_force,
+            Field::Mu => f.kinetic_force() / (design.mass() * design.gravity()),
+            Field::KineticForce => f.kinetic_force(),
+            Field::StaticRatio => f.static_force() / f.kinetic_force(),
+            Field::StaticForce => f.static_force(),
             Field::Duration => duration,
         }
     }

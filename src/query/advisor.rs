@@ -154,7 +154,7 @@ impl Advisor {
                 "a finite number > 0",
             ));
         }
-        let criterion = section.criterion.unwrap_or(match design.friction().model {
+        let criterion = section.criterion.unwrap_or(match design.friction().model() {
             crate::model::friction::FrictionModel::Stiction => Criterion::NoSticking,
             _ => Criterion::SteadySliding,
         });

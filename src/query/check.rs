@@ -28,7 +28,7 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
         }
     };
     if let Some(d) = &design {
-        summary.push(format!("{} design", d.friction().model.name()));
+        summary.push(format!("{} design", d.friction().model().name()));
         match spec.scenario().validate().and_then(|_| Method::of(&spec.simulation, d)) {
             Ok(method) => summary.push(format!("{:?} engine", method.engine()).to_lowercase()),
             Err(e) => errors.push(e.into()),

@@ -212,12 +212,12 @@ impl Envelope {
         Ok(WorstPoint {
             values: self.axes.iter().map(|a| a.field).zip(values).collect(),
             margin: velocity_margin,
-            mode_damping: match (objective, design.friction().model) {
+            mode_damping: match (objective, design.friction().model()) {
                 (Objective::Margin, FrictionModel::Stiction) => None,
                 _ => Some(sliding_mode_damping(&design)),
             },
             value: objective.of(velocity_margin, &design),
-            sticks_at_zero: design.friction().static_force > design.friction().kinetic_force,
+            sticks_at_zero: design.friction().static_force() > design.friction().kinetic_force(),
         })
     }
 
@@ -426,7 +426,7 @@ impl Objective {
     /// rises with ζ like the margin.
     fn ordering_known(self, scenario: &Scenario) -> Result<bool, InputError> {
         let (design, _) = scenario.validate()?;
-        Ok(design.friction().model == FrictionModel::Stiction)
+        Ok(design.friction().model() == FrictionModel::Stiction)
     }
 }
 

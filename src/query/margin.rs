@@ -107,7 +107,7 @@ pub fn sliding_mode_damping(design: &crate::model::design::Design) -> f64 {
     );
     let friction = design.friction();
     let slope = friction.sliding_slope(u);
-    let roots = match friction.law {
+    let roots = match friction.law() {
         FrictionLaw::Stiction | FrictionLaw::Stribeck { .. } => quadratic_roots(1.0, (c + slope) / m, k / m).to_vec(),
         FrictionLaw::Lugre {
             sigma0, sigma1, sigma2, ..

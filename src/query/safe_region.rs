@@ -86,7 +86,7 @@ pub fn axis_range(spec: &ProblemSpec, path: &str, flag: &str) -> Result<AxisRang
                 ),
                 Field::StaticRatio => (1.0, (2.0 * value).max(2.0)),
                 Field::StaticForce => {
-                    let fc = design.friction().kinetic_force;
+                    let fc = design.friction().kinetic_force();
                     (fc, (2.0 * value).max(2.0 * fc))
                 }
                 _ => (value / 10.0, value * 10.0),
@@ -223,7 +223,7 @@ pub fn chart_friction_drop(design: &Design) -> Result<f64, InputError> {
         "the friction drop β = (F_s − F_c)/(u √(k m))",
         format!(
             "{beta} (F_s − F_c = {} N, system.drive_velocity = {} m/s, system.stiffness = {} N/m, system.mass = {} kg)",
-            n(f.static_force - f.kinetic_force),
+            n(f.static_force() - f.kinetic_force()),
             n(design.drive_velocity()),
             n(design.stiffness()),
             n(design.mass())

@@ -97,7 +97,7 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
             "A block of mass m is dragged through a spring k and a viscous damper c (damper {}) by a driver moving at u, \
              over a surface with {} friction: static friction F_s while stuck, kinetic friction F_c while sliding.",
             d.damper().name(),
-            f.model.name()
+            f.model().name()
         )),
         Block::Table {
             class: "parameters",
@@ -108,9 +108,9 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
                 vec!["damping c".into(), n(d.damping()), "N·s/m".into()],
                 vec!["damping ratio ζ".into(), n(d.damping_ratio()), "–".into()],
                 vec!["drive velocity u".into(), n(d.drive_velocity()), "m/s".into()],
-                vec!["kinetic friction F_c".into(), n(f.kinetic_force), "N".into()],
-                vec!["static friction F_s".into(), n(f.static_force), "N".into()],
-                vec!["F_s/F_c".into(), n(f.static_force / f.kinetic_force), "–".into()],
+                vec!["kinetic friction F_c".into(), n(f.kinetic_force()), "N".into()],
+                vec!["static friction F_s".into(), n(f.static_force()), "N".into()],
+                vec!["F_s/F_c".into(), n(f.static_force() / f.kinetic_force()), "–".into()],
                 vec!["friction drop β = (F_s − F_c)/(u√(km))".into(), n(g.beta), "–".into()],
             ],
         },
@@ -284,7 +284,7 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
     for i in 0..g.maps.len() {
         b.push(Block::Figure(maps_start + i));
     }
-    let model = g.design.friction().model;
+    let model = g.design.friction().model();
     b.push(Block::Paragraph(if model == crate::model::friction::FrictionModel::Stiction {
         format!(
             "On the universal chart this design sits at β = {}, ζ = {}; the critical damping ratio there is ζ*(β) = {}, \
@@ -373,7 +373,7 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
         text: "How these numbers were obtained".into(),
     });
     b.push(Block::List(vec![
-        format!("Friction model: {}; damper: {}.", f.model.name(), d.damper().name()),
+        format!("Friction model: {}; damper: {}.", f.model().name(), d.damper().name()),
         "Engine: the exact solution of the stiction model — each slip a free damped oscillator in closed form, \
          each stick a linear force ramp; stick instants found by bracketed Newton iteration to machine precision."
             .into(),

@@ -19,9 +19,9 @@ pub fn simulation_table(title: Option<&str>, design: &Design, metrics: &Metrics)
         format_significant(design.damping(), 6),
         format_significant(design.damping_ratio(), 6),
         format_significant(design.drive_velocity(), 6),
-        format_significant(friction.kinetic_force, 6),
-        format_significant(friction.static_force, 6),
-        friction.model.name(),
+        format_significant(friction.kinetic_force(), 6),
+        format_significant(friction.static_force(), 6),
+        friction.model().name(),
         design.damper().name(),
     ));
     out.push_str(&metrics_lines(metrics));

@@ -97,8 +97,8 @@ pub fn simulate(design: &Design, h: f64, duration: f64) -> BruteForce {
         k: design.stiffness(),
         c: design.damping(),
         u: design.drive_velocity(),
-        fc: friction.kinetic_force,
-        fs: friction.static_force,
+        fc: friction.kinetic_force(),
+        fs: friction.static_force(),
         drive: design.damper() == DamperPlacement::Drive,
     };
     let mut out = BruteForce::default();
