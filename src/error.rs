@@ -17,6 +17,7 @@ pub struct InputError {
 }
 
 impl InputError {
+    /// The error for `field` holding `value`, with what is `allowed` there.
     pub fn new(field: impl Into<String>, value: impl fmt::Display, allowed: impl Into<String>) -> Self {
         InputError {
             field: field.into(),
@@ -53,15 +54,28 @@ pub enum Error {
     Input(#[from] InputError),
     /// The problem text is not valid TOML or does not fit the problem format.
     #[error("{origin}: {message}")]
-    Syntax { origin: String, message: String },
+    Syntax {
+        /// Where the text came from, usually the file name.
+        origin: String,
+        /// The parser's message, with line and column.
+        message: String,
+    },
     /// A `--set path=value` override that cannot be applied.
     #[error("--set {assignment}: {message}")]
-    Override { assignment: String, message: String },
+    Override {
+        /// The override as written, `path=value`.
+        assignment: String,
+        /// Why it cannot be applied.
+        message: String,
+    },
     /// A point of a sweep holds a bad value.
     #[error("sweep point {index} ({parameters}): {reason}")]
     SweepPoint {
+        /// The point's index in the sweep's row order, from 0.
         index: u64,
+        /// The point's parameter values, `path=value` joined by commas.
         parameters: String,
+        /// What is wrong with the point.
         reason: Box<Error>,
     },
     /// Several problems, reported at once (`stickslip check`).
@@ -73,7 +87,9 @@ pub enum Error {
     /// A file could not be read or written.
     #[error("{}", path.display())]
     Io {
+        /// The file or directory.
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },

@@ -150,6 +150,9 @@ pub struct StictionModel {
 }
 
 impl StictionModel {
+    /// The stiction model of `design`, whatever its friction law: only
+    /// `F_c` and `F_s` are read (the caller decides whether that is the
+    /// design's own model).
     pub fn new(design: &Design) -> Self {
         let friction = design.friction();
         StictionModel {
@@ -164,12 +167,15 @@ impl StictionModel {
         }
     }
 
+    /// Driver velocity `u` (m/s).
     pub fn drive_velocity(&self) -> f64 {
         self.drive_velocity
     }
+    /// Static friction force `F_s` (N): the applied force that breaks the block away.
     pub fn static_force(&self) -> f64 {
         self.static_force
     }
+    /// Kinetic (Coulomb) friction force `F_c` (N) while sliding.
     pub fn kinetic_force(&self) -> f64 {
         self.kinetic_force
     }
@@ -308,6 +314,7 @@ impl StictionModel {
 /// differ when the damper force `c u` alone exceeds `F_s`) and its steady cycle.
 #[derive(Debug, Clone, Copy)]
 pub struct Motion {
+    /// The constants of the closed form.
     pub model: StictionModel,
     /// Time of the first break-away (s): the freezing time.
     pub freezing_time: f64,
@@ -322,11 +329,15 @@ pub struct Motion {
 pub struct SteadyCycle {
     /// Time of the first break-away at `F_e = F_s` (s), where the cycles start.
     pub start: f64,
+    /// Duration of the slip phase (s), break-away to stick.
     pub slip_time: f64,
+    /// Duration of the stick phase (s), `(F_s − F_e)/(k u)` with `F_e` the
+    /// applied force at the stick.
     pub sticking_time: f64,
 }
 
 impl SteadyCycle {
+    /// Slip plus stick (s).
     pub fn period(&self) -> f64 {
         self.slip_time + self.sticking_time
     }

@@ -55,6 +55,7 @@ pub struct Metrics {
 pub struct Undetermined {
     /// The simulated time (s).
     pub duration: f64,
+    /// What the run ended before seeing.
     pub missing: Missing,
 }
 
@@ -134,8 +135,12 @@ pub fn metric_unit(name: &str) -> Option<&'static str> {
 /// A metric's value, for renderers that treat all metrics alike.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum MetricValue {
+    /// A time, frequency, velocity or ratio in the unit [`metric_unit`] gives;
+    /// `None` when undetermined or absent.
     Number(Option<f64>),
+    /// A count (`stick_count`).
     Count(u64),
+    /// A yes/no metric (`stick_slip`, `steady_sliding` when determined).
     Flag(bool),
 }
 

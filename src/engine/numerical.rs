@@ -57,7 +57,11 @@ impl Default for Tolerances {
 /// What happened when, in a numerical run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum EventKind {
+    /// The block starts to slide (`|F_e|` reaches `F_s`; LuGre: `v` rises
+    /// through `stuck_velocity`).
     BreakAway,
+    /// The block comes to rest (`v` reaches 0 with `|F_e| < F_s`; LuGre: `v`
+    /// falls through `stuck_velocity`).
     Stick,
     /// A velocity maximum.
     Peak,
@@ -65,9 +69,12 @@ pub enum EventKind {
     Trough,
 }
 
+/// One located event of a numerical run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Event {
+    /// Time of the event (s), a root located on the dense output.
     pub t: f64,
+    /// What happened.
     pub kind: EventKind,
     /// Velocity at the event (m/s).
     pub v: f64,
@@ -80,8 +87,12 @@ pub struct Event {
 /// dropped, so a long run holds a bounded number of them.
 #[derive(Debug, Clone, Default)]
 pub struct Run {
+    /// The kept events, in time order.
     pub events: Vec<Event>,
+    /// The states on the requested time grid, with every event instant; empty
+    /// when no step was asked for.
     pub samples: Vec<State>,
+    /// The largest velocity seen in the run (m/s).
     pub max_velocity: f64,
     /// Velocity at the end of the run (m/s).
     pub end_velocity: f64,

@@ -9,11 +9,14 @@ use crate::engine::exact::Motion;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Mode {
+    /// At rest on the surface (`v = 0`; LuGre: `|v|` below `stuck_velocity`).
     Stick,
+    /// Sliding.
     Slip,
 }
 
 impl Mode {
+    /// Its name in output (`stick`, `slip`).
     pub fn name(self) -> &'static str {
         match self {
             Mode::Stick => "stick",
@@ -25,6 +28,7 @@ impl Mode {
 /// One stick or slip phase, `[start, end)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Phase {
+    /// Stuck or sliding.
     pub mode: Mode,
     /// Start time (s).
     pub start: f64,
@@ -49,6 +53,7 @@ pub struct State {
     /// Friction force on the block (N), positive against forward motion; while
     /// stuck it balances the applied force.
     pub friction_force: f64,
+    /// Stuck or sliding at this instant.
     pub mode: Mode,
 }
 

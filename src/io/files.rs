@@ -245,6 +245,10 @@ fn temporary_sibling(path: &Path, suffix: &str) -> PathBuf {
 }
 
 impl AtomicFile {
+    /// Start writing the output file `path`: a temporary sibling of its
+    /// target (registered for removal on signals), or the file itself for a
+    /// device, FIFO or socket. A directory or a file without write
+    /// permission is refused.
     pub fn create(path: &Path) -> Result<AtomicFile, Error> {
         let (file, target, temporary, replaces) = match plan(path)? {
             Plan::InPlace => {
@@ -459,6 +463,8 @@ pub struct OutputDir {
 }
 
 impl OutputDir {
+    /// Create the output directory `path` (given with the option `flag`, for
+    /// messages) and its missing parents, remembering the levels created.
     pub fn create(flag: &str, path: &Path) -> Result<OutputDir, Error> {
         check_dir(flag, path)?;
         // The levels missing now, outermost first: each is created (and

@@ -26,6 +26,7 @@ pub enum DamperPlacement {
 }
 
 impl DamperPlacement {
+    /// Its name in problem files and output (`drive`, `ground`).
     pub fn name(self) -> &'static str {
         match self {
             DamperPlacement::Drive => "drive",
@@ -88,7 +89,9 @@ pub struct FrictionSpec {
 /// A design as written by a user.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct DesignSpec {
+    /// The `[system]` section.
     pub system: SystemSpec,
+    /// The `[friction]` section.
     pub friction: FrictionSpec,
 }
 
@@ -143,6 +146,7 @@ impl Design {
     pub fn drive_velocity(&self) -> f64 {
         self.drive_velocity
     }
+    /// Where the viscous damper acts (to the drive or to ground).
     pub fn damper(&self) -> DamperPlacement {
         self.damper
     }
@@ -150,6 +154,7 @@ impl Design {
     pub fn gravity(&self) -> f64 {
         self.gravity
     }
+    /// The friction law and its forces.
     pub fn friction(&self) -> Friction {
         self.friction
     }

@@ -29,6 +29,7 @@ pub enum FrictionModel {
 }
 
 impl FrictionModel {
+    /// Its name in problem files and output (`stiction`, `stribeck`, `lugre`).
     pub fn name(self) -> &'static str {
         match self {
             FrictionModel::Stiction => "stiction",
@@ -41,7 +42,9 @@ impl FrictionModel {
 /// The parameters of a friction law beyond `F_c` and `F_s`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FrictionLaw {
+    /// Stiction: no parameters beyond the forces.
     Stiction,
+    /// The Stribeck curve `F_c + (F_s − F_c) exp(−(|v|/v_s)^δ) + σ_v |v|`.
     Stribeck {
         /// Stribeck velocity `v_s` (m/s), > 0.
         velocity: f64,
@@ -50,6 +53,7 @@ pub enum FrictionLaw {
         /// Viscous friction `σ_v` (N·s/m), ≥ 0.
         viscous: f64,
     },
+    /// The LuGre bristle model.
     Lugre {
         /// Bristle stiffness `σ0` (N/m), > 0.
         sigma0: f64,

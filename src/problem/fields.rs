@@ -12,16 +12,27 @@ use crate::problem::scenario::Scenario;
 /// A numeric field of a problem file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Field {
+    /// `system.mass`, block mass `m` (kg).
     Mass,
+    /// `system.stiffness`, spring stiffness `k` (N/m).
     Stiffness,
+    /// `system.damping_ratio`, `ζ = c / (2 √(k m))` (–); pair of [`Field::Damping`].
     DampingRatio,
+    /// `system.damping`, viscous damping `c` (N·s/m); pair of [`Field::DampingRatio`].
     Damping,
+    /// `system.drive_velocity`, driver velocity `u` (m/s).
     DriveVelocity,
+    /// `system.gravity`, gravitational acceleration `g` (m/s²).
     Gravity,
+    /// `friction.mu`, friction coefficient `μ = F_c / (m g)` (–); pair of [`Field::KineticForce`].
     Mu,
+    /// `friction.kinetic_force`, `F_c` (N); pair of [`Field::Mu`].
     KineticForce,
+    /// `friction.static_ratio`, `F_s / F_c` (–); pair of [`Field::StaticForce`].
     StaticRatio,
+    /// `friction.static_force`, `F_s` (N); pair of [`Field::StaticRatio`].
     StaticForce,
+    /// `simulation.duration`, the simulated time (s).
     Duration,
 }
 

@@ -6,7 +6,9 @@ use crate::model::design::EXCLUSIVE_PAIRS;
 /// (`0.2`, `"ground"`, `true`); text that is not TOML is taken as a string.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Override {
+    /// The dotted path of the value, e.g. `friction.mu`.
     pub path: String,
+    /// The new value.
     pub value: toml::Value,
     /// The override as the user wrote it, for messages.
     pub written: String,
@@ -40,7 +42,7 @@ impl std::str::FromStr for Override {
 }
 
 /// A TOML value from its text; text that is no TOML value is a string.
-pub fn parse_value(text: &str) -> toml::Value {
+fn parse_value(text: &str) -> toml::Value {
     toml::from_str::<toml::Table>(&format!("value = {text}"))
         .ok()
         .and_then(|mut table| table.remove("value"))
@@ -49,7 +51,7 @@ pub fn parse_value(text: &str) -> toml::Value {
 
 /// Set `path` (dotted, e.g. `friction.mu`) to `value` in a TOML table, making
 /// the tables on the way. Setting one field of an either-or pair removes the other.
-pub fn set_path(table: &mut toml::Table, path: &str, value: toml::Value) -> Result<(), String> {
+pub(crate) fn set_path(table: &mut toml::Table, path: &str, value: toml::Value) -> Result<(), String> {
     let parts: Vec<&str> = path.split('.').map(str::trim).collect();
     let (last, parents) = parts.split_last().ok_or("empty path")?;
     let mut current = table;

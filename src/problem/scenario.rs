@@ -9,7 +9,9 @@ use crate::model::design::{Design, DesignSpec};
 /// written, cheap to copy: one per sweep point or trial design.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Scenario {
+    /// The `[system]` and `[friction]` sections.
     pub design: DesignSpec,
+    /// The `[simulation]` section.
     pub simulation: SimulationSpec,
 }
 

@@ -28,10 +28,17 @@ pub const MAX_SERIES_ROWS: f64 = 1e7;
 pub struct ProblemSpec {
     /// A title for outputs and reports.
     pub title: Option<String>,
+    /// `[system]`: mass, spring, damper and drive.
+    // Without a description in the schema, as before these docs.
+    #[schemars(description = "")]
     #[serde(default)]
     pub system: SystemSpec,
+    /// `[friction]`: the friction model and its forces.
+    #[schemars(description = "")]
     #[serde(default)]
     pub friction: FrictionSpec,
+    /// `[simulation]`: duration, output step, engine and tolerances.
+    #[schemars(description = "")]
     #[serde(default)]
     pub simulation: SimulationSpec,
     /// `[sweep]`: parameter paths (TOML dotted keys) mapped to lists or ranges; see [`crate::query::sweep`].
