@@ -1,7 +1,11 @@
 //! The exact solution of the stiction model.
 //!
-//! While the block slides forward, its velocity relative to the driver,
-//! `e = v − u`, obeys the free damped oscillator
+//! The motion alternates between stick and slip phases, each in closed form,
+//! so no step size or tolerance is involved.
+//!
+//! **Slip.** While the block slides forward, friction is the constant `F_c`
+//! and its velocity relative to the driver, `e = v − u`, obeys the free damped
+//! oscillator
 //!
 //! ```text
 //!     ë + 2ζω ė + ω² e = 0,      ω = √(k/m),  ζ = c / (2√(k m)),
@@ -11,19 +15,35 @@
 //! `s_eq + (m ė + c e)/k`, with `s_eq = F_c/k` for the "drive" damper and
 //! `(F_c + c u)/k` for the "ground" damper). A slip starts from rest,
 //! `e(0) = −u`, with the acceleration `ė(0) = (F_e − F_c)/m` that the applied
-//! force `F_e ≥ F_s` gives at break-away. Every event is an extremum or a level
-//! crossing of a closed-form function:
+//! force `F_e ≥ F_s` gives at break-away. The oscillator is written as
+//! `e(t) = e(0) C(t) + (ė(0) + ζω e(0)) S(t)` with the decaying basis
+//! `e^{−ζωt} (cos ω_d t, sin(ω_d t)/ω_d)`, `ω_d = ω √((1 − ζ)(1 + ζ))`, for
+//! ζ < 1, `e^{−ωt} (1, t)` at ζ = 1, and the hyperbolic pair through the slow
+//! root and `expm1` for ζ > 1, so it stays accurate as ζ → 0, through ζ = 1
+//! and for long times.
+//!
+//! **Events.** Every event is an extremum or a level crossing of this
+//! closed-form function:
 //!
 //! - velocity extrema are the roots of `ė`, in closed form (`atan2`, `atanh`);
 //! - consecutive extrema of an underdamped `e` shrink by
 //!   `ρ = exp(−πζ/√(1−ζ²))`, so the lowest velocity after the first peak is
 //!   `u − ρ (v_peak − u)`, and the velocity margin `M = v_min/u` is exact;
+//!   a critically or overdamped slip has at most one extremum and never
+//!   returns to `v = 0` (`M = 1`): ζ ≥ 1 never sticks again;
 //! - the stick is the root of `e(t) = −u` between the first peak and the
 //!   following minimum, where `e` is monotone: a bracketed Newton iteration
-//!   finds it to machine precision.
+//!   finds it to machine precision. From rest with `u > 0` the block cannot
+//!   slide backwards: at the stick `F_e = F_c + m v̇ ≤ F_c < F_s`.
 //!
-//! While stuck, the applied force `F_e` (spring, plus `c u` for the "drive"
-//! damper) rises at `k u`, so every stick phase lasts `(F_s − F_e)/(k u)`.
+//! **Stick.** While stuck, the applied force `F_e` (spring, plus `c u` for the
+//! "drive" damper) rises at `k u`, so a stick phase that starts at `F_e` lasts
+//! `(F_s − F_e)/(k u)`; from the initial rest (relaxed spring) the first
+//! break-away, the freezing time, is at `(F_s − c_d u)/(k u)` (`c_d = c` for
+//! the "drive" damper, 0 for "ground"), or at once when `c_d u ≥ F_s`. Every
+//! later break-away starts from the same state (`v = 0`, `F_e = F_s`), so the
+//! cycle after the first break-away at `F_s` is already the steady cycle, and
+//! [`Motion`] stores only the opening and that cycle.
 
 use crate::engine::metrics::{Metrics, Missing, Undetermined};
 use crate::error::InputError;

@@ -164,7 +164,7 @@ impl Method {
         Ok(metrics.steady_sliding.unwrap_or(false))
     }
 
-    /// The velocity margin of `design` (defined in `crate::query::margin`).
+    /// The velocity margin `v_min / u` of `design` (–), defined in [`crate::engine::metrics`].
     pub fn margin(&self, design: &Design) -> Result<f64, Error> {
         match self.engine {
             Engine::Exact => {

@@ -1,4 +1,45 @@
 //! The stick-slip metrics: one definition, used by every command.
+//!
+//! Every engine reports the same [`Metrics`] of a motion from rest with the
+//! spring relaxed, simulated until a duration `T` (s):
+//!
+//! | metric | unit | definition |
+//! |---|---|---|
+//! | `freezing_time` | s | from `t = 0` to the first break-away |
+//! | `sticking_time` | s | one stick phase of the steady cycle; 0 when the block never sticks again |
+//! | `slip_time` | s | the slip phase of the steady cycle, break-away to stick; none without stick-slip |
+//! | `period` | s | `sticking_time + slip_time`; none without stick-slip |
+//! | `frequency` | Hz | `1 / period`; none without stick-slip |
+//! | `peak_velocity` | m/s | the block's largest velocity (its supremum where it is only approached) |
+//! | `stick_count` | – | stick phases that begin after the first break-away and before `T` |
+//! | `velocity_margin` | – | `M = v_min / u`, below |
+//! | `stick_slip` | – | whether the steady motion is stick-slip: `M ≤ 0` |
+//! | `sliding_stability_margin` | N·s/m | Stribeck only: `c + dF/dv` at `v = u`, below |
+//! | `velocity_amplitude` | m/s | half the swing between the run's last two velocity extrema |
+//! | `steady_sliding` | – | whether the motion settles to sliding at `v = u` |
+//!
+//! **Velocity margin.** `v_min` is the lowest block velocity after the first
+//! velocity peak of a slip that starts from rest at `F_e = F_s`, with the
+//! forward-sliding dynamics carried on past `v = 0` as if the block could not
+//! stick, so that `M < 0` where the real block sticks. `M` is continuous in
+//! every parameter and `M > 0` exactly when there is no stick-slip (1 where
+//! the velocity never falls after its peak, e.g. overdamped), which makes it
+//! the constraint of the design queries; the sticking time, 0 on the whole
+//! safe side and jumping there, is not.
+//!
+//! **Sliding stability margin.** Linearising the slide at `v = u` gives the
+//! damping `c + dF/dv(u)`: where the Stribeck curve falls faster than the
+//! damper holds it, steady sliding is unstable and a friction-induced
+//! oscillation lasts even without sticking.
+//!
+//! **Steady sliding** means no stick-slip and an oscillation that decays; the
+//! velocity amplitude is about 0 then, half the peak velocity for stick-slip
+//! (the block rests at `v = 0`) and constant for a lasting oscillation.
+//!
+//! The stick-slip cycle metrics are those of the steady cycle, the one after
+//! the first break-away at `F_e = F_s`; they do not depend on `T` as long as
+//! the run saw that cycle. A numerical run that ended too early leaves them
+//! `None`, with [`Undetermined`] saying what it did not see.
 
 use serde::Serialize;
 

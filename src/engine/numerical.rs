@@ -7,24 +7,43 @@
 //! **Models with true sticking** switch between modes as Modelica's
 //! Forward/Stuck/Backward state machine does. While stuck nothing needs
 //! integrating: the applied force `F_e = k (u t − x) + c_d u` (`c_d = c` for the
-//! "drive" damper) rises linearly, so the break-away instant is exact. A slip
-//! is integrated (explicit Runge–Kutta, `tsit45`) with
-//! `m v̇ = k (u t − x) + c_d (u − v) − c_g v − sgn(v) F(|v|)` and roots on
+//! "drive" damper) rises linearly, so the break-away instant, where `F_e`
+//! reaches `F_s`, is exact. A slip is integrated in `(x, v)` (explicit
+//! Runge–Kutta, `tsit45`) with
+//! `m v̇ = k (u t − x) + c_d (u − v) − c_g v − sgn(v) F(|v|)` (`c_g = c` for
+//! the "ground" damper), `F` the sliding friction of the law, and roots on
 //! `v` (a stick, if `|F_e| < F_s` there) and on `v̇` (velocity extrema).
 //!
-//! **LuGre** is one smooth, stiff system in `(x, v, z)`, integrated by BDF;
-//! the block counts as stuck while `v` is below `stuck_velocity`, so
-//! break-away and stick are the roots of `v − stuck_velocity`.
+//! **LuGre** is one smooth, stiff system in `(x, v, z)`,
+//! `m v̇ = k (u t − x) + c_d (u − v) − c_g v − F`, `F = σ0 z + σ1 ż + σ2 v`,
+//! `ż = v − σ0 |v| z / g(v)` (see [`lugre_g`]), integrated by BDF with a
+//! directional-difference Jacobian; the block counts as stuck while `v` is
+//! below `stuck_velocity`, so break-away and stick are the roots of
+//! `v − stuck_velocity`.
+//!
+//! **Event location.** After every solver step the event functions are
+//! evaluated at both ends; a sign change is located by Brent's method on
+//! the step's dense output (`locate`), to the precision of the interpolant,
+//! and the mode switches there. The solver's own root finding is not used:
+//! it panicked at extreme parameters.
 //!
 //! The velocity margin carries the forward-slip dynamics on past `v = 0`, as
 //! the closed form does: a slip from a break-away at `F_s`, integrated with
-//! forward friction until the velocity minimum after its first peak.
+//! forward friction until the velocity minimum after its first peak
+//! (definition in [`crate::engine::metrics`]).
 //!
-//! **Bounded work.** A run takes at most [`MAX_RUN_STEPS`] solver steps
-//! (refused early, naming `simulation.duration`, when its pace says it
-//! would take more) and keeps a bounded number of events; a linearly stable
-//! slide that has settled onto `v = u` within the tolerances is continued
-//! as exact steady sliding instead of being integrated.
+//! **Limits.** Results carry the integration error of the tolerances
+//! ([`Tolerances`], default `1e-8`), so they agree with the exact engine to
+//! about that, not to machine precision. [`check_resolution`] refuses what
+//! the solvers cannot resolve: a freezing-time scale beyond
+//! [`MAX_PERIODS_PER_FREEZE`] natural periods, a damping ratio above
+//! [`MAX_EXPLICIT_DAMPING_RATIO`] for the explicit slip, LuGre bristles
+//! stiffer than `1e9 k` or a stuck threshold above `u/10`. A run takes at
+//! most [`MAX_RUN_STEPS`] solver steps (refused early, naming
+//! `simulation.duration`, when its pace says it would take more) and keeps a
+//! bounded number of events; a linearly stable slide that has settled onto
+//! `v = u` within the tolerances is continued as exact steady sliding instead
+//! of being integrated. A metric the run ended too early to see is `None`.
 
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod};
 
@@ -881,7 +900,7 @@ pub fn run(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -
 
 /// The velocity margin `v_min/u` of a slip from a break-away at `F_s`,
 /// carried on past `v = 0` with forward friction, until the velocity minimum
-/// after its first peak (the definition of `crate::query::margin`). For LuGre the forward friction is its
+/// after its first peak (defined in [`crate::engine::metrics`]). For LuGre the forward friction is its
 /// steady-state curve `g(v) + σ2 v` (bristles in equilibrium): the bristles
 /// would otherwise hold a sticking block near `v = 0` and hide how far it is
 /// from smooth sliding.

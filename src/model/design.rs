@@ -1,5 +1,29 @@
 //! A validated design: the parameters of the model in SI units.
 //!
+//! **The system.** One degree of freedom: a block of mass `m` (kg) on a rough
+//! stationary surface, pulled through a spring `k` (N/m) and a viscous damper
+//! `c` (N·s/m) by a driver that moves at constant velocity `u` (m/s), so its
+//! position is `u t`. At `t = 0` the spring is relaxed and the block at rest.
+//! With `x` the block's position and `F` the friction force,
+//!
+//! ```text
+//!     m ẍ = k (u t − x) + c (u − ẋ) − F      damper "drive" (default): between driver and block
+//!     m ẍ = k (u t − x) − c ẋ       − F      damper "ground": between block and surface
+//! ```
+//!
+//! The "ground" placement is where the LuGre paper's viscous term `σ2 v`
+//! acts. For the stiction model both placements give the same steady
+//! stick-slip cycle but different freezing times: the damper force `c u` of a
+//! "drive" damper acts on the block while it is stuck.
+//!
+//! **Parameters.** The damping is given either as `c` or as the damping ratio
+//! `ζ = c / (2 √(k m))` ([`critical_damping`] is `2 √(k m)`); the kinetic
+//! (Coulomb) friction as `F_c` or as `F_c = μ m g` (`g` = 9.81 m/s² unless
+//! set); the static friction as `F_s` or as `F_s = static_ratio · F_c`,
+//! `static_ratio ≥ 1`. Each of these is an either-or pair
+//! ([`EXCLUSIVE_PAIRS`]): exactly one of the two is written, and setting one
+//! (`--set`, a sweep axis) clears the other.
+//!
 //! [`DesignSpec`] is what a user writes (the `[system]` and `[friction]`
 //! sections of a problem file, with their either-or pairs); [`Design`] is what
 //! the engines take, and it cannot hold a bad design: its only constructor is

@@ -9,7 +9,7 @@
 //! `F_c + (F_s − F_c) exp(−(|v|/v_s)^δ) + σ_v |v|` against the motion.
 //!
 //! **lugre** (Canudas de Wit, Olsson, Åström, Lischinsky 1995): bristle
-//! deflection `ż = v − σ0 |v| z / g(v)`, `g(v) = F_c + (F_s − F_c) exp(−(v/v_s)²)`,
+//! deflection `ż = v − σ0 |v| z / g(v)`, `g(v) = F_c + (F_s − F_c) exp(−(v/v_s)²)` ([`lugre_g`]),
 //! friction `σ0 z + σ1 ż + σ2 v`; the block counts as stuck while `|v|` is
 //! below a stated threshold.
 
