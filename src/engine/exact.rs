@@ -209,7 +209,7 @@ impl StictionModel {
     }
 
     /// The part of the applied force that the damper adds while the block is at rest (N).
-    pub fn damper_force_at_rest(&self) -> f64 {
+    pub(crate) fn damper_force_at_rest(&self) -> f64 {
         match self.damper {
             DamperPlacement::Drive => self.damping * self.drive_velocity,
             DamperPlacement::Ground => 0.0,
@@ -217,30 +217,30 @@ impl StictionModel {
     }
 
     /// Applied force `F_e` (N) on the block at rest with spring stretch `s` (m).
-    pub fn applied_force_at_rest(&self, stretch: f64) -> f64 {
+    pub(crate) fn applied_force_at_rest(&self, stretch: f64) -> f64 {
         self.stiffness * stretch + self.damper_force_at_rest()
     }
 
     /// Rate at which the applied force rises while the block is stuck (N/s).
-    pub fn force_rate(&self) -> f64 {
+    pub(crate) fn force_rate(&self) -> f64 {
         self.stiffness * self.drive_velocity
     }
 
     /// Duration of a stick phase that starts with applied force `F_e` (s);
     /// zero when `F_e ≥ F_s` (the block breaks away at once).
-    pub fn stick_duration(&self, applied_force: f64) -> f64 {
+    pub(crate) fn stick_duration(&self, applied_force: f64) -> f64 {
         ((self.static_force - applied_force) / self.force_rate()).max(0.0)
     }
 
     /// Relative velocity `e = v − u` and its rate `ė` (m/s, m/s²) a time `tau`
     /// (s) after a break-away with applied force `breakaway_force`.
-    pub fn slip_state(&self, breakaway_force: f64, tau: f64) -> (f64, f64) {
+    pub(crate) fn slip_state(&self, breakaway_force: f64, tau: f64) -> (f64, f64) {
         let initial_acceleration = (breakaway_force - self.kinetic_force) / self.mass;
         self.oscillator.state(-self.drive_velocity, initial_acceleration, tau)
     }
 
     /// Spring stretch (m) during a slip with relative velocity `e` and its rate `ė`.
-    pub fn slip_stretch(&self, e: f64, e_rate: f64) -> f64 {
+    pub(crate) fn slip_stretch(&self, e: f64, e_rate: f64) -> f64 {
         let equilibrium = match self.damper {
             DamperPlacement::Drive => self.kinetic_force / self.stiffness,
             DamperPlacement::Ground => (self.kinetic_force + self.damping * self.drive_velocity) / self.stiffness,
@@ -402,7 +402,7 @@ impl Motion {
     }
 
     /// The slip that follows a break-away with applied force `F_e`.
-    pub fn slip_from(&self, breakaway_force: f64) -> &SlipOutcome {
+    pub(crate) fn slip_from(&self, breakaway_force: f64) -> &SlipOutcome {
         if breakaway_force == self.first_slip.breakaway_force {
             &self.first_slip
         } else {

@@ -196,7 +196,7 @@ impl fmt::Display for Field {
 /// Refuse both fields of an either-or pair among `fields`, the parameters of
 /// one section (`sweep`, `envelope`): setting one clears the other, so only
 /// the later would act while both are reported.
-pub fn refuse_both_of_a_pair(fields: &[Field], section: &str) -> Result<(), InputError> {
+pub(crate) fn refuse_both_of_a_pair(fields: &[Field], section: &str) -> Result<(), InputError> {
     for (i, field) in fields.iter().enumerate() {
         if let Some(partner) = field.partner().filter(|p| fields[..i].contains(p)) {
             return Err(InputError::new(

@@ -363,7 +363,7 @@ impl Problem {
 pub const MAX_PROBLEM_FILE: u64 = 16 << 20;
 
 /// The UTF-8 text of the file at `path`, which may hold at most `limit` bytes.
-pub fn read_capped(path: &Path, limit: u64) -> Result<String, Error> {
+pub(crate) fn read_capped(path: &Path, limit: u64) -> Result<String, Error> {
     let file = std::fs::File::open(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
