@@ -521,7 +521,7 @@ fn remove_live(live: &[PathBuf]) {
     }
 }
 
-/// Read an input of the run ([`crate::problem::spec::read_capped`]) and record it,
+/// Read an input of the run (UTF-8 text of at most `limit` bytes) and record it,
 /// so that no output of the run replaces it.
 pub fn read_input(path: &Path, limit: u64) -> Result<String, Error> {
     let text = crate::problem::spec::read_capped(path, limit)?;
