@@ -846,7 +846,7 @@ fn report(args: &ReportArgs) -> anyhow::Result<()> {
     let guideline = Guideline::compute(&spec)?;
     let mut command = format!("stickslip report {}", args.file.display());
     for o in &args.overrides {
-        command.push_str(&format!(" --set {}", o.written));
+        command.push_str(&format!(" --set {}", o.written()));
     }
     command.push_str(&format!(" --out {}", args.out.display()));
     let figures = document::figures(&guideline).map_err(anyhow::Error::msg)?;

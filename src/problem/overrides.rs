@@ -4,14 +4,28 @@ use crate::model::design::EXCLUSIVE_PAIRS;
 
 /// One `--set path=value` override. The value is read as a TOML value
 /// (`0.2`, `"ground"`, `true`); text that is not TOML is taken as a string.
+/// Built only by parsing (`"friction.mu=0.2".parse()`), so the path is a
+/// dotted path without empty parts.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Override {
+    path: String,
+    value: toml::Value,
+    written: String,
+}
+
+impl Override {
     /// The dotted path of the value, e.g. `friction.mu`.
-    pub path: String,
+    pub fn path(&self) -> &str {
+        &self.path
+    }
     /// The new value.
-    pub value: toml::Value,
+    pub fn value(&self) -> &toml::Value {
+        &self.value
+    }
     /// The override as the user wrote it, for messages.
-    pub written: String,
+    pub fn written(&self) -> &str {
+        &self.written
+    }
 }
 
 impl std::str::FromStr for Override {

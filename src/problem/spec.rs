@@ -231,7 +231,7 @@ impl ProblemSpec {
             }
         }
         for o in overrides {
-            let Ok(field) = Field::from_path(&o.path, "--set") else {
+            let Ok(field) = Field::from_path(o.path(), "--set") else {
                 continue;
             };
             let held = axes.iter().find(|(_, _, axis)| field.same_quantity(*axis));
@@ -239,16 +239,16 @@ impl ProblemSpec {
                 let hint = if *axis == field {
                     format!(
                         "change the {section} entry instead, e.g. --set {section}.{path}=[{}]",
-                        o.value
+                        o.value()
                     )
                 } else {
                     format!(
                         "{path} and {} are one either-or pair; change the {section} entry instead",
-                        o.path
+                        o.path()
                     )
                 };
                 return Err(Error::Override {
-                    assignment: o.written.clone(),
+                    assignment: o.written().to_string(),
                     message: format!(
                         "[{section}] {path} varies this parameter at every point, so the value would be ignored; {hint}"
                     ),
@@ -277,10 +277,10 @@ impl ProblemSpec {
         let mut table: toml::Table = toml::from_str(text).map_err(|e| syntax(origin, e))?;
         for o in overrides {
             let fail = |message: String| Error::Override {
-                assignment: o.written.clone(),
+                assignment: o.written().to_string(),
                 message,
             };
-            set_path(&mut table, &o.path, o.value.clone()).map_err(fail)?;
+            set_path(&mut table, o.path(), o.value().clone()).map_err(fail)?;
             spec = ProblemSpec::deserialize(toml::Value::Table(table.clone()))
                 .map_err(|e| fail(e.message().trim_end().to_string()))?;
         }
