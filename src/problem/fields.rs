@@ -51,6 +51,57 @@ pub const FIELDS: [(Field, &str, &str); 11] = [
     (Field::Duration, "simulation.duration", "s"),
 ];
 
+/// Each field's either-or partner, at the field's position in [`FIELDS`]
+/// (its discriminant), worked out at compile time from the one table of
+/// pairs: a sweep sets fields at millions of points.
+const PARTNERS: [Option<Field>; FIELDS.len()] = {
+    let mut partners = [None; FIELDS.len()];
+    let mut i = 0;
+    while i < FIELDS.len() {
+        assert!(
+            FIELDS[i].0 as usize == i,
+            "FIELDS lists the fields in declaration order"
+        );
+        let mut p = 0;
+        while p < EXCLUSIVE_PAIRS.len() {
+            let (a, b) = EXCLUSIVE_PAIRS[p];
+            let other = if same_text(FIELDS[i].1, a) {
+                b
+            } else if same_text(FIELDS[i].1, b) {
+                a
+            } else {
+                ""
+            };
+            let mut j = 0;
+            while j < FIELDS.len() {
+                if same_text(FIELDS[j].1, other) {
+                    partners[i] = Some(FIELDS[j].0);
+                }
+                j += 1;
+            }
+            p += 1;
+        }
+        i += 1;
+    }
+    partners
+};
+
+/// `a == b` for constant evaluation.
+const fn same_text(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
 impl Field {
     /// The field at a problem-file path; `context` names where the path was
     /// written (e.g. `sweep`) for the message.
@@ -154,11 +205,7 @@ impl Field {
     /// The other field of this field's either-or pair (`system.damping` for
     /// `system.damping_ratio`, …), from the problem format's table of pairs.
     pub fn partner(self) -> Option<Field> {
-        EXCLUSIVE_PAIRS.iter().find_map(|&(a, b)| match self.path() {
-            p if p == a => Self::lookup(b),
-            p if p == b => Self::lookup(a),
-            _ => None,
-        })
+        PARTNERS[self as usize]
     }
 
     /// Whether `other` sets the same quantity as this field: it is this field
@@ -207,4 +254,41 @@ pub(crate) fn refuse_both_of_a_pair(fields: &[Field], section: &str) -> Result<(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn partners_are_the_pairs_of_the_one_table() {
+        for (field, path, _) in FIELDS {
+            let expected = EXCLUSIVE_PAIRS.iter().find_map(|&(a, b)| match path {
+                p if p == a => Field::lookup(b),
+                p if p == b => Field::lookup(a),
+                _ => None,
+            });
+            assert_eq!(field.partner(), expected, "{path}");
+        }
+        assert_eq!(Field::Mu.partner(), Some(Field::KineticForce));
+        assert_eq!(Field::StaticForce.partner(), Some(Field::StaticRatio));
+        assert_eq!(Field::Mass.partner(), None);
+    }
+
+    #[test]
+    fn set_clears_the_partner() {
+        let mut scenario = Scenario::default();
+        scenario.design.friction.kinetic_force = Some(5.0);
+        Field::Mu.set(&mut scenario, 0.2);
+        assert_eq!(
+            (scenario.design.friction.mu, scenario.design.friction.kinetic_force),
+            (Some(0.2), None)
+        );
+        scenario.design.system.damping_ratio = Some(0.1);
+        Field::Damping.set(&mut scenario, 0.4);
+        assert_eq!(
+            (scenario.design.system.damping, scenario.design.system.damping_ratio),
+            (Some(0.4), None)
+        );
+    }
 }
