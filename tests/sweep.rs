@@ -13,7 +13,8 @@ use predicates::prelude::*;
 use stickslip::problem::fields::Field;
 use stickslip::query::figures::FigureData;
 use stickslip::query::margin::margin;
-use stickslip::query::sweep::{Grid, Shard, Sweep};
+use stickslip::query::shard::Shard;
+use stickslip::query::sweep::{Grid, Sweep};
 use stickslip::{DamperPlacement, ProblemSpec};
 
 fn stickslip() -> Command {

@@ -21,6 +21,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Mutex, MutexGuard};
 
 use crate::error::{Error, InputError};
+use crate::query::shard::{fnv1a, FNV1A_START};
 
 /// Temporary files of this process that exist right now. Files are created,
 /// renamed and removed while holding the lock, so the signal handler, which
@@ -67,17 +68,6 @@ fn input_at(m: &fs::Metadata) -> Option<PathBuf> {
         .iter()
         .find(|(dev, ino, _)| (*dev, *ino) == (m.dev(), m.ino()))
         .map(|(_, _, path)| path.clone())
-}
-
-/// The offset basis of the 64-bit FNV-1a hash.
-pub const FNV1A_START: u64 = 0xcbf2_9ce4_8422_2325;
-
-/// The 64-bit FNV-1a hash of `bytes`, continued from `hash` (start with
-/// [`FNV1A_START`]). Not cryptographic: it catches damage, not forgery.
-pub fn fnv1a(hash: u64, bytes: &[u8]) -> u64 {
-    bytes
-        .iter()
-        .fold(hash, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
 }
 
 fn io_error(path: &Path, source: std::io::Error) -> Error {

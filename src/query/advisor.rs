@@ -127,6 +127,20 @@ pub struct Checked {
     pub rounds: u32,
 }
 
+/// The required velocity margin `v_min/u` of a problem: `[design] margin`,
+/// 0 (the boundary itself) when not given, refused outside [0, 1].
+pub fn required_margin(spec: &ProblemSpec) -> Result<f64, InputError> {
+    let target = spec.design.as_ref().and_then(|d| d.margin).unwrap_or(0.0);
+    if !(target.is_finite() && (0.0..=1.0).contains(&target)) {
+        return Err(InputError::new(
+            "design.margin",
+            target,
+            "a number from 0 to 1 (the velocity margin v_min/u)",
+        ));
+    }
+    Ok(target)
+}
+
 impl Advisor {
     /// The query of a problem: its design, envelope and `[design]` section.
     pub fn from_spec(spec: &ProblemSpec) -> Result<Advisor, InputError> {
@@ -138,14 +152,7 @@ impl Advisor {
         };
         envelope.validate(&base)?;
         let section = spec.design.clone().unwrap_or_default();
-        let target = section.margin.unwrap_or(0.0);
-        if !(target.is_finite() && (0.0..=1.0).contains(&target)) {
-            return Err(InputError::new(
-                "design.margin",
-                target,
-                "a number from 0 to 1 (the velocity margin v_min/u)",
-            ));
-        }
+        let target = required_margin(spec)?;
         let max_damping_ratio = section.max_damping_ratio.unwrap_or(1.0);
         if !(max_damping_ratio.is_finite() && max_damping_ratio > 0.0) {
             return Err(InputError::new(

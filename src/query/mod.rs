@@ -11,4 +11,5 @@ pub mod figures;
 pub mod guideline;
 pub mod margin;
 pub mod safe_region;
+pub mod shard;
 pub mod sweep;

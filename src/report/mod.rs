@@ -6,6 +6,7 @@ pub mod csv;
 pub mod document;
 pub mod plot;
 pub mod rows;
+pub mod safe_region;
 pub mod table;
 
 use crate::engine::metrics::{MetricValue, Metrics};

@@ -1,0 +1,29 @@
+//! `stickslip check`: every problem of a problem file at once.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use clap::Args;
+
+use stickslip::error::Error;
+use stickslip::problem::overrides::Override;
+
+use super::{load_spec, stdout_error};
+
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// The problem file (TOML).
+    pub file: PathBuf,
+    /// Override a field of the problem file, e.g. --set friction.mu=0.2 (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub overrides: Vec<Override>,
+}
+
+/// Checks the file and prints one line saying it is valid (with what it holds).
+pub fn check(args: &CheckArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
+    let spec = load_spec(&args.file, &args.overrides)?;
+    spec.refuse_overrides_of_axes(&args.overrides, &["sweep", "envelope"])?;
+    let summary = stickslip::query::check::check(&spec).map_err(Error::Several)?;
+    writeln!(stdout, "{}: valid ({summary})", args.file.display()).map_err(stdout_error)?;
+    Ok(())
+}

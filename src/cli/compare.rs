@@ -1,0 +1,65 @@
+//! `stickslip compare`: one design under several friction models.
+
+use clap::{Args, ValueEnum};
+
+use stickslip::report;
+
+use super::{Format, ProblemArgs};
+
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    #[command(flatten)]
+    pub problem: ProblemArgs,
+    /// Friction models to run, the first being the reference [default: the file's model, then the others].
+    #[arg(long, value_delimiter = ',', value_enum)]
+    pub models: Vec<ModelArg>,
+}
+
+/// Friction models on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ModelArg {
+    Stiction,
+    Stribeck,
+    Lugre,
+}
+
+impl From<ModelArg> for stickslip::model::friction::FrictionModel {
+    fn from(m: ModelArg) -> Self {
+        match m {
+            ModelArg::Stiction => Self::Stiction,
+            ModelArg::Stribeck => Self::Stribeck,
+            ModelArg::Lugre => Self::Lugre,
+        }
+    }
+}
+
+/// The comparison as text in the chosen format.
+pub fn compare(args: &CompareArgs) -> anyhow::Result<String> {
+    use stickslip::model::friction::FrictionModel;
+    let spec = args.problem.load_spec()?;
+    let models: Vec<FrictionModel> = if args.models.is_empty() {
+        let own = spec.friction.model.unwrap_or_default();
+        let mut all = vec![own];
+        all.extend(
+            [FrictionModel::Stiction, FrictionModel::Stribeck, FrictionModel::Lugre]
+                .into_iter()
+                .filter(|m| *m != own),
+        );
+        // Only the models the file has the parameters for.
+        all.into_iter()
+            .filter(|m| {
+                stickslip::query::compare::as_model(&spec, *m)
+                    .and_then(|s| s.scenario().validate())
+                    .is_ok()
+            })
+            .collect()
+    } else {
+        args.models.iter().map(|&m| m.into()).collect()
+    };
+    let results = stickslip::query::compare::compare(&spec, &models)?;
+    Ok(match args.problem.format.unwrap_or(Format::Table) {
+        Format::Table => report::table::comparison_table(&results),
+        Format::Json => report::comparison_json(&results),
+        Format::Csv => report::csv::comparison_csv(&results),
+    })
+}

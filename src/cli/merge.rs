@@ -1,0 +1,123 @@
+//! `stickslip merge`: the outputs of a sharded sweep joined into one. The
+//! checks (each manifest, the set of parts, every line of every rows file)
+//! are the library's ([`stickslip::query::shard`]); this file reads the
+//! shards and writes the joined rows atomically.
+
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+
+use stickslip::error::{Error, InputError};
+use stickslip::io::files::{self, AtomicFile};
+use stickslip::query::shard::{self, Join, ShardManifest, MANIFEST_FILE, MAX_MANIFEST, MAX_ROW};
+use stickslip::report::rows::json_frame;
+
+use super::{io_error, Verbosity};
+
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Output directories of the shards (each holds shard.json).
+    #[arg(required = true, value_name = "DIR")]
+    pub shards: Vec<PathBuf>,
+    /// Directory for the joined output.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+/// `path` made absolute, with symbolic links and `..` resolved as far as it exists.
+fn resolved(path: &Path) -> PathBuf {
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut existing = absolute.as_path();
+    let mut rest = Vec::new();
+    loop {
+        if let Ok(canonical) = std::fs::canonicalize(existing) {
+            return rest.iter().rev().fold(canonical, |p, name| p.join(name));
+        }
+        match (existing.file_name(), existing.parent()) {
+            (Some(name), Some(parent)) => {
+                rest.push(name.to_owned());
+                existing = parent;
+            }
+            _ => return absolute,
+        }
+    }
+}
+
+/// Checks the shards, then writes their rows joined into `--out`.
+pub fn merge(args: &MergeArgs, verbosity: Verbosity) -> anyhow::Result<()> {
+    let mut parts = Vec::new();
+    for dir in &args.shards {
+        let manifest_path = dir.join(MANIFEST_FILE);
+        if !manifest_path.exists() {
+            return Err(Error::from(shard::not_a_shard(dir)).into());
+        }
+        let text = files::read_input(&manifest_path, MAX_MANIFEST)?;
+        let manifest = ShardManifest::parse(&text, &manifest_path.display().to_string())?;
+        manifest.check(dir).map_err(Error::from)?;
+        parts.push((manifest, dir.as_path()));
+    }
+    // Checked before anything is created: --out among the shards would overwrite one.
+    let out = resolved(&args.out);
+    for dir in &args.shards {
+        let shard = resolved(dir);
+        if out.starts_with(&shard) || shard.starts_with(&out) {
+            return Err(Error::from(InputError::new(
+                "--out",
+                args.out.display(),
+                format!(
+                    "a directory apart from the shards' (it is, lies in or holds the shard directory {})",
+                    dir.display()
+                ),
+            ))
+            .into());
+        }
+    }
+    shard::order_parts(&mut parts).map_err(Error::from)?;
+    let first = &parts[0].0;
+    let mut join = Join::new(first, json_frame());
+    let name = first.rows_file();
+    // The shards' rows are read only after the output is created: protect them now.
+    for (_, dir) in &parts {
+        files::protect_input(&dir.join(&name));
+    }
+    let out_dir = files::OutputDir::create("--out", &args.out)?;
+    let out_path = args.out.join(&name);
+    let mut out = AtomicFile::create(&out_path)?;
+    out.write_all(join.head().as_bytes())
+        .map_err(|e| io_error(&out_path, e))?;
+    for (m, dir) in &parts {
+        let mut part = join.part(m, dir);
+        let rows_path = dir.join(&name);
+        let file = match std::fs::File::open(&rows_path) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err(Error::from(part.missing()).into()),
+            opened => opened.map_err(|e| io_error(&rows_path, e))?,
+        };
+        let mut reader = std::io::BufReader::with_capacity(1 << 20, file);
+        let mut line = Vec::new();
+        loop {
+            line.clear();
+            let n = std::io::Read::take(&mut reader, MAX_ROW as u64 + 1)
+                .read_until(b'\n', &mut line)
+                .map_err(|e| io_error(&rows_path, e))?;
+            if n == 0 {
+                break;
+            }
+            let (text, end) = part.line(&line).map_err(Error::from)?;
+            out.write_all(text).map_err(|e| io_error(&out_path, e))?;
+            out.write_all(end).map_err(|e| io_error(&out_path, e))?;
+        }
+        part.finish().map_err(Error::from)?;
+    }
+    out.write_all(join.tail().as_bytes())
+        .map_err(|e| io_error(&out_path, e))?;
+    out.commit()?;
+    out_dir.keep();
+    verbosity.note(format!(
+        "wrote {} ({} points from {} shards)",
+        out_path.display(),
+        join.written(),
+        parts.len()
+    ));
+    Ok(())
+}
