@@ -6,7 +6,7 @@ use stickslip::error::{Error, InputError};
 use stickslip::query::advisor::{Advisor, Status};
 use stickslip::report;
 
-use super::{Format, ProblemArgs};
+use super::shared::{Format, ProblemArgs};
 
 #[derive(Debug, Args)]
 pub struct MinDampingArgs {

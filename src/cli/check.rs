@@ -8,7 +8,7 @@ use clap::Args;
 use stickslip::error::Error;
 use stickslip::problem::overrides::Override;
 
-use super::{load_spec, stdout_error};
+use super::shared::{load_spec, stdout_error};
 
 #[derive(Debug, Args)]
 pub struct CheckArgs {

@@ -4,7 +4,7 @@ use clap::{Args, ValueEnum};
 
 use stickslip::report;
 
-use super::{Format, ProblemArgs};
+use super::shared::{Format, ProblemArgs};
 
 #[derive(Debug, Args)]
 pub struct CompareArgs {

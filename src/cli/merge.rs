@@ -13,7 +13,7 @@ use stickslip::io::files::{self, AtomicFile};
 use stickslip::query::shard::{self, Join, ShardManifest, MANIFEST_FILE, MAX_MANIFEST, MAX_ROW};
 use stickslip::report::rows::json_frame;
 
-use super::{io_error, Verbosity};
+use super::shared::{io_error, Verbosity};
 
 #[derive(Debug, Args)]
 pub struct MergeArgs {

@@ -1,7 +1,8 @@
 //! The command line: raw arguments (clap) → a validated problem → results →
 //! rendered text on stdout and files written atomically. This file holds the
-//! arguments, the dispatch and what every command shares; each command lives
-//! in its own file, over the library's queries, renderers and file writer.
+//! arguments and the dispatch; what the commands share is in `shared.rs`, and
+//! each command lives in its own file, over the library's queries, renderers
+//! and file writer.
 
 mod advise;
 mod check;
@@ -9,18 +10,18 @@ mod compare;
 mod merge;
 mod report;
 mod safe_region;
+mod shared;
 mod simulate;
 mod sweep;
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 
 use stickslip::error::Error;
-use stickslip::io::files;
-use stickslip::problem::overrides::Override;
-use stickslip::problem::spec::{Problem, ProblemSpec};
+use stickslip::problem::spec::ProblemSpec;
+
+use shared::{stdout_error, Verbosity};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -37,33 +38,6 @@ pub struct Cli {
     /// Also print how the numbers were obtained (engine, tolerances, durations, times).
     #[arg(long, short, global = true)]
     pub verbose: bool,
-}
-
-/// How much goes to stderr besides errors, as the flags chose it; handed to each command.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Verbosity {
-    /// `--quiet`: errors only.
-    Quiet,
-    /// The default: notes of what was written.
-    Notes,
-    /// `--verbose`: also how the numbers were obtained.
-    Verbose,
-}
-
-impl Verbosity {
-    /// A note on stderr (what was written), unless --quiet.
-    pub fn note(self, text: impl AsRef<str>) {
-        if self >= Verbosity::Notes {
-            eprintln!("{}", text.as_ref());
-        }
-    }
-
-    /// A detail on stderr, with --verbose only.
-    pub fn detail(self, text: impl AsRef<str>) {
-        if self >= Verbosity::Verbose {
-            eprintln!("{}", text.as_ref());
-        }
-    }
 }
 
 #[derive(Debug, Subcommand)]
@@ -112,51 +86,6 @@ pub enum Command {
     /// Join the outputs of a sharded sweep (`sweep --shard K/N --out DIR`) into one.
     #[command(after_help = "Example:\n  stickslip merge out/shard-1 out/shard-2 out/shard-3 --out out/all")]
     Merge(merge::MergeArgs),
-}
-
-/// Output formats on stdout.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Format {
-    Table,
-    Json,
-    Csv,
-}
-
-/// Arguments shared by every command that reads a problem file.
-#[derive(Debug, Args)]
-pub struct ProblemArgs {
-    /// The problem file (TOML).
-    pub file: PathBuf,
-    /// Override a field of the problem file, e.g. --set friction.mu=0.2 (repeatable).
-    #[arg(long = "set", value_name = "PATH=VALUE")]
-    pub overrides: Vec<Override>,
-    /// Output format on stdout [default: table; csv for sweep].
-    #[arg(long, value_enum)]
-    pub format: Option<Format>,
-}
-
-/// The text of a problem file, at most [`stickslip::problem::spec::MAX_PROBLEM_FILE`] bytes.
-fn read_problem(path: &Path) -> Result<String, Error> {
-    files::read_input(path, stickslip::problem::spec::MAX_PROBLEM_FILE)
-}
-
-/// The problem of `file` with `overrides` applied, parsed but not yet validated.
-fn load_spec(file: &Path, overrides: &[Override]) -> Result<ProblemSpec, Error> {
-    ProblemSpec::parse(&read_problem(file)?, &file.display().to_string(), overrides)
-}
-
-impl ProblemArgs {
-    fn load(&self) -> Result<Problem, Error> {
-        Problem::from_toml_str(
-            &read_problem(&self.file)?,
-            &self.file.display().to_string(),
-            &self.overrides,
-        )
-    }
-
-    fn load_spec(&self) -> Result<ProblemSpec, Error> {
-        load_spec(&self.file, &self.overrides)
-    }
 }
 
 /// Run a parsed command line, writing results to `stdout` and files atomically.
@@ -215,20 +144,6 @@ fn run_command(cli: &Cli, verbosity: Verbosity, stdout: &mut dyn Write) -> anyho
         }
     }
     Ok(())
-}
-
-fn stdout_error(source: std::io::Error) -> Error {
-    Error::Io {
-        path: "standard output".into(),
-        source,
-    }
-}
-
-fn io_error(path: &Path, source: std::io::Error) -> Error {
-    Error::Io {
-        path: path.to_path_buf(),
-        source,
-    }
 }
 
 /// The exit code for an error: 2 for bad input, 1 for anything else.

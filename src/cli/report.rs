@@ -9,7 +9,7 @@ use stickslip::problem::overrides::Override;
 use stickslip::query::guideline::Guideline;
 use stickslip::report::document;
 
-use super::{load_spec, Verbosity};
+use super::shared::{load_spec, Verbosity};
 
 #[derive(Debug, Args)]
 pub struct ReportArgs {

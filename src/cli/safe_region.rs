@@ -12,7 +12,7 @@ use stickslip::query::safe_region;
 use stickslip::report;
 use stickslip::report::safe_region::{self as render, ChartPoint};
 
-use super::{Format, ProblemArgs};
+use super::shared::{Format, ProblemArgs};
 
 #[derive(Debug, Args)]
 pub struct SafeRegionArgs {

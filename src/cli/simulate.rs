@@ -9,7 +9,7 @@ use stickslip::io::files;
 use stickslip::numerics::format::format_significant;
 use stickslip::report;
 
-use super::{Format, ProblemArgs, Verbosity};
+use super::shared::{Format, ProblemArgs, Verbosity};
 
 #[derive(Debug, Args)]
 pub struct SimulateArgs {

@@ -15,7 +15,7 @@ use stickslip::query::sweep::{Sweep, Workers};
 use stickslip::report;
 use stickslip::report::rows::RowFormat;
 
-use super::{stdout_error, Format, ProblemArgs, Verbosity};
+use super::shared::{stdout_error, Format, ProblemArgs, Verbosity};
 
 #[derive(Debug, Args)]
 pub struct SweepArgs {

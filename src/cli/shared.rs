@@ -1,0 +1,101 @@
+//! What the commands share: the output format, the problem-file arguments
+//! and their loading, how much goes to stderr, and the errors of writing.
+
+use std::path::{Path, PathBuf};
+
+use clap::{Args, ValueEnum};
+
+use stickslip::error::Error;
+use stickslip::io::files;
+use stickslip::problem::overrides::Override;
+use stickslip::problem::spec::{Problem, ProblemSpec};
+
+/// How much goes to stderr besides errors, as the flags chose it; handed to each command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Verbosity {
+    /// `--quiet`: errors only.
+    Quiet,
+    /// The default: notes of what was written.
+    Notes,
+    /// `--verbose`: also how the numbers were obtained.
+    Verbose,
+}
+
+impl Verbosity {
+    /// A note on stderr (what was written), unless --quiet.
+    pub fn note(self, text: impl AsRef<str>) {
+        if self >= Verbosity::Notes {
+            eprintln!("{}", text.as_ref());
+        }
+    }
+
+    /// A detail on stderr, with --verbose only.
+    pub fn detail(self, text: impl AsRef<str>) {
+        if self >= Verbosity::Verbose {
+            eprintln!("{}", text.as_ref());
+        }
+    }
+}
+
+/// Output formats on stdout.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    Table,
+    Json,
+    Csv,
+}
+
+/// Arguments shared by every command that reads a problem file.
+#[derive(Debug, Args)]
+pub struct ProblemArgs {
+    /// The problem file (TOML).
+    pub file: PathBuf,
+    /// Override a field of the problem file, e.g. --set friction.mu=0.2 (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub overrides: Vec<Override>,
+    /// Output format on stdout [default: table; csv for sweep].
+    #[arg(long, value_enum)]
+    pub format: Option<Format>,
+}
+
+/// The text of a problem file, at most [`stickslip::problem::spec::MAX_PROBLEM_FILE`] bytes.
+pub fn read_problem(path: &Path) -> Result<String, Error> {
+    files::read_input(path, stickslip::problem::spec::MAX_PROBLEM_FILE)
+}
+
+/// The problem of `file` with `overrides` applied, parsed but not yet validated.
+pub fn load_spec(file: &Path, overrides: &[Override]) -> Result<ProblemSpec, Error> {
+    ProblemSpec::parse(&read_problem(file)?, &file.display().to_string(), overrides)
+}
+
+impl ProblemArgs {
+    /// The validated problem of the file with the overrides applied.
+    pub fn load(&self) -> Result<Problem, Error> {
+        Problem::from_toml_str(
+            &read_problem(&self.file)?,
+            &self.file.display().to_string(),
+            &self.overrides,
+        )
+    }
+
+    /// The problem of the file with the overrides applied, parsed but not yet validated.
+    pub fn load_spec(&self) -> Result<ProblemSpec, Error> {
+        load_spec(&self.file, &self.overrides)
+    }
+}
+
+/// An error writing standard output.
+pub fn stdout_error(source: std::io::Error) -> Error {
+    Error::Io {
+        path: "standard output".into(),
+        source,
+    }
+}
+
+/// An error reading or writing the file at `path`.
+pub fn io_error(path: &Path, source: std::io::Error) -> Error {
+    Error::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
