@@ -316,6 +316,53 @@ pub fn order_parts<D: AsRef<Path>>(parts: &mut [(ShardManifest, D)]) -> Result<(
 /// The join of the parts of one sweep, in order: what the output holds
 /// around the rows, and the state shared by the parts (the CSV header, the
 /// rows written so far).
+///
+/// Two CSV parts of a sweep of 3 points, given out of order:
+///
+/// ```
+/// use std::path::Path;
+/// use stickslip::query::shard::{hex_fnv1a, order_parts, Join, ShardManifest};
+///
+/// let rows = ["a,b\n1,2\n", "a,b\n3,4\n5,6\n"];
+/// let manifest = |shard: u64, first_point: u64, end_point: u64| ShardManifest {
+///     shard,
+///     shards: 2,
+///     points: 3,
+///     first_point,
+///     end_point,
+///     format: "csv".into(),
+///     problem_hash: "0".repeat(16),
+///     rows: end_point - first_point,
+///     checksum: hex_fnv1a(rows[shard as usize - 1].as_bytes()),
+/// };
+/// let mut parts = vec![(manifest(2, 1, 3), Path::new("b")), (manifest(1, 0, 1), Path::new("a"))];
+/// for (m, dir) in &parts {
+///     m.check(dir)?;
+/// }
+/// order_parts(&mut parts)?;
+/// let mut join = Join::new(&parts[0].0, ("[\n", "]\n"));
+/// let mut out = join.head().as_bytes().to_vec();
+/// for (m, dir) in &parts {
+///     let mut part = join.part(m, dir);
+///     for line in rows[m.shard as usize - 1].split_inclusive('\n') {
+///         let (row, end) = part.line(line.as_bytes())?;
+///         out.extend_from_slice(row);
+///         out.extend_from_slice(end);
+///     }
+///     part.finish()?;
+/// }
+/// out.extend_from_slice(join.tail().as_bytes());
+/// assert_eq!(out, b"a,b\n1,2\n3,4\n5,6\n");
+/// assert_eq!(join.written(), 3);
+///
+/// // A part cut short is refused, naming its directory.
+/// let mut part = join.part(&parts[1].0, parts[1].1);
+/// part.line(b"a,b\n")?;
+/// part.line(b"3,4\n")?;
+/// let error = part.finish().unwrap_err();
+/// assert_eq!(error.value, "b: sweep.csv has 1 rows");
+/// # Ok::<(), stickslip::InputError>(())
+/// ```
 #[derive(Debug)]
 pub struct Join {
     json: bool,
