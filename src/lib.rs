@@ -180,6 +180,7 @@
 
 pub mod engine;
 pub mod error;
+#[cfg(feature = "cli")]
 pub mod io;
 pub mod model;
 pub mod numerics;
