@@ -15,6 +15,7 @@
 
 use serde::Serialize;
 
+use crate::engine::method::Method;
 use crate::engine::metrics::Metrics;
 use crate::engine::trajectory::State;
 use crate::error::{Error, InputError};
@@ -23,7 +24,7 @@ use crate::numerics::roots::brent_root;
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
 use crate::problem::spec::ProblemSpec;
-use crate::problem::spec::{AdvisorSpec, VarySpec};
+use crate::problem::spec::{AdvisorSpec, CostModel, VarySpec};
 use crate::problem::tables::{dotted_leaves, number, RangeTable};
 use crate::query::advisor::{Advisor, DesignAnswer, MinDamping, Status};
 use crate::query::safe_region::{
@@ -311,6 +312,17 @@ pub struct Guideline {
     pub own_vary: bool,
     pub margin_target: f64,
     pub envelope_text: Vec<String>,
+    /// How the design's metrics, trends, margins and maps were computed: the
+    /// engine the problem's `[simulation]` section chooses for its model.
+    pub method: Method,
+    /// The parameters the recommendations vary, each with the cost model of
+    /// its change (`log`: `cost · |ln(new/old)|`; `linear`: `cost · |new − old|`).
+    pub recommendation_costs: Vec<(Field, CostModel)>,
+}
+
+/// Each varied parameter of `advisor` with its cost model.
+fn cost_models(advisor: &Advisor) -> Vec<(Field, CostModel)> {
+    advisor.vary.iter().map(|v| (v.field, v.model)).collect()
 }
 
 fn report_range(spec: &ProblemSpec, design: &Design, field: Field) -> Result<(f64, f64), InputError> {
@@ -618,8 +630,8 @@ impl Guideline {
         let critical = critical_damping_ratio(beta)?;
         let chart = universal_chart((1.5 * beta).max(3.0), 301)?;
         let own_vary = spec.design.as_ref().is_some_and(|d| !d.vary.is_empty());
-        let recommendations = if own_vary {
-            advisor.design()?
+        let (recommendations, recommendation_costs) = if own_vary {
+            (advisor.design()?, cost_models(&advisor))
         } else {
             // Every trend parameter may change within its report range, at the same cost per relative change.
             let mut with_vary = spec.clone();
@@ -636,7 +648,8 @@ impl Guideline {
                     });
                 }
             }
-            Advisor::from_spec(&with_vary)?.design()?
+            let recommender = Advisor::from_spec(&with_vary)?;
+            (recommender.design()?, cost_models(&recommender))
         };
         let envelope_text = advisor
             .envelope
@@ -676,6 +689,8 @@ impl Guideline {
             own_vary,
             margin_target: advisor.target,
             envelope_text,
+            method: problem.method,
+            recommendation_costs,
         })
     }
 }

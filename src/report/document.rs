@@ -3,8 +3,12 @@
 //! Markdown (figures as SVG files beside it). Every string from the problem
 //! file is escaped in the HTML.
 
+use crate::engine::method::{Engine, Method};
 use crate::engine::metrics::MetricValue;
+use crate::model::friction::FrictionModel;
 use crate::numerics::format::format_significant;
+use crate::problem::fields::Field;
+use crate::problem::spec::CostModel;
 use crate::query::advisor::Status;
 use crate::query::guideline::{Guideline, Verdict};
 use crate::report::plot;
@@ -315,7 +319,7 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
     let r = &g.recommendations;
     b.push(Block::Paragraph(format!(
         "The cheapest changes that remove stick-slip with a velocity margin of at least {}{} ({}), ranked by cost \
-         (cost is the weighted relative change Σ w |ln(new/old)|).",
+         (cost is {}).",
         n(g.margin_target),
         if g.envelope_text.is_empty() {
             ""
@@ -326,7 +330,8 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
             "parameters, bounds and costs from the problem's [[design.vary]]"
         } else {
             "each trend parameter free within its report range, all at cost 1"
-        }
+        },
+        cost_text(&g.recommendation_costs)
     )));
     let mut rows = Vec::new();
     if r.status == Status::Optimal {
@@ -374,17 +379,90 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
     });
     b.push(Block::List(vec![
         format!("Friction model: {}; damper: {}.", f.model.name(), d.damper().name()),
-        "Engine: the exact solution of the stiction model — each slip a free damped oscillator in closed form, \
-         each stick a linear force ramp; stick instants found by bracketed Newton iteration to machine precision."
-            .into(),
-        "Velocity margin M = v_min/u of the free oscillation after a break-away at F_s, in closed form; \
-         boundaries, least damping and one-parameter changes by Brent's method (argmin) to 1e-13 relative."
-            .into(),
+        engine_text(&g.method, f.model),
+        margin_text(&g.method, f.model),
         "Cheapest changes by sequential quadratic programming, each step solved by clarabel, with the cost split exactly."
             .into(),
         format!("Produced by stickslip {} with: {command}", env!("CARGO_PKG_VERSION")),
     ]));
     b
+}
+
+/// How the report's metrics, trends and maps were simulated: the engine of
+/// `method`, with its tolerances when it integrates.
+fn engine_text(method: &Method, model: FrictionModel) -> String {
+    match method.engine {
+        Engine::Exact => {
+            "Engine: the exact solution of the stiction model — each slip a free damped oscillator in closed \
+                          form, each stick a linear force ramp; stick instants found by bracketed Newton iteration to \
+                          machine precision."
+                .into()
+        }
+        Engine::Numerical => {
+            let integration = if model == FrictionModel::Lugre {
+                "the LuGre bristle model as one stiff system in (x, v, z), integrated by BDF (diffsol); the block \
+                 counts as stuck while its velocity is below the stuck velocity"
+            } else {
+                "each slip integrated by explicit Runge–Kutta (tsit45, diffsol), each stick a linear force ramp \
+                 with an exact break-away instant"
+            };
+            format!(
+                "Engine: numerical, for the {} model — {integration}; events located on the dense output; relative \
+                 tolerance {}, absolute tolerance {} times each state's scale.",
+                model.name(),
+                format_significant(method.tolerances.rtol, 4),
+                format_significant(method.tolerances.atol, 4),
+            )
+        }
+    }
+}
+
+/// How the velocity margin (and what is searched on it) was computed.
+fn margin_text(method: &Method, model: FrictionModel) -> String {
+    match method.engine {
+        Engine::Exact => {
+            "Velocity margin M = v_min/u of the free oscillation after a break-away at F_s, in closed form; \
+                          boundaries, least damping and one-parameter changes by Brent's method (argmin) to 1e-13 \
+                          relative."
+                .into()
+        }
+        Engine::Numerical => format!(
+            "Velocity margin M = v_min/u of a slip from a break-away at F_s, carried on past v = 0 with forward \
+             friction{} and integrated numerically to the same tolerances until the velocity minimum after its \
+             first peak (no closed form for this model); boundaries by Brent's method (argmin) to 1e-13 relative, \
+             least damping and one-parameter changes by bisection on the requirement to 1e-13 relative.",
+            if model == FrictionModel::Lugre {
+                " on LuGre's steady-state curve g(v) + σ2 v (bristles in equilibrium)"
+            } else {
+                ""
+            }
+        ),
+    }
+}
+
+/// The cost of the recommendations, from the cost model of each varied parameter.
+fn cost_text(costs: &[(Field, CostModel)]) -> String {
+    let log = "the weighted relative change Σ w |ln(new/old)|";
+    let linear = "the weighted absolute change Σ w |new − old|, in each parameter's unit";
+    if costs.iter().all(|(_, m)| *m == CostModel::Log) {
+        return log.into();
+    }
+    if costs.iter().all(|(_, m)| *m == CostModel::Linear) {
+        return linear.into();
+    }
+    let names = |model: CostModel| {
+        costs
+            .iter()
+            .filter(|(_, m)| *m == model)
+            .map(|(f, _)| f.path())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    format!(
+        "a sum over the changed parameters: w |ln(new/old)| for {}, w |new − old| in the parameter's unit for {}",
+        names(CostModel::Log),
+        names(CostModel::Linear)
+    )
 }
 
 /// Escape text for HTML.
