@@ -48,7 +48,9 @@ fn per_design(c: &mut Criterion) {
             |b, &h| b.iter(|| black_box(common::brute_force::simulate(black_box(&seed), h, duration))),
         );
     }
-    baseline.bench_function("exact_seed", |b| b.iter(|| black_box(simulate(black_box(&seed)).unwrap())));
+    baseline.bench_function("exact_seed", |b| {
+        b.iter(|| black_box(simulate(black_box(&seed)).unwrap()))
+    });
     baseline.finish();
 }
 

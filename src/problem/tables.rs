@@ -69,3 +69,74 @@ impl<'a> RangeTable<'a> {
         self.table.get(key)
     }
 }
+
+/// Whether an interval `{ from, to }` may be a single point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ends {
+    /// `from < to`: a range to sample or search.
+    Distinct,
+    /// `from ≤ to`: an operating envelope may pin a parameter.
+    MayMeet,
+}
+
+/// The interval `name = { from, to }` (both finite numbers, in the
+/// parameter's unit; no other key). `form` says what the whole entry must be,
+/// for the message when a key is missing.
+pub fn interval(table: &toml::Table, name: &str, form: &str, ends: Ends) -> Result<(f64, f64), InputError> {
+    let range = RangeTable::new(table, name, &["from", "to"])?;
+    let (lo, hi) = (range.number("from", form)?, range.number("to", form)?);
+    let (ordered, allowed) = match ends {
+        Ends::Distinct => (lo < hi, format!("a number > from = {lo}")),
+        Ends::MayMeet => (lo <= hi, format!("a number ≥ from = {lo}")),
+    };
+    if !ordered {
+        return Err(InputError::new(format!("{name}.to"), hi, allowed));
+    }
+    Ok((lo, hi))
+}
+
+/// The interval `{ from, to }` (with `from < to`) that the dotted table of
+/// `section` (e.g. `report.range`) gives for the parameter `path`; `None`
+/// when the table or its entry for `path` is absent.
+pub fn interval_for(table: Option<&toml::Table>, section: &str, path: &str) -> Result<Option<(f64, f64)>, InputError> {
+    let Some(table) = table else {
+        return Ok(None);
+    };
+    let mut leaves = Vec::new();
+    dotted_leaves(table, "", &mut leaves);
+    let name = format!("{section}.{path}");
+    match leaves.into_iter().find(|(p, _)| p == path).map(|(_, v)| v) {
+        None => Ok(None),
+        Some(toml::Value::Table(range)) => interval(range, &name, "{ from, to }", Ends::Distinct).map(Some),
+        Some(other) => Err(InputError::new(name, other, "{ from, to }")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(text: &str) -> toml::Table {
+        text.parse().unwrap()
+    }
+
+    #[test]
+    fn reads_an_interval_among_dotted_keys() {
+        let t = table("system.mass = { from = 1, to = 2.5 }\nfriction.mu = { from = 0.1, to = 0.2 }");
+        assert_eq!(interval_for(Some(&t), "s", "system.mass").unwrap(), Some((1.0, 2.5)));
+        assert_eq!(interval_for(Some(&t), "s", "system.stiffness").unwrap(), None);
+        assert_eq!(interval_for(None, "s", "system.mass").unwrap(), None);
+    }
+
+    #[test]
+    fn names_the_key_that_is_wrong() {
+        let t = table("system.mass = { from = 2, to = 2 }");
+        assert_eq!(interval_for(Some(&t), "s", "system.mass").unwrap_err().field, "s.system.mass.to");
+        let pinned = table("from = 2\nto = 2");
+        assert_eq!(interval(&pinned, "e", "f", Ends::MayMeet).unwrap(), (2.0, 2.0));
+        let t = table("system.mass = { from = 1, upto = 2 }");
+        assert_eq!(interval_for(Some(&t), "s", "system.mass").unwrap_err().field, "s.system.mass.upto");
+        let t = table("system.mass = 3");
+        assert_eq!(interval_for(Some(&t), "s", "system.mass").unwrap_err().field, "s.system.mass");
+    }
+}

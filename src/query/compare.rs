@@ -95,3 +95,28 @@ pub fn relative_difference(value: Option<f64>, first: Option<f64>) -> Option<f64
         _ => None,
     }
 }
+
+/// Each model's metrics relative to the first model's, computed once for
+/// every renderer: `differences[i][k]` belongs to model `i` and metric `k`
+/// (in the order of `crate::engine::metrics::METRICS`). It is `None` for a
+/// metric that is not a number (a count or a flag), else
+/// [`relative_difference`] of the two (itself `None` where undefined).
+pub fn relative_differences(results: &[(FrictionModel, Metrics)]) -> Vec<Vec<Option<Option<f64>>>> {
+    use crate::engine::metrics::MetricValue;
+    let Some((_, first)) = results.first() else {
+        return Vec::new();
+    };
+    results
+        .iter()
+        .map(|(_, m)| {
+            m.values()
+                .into_iter()
+                .zip(first.values())
+                .map(|pair| match pair {
+                    (MetricValue::Number(v), MetricValue::Number(f)) => Some(relative_difference(v, f)),
+                    _ => None,
+                })
+                .collect()
+        })
+        .collect()
+}

@@ -20,7 +20,7 @@ use crate::error::{Error, InputError};
 use crate::model::friction::FrictionModel;
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
-use crate::problem::tables::{dotted_leaves, number, RangeTable};
+use crate::problem::tables::{dotted_leaves, interval, number, Ends};
 use crate::query::margin::{margin, sliding_mode_damping};
 
 /// How one envelope parameter varies.
@@ -82,15 +82,7 @@ impl Envelope {
                     Extent::Values(items.iter().map(|v| number(v, &name, FORM)).collect::<Result<_, _>>()?)
                 }
                 toml::Value::Table(range) => {
-                    let range = RangeTable::new(range, &name, &["from", "to"])?;
-                    let (lo, hi) = (range.number("from", FORM)?, range.number("to", FORM)?);
-                    if lo > hi {
-                        return Err(InputError::new(
-                            format!("{name}.to"),
-                            hi,
-                            format!("a number ≥ from = {lo}"),
-                        ));
-                    }
+                    let (lo, hi) = interval(range, &name, FORM, Ends::MayMeet)?;
                     Extent::Interval(lo, hi)
                 }
                 other => return Err(InputError::new(name, other, FORM)),

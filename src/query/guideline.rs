@@ -25,7 +25,7 @@ use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
 use crate::problem::spec::ProblemSpec;
 use crate::problem::spec::{AdvisorSpec, CostModel, VarySpec};
-use crate::problem::tables::{dotted_leaves, number, RangeTable};
+use crate::problem::tables::{dotted_leaves, interval_for, number};
 use crate::query::advisor::{Advisor, DesignAnswer, MinDamping, Status};
 use crate::query::safe_region::{
     boundary_2d, chart_friction_drop, critical_damping_ratio, universal_chart, AxisRange, Boundary2d,
@@ -326,32 +326,13 @@ fn cost_models(advisor: &Advisor) -> Vec<(Field, CostModel)> {
 }
 
 fn report_range(spec: &ProblemSpec, design: &Design, field: Field) -> Result<(f64, f64), InputError> {
-    let given = spec.report.as_ref().and_then(|r| r.range.as_ref()).and_then(|table| {
-        let mut leaves = Vec::new();
-        dotted_leaves(table, "", &mut leaves);
-        leaves
-            .into_iter()
-            .find(|(p, _)| p == field.path())
-            .map(|(_, v)| v.clone())
-    });
-    let name = format!("report.range.{}", field.path());
+    let given = interval_for(
+        spec.report.as_ref().and_then(|r| r.range.as_ref()),
+        "report.range",
+        field.path(),
+    )?;
     match given {
-        Some(toml::Value::Table(t)) => {
-            let range = RangeTable::new(&t, &name, &["from", "to"])?;
-            let (lo, hi) = (
-                range.number("from", "{ from, to }")?,
-                range.number("to", "{ from, to }")?,
-            );
-            if lo >= hi {
-                return Err(InputError::new(
-                    format!("{name}.to"),
-                    hi,
-                    format!("a number > from = {lo}"),
-                ));
-            }
-            Ok((lo, hi))
-        }
-        Some(other) => Err(InputError::new(name, other, "{ from, to }")),
+        Some(range) => Ok(range),
         None => {
             let value = field.value_in(design, 0.0);
             Ok(match field {

@@ -16,7 +16,7 @@ use crate::numerics::spacing::linspace;
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
 use crate::problem::spec::ProblemSpec;
-use crate::problem::tables::{dotted_leaves, RangeTable};
+use crate::problem::tables::interval_for;
 use crate::query::boundary::{costly, trace, Branches};
 use crate::query::margin::{margin, margin_with};
 
@@ -46,35 +46,13 @@ pub fn axis_range(spec: &ProblemSpec, path: &str, flag: &str) -> Result<AxisRang
     if field == Field::Duration {
         return Err(InputError::new(flag, path, "a design parameter"));
     }
-    let given = spec
-        .safe_region
-        .as_ref()
-        .and_then(|s| s.range.as_ref())
-        .and_then(|table| {
-            let mut leaves = Vec::new();
-            dotted_leaves(table, "", &mut leaves);
-            leaves.into_iter().find(|(p, _)| p == path).map(|(_, v)| v.clone())
-        });
+    let given = interval_for(
+        spec.safe_region.as_ref().and_then(|s| s.range.as_ref()),
+        "safe_region.range",
+        path,
+    )?;
     let (lo, hi) = match given {
-        Some(toml::Value::Table(range)) => {
-            let name = |k: &str| format!("safe_region.range.{path}.{k}");
-            let range = RangeTable::new(&range, &format!("safe_region.range.{path}"), &["from", "to"])?;
-            let (lo, hi) = (
-                range.number("from", "{ from, to }")?,
-                range.number("to", "{ from, to }")?,
-            );
-            if lo >= hi {
-                return Err(InputError::new(name("to"), hi, format!("a number > from = {lo}")));
-            }
-            (lo, hi)
-        }
-        Some(other) => {
-            return Err(InputError::new(
-                format!("safe_region.range.{path}"),
-                other,
-                "{ from, to }",
-            ));
-        }
+        Some(range) => range,
         None => {
             let (design, duration) = spec.scenario().validate()?;
             let value = field.value_in(&design, duration.unwrap_or(0.0));

@@ -44,28 +44,18 @@ pub fn series_csv(samples: &[State]) -> String {
 
 /// One row of metrics per model, then one row of relative differences to the first model per model.
 pub fn comparison_csv(results: &[(crate::model::friction::FrictionModel, Metrics)]) -> String {
-    use crate::engine::metrics::MetricValue;
-    use crate::query::compare::relative_difference;
     let mut out = format!("model,row,{}\n", METRIC_NAMES.join(","));
     for (model, m) in results {
         let cells: Vec<String> = m.entries().into_iter().map(|(_, _, v)| metric_cell(v)).collect();
         out.push_str(&format!("{},value,{}\n", model.name(), cells.join(",")));
     }
-    if let Some((_, first)) = results.first() {
-        for (model, m) in results {
-            let cells: Vec<String> = m
-                .values()
-                .into_iter()
-                .zip(first.values())
-                .map(|pair| match pair {
-                    (MetricValue::Number(v), MetricValue::Number(f)) => {
-                        relative_difference(v, f).map_or(String::new(), |d| format_significant(d, CSV_DIGITS))
-                    }
-                    _ => String::new(),
-                })
-                .collect();
-            out.push_str(&format!("{},relative_difference,{}\n", model.name(), cells.join(",")));
-        }
+    let differences = crate::query::compare::relative_differences(results);
+    for ((model, _), differences) in results.iter().zip(differences) {
+        let cells: Vec<String> = differences
+            .into_iter()
+            .map(|d| d.flatten().map_or(String::new(), |d| format_significant(d, CSV_DIGITS)))
+            .collect();
+        out.push_str(&format!("{},relative_difference,{}\n", model.name(), cells.join(",")));
     }
     out
 }

@@ -4,7 +4,6 @@
 //! file is escaped in the HTML.
 
 use crate::engine::method::{Engine, Method};
-use crate::engine::metrics::MetricValue;
 use crate::model::friction::FrictionModel;
 use crate::numerics::format::format_significant;
 use crate::problem::fields::Field;
@@ -12,6 +11,7 @@ use crate::problem::spec::CostModel;
 use crate::query::advisor::Status;
 use crate::query::guideline::{Guideline, Verdict};
 use crate::report::plot;
+use crate::report::{metric_text, MetricStyle};
 
 /// A figure: its file name beside the Markdown, caption and SVG text.
 pub struct Figure {
@@ -39,13 +39,6 @@ pub enum Block {
 
 fn n(x: f64) -> String {
     format_significant(x, 4)
-}
-
-fn unit_suffix(unit: &str) -> String {
-    match unit {
-        "" | "–" => String::new(),
-        u => format!(" {u}"),
-    }
 }
 
 /// All figures of the report, in the order the document shows them.
@@ -138,13 +131,14 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
             .entries()
             .into_iter()
             .map(|(name, unit, value)| {
-                let text = match value {
-                    MetricValue::Number(Some(x)) => format!("{}{}", format_significant(x, 7), unit_suffix(unit)),
-                    MetricValue::Number(None) => "— (no stick-slip)".into(),
-                    MetricValue::Count(c) => c.to_string(),
-                    MetricValue::Flag(v) => if v { "yes" } else { "no" }.into(),
+                let style = MetricStyle {
+                    digits: 7,
+                    missing: "— (no stick-slip)",
+                    flag: ["yes", "no"],
                 };
-                vec![name.to_string(), text]
+                // A dimensionless metric's "–" is a table cell of its own elsewhere, not a unit to append.
+                let unit = if unit == "–" { "" } else { unit };
+                vec![name.to_string(), metric_text(value, unit, style)]
             })
             .collect(),
     });

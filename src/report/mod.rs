@@ -12,17 +12,44 @@ use crate::engine::metrics::{MetricValue, Metrics};
 pub use crate::numerics::format::format_significant;
 use crate::query::sweep::Grid;
 
-/// Significant digits of numbers in CSV and table outputs.
+/// Significant digits of numbers in CSV outputs (sweep rows, metrics, series,
+/// comparisons); the readable tables and the report use 7.
 pub const CSV_DIGITS: usize = 12;
+
+/// How [`metric_text`] writes a metric value.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct MetricStyle<'a> {
+    /// Significant digits of a number.
+    pub digits: usize,
+    /// The text of an undefined number (no stick-slip, or not seen in the run).
+    pub missing: &'a str,
+    /// The texts of a flag that is set and one that is not.
+    pub flag: [&'a str; 2],
+}
+
+/// CSV cells: 12 digits, empty where undefined, flags `true`/`false`.
+pub(crate) const CSV_STYLE: MetricStyle<'static> = MetricStyle {
+    digits: CSV_DIGITS,
+    missing: "",
+    flag: ["true", "false"],
+};
+
+/// A metric value as text: a number at `style.digits` significant digits
+/// followed by ` unit` (when `unit` is not empty), a count as itself, a flag
+/// as one of `style.flag`.
+pub(crate) fn metric_text(value: MetricValue, unit: &str, style: MetricStyle) -> String {
+    match value {
+        MetricValue::Number(Some(x)) if unit.is_empty() => format_significant(x, style.digits),
+        MetricValue::Number(Some(x)) => format!("{} {unit}", format_significant(x, style.digits)),
+        MetricValue::Number(None) => style.missing.to_string(),
+        MetricValue::Count(n) => n.to_string(),
+        MetricValue::Flag(b) => style.flag[usize::from(!b)].to_string(),
+    }
+}
 
 /// A metric value as CSV text: empty where undefined.
 pub fn metric_cell(value: MetricValue) -> String {
-    match value {
-        MetricValue::Number(Some(x)) => format_significant(x, CSV_DIGITS),
-        MetricValue::Number(None) => String::new(),
-        MetricValue::Count(n) => n.to_string(),
-        MetricValue::Flag(b) => b.to_string(),
-    }
+    metric_text(value, "", CSV_STYLE)
 }
 
 /// A JSON number (shortest round-trip form) or `null`.
@@ -72,21 +99,15 @@ pub fn metrics_json(metrics: &Metrics) -> String {
 
 /// Metrics of several models, and each one's relative differences to the first.
 pub fn comparison_json(results: &[(crate::model::friction::FrictionModel, Metrics)]) -> String {
-    use crate::query::compare::relative_difference;
-    let first = results.first().map(|r| r.1.values());
+    let differences = crate::query::compare::relative_differences(results);
     let models: Vec<serde_json::Value> = results
         .iter()
-        .map(|(model, m)| {
-            let diffs: serde_json::Map<String, serde_json::Value> = m
-                .entries()
-                .into_iter()
-                .zip(first.unwrap_or(m.values()))
-                .filter_map(|((name, _, v), f)| match (v, f) {
-                    (MetricValue::Number(v), MetricValue::Number(f)) => {
-                        Some((name.to_string(), serde_json::json!(relative_difference(v, f))))
-                    }
-                    _ => None,
-                })
+        .zip(&differences)
+        .map(|((model, m), differences)| {
+            let diffs: serde_json::Map<String, serde_json::Value> = crate::engine::metrics::METRIC_NAMES
+                .iter()
+                .zip(differences)
+                .filter_map(|(name, d)| d.map(|d| (name.to_string(), serde_json::json!(d))))
                 .collect();
             serde_json::json!({ "model": model.name(), "metrics": metrics_json_value(m), "relative_difference": diffs })
         })

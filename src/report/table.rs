@@ -1,8 +1,17 @@
 //! Readable text tables.
 
-use crate::engine::metrics::{MetricValue, Metrics};
+use crate::engine::metrics::Metrics;
 use crate::model::design::Design;
-use crate::report::format_significant;
+use crate::report::{format_significant, metric_text, MetricStyle};
+
+/// Numbers at 7 significant digits, flags as yes/no, `missing` for an undefined number.
+fn readable(missing: &str) -> MetricStyle<'_> {
+    MetricStyle {
+        digits: 7,
+        missing,
+        flag: ["yes", "no"],
+    }
+}
 
 /// The design's parameters and its metrics, as a table for a terminal.
 pub fn simulation_table(title: Option<&str>, design: &Design, metrics: &Metrics) -> String {
@@ -32,14 +41,8 @@ pub fn simulation_table(title: Option<&str>, design: &Design, metrics: &Metrics)
 pub fn metrics_lines(metrics: &Metrics) -> String {
     let mut out = String::new();
     for (name, unit, value) in metrics.entries().into_iter().chain(metrics.oscillation_entries()) {
-        let text = match value {
-            MetricValue::Number(Some(x)) => format!("{} {unit}", format_significant(x, 7)),
-            MetricValue::Number(None) if metrics.is_undetermined(name) => "undetermined".to_string(),
-            MetricValue::Number(None) => "—".to_string(),
-            MetricValue::Count(n) => n.to_string(),
-            MetricValue::Flag(true) => "yes".to_string(),
-            MetricValue::Flag(false) => "no".to_string(),
-        };
+        let missing = if metrics.is_undetermined(name) { "undetermined" } else { "—" };
+        let text = metric_text(value, unit, readable(missing));
         out.push_str(&format!("  {name:<16} {}\n", text.trim_end()));
     }
     if let Some(m) = metrics.sliding_stability_margin {
@@ -59,7 +62,7 @@ pub fn metrics_lines(metrics: &Metrics) -> String {
 /// Metrics of several models side by side, with the relative difference of
 /// each to the first model.
 pub fn comparison_table(results: &[(crate::model::friction::FrictionModel, Metrics)]) -> String {
-    use crate::query::compare::relative_difference;
+    let differences = crate::query::compare::relative_differences(results);
     let mut out = format!("{:<18}", "metric");
     for (i, (model, _)) in results.iter().enumerate() {
         out.push_str(&format!("{:>16}", model.name()));
@@ -68,7 +71,6 @@ pub fn comparison_table(results: &[(crate::model::friction::FrictionModel, Metri
         }
     }
     out.push('\n');
-    let first = results.first().map(|r| r.1.values());
     for (k, (name, unit, _)) in crate::engine::metrics::METRICS
         .iter()
         .map(|(n, u)| (n, u, ()))
@@ -87,20 +89,9 @@ pub fn comparison_table(results: &[(crate::model::friction::FrictionModel, Metri
         ));
         for (i, (_, m)) in results.iter().enumerate() {
             let value = m.values()[k];
-            out.push_str(&format!(
-                "{:>16}",
-                match value {
-                    MetricValue::Number(Some(x)) => format_significant(x, 7),
-                    MetricValue::Number(None) => "—".into(),
-                    MetricValue::Count(c) => c.to_string(),
-                    MetricValue::Flag(b) => if b { "yes" } else { "no" }.into(),
-                }
-            ));
+            out.push_str(&format!("{:>16}", metric_text(value, "", readable("—"))));
             if i > 0 {
-                let diff = match (value, first.map(|f| f[k])) {
-                    (MetricValue::Number(v), Some(MetricValue::Number(f))) => relative_difference(v, f),
-                    _ => None,
-                };
+                let diff = differences[i][k].flatten();
                 out.push_str(&format!(
                     "{:>12}",
                     diff.map_or("".into(), |d| format!("{:+.3}%", 100.0 * d))
