@@ -131,12 +131,21 @@ mod tests {
     #[test]
     fn names_the_key_that_is_wrong() {
         let t = table("system.mass = { from = 2, to = 2 }");
-        assert_eq!(interval_for(Some(&t), "s", "system.mass").unwrap_err().field, "s.system.mass.to");
+        assert_eq!(
+            interval_for(Some(&t), "s", "system.mass").unwrap_err().field,
+            "s.system.mass.to"
+        );
         let pinned = table("from = 2\nto = 2");
         assert_eq!(interval(&pinned, "e", "f", Ends::MayMeet).unwrap(), (2.0, 2.0));
         let t = table("system.mass = { from = 1, upto = 2 }");
-        assert_eq!(interval_for(Some(&t), "s", "system.mass").unwrap_err().field, "s.system.mass.upto");
+        assert_eq!(
+            interval_for(Some(&t), "s", "system.mass").unwrap_err().field,
+            "s.system.mass.upto"
+        );
         let t = table("system.mass = 3");
-        assert_eq!(interval_for(Some(&t), "s", "system.mass").unwrap_err().field, "s.system.mass");
+        assert_eq!(
+            interval_for(Some(&t), "s", "system.mass").unwrap_err().field,
+            "s.system.mass"
+        );
     }
 }

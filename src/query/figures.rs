@@ -6,7 +6,7 @@
 use crate::engine::metrics::{metric_unit, METRIC_NAMES};
 use crate::error::InputError;
 use crate::numerics::format::format_significant;
-use crate::numerics::spacing::linspace;
+use crate::numerics::spacing::{spaced, Ends};
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
 use crate::problem::spec::FigureSpec;
@@ -38,10 +38,7 @@ impl FigureAxis {
     /// `count` values spanning the axis, spaced as the sweep's were.
     pub fn fine(&self, count: usize) -> Vec<f64> {
         let (lo, hi) = self.range();
-        match self.scale {
-            Scale::Linear => linspace(lo, hi, count).collect(),
-            Scale::Log => linspace(lo.ln(), hi.ln(), count).map(f64::exp).collect(),
-        }
+        spaced(lo, hi, count, self.scale, Ends::Computed).collect()
     }
 }
 

@@ -12,7 +12,7 @@ use crate::error::{Error, InputError};
 use crate::model::design::{Design, DesignSpec, FrictionSpec, SystemSpec};
 use crate::numerics::format::format_significant;
 use crate::numerics::roots::brent_root;
-use crate::numerics::spacing::linspace;
+use crate::numerics::spacing::{linspace, spaced, Ends, Scale};
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
 use crate::problem::spec::ProblemSpec;
@@ -32,11 +32,8 @@ pub struct AxisRange {
 
 impl AxisRange {
     pub fn samples(&self, count: usize) -> Vec<f64> {
-        if self.log {
-            linspace(self.lo.ln(), self.hi.ln(), count).map(f64::exp).collect()
-        } else {
-            linspace(self.lo, self.hi, count).collect()
-        }
+        let scale = if self.log { Scale::Log } else { Scale::Linear };
+        spaced(self.lo, self.hi, count, scale, Ends::Computed).collect()
     }
 }
 

@@ -21,17 +21,14 @@ use rayon::prelude::*;
 use crate::engine::metrics::Metrics;
 use crate::error::{Error, InputError};
 use crate::numerics::format::format_significant;
+use crate::numerics::spacing::{spaced, Ends};
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
 use crate::problem::spec::ProblemSpec;
 use crate::problem::tables::{dotted_leaves, number, RangeTable};
 
 /// How an axis's values were spaced (figures use it for their sampling).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Scale {
-    Linear,
-    Log,
-}
+pub use crate::numerics::spacing::Scale;
 
 /// One swept parameter and its values.
 #[derive(Debug, Clone, PartialEq)]
@@ -96,22 +93,7 @@ fn parse_axis(path: &str, value: &toml::Value) -> Result<Axis, InputError> {
                 ));
             }
             let steps = steps as usize;
-            let values = (0..steps)
-                .map(|i| {
-                    // Both ends exactly as written (exp(ln a) need not be a).
-                    if i == 0 {
-                        return from;
-                    }
-                    if i + 1 == steps {
-                        return to;
-                    }
-                    let f = i as f64 / (steps - 1) as f64;
-                    match scale {
-                        Scale::Linear => from + (to - from) * f,
-                        Scale::Log => (from.ln() + (to.ln() - from.ln()) * f).exp(),
-                    }
-                })
-                .collect();
+            let values = spaced(from, to, steps, scale, Ends::AsGiven).collect();
             Ok(Axis { field, values, scale })
         }
         other => Err(InputError::new(name, other, AXIS_FORM)),

@@ -41,7 +41,11 @@ pub fn simulation_table(title: Option<&str>, design: &Design, metrics: &Metrics)
 pub fn metrics_lines(metrics: &Metrics) -> String {
     let mut out = String::new();
     for (name, unit, value) in metrics.entries().into_iter().chain(metrics.oscillation_entries()) {
-        let missing = if metrics.is_undetermined(name) { "undetermined" } else { "—" };
+        let missing = if metrics.is_undetermined(name) {
+            "undetermined"
+        } else {
+            "—"
+        };
         let text = metric_text(value, unit, readable(missing));
         out.push_str(&format!("  {name:<16} {}\n", text.trim_end()));
     }
