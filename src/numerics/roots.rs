@@ -136,9 +136,95 @@ pub fn least_meeting<E>(mut meets: impl FnMut(f64) -> Result<bool, E>, lo: f64, 
     Ok(b)
 }
 
+/// How far [`scan_for_roots`] goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scan {
+    /// Evaluate every point first, then refine every bracket (an error of an
+    /// evaluation comes before any of root finding).
+    All,
+    /// Evaluate point by point and stop at the first bracket, once refined
+    /// (for scans whose points are costly and only the nearest root counts).
+    UntilFirst,
+}
+
+/// What [`scan_for_roots`] found: the state at each point evaluated, in
+/// order, and the root refined in each bracket.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scanned<S> {
+    /// `evaluate(points[i])`, for every point evaluated.
+    pub states: Vec<S>,
+    /// One root per bracket, in the order of the points.
+    pub roots: Vec<f64>,
+}
+
+/// Scan for a sign change, then find the root: `evaluate` each of `points`
+/// (in order), and wherever two neighbours' states `changes` (a sign change,
+/// a verdict that flips), `refine(lo, hi, &state_lo, &state_hi)` the bracket
+/// `[points[i − 1], points[i]]` into a root (Brent's method, bisection —
+/// the caller's choice). Errors of either are returned as they are.
+pub fn scan_for_roots<S, E>(
+    points: &[f64],
+    mut evaluate: impl FnMut(f64) -> Result<S, E>,
+    changes: impl Fn(&S, &S) -> bool,
+    mut refine: impl FnMut(f64, f64, &S, &S) -> Result<f64, E>,
+    scan: Scan,
+) -> Result<Scanned<S>, E> {
+    let mut states = Vec::with_capacity(points.len());
+    let mut roots = Vec::new();
+    if scan == Scan::All {
+        for &x in points {
+            states.push(evaluate(x)?);
+        }
+        for i in 1..points.len() {
+            if changes(&states[i - 1], &states[i]) {
+                roots.push(refine(points[i - 1], points[i], &states[i - 1], &states[i])?);
+            }
+        }
+        return Ok(Scanned { states, roots });
+    }
+    for (i, &x) in points.iter().enumerate() {
+        states.push(evaluate(x)?);
+        if i > 0 && changes(&states[i - 1], &states[i]) {
+            roots.push(refine(points[i - 1], x, &states[i - 1], &states[i])?);
+            break;
+        }
+    }
+    Ok(Scanned { states, roots })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn scans_for_every_sign_change_and_refines_each() {
+        let points: Vec<f64> = (0..=40).map(|i| f64::from(i) * 0.25).collect();
+        let found = scan_for_roots::<_, NoRoot>(
+            &points,
+            |x| Ok(x.sin()),
+            |a, b| (*a > 0.0) != (*b > 0.0),
+            |lo, hi, _, _| brent_root(|x| Ok::<f64, NoRoot>(x.sin()), lo, hi),
+            Scan::All,
+        )
+        .unwrap();
+        assert_eq!(found.states.len(), points.len());
+        let pi = std::f64::consts::PI;
+        assert_eq!(found.roots.len(), 3);
+        for (root, k) in found.roots.iter().zip(1..) {
+            assert!((root - f64::from(k) * pi).abs() < 1e-12, "{root}");
+        }
+        // Until the first: no evaluation past the first bracket.
+        let first = scan_for_roots::<_, NoRoot>(
+            &points,
+            |x| Ok(x > 1.1),
+            |a, b| a != b,
+            |lo, hi, _, _| least_meeting(|x| Ok(x > 1.1), lo, hi),
+            Scan::UntilFirst,
+        )
+        .unwrap();
+        assert_eq!(first.states.len(), 6);
+        assert!((first.roots[0] - 1.1).abs() < 1e-12);
+    }
 
     #[test]
     fn finds_cosine_root_to_machine_precision() {

@@ -30,7 +30,7 @@ use serde::Serialize;
 
 use crate::engine::metrics::Metrics;
 use crate::error::{Error, InputError};
-use crate::numerics::roots::least_meeting;
+use crate::numerics::roots::{least_meeting, scan_for_roots, Scan};
 use crate::problem::fields::{Field, FIELDS};
 use crate::problem::scenario::Scenario;
 use crate::problem::spec::{CostModel, Criterion, ProblemSpec};
@@ -807,8 +807,8 @@ impl Advisor {
         let p0 = v.initial.clamp(v.min, v.max);
         let g0 = at(p0)?;
 
-        let mut fractions: Vec<f64> = (1..=32)
-            .map(|k| k as f64 / 32.0)
+        let mut fractions: Vec<f64> = std::iter::once(0.0)
+            .chain((1..=32).map(|k| k as f64 / 32.0))
             .chain((6..=52).map(|j| 0.5f64.powi(j)))
             .collect();
         fractions.sort_by(f64::total_cmp);
@@ -821,22 +821,29 @@ impl Advisor {
             }
             let span = v.coordinate(end) - y0;
             let value_at = |t: f64| v.value(y0 + t * span);
-            let mut previous = 0.0;
-            for &t in &fractions {
-                let p = value_at(t);
-                let g = at(p)?;
-                if g > best_infeasible.1 {
-                    best_infeasible = (p, g);
-                }
-                if self.meets(g) {
-                    let t = least_meeting::<Error>(|t| Ok(self.meets(at(value_at(t))?)), previous, t)?;
-                    let p = value_at(t);
-                    if best.is_none_or(|(_, c)| v.cost_of(p) < c) {
-                        best = Some((p, v.cost_of(p)));
+            // From the current value (t = 0, known not to meet) outwards to the first point that meets.
+            let scanned = scan_for_roots(
+                &fractions,
+                |t| {
+                    if t == 0.0 {
+                        return Ok(false);
                     }
-                    break;
+                    let p = value_at(t);
+                    let g = at(p)?;
+                    if g > best_infeasible.1 {
+                        best_infeasible = (p, g);
+                    }
+                    Ok(self.meets(g))
+                },
+                |a: &bool, b: &bool| a != b,
+                |lo, hi, _, _| least_meeting::<Error>(|t| Ok(self.meets(at(value_at(t))?)), lo, hi),
+                Scan::UntilFirst,
+            )?;
+            if let Some(&t) = scanned.roots.first() {
+                let p = value_at(t);
+                if best.is_none_or(|(_, c)| v.cost_of(p) < c) {
+                    best = Some((p, v.cost_of(p)));
                 }
-                previous = t;
             }
         }
         let (status, p) = match best {

@@ -20,7 +20,7 @@ use crate::engine::metrics::Metrics;
 use crate::engine::trajectory::State;
 use crate::error::{Error, InputError};
 use crate::model::design::Design;
-use crate::numerics::roots::brent_root;
+use crate::numerics::roots::{brent_root, scan_for_roots, Scan};
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
 use crate::problem::spec::ProblemSpec;
@@ -119,33 +119,33 @@ impl Trend {
             field.set(&mut s, v);
             s.metrics()
         };
-        let metrics: Vec<Metrics> = values.iter().map(|&v| at(v)).collect::<Result<_, _>>()?;
-        let stick_slip: Vec<bool> = metrics.iter().map(|m| m.stick_slip).collect();
-        let mut boundary = Vec::new();
-        for i in 1..values.len() {
-            if stick_slip[i] != stick_slip[i - 1] {
-                let (a, b) = (values[i - 1], values[i]);
+        let scanned = scan_for_roots(
+            &values,
+            at,
+            |a: &Metrics, b: &Metrics| a.stick_slip != b.stick_slip,
+            |a, b, before: &Metrics, after: &Metrics| {
                 let m = |v: f64| at(v).map(|m| m.velocity_margin);
                 // On the margin where it changes sign (always, for the exact engine);
                 // otherwise (LuGre's margin follows its steady-state curve, which can
                 // disagree with the bristle model near the boundary) on the verdict itself.
-                let edge = if (metrics[i - 1].velocity_margin < 0.0) != (metrics[i].velocity_margin < 0.0) {
-                    brent_root(m, a, b)?
-                } else {
-                    let (mut lo, mut hi) = (a, b);
-                    for _ in 0..60 {
-                        let mid = 0.5 * (lo + hi);
-                        if at(mid)?.stick_slip == stick_slip[i - 1] {
-                            lo = mid;
-                        } else {
-                            hi = mid;
-                        }
+                if (before.velocity_margin < 0.0) != (after.velocity_margin < 0.0) {
+                    return brent_root(m, a, b);
+                }
+                let (mut lo, mut hi) = (a, b);
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if at(mid)?.stick_slip == before.stick_slip {
+                        lo = mid;
+                    } else {
+                        hi = mid;
                     }
-                    0.5 * (lo + hi)
-                };
-                boundary.push(edge);
-            }
-        }
+                }
+                Ok(0.5 * (lo + hi))
+            },
+            Scan::All,
+        )?;
+        let (metrics, boundary) = (scanned.states, scanned.roots);
+        let stick_slip: Vec<bool> = metrics.iter().map(|m| m.stick_slip).collect();
         let on_side: Vec<usize> = (0..values.len())
             .filter(|&i| stick_slip[i] && metrics[i].sticking_time.is_some())
             .collect();

@@ -11,7 +11,7 @@
 use crate::error::{Error, InputError};
 use crate::model::design::{Design, DesignSpec, FrictionSpec, SystemSpec};
 use crate::numerics::format::format_significant;
-use crate::numerics::roots::brent_root;
+use crate::numerics::roots::{brent_root, scan_for_roots, Scan};
 use crate::numerics::spacing::{linspace, spaced, Ends, Scale};
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
@@ -91,17 +91,21 @@ pub struct SafeIntervals {
 pub fn safe_intervals_sampled(scenario: &Scenario, axis: &AxisRange, target: f64) -> Result<SafeIntervals, Error> {
     let points = axis.samples(401);
     let g = |v: f64| margin_with(scenario, axis.field, v).map(|m| m - target);
-    let values: Vec<f64> = points.iter().map(|&v| g(v)).collect::<Result<_, _>>()?;
+    let scanned = scan_for_roots(
+        &points,
+        g,
+        |a: &f64, b: &f64| (*a > 0.0) != (*b > 0.0),
+        |lo, hi, _, _| brent_root(g, lo, hi),
+        Scan::All,
+    )?;
+    let values = scanned.states;
+    // The edges alternate between entering and leaving the safe side.
     let mut intervals = Vec::new();
     let mut start = (values[0] > 0.0).then_some(points[0]);
-    for i in 1..points.len() {
-        let (a, b) = (values[i - 1], values[i]);
-        if (a > 0.0) != (b > 0.0) {
-            let edge = brent_root(g, points[i - 1], points[i])?;
-            match start.take() {
-                Some(s) => intervals.push((s, edge)),
-                None => start = Some(edge),
-            }
+    for edge in scanned.roots {
+        match start.take() {
+            Some(s) => intervals.push((s, edge)),
+            None => start = Some(edge),
         }
     }
     if let Some(s) = start {
