@@ -373,12 +373,14 @@ checkable!(DesignAnswer);
 pub const CHECK_ROUNDS: u32 = 6;
 
 /// The answer of min-damping.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MinDamping {
+    /// Whether the least damping was found and passed its check.
     pub status: Status,
     /// The form of the damping held over the envelope: [`Field::DampingRatio`]
     /// or [`Field::Damping`], as the problem gives it. Where the envelope varies
     /// the mass or stiffness, only this form is valid over all of it.
+    #[serde(serialize_with = "crate::query::envelope::serialize_field")]
     pub held: Field,
     /// What the damping had to achieve.
     pub criterion: Criterion,
@@ -388,8 +390,9 @@ pub struct MinDamping {
     pub damping_ratio: f64,
     /// The same as a damping coefficient (N·s/m).
     pub damping: f64,
-    /// Worst-case margin over the envelope with this damping.
+    /// Worst-case velocity margin over the envelope with this damping (–).
     pub margin: f64,
+    /// Where over the envelope the margin is lowest with this damping.
     pub worst_point: WorstPoint,
 }
 
@@ -558,14 +561,16 @@ pub struct Alternative {
 }
 
 /// The answer of `design`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DesignAnswer {
+    /// Whether a change was found and passed its check.
     pub status: Status,
     /// What the design had to achieve.
     pub criterion: Criterion,
     /// How the answer was checked.
     pub checked: Checked,
-    /// The answer's design and simulation settings.
+    /// The answer's design and simulation settings (in JSON as `parameters`).
+    #[serde(skip)]
     pub scenario: Scenario,
     /// Every design parameter of the answer, by path.
     pub parameters: Vec<(&'static str, f64)>,

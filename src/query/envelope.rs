@@ -47,10 +47,26 @@ pub struct Envelope {
     pub probes: Vec<Vec<f64>>,
 }
 
+/// A parameter in JSON: its path, e.g. `"system.damping_ratio"`.
+pub(crate) fn serialize_field<S: serde::Serializer>(field: &Field, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(field.path())
+}
+
+/// Parameter values in JSON: an object from each path to its value (in its unit).
+pub(crate) fn serialize_field_values<S: serde::Serializer>(values: &[(Field, f64)], s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeMap;
+    let mut map = s.serialize_map(Some(values.len()))?;
+    for (field, value) in values {
+        map.serialize_entry(field.path(), value)?;
+    }
+    map.end()
+}
+
 /// The worst point of an envelope for one design.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct WorstPoint {
-    /// The envelope parameters at the worst point, in envelope order.
+    /// The envelope parameters at the worst point, in envelope order, each in its unit.
+    #[serde(serialize_with = "serialize_field_values")]
     pub values: Vec<(Field, f64)>,
     /// The velocity margin there.
     pub margin: f64,
@@ -364,7 +380,7 @@ pub const VERIFY_POINTS: usize = 65;
 pub const VERIFY_BUDGET: usize = 1 << 14;
 
 /// The result of [`Envelope::verify`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Verification {
     /// How many points were evaluated.
     pub samples: usize,

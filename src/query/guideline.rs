@@ -2,8 +2,9 @@
 //! frequency against each parameter with fitted slopes, the reference
 //! paper's conclusions checked one by one, least damping over the envelope
 //! and against two parameters, safe-region maps, the universal chart, and
-//! ranked recommendations. Pure computation; `report::html` and
-//! `report::markdown` render it.
+//! ranked recommendations, and how they were computed (the engine and the
+//! cost models used). Pure computation; `crate::report::document` renders it
+//! (`html`, `markdown`).
 //!
 //! ```toml
 //! [report]

@@ -21,10 +21,14 @@ use crate::query::boundary::{costly, trace, Branches};
 use crate::query::margin::{margin, margin_with};
 
 /// The range of a safe-region axis.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct AxisRange {
+    /// The parameter on the axis.
+    #[serde(serialize_with = "crate::query::envelope::serialize_field")]
     pub field: Field,
+    /// The lower end, in the parameter's unit.
     pub lo: f64,
+    /// The upper end, in the parameter's unit.
     pub hi: f64,
     /// Sample logarithmically (positive ranges spanning more than a factor 20).
     pub log: bool,
@@ -79,7 +83,7 @@ pub fn safe_intervals(scenario: &Scenario, axis: &AxisRange, target: f64) -> Res
 }
 
 /// The safe intervals of one parameter and the margin they were found on.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SafeIntervals {
     /// `(from, to)`: the margin exceeds the target in between.
     pub intervals: Vec<(f64, f64)>,
@@ -119,13 +123,19 @@ pub fn safe_intervals_sampled(scenario: &Scenario, axis: &AxisRange, target: f64
 /// `safe[i][j]` is whether the margin exceeds the target at `xs[i]`, `ys[j]`
 /// (`None`: not a valid design), and every boundary segment lies in a cell
 /// of that grid whose corners differ.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Boundary2d {
+    /// The first parameter's range.
     pub x: AxisRange,
+    /// The second parameter's range.
     pub y: AxisRange,
+    /// The curves where the margin equals the target, as `(x, y)` polylines.
     pub branches: Branches,
+    /// The grid's values of the first parameter, increasing.
     pub xs: Vec<f64>,
+    /// The grid's values of the second parameter, increasing.
     pub ys: Vec<f64>,
+    /// `safe[i][j]`: whether the margin exceeds the target at `xs[i]`, `ys[j]`.
     pub safe: Vec<Vec<Option<bool>>>,
 }
 
