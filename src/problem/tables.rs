@@ -65,6 +65,7 @@ impl<'a> RangeTable<'a> {
             .and_then(|v| number(v, &field, "a finite number"))
     }
 
+    /// The raw value at `key`, if the table has it (e.g. an optional `scale`).
     pub fn get(&self, key: &str) -> Option<&'a toml::Value> {
         self.table.get(key)
     }

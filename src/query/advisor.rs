@@ -55,10 +55,15 @@ pub enum Status {
 /// A parameter the design search may change.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Variable {
+    /// The parameter.
     pub field: Field,
+    /// Lower bound, in the parameter's unit.
     pub min: f64,
+    /// Upper bound, in the parameter's unit.
     pub max: f64,
+    /// Weight of a change (`[[design.vary]] cost`), > 0.
     pub cost: f64,
+    /// How the cost grows with the change.
     pub model: CostModel,
     /// The design's current value.
     pub initial: f64,
@@ -104,13 +109,19 @@ impl Variable {
 /// A validated design query.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Advisor {
+    /// The problem's design and simulation settings, the point every query starts from.
     pub base: Scenario,
+    /// Where the requirement must hold.
     pub envelope: Envelope,
     /// Required velocity margin.
     pub target: f64,
+    /// Largest damping ratio min-damping may propose (–).
     pub max_damping_ratio: f64,
+    /// Most SQP iterations of `design`.
     pub max_iterations: u32,
+    /// The parameters `design` may change, in the order written.
     pub vary: Vec<Variable>,
+    /// What counts as cured.
     pub criterion: Criterion,
     /// How much more than the requirement the search asks for: 0, raised
     /// when a check fails by a hair (an interior minimum over the envelope
@@ -333,7 +344,7 @@ impl Advisor {
 
     /// Whether a margin slack `g = M − M_target` meets the requirement: `M ≥ M_target`,
     /// strictly for the default target 0 (at `M = 0` the block touches `v = 0` and sticks).
-    /// The search asks for `search_slack` more (see [`Advisor::verified`]).
+    /// The search asks for `search_slack` more (raised by the checked search rounds).
     pub fn meets(&self, slack: f64) -> bool {
         let slack = slack - self.search_slack;
         slack > 0.0 || (slack == 0.0 && self.target > 0.0)
@@ -541,22 +552,30 @@ impl MinDamping {
 /// One changed parameter of a design answer.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Change {
+    /// The parameter's path, e.g. `system.stiffness`.
     pub param: &'static str,
+    /// Its value before, in its unit.
     pub old: f64,
+    /// Its value after, in its unit.
     pub new: f64,
     /// `new/old − 1`.
     pub relative_change: f64,
+    /// This change's share of the answer's cost.
     pub cost: f64,
 }
 
 /// A change of one parameter alone, found by root finding.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Alternative {
+    /// The parameter's path.
     pub param: &'static str,
+    /// Whether changing it alone reaches the margin within its bounds.
     pub status: Status,
     /// The value that reaches the margin (or the bound with the best margin when infeasible).
     pub new: f64,
+    /// The cost of the change (as [`Variable::cost_of`]).
     pub cost: f64,
+    /// Worst-case velocity margin over the envelope after the change (–).
     pub margin: f64,
 }
 
@@ -574,14 +593,19 @@ pub struct DesignAnswer {
     pub scenario: Scenario,
     /// Every design parameter of the answer, by path.
     pub parameters: Vec<(&'static str, f64)>,
+    /// Each varied parameter, changed or not.
     pub changes: Vec<Change>,
+    /// Total cost of the changes.
     pub cost: f64,
+    /// Worst-case velocity margin over the envelope of the answer (–).
     pub margin: f64,
+    /// Where over the envelope the answer's margin is lowest.
     pub worst_point: WorstPoint,
     /// One-parameter changes, cheapest first (infeasible ones last).
     pub alternatives: Vec<Alternative>,
     /// The answer re-simulated at its nominal operating point.
     pub metrics: Metrics,
+    /// SQP iterations taken.
     pub iterations: u32,
 }
 

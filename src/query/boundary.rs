@@ -33,6 +33,7 @@ pub fn costly(scenario: &Scenario) -> bool {
 pub struct Traced {
     /// `excess[i][j]`: `M − level` at `xs[i]`, `ys[j]`; `None` where the point is not a valid design.
     pub excess: Vec<Vec<Option<f64>>>,
+    /// Each connected curve of `M = level`, as `(x, y)` points in the two parameters' units.
     pub branches: Branches,
 }
 

@@ -33,14 +33,18 @@ pub enum Extent {
 }
 
 #[derive(Debug, Clone, PartialEq)]
+/// One parameter of the envelope and how it varies.
 pub struct EnvelopeAxis {
+    /// The parameter.
     pub field: Field,
+    /// Its interval or its values, in its unit.
     pub extent: Extent,
 }
 
 /// The operating envelope; empty for a single operating point.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Envelope {
+    /// The parameters that vary, in the order written.
     pub axes: Vec<EnvelopeAxis>,
     /// Points (values in axis order) that every worst-point search also
     /// evaluates: where a verification found an answer short of its target.
@@ -116,6 +120,7 @@ impl Envelope {
         })
     }
 
+    /// Whether `field` varies over the envelope.
     pub fn contains(&self, field: Field) -> bool {
         self.axes.iter().any(|a| a.field == field)
     }

@@ -22,13 +22,16 @@ const COSTLY_MAP_CELLS: usize = 21;
 /// One axis of a figure.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FigureAxis {
+    /// The parameter on the axis.
     pub field: Field,
     /// The sweep's values of this parameter.
     pub values: Vec<f64>,
+    /// How the sweep spaced its values.
     pub scale: Scale,
 }
 
 impl FigureAxis {
+    /// The least and greatest of the sweep's values.
     pub fn range(&self) -> (f64, f64) {
         let lo = self.values.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = self.values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -46,21 +49,29 @@ impl FigureAxis {
 /// point is not a valid design.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FigureData {
+    /// The figure's title.
     pub title: String,
     /// A short name for files, e.g. `sticking_time-static_ratio-damping_ratio`.
     pub name: String,
+    /// The metric shown.
     pub metric: &'static str,
+    /// Its unit (empty if dimensionless).
     pub metric_unit: &'static str,
+    /// The horizontal axis.
     pub x: FigureAxis,
+    /// The vertical axis.
     pub y: FigureAxis,
     /// The other parameters and the values they are held at.
     pub fixed: Vec<(Field, f64)>,
     /// `surface[i][j]`: the metric at `x.values[i]`, `y.values[j]`.
     pub surface: Vec<Vec<f64>>,
+    /// The map's finer values along x.
     pub map_x: Vec<f64>,
+    /// The map's finer values along y.
     pub map_y: Vec<f64>,
     /// `map[i][j]`: the metric at `map_x[i]`, `map_y[j]`.
     pub map: Vec<Vec<f64>>,
+    /// The stick-slip boundary (`M = 0`) over the map, traced by root finding.
     pub boundary: Branches,
 }
 

@@ -38,13 +38,17 @@ pub const TREND_FIELDS: [Field; 4] = [Field::DampingRatio, Field::StaticRatio, F
 /// A least-squares line and how well it fits.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fit {
+    /// Slope, in the fitted quantity's unit per unit of the parameter.
     pub slope: f64,
+    /// Intercept, in the fitted quantity's unit.
     pub intercept: f64,
     /// Coefficient of determination.
     pub r_squared: f64,
     /// Points fitted and the parameter range they cover.
     pub points: usize,
+    /// The least parameter value fitted.
     pub from: f64,
+    /// The greatest parameter value fitted.
     pub to: f64,
 }
 
@@ -77,8 +81,11 @@ pub fn fit_line(x: &[f64], y: &[f64]) -> Option<Fit> {
 /// Direction of a sequence.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Direction {
+    /// Never falls (within rounding), and rises somewhere.
     Rising,
+    /// Never rises (within rounding), and falls somewhere.
     Falling,
+    /// Neither, or constant.
     Neither,
 }
 
@@ -96,11 +103,15 @@ fn direction(y: &[f64]) -> Direction {
 /// Sticking time and frequency against one parameter, the others nominal.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trend {
+    /// The parameter varied.
     pub field: Field,
+    /// Its values, evenly spaced over the range, in its unit.
     pub values: Vec<f64>,
+    /// Sticking time per cycle at each value (s); NaN where the run was too short to see a cycle.
     pub sticking_time: Vec<f64>,
     /// `None` without stick-slip.
     pub frequency: Vec<Option<f64>>,
+    /// Whether each value shows stick-slip.
     pub stick_slip: Vec<bool>,
     /// Where stick-slip starts or stops inside the range (margin = 0), by root finding.
     pub boundary: Vec<f64>,
@@ -113,6 +124,7 @@ pub struct Trend {
 }
 
 impl Trend {
+    /// The trend of `field` over `samples` values from `lo` to `hi`, the others as in `base`; each change of verdict refined by root finding.
     pub fn compute(base: &Scenario, field: Field, lo: f64, hi: f64, samples: usize) -> Result<Trend, Error> {
         let values: Vec<f64> = crate::numerics::spacing::linspace(lo, hi, samples).collect();
         let at = |v: f64| -> Result<Metrics, Error> {
@@ -171,12 +183,16 @@ impl Trend {
 /// A verdict on one of the reference paper's claims.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Verdict {
+    /// This system bears the claim out.
     Holds,
+    /// It does within part of the range.
     HoldsOnlyInRange,
+    /// It does not.
     DoesNotHold,
 }
 
 impl Verdict {
+    /// The verdict as the report writes it.
     pub fn text(self) -> &'static str {
         match self {
             Verdict::Holds => "holds",
@@ -189,12 +205,17 @@ impl Verdict {
 /// One claim of the reference paper, what this system shows, and the verdict.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Claim {
+    /// The claim, as the reference paper makes it.
     pub claim: &'static str,
+    /// What this system shows, in words with the numbers.
     pub shows: String,
+    /// The verdict.
     pub verdict: Verdict,
     /// The numbers behind `shows`, for checking.
     pub slope: Option<f64>,
+    /// Its coefficient of determination.
     pub r_squared: Option<f64>,
+    /// Where stick-slip starts or ends in the range, if it does.
     pub stops_at: Option<f64>,
 }
 
@@ -288,7 +309,9 @@ fn frequency_claim(trend: &Trend) -> Claim {
 /// Least damping over two parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DampingTable {
+    /// The rows' parameter and its values.
     pub rows: (Field, Vec<f64>),
+    /// The columns' parameter and its values.
     pub columns: (Field, Vec<f64>),
     /// `cells[i][j]` at `rows.1[i]`, `columns.1[j]`.
     pub cells: Vec<Vec<MinDamping>>,
@@ -296,22 +319,37 @@ pub struct DampingTable {
 
 /// Everything a guideline report states.
 pub struct Guideline {
+    /// The report's title.
     pub title: String,
+    /// The problem's design.
     pub design: Design,
+    /// Its metrics, by its own engine.
     pub metrics: Metrics,
+    /// Its time response.
     pub response: Vec<State>,
+    /// One trend per parameter of [`TREND_FIELDS`].
     pub trends: Vec<Trend>,
+    /// The reference paper's claims, checked.
     pub claims: Vec<Claim>,
+    /// The least damping over the envelope.
     pub min_damping: MinDamping,
+    /// Least damping against two parameters, if `[report] damping_table` asks.
     pub damping_table: Option<DampingTable>,
+    /// Safe-region maps of F_s/F_c, the drive velocity and μ against the damping ratio.
     pub maps: Vec<Boundary2d>,
+    /// The friction drop β = (F_s − F_c)/(u √(k m)) (–).
     pub beta: f64,
+    /// The stiction model's critical damping ratio ζ*(β) at this β (–).
     pub critical_damping_ratio: f64,
+    /// The universal chart: `(β, ζ*(β))`.
     pub chart: Vec<(f64, f64)>,
+    /// The cheapest changes that remove stick-slip.
     pub recommendations: DesignAnswer,
     /// Whether the recommendations use the problem's own `[[design.vary]]`.
     pub own_vary: bool,
+    /// The required velocity margin (–).
     pub margin_target: f64,
+    /// The envelope, one line per parameter.
     pub envelope_text: Vec<String>,
     /// How the design's metrics, trends, margins and maps were computed: the
     /// engine the problem's `[simulation]` section chooses for its model.
@@ -495,6 +533,7 @@ fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<Damping
 }
 
 impl Guideline {
+    /// Everything the guideline report of `spec` states (the problem validated first).
     pub fn compute(spec: &ProblemSpec) -> Result<Guideline, Error> {
         let (design, _) = spec.scenario().validate()?;
         validate_report(spec)?;

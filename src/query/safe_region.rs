@@ -35,6 +35,7 @@ pub struct AxisRange {
 }
 
 impl AxisRange {
+    /// `count` points spanning the range, on a log scale when [`AxisRange::log`].
     pub fn samples(&self, count: usize) -> Vec<f64> {
         let scale = if self.log { Scale::Log } else { Scale::Linear };
         spaced(self.lo, self.hi, count, scale, Ends::Computed).collect()
@@ -144,6 +145,7 @@ pub struct Boundary2d {
 const MAP_NODES: usize = 121;
 const COSTLY_MAP_NODES: usize = 81;
 
+/// The boundary of `M = target` over `x × y` and the map of the safe side, on a grid as fine as the engine's cost allows.
 pub fn boundary_2d(scenario: &Scenario, x: AxisRange, y: AxisRange, target: f64) -> Boundary2d {
     let nodes = if costly(scenario) { COSTLY_MAP_NODES } else { MAP_NODES };
     boundary_2d_on(scenario, x, y, target, nodes)

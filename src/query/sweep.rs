@@ -33,14 +33,18 @@ pub use crate::numerics::spacing::Scale;
 /// One swept parameter and its values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Axis {
+    /// The parameter.
     pub field: Field,
+    /// Its values, in its unit, in the order swept.
     pub values: Vec<f64>,
+    /// How `{ from, to, steps }` spaced them (linear for a list).
     pub scale: Scale,
 }
 
 /// The Cartesian product of the axes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid {
+    /// The axes, in the order written; the last varies fastest.
     pub axes: Vec<Axis>,
     points: u64,
 }
@@ -139,6 +143,7 @@ impl Grid {
         self.points
     }
 
+    /// Whether the grid has no point.
     pub fn is_empty(&self) -> bool {
         self.points == 0
     }
@@ -152,6 +157,7 @@ impl Grid {
         }
     }
 
+    /// The axis of `field`, if it is swept.
     pub fn axis(&self, field: Field) -> Option<&Axis> {
         self.axes.iter().find(|a| a.field == field)
     }
@@ -278,7 +284,9 @@ impl Shard {
 /// A sweep: the problem's scenario and the grid of values that replace its fields.
 #[derive(Debug, Clone)]
 pub struct Sweep {
+    /// The problem's design and simulation settings.
     pub base: Scenario,
+    /// The values that replace its fields, point by point.
     pub grid: Grid,
 }
 

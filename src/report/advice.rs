@@ -116,6 +116,7 @@ fn worst_point_text(worst: &WorstPoint) -> String {
         .join(", ")
 }
 
+/// A min-damping answer as pretty JSON.
 pub fn min_damping_json(answer: &MinDamping) -> String {
     let value = json!({
         "status": status_name(answer.status),
@@ -131,6 +132,7 @@ pub fn min_damping_json(answer: &MinDamping) -> String {
     serde_json::to_string_pretty(&value).expect("plain values") + "\n"
 }
 
+/// A min-damping answer as a table for a terminal, against the required margin `target`.
 pub fn min_damping_table(answer: &MinDamping, target: f64) -> String {
     let steady = answer.criterion == Criterion::SteadySliding;
     let verdict = match answer.status {
@@ -166,6 +168,7 @@ pub fn min_damping_table(answer: &MinDamping, target: f64) -> String {
     )
 }
 
+/// A min-damping answer as CSV: a header and one row.
 pub fn min_damping_csv(answer: &MinDamping) -> String {
     let mut header = vec![
         "status".to_string(),
@@ -192,6 +195,7 @@ pub fn min_damping_csv(answer: &MinDamping) -> String {
     format!("{}\n{}\n", header.join(","), row.join(","))
 }
 
+/// A design answer as pretty JSON.
 pub fn design_json(answer: &DesignAnswer) -> String {
     let value = json!({
         "status": status_name(answer.status),
@@ -216,6 +220,7 @@ pub fn design_json(answer: &DesignAnswer) -> String {
     serde_json::to_string_pretty(&value).expect("plain values") + "\n"
 }
 
+/// A design answer as a table for a terminal, against the required margin `target`.
 pub fn design_table(answer: &DesignAnswer, target: f64) -> String {
     let mut out = format!(
         "status: {}   cost {}   worst-case margin {} (required {})\nworst point: {}\n{}criterion: {}, checked: {}\n\nchanges:\n",
@@ -259,6 +264,7 @@ pub fn design_table(answer: &DesignAnswer, target: f64) -> String {
     out
 }
 
+/// A design answer as CSV: one row per varied parameter.
 pub fn design_csv(answer: &DesignAnswer) -> String {
     let mut out =
         String::from("param,old,new,relative_change,cost,alternative_status,alternative_new,alternative_cost\n");

@@ -15,25 +15,37 @@ use crate::report::{metric_text, MetricStyle};
 
 /// A figure: its file name beside the Markdown, caption and SVG text.
 pub struct Figure {
+    /// File name beside the Markdown, e.g. `response.svg`.
     pub file: String,
+    /// Caption.
     pub caption: String,
+    /// The SVG text.
     pub svg: String,
 }
 
 /// A piece of the document.
 pub enum Block {
+    /// A section heading.
     Heading {
+        /// Its anchor in the HTML.
         id: &'static str,
+        /// Its text.
         text: String,
     },
+    /// A paragraph of text.
     Paragraph(String),
     /// A table with a header row; `class` marks it for styling and tests.
     Table {
+        /// The HTML class.
         class: &'static str,
+        /// Column headings.
         header: Vec<String>,
+        /// Rows of cells.
         rows: Vec<Vec<String>>,
     },
+    /// A figure, by its index in [`figures`].
     Figure(usize),
+    /// A bulleted list.
     List(Vec<String>),
 }
 
