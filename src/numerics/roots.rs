@@ -10,7 +10,7 @@ use argmin::solver::brent::BrentRoot;
 /// `(f(t), f'(t))`. Newton steps are taken when they stay inside the
 /// shrinking bracket and shrink it fast enough; otherwise the bracket is
 /// bisected (the safeguard of Numerical Recipes' `rtsafe`).
-pub fn newton_bracketed(f_df: impl Fn(f64) -> (f64, f64), below: f64, above: f64, guess: f64) -> f64 {
+pub(crate) fn newton_bracketed(f_df: impl Fn(f64) -> (f64, f64), below: f64, above: f64, guess: f64) -> f64 {
     let (mut below, mut above) = (below, above);
     let inside = (guess - below) * (guess - above) < 0.0;
     let mut t = if inside { guess } else { 0.5 * (below + above) };
@@ -58,7 +58,7 @@ pub fn newton_bracketed(f_df: impl Fn(f64) -> (f64, f64), below: f64, above: f64
     t
 }
 
-/// Why [`brent_root`] found no root; the caller's error type holds it
+/// Why Brent's method (`brent_root`, inside the crate) found no root; the caller's error type holds it
 /// (`From<NoRoot>`), so that numerics stays below every other layer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NoRoot(pub String);
@@ -87,7 +87,7 @@ where
 /// The root of `f` in `[lo, hi]` (where `f` changes sign) by Brent's method,
 /// argmin's `BrentRoot`, to an absolute tolerance of `1e-13 · max(|lo|, |hi|)`.
 /// An error of `f` is returned as it is.
-pub fn brent_root<E>(f: impl Fn(f64) -> Result<f64, E>, lo: f64, hi: f64) -> Result<f64, E>
+pub(crate) fn brent_root<E>(f: impl Fn(f64) -> Result<f64, E>, lo: f64, hi: f64) -> Result<f64, E>
 where
     E: std::error::Error + From<NoRoot> + Send + Sync + 'static,
 {
@@ -111,7 +111,7 @@ where
 /// margin jumps (a steep Stribeck curve) or is flat (a target of 1 is met by
 /// every ζ ≥ 1), and geometric while the bracket spans more than a factor of
 /// two, so that a bound of 1e15 costs a few dozen steps, not a lost answer.
-pub fn least_meeting<E>(mut meets: impl FnMut(f64) -> Result<bool, E>, lo: f64, hi: f64) -> Result<f64, E> {
+pub(crate) fn least_meeting<E>(mut meets: impl FnMut(f64) -> Result<bool, E>, lo: f64, hi: f64) -> Result<f64, E> {
     let (mut a, mut b) = (lo, hi);
     for _ in 0..4096 {
         let mid = if a <= 0.0 {
@@ -138,7 +138,7 @@ pub fn least_meeting<E>(mut meets: impl FnMut(f64) -> Result<bool, E>, lo: f64, 
 
 /// How far [`scan_for_roots`] goes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Scan {
+pub(crate) enum Scan {
     /// Evaluate every point first, then refine every bracket (an error of an
     /// evaluation comes before any of root finding).
     All,
@@ -150,11 +150,11 @@ pub enum Scan {
 /// What [`scan_for_roots`] found: the state at each point evaluated, in
 /// order, and the root refined in each bracket.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Scanned<S> {
+pub(crate) struct Scanned<S> {
     /// `evaluate(points[i])`, for every point evaluated.
-    pub states: Vec<S>,
+    pub(crate) states: Vec<S>,
     /// One root per bracket, in the order of the points.
-    pub roots: Vec<f64>,
+    pub(crate) roots: Vec<f64>,
 }
 
 /// Scan for a sign change, then find the root: `evaluate` each of `points`
@@ -162,7 +162,7 @@ pub struct Scanned<S> {
 /// a verdict that flips), `refine(lo, hi, &state_lo, &state_hi)` the bracket
 /// `[points[i − 1], points[i]]` into a root (Brent's method, bisection —
 /// the caller's choice). Errors of either are returned as they are.
-pub fn scan_for_roots<S, E>(
+pub(crate) fn scan_for_roots<S, E>(
     points: &[f64],
     mut evaluate: impl FnMut(f64) -> Result<S, E>,
     changes: impl Fn(&S, &S) -> bool,

@@ -31,7 +31,7 @@ pub enum Ends {
 
 /// `count` points from `lo` to `hi` (one point: the first), spaced on
 /// `scale` and rounded as `ends` says.
-pub fn spaced(lo: f64, hi: f64, count: usize, scale: Scale, ends: Ends) -> impl Iterator<Item = f64> {
+pub(crate) fn spaced(lo: f64, hi: f64, count: usize, scale: Scale, ends: Ends) -> impl Iterator<Item = f64> {
     let (a, b) = match scale {
         Scale::Linear => (lo, hi),
         Scale::Log => (lo.ln(), hi.ln()),
@@ -53,7 +53,7 @@ pub fn spaced(lo: f64, hi: f64, count: usize, scale: Scale, ends: Ends) -> impl 
 }
 
 /// `count` points from `lo` to `hi` on a linear scale, [`Ends::Computed`].
-pub fn linspace(lo: f64, hi: f64, count: usize) -> impl Iterator<Item = f64> {
+pub(crate) fn linspace(lo: f64, hi: f64, count: usize) -> impl Iterator<Item = f64> {
     spaced(lo, hi, count, Scale::Linear, Ends::Computed)
 }
 

@@ -4,7 +4,7 @@ use crate::error::InputError;
 
 /// Leaves of a TOML table written with dotted keys, with their full paths.
 /// A table holding `from`, `to` or `steps` is a range, hence a leaf.
-pub fn dotted_leaves<'a>(table: &'a toml::Table, prefix: &str, out: &mut Vec<(String, &'a toml::Value)>) {
+pub(crate) fn dotted_leaves<'a>(table: &'a toml::Table, prefix: &str, out: &mut Vec<(String, &'a toml::Value)>) {
     for (key, value) in table {
         let path = if prefix.is_empty() {
             key.clone()
@@ -99,7 +99,11 @@ pub fn interval(table: &toml::Table, name: &str, form: &str, ends: Ends) -> Resu
 /// The interval `{ from, to }` (with `from < to`) that the dotted table of
 /// `section` (e.g. `report.range`) gives for the parameter `path`; `None`
 /// when the table or its entry for `path` is absent.
-pub fn interval_for(table: Option<&toml::Table>, section: &str, path: &str) -> Result<Option<(f64, f64)>, InputError> {
+pub(crate) fn interval_for(
+    table: Option<&toml::Table>,
+    section: &str,
+    path: &str,
+) -> Result<Option<(f64, f64)>, InputError> {
     let Some(table) = table else {
         return Ok(None);
     };

@@ -259,7 +259,7 @@ impl Figure {
     }
 
     /// The figure's data with a heat map (and boundary grid) of `cells × cells` points.
-    pub fn data_on(&self, cells: usize) -> FigureData {
+    pub(crate) fn data_on(&self, cells: usize) -> FigureData {
         let cells = cells.max(2);
         let Figure {
             x,

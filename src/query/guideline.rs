@@ -53,7 +53,7 @@ pub struct Fit {
 }
 
 /// Least squares of `y` on `x`.
-pub fn fit_line(x: &[f64], y: &[f64]) -> Option<Fit> {
+pub(crate) fn fit_line(x: &[f64], y: &[f64]) -> Option<Fit> {
     let n = x.len();
     if n < 3 {
         return None;
@@ -463,7 +463,7 @@ fn trend_base(spec: &ProblemSpec, design: &Design) -> Scenario {
 /// Everything of `[report]` that can go wrong before any computation: the
 /// samples, the trend ranges and the damping table. `report` and `check`
 /// both call it.
-pub fn validate_report(spec: &ProblemSpec) -> Result<(), InputError> {
+pub(crate) fn validate_report(spec: &ProblemSpec) -> Result<(), InputError> {
     let (design, _) = spec.scenario().validate()?;
     let samples = spec.report.as_ref().and_then(|r| r.samples).unwrap_or(101);
     if !(11..=1001).contains(&samples) {

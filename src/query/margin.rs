@@ -31,7 +31,7 @@ pub fn parameter_root(scenario: &Scenario, field: Field, lo: f64, hi: f64, targe
 
 /// The gradient of `f` at `y` by central differences (step `1e-6 · max(|y_i|, 1)`),
 /// one-sided where a bound `[lo_i, hi_i]` forbids a side; `f(y)` is given as `f_y`.
-pub fn central_differences(
+pub(crate) fn central_differences(
     f: impl Fn(&[f64]) -> Result<f64, Error>,
     y: &[f64],
     f_y: f64,

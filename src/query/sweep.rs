@@ -385,7 +385,7 @@ impl Sweep {
 
     /// Check `count` points spread evenly over the grid, both ends included
     /// (every point when the grid has no more): bounded work for any grid.
-    pub fn validate_sample(&self, count: u64, workers: &Workers) -> Result<(), Error> {
+    pub(crate) fn validate_sample(&self, count: u64, workers: &Workers) -> Result<(), Error> {
         let total = self.grid.len();
         if total <= count || count < 2 {
             return self.validate(0..total.min(count), workers);

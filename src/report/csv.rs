@@ -13,7 +13,7 @@ pub fn metrics_csv(metrics: &Metrics) -> String {
 }
 
 /// One sweep point: parameter values, then metrics.
-pub fn sweep_csv_row(values: &[f64], metrics: &Metrics, out: &mut String) {
+pub(crate) fn sweep_csv_row(values: &[f64], metrics: &Metrics, out: &mut String) {
     for &v in values {
         out.push_str(&format_significant(v, CSV_DIGITS));
         out.push(',');

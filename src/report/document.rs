@@ -472,7 +472,7 @@ fn cost_text(costs: &[(Field, CostModel)]) -> String {
 }
 
 /// Escape text for HTML.
-pub fn escape_html(text: &str) -> String {
+pub(crate) fn escape_html(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
         match c {

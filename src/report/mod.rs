@@ -62,7 +62,7 @@ fn push_json_number(x: Option<f64>, out: &mut String) {
 
 /// One sweep point as a JSON object on one line: parameter paths, then
 /// metrics; a comma follows unless it is the last row.
-pub fn json_sweep_row(grid: &Grid, values: &[f64], metrics: &Metrics, comma: bool, out: &mut String) {
+pub(crate) fn json_sweep_row(grid: &Grid, values: &[f64], metrics: &Metrics, comma: bool, out: &mut String) {
     out.push_str("  {");
     for (axis, &v) in grid.axes.iter().zip(values) {
         out.push('"');
@@ -88,7 +88,7 @@ pub fn json_sweep_row(grid: &Grid, values: &[f64], metrics: &Metrics, comma: boo
 }
 
 /// Metrics as a JSON value keyed by metric name (null where undefined).
-pub fn metrics_json_value(metrics: &Metrics) -> serde_json::Value {
+pub(crate) fn metrics_json_value(metrics: &Metrics) -> serde_json::Value {
     serde_json::to_value(metrics).expect("metrics are plain numbers")
 }
 

@@ -519,7 +519,7 @@ pub fn universal_chart_svg(curve: &[(f64, f64)], design: (f64, f64), title: &str
 /// Sticking time (top) and stick-slip frequency (bottom) against one
 /// parameter, with the straight line fitted over the stick-slip side and the
 /// stick-slip boundary marked.
-pub fn trend_svg(trend: &Trend) -> Result<String, String> {
+pub(crate) fn trend_svg(trend: &Trend) -> Result<String, String> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (900, 640)).into_drawing_area();

@@ -52,7 +52,7 @@ impl RowRenderer for RowFormat {
 }
 
 /// The header line of a sweep's CSV: the swept paths, then the metric names.
-pub fn csv_header(grid: &Grid) -> String {
+pub(crate) fn csv_header(grid: &Grid) -> String {
     let mut names: Vec<&str> = grid.axes.iter().map(|a| a.field.path()).collect();
     names.extend(METRIC_NAMES);
     names.join(",") + "\n"

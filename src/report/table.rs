@@ -38,7 +38,7 @@ pub fn simulation_table(title: Option<&str>, design: &Design, metrics: &Metrics)
 }
 
 /// One line per metric: name, value and unit.
-pub fn metrics_lines(metrics: &Metrics) -> String {
+pub(crate) fn metrics_lines(metrics: &Metrics) -> String {
     let mut out = String::new();
     for (name, unit, value) in metrics.entries().into_iter().chain(metrics.oscillation_entries()) {
         let missing = if metrics.is_undetermined(name) {
