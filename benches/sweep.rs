@@ -28,7 +28,7 @@ fn sweep_of(text: &str) -> Sweep {
 
 fn throughput(c: &mut Criterion) {
     let million = sweep_of(MILLION);
-    let points = million.grid.len();
+    let points = million.grid().len();
     let mut group = c.benchmark_group("sweep_1e6");
     group.sample_size(10);
     group.throughput(Throughput::Elements(points));
@@ -62,13 +62,13 @@ fn throughput(c: &mut Criterion) {
         sweep_of(&std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/seed-sweep.toml")).unwrap());
     let workers = Workers::new(Some(2)).unwrap();
     let mut group = c.benchmark_group("paper_sweep_675");
-    group.throughput(Throughput::Elements(paper.grid.len()));
+    group.throughput(Throughput::Elements(paper.grid().len()));
     group.bench_function("validate_and_csv", |b| {
         b.iter(|| {
             let mut out = Vec::with_capacity(1 << 17);
-            paper.validate(0..paper.grid.len(), &workers).unwrap();
+            paper.validate(0..paper.grid().len(), &workers).unwrap();
             paper
-                .write_rows(0..paper.grid.len(), &RowFormat::Csv, &mut out, &|_| {}, &workers)
+                .write_rows(0..paper.grid().len(), &RowFormat::Csv, &mut out, &|_| {}, &workers)
                 .unwrap();
             out
         })

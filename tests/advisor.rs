@@ -140,7 +140,7 @@ fn worst_points_are_no_better_than_dense_grids() {
         let s = spec(&format!("{base}[envelope]\n{envelope}"));
         let env = Envelope::parse(s.envelope.as_ref().unwrap()).unwrap();
         let axes: Vec<(Field, f64, f64)> = env
-            .axes
+            .axes()
             .iter()
             .map(|a| match a.extent {
                 stickslip::query::envelope::Extent::Interval(lo, hi) => (a.field, lo, hi),
@@ -310,7 +310,7 @@ fn the_slideway_design_is_safe_over_its_whole_envelope() {
     assert!(worst >= 0.1 - 1e-12, "worst margin {worst} over the envelope");
     assert!((worst - answer.margin).abs() < 1e-9);
     // The original design sticks at low feed.
-    assert!(advisor.envelope.worst_point(&s.scenario()).unwrap().margin < 0.0);
+    assert!(advisor.envelope().worst_point(&s.scenario()).unwrap().margin < 0.0);
 }
 
 #[test]

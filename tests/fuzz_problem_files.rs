@@ -52,15 +52,15 @@ fn exercise(text: &str) {
         .map(|p| p.method.metrics(&p.design, p.duration.min(1e4)));
     if let Ok(sweep) = Sweep::from_spec(&spec) {
         // Only small grids: the point is the code path, not the work.
-        if sweep.grid.len() <= 64 {
-            for i in 0..sweep.grid.len() {
+        if sweep.grid().len() <= 64 {
+            for i in 0..sweep.grid().len() {
                 let _ = sweep.metrics_at(i);
             }
         }
     }
     if let Ok(advisor) = Advisor::from_spec(&spec) {
         let _ = advisor.min_damping();
-        if advisor.vary.len() <= 2 && advisor.envelope.axes.len() <= 2 {
+        if advisor.vary().len() <= 2 && advisor.envelope().axes().len() <= 2 {
             let _ = advisor.design();
         }
     }

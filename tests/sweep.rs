@@ -239,10 +239,10 @@ fn grids_from_lists_and_ranges_keep_file_order() {
     )
     .unwrap();
     // TOML groups dotted keys by section: `system` (first seen) holds both of its keys.
-    let fields: Vec<Field> = g.axes.iter().map(|a| a.field).collect();
+    let fields: Vec<Field> = g.axes().iter().map(|a| a.field).collect();
     assert_eq!(fields, [Field::DriveVelocity, Field::DampingRatio, Field::Mu]);
-    assert_eq!(g.axes[0].values, [0.01, (0.01f64.ln() * 0.5).exp(), 1.0]);
-    assert_eq!(g.axes[1].values, [0.0, 0.25, 0.5, 0.75, 1.0]);
+    assert_eq!(g.axes()[0].values, [0.01, (0.01f64.ln() * 0.5).exp(), 1.0]);
+    assert_eq!(g.axes()[1].values, [0.0, 0.25, 0.5, 0.75, 1.0]);
     assert_eq!(g.len(), 30);
     let mut values = [0.0; 3];
     g.values_at(7, &mut values);
@@ -358,7 +358,7 @@ fn figures_are_written_and_their_boundary_lies_on_zero_margin() {
         let data = FigureData::compute(&sweep, figure, i + 1).unwrap();
         assert_eq!(data.boundary.len(), 1, "one boundary curve");
         assert!(data.boundary[0].len() > 100, "{} points", data.boundary[0].len());
-        let mut base = sweep.base;
+        let mut base = sweep.base();
         for &(f, v) in &data.fixed {
             f.set(&mut base, v);
         }

@@ -44,7 +44,7 @@ fn json_of(args: &[&str], file: &Path) -> serde_json::Value {
 
 /// The scenario with its damping (in the form the file gives it) set to the answer's.
 fn with_damping(advisor: &Advisor, ratio: f64, coefficient: f64) -> Scenario {
-    let mut s = advisor.base;
+    let mut s = advisor.base();
     if s.design.system.damping.is_some() {
         Field::Damping.set(&mut s, coefficient);
     } else {
@@ -347,7 +347,7 @@ fn defect_16_a_lasting_oscillation_without_sticking_is_not_called_cured() {
     // c + dF/dv(u) = c − 3.68 N·s/m: steady sliding is unstable below c = 3.68.
     let text = text_of("stribeck-unstable.toml");
     let advisor = Advisor::from_spec(&spec(&text)).unwrap();
-    assert_eq!(advisor.criterion, Criterion::SteadySliding);
+    assert_eq!(advisor.criterion(), Criterion::SteadySliding);
     let answer = json_of(&["min-damping"], &problem("stribeck-unstable.toml"));
     assert_eq!(answer["status"], "infeasible");
     assert_eq!(answer["criterion"], "steady_sliding");
@@ -359,7 +359,7 @@ fn defect_16_a_lasting_oscillation_without_sticking_is_not_called_cured() {
     std::fs::write(&file, format!("{text}\n[design]\nmax_damping_ratio = 2\n")).unwrap();
     let answer = json_of(&["min-damping"], &file);
     assert_eq!(answer["status"], "optimal");
-    let design = advisor.base.validate().unwrap().0;
+    let design = advisor.base().validate().unwrap().0;
     let critical = -design.friction().sliding_slope(design.drive_velocity());
     let c = answer["damping"].as_f64().unwrap();
     assert!(

@@ -154,7 +154,7 @@ fn defect_15_stribeck_sweep_map_boundary_reaches_every_sticking_cell() {
         ..Default::default()
     };
     let data = FigureData::compute_on(&sweep, &figure, 1, 21).unwrap();
-    let base = sweep.base;
+    let base = sweep.base();
     assert!(margin_at(&base, (Field::Damping, 0.35), (Field::DriveVelocity, 0.45)) < 0.0);
     // The heat map's cells: sticking exactly where the margin is negative.
     for (i, &xv) in data.map_x.iter().enumerate() {

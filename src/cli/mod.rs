@@ -405,7 +405,7 @@ fn min_damping(args: &MinDampingArgs) -> anyhow::Result<(String, stickslip::quer
     let advisor = advisor(&args.problem, args.margin)?;
     let answer = advisor.min_damping()?;
     let text = match args.problem.format.unwrap_or(Format::Table) {
-        Format::Table => report::advice::min_damping_table(&answer, advisor.target),
+        Format::Table => report::advice::min_damping_table(&answer, advisor.target()),
         Format::Json => report::advice::min_damping_json(&answer),
         Format::Csv => report::advice::min_damping_csv(&answer),
     };
@@ -416,7 +416,7 @@ fn design(args: &DesignArgs) -> anyhow::Result<(String, stickslip::query::adviso
     let advisor = advisor(&args.problem, args.margin)?;
     let answer = advisor.design()?;
     let text = match args.problem.format.unwrap_or(Format::Table) {
-        Format::Table => report::advice::design_table(&answer, advisor.target),
+        Format::Table => report::advice::design_table(&answer, advisor.target()),
         Format::Json => report::advice::design_json(&answer),
         Format::Csv => report::advice::design_csv(&answer),
     };
@@ -744,7 +744,7 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
         ))
         .into());
     }
-    let total = sweep.grid.len();
+    let total = sweep.grid().len();
     let range = shard.map_or(0..total, |s| s.range(total));
     let workers = Workers::new(args.threads)?;
     {
@@ -774,7 +774,7 @@ fn sweep(args: &SweepArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
                     source,
                 })
             };
-            frame(sink, &format.head(&sweep.grid))?;
+            frame(sink, &format.head(sweep.grid()))?;
             sweep.write_rows(range.clone(), &format, sink, &progress, &workers)?;
             frame(sink, format.tail())
         };

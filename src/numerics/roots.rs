@@ -199,11 +199,13 @@ mod tests {
     #[test]
     fn scans_for_every_sign_change_and_refines_each() {
         let points: Vec<f64> = (0..=40).map(|i| f64::from(i) * 0.25).collect();
-        let found = scan_for_roots::<_, NoRoot>(
+        // The crate's error holds a NoRoot, as brent_root requires.
+        use crate::error::Error;
+        let found = scan_for_roots::<_, Error>(
             &points,
             |x| Ok(x.sin()),
             |a, b| (*a > 0.0) != (*b > 0.0),
-            |lo, hi, _, _| brent_root(|x| Ok::<f64, NoRoot>(x.sin()), lo, hi),
+            |lo, hi, _, _| brent_root(|x| Ok::<f64, Error>(x.sin()), lo, hi),
             Scan::All,
         )
         .unwrap();
@@ -214,7 +216,7 @@ mod tests {
             assert!((root - f64::from(k) * pi).abs() < 1e-12, "{root}");
         }
         // Until the first: no evaluation past the first bracket.
-        let first = scan_for_roots::<_, NoRoot>(
+        let first = scan_for_roots::<_, Error>(
             &points,
             |x| Ok(x > 1.1),
             |a, b| a != b,

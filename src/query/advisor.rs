@@ -56,17 +56,49 @@ pub enum Status {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Variable {
     /// The parameter.
-    pub field: Field,
+    pub(crate) field: Field,
     /// Lower bound, in the parameter's unit.
-    pub min: f64,
+    pub(crate) min: f64,
     /// Upper bound, in the parameter's unit.
-    pub max: f64,
+    pub(crate) max: f64,
     /// Weight of a change (`[[design.vary]] cost`), > 0.
-    pub cost: f64,
+    pub(crate) cost: f64,
     /// How the cost grows with the change.
-    pub model: CostModel,
+    pub(crate) model: CostModel,
     /// The design's current value.
-    pub initial: f64,
+    pub(crate) initial: f64,
+}
+
+impl Variable {
+    /// The parameter.
+    pub fn field(&self) -> Field {
+        self.field
+    }
+
+    /// Lower bound, in the parameter's unit.
+    pub fn min(&self) -> f64 {
+        self.min
+    }
+
+    /// Upper bound, in the parameter's unit.
+    pub fn max(&self) -> f64 {
+        self.max
+    }
+
+    /// Weight of a change (`[[design.vary]] cost`), > 0.
+    pub fn cost(&self) -> f64 {
+        self.cost
+    }
+
+    /// How the cost grows with the change.
+    pub fn model(&self) -> CostModel {
+        self.model
+    }
+
+    /// The design's current value.
+    pub fn initial(&self) -> f64 {
+        self.initial
+    }
 }
 
 impl Variable {
@@ -110,23 +142,67 @@ impl Variable {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Advisor {
     /// The problem's design and simulation settings, the point every query starts from.
-    pub base: Scenario,
+    pub(crate) base: Scenario,
     /// Where the requirement must hold.
-    pub envelope: Envelope,
+    pub(crate) envelope: Envelope,
     /// Required velocity margin.
-    pub target: f64,
+    pub(crate) target: f64,
     /// Largest damping ratio min-damping may propose (–).
-    pub max_damping_ratio: f64,
+    pub(crate) max_damping_ratio: f64,
     /// Most SQP iterations of `design`.
-    pub max_iterations: u32,
+    pub(crate) max_iterations: u32,
     /// The parameters `design` may change, in the order written.
-    pub vary: Vec<Variable>,
+    pub(crate) vary: Vec<Variable>,
     /// What counts as cured.
-    pub criterion: Criterion,
+    pub(crate) criterion: Criterion,
     /// How much more than the requirement the search asks for: 0, raised
     /// when a check fails by a hair (an interior minimum over the envelope
     /// that the search resolves to its rounding).
-    pub search_slack: f64,
+    pub(crate) search_slack: f64,
+}
+
+impl Advisor {
+    /// The problem's design and simulation settings, the point every query starts from.
+    pub fn base(&self) -> Scenario {
+        self.base
+    }
+
+    /// Where the requirement must hold.
+    pub fn envelope(&self) -> &Envelope {
+        &self.envelope
+    }
+
+    /// Required velocity margin.
+    pub fn target(&self) -> f64 {
+        self.target
+    }
+
+    /// Largest damping ratio min-damping may propose (–).
+    pub fn max_damping_ratio(&self) -> f64 {
+        self.max_damping_ratio
+    }
+
+    /// Most SQP iterations of `design`.
+    pub fn max_iterations(&self) -> u32 {
+        self.max_iterations
+    }
+
+    /// The parameters `design` may change, in the order written.
+    pub fn vary(&self) -> &[Variable] {
+        &self.vary
+    }
+
+    /// What counts as cured.
+    pub fn criterion(&self) -> Criterion {
+        self.criterion
+    }
+
+    /// How much more than the requirement the search asks for: 0, raised
+    /// when a check fails by a hair (an interior minimum over the envelope
+    /// that the search resolves to its rounding).
+    pub fn search_slack(&self) -> f64 {
+        self.search_slack
+    }
 }
 
 /// How an answer was checked: an independent re-evaluation over the envelope.

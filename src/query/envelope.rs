@@ -45,10 +45,23 @@ pub struct EnvelopeAxis {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Envelope {
     /// The parameters that vary, in the order written.
-    pub axes: Vec<EnvelopeAxis>,
+    pub(crate) axes: Vec<EnvelopeAxis>,
     /// Points (values in axis order) that every worst-point search also
     /// evaluates: where a verification found an answer short of its target.
-    pub probes: Vec<Vec<f64>>,
+    pub(crate) probes: Vec<Vec<f64>>,
+}
+
+impl Envelope {
+    /// The parameters that vary, in the order written.
+    pub fn axes(&self) -> &[EnvelopeAxis] {
+        &self.axes
+    }
+
+    /// Points (values in axis order) that every worst-point search also
+    /// evaluates: where a verification found an answer short of its target.
+    pub fn probes(&self) -> &[Vec<f64>] {
+        &self.probes
+    }
 }
 
 /// A parameter in JSON: its path, e.g. `"system.damping_ratio"`.

@@ -45,8 +45,15 @@ pub struct Axis {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid {
     /// The axes, in the order written; the last varies fastest.
-    pub axes: Vec<Axis>,
+    pub(crate) axes: Vec<Axis>,
     points: u64,
+}
+
+impl Grid {
+    /// The axes, in the order written; the last varies fastest.
+    pub fn axes(&self) -> &[Axis] {
+        &self.axes
+    }
 }
 
 const AXIS_FORM: &str = "a non-empty list of finite numbers, or { from, to, steps } with an optional scale = \"log\"";
@@ -285,9 +292,21 @@ impl Shard {
 #[derive(Debug, Clone)]
 pub struct Sweep {
     /// The problem's design and simulation settings.
-    pub base: Scenario,
+    pub(crate) base: Scenario,
     /// The values that replace its fields, point by point.
-    pub grid: Grid,
+    pub(crate) grid: Grid,
+}
+
+impl Sweep {
+    /// The problem's design and simulation settings.
+    pub fn base(&self) -> Scenario {
+        self.base
+    }
+
+    /// The values that replace its fields, point by point.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
 }
 
 /// Renders one evaluated point of a sweep as text; the renderers of
