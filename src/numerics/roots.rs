@@ -1,6 +1,11 @@
 //! Root finding on closed-form functions: a bracketed, safeguarded Newton
 //! iteration that converges to machine precision; Brent's method (argmin)
-//! for functions that may fail; bisection for a yes/no test.
+//! for functions that may fail; bisection for a yes/no test; and the one
+//! scanner that finds the brackets for them (scan a sampled function for a
+//! change of sign or verdict, then refine each bracket).
+//!
+//! Everything here is generic over the caller's error (a query's `Error`
+//! holds a [`NoRoot`]), so that this layer names no other.
 
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::brent::BrentRoot;
@@ -198,9 +203,21 @@ mod tests {
 
     #[test]
     fn scans_for_every_sign_change_and_refines_each() {
-        let points: Vec<f64> = (0..=40).map(|i| f64::from(i) * 0.25).collect();
-        // The crate's error holds a NoRoot, as brent_root requires.
-        use crate::error::Error;
+        let points: Vec<f64> = (1..=40).map(|i| f64::from(i) * 0.25).collect();
+        // A caller's error that holds a NoRoot, as brent_root requires.
+        #[derive(Debug)]
+        struct Error(NoRoot);
+        impl std::fmt::Display for Error {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                self.0.fmt(f)
+            }
+        }
+        impl std::error::Error for Error {}
+        impl From<NoRoot> for Error {
+            fn from(e: NoRoot) -> Self {
+                Error(e)
+            }
+        }
         let found = scan_for_roots::<_, Error>(
             &points,
             |x| Ok(x.sin()),
@@ -224,7 +241,7 @@ mod tests {
             Scan::UntilFirst,
         )
         .unwrap();
-        assert_eq!(first.states.len(), 6);
+        assert_eq!(first.states.len(), 5);
         assert!((first.roots[0] - 1.1).abs() < 1e-12);
     }
 

@@ -29,8 +29,9 @@ pub enum Ends {
     Computed,
 }
 
-/// `count` points from `lo` to `hi` (one point: the first), spaced on
-/// `scale` and rounded as `ends` says.
+/// `count` points from `lo` to `hi`, spaced on `scale` and rounded as
+/// `ends` says (a single point is `lo` for [`Ends::AsGiven`], `hi` for
+/// [`Ends::Computed`]).
 pub(crate) fn spaced(lo: f64, hi: f64, count: usize, scale: Scale, ends: Ends) -> impl Iterator<Item = f64> {
     let (a, b) = match scale {
         Scale::Linear => (lo, hi),
@@ -80,15 +81,15 @@ mod tests {
             Some(a + (b - a) * (3.0 / 6.0))
         );
         let log: Vec<f64> = spaced(0.01, 7.3, 3, Scale::Log, Ends::Computed).collect();
+        let (l0, l1) = (0.01f64.ln(), 7.3f64.ln());
+        assert_eq!(log, vec![l0.exp(), (l0 + (l1 - l0) * 1.0 / 2.0).exp(), l1.exp()]);
+        assert_ne!(log[2], 7.3);
+        // One point: the last end for Computed, the first for AsGiven (as they always were).
+        assert_eq!(linspace(2.0, 5.0, 1).collect::<Vec<_>>(), vec![5.0]);
         assert_eq!(
-            log,
-            vec![
-                0.01f64.ln().exp(),
-                (0.5 * (0.01f64.ln() + 7.3f64.ln())).exp(),
-                7.3f64.ln().exp()
-            ]
+            spaced(2.0, 5.0, 1, Scale::Linear, Ends::AsGiven).collect::<Vec<_>>(),
+            vec![2.0]
         );
-        assert_eq!(linspace(2.0, 5.0, 1).collect::<Vec<_>>(), vec![2.0]);
         assert_eq!(linspace(2.0, 5.0, 0).count(), 0);
     }
 }

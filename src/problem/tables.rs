@@ -1,4 +1,8 @@
-//! Readers of the TOML tables that problem files write with dotted keys.
+//! Readers of the TOML tables that problem files write with dotted keys
+//! (`[sweep]`, `[envelope]`, `[report] range`, `[safe_region] range`): their
+//! leaves with full paths, numbers, and the one reader of an interval
+//! `{ from, to }`. Every error names the key as written (`report.range.system.mass.to`),
+//! the value, and what is allowed.
 
 use crate::error::InputError;
 

@@ -1,9 +1,26 @@
 //! The velocity margin as the objective of design queries.
 //!
-//! `M = v_min / u` of the free oscillation after a break-away at `F_s`, with
-//! the slip continued past `v = 0`: continuous in every parameter, `M > 0`
-//! exactly when there is no stick-slip. Sticking time, which jumps at the
-//! boundary from at least `(F_s − F_c)/(k u)` to 0, is never searched on.
+//! **Definition.** `M = v_min / u` (–): the least velocity of the slip that
+//! follows a break-away at `F_s`, relative to the drive velocity `u`, with the
+//! slip continued past `v = 0` as if the block could not stick (forward
+//! friction throughout), up to the velocity minimum after its first peak.
+//! `M > 0` exactly when the block never comes to rest again, i.e. when there
+//! is no stick-slip; `M = 1` is a slip that never slows below `u`.
+//!
+//! **Why it is searched, and not sticking time.** `M` is continuous in every
+//! parameter and changes sign at the stick-slip boundary, so Brent's method
+//! brackets and refines the boundary, bisection finds the least damping and
+//! the design search has a gradient. Sticking time jumps at the boundary from
+//! at least `(F_s − F_c)/(k u)` to 0 and is flat (zero) on the safe side: a
+//! root finder or a gradient learns nothing from it. It is never searched on.
+//!
+//! **How it is computed** ([`crate::engine::method::Method::margin`]): for the
+//! exact engine (stiction) in closed form, from the free damped oscillation
+//! after the break-away (`crate::engine::exact`); for the numerical engine by
+//! integrating that slip to the engine's tolerances
+//! (`crate::engine::numerical::velocity_margin`), LuGre on its steady-state
+//! curve `g(v) + σ2 v`. A scenario's margin uses the engine its
+//! `[simulation]` section chooses for its model.
 
 use crate::error::Error;
 use crate::numerics::roots::brent_root;

@@ -2,6 +2,12 @@
 //! the [`Guideline`], rendered to self-contained HTML (figures inline) and to
 //! Markdown (figures as SVG files beside it). Every string from the problem
 //! file is escaped in the HTML.
+//!
+//! Its last section, "How these numbers were obtained", is written from what
+//! the guideline actually used ([`Guideline::method`] and
+//! [`Guideline::recommendation_costs`]): the exact engine and closed-form
+//! margin for stiction, or the numerical engine with its tolerances and the
+//! integrated margin; the log or linear cost of each varied parameter.
 
 use crate::engine::method::{Engine, Method};
 use crate::model::friction::FrictionModel;

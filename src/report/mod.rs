@@ -12,8 +12,10 @@ use crate::engine::metrics::{MetricValue, Metrics};
 pub use crate::numerics::format::format_significant;
 use crate::query::sweep::Grid;
 
-/// Significant digits of numbers in CSV outputs (sweep rows, metrics, series,
-/// comparisons); the readable tables and the report use 7.
+/// Significant digits of numbers in every CSV output (sweep rows, metrics,
+/// series, comparisons, advisor answers) and of the values an advisor table
+/// states exactly (parameters left unchanged); other table numbers have 7,
+/// the report's 4 or 7.
 pub const CSV_DIGITS: usize = 12;
 
 /// How [`metric_text`] writes a metric value.
