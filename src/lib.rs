@@ -101,8 +101,8 @@
 //!     &[],
 //! )?;
 //! let sweep = Sweep::from_spec(&spec)?;
-//! let mut csv = RowFormat::Csv.head(&sweep.grid).into_bytes();
-//! let points = 0..sweep.grid.len();
+//! let mut csv = RowFormat::Csv.head(sweep.grid()).into_bytes();
+//! let points = 0..sweep.grid().len();
 //! sweep.write_rows(points, &RowFormat::Csv, &mut csv, &|_done| {}, &Workers::new(Some(1))?)?;
 //! let text = String::from_utf8(csv).unwrap();
 //! assert_eq!(text.lines().count(), 1 + 6);

@@ -62,7 +62,7 @@ pub fn min_damping(args: &MinDampingArgs) -> anyhow::Result<(String, Status)> {
     let advisor = advisor(&args.problem, args.margin)?;
     let answer = advisor.min_damping()?;
     let text = match args.problem.format.unwrap_or(Format::Table) {
-        Format::Table => report::advice::min_damping_table(&answer, advisor.target),
+        Format::Table => report::advice::min_damping_table(&answer, advisor.target()),
         Format::Json => report::advice::min_damping_json(&answer),
         Format::Csv => report::advice::min_damping_csv(&answer),
     };
@@ -74,7 +74,7 @@ pub fn design(args: &DesignArgs) -> anyhow::Result<(String, Status)> {
     let advisor = advisor(&args.problem, args.margin)?;
     let answer = advisor.design()?;
     let text = match args.problem.format.unwrap_or(Format::Table) {
-        Format::Table => report::advice::design_table(&answer, advisor.target),
+        Format::Table => report::advice::design_table(&answer, advisor.target()),
         Format::Json => report::advice::design_json(&answer),
         Format::Csv => report::advice::design_csv(&answer),
     };

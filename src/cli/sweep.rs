@@ -111,7 +111,7 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
         ))
         .into());
     }
-    let total = sweep.grid.len();
+    let total = sweep.grid().len();
     let range = shard.map_or(0..total, |s| s.range(total));
     let workers = Workers::new(args.threads)?;
     {
@@ -141,7 +141,7 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
                     source,
                 })
             };
-            frame(sink, &format.head(&sweep.grid))?;
+            frame(sink, &format.head(sweep.grid()))?;
             sweep.write_rows(range.clone(), &format, sink, &progress, &workers)?;
             frame(sink, format.tail())
         };

@@ -1,6 +1,11 @@
 //! Root finding on closed-form functions: a bracketed, safeguarded Newton
 //! iteration that converges to machine precision; Brent's method (argmin)
-//! for functions that may fail; bisection for a yes/no test.
+//! for functions that may fail; bisection for a yes/no test; and the one
+//! scanner that finds the brackets for them (scan a sampled function for a
+//! change of sign or verdict, then refine each bracket).
+//!
+//! Everything here is generic over the caller's error (a query's `Error`
+//! holds a [`NoRoot`]), so that this layer names no other.
 
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::brent::BrentRoot;
@@ -10,7 +15,7 @@ use argmin::solver::brent::BrentRoot;
 /// `(f(t), f'(t))`. Newton steps are taken when they stay inside the
 /// shrinking bracket and shrink it fast enough; otherwise the bracket is
 /// bisected (the safeguard of Numerical Recipes' `rtsafe`).
-pub fn newton_bracketed(f_df: impl Fn(f64) -> (f64, f64), below: f64, above: f64, guess: f64) -> f64 {
+pub(crate) fn newton_bracketed(f_df: impl Fn(f64) -> (f64, f64), below: f64, above: f64, guess: f64) -> f64 {
     let (mut below, mut above) = (below, above);
     let inside = (guess - below) * (guess - above) < 0.0;
     let mut t = if inside { guess } else { 0.5 * (below + above) };
@@ -58,7 +63,7 @@ pub fn newton_bracketed(f_df: impl Fn(f64) -> (f64, f64), below: f64, above: f64
     t
 }
 
-/// Why [`brent_root`] found no root; the caller's error type holds it
+/// Why Brent's method (`brent_root`, inside the crate) found no root; the caller's error type holds it
 /// (`From<NoRoot>`), so that numerics stays below every other layer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NoRoot(pub String);
@@ -87,7 +92,7 @@ where
 /// The root of `f` in `[lo, hi]` (where `f` changes sign) by Brent's method,
 /// argmin's `BrentRoot`, to an absolute tolerance of `1e-13 · max(|lo|, |hi|)`.
 /// An error of `f` is returned as it is.
-pub fn brent_root<E>(f: impl Fn(f64) -> Result<f64, E>, lo: f64, hi: f64) -> Result<f64, E>
+pub(crate) fn brent_root<E>(f: impl Fn(f64) -> Result<f64, E>, lo: f64, hi: f64) -> Result<f64, E>
 where
     E: std::error::Error + From<NoRoot> + Send + Sync + 'static,
 {
@@ -111,7 +116,7 @@ where
 /// margin jumps (a steep Stribeck curve) or is flat (a target of 1 is met by
 /// every ζ ≥ 1), and geometric while the bracket spans more than a factor of
 /// two, so that a bound of 1e15 costs a few dozen steps, not a lost answer.
-pub fn least_meeting<E>(mut meets: impl FnMut(f64) -> Result<bool, E>, lo: f64, hi: f64) -> Result<f64, E> {
+pub(crate) fn least_meeting<E>(mut meets: impl FnMut(f64) -> Result<bool, E>, lo: f64, hi: f64) -> Result<f64, E> {
     let (mut a, mut b) = (lo, hi);
     for _ in 0..4096 {
         let mid = if a <= 0.0 {
@@ -136,9 +141,109 @@ pub fn least_meeting<E>(mut meets: impl FnMut(f64) -> Result<bool, E>, lo: f64, 
     Ok(b)
 }
 
+/// How far [`scan_for_roots`] goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Scan {
+    /// Evaluate every point first, then refine every bracket (an error of an
+    /// evaluation comes before any of root finding).
+    All,
+    /// Evaluate point by point and stop at the first bracket, once refined
+    /// (for scans whose points are costly and only the nearest root counts).
+    UntilFirst,
+}
+
+/// What [`scan_for_roots`] found: the state at each point evaluated, in
+/// order, and the root refined in each bracket.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Scanned<S> {
+    /// `evaluate(points[i])`, for every point evaluated.
+    pub(crate) states: Vec<S>,
+    /// One root per bracket, in the order of the points.
+    pub(crate) roots: Vec<f64>,
+}
+
+/// Scan for a sign change, then find the root: `evaluate` each of `points`
+/// (in order), and wherever two neighbours' states `changes` (a sign change,
+/// a verdict that flips), `refine(lo, hi, &state_lo, &state_hi)` the bracket
+/// `[points[i − 1], points[i]]` into a root (Brent's method, bisection —
+/// the caller's choice). Errors of either are returned as they are.
+pub(crate) fn scan_for_roots<S, E>(
+    points: &[f64],
+    mut evaluate: impl FnMut(f64) -> Result<S, E>,
+    changes: impl Fn(&S, &S) -> bool,
+    mut refine: impl FnMut(f64, f64, &S, &S) -> Result<f64, E>,
+    scan: Scan,
+) -> Result<Scanned<S>, E> {
+    let mut states = Vec::with_capacity(points.len());
+    let mut roots = Vec::new();
+    if scan == Scan::All {
+        for &x in points {
+            states.push(evaluate(x)?);
+        }
+        for i in 1..points.len() {
+            if changes(&states[i - 1], &states[i]) {
+                roots.push(refine(points[i - 1], points[i], &states[i - 1], &states[i])?);
+            }
+        }
+        return Ok(Scanned { states, roots });
+    }
+    for (i, &x) in points.iter().enumerate() {
+        states.push(evaluate(x)?);
+        if i > 0 && changes(&states[i - 1], &states[i]) {
+            roots.push(refine(points[i - 1], x, &states[i - 1], &states[i])?);
+            break;
+        }
+    }
+    Ok(Scanned { states, roots })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn scans_for_every_sign_change_and_refines_each() {
+        let points: Vec<f64> = (1..=40).map(|i| f64::from(i) * 0.25).collect();
+        // A caller's error that holds a NoRoot, as brent_root requires.
+        #[derive(Debug)]
+        struct Error(NoRoot);
+        impl std::fmt::Display for Error {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                self.0.fmt(f)
+            }
+        }
+        impl std::error::Error for Error {}
+        impl From<NoRoot> for Error {
+            fn from(e: NoRoot) -> Self {
+                Error(e)
+            }
+        }
+        let found = scan_for_roots::<_, Error>(
+            &points,
+            |x| Ok(x.sin()),
+            |a, b| (*a > 0.0) != (*b > 0.0),
+            |lo, hi, _, _| brent_root(|x| Ok::<f64, Error>(x.sin()), lo, hi),
+            Scan::All,
+        )
+        .unwrap();
+        assert_eq!(found.states.len(), points.len());
+        let pi = std::f64::consts::PI;
+        assert_eq!(found.roots.len(), 3);
+        for (root, k) in found.roots.iter().zip(1..) {
+            assert!((root - f64::from(k) * pi).abs() < 1e-12, "{root}");
+        }
+        // Until the first: no evaluation past the first bracket.
+        let first = scan_for_roots::<_, Error>(
+            &points,
+            |x| Ok(x > 1.1),
+            |a, b| a != b,
+            |lo, hi, _, _| least_meeting(|x| Ok(x > 1.1), lo, hi),
+            Scan::UntilFirst,
+        )
+        .unwrap();
+        assert_eq!(first.states.len(), 5);
+        assert!((first.roots[0] - 1.1).abs() < 1e-12);
+    }
 
     #[test]
     fn finds_cosine_root_to_machine_precision() {

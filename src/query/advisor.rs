@@ -30,7 +30,7 @@ use serde::Serialize;
 
 use crate::engine::metrics::Metrics;
 use crate::error::{Error, InputError};
-use crate::numerics::roots::least_meeting;
+use crate::numerics::roots::{least_meeting, scan_for_roots, Scan};
 use crate::problem::fields::{Field, FIELDS};
 use crate::problem::scenario::Scenario;
 use crate::problem::spec::{CostModel, Criterion, ProblemSpec};
@@ -55,13 +55,50 @@ pub enum Status {
 /// A parameter the design search may change.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Variable {
-    pub field: Field,
-    pub min: f64,
-    pub max: f64,
-    pub cost: f64,
-    pub model: CostModel,
+    /// The parameter.
+    pub(crate) field: Field,
+    /// Lower bound, in the parameter's unit.
+    pub(crate) min: f64,
+    /// Upper bound, in the parameter's unit.
+    pub(crate) max: f64,
+    /// Weight of a change (`[[design.vary]] cost`), > 0.
+    pub(crate) cost: f64,
+    /// How the cost grows with the change.
+    pub(crate) model: CostModel,
     /// The design's current value.
-    pub initial: f64,
+    pub(crate) initial: f64,
+}
+
+impl Variable {
+    /// The parameter.
+    pub fn field(&self) -> Field {
+        self.field
+    }
+
+    /// Lower bound, in the parameter's unit.
+    pub fn min(&self) -> f64 {
+        self.min
+    }
+
+    /// Upper bound, in the parameter's unit.
+    pub fn max(&self) -> f64 {
+        self.max
+    }
+
+    /// Weight of a change (`[[design.vary]] cost`), > 0.
+    pub fn cost(&self) -> f64 {
+        self.cost
+    }
+
+    /// How the cost grows with the change.
+    pub fn model(&self) -> CostModel {
+        self.model
+    }
+
+    /// The design's current value.
+    pub fn initial(&self) -> f64 {
+        self.initial
+    }
 }
 
 impl Variable {
@@ -104,18 +141,68 @@ impl Variable {
 /// A validated design query.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Advisor {
-    pub base: Scenario,
-    pub envelope: Envelope,
+    /// The problem's design and simulation settings, the point every query starts from.
+    pub(crate) base: Scenario,
+    /// Where the requirement must hold.
+    pub(crate) envelope: Envelope,
     /// Required velocity margin.
-    pub target: f64,
-    pub max_damping_ratio: f64,
-    pub max_iterations: u32,
-    pub vary: Vec<Variable>,
-    pub criterion: Criterion,
+    pub(crate) target: f64,
+    /// Largest damping ratio min-damping may propose (–).
+    pub(crate) max_damping_ratio: f64,
+    /// Most SQP iterations of `design`.
+    pub(crate) max_iterations: u32,
+    /// The parameters `design` may change, in the order written.
+    pub(crate) vary: Vec<Variable>,
+    /// What counts as cured.
+    pub(crate) criterion: Criterion,
     /// How much more than the requirement the search asks for: 0, raised
     /// when a check fails by a hair (an interior minimum over the envelope
     /// that the search resolves to its rounding).
-    pub search_slack: f64,
+    pub(crate) search_slack: f64,
+}
+
+impl Advisor {
+    /// The problem's design and simulation settings, the point every query starts from.
+    pub fn base(&self) -> Scenario {
+        self.base
+    }
+
+    /// Where the requirement must hold.
+    pub fn envelope(&self) -> &Envelope {
+        &self.envelope
+    }
+
+    /// Required velocity margin.
+    pub fn target(&self) -> f64 {
+        self.target
+    }
+
+    /// Largest damping ratio min-damping may propose (–).
+    pub fn max_damping_ratio(&self) -> f64 {
+        self.max_damping_ratio
+    }
+
+    /// Most SQP iterations of `design`.
+    pub fn max_iterations(&self) -> u32 {
+        self.max_iterations
+    }
+
+    /// The parameters `design` may change, in the order written.
+    pub fn vary(&self) -> &[Variable] {
+        &self.vary
+    }
+
+    /// What counts as cured.
+    pub fn criterion(&self) -> Criterion {
+        self.criterion
+    }
+
+    /// How much more than the requirement the search asks for: 0, raised
+    /// when a check fails by a hair (an interior minimum over the envelope
+    /// that the search resolves to its rounding).
+    pub fn search_slack(&self) -> f64 {
+        self.search_slack
+    }
 }
 
 /// How an answer was checked: an independent re-evaluation over the envelope.
@@ -337,7 +424,7 @@ impl Advisor {
 
     /// Whether a margin slack `g = M − M_target` meets the requirement: `M ≥ M_target`,
     /// strictly for the default target 0 (at `M = 0` the block touches `v = 0` and sticks).
-    /// The search asks for `search_slack` more (see [`Advisor::verified`]).
+    /// The search asks for `search_slack` more (raised by the checked search rounds).
     pub fn meets(&self, slack: f64) -> bool {
         let slack = slack - self.search_slack;
         slack > 0.0 || (slack == 0.0 && self.target > 0.0)
@@ -377,12 +464,14 @@ checkable!(DesignAnswer);
 pub const CHECK_ROUNDS: u32 = 6;
 
 /// The answer of min-damping.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MinDamping {
+    /// Whether the least damping was found and passed its check.
     pub status: Status,
     /// The form of the damping held over the envelope: [`Field::DampingRatio`]
     /// or [`Field::Damping`], as the problem gives it. Where the envelope varies
     /// the mass or stiffness, only this form is valid over all of it.
+    #[serde(serialize_with = "crate::query::envelope::serialize_field")]
     pub held: Field,
     /// What the damping had to achieve.
     pub criterion: Criterion,
@@ -392,8 +481,9 @@ pub struct MinDamping {
     pub damping_ratio: f64,
     /// The same as a damping coefficient (N·s/m).
     pub damping: f64,
-    /// Worst-case margin over the envelope with this damping.
+    /// Worst-case velocity margin over the envelope with this damping (–).
     pub margin: f64,
+    /// Where over the envelope the margin is lowest with this damping.
     pub worst_point: WorstPoint,
 }
 
@@ -542,45 +632,60 @@ impl MinDamping {
 /// One changed parameter of a design answer.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Change {
+    /// The parameter's path, e.g. `system.stiffness`.
     pub param: &'static str,
+    /// Its value before, in its unit.
     pub old: f64,
+    /// Its value after, in its unit.
     pub new: f64,
     /// `new/old − 1`.
     pub relative_change: f64,
+    /// This change's share of the answer's cost.
     pub cost: f64,
 }
 
 /// A change of one parameter alone, found by root finding.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Alternative {
+    /// The parameter's path.
     pub param: &'static str,
+    /// Whether changing it alone reaches the margin within its bounds.
     pub status: Status,
     /// The value that reaches the margin (or the bound with the best margin when infeasible).
     pub new: f64,
+    /// The cost of the change (as [`Variable::cost_of`]).
     pub cost: f64,
+    /// Worst-case velocity margin over the envelope after the change (–).
     pub margin: f64,
 }
 
 /// The answer of `design`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DesignAnswer {
+    /// Whether a change was found and passed its check.
     pub status: Status,
     /// What the design had to achieve.
     pub criterion: Criterion,
     /// How the answer was checked.
     pub checked: Checked,
-    /// The answer's design and simulation settings.
+    /// The answer's design and simulation settings (in JSON as `parameters`).
+    #[serde(skip)]
     pub scenario: Scenario,
     /// Every design parameter of the answer, by path.
     pub parameters: Vec<(&'static str, f64)>,
+    /// Each varied parameter, changed or not.
     pub changes: Vec<Change>,
+    /// Total cost of the changes.
     pub cost: f64,
+    /// Worst-case velocity margin over the envelope of the answer (–).
     pub margin: f64,
+    /// Where over the envelope the answer's margin is lowest.
     pub worst_point: WorstPoint,
     /// One-parameter changes, cheapest first (infeasible ones last).
     pub alternatives: Vec<Alternative>,
     /// The answer re-simulated at its nominal operating point.
     pub metrics: Metrics,
+    /// SQP iterations taken.
     pub iterations: u32,
 }
 
@@ -811,8 +916,8 @@ impl Advisor {
         let p0 = v.initial.clamp(v.min, v.max);
         let g0 = at(p0)?;
 
-        let mut fractions: Vec<f64> = (1..=32)
-            .map(|k| k as f64 / 32.0)
+        let mut fractions: Vec<f64> = std::iter::once(0.0)
+            .chain((1..=32).map(|k| k as f64 / 32.0))
             .chain((6..=52).map(|j| 0.5f64.powi(j)))
             .collect();
         fractions.sort_by(f64::total_cmp);
@@ -825,22 +930,29 @@ impl Advisor {
             }
             let span = v.coordinate(end) - y0;
             let value_at = |t: f64| v.value(y0 + t * span);
-            let mut previous = 0.0;
-            for &t in &fractions {
-                let p = value_at(t);
-                let g = at(p)?;
-                if g > best_infeasible.1 {
-                    best_infeasible = (p, g);
-                }
-                if self.meets(g) {
-                    let t = least_meeting::<Error>(|t| Ok(self.meets(at(value_at(t))?)), previous, t)?;
-                    let p = value_at(t);
-                    if best.is_none_or(|(_, c)| v.cost_of(p) < c) {
-                        best = Some((p, v.cost_of(p)));
+            // From the current value (t = 0, known not to meet) outwards to the first point that meets.
+            let scanned = scan_for_roots(
+                &fractions,
+                |t| {
+                    if t == 0.0 {
+                        return Ok(false);
                     }
-                    break;
+                    let p = value_at(t);
+                    let g = at(p)?;
+                    if g > best_infeasible.1 {
+                        best_infeasible = (p, g);
+                    }
+                    Ok(self.meets(g))
+                },
+                |a: &bool, b: &bool| a != b,
+                |lo, hi, _, _| least_meeting::<Error>(|t| Ok(self.meets(at(value_at(t))?)), lo, hi),
+                Scan::UntilFirst,
+            )?;
+            if let Some(&t) = scanned.roots.first() {
+                let p = value_at(t);
+                if best.is_none_or(|(_, c)| v.cost_of(p) < c) {
+                    best = Some((p, v.cost_of(p)));
                 }
-                previous = t;
             }
         }
         let (status, p) = match best {

@@ -20,7 +20,7 @@ use crate::error::{Error, InputError};
 use crate::model::friction::FrictionModel;
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
-use crate::problem::tables::{dotted_leaves, number, RangeTable};
+use crate::problem::tables::{dotted_leaves, interval, number, Ends};
 use crate::query::margin::{margin, sliding_mode_damping};
 
 /// How one envelope parameter varies.
@@ -33,24 +33,57 @@ pub enum Extent {
 }
 
 #[derive(Debug, Clone, PartialEq)]
+/// One parameter of the envelope and how it varies.
 pub struct EnvelopeAxis {
+    /// The parameter.
     pub field: Field,
+    /// Its interval or its values, in its unit.
     pub extent: Extent,
 }
 
 /// The operating envelope; empty for a single operating point.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Envelope {
-    pub axes: Vec<EnvelopeAxis>,
+    /// The parameters that vary, in the order written.
+    pub(crate) axes: Vec<EnvelopeAxis>,
     /// Points (values in axis order) that every worst-point search also
     /// evaluates: where a verification found an answer short of its target.
-    pub probes: Vec<Vec<f64>>,
+    pub(crate) probes: Vec<Vec<f64>>,
+}
+
+impl Envelope {
+    /// The parameters that vary, in the order written.
+    pub fn axes(&self) -> &[EnvelopeAxis] {
+        &self.axes
+    }
+
+    /// Points (values in axis order) that every worst-point search also
+    /// evaluates: where a verification found an answer short of its target.
+    pub fn probes(&self) -> &[Vec<f64>] {
+        &self.probes
+    }
+}
+
+/// A parameter in JSON: its path, e.g. `"system.damping_ratio"`.
+pub(crate) fn serialize_field<S: serde::Serializer>(field: &Field, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(field.path())
+}
+
+/// Parameter values in JSON: an object from each path to its value (in its unit).
+pub(crate) fn serialize_field_values<S: serde::Serializer>(values: &[(Field, f64)], s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeMap;
+    let mut map = s.serialize_map(Some(values.len()))?;
+    for (field, value) in values {
+        map.serialize_entry(field.path(), value)?;
+    }
+    map.end()
 }
 
 /// The worst point of an envelope for one design.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct WorstPoint {
-    /// The envelope parameters at the worst point, in envelope order.
+    /// The envelope parameters at the worst point, in envelope order, each in its unit.
+    #[serde(serialize_with = "serialize_field_values")]
     pub values: Vec<(Field, f64)>,
     /// The velocity margin there.
     pub margin: f64,
@@ -82,15 +115,7 @@ impl Envelope {
                     Extent::Values(items.iter().map(|v| number(v, &name, FORM)).collect::<Result<_, _>>()?)
                 }
                 toml::Value::Table(range) => {
-                    let range = RangeTable::new(range, &name, &["from", "to"])?;
-                    let (lo, hi) = (range.number("from", FORM)?, range.number("to", FORM)?);
-                    if lo > hi {
-                        return Err(InputError::new(
-                            format!("{name}.to"),
-                            hi,
-                            format!("a number ≥ from = {lo}"),
-                        ));
-                    }
+                    let (lo, hi) = interval(range, &name, FORM, Ends::MayMeet)?;
                     Extent::Interval(lo, hi)
                 }
                 other => return Err(InputError::new(name, other, FORM)),
@@ -108,6 +133,7 @@ impl Envelope {
         })
     }
 
+    /// Whether `field` varies over the envelope.
     pub fn contains(&self, field: Field) -> bool {
         self.axes.iter().any(|a| a.field == field)
     }
@@ -372,7 +398,7 @@ pub const VERIFY_POINTS: usize = 65;
 pub const VERIFY_BUDGET: usize = 1 << 14;
 
 /// The result of [`Envelope::verify`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Verification {
     /// How many points were evaluated.
     pub samples: usize,

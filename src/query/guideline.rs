@@ -2,8 +2,9 @@
 //! frequency against each parameter with fitted slopes, the reference
 //! paper's conclusions checked one by one, least damping over the envelope
 //! and against two parameters, safe-region maps, the universal chart, and
-//! ranked recommendations. Pure computation; `report::html` and
-//! `report::markdown` render it.
+//! ranked recommendations, and how they were computed (the engine and the
+//! cost models used). Pure computation; `crate::report::document` renders it
+//! (`html`, `markdown`).
 //!
 //! ```toml
 //! [report]
@@ -15,16 +16,17 @@
 
 use serde::Serialize;
 
+use crate::engine::method::Method;
 use crate::engine::metrics::Metrics;
 use crate::engine::trajectory::State;
 use crate::error::{Error, InputError};
 use crate::model::design::Design;
-use crate::numerics::roots::brent_root;
+use crate::numerics::roots::{brent_root, scan_for_roots, Scan};
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
 use crate::problem::spec::ProblemSpec;
-use crate::problem::spec::{AdvisorSpec, VarySpec};
-use crate::problem::tables::{dotted_leaves, number, RangeTable};
+use crate::problem::spec::{AdvisorSpec, CostModel, VarySpec};
+use crate::problem::tables::{dotted_leaves, interval_for, number};
 use crate::query::advisor::{Advisor, DesignAnswer, MinDamping, Status};
 use crate::query::safe_region::{
     boundary_2d, chart_friction_drop, critical_damping_ratio, universal_chart, AxisRange, Boundary2d,
@@ -36,18 +38,22 @@ pub const TREND_FIELDS: [Field; 4] = [Field::DampingRatio, Field::StaticRatio, F
 /// A least-squares line and how well it fits.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fit {
+    /// Slope, in the fitted quantity's unit per unit of the parameter.
     pub slope: f64,
+    /// Intercept, in the fitted quantity's unit.
     pub intercept: f64,
     /// Coefficient of determination.
     pub r_squared: f64,
     /// Points fitted and the parameter range they cover.
     pub points: usize,
+    /// The least parameter value fitted.
     pub from: f64,
+    /// The greatest parameter value fitted.
     pub to: f64,
 }
 
 /// Least squares of `y` on `x`.
-pub fn fit_line(x: &[f64], y: &[f64]) -> Option<Fit> {
+pub(crate) fn fit_line(x: &[f64], y: &[f64]) -> Option<Fit> {
     let n = x.len();
     if n < 3 {
         return None;
@@ -75,8 +81,11 @@ pub fn fit_line(x: &[f64], y: &[f64]) -> Option<Fit> {
 /// Direction of a sequence.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Direction {
+    /// Never falls (within rounding), and rises somewhere.
     Rising,
+    /// Never rises (within rounding), and falls somewhere.
     Falling,
+    /// Neither, or constant.
     Neither,
 }
 
@@ -94,11 +103,15 @@ fn direction(y: &[f64]) -> Direction {
 /// Sticking time and frequency against one parameter, the others nominal.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trend {
+    /// The parameter varied.
     pub field: Field,
+    /// Its values, evenly spaced over the range, in its unit.
     pub values: Vec<f64>,
+    /// Sticking time per cycle at each value (s); NaN where the run was too short to see a cycle.
     pub sticking_time: Vec<f64>,
     /// `None` without stick-slip.
     pub frequency: Vec<Option<f64>>,
+    /// Whether each value shows stick-slip.
     pub stick_slip: Vec<bool>,
     /// Where stick-slip starts or stops inside the range (margin = 0), by root finding.
     pub boundary: Vec<f64>,
@@ -111,6 +124,7 @@ pub struct Trend {
 }
 
 impl Trend {
+    /// The trend of `field` over `samples` values from `lo` to `hi`, the others as in `base`; each change of verdict refined by root finding.
     pub fn compute(base: &Scenario, field: Field, lo: f64, hi: f64, samples: usize) -> Result<Trend, Error> {
         let values: Vec<f64> = crate::numerics::spacing::linspace(lo, hi, samples).collect();
         let at = |v: f64| -> Result<Metrics, Error> {
@@ -118,33 +132,33 @@ impl Trend {
             field.set(&mut s, v);
             s.metrics()
         };
-        let metrics: Vec<Metrics> = values.iter().map(|&v| at(v)).collect::<Result<_, _>>()?;
-        let stick_slip: Vec<bool> = metrics.iter().map(|m| m.stick_slip).collect();
-        let mut boundary = Vec::new();
-        for i in 1..values.len() {
-            if stick_slip[i] != stick_slip[i - 1] {
-                let (a, b) = (values[i - 1], values[i]);
+        let scanned = scan_for_roots(
+            &values,
+            at,
+            |a: &Metrics, b: &Metrics| a.stick_slip != b.stick_slip,
+            |a, b, before: &Metrics, after: &Metrics| {
                 let m = |v: f64| at(v).map(|m| m.velocity_margin);
                 // On the margin where it changes sign (always, for the exact engine);
                 // otherwise (LuGre's margin follows its steady-state curve, which can
                 // disagree with the bristle model near the boundary) on the verdict itself.
-                let edge = if (metrics[i - 1].velocity_margin < 0.0) != (metrics[i].velocity_margin < 0.0) {
-                    brent_root(m, a, b)?
-                } else {
-                    let (mut lo, mut hi) = (a, b);
-                    for _ in 0..60 {
-                        let mid = 0.5 * (lo + hi);
-                        if at(mid)?.stick_slip == stick_slip[i - 1] {
-                            lo = mid;
-                        } else {
-                            hi = mid;
-                        }
+                if (before.velocity_margin < 0.0) != (after.velocity_margin < 0.0) {
+                    return brent_root(m, a, b);
+                }
+                let (mut lo, mut hi) = (a, b);
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if at(mid)?.stick_slip == before.stick_slip {
+                        lo = mid;
+                    } else {
+                        hi = mid;
                     }
-                    0.5 * (lo + hi)
-                };
-                boundary.push(edge);
-            }
-        }
+                }
+                Ok(0.5 * (lo + hi))
+            },
+            Scan::All,
+        )?;
+        let (metrics, boundary) = (scanned.states, scanned.roots);
+        let stick_slip: Vec<bool> = metrics.iter().map(|m| m.stick_slip).collect();
         let on_side: Vec<usize> = (0..values.len())
             .filter(|&i| stick_slip[i] && metrics[i].sticking_time.is_some())
             .collect();
@@ -169,12 +183,16 @@ impl Trend {
 /// A verdict on one of the reference paper's claims.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Verdict {
+    /// This system bears the claim out.
     Holds,
+    /// It does within part of the range.
     HoldsOnlyInRange,
+    /// It does not.
     DoesNotHold,
 }
 
 impl Verdict {
+    /// The verdict as the report writes it.
     pub fn text(self) -> &'static str {
         match self {
             Verdict::Holds => "holds",
@@ -187,12 +205,17 @@ impl Verdict {
 /// One claim of the reference paper, what this system shows, and the verdict.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Claim {
+    /// The claim, as the reference paper makes it.
     pub claim: &'static str,
+    /// What this system shows, in words with the numbers.
     pub shows: String,
+    /// The verdict.
     pub verdict: Verdict,
     /// The numbers behind `shows`, for checking.
     pub slope: Option<f64>,
+    /// Its coefficient of determination.
     pub r_squared: Option<f64>,
+    /// Where stick-slip starts or ends in the range, if it does.
     pub stops_at: Option<f64>,
 }
 
@@ -286,7 +309,9 @@ fn frequency_claim(trend: &Trend) -> Claim {
 /// Least damping over two parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DampingTable {
+    /// The rows' parameter and its values.
     pub rows: (Field, Vec<f64>),
+    /// The columns' parameter and its values.
     pub columns: (Field, Vec<f64>),
     /// `cells[i][j]` at `rows.1[i]`, `columns.1[j]`.
     pub cells: Vec<Vec<MinDamping>>,
@@ -294,52 +319,59 @@ pub struct DampingTable {
 
 /// Everything a guideline report states.
 pub struct Guideline {
+    /// The report's title.
     pub title: String,
+    /// The problem's design.
     pub design: Design,
+    /// Its metrics, by its own engine.
     pub metrics: Metrics,
+    /// Its time response.
     pub response: Vec<State>,
+    /// One trend per parameter of [`TREND_FIELDS`].
     pub trends: Vec<Trend>,
+    /// The reference paper's claims, checked.
     pub claims: Vec<Claim>,
+    /// The least damping over the envelope.
     pub min_damping: MinDamping,
+    /// Least damping against two parameters, if `[report] damping_table` asks.
     pub damping_table: Option<DampingTable>,
+    /// Safe-region maps of F_s/F_c, the drive velocity and μ against the damping ratio.
     pub maps: Vec<Boundary2d>,
+    /// The friction drop β = (F_s − F_c)/(u √(k m)) (–).
     pub beta: f64,
+    /// The stiction model's critical damping ratio ζ*(β) at this β (–).
     pub critical_damping_ratio: f64,
+    /// The universal chart: `(β, ζ*(β))`.
     pub chart: Vec<(f64, f64)>,
+    /// The cheapest changes that remove stick-slip.
     pub recommendations: DesignAnswer,
     /// Whether the recommendations use the problem's own `[[design.vary]]`.
     pub own_vary: bool,
+    /// The required velocity margin (–).
     pub margin_target: f64,
+    /// The envelope, one line per parameter.
     pub envelope_text: Vec<String>,
+    /// How the design's metrics, trends, margins and maps were computed: the
+    /// engine the problem's `[simulation]` section chooses for its model.
+    pub method: Method,
+    /// The parameters the recommendations vary, each with the cost model of
+    /// its change (`log`: `cost · |ln(new/old)|`; `linear`: `cost · |new − old|`).
+    pub recommendation_costs: Vec<(Field, CostModel)>,
+}
+
+/// Each varied parameter of `advisor` with its cost model.
+fn cost_models(advisor: &Advisor) -> Vec<(Field, CostModel)> {
+    advisor.vary.iter().map(|v| (v.field, v.model)).collect()
 }
 
 fn report_range(spec: &ProblemSpec, design: &Design, field: Field) -> Result<(f64, f64), InputError> {
-    let given = spec.report.as_ref().and_then(|r| r.range.as_ref()).and_then(|table| {
-        let mut leaves = Vec::new();
-        dotted_leaves(table, "", &mut leaves);
-        leaves
-            .into_iter()
-            .find(|(p, _)| p == field.path())
-            .map(|(_, v)| v.clone())
-    });
-    let name = format!("report.range.{}", field.path());
+    let given = interval_for(
+        spec.report.as_ref().and_then(|r| r.range.as_ref()),
+        "report.range",
+        field.path(),
+    )?;
     match given {
-        Some(toml::Value::Table(t)) => {
-            let range = RangeTable::new(&t, &name, &["from", "to"])?;
-            let (lo, hi) = (
-                range.number("from", "{ from, to }")?,
-                range.number("to", "{ from, to }")?,
-            );
-            if lo >= hi {
-                return Err(InputError::new(
-                    format!("{name}.to"),
-                    hi,
-                    format!("a number > from = {lo}"),
-                ));
-            }
-            Ok((lo, hi))
-        }
-        Some(other) => Err(InputError::new(name, other, "{ from, to }")),
+        Some(range) => Ok(range),
         None => {
             let value = field.value_in(design, 0.0);
             Ok(match field {
@@ -431,7 +463,7 @@ fn trend_base(spec: &ProblemSpec, design: &Design) -> Scenario {
 /// Everything of `[report]` that can go wrong before any computation: the
 /// samples, the trend ranges and the damping table. `report` and `check`
 /// both call it.
-pub fn validate_report(spec: &ProblemSpec) -> Result<(), InputError> {
+pub(crate) fn validate_report(spec: &ProblemSpec) -> Result<(), InputError> {
     let (design, _) = spec.scenario().validate()?;
     let samples = spec.report.as_ref().and_then(|r| r.samples).unwrap_or(101);
     if !(11..=1001).contains(&samples) {
@@ -501,6 +533,7 @@ fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<Damping
 }
 
 impl Guideline {
+    /// Everything the guideline report of `spec` states (the problem validated first).
     pub fn compute(spec: &ProblemSpec) -> Result<Guideline, Error> {
         let (design, _) = spec.scenario().validate()?;
         validate_report(spec)?;
@@ -618,8 +651,8 @@ impl Guideline {
         let critical = critical_damping_ratio(beta)?;
         let chart = universal_chart((1.5 * beta).max(3.0), 301)?;
         let own_vary = spec.design.as_ref().is_some_and(|d| !d.vary.is_empty());
-        let recommendations = if own_vary {
-            advisor.design()?
+        let (recommendations, recommendation_costs) = if own_vary {
+            (advisor.design()?, cost_models(&advisor))
         } else {
             // Every trend parameter may change within its report range, at the same cost per relative change.
             let mut with_vary = spec.clone();
@@ -636,7 +669,8 @@ impl Guideline {
                     });
                 }
             }
-            Advisor::from_spec(&with_vary)?.design()?
+            let recommender = Advisor::from_spec(&with_vary)?;
+            (recommender.design()?, cost_models(&recommender))
         };
         let envelope_text = advisor
             .envelope
@@ -676,6 +710,8 @@ impl Guideline {
             own_vary,
             margin_target: advisor.target,
             envelope_text,
+            method: *problem.method(),
+            recommendation_costs,
         })
     }
 }

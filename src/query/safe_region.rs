@@ -11,32 +11,34 @@
 use crate::error::{Error, InputError};
 use crate::model::design::{Design, DesignSpec, FrictionSpec, SystemSpec};
 use crate::numerics::format::format_significant;
-use crate::numerics::roots::brent_root;
-use crate::numerics::spacing::linspace;
+use crate::numerics::roots::{brent_root, scan_for_roots, Scan};
+use crate::numerics::spacing::{linspace, spaced, Ends, Scale};
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
 use crate::problem::spec::ProblemSpec;
-use crate::problem::tables::{dotted_leaves, RangeTable};
+use crate::problem::tables::interval_for;
 use crate::query::boundary::{costly, trace, Branches};
 use crate::query::margin::{margin, margin_with};
 
 /// The range of a safe-region axis.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct AxisRange {
+    /// The parameter on the axis.
+    #[serde(serialize_with = "crate::query::envelope::serialize_field")]
     pub field: Field,
+    /// The lower end, in the parameter's unit.
     pub lo: f64,
+    /// The upper end, in the parameter's unit.
     pub hi: f64,
     /// Sample logarithmically (positive ranges spanning more than a factor 20).
     pub log: bool,
 }
 
 impl AxisRange {
+    /// `count` points spanning the range, on a log scale when [`AxisRange::log`].
     pub fn samples(&self, count: usize) -> Vec<f64> {
-        if self.log {
-            linspace(self.lo.ln(), self.hi.ln(), count).map(f64::exp).collect()
-        } else {
-            linspace(self.lo, self.hi, count).collect()
-        }
+        let scale = if self.log { Scale::Log } else { Scale::Linear };
+        spaced(self.lo, self.hi, count, scale, Ends::Computed).collect()
     }
 }
 
@@ -46,35 +48,13 @@ pub fn axis_range(spec: &ProblemSpec, path: &str, flag: &str) -> Result<AxisRang
     if field == Field::Duration {
         return Err(InputError::new(flag, path, "a design parameter"));
     }
-    let given = spec
-        .safe_region
-        .as_ref()
-        .and_then(|s| s.range.as_ref())
-        .and_then(|table| {
-            let mut leaves = Vec::new();
-            dotted_leaves(table, "", &mut leaves);
-            leaves.into_iter().find(|(p, _)| p == path).map(|(_, v)| v.clone())
-        });
+    let given = interval_for(
+        spec.safe_region.as_ref().and_then(|s| s.range.as_ref()),
+        "safe_region.range",
+        path,
+    )?;
     let (lo, hi) = match given {
-        Some(toml::Value::Table(range)) => {
-            let name = |k: &str| format!("safe_region.range.{path}.{k}");
-            let range = RangeTable::new(&range, &format!("safe_region.range.{path}"), &["from", "to"])?;
-            let (lo, hi) = (
-                range.number("from", "{ from, to }")?,
-                range.number("to", "{ from, to }")?,
-            );
-            if lo >= hi {
-                return Err(InputError::new(name("to"), hi, format!("a number > from = {lo}")));
-            }
-            (lo, hi)
-        }
-        Some(other) => {
-            return Err(InputError::new(
-                format!("safe_region.range.{path}"),
-                other,
-                "{ from, to }",
-            ));
-        }
+        Some(range) => range,
         None => {
             let (design, duration) = spec.scenario().validate()?;
             let value = field.value_in(&design, duration.unwrap_or(0.0));
@@ -107,7 +87,7 @@ pub fn safe_intervals(scenario: &Scenario, axis: &AxisRange, target: f64) -> Res
 }
 
 /// The safe intervals of one parameter and the margin they were found on.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SafeIntervals {
     /// `(from, to)`: the margin exceeds the target in between.
     pub intervals: Vec<(f64, f64)>,
@@ -119,17 +99,21 @@ pub struct SafeIntervals {
 pub fn safe_intervals_sampled(scenario: &Scenario, axis: &AxisRange, target: f64) -> Result<SafeIntervals, Error> {
     let points = axis.samples(401);
     let g = |v: f64| margin_with(scenario, axis.field, v).map(|m| m - target);
-    let values: Vec<f64> = points.iter().map(|&v| g(v)).collect::<Result<_, _>>()?;
+    let scanned = scan_for_roots(
+        &points,
+        g,
+        |a: &f64, b: &f64| (*a > 0.0) != (*b > 0.0),
+        |lo, hi, _, _| brent_root(g, lo, hi),
+        Scan::All,
+    )?;
+    let values = scanned.states;
+    // The edges alternate between entering and leaving the safe side.
     let mut intervals = Vec::new();
     let mut start = (values[0] > 0.0).then_some(points[0]);
-    for i in 1..points.len() {
-        let (a, b) = (values[i - 1], values[i]);
-        if (a > 0.0) != (b > 0.0) {
-            let edge = brent_root(g, points[i - 1], points[i])?;
-            match start.take() {
-                Some(s) => intervals.push((s, edge)),
-                None => start = Some(edge),
-            }
+    for edge in scanned.roots {
+        match start.take() {
+            Some(s) => intervals.push((s, edge)),
+            None => start = Some(edge),
         }
     }
     if let Some(s) = start {
@@ -143,13 +127,19 @@ pub fn safe_intervals_sampled(scenario: &Scenario, axis: &AxisRange, target: f64
 /// `safe[i][j]` is whether the margin exceeds the target at `xs[i]`, `ys[j]`
 /// (`None`: not a valid design), and every boundary segment lies in a cell
 /// of that grid whose corners differ.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Boundary2d {
+    /// The first parameter's range.
     pub x: AxisRange,
+    /// The second parameter's range.
     pub y: AxisRange,
+    /// The curves where the margin equals the target, as `(x, y)` polylines.
     pub branches: Branches,
+    /// The grid's values of the first parameter, increasing.
     pub xs: Vec<f64>,
+    /// The grid's values of the second parameter, increasing.
     pub ys: Vec<f64>,
+    /// `safe[i][j]`: whether the margin exceeds the target at `xs[i]`, `ys[j]`.
     pub safe: Vec<Vec<Option<bool>>>,
 }
 
@@ -158,6 +148,7 @@ pub struct Boundary2d {
 const MAP_NODES: usize = 121;
 const COSTLY_MAP_NODES: usize = 81;
 
+/// The boundary of `M = target` over `x × y` and the map of the safe side, on a grid as fine as the engine's cost allows.
 pub fn boundary_2d(scenario: &Scenario, x: AxisRange, y: AxisRange, target: f64) -> Boundary2d {
     let nodes = if costly(scenario) { COSTLY_MAP_NODES } else { MAP_NODES };
     boundary_2d_on(scenario, x, y, target, nodes)

@@ -21,31 +21,39 @@ use rayon::prelude::*;
 use crate::engine::metrics::Metrics;
 use crate::error::{Error, InputError};
 use crate::numerics::format::format_significant;
+use crate::numerics::spacing::{spaced, Ends};
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
 use crate::problem::spec::ProblemSpec;
 use crate::problem::tables::{dotted_leaves, number, RangeTable};
 
 /// How an axis's values were spaced (figures use it for their sampling).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Scale {
-    Linear,
-    Log,
-}
+pub use crate::numerics::spacing::Scale;
 
 /// One swept parameter and its values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Axis {
+    /// The parameter.
     pub field: Field,
+    /// Its values, in its unit, in the order swept.
     pub values: Vec<f64>,
+    /// How `{ from, to, steps }` spaced them (linear for a list).
     pub scale: Scale,
 }
 
 /// The Cartesian product of the axes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid {
-    pub axes: Vec<Axis>,
+    /// The axes, in the order written; the last varies fastest.
+    pub(crate) axes: Vec<Axis>,
     points: u64,
+}
+
+impl Grid {
+    /// The axes, in the order written; the last varies fastest.
+    pub fn axes(&self) -> &[Axis] {
+        &self.axes
+    }
 }
 
 const AXIS_FORM: &str = "a non-empty list of finite numbers, or { from, to, steps } with an optional scale = \"log\"";
@@ -96,22 +104,7 @@ fn parse_axis(path: &str, value: &toml::Value) -> Result<Axis, InputError> {
                 ));
             }
             let steps = steps as usize;
-            let values = (0..steps)
-                .map(|i| {
-                    // Both ends exactly as written (exp(ln a) need not be a).
-                    if i == 0 {
-                        return from;
-                    }
-                    if i + 1 == steps {
-                        return to;
-                    }
-                    let f = i as f64 / (steps - 1) as f64;
-                    match scale {
-                        Scale::Linear => from + (to - from) * f,
-                        Scale::Log => (from.ln() + (to.ln() - from.ln()) * f).exp(),
-                    }
-                })
-                .collect();
+            let values = spaced(from, to, steps, scale, Ends::AsGiven).collect();
             Ok(Axis { field, values, scale })
         }
         other => Err(InputError::new(name, other, AXIS_FORM)),
@@ -157,6 +150,7 @@ impl Grid {
         self.points
     }
 
+    /// Whether the grid has no point.
     pub fn is_empty(&self) -> bool {
         self.points == 0
     }
@@ -170,6 +164,7 @@ impl Grid {
         }
     }
 
+    /// The axis of `field`, if it is swept.
     pub fn axis(&self, field: Field) -> Option<&Axis> {
         self.axes.iter().find(|a| a.field == field)
     }
@@ -178,8 +173,22 @@ impl Grid {
 /// A sweep: the problem's scenario and the grid of values that replace its fields.
 #[derive(Debug, Clone)]
 pub struct Sweep {
-    pub base: Scenario,
-    pub grid: Grid,
+    /// The problem's design and simulation settings.
+    pub(crate) base: Scenario,
+    /// The values that replace its fields, point by point.
+    pub(crate) grid: Grid,
+}
+
+impl Sweep {
+    /// The problem's design and simulation settings.
+    pub fn base(&self) -> Scenario {
+        self.base
+    }
+
+    /// The values that replace its fields, point by point.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
 }
 
 /// Renders one evaluated point of a sweep as text; the renderers of
@@ -277,7 +286,7 @@ impl Sweep {
 
     /// Check `count` points spread evenly over the grid, both ends included
     /// (every point when the grid has no more): bounded work for any grid.
-    pub fn validate_sample(&self, count: u64, workers: &Workers) -> Result<(), Error> {
+    pub(crate) fn validate_sample(&self, count: u64, workers: &Workers) -> Result<(), Error> {
         let total = self.grid.len();
         if total <= count || count < 2 {
             return self.validate(0..total.min(count), workers);
