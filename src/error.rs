@@ -95,8 +95,8 @@ pub enum Error {
     },
 }
 
-impl From<crate::numerics::roots::NoRoot> for Error {
-    fn from(failure: crate::numerics::roots::NoRoot) -> Self {
+impl From<crate::numerics::roots::Failure> for Error {
+    fn from(failure: crate::numerics::roots::Failure) -> Self {
         Error::Numerical(failure.0)
     }
 }

@@ -59,7 +59,8 @@ fn defect_report_says_how_its_numbers_were_obtained() {
     );
     assert!(!md.contains("|ln(new/old)|"), "{md}");
 
-    // Stiction with log costs keeps its wording.
+    // Stiction with log costs keeps its engine's wording; its searches are the
+    // same as every model's (bisection on the requirement for least damping).
     let (md, stiction) = report(&problem("guideline-report.toml"));
     assert!(stiction.contains(
         "Engine: the exact solution of the stiction model — each slip a free damped oscillator in closed form, \
@@ -67,7 +68,8 @@ fn defect_report_says_how_its_numbers_were_obtained() {
     ));
     assert!(stiction.contains(
         "Velocity margin M = v_min/u of the free oscillation after a break-away at F_s, in closed form; \
-         boundaries, least damping and one-parameter changes by Brent's method (argmin) to 1e-13 relative."
+         boundaries by Brent's method (argmin) to 1e-13 relative, least damping and one-parameter changes by \
+         bisection on the requirement to 1e-13 relative."
     ));
     assert!(md.contains(LOG_COST), "{md}");
 }

@@ -2,5 +2,6 @@
 //! spacing of samples, numbers as text.
 
 pub mod format;
+pub mod minimum;
 pub mod roots;
 pub mod spacing;

@@ -5,7 +5,7 @@
 //! change of sign or verdict, then refine each bracket).
 //!
 //! Everything here is generic over the caller's error (a query's `Error`
-//! holds a [`NoRoot`]), so that this layer names no other.
+//! holds a [`Failure`]), so that this layer names no other.
 
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::brent::BrentRoot;
@@ -63,19 +63,20 @@ pub(crate) fn newton_bracketed(f_df: impl Fn(f64) -> (f64, f64), below: f64, abo
     t
 }
 
-/// Why Brent's method (`brent_root`, inside the crate) found no root; the caller's error type holds it
-/// (`From<NoRoot>`), so that numerics stays below every other layer.
+/// Why an argmin method (Brent's root, golden-section minimum) gave no
+/// answer; the caller's error type holds it (`From<Failure>`), so that
+/// numerics stays below every other layer.
 #[derive(Debug, Clone, PartialEq)]
-pub struct NoRoot(pub String);
+pub struct Failure(pub String);
 
-impl std::fmt::Display for NoRoot {
+impl std::fmt::Display for Failure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(&self.0)
     }
 }
 
 /// A function of one parameter, for argmin.
-struct Along<F>(F);
+pub(crate) struct Along<F>(pub(crate) F);
 
 impl<E, F> CostFunction for Along<F>
 where
@@ -94,7 +95,7 @@ where
 /// An error of `f` is returned as it is.
 pub(crate) fn brent_root<E>(f: impl Fn(f64) -> Result<f64, E>, lo: f64, hi: f64) -> Result<f64, E>
 where
-    E: std::error::Error + From<NoRoot> + Send + Sync + 'static,
+    E: std::error::Error + From<Failure> + Send + Sync + 'static,
 {
     let tolerance = 1e-13 * lo.abs().max(hi.abs()).max(f64::MIN_POSITIVE);
     let result = Executor::new(Along(f), BrentRoot::new(lo, hi, tolerance))
@@ -102,13 +103,13 @@ where
         .run()
         .map_err(|e| match e.downcast::<E>() {
             Ok(error) => error,
-            Err(other) => E::from(NoRoot(format!("root in [{lo}, {hi}]: {other}"))),
+            Err(other) => E::from(Failure(format!("root in [{lo}, {hi}]: {other}"))),
         })?;
     result
         .state()
         .get_best_param()
         .copied()
-        .ok_or_else(|| E::from(NoRoot(format!("no root in [{lo}, {hi}]"))))
+        .ok_or_else(|| E::from(Failure(format!("no root in [{lo}, {hi}]"))))
 }
 
 /// The least `x` in `(lo, hi]` for which `meets(x)` holds, given that it holds
@@ -204,17 +205,17 @@ mod tests {
     #[test]
     fn scans_for_every_sign_change_and_refines_each() {
         let points: Vec<f64> = (1..=40).map(|i| f64::from(i) * 0.25).collect();
-        // A caller's error that holds a NoRoot, as brent_root requires.
+        // A caller's error that holds a Failure, as brent_root requires.
         #[derive(Debug)]
-        struct Error(NoRoot);
+        struct Error(Failure);
         impl std::fmt::Display for Error {
             fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
                 self.0.fmt(f)
             }
         }
         impl std::error::Error for Error {}
-        impl From<NoRoot> for Error {
-            fn from(e: NoRoot) -> Self {
+        impl From<Failure> for Error {
+            fn from(e: Failure) -> Self {
                 Error(e)
             }
         }

@@ -500,29 +500,11 @@ fn minimise_along(
     let grid: Vec<f64> = crate::numerics::spacing::linspace(lo, hi, scan).collect();
     let values: Vec<f64> = grid.iter().map(|&v| at(v)).collect::<Result<_, _>>()?;
     let i = (0..=n).min_by(|&a, &b| values[a].total_cmp(&values[b])).unwrap_or(0);
-    let (mut a, mut b) = (grid[i.saturating_sub(1)], grid[(i + 1).min(n)]);
+    let (a, b) = (grid[i.saturating_sub(1)], grid[(i + 1).min(n)]);
     let mut best = (grid[i], values[i]);
-    let ratio = (5f64.sqrt() - 1.0) / 2.0;
-    let (mut c, mut d) = (b - ratio * (b - a), a + ratio * (b - a));
-    let (mut fc, mut fd) = (at(c)?, at(d)?);
-    for _ in 0..60 {
-        if (b - a).abs() <= 1e-12 * (a.abs() + b.abs()).max(f64::MIN_POSITIVE) {
-            break;
-        }
-        if fc < fd {
-            (b, d, fd) = (d, c, fc);
-            c = b - ratio * (b - a);
-            fc = at(c)?;
-        } else {
-            (a, c, fc) = (c, d, fd);
-            d = a + ratio * (b - a);
-            fd = at(d)?;
-        }
-    }
-    for (v, m) in [(c, fc), (d, fd)] {
-        if m < best.1 {
-            best = (v, m);
-        }
+    let refined = crate::numerics::minimum::golden_section_min(at, a, b, grid[i])?;
+    if refined.1 < best.1 {
+        best = refined;
     }
     Ok((best.0, best.1, evaluations.get()))
 }

@@ -431,18 +431,18 @@ fn engine_text(method: &Method, model: FrictionModel) -> String {
 
 /// How the velocity margin (and what is searched on it) was computed.
 fn margin_text(method: &Method, model: FrictionModel) -> String {
+    // The same searches for every engine: roots of the margin for boundaries,
+    // bisection on the requirement itself (robust where the margin jumps) for answers.
+    let searches = "boundaries by Brent's method (argmin) to 1e-13 relative, least damping and one-parameter \
+                    changes by bisection on the requirement to 1e-13 relative";
     match method.engine() {
         Engine::Exact => {
-            "Velocity margin M = v_min/u of the free oscillation after a break-away at F_s, in closed form; \
-                          boundaries, least damping and one-parameter changes by Brent's method (argmin) to 1e-13 \
-                          relative."
-                .into()
+            format!("Velocity margin M = v_min/u of the free oscillation after a break-away at F_s, in closed form; {searches}.")
         }
         Engine::Numerical => format!(
             "Velocity margin M = v_min/u of a slip from a break-away at F_s, carried on past v = 0 with forward \
              friction{} and integrated numerically to the same tolerances until the velocity minimum after its \
-             first peak (no closed form for this model); boundaries by Brent's method (argmin) to 1e-13 relative, \
-             least damping and one-parameter changes by bisection on the requirement to 1e-13 relative.",
+             first peak (no closed form for this model); {searches}.",
             if model == FrictionModel::Lugre {
                 " on LuGre's steady-state curve g(v) + σ2 v (bristles in equilibrium)"
             } else {
