@@ -61,7 +61,7 @@ mod tests {
         let (x, fx) = golden_section_min::<Error>(|x| Ok((x - 0.3).powi(2) + 1.0), 0.0, 1.0, 0.5).unwrap();
         assert!((x - 0.3).abs() < 1e-6, "{x}");
         assert!((fx - 1.0).abs() < 1e-12);
-        let (x, _) = golden_section_min::<Error>(|x| Ok(x), 2.0, 3.0, 2.0).unwrap();
+        let (x, _) = golden_section_min::<Error>(Ok, 2.0, 3.0, 2.0).unwrap();
         assert!((x - 2.0).abs() < 1e-9, "{x}");
     }
 
