@@ -178,6 +178,8 @@
 //! # Ok::<(), stickslip::Error>(())
 //! ```
 
+#![deny(missing_docs)]
+
 pub mod engine;
 pub mod error;
 #[cfg(feature = "cli")]

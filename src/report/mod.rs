@@ -1,5 +1,5 @@
 //! Pure renderers: each turns results into text or bytes and touches no file
-//! (files are written in one place, [`crate::io::files`]).
+//! (files are written in one place, the `io` layer above this one).
 
 pub mod advice;
 pub mod csv;
