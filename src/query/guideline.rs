@@ -27,7 +27,9 @@ use crate::problem::scenario::Scenario;
 use crate::problem::spec::ProblemSpec;
 use crate::problem::spec::{AdvisorSpec, CostModel, VarySpec};
 use crate::problem::tables::{dotted_leaves, interval_for, number};
-use crate::query::advisor::{Advisor, DesignAnswer, MinDamping, Status};
+use crate::query::advisor::design::DesignAnswer;
+use crate::query::advisor::min_damping::MinDamping;
+use crate::query::advisor::{Advisor, Status};
 use crate::query::safe_region::{
     boundary_2d, chart_friction_drop, critical_damping_ratio, universal_chart, AxisRange, Boundary2d,
 };

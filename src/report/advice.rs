@@ -4,7 +4,9 @@ use serde_json::{json, Map, Value};
 
 use crate::problem::fields::Field;
 use crate::problem::spec::Criterion;
-use crate::query::advisor::{Change, Checked, DesignAnswer, MinDamping, Status};
+use crate::query::advisor::design::{Change, DesignAnswer};
+use crate::query::advisor::min_damping::MinDamping;
+use crate::query::advisor::{Checked, Status};
 use crate::query::envelope::WorstPoint;
 use crate::query::safe_region::AxisRange;
 use crate::report::{format_significant, metrics_json_value, table::metrics_lines, CSV_DIGITS};

@@ -1,0 +1,180 @@
+//! min-damping: the least damping with the required margin over the envelope.
+
+use serde::Serialize;
+
+use crate::error::{Error, InputError};
+use crate::numerics::roots::least_meeting;
+use crate::problem::fields::Field;
+use crate::problem::scenario::Scenario;
+use crate::problem::spec::Criterion;
+use crate::query::envelope::{Verification, WorstPoint};
+
+use crate::query::advisor::{Advisor, Checkable, Checked, Status, CHECK_ROUNDS};
+
+checkable!(MinDamping);
+
+/// The answer of min-damping.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MinDamping {
+    /// Whether the least damping was found and passed its check.
+    pub status: Status,
+    /// The form of the damping held over the envelope: [`Field::DampingRatio`]
+    /// or [`Field::Damping`], as the problem gives it. Where the envelope varies
+    /// the mass or stiffness, only this form is valid over all of it.
+    #[serde(serialize_with = "crate::query::envelope::serialize_field")]
+    pub held: Field,
+    /// What the damping had to achieve.
+    pub criterion: Criterion,
+    /// How the answer was checked.
+    pub checked: Checked,
+    /// Least damping ratio at the nominal design (–).
+    pub damping_ratio: f64,
+    /// The same as a damping coefficient (N·s/m).
+    pub damping: f64,
+    /// Worst-case velocity margin over the envelope with this damping (–).
+    pub margin: f64,
+    /// Where over the envelope the margin is lowest with this damping.
+    pub worst_point: WorstPoint,
+}
+
+impl Advisor {
+    /// The least damping with the required margin over the envelope. The
+    /// damping varies in the form the problem gives it (ratio or coefficient).
+    /// An `optimal` answer has passed [`Envelope::verify`](crate::query::envelope::Envelope::verify).
+    pub fn min_damping(&self) -> Result<MinDamping, Error> {
+        if let Some(held) = [Field::Damping, Field::DampingRatio]
+            .into_iter()
+            .find(|&f| self.envelope.contains(f))
+        {
+            return Err(InputError::new(
+                format!("envelope.{}", held.path()),
+                "given",
+                "absent for min-damping, which searches the damping itself (design can keep it in [envelope])",
+            )
+            .into());
+        }
+        // The value printed is the value checked.
+        let answer = self.verified(Advisor::min_damping_once, |answer| {
+            self.with_damping(answer.searched_value())
+        })?;
+        if answer.status == Status::Unverified {
+            return self.min_damping_by_checks(answer);
+        }
+        Ok(answer)
+    }
+
+    /// The damping field min-damping varies: the form the problem gives.
+    fn damping_field(&self) -> Field {
+        if self.base.design.system.damping.is_some() {
+            Field::Damping
+        } else {
+            Field::DampingRatio
+        }
+    }
+
+    /// The damping ratio per unit of the searched field, and the coefficient per ratio.
+    fn damping_scales(&self) -> Result<(f64, f64), Error> {
+        let (design, _) = self.base.validate()?;
+        let coefficient_per_ratio = crate::model::design::critical_damping(design.stiffness(), design.mass());
+        let per_ratio = if self.damping_field() == Field::Damping {
+            coefficient_per_ratio
+        } else {
+            1.0
+        };
+        Ok((per_ratio, coefficient_per_ratio))
+    }
+
+    /// A min-damping answer at `v` (in the searched field's unit).
+    fn damping_answer(&self, status: Status, v: f64, worst: WorstPoint) -> Result<MinDamping, Error> {
+        let (per_ratio, coefficient_per_ratio) = self.damping_scales()?;
+        let ratio = v / per_ratio;
+        let field = self.damping_field();
+        Ok(MinDamping {
+            status,
+            criterion: self.criterion,
+            checked: Checked { points: 0, rounds: 0 },
+            damping_ratio: ratio,
+            damping: if field == Field::Damping {
+                v
+            } else {
+                ratio * coefficient_per_ratio
+            },
+            held: field,
+            margin: worst.margin,
+            worst_point: worst,
+        })
+    }
+
+    /// `self.base` with the searched damping field at `v`.
+    fn with_damping(&self, v: f64) -> Scenario {
+        let mut s = self.base;
+        self.damping_field().set(&mut s, v);
+        s
+    }
+
+    fn min_damping_once(&self) -> Result<MinDamping, Error> {
+        let (per_ratio, _) = self.damping_scales()?;
+        let hi = self.max_damping_ratio * per_ratio;
+        let at = |v: f64| self.worst(&self.with_damping(v));
+        let at_zero = at(0.0)?;
+        if self.accepts(&at_zero) {
+            return self.damping_answer(Status::Optimal, 0.0, at_zero);
+        }
+        let at_hi = at(hi)?;
+        if !self.meets(at_hi.value - self.target) {
+            return self.damping_answer(Status::Infeasible, hi, at_hi);
+        }
+        let v = least_meeting::<Error>(|v| Ok(self.meets(at(v)?.value - self.target)), 0.0, hi)?;
+        self.damping_answer(Status::Optimal, v, at(v)?)
+    }
+
+    /// When the search's answers keep failing their check (a margin that is
+    /// not monotone in the damping across the envelope: a sticking band that
+    /// moves with it), the check itself decides: bisection on "passes the
+    /// check" between the last damping that failed it and the bound.
+    fn min_damping_by_checks(&self, failed: MinDamping) -> Result<MinDamping, Error> {
+        let (per_ratio, _) = self.damping_scales()?;
+        let hi = self.max_damping_ratio * per_ratio;
+        let lo = failed.searched_value();
+        let check = |v: f64| self.envelope.verify(&self.with_damping(v), self.objective());
+        let mut points = failed.checked.points;
+        let mut count = |c: &Verification| {
+            points += c.samples;
+        };
+        let at_hi = check(hi)?;
+        count(&at_hi);
+        let (status, v, worst) = if !self.accepts(&at_hi.worst) {
+            (Status::Infeasible, hi, at_hi.worst)
+        } else {
+            let v = least_meeting::<Error>(
+                |v| {
+                    let c = check(v)?;
+                    count(&c);
+                    Ok(self.accepts(&c.worst))
+                },
+                lo,
+                hi,
+            )?;
+            let last = check(v)?;
+            count(&last);
+            (Status::Optimal, v, last.worst)
+        };
+        let mut answer = self.damping_answer(status, v, worst)?;
+        answer.checked = Checked {
+            points,
+            rounds: CHECK_ROUNDS + 1,
+        };
+        Ok(answer)
+    }
+}
+
+impl MinDamping {
+    /// The answer in the form the search varied: the coefficient where the
+    /// problem gives `damping`, else the ratio.
+    pub fn searched_value(&self) -> f64 {
+        match self.held {
+            Field::Damping => self.damping,
+            _ => self.damping_ratio,
+        }
+    }
+}
