@@ -51,11 +51,7 @@ pub fn safe_region(args: &SafeRegionArgs) -> anyhow::Result<String> {
                 let title = render::intervals_title(&axis, target);
                 let svg = report::plot::safe_intervals_svg(&sampled, &axis, target, current(axis.field), &title)
                     .map_err(anyhow::Error::msg)?;
-                files::create_dir("--out", dir)?;
-                files::write_all(&[
-                    (&dir.join("safe-intervals.csv"), csv.clone().into_bytes()),
-                    (&dir.join("safe-intervals.svg"), svg.into_bytes()),
-                ])?;
+                write_csv_and_svg(dir, "safe-intervals", csv.clone(), svg)?;
             }
             Ok(match format {
                 Format::Table => render::intervals_table(&axis, intervals, current(axis.field), out),
@@ -76,11 +72,7 @@ pub fn safe_region(args: &SafeRegionArgs) -> anyhow::Result<String> {
                 let svg =
                     report::plot::safe_region_svg(&region, (current(x_axis.field), current(y_axis.field)), &title)
                         .map_err(anyhow::Error::msg)?;
-                files::create_dir("--out", dir)?;
-                files::write_all(&[
-                    (&dir.join("safe-region.csv"), csv.clone().into_bytes()),
-                    (&dir.join("safe-region.svg"), svg.into_bytes()),
-                ])?;
+                write_csv_and_svg(dir, "safe-region", csv.clone(), svg)?;
             }
             Ok(match format {
                 Format::Csv => csv,
@@ -98,11 +90,7 @@ pub fn safe_region(args: &SafeRegionArgs) -> anyhow::Result<String> {
                 let csv = render::chart_csv(&curve);
                 let svg = report::plot::universal_chart_svg(&curve, (beta, zeta), render::CHART_TITLE)
                     .map_err(anyhow::Error::msg)?;
-                files::create_dir("--out", dir)?;
-                files::write_all(&[
-                    (&dir.join("universal-chart.csv"), csv.into_bytes()),
-                    (&dir.join("universal-chart.svg"), svg.into_bytes()),
-                ])?;
+                write_csv_and_svg(dir, "universal-chart", csv, svg)?;
             }
             let point = ChartPoint {
                 beta,
@@ -117,4 +105,13 @@ pub fn safe_region(args: &SafeRegionArgs) -> anyhow::Result<String> {
             })
         }
     }
+}
+
+/// `STEM.csv` and `STEM.svg` in `dir` (made if missing), both or neither.
+fn write_csv_and_svg(dir: &std::path::Path, stem: &str, csv: String, svg: String) -> Result<(), Error> {
+    files::create_dir("--out", dir)?;
+    files::write_all(&[
+        (&dir.join(format!("{stem}.csv")), csv.into_bytes()),
+        (&dir.join(format!("{stem}.svg")), svg.into_bytes()),
+    ])
 }

@@ -41,20 +41,7 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[derive(Debug)]
-    struct Error(Failure);
-    impl std::fmt::Display for Error {
-        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-            self.0.fmt(f)
-        }
-    }
-    impl std::error::Error for Error {}
-    impl From<Failure> for Error {
-        fn from(e: Failure) -> Self {
-            Error(e)
-        }
-    }
+    use crate::numerics::roots::TestError as Error;
 
     #[test]
     fn finds_an_interior_minimum_and_a_minimum_at_a_bound() {

@@ -198,27 +198,37 @@ pub(crate) fn scan_for_roots<S, E>(
     Ok(Scanned { states, roots })
 }
 
+/// A caller's error that holds a [`Failure`], as the argmin methods here
+/// require: the unit tests' error type.
+#[cfg(test)]
+#[derive(Debug)]
+pub(crate) struct TestError(pub(crate) Failure);
+
+#[cfg(test)]
+impl std::fmt::Display for TestError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+#[cfg(test)]
+impl std::error::Error for TestError {}
+
+#[cfg(test)]
+impl From<Failure> for TestError {
+    fn from(e: Failure) -> Self {
+        TestError(e)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    type Error = TestError;
 
     #[test]
     fn scans_for_every_sign_change_and_refines_each() {
         let points: Vec<f64> = (1..=40).map(|i| f64::from(i) * 0.25).collect();
-        // A caller's error that holds a Failure, as brent_root requires.
-        #[derive(Debug)]
-        struct Error(Failure);
-        impl std::fmt::Display for Error {
-            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                self.0.fmt(f)
-            }
-        }
-        impl std::error::Error for Error {}
-        impl From<Failure> for Error {
-            fn from(e: Failure) -> Self {
-                Error(e)
-            }
-        }
         let found = scan_for_roots::<_, Error>(
             &points,
             |x| Ok(x.sin()),

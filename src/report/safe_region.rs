@@ -18,14 +18,19 @@ fn written_to(dir: Option<&Path>, lead: &str) -> String {
 /// The safe intervals of `axis` as CSV: one `from,to` row per interval.
 pub fn intervals_csv(axis: &AxisRange, intervals: &[(f64, f64)]) -> String {
     let mut csv = format!("{0}.safe_from,{0}.safe_to\n", axis.field.path());
-    for (a, b) in intervals {
+    push_pairs("", intervals, &mut csv);
+    csv
+}
+
+/// One `prefix a,b` CSV row per pair.
+fn push_pairs(prefix: &str, pairs: &[(f64, f64)], csv: &mut String) {
+    for (a, b) in pairs {
         csv.push_str(&format!(
-            "{},{}\n",
+            "{prefix}{},{}\n",
             format_significant(*a, CSV_DIGITS),
             format_significant(*b, CSV_DIGITS)
         ));
     }
-    csv
 }
 
 /// The safe intervals of `axis` as a JSON object: the parameter, its range,
@@ -65,14 +70,7 @@ pub fn intervals_title(axis: &AxisRange, target: f64) -> String {
 pub fn boundary_csv(region: &Boundary2d) -> String {
     let mut csv = format!("branch,{},{}\n", region.x.field.path(), region.y.field.path());
     for (k, branch) in region.branches.iter().enumerate() {
-        for (xv, yv) in branch {
-            csv.push_str(&format!(
-                "{},{},{}\n",
-                k + 1,
-                format_significant(*xv, CSV_DIGITS),
-                format_significant(*yv, CSV_DIGITS)
-            ));
-        }
+        push_pairs(&format!("{},", k + 1), branch, &mut csv);
     }
     csv
 }
@@ -122,13 +120,7 @@ pub const CHART_TITLE: &str = "universal stick-slip chart of the stiction model"
 /// The universal chart's curve as CSV: `(β, ζ*)` rows.
 pub fn chart_csv(curve: &[(f64, f64)]) -> String {
     let mut csv = String::from("beta,critical_damping_ratio\n");
-    for (b, z) in curve {
-        csv.push_str(&format!(
-            "{},{}\n",
-            format_significant(*b, CSV_DIGITS),
-            format_significant(*z, CSV_DIGITS)
-        ));
-    }
+    push_pairs("", curve, &mut csv);
     csv
 }
 
