@@ -15,7 +15,7 @@
 //!
 //! | layer | what lives there |
 //! |---|---|
-//! | [`numerics`] | roots (Newton, Brent, bisection, sign-change scans), spacing, numbers as text |
+//! | [`numerics`] | roots (Newton, Brent, bisection, sign-change scans), golden-section minimum, spacing, numbers as text |
 //! | [`error`] | [`InputError`] (field, value, allowed range) and [`Error`] |
 //! | [`model`] | a validated [`Design`] and its [`Friction`] law |
 //! | [`engine`] | the exact engine ([`Motion`]), the numerical one, series, [`Metrics`], the [`Method`] chosen per design |
@@ -25,7 +25,8 @@
 //! | `io` | atomic output files and their clean-up on a signal (with the `cli` feature) |
 //!
 //! The command-line tool is a separate binary on top of these
-//! (`src/cli/`); the library never prints and keeps no global state.
+//! (`src/cli/`). The library never prints; its only process-wide state is
+//! `io`'s list of temporary files to remove on a signal, built with the CLI.
 //!
 //! ## A design in code, simulated by its own engine
 //!

@@ -1,5 +1,5 @@
 //! Numerical building blocks that know nothing of friction: root finding,
-//! spacing of samples, numbers as text.
+//! one-dimensional minimisation, spacing of samples, numbers as text.
 
 pub mod format;
 pub mod minimum;
