@@ -105,6 +105,7 @@
 //! let mut csv = RowFormat::Csv.head(sweep.grid()).into_bytes();
 //! let points = 0..sweep.grid().len();
 //! sweep.write_rows(points, &RowFormat::Csv, &mut csv, &|_done| {}, &Workers::new(Some(1))?)?;
+//! csv.extend(RowFormat::Csv.tail().as_bytes()); // nothing for CSV; `]` closes JSON's array
 //! let text = String::from_utf8(csv).unwrap();
 //! assert_eq!(text.lines().count(), 1 + 6);
 //! assert!(text.starts_with("system.damping_ratio,freezing_time,"));
@@ -192,13 +193,20 @@ pub mod query;
 pub mod report;
 
 pub use engine::exact::Motion;
-pub use engine::method::{Method, SimulationSpec};
+pub use engine::method::{Engine, Method, SimulationSpec};
 pub use engine::metrics::Metrics;
 pub use error::{Error, InputError};
 pub use model::design::{DamperPlacement, Design, DesignSpec, FrictionSpec, SystemSpec};
 pub use model::friction::{Friction, FrictionModel};
+pub use problem::fields::Field;
 pub use problem::overrides::Override;
-pub use problem::spec::{Problem, ProblemSpec};
+pub use problem::scenario::Scenario;
+pub use problem::spec::{Criterion, Problem, ProblemSpec};
+pub use query::advisor::design::DesignAnswer;
+pub use query::advisor::min_damping::MinDamping;
+pub use query::advisor::{Advisor, Status};
+pub use query::sweep::{Sweep, Workers};
+pub use report::rows::RowFormat;
 
 /// The metrics of a design by its own engine — the exact solution for the
 /// stiction model, the numerical engine at its default tolerances for

@@ -50,13 +50,6 @@ fn progress_bar(points: u64, verbosity: Verbosity) -> ProgressBar {
     bar
 }
 
-/// The most worker threads: a CPU-bound sweep gains nothing from more than a
-/// few per core, and every thread costs a stack (100 000 of them hung).
-fn max_threads() -> usize {
-    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
-    (4 * cores).max(64)
-}
-
 /// Writes the rows to `stdout`, or the rows, figures and shard manifest into `--out`.
 pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> anyhow::Result<()> {
     let spec = args.problem.load_spec()?;
@@ -103,17 +96,16 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
         ))
         .into());
     }
-    if let Some(n) = args.threads.filter(|&n| n == 0 || n > max_threads()) {
-        return Err(Error::from(InputError::new(
-            "--threads",
-            n,
-            format!("a whole number from 1 to {} (4 per core, at least 64)", max_threads()),
-        ))
-        .into());
-    }
+    // The library checks the count; the user wrote it as --threads.
+    let workers = Workers::new(args.threads).map_err(|e| match e {
+        Error::Input(e) if e.field == "threads" => Error::from(InputError {
+            field: "--threads".into(),
+            ..e
+        }),
+        e => e,
+    })?;
     let total = sweep.grid().len();
     let range = shard.map_or(0..total, |s| s.range(total));
-    let workers = Workers::new(args.threads)?;
     {
         sweep.validate(range.clone(), &workers)?;
         // Figures are computed before any rows, so that a bad figure fails the run early.

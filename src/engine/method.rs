@@ -115,6 +115,7 @@ impl Method {
     /// where times are computed, not in [`Method::of`]: margins need none of
     /// them, and the advisor searches bounds such as ζ ≤ 1e300.
     pub fn metrics(&self, design: &Design, duration: f64) -> Result<Metrics, Error> {
+        positive(duration, "simulation.duration")?;
         design.check_time_scales()?;
         match self.engine {
             Engine::Exact => Ok(Motion::of_stiction_forces(design).metrics(duration)),
@@ -137,6 +138,8 @@ impl Method {
 
     /// Samples every `step` on `[0, duration]` with every event instant.
     pub fn sample(&self, design: &Design, duration: f64, step: f64) -> Result<Vec<State>, Error> {
+        positive(duration, "simulation.duration")?;
+        positive(step, "simulation.output_step")?;
         design.check_time_scales()?;
         match self.engine {
             Engine::Exact => Ok(Motion::of_stiction_forces(design).sample(duration, step)),
@@ -189,4 +192,14 @@ impl Method {
 /// the slip settles onto the steady slide).
 pub fn steady_sliding(design: &Design, method: &Method) -> Result<bool, Error> {
     method.steady_sliding(design)
+}
+
+/// A time (s) the engines can run to: finite and > 0 (a problem file's are
+/// checked on reading; this guards the library's direct callers).
+fn positive(seconds: f64, field: &str) -> Result<(), InputError> {
+    if seconds.is_finite() && seconds > 0.0 {
+        Ok(())
+    } else {
+        Err(InputError::new(field, seconds, "a finite number > 0 (s)"))
+    }
 }

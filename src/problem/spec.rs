@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::engine::exact::Motion;
 use crate::engine::method::Method;
 use crate::engine::method::SimulationSpec;
+use crate::engine::metrics::Metrics;
 use crate::error::{Error, InputError};
 use crate::model::design::{Design, DesignSpec, FrictionSpec, SystemSpec};
 use crate::problem::fields::Field;
@@ -208,6 +209,12 @@ impl Problem {
     /// default the duration / 2000.
     pub fn output_step(&self) -> f64 {
         self.output_step
+    }
+
+    /// The metrics of the problem's design as its file asks: its engine and
+    /// tolerances, for its duration (what `stickslip simulate` prints).
+    pub fn metrics(&self) -> Result<Metrics, Error> {
+        self.method.metrics(&self.design, self.duration)
     }
 }
 

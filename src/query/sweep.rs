@@ -205,8 +205,23 @@ pub struct Workers {
 }
 
 impl Workers {
+    /// The most workers: a CPU-bound sweep gains nothing from more than a few
+    /// per core, and every thread costs a stack (100 000 of them hung).
+    pub fn most() -> usize {
+        let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+        (4 * cores).max(64)
+    }
+
     /// `threads` workers, or one per core when `None`.
     pub fn new(threads: Option<usize>) -> Result<Workers, Error> {
+        if let Some(n) = threads.filter(|&n| n == 0 || n > Workers::most()) {
+            return Err(InputError::new(
+                "threads",
+                n,
+                format!("a whole number from 1 to {} (4 per core, at least 64)", Workers::most()),
+            )
+            .into());
+        }
         let mut builder = rayon::ThreadPoolBuilder::new();
         if let Some(n) = threads {
             builder = builder.num_threads(n);
@@ -280,6 +295,7 @@ impl Sweep {
     /// Check every point of `range` before any work starts; the first invalid
     /// point (lowest index) is reported with its parameters.
     pub fn validate(&self, range: Range<u64>, workers: &Workers) -> Result<(), Error> {
+        self.check_range(&range)?;
         let start = range.start;
         self.validate_points(range.end - range.start, |k| start + k, workers)
     }
@@ -323,8 +339,22 @@ impl Sweep {
 
     /// Metrics at one point.
     pub fn metrics_at(&self, index: u64) -> Result<Metrics, Error> {
+        self.check_range(&(index..index.saturating_add(1)))?;
         let mut values = vec![0.0; self.grid.axes.len()];
         self.scenario_at(index, &mut values).metrics()
+    }
+
+    /// Refuse a range of point indices that is reversed or runs past the grid.
+    fn check_range(&self, range: &Range<u64>) -> Result<(), InputError> {
+        if range.start <= range.end && range.end <= self.grid.len() {
+            Ok(())
+        } else {
+            Err(InputError::new(
+                "sweep points",
+                format!("{}..{}", range.start, range.end),
+                format!("a range of point indices within 0..{}", self.grid.len()),
+            ))
+        }
     }
 
     fn render_chunk(&self, range: Range<u64>, rows: &dyn RowRenderer, last: u64) -> Result<String, Error> {
@@ -355,6 +385,7 @@ impl Sweep {
         progress: &dyn Fn(u64),
         workers: &Workers,
     ) -> Result<(), Error> {
+        self.check_range(&range)?;
         let io = |source| Error::Io {
             path: "sweep output".into(),
             source,
