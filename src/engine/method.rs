@@ -115,8 +115,9 @@ impl Method {
     /// where times are computed, not in [`Method::of`]: margins need none of
     /// them, and the advisor searches bounds such as ζ ≤ 1e300.
     pub fn metrics(&self, design: &Design, duration: f64) -> Result<Metrics, Error> {
-        positive(duration, "simulation.duration")?;
+        // The design's own scales first: an infinite default duration comes from them.
         design.check_time_scales()?;
+        positive(duration, "simulation.duration")?;
         match self.engine {
             Engine::Exact => Ok(Motion::of_stiction_forces(design).metrics(duration)),
             Engine::Numerical => {
@@ -138,9 +139,9 @@ impl Method {
 
     /// Samples every `step` on `[0, duration]` with every event instant.
     pub fn sample(&self, design: &Design, duration: f64, step: f64) -> Result<Vec<State>, Error> {
+        design.check_time_scales()?;
         positive(duration, "simulation.duration")?;
         positive(step, "simulation.output_step")?;
-        design.check_time_scales()?;
         match self.engine {
             Engine::Exact => Ok(Motion::of_stiction_forces(design).sample(duration, step)),
             Engine::Numerical => Ok(numerical::run(design, duration, self.tolerances, Some(step))?.samples),
