@@ -191,10 +191,7 @@ impl Figure {
         crate::problem::fields::refuse_both_of_a_pair(&fields, &at("fixed"))?;
         for &(field, _, v) in &given {
             // A fixed value takes the place of its own or its partner's swept value.
-            match fixed
-                .iter_mut()
-                .find(|(f, _)| *f == field || Some(*f) == field.partner())
-            {
+            match fixed.iter_mut().find(|(f, _)| field.same_quantity(*f)) {
                 Some(slot) => *slot = (field, v),
                 None => fixed.push((field, v)),
             }
