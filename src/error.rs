@@ -102,6 +102,15 @@ impl From<crate::numerics::roots::Failure> for Error {
 }
 
 impl Error {
+    /// A failure reading or writing `path`: a file, or a stream named in its
+    /// place (`standard output`).
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Error {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+
     /// True when the user's input is at fault (exit code 2), false for
     /// environment failures such as I/O (exit code 1).
     pub fn is_input_error(&self) -> bool {

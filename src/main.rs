@@ -28,13 +28,9 @@ fn main() -> ExitCode {
     let mut stdout = std::io::stdout().lock();
     // The last line may still sit in stdout's buffer: a failure to flush it is a failure to write.
     let result = run(&cli, &mut stdout).and_then(|()| {
-        stdout.flush().map_err(|source| {
-            stickslip::Error::Io {
-                path: "standard output".into(),
-                source,
-            }
-            .into()
-        })
+        stdout
+            .flush()
+            .map_err(|source| stickslip::Error::io("standard output", source).into())
     });
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -13,7 +13,7 @@ use stickslip::io::files::{self, AtomicFile};
 use stickslip::query::shard::{self, Join, ShardManifest, MANIFEST_FILE, MAX_MANIFEST, MAX_ROW};
 use stickslip::report::rows::json_frame;
 
-use super::shared::{io_error, Verbosity};
+use super::shared::Verbosity;
 
 #[derive(Debug, Args)]
 pub struct MergeArgs {
@@ -85,13 +85,13 @@ pub fn merge(args: &MergeArgs, verbosity: Verbosity) -> anyhow::Result<()> {
     let out_path = args.out.join(&name);
     let mut out = AtomicFile::create(&out_path)?;
     out.write_all(join.head().as_bytes())
-        .map_err(|e| io_error(&out_path, e))?;
+        .map_err(|e| Error::io(&out_path, e))?;
     for (m, dir) in &parts {
         let mut part = join.part(m, dir);
         let rows_path = dir.join(&name);
         let file = match std::fs::File::open(&rows_path) {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err(Error::from(part.missing()).into()),
-            opened => opened.map_err(|e| io_error(&rows_path, e))?,
+            opened => opened.map_err(|e| Error::io(&rows_path, e))?,
         };
         let mut reader = std::io::BufReader::with_capacity(1 << 20, file);
         let mut line = Vec::new();
@@ -99,18 +99,18 @@ pub fn merge(args: &MergeArgs, verbosity: Verbosity) -> anyhow::Result<()> {
             line.clear();
             let n = std::io::Read::take(&mut reader, MAX_ROW as u64 + 1)
                 .read_until(b'\n', &mut line)
-                .map_err(|e| io_error(&rows_path, e))?;
+                .map_err(|e| Error::io(&rows_path, e))?;
             if n == 0 {
                 break;
             }
             let (text, end) = part.line(&line).map_err(Error::from)?;
-            out.write_all(text).map_err(|e| io_error(&out_path, e))?;
-            out.write_all(end).map_err(|e| io_error(&out_path, e))?;
+            out.write_all(text).map_err(|e| Error::io(&out_path, e))?;
+            out.write_all(end).map_err(|e| Error::io(&out_path, e))?;
         }
         part.finish().map_err(Error::from)?;
     }
     out.write_all(join.tail().as_bytes())
-        .map_err(|e| io_error(&out_path, e))?;
+        .map_err(|e| Error::io(&out_path, e))?;
     out.commit()?;
     out_dir.keep();
     verbosity.note(format!(

@@ -86,16 +86,5 @@ impl ProblemArgs {
 
 /// An error writing standard output.
 pub fn stdout_error(source: std::io::Error) -> Error {
-    Error::Io {
-        path: "standard output".into(),
-        source,
-    }
-}
-
-/// An error reading or writing the file at `path`.
-pub fn io_error(path: &Path, source: std::io::Error) -> Error {
-    Error::Io {
-        path: path.to_path_buf(),
-        source,
-    }
+    Error::io("standard output", source)
 }

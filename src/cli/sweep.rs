@@ -128,10 +128,8 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
         let progress = |n: u64| bar.inc(n);
         let write_rows = |sink: &mut dyn Write| -> Result<(), Error> {
             let frame = |sink: &mut dyn Write, text: &str| {
-                sink.write_all(text.as_bytes()).map_err(|source| Error::Io {
-                    path: "sweep output".into(),
-                    source,
-                })
+                sink.write_all(text.as_bytes())
+                    .map_err(|source| Error::io("sweep output", source))
             };
             frame(sink, &format.head(sweep.grid()))?;
             sweep.write_rows(range.clone(), &format, sink, &progress, &workers)?;

@@ -70,13 +70,6 @@ fn input_at(m: &fs::Metadata) -> Option<PathBuf> {
         .map(|(_, _, path)| path.clone())
 }
 
-fn io_error(path: &Path, source: std::io::Error) -> Error {
-    Error::Io {
-        path: path.to_path_buf(),
-        source,
-    }
-}
-
 /// The longest chain of symbolic links followed (the kernel's own limit).
 const MAX_LINKS: usize = 40;
 
@@ -111,9 +104,9 @@ fn plan(path: &Path) -> Result<Plan, Error> {
     for _ in 0..MAX_LINKS {
         match fs::symlink_metadata(&target) {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Plan::Replace { target, existing: None }),
-            Err(e) => return Err(io_error(path, e)),
+            Err(e) => return Err(Error::io(path, e)),
             Ok(m) if m.file_type().is_symlink() => {
-                let link = fs::read_link(&target).map_err(|e| io_error(path, e))?;
+                let link = fs::read_link(&target).map_err(|e| Error::io(path, e))?;
                 target = match target.parent() {
                     Some(parent) if link.is_relative() => parent.join(link),
                     _ => link,
@@ -245,7 +238,7 @@ impl AtomicFile {
                 let file = OpenOptions::new()
                     .write(true)
                     .open(path)
-                    .map_err(|e| io_error(path, e))?;
+                    .map_err(|e| Error::io(path, e))?;
                 (file, path.to_path_buf(), None, false)
             }
             Plan::Replace { target, existing } => {
@@ -255,11 +248,11 @@ impl AtomicFile {
                     .write(true)
                     .create_new(true)
                     .open(&temporary)
-                    .map_err(|e| io_error(path, e))?;
+                    .map_err(|e| Error::io(path, e))?;
                 live.push(temporary.clone());
                 drop(live);
                 if let Some(existing) = &existing {
-                    keep_permissions(&file, existing).map_err(|e| io_error(path, e))?;
+                    keep_permissions(&file, existing).map_err(|e| Error::io(path, e))?;
                 }
                 (file, target, Some(temporary), existing.is_some())
             }
@@ -287,15 +280,15 @@ impl AtomicFile {
     }
 
     fn io(&self, source: std::io::Error) -> Error {
-        io_error(&self.path, source)
+        Error::io(&self.path, source)
     }
 
     /// Flush (and sync a temporary file), so that only the rename is left.
     fn finish(&mut self) -> Result<(), Error> {
         let writer = self.writer.as_mut().expect("not yet committed");
-        writer.flush().map_err(|e| io_error(&self.path, e))?;
+        writer.flush().map_err(|e| Error::io(&self.path, e))?;
         if self.temporary.is_some() {
-            writer.get_ref().sync_all().map_err(|e| io_error(&self.path, e))?;
+            writer.get_ref().sync_all().map_err(|e| Error::io(&self.path, e))?;
         }
         Ok(())
     }
@@ -442,7 +435,7 @@ fn check_dir(flag: &str, path: &Path) -> Result<(), Error> {
 /// Create the output directory `path` (given with `flag`) and its parents.
 pub fn create_dir(flag: &str, path: &Path) -> Result<(), Error> {
     check_dir(flag, path)?;
-    fs::create_dir_all(path).map_err(|source| io_error(path, source))
+    fs::create_dir_all(path).map_err(|source| Error::io(path, source))
 }
 
 /// An output directory, created if missing; the levels this run created are
@@ -474,7 +467,7 @@ impl OutputDir {
                 }
                 // Made by another process meanwhile: not ours to remove.
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
-                Err(source) => return Err(io_error(level, source)),
+                Err(source) => return Err(Error::io(level, source)),
             }
         }
         create_dir(flag, path)?;

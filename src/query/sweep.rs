@@ -386,10 +386,7 @@ impl Sweep {
         workers: &Workers,
     ) -> Result<(), Error> {
         self.check_range(&range)?;
-        let io = |source| Error::Io {
-            path: "sweep output".into(),
-            source,
-        };
+        let io = |source| Error::io("sweep output", source);
         let last = range.end.saturating_sub(1);
         for batch in batches(range) {
             let texts: Vec<Result<String, Error>> = workers.pool.install(|| {
