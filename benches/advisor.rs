@@ -7,7 +7,7 @@ use stickslip::query::advisor::Advisor;
 use stickslip::ProblemSpec;
 
 fn read(name: &str) -> String {
-    std::fs::read_to_string(format!("{}/problems/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+    std::fs::read_to_string(format!("{}/../problems/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
 }
 
 fn queries(c: &mut Criterion) {

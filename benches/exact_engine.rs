@@ -3,8 +3,11 @@
 //! same run. The baseline is the brute-force reference of the tests, at the
 //! step that reproduces the exact metrics to about 1e-6 s on the seed design.
 
-#[path = "../tests/common/mod.rs"]
-mod common;
+#[allow(dead_code)] // the tests use more of the reference than the baseline needs
+#[path = "../tests/common/brute_force.rs"]
+mod brute_force;
+#[path = "../tests/common/designs.rs"]
+mod designs;
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use stickslip::{simulate, DamperPlacement, Design, Motion};
@@ -15,7 +18,7 @@ fn designs() -> Vec<Design> {
     for zeta in [0.0, 0.05, 0.141, 0.3, 0.6, 0.9, 1.0, 1.5] {
         for ratio in [1.1, 1.25, 1.5, 1.8] {
             for u in [0.05, 0.1, 0.3] {
-                out.push(common::design(1.0, 2.0, zeta, u, 0.1, ratio, DamperPlacement::Drive));
+                out.push(designs::design(1.0, 2.0, zeta, u, 0.1, ratio, DamperPlacement::Drive));
             }
         }
     }
@@ -35,7 +38,7 @@ fn per_design(c: &mut Criterion) {
     });
     group.finish();
 
-    let seed = common::seed_design();
+    let seed = designs::seed_design();
     let duration = Motion::new(&seed).unwrap().default_duration();
     let period_scale = 2.0 * std::f64::consts::PI / seed.natural_frequency();
     let mut baseline = c.benchmark_group("per_design_baseline");
@@ -45,7 +48,7 @@ fn per_design(c: &mut Criterion) {
         baseline.bench_with_input(
             BenchmarkId::new("fixed_step", steps_per_period),
             &(period_scale / steps_per_period),
-            |b, &h| b.iter(|| black_box(common::brute_force::simulate(black_box(&seed), h, duration))),
+            |b, &h| b.iter(|| black_box(brute_force::simulate(black_box(&seed), h, duration))),
         );
     }
     baseline.bench_function("exact_seed", |b| {

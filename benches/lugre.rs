@@ -99,7 +99,7 @@ fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
 }
 
 fn lugre(c: &mut Criterion) {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/lugre-1995.toml")).unwrap();
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../problems/lugre-1995.toml")).unwrap();
     let spec = ProblemSpec::parse(&text, "bench", &[]).unwrap();
     let reference = spec.scenario().metrics().unwrap();
     let baseline = fixed_step(&spec, 100.0, STEP);

@@ -58,8 +58,9 @@ fn throughput(c: &mut Criterion) {
     }
     group.finish();
 
-    let paper =
-        sweep_of(&std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/seed-sweep.toml")).unwrap());
+    let paper = sweep_of(
+        &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../problems/seed-sweep.toml")).unwrap(),
+    );
     let workers = Workers::new(Some(2)).unwrap();
     let mut group = c.benchmark_group("paper_sweep_675");
     group.throughput(Throughput::Elements(paper.grid().len()));

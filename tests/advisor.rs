@@ -1,7 +1,7 @@
 //! The design advisor against independent references: the brute-force
 //! simulation, dense grids over envelopes, and optima known in (β, ζ).
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 
@@ -390,7 +390,7 @@ fn advisor_commands_print_the_documented_keys_and_reject_bad_queries() {
         assert!(d.get(key).is_some(), "design lacks {key}");
     }
     assert!(d["parameters"]["system.damping_ratio"].is_number());
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let bad = dir.path().join("bad.toml");
     let cases = [
         ("[design]\nmargin = 1.5\n", "error: design.margin = 1.5: must be a number from 0 to 1 (the velocity margin v_min/u)\n"),

@@ -1,6 +1,6 @@
 //! The command line end to end: outputs, files, and the exact error messages.
 
-mod common;
+use crate::common;
 
 use common::problem;
 
@@ -27,8 +27,8 @@ fn stdout_of(args: &[&str]) -> String {
 fn simulate_prints_the_seed_metrics_in_every_format() {
     let seed = problem("seed-sample.toml");
     let seed = seed.to_str().unwrap();
-    insta::assert_snapshot!("simulate_table", stdout_of(&["simulate", seed]));
-    insta::assert_snapshot!("simulate_csv", stdout_of(&["simulate", seed, "--format", "csv"]));
+    common::assert_golden("simulate_table", &stdout_of(&["simulate", seed]));
+    common::assert_golden("simulate_csv", &stdout_of(&["simulate", seed, "--format", "csv"]));
     let json: serde_json::Value = serde_json::from_str(&stdout_of(&["simulate", seed, "--format", "json"])).unwrap();
     let keys: Vec<&str> = json.as_object().unwrap().keys().map(String::as_str).collect();
     let mut expected = stickslip::engine::metrics::METRIC_NAMES.to_vec();
@@ -85,7 +85,7 @@ fn set_overrides_change_the_result_and_replace_the_other_of_a_pair() {
 
 #[test]
 fn series_and_plot_are_written() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let series = dir.path().join("series.csv");
     let plot = dir.path().join("response.svg");
     let seed = problem("seed-sample.toml");
@@ -125,7 +125,7 @@ fn every_problem_file_runs() {
             let text = std::fs::read_to_string(&path).unwrap();
             stickslip().arg("simulate").arg(&path).assert().success();
             if text.contains("\n[sweep]") {
-                let out = tempfile::tempdir().unwrap();
+                let out = common::tempdir().unwrap();
                 stickslip()
                     .arg("sweep")
                     .arg(&path)
@@ -186,7 +186,7 @@ fn bad_input_names_the_field_the_value_and_the_allowed_range() {
 
 #[test]
 fn either_or_pairs_must_have_exactly_one() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let base = "[system]\nmass = 1\nstiffness = 2\ndrive_velocity = 0.1\n[friction]\n";
     let cases = [
         ("damping_ratio = 0.1\n", "mu = 0.1\n", "system.damping_ratio / system.damping = neither given: must be exactly one of system.damping_ratio or system.damping"),
@@ -222,7 +222,7 @@ fn either_or_pairs_must_have_exactly_one() {
 
 #[test]
 fn file_errors_point_at_line_and_column() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let unknown = dir.path().join("unknown.toml");
     std::fs::write(&unknown, "[system]\nmass = 1\nmas = 2\n").unwrap();
     stickslip().arg("simulate").arg(&unknown).assert().code(2).stderr(
@@ -258,7 +258,7 @@ fn file_errors_point_at_line_and_column() {
 
 #[test]
 fn io_failures_exit_1_and_leave_nothing_behind() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let seed = problem("seed-sample.toml");
     stickslip()
         .arg("simulate")

@@ -10,7 +10,7 @@
 //! more cases per place; the places not reachable from input are named in
 //! `UNREACHABLE` below.
 
-mod common;
+use crate::common;
 
 enum Input {
     Text(&'static str),
@@ -196,7 +196,7 @@ const CASES: &[Case] = &[
 fn every_rule_gives_its_exact_message_and_exit_code() {
     let mut failures = Vec::new();
     for case in CASES {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = common::tempdir().unwrap();
         std::fs::write(dir.path().join("file"), "x").unwrap();
         let root = dir.path().display().to_string();
         let mut command = common::stickslip();

@@ -2,7 +2,7 @@
 //! sample values, closed-form special cases, a brute-force simulation, and
 //! an energy balance.
 
-mod common;
+use crate::common;
 
 use approx::assert_relative_eq;
 use common::{brute_force, design, seed_design};

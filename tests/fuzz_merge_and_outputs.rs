@@ -18,7 +18,7 @@
 //! `PROPTEST_CASES` sets the number of cases per property (CI: 160 merges,
 //! 120 output paths, seed fixed); with it set, the seed is random and printed.
 
-mod common;
+use crate::common;
 
 use common::problem;
 
@@ -72,12 +72,12 @@ fn copy_dir(from: &Path, to: &Path) {
 
 /// The unsharded sweep and its 2- and 3-shard runs, in csv and json.
 struct Reference {
-    root: tempfile::TempDir,
+    root: common::TempDir,
 }
 
 impl Reference {
     fn new() -> Reference {
-        let root = tempfile::tempdir().unwrap();
+        let root = common::tempdir().unwrap();
         for format in ["csv", "json"] {
             let sweep = problem("seed-sweep.toml");
             let whole = root.path().join(format!("whole-{format}"));
@@ -254,7 +254,7 @@ fn damaged_shards_merge_identically_or_are_refused_by_name() {
     for case in 0..cases {
         let format = *["csv", "json"].choose(&mut rng).unwrap();
         let n = rng.gen_range(2..=3u64);
-        let scratch = tempfile::tempdir().unwrap();
+        let scratch = common::tempdir().unwrap();
         let dirs: Vec<PathBuf> = (1..=n).map(|k| scratch.path().join(format!("s{k}"))).collect();
         for (k, dir) in dirs.iter().enumerate() {
             copy_dir(&reference.shards(format, n).join(format!("s{}", k + 1)), dir);
@@ -505,13 +505,13 @@ fn expected(dir: &Path) -> Expected {
 
 #[test]
 fn output_paths_of_every_kind_are_written_through_or_refused_cleanly() {
-    let reference = tempfile::tempdir().unwrap();
+    let reference = common::tempdir().unwrap();
     let want = expected(reference.path());
     let cases = common::cases(120);
     let (mut rng, seed) = rng(2);
     let mut outcomes = [0u32; 3];
     for case in 0..cases {
-        let scratch = tempfile::tempdir().unwrap();
+        let scratch = common::tempdir().unwrap();
         let root = scratch.path();
         // (command line, the outputs: (path as given, its kind, the content expected through it))
         let command = rng.gen_range(0..8);

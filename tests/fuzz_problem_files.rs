@@ -4,7 +4,7 @@
 //! Nothing may panic; every outcome is a value or a clear error.
 //! `PROPTEST_CASES` sets the number of inputs (long runs); CI runs a few thousand.
 
-mod common;
+use crate::common;
 
 use proptest::prelude::*;
 use stickslip::query::advisor::Advisor;

@@ -1,7 +1,5 @@
 //! The library's own entry points, as a front end (Python, a server) calls them.
 
-mod common;
-
 use std::path::Path;
 
 use assert_cmd::Command;

@@ -2,7 +2,7 @@
 //! the linear stability of steady sliding, and its own convergence. (Bad
 //! model parameters are in `tests/error_catalogue.rs`, with every other rule.)
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 
@@ -162,7 +162,7 @@ fn comparison_carries_sigma2_to_a_ground_damper() {
 #[test]
 fn series_and_plots_work_for_every_model() {
     for name in ["lugre-1995.toml", "stribeck-unstable.toml", "seed-sample.toml"] {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = common::tempdir().unwrap();
         let (csv, svg) = (dir.path().join("s.csv"), dir.path().join("p.svg"));
         Command::cargo_bin("stickslip")
             .unwrap()

@@ -2,7 +2,7 @@
 //! and nothing half-written, the same input gives byte-identical output, and
 //! every command's help shows a working example.
 
-mod common;
+use crate::common;
 
 use common::{names, problem};
 
@@ -10,7 +10,7 @@ use assert_cmd::Command;
 
 #[test]
 fn a_write_that_fails_midway_leaves_the_earlier_result_intact() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let out = dir.path().join("results");
     Command::cargo_bin("stickslip")
         .unwrap()
@@ -56,7 +56,7 @@ fn a_write_that_fails_midway_leaves_the_earlier_result_intact() {
 
 #[test]
 fn the_same_input_gives_byte_identical_output() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let runs: [(&str, &str, &[&str]); 7] = [
         ("simulate", "seed-sample.toml", &["--format", "json"]),
         ("simulate", "lugre-1995.toml", &["--format", "csv"]),
@@ -194,7 +194,7 @@ fn check_completions_and_schema_work() {
     }
     assert_eq!(schema["$defs"]["SystemSpec"]["additionalProperties"], false);
     // --quiet silences notes; --verbose adds how the numbers were obtained.
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let quiet = Command::cargo_bin("stickslip")
         .unwrap()
         .arg("-q")

@@ -3,7 +3,7 @@
 //! 1 µm/s to 10 m/s. No panic, every output finite or explicitly null, and
 //! the invariants of the model hold.
 
-mod common;
+use crate::common;
 
 use common::{motion, simulate};
 use proptest::prelude::*;

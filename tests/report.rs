@@ -1,26 +1,26 @@
-//! The guideline report: parsed with a real HTML parser, its sections and
+//! The guideline report: parsed with a HTML tree reader (tests/common/html.rs), its sections and
 //! figures checked, and the numbers of its claims table recomputed through
 //! the library independently (own sampling, own regression).
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 
 use assert_cmd::Command;
+use common::html::Element;
 use common::simulate;
-use scraper::{Html, Selector};
 use stickslip::DamperPlacement;
 
-fn select<'a>(doc: &'a Html, css: &str) -> Vec<scraper::ElementRef<'a>> {
-    doc.select(&Selector::parse(css).unwrap()).collect()
+fn select<'a>(doc: &'a Element, css: &str) -> Vec<&'a Element> {
+    doc.select(css)
 }
 
-fn text(e: &scraper::ElementRef) -> String {
-    e.text().collect::<String>()
+fn text(e: &Element) -> String {
+    e.text()
 }
 
-fn make_report(problem: &str, extra: &[&str]) -> (tempfile::TempDir, Html, String) {
-    let dir = tempfile::tempdir().unwrap();
+fn make_report(problem: &str, extra: &[&str]) -> (common::TempDir, Element, String) {
+    let dir = common::tempdir().unwrap();
     let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems").join(problem);
     Command::cargo_bin("stickslip")
         .unwrap()
@@ -33,7 +33,7 @@ fn make_report(problem: &str, extra: &[&str]) -> (tempfile::TempDir, Html, Strin
         .success();
     let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
     let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
-    (dir, Html::parse_document(&html), md)
+    (dir, Element::parse(&html), md)
 }
 
 /// Least squares, written here independently of the library's fit.
@@ -55,7 +55,7 @@ fn the_seed_report_has_every_section_and_figure_and_self_contained_html() {
     let (dir, doc, md) = make_report("guideline-report.toml", &[]);
     let ids: Vec<String> = select(&doc, "h2")
         .iter()
-        .map(|h| h.value().attr("id").unwrap_or("").to_string())
+        .map(|h| h.attr("id").unwrap_or("").to_string())
         .collect();
     assert_eq!(
         ids,
@@ -73,12 +73,8 @@ fn the_seed_report_has_every_section_and_figure_and_self_contained_html() {
     let figures = select(&doc, "figure");
     assert_eq!(figures.len(), 9);
     for figure in &figures {
-        assert_eq!(
-            figure.select(&Selector::parse("svg").unwrap()).count(),
-            1,
-            "a figure without its SVG"
-        );
-        assert!(!text(&figure.select(&Selector::parse("figcaption").unwrap()).next().unwrap()).is_empty());
+        assert_eq!(figure.select("svg").len(), 1, "a figure without its SVG");
+        assert!(!text(figure.select("figcaption")[0]).is_empty());
     }
     // Self-contained: no scripts, no external stylesheets, images or links.
     assert!(select(&doc, "script").is_empty());
@@ -87,7 +83,7 @@ fn the_seed_report_has_every_section_and_figure_and_self_contained_html() {
     assert_eq!(select(&doc, "style").len(), 1);
     // The Markdown refers to the SVG files written beside it.
     for figure in &figures {
-        let file = format!("{}.svg", figure.value().attr("id").unwrap());
+        let file = format!("{}.svg", figure.attr("id").unwrap());
         assert!(md.contains(&format!("]({file})")), "{file} not in the Markdown");
         assert!(dir.path().join(&file).exists(), "{file} not written");
     }
@@ -105,7 +101,7 @@ fn the_claims_table_states_numbers_computed_directly_through_the_library() {
     let (_dir, doc, _) = make_report("guideline-report.toml", &[]);
     let rows: Vec<Vec<String>> = select(&doc, "table.claims tbody tr")
         .iter()
-        .map(|tr| tr.select(&Selector::parse("td").unwrap()).map(|td| text(&td)).collect())
+        .map(|tr| tr.select("td").into_iter().map(text).collect())
         .collect();
     assert_eq!(rows.len(), 7);
     // Sticking time against each parameter on the report's 101 points, with
@@ -183,7 +179,7 @@ fn the_claims_table_states_numbers_computed_directly_through_the_library() {
     // The least-damping table equals min-damping at each cell.
     let cells: Vec<Vec<String>> = select(&doc, "table.damping-table tbody tr")
         .iter()
-        .map(|tr| tr.select(&Selector::parse("td").unwrap()).map(|td| text(&td)).collect())
+        .map(|tr| tr.select("td").into_iter().map(text).collect())
         .collect();
     assert_eq!(cells.len(), 5);
     for (i, ratio) in [1.10, 1.25, 1.40, 1.55, 1.80].into_iter().enumerate() {
@@ -205,20 +201,21 @@ fn strings_from_the_problem_file_are_escaped() {
         &["--set", "title=\"<script>alert(1)</script> & Co\""],
     );
     assert!(select(&doc, "script").is_empty());
-    assert_eq!(text(&select(&doc, "h1")[0]), "<script>alert(1)</script> & Co");
-    assert_eq!(text(&select(&doc, "title")[0]), "<script>alert(1)</script> & Co");
+    assert_eq!(text(select(&doc, "h1")[0]), "<script>alert(1)</script> & Co");
+    assert_eq!(text(select(&doc, "title")[0]), "<script>alert(1)</script> & Co");
     assert!(md.starts_with("# &lt;script&gt;alert(1)&lt;/script&gt; &amp; Co\n"));
 }
 
 #[test]
 fn the_slideway_report_uses_its_own_envelope_and_variables() {
     let (_dir, doc, _) = make_report("design-slideway.toml", &[]);
-    let body = text(&select(&doc, "body")[0]);
+    let body = text(select(&doc, "body")[0]);
     assert!(body.contains("Operating envelope"));
     assert!(body.contains("parameters, bounds and costs from the problem's [[design.vary]]"));
     let first = select(&doc, "table.recommendations tbody tr")[0]
-        .select(&Selector::parse("td").unwrap())
-        .map(|td| text(&td))
+        .select("td")
+        .into_iter()
+        .map(text)
         .collect::<Vec<_>>();
     assert_eq!(first[0], "best combined change");
     assert!(first[1].contains("system.damping_ratio: 0.05 → 0.3886"), "{}", first[1]);
@@ -232,10 +229,7 @@ fn regression_a_report_for_a_numerical_model_given_by_forces() {
     assert_eq!(select(&doc, "figure").len(), 9);
     let rows = select(&doc, "table.claims tbody tr");
     assert_eq!(rows.len(), 7);
-    let first: Vec<String> = rows[0]
-        .select(&Selector::parse("td").unwrap())
-        .map(|td| text(&td))
-        .collect();
+    let first: Vec<String> = rows[0].select("td").into_iter().map(text).collect();
     assert!(
         first[1].contains("stick-slip ends at system.damping_ratio = 0.1172"),
         "{}",
@@ -244,11 +238,7 @@ fn regression_a_report_for_a_numerical_model_given_by_forces() {
     // The metrics table is the LuGre engine's, not the stiction model's (it was, once).
     let period = select(&doc, "table.metrics tbody tr")
         .iter()
-        .map(|tr| {
-            tr.select(&Selector::parse("td").unwrap())
-                .map(|td| text(&td))
-                .collect::<Vec<_>>()
-        })
+        .map(|tr| tr.select("td").into_iter().map(text).collect::<Vec<_>>())
         .find(|cells| cells[0] == "period")
         .unwrap();
     let spec = stickslip::ProblemSpec::parse(

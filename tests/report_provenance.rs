@@ -1,6 +1,7 @@
 //! The report's "How these numbers were obtained" names the engine, margin
 //! and cost that produced its numbers, read from the problem it ran.
 
+use crate::common;
 use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
@@ -11,7 +12,7 @@ fn problem(name: &str) -> PathBuf {
 
 /// The Markdown report of `file`, and its section "How these numbers were obtained".
 fn report(file: &Path) -> (String, String) {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     Command::cargo_bin("stickslip")
         .unwrap()
         .arg("report")
@@ -47,7 +48,7 @@ fn defect_report_says_how_its_numbers_were_obtained() {
     assert!(lugre.contains("LuGre's steady-state curve g(v) + σ2 v"), "{lugre}");
 
     // A linear cost on one varied parameter is named, and the log one only where it applies.
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let linear = dir.path().join("linear-cost.toml");
     let text = std::fs::read_to_string(problem("guideline-report.toml")).unwrap()
         + "\n[[design.vary]]\nparam = \"system.damping_ratio\"\nmin = 0.01\nmax = 1.0\ncost_model = \"linear\"\n";

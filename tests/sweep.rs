@@ -2,7 +2,7 @@
 //! directly and against the brute-force reference; determinism across thread
 //! counts and shards; grid parsing and its errors; figures and their boundary.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 
@@ -94,7 +94,7 @@ fn thread_counts_and_merged_shards_give_byte_identical_output() {
         let one = run(&["sweep", file, "--format", format, "--threads", "1"]);
         let two = run(&["sweep", file, "--format", format, "--threads", "2"]);
         assert_eq!(one, two, "{format}: 1 vs 2 threads");
-        let dir = tempfile::tempdir().unwrap();
+        let dir = common::tempdir().unwrap();
         let mut shard_dirs = Vec::new();
         for k in 1..=3 {
             let out = dir.path().join(format!("shard-{k}"));
@@ -136,7 +136,7 @@ fn thread_counts_and_merged_shards_give_byte_identical_output() {
 #[test]
 fn merge_refuses_incomplete_or_foreign_shards() {
     let file = seed_sweep();
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let shard = |k: u64, n: u64, extra: &[&str]| {
         let out = dir.path().join(format!("s{k}of{n}{}", extra.len()));
         let mut args = vec![
@@ -176,7 +176,7 @@ fn merge_refuses_incomplete_or_foreign_shards() {
 #[test]
 fn job_array_variables_pick_the_shard() {
     let file = seed_sweep();
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let by_flag = dir.path().join("flag");
     let by_slurm = dir.path().join("slurm");
     let by_k8s = dir.path().join("k8s");
@@ -297,7 +297,7 @@ fn bad_grids_name_the_field() {
 
 #[test]
 fn an_invalid_point_is_reported_before_any_work_with_its_parameters() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let out = dir.path().join("out");
     stickslip()
         .args([
@@ -336,7 +336,7 @@ fn an_invalid_point_is_reported_before_any_work_with_its_parameters() {
 
 #[test]
 fn figures_are_written_and_their_boundary_lies_on_zero_margin() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     stickslip()
         .args(["sweep", seed_sweep().to_str().unwrap(), "--plot", "--out"])
         .arg(dir.path())

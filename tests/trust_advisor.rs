@@ -3,7 +3,7 @@
 //! a lasting oscillation without sticking is not called cured. Tests are
 //! named after the defects of issue #10 they pin.
 
-mod common;
+use crate::common;
 
 use common::problem;
 
@@ -72,7 +72,7 @@ fn stribeck_envelope(dir: &Path, extra: &str) -> PathBuf {
 
 #[test]
 fn defect_01_stribeck_envelope_min_damping_is_not_optimal_where_the_block_still_sticks() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     // The old answer, c = 0.983 N·s/m with the worst point at u = 0.01, sticks at u = 0.03.
     let mut at_old = spec(&std::fs::read_to_string(stribeck_envelope(dir.path(), "")).unwrap()).scenario();
     Field::Damping.set(&mut at_old, 0.983);
@@ -244,7 +244,7 @@ fn defect_06_a_flat_margin_gives_the_least_damping_not_the_bound() {
 fn defect_06_design_alternatives_hold_for_bounds_decades_wide() {
     let reference = json_of(&["design"], &problem("design-slideway.toml"));
     let cost = reference["cost"].as_f64().unwrap();
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     for cost_model in ["log", "linear"] {
         let wide = text_of("design-slideway.toml").replacen(
             "min = 0.02\nmax = 0.7\ncost = 1.0",
@@ -274,7 +274,7 @@ fn defect_06_design_alternatives_hold_for_bounds_decades_wide() {
 #[test]
 fn defect_07_design_with_large_costs_scales_its_subproblems() {
     let reference = json_of(&["design"], &problem("design-slideway.toml"));
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let file = dir.path().join("costly.toml");
     let costly = text_of("design-slideway.toml")
         .replace("cost = 1.0", "cost = 1e8")
@@ -299,7 +299,7 @@ fn defect_07_design_with_large_costs_scales_its_subproblems() {
 
 #[test]
 fn defect_08_a_vary_whose_partner_is_held_in_the_envelope_is_refused() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let file = dir.path().join("pair.toml");
     let text = format!(
         "{}[envelope]\nsystem.damping = [0.5, 0.7]\n[[design.vary]]\nparam = \"system.damping_ratio\"\nmin = 0.05\nmax = 1.0\n",
@@ -314,7 +314,7 @@ fn defect_08_a_vary_whose_partner_is_held_in_the_envelope_is_refused() {
 
 #[test]
 fn defect_13_advisor_messages_name_values_the_user_wrote() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let file = dir.path().join("bounds.toml");
     let vary = |body: &str| format!("{}[[design.vary]]\n{body}", text_of("min-damping.toml"));
     std::fs::write(
@@ -354,7 +354,7 @@ fn defect_16_a_lasting_oscillation_without_sticking_is_not_called_cured() {
     assert!(answer["worst_point"]["sliding_mode_damping"].as_f64().unwrap() < 0.0);
 
     // With room above ζ = 1 the answer is where steady sliding turns stable.
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let file = dir.path().join("room.toml");
     std::fs::write(&file, format!("{text}\n[design]\nmax_damping_ratio = 2\n")).unwrap();
     let answer = json_of(&["min-damping"], &file);
@@ -456,7 +456,7 @@ fn defect_01_property_every_optimal_design_is_free_of_stick_slip_over_its_envelo
 
 #[test]
 fn finding_01_a_damping_ratio_held_over_a_mass_envelope_says_its_coefficient_is_nominal_only() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let file = dir.path().join("mass.toml");
     std::fs::write(
         &file,
@@ -484,7 +484,7 @@ fn finding_01_a_damping_ratio_held_over_a_mass_envelope_says_its_coefficient_is_
 
 #[test]
 fn finding_02_min_damping_refuses_the_damping_in_its_envelope() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let file = dir.path().join("clash.toml");
     for axis in [
         "system.damping = { from = 0.1, to = 0.5 }",
@@ -509,7 +509,7 @@ fn finding_03_a_margin_not_monotone_in_the_damping_still_gets_a_verified_answer(
     // A sharp Stribeck curve whose sticking band moves to higher u as c grows:
     // the search's answers fail their check round after round, and the check
     // itself then decides by bisection.
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let file = dir.path().join("band.toml");
     std::fs::write(
         &file,
@@ -600,7 +600,7 @@ fn finding_n7_commands_on_the_nominal_design_take_a_set_of_an_enveloped_paramete
 
 #[test]
 fn finding_n2_a_stribeck_report_names_its_criterion_and_keeps_the_stiction_chart_to_stiction() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let file = dir.path().join("stribeck-report.toml");
     std::fs::write(
         &file,
@@ -638,7 +638,7 @@ fn finding_n8_a_damping_ratio_beyond_its_scale_says_at_most() {
 
 #[test]
 fn finding_n5_n6_points_the_numerical_engine_cannot_resolve_are_refused_at_once_by_check_and_every_command() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let file = dir.path().join("limits.toml");
     // m = 1e-12 makes ζ = 1.4e5 > 1e4, beyond the explicit slip integration.
     std::fs::write(

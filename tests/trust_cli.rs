@@ -2,7 +2,7 @@
 //! an output that is an input (F5), job-array messages (F7), messages that
 //! name what the user wrote (F8), and leftovers and special outputs (F10).
 
-mod common;
+use crate::common;
 
 use common::{names, problem};
 
@@ -31,7 +31,7 @@ fn assert_refused(command: &mut Command, dir: &Path, output: &str, input: &str) 
 
 #[test]
 fn finding_05_an_output_equal_to_the_problem_file_is_refused() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let (mine, text) = copy("seed-sample.toml", dir.path());
     for flag in ["--series", "--plot"] {
         assert_refused(
@@ -66,7 +66,7 @@ fn finding_05_an_output_equal_to_the_problem_file_is_refused() {
 
 #[test]
 fn finding_05_sweep_rows_figures_and_manifest_linked_to_the_problem_file_are_refused() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let (sw, text) = copy("seed-sweep.toml", dir.path());
     for (name, extra) in [
         ("sweep.csv", &[][..]),
@@ -93,7 +93,7 @@ fn finding_05_sweep_rows_figures_and_manifest_linked_to_the_problem_file_are_ref
 
 #[test]
 fn finding_05_report_and_safe_region_outputs_linked_to_the_problem_file_are_refused() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let (report, report_text) = copy("guideline-report.toml", dir.path());
     std::fs::create_dir(dir.path().join("r")).unwrap();
     symlink("../guideline-report.toml", dir.path().join("r/report.md")).unwrap();
@@ -128,7 +128,7 @@ fn finding_05_report_and_safe_region_outputs_linked_to_the_problem_file_are_refu
 
 #[test]
 fn finding_05_merge_refuses_an_output_linked_to_a_shard_file() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     for k in 1..=2 {
         stickslip()
             .args(["-q", "sweep"])
@@ -152,7 +152,7 @@ fn finding_05_merge_refuses_an_output_linked_to_a_shard_file() {
 
 /// A sweep of the sample file in a job array given by `env`: exit code and stderr.
 fn job_array(env: &[(&str, &str)], args: &[&str]) -> (Option<i32>, String) {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let out = stickslip()
         .args(["-q", "sweep"])
         .arg(problem("seed-sweep.toml"))
@@ -229,7 +229,7 @@ fn finding_07_two_job_array_variables_that_disagree_are_refused() {
         )
     );
     // Agreeing, they pick that shard.
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     stickslip()
         .args(["-q", "sweep"])
         .arg(problem("seed-sweep.toml"))
@@ -289,7 +289,7 @@ fn finding_08_a_number_beyond_double_precision_is_called_one() {
 
 #[test]
 fn finding_08_sweep_out_an_existing_file_is_bad_input() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     std::fs::write(dir.path().join("afile"), "keep").unwrap();
     stickslip()
         .args(["-q", "sweep"])
@@ -309,7 +309,7 @@ fn finding_08_the_envelope_offers_only_parameters_it_accepts() {
         ("friction.stribeck_velocity", "unknown parameter"),
         ("simulation.duration", "not a parameter of the design"),
     ] {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = common::tempdir().unwrap();
         let path = dir.path().join("p.toml");
         std::fs::write(&path, format!("{base}\n[envelope]\n{entry} = [1]\n")).unwrap();
         let out = stickslip().arg("min-damping").arg(&path).output().unwrap();
@@ -376,7 +376,7 @@ fn interrupt_sweep(dir: &Path, out: &str) {
 
 #[test]
 fn finding_10_sigint_removes_every_directory_level_the_sweep_created() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     interrupt_sweep(dir.path(), "new/sub/deeper");
     assert!(names(dir.path()).is_empty(), "left: {:?}", names(dir.path()));
     // A level that existed before stays.
@@ -411,7 +411,7 @@ fn finding_10_help_into_a_full_device_is_an_error() {
 
 #[test]
 fn finding_10_a_file_without_write_permission_is_not_overwritten() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let ro = dir.path().join("ro.csv");
     std::fs::write(&ro, "keep\n").unwrap();
     std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o400)).unwrap();

@@ -1,7 +1,7 @@
 //! Regressions of issue #10 in the engines: short numerical runs, bounded
 //! work, non-finite results, messages, and lasting oscillations.
 
-mod common;
+use crate::common;
 
 use common::problem;
 
@@ -148,7 +148,7 @@ fn defect_09_numerical_work_is_bounded() {
 
 #[test]
 fn defect_10_designs_whose_scales_overflow_are_refused_by_name() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let plot = dir.path().join("x.svg");
     let (code, _, err) = simulate(
         "seed-sample.toml",

@@ -4,7 +4,7 @@
 //! input and thread counts are bounded (9), completions on a full device (11)
 //! and --shards outside a job array (14).
 
-mod common;
+use crate::common;
 
 use common::{names, problem};
 
@@ -62,7 +62,7 @@ fn assert_refused(root: &Path, dirs: &[PathBuf], names_shard: &Path, says: &str)
 
 #[test]
 fn defect_02_merge_refuses_a_truncated_shard() {
-    let root = tempfile::tempdir().unwrap();
+    let root = common::tempdir().unwrap();
     let dirs = shards(root.path(), 3, "csv");
     let rows = dirs[1].join("sweep.csv");
     let bytes = std::fs::read(&rows).unwrap();
@@ -77,7 +77,7 @@ fn defect_02_merge_refuses_a_truncated_shard() {
 
 #[test]
 fn defect_02_merge_refuses_a_changed_byte() {
-    let root = tempfile::tempdir().unwrap();
+    let root = common::tempdir().unwrap();
     let dirs = shards(root.path(), 2, "csv");
     let rows = dirs[0].join("sweep.csv");
     let text = std::fs::read_to_string(&rows).unwrap();
@@ -96,7 +96,7 @@ fn defect_02_merge_refuses_a_changed_byte() {
 
 #[test]
 fn defect_02_merge_refuses_extra_or_duplicated_rows() {
-    let root = tempfile::tempdir().unwrap();
+    let root = common::tempdir().unwrap();
     let dirs = shards(root.path(), 3, "csv");
     // A directory holding another shard's rows.
     std::fs::copy(dirs[0].join("sweep.csv"), dirs[1].join("sweep.csv")).unwrap();
@@ -120,7 +120,7 @@ fn defect_02_merge_refuses_extra_or_duplicated_rows() {
 
 #[test]
 fn defect_02_merge_refuses_a_bad_json_row() {
-    let root = tempfile::tempdir().unwrap();
+    let root = common::tempdir().unwrap();
     let dirs = shards(root.path(), 2, "json");
     let rows = dirs[1].join("sweep.json");
     let text = std::fs::read_to_string(&rows).unwrap();
@@ -141,7 +141,7 @@ fn defect_02_merge_refuses_a_bad_json_row() {
 
 #[test]
 fn defect_02_merge_refuses_huge_shard_counts() {
-    let root = tempfile::tempdir().unwrap();
+    let root = common::tempdir().unwrap();
     let dirs = shards(root.path(), 2, "csv");
     let manifest = dirs[0].join("shard.json");
     let original = std::fs::read_to_string(&manifest).unwrap();
@@ -176,7 +176,7 @@ fn defect_02_merge_refuses_huge_shard_counts() {
 
 #[test]
 fn defect_02_merge_refuses_point_ranges_that_do_not_fit_the_shard() {
-    let root = tempfile::tempdir().unwrap();
+    let root = common::tempdir().unwrap();
     let dirs = shards(root.path(), 3, "csv");
     let manifest = dirs[1].join("shard.json");
     let text = std::fs::read_to_string(&manifest).unwrap();
@@ -195,7 +195,7 @@ fn defect_02_merge_refuses_point_ranges_that_do_not_fit_the_shard() {
 
 #[test]
 fn defect_14_merge_refuses_an_out_among_its_inputs() {
-    let root = tempfile::tempdir().unwrap();
+    let root = common::tempdir().unwrap();
     let dirs = shards(root.path(), 2, "csv");
     let before = std::fs::read(dirs[0].join("sweep.csv")).unwrap();
     for out in [dirs[0].clone(), dirs[0].join("inside"), root.path().to_path_buf()] {
@@ -227,7 +227,7 @@ fn defect_14_merge_refuses_an_out_among_its_inputs() {
 
 #[test]
 fn defect_03_special_files_stay_special() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     stickslip()
         .arg("simulate")
         .arg(problem("seed-sample.toml"))
@@ -257,7 +257,7 @@ fn defect_03_special_files_stay_special() {
 
 #[test]
 fn defect_03_a_symlink_stays_a_symlink_and_its_target_gets_the_content() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let target = dir.path().join("real.csv");
     let link = dir.path().join("series.csv");
     std::fs::write(&target, "old\n").unwrap();
@@ -287,7 +287,7 @@ fn defect_03_a_symlink_stays_a_symlink_and_its_target_gets_the_content() {
 
 #[test]
 fn defect_03_an_existing_file_keeps_its_permissions() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let path = dir.path().join("series.csv");
     std::fs::write(&path, "old\n").unwrap();
     std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o600)).unwrap();
@@ -305,7 +305,7 @@ fn defect_03_an_existing_file_keeps_its_permissions() {
 
 #[test]
 fn defect_03_a_directory_target_is_refused_and_leaves_no_temporary_file() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let target = dir.path().join("series.csv");
     std::fs::create_dir(&target).unwrap();
     stickslip()
@@ -325,7 +325,7 @@ fn defect_03_a_directory_target_is_refused_and_leaves_no_temporary_file() {
 
 #[test]
 fn defect_04_a_failed_rename_restores_the_set_and_leaves_no_temporary_file() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let (a, b) = (dir.path().join("a.txt"), dir.path().join("b.txt"));
     std::fs::write(&a, "old a").unwrap();
     let files = vec![
@@ -348,7 +348,7 @@ fn defect_04_a_failed_rename_restores_the_set_and_leaves_no_temporary_file() {
 
 #[test]
 fn defect_04_sigint_during_sweep_leaves_no_temporary_file() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let out = dir.path().join("results");
     common::run_into("sweep", "seed-sweep.toml", &out);
     let earlier = std::fs::read(out.join("sweep.csv")).unwrap();
@@ -386,7 +386,7 @@ fn defect_04_sigint_during_sweep_leaves_no_temporary_file() {
 
 #[test]
 fn defect_04_a_report_that_cannot_be_written_leaves_the_earlier_report_intact() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let out = dir.path().join("report");
     common::run_into("report", "guideline-report.toml", &out);
     let before: Vec<(String, Vec<u8>)> = names(&out)
@@ -459,7 +459,7 @@ fn defect_09_problem_files_are_capped_at_16_mib() {
 
 #[test]
 fn defect_09_merge_reads_rows_a_bounded_line_at_a_time() {
-    let root = tempfile::tempdir().unwrap();
+    let root = common::tempdir().unwrap();
     let dirs = shards(root.path(), 2, "csv");
     // 3 MiB without a line end after the header: refused after 1 MiB, not slurped.
     let rows = dirs[1].join("sweep.csv");
@@ -537,7 +537,7 @@ fn defect_11_completions_into_a_full_device_is_an_error_not_a_panic() {
 
 #[test]
 fn defect_14_shards_outside_a_job_array_is_refused() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     stickslip()
         .arg("sweep")
         .arg(problem("seed-sweep.toml"))

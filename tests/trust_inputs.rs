@@ -1,6 +1,7 @@
 //! Regression tests of issue #10 ("advice that can be trusted"), the input,
 //! check, safe-region and boundary defects, each named after its defect.
 
+use crate::common;
 use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
@@ -192,7 +193,7 @@ const SEED: &str = "[system]\nmass = 1.0\nstiffness = 2.0\ndamping_ratio = 0.141
 
 /// Run `stickslip args… FILE` on `text` written to a scratch file.
 fn run_on(text: &str, args: &[&str]) -> std::process::Output {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let file = dir.path().join("p.toml");
     std::fs::write(&file, text).unwrap();
     let mut cmd = stickslip();
@@ -297,7 +298,7 @@ const SMALL_SWEEP: &str = "[sweep]\nfriction.static_ratio = [1.1, 1.5, 1.8]\nsys
 /// `check` and the command that would use the section (`sweep --plot`,
 /// `report`) both refuse `text` with exit 2, naming `needle`.
 fn check_and_run_refuse(text: &str, command: &[&str], needle: &str) {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let out_dir = dir.path().join("out");
     let mut args: Vec<&str> = command.to_vec();
     args.extend(["--out", out_dir.to_str().unwrap()]);
@@ -375,7 +376,7 @@ fn defect_12_figures_differing_only_in_fixed_write_distinct_files() {
          [[figure]]\nx = \"friction.static_ratio\"\ny = \"system.damping_ratio\"\nfixed.friction.mu = 0.1\n\
          [[figure]]\nx = \"friction.static_ratio\"\ny = \"system.damping_ratio\"\nfixed.friction.mu = 0.3\n"
     );
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let out_dir = dir.path().join("out");
     let out = run_on(&text, &["sweep", "--plot", "--out", out_dir.to_str().unwrap()]);
     assert!(out.status.success(), "{}", stderr_of(&out));
@@ -407,7 +408,7 @@ fn defect_09_check_of_a_huge_grid_is_bounded_and_finds_a_bad_point_past_its_star
 
 #[test]
 fn defect_14_safe_region_of_one_parameter_writes_its_out_directory() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let out_dir = dir.path().join("region");
     let out = stickslip()
         .args(["safe-region", problem_path("safe-region.toml").to_str().unwrap()])

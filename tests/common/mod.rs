@@ -1,51 +1,13 @@
-//! Independent references shared by the tests (and the benchmarks' baseline).
+//! Independent references shared by the tests: designs and their exact
+//! metrics, a brute-force simulation (also the benchmarks' baseline), an HTML
+//! tree reader, golden files and temporary directories.
 #![allow(dead_code)]
 
 pub mod brute_force;
+pub mod designs;
+pub mod html;
 
-use stickslip::{DamperPlacement, Design, DesignSpec, FrictionModel, FrictionSpec, Metrics, Motion, SystemSpec};
-
-/// The metrics of a stiction design by its own (exact) engine, which cannot fail.
-pub fn simulate(design: &Design) -> Metrics {
-    stickslip::simulate(design).expect("the exact engine solves every stiction design")
-}
-
-/// [`simulate`] for `duration` seconds.
-pub fn simulate_for(design: &Design, duration: f64) -> Metrics {
-    stickslip::simulate_for(design, duration).expect("the exact engine solves every stiction design")
-}
-
-/// The exact motion of a stiction design.
-pub fn motion(design: &Design) -> Motion {
-    Motion::new(design).expect("a stiction design")
-}
-
-/// A stiction design from the reference paper's parameters.
-pub fn design(mass: f64, stiffness: f64, zeta: f64, u: f64, mu: f64, ratio: f64, damper: DamperPlacement) -> Design {
-    DesignSpec {
-        system: SystemSpec {
-            mass: Some(mass),
-            stiffness: Some(stiffness),
-            damping_ratio: Some(zeta),
-            drive_velocity: Some(u),
-            damper: Some(damper),
-            ..Default::default()
-        },
-        friction: FrictionSpec {
-            model: Some(FrictionModel::Stiction),
-            mu: Some(mu),
-            static_ratio: Some(ratio),
-            ..Default::default()
-        },
-    }
-    .validate()
-    .expect("valid test design")
-}
-
-/// The reference paper's sample design.
-pub fn seed_design() -> Design {
-    design(1.0, 2.0, 0.141, 0.1, 0.1, 1.5, DamperPlacement::Drive)
-}
+pub use designs::*;
 
 /// Cases per property test: `PROPTEST_CASES` if set (long runs), else `default`.
 pub fn cases(default: u32) -> u32 {
@@ -106,4 +68,58 @@ pub fn run_into(command: &str, problem_name: &str, out: &std::path::Path) {
         .arg(out)
         .assert()
         .success();
+}
+
+/// Compares `actual` with the expected text in `tests/golden/NAME.txt`, byte for byte;
+/// with `UPDATE_GOLDEN=1` in the environment it writes the file instead (review the diff).
+pub fn assert_golden(name: &str, actual: &str) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(format!("{name}.txt"));
+    if std::env::var_os("UPDATE_GOLDEN").is_some() {
+        std::fs::write(&path, actual).unwrap();
+        return;
+    }
+    let expected = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(
+        actual == expected,
+        "{name}: output differs from {} (UPDATE_GOLDEN=1 rewrites it)\n--- expected\n{expected}\n--- actual\n{actual}",
+        path.display()
+    );
+}
+
+/// A fresh directory under the system's temporary directory, removed with everything in it
+/// when dropped (std only: the `tempfile` crate would turn on `bitflags/std`, which rebuilds
+/// the linear-algebra stack for `cargo test`).
+pub struct TempDir(std::path::PathBuf);
+
+impl TempDir {
+    /// The directory.
+    pub fn path(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A new, empty [`TempDir`].
+pub fn tempdir() -> std::io::Result<TempDir> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    loop {
+        let n = NEXT.fetch_add(1, Ordering::Relaxed);
+        let path = std::env::temp_dir().join(format!("stickslip-test-{}-{nanos}-{n}", std::process::id()));
+        match std::fs::create_dir(&path) {
+            Ok(()) => return Ok(TempDir(path)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
+    }
 }

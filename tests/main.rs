@@ -1,0 +1,26 @@
+//! Every integration test, linked as one binary: one link instead of one per
+//! file, and one harness whose threads balance the slow tests against the
+//! fast ones. Each module is a file of this directory; `common` holds the
+//! independent references they share. Add a test file here as a `mod`.
+
+mod common;
+
+mod advisor;
+mod cli;
+mod error_catalogue;
+mod exact_engine;
+mod fuzz_merge_and_outputs;
+mod fuzz_problem_files;
+mod layering;
+mod library_api;
+mod numerical;
+mod output_safety;
+mod properties;
+mod report;
+mod report_provenance;
+mod sweep;
+mod trust_advisor;
+mod trust_cli;
+mod trust_engine;
+mod trust_files;
+mod trust_inputs;
