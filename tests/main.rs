@@ -17,6 +17,7 @@ mod numerical;
 mod output_safety;
 mod properties;
 mod report;
+mod report_honesty;
 mod report_provenance;
 mod sweep;
 mod trust_advisor;

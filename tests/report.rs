@@ -211,7 +211,7 @@ fn the_slideway_report_uses_its_own_envelope_and_variables() {
     let (_dir, doc, _) = make_report("design-slideway.toml", &[]);
     let body = text(select(&doc, "body")[0]);
     assert!(body.contains("Operating envelope"));
-    assert!(body.contains("parameters, bounds and costs from the problem's [[design.vary]]"));
+    assert!(body.contains("The parameters, bounds and costs are the problem's [[design.vary]]."));
     let first = select(&doc, "table.recommendations tbody tr")[0]
         .select("td")
         .into_iter()

@@ -37,6 +37,15 @@ use crate::query::safe_region::{
 /// The four parameters whose trends the reference paper discusses.
 pub const TREND_FIELDS: [Field; 4] = [Field::DampingRatio, Field::StaticRatio, Field::DriveVelocity, Field::Mu];
 
+/// What the report's recommendations may change when the file's `[[design.vary]]` says
+/// nothing: the parameters a designer controls (the damping, the drive's stiffness, the
+/// moving mass, the drive velocity), not the friction, which is a property of the surfaces.
+pub const DESIGNER_FIELDS: [Field; 4] = [Field::DampingRatio, Field::Stiffness, Field::Mass, Field::DriveVelocity];
+
+/// The velocity margin the report's recommendations require when the file states no
+/// `design.margin`: a fix on the boundary itself (margin 0) has no room for error.
+pub const RECOMMENDATION_MARGIN: f64 = 0.1;
+
 /// A least-squares line and how well it fits.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fit {
@@ -308,6 +317,23 @@ fn frequency_claim(trend: &Trend) -> Claim {
     }
 }
 
+/// An envelope parameter and its extent, as the report states it.
+fn axis_text(axis: &crate::query::envelope::EnvelopeAxis) -> String {
+    let path = axis.field.path();
+    // A dimensionless parameter's "–" is a table cell elsewhere, not a unit to append.
+    let unit = match axis.field.unit() {
+        "–" => String::new(),
+        unit => format!(" {unit}"),
+    };
+    match &axis.extent {
+        crate::query::envelope::Extent::Interval(lo, hi) => format!("{path} from {} to {}{unit}", n(*lo), n(*hi)),
+        crate::query::envelope::Extent::Values(v) => {
+            let values: Vec<String> = v.iter().map(|x| n(*x)).collect();
+            format!("{path} ∈ {{{}}}{unit}", values.join(", "))
+        }
+    }
+}
+
 /// Least damping over two parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DampingTable {
@@ -317,6 +343,9 @@ pub struct DampingTable {
     pub columns: (Field, Vec<f64>),
     /// `cells[i][j]` at `rows.1[i]`, `columns.1[j]`.
     pub cells: Vec<Vec<MinDamping>>,
+    /// The envelope's other parameters, each cell's worst case over them (one line each;
+    /// empty when the cells are at the design's own values of everything else).
+    pub worst_case_over: Vec<String>,
 }
 
 /// Everything a guideline report states.
@@ -347,10 +376,16 @@ pub struct Guideline {
     pub chart: Vec<(f64, f64)>,
     /// The cheapest changes that remove stick-slip.
     pub recommendations: DesignAnswer,
-    /// Whether the recommendations use the problem's own `[[design.vary]]`.
+    /// Whether the recommendations use the problem's own `[[design.vary]]`
+    /// (else they vary [`DESIGNER_FIELDS`]).
     pub own_vary: bool,
-    /// The required velocity margin (–).
+    /// The required velocity margin of the least damping and the maps (–).
     pub margin_target: f64,
+    /// The required velocity margin of the recommendations: the file's
+    /// `design.margin`, else [`RECOMMENDATION_MARGIN`] (–).
+    pub recommendation_margin: f64,
+    /// Whether that margin is the default (the file states no `design.margin`).
+    pub margin_is_default: bool,
     /// The envelope, one line per parameter.
     pub envelope_text: Vec<String>,
     /// How the design's metrics, trends, margins and maps were computed: the
@@ -516,6 +551,13 @@ fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<Damping
     let Some([rows, columns]) = damping_table_axes(spec)? else {
         return Ok(None);
     };
+    let worst_case_over = advisor
+        .envelope
+        .axes
+        .iter()
+        .filter(|axis| axis.field != rows.0 && axis.field != columns.0)
+        .map(axis_text)
+        .collect();
     let mut cells = Vec::new();
     for &r in &rows.1 {
         let mut row = Vec::new();
@@ -531,7 +573,12 @@ fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<Damping
         }
         cells.push(row);
     }
-    Ok(Some(DampingTable { rows, columns, cells }))
+    Ok(Some(DampingTable {
+        rows,
+        columns,
+        cells,
+        worst_case_over,
+    }))
 }
 
 impl Guideline {
@@ -653,15 +700,22 @@ impl Guideline {
         let critical = critical_damping_ratio(beta)?;
         let chart = universal_chart((1.5 * beta).max(3.0), 301)?;
         let own_vary = spec.design.as_ref().is_some_and(|d| !d.vary.is_empty());
-        let (recommendations, recommendation_costs) = if own_vary {
-            (advisor.design()?, cost_models(&advisor))
-        } else {
-            // Every trend parameter may change within its report range, at the same cost per relative change.
-            let mut with_vary = spec.clone();
-            let section = with_vary.design.get_or_insert_with(AdvisorSpec::default);
-            for &(field, lo, hi) in &ranges {
+        // Recommendations need room: at the file's margin if it states one, else at
+        // RECOMMENDATION_MARGIN, never on the boundary itself.
+        let mut recommend = spec.clone();
+        let section = recommend.design.get_or_insert_with(AdvisorSpec::default);
+        let margin_is_default = section.margin.is_none();
+        let recommendation_margin = *section.margin.get_or_insert(RECOMMENDATION_MARGIN);
+        if !own_vary {
+            // What a designer can change, each free within a range around its value, at the same cost
+            // per relative change; friction properties only if the file's [[design.vary]] declares them.
+            for field in DESIGNER_FIELDS {
                 let value = field.value_in(&design, 0.0);
                 if value > 0.0 && !advisor.envelope.contains(field) {
+                    let (lo, hi) = match ranges.iter().find(|(f, _, _)| *f == field) {
+                        Some(&(_, lo, hi)) => (lo, hi),
+                        None => (value / 3.0, value * 3.0),
+                    };
                     section.vary.push(VarySpec {
                         param: field.path().to_string(),
                         min: lo.max(value * 1e-3).min(value),
@@ -671,27 +725,10 @@ impl Guideline {
                     });
                 }
             }
-            let recommender = Advisor::from_spec(&with_vary)?;
-            (recommender.design()?, cost_models(&recommender))
-        };
-        let envelope_text = advisor
-            .envelope
-            .axes
-            .iter()
-            .map(|a| match &a.extent {
-                crate::query::envelope::Extent::Interval(lo, hi) => {
-                    format!("{} from {} to {} {}", a.field.path(), n(*lo), n(*hi), a.field.unit())
-                }
-                crate::query::envelope::Extent::Values(v) => {
-                    format!(
-                        "{} ∈ {{{}}} {}",
-                        a.field.path(),
-                        v.iter().map(|x| n(*x)).collect::<Vec<_>>().join(", "),
-                        a.field.unit()
-                    )
-                }
-            })
-            .collect();
+        }
+        let recommender = Advisor::from_spec(&recommend)?;
+        let (recommendations, recommendation_costs) = (recommender.design()?, cost_models(&recommender));
+        let envelope_text = advisor.envelope.axes.iter().map(axis_text).collect();
         Ok(Guideline {
             title: spec
                 .title
@@ -711,6 +748,8 @@ impl Guideline {
             recommendations,
             own_vary,
             margin_target: advisor.target,
+            recommendation_margin,
+            margin_is_default,
             envelope_text,
             method: *problem.method(),
             recommendation_costs,

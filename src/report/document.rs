@@ -218,10 +218,14 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
         .iter()
         .filter(|c| c.verdict == Verdict::HoldsOnlyInRange)
         .count();
+    let verb = |count: usize, one: &'static str, many: &'static str| if count == 1 { one } else { many };
+    let fails = g.claims.len() - holds - range;
     b.push(Block::Paragraph(format!(
-        "Of {} claims, {holds} hold, {range} hold only in a range and {} do not hold for this system.",
+        "Of {} claims, {holds} {}, {range} {} only in a range and {fails} {} not hold for this system.",
         g.claims.len(),
-        g.claims.len() - holds - range
+        verb(holds, "holds", "hold"),
+        verb(range, "holds", "hold"),
+        verb(fails, "does", "do"),
     )));
     b.push(Block::Heading {
         id: "least-damping",
@@ -269,9 +273,19 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
         let mut header = vec![format!("{} \\ {}", t.rows.0.path(), t.columns.0.path())];
         header.extend(t.columns.1.iter().map(|v| n(*v)));
         b.push(Block::Paragraph(format!(
-            "Least damping ratio against {} (rows) and {} (columns):",
+            "Least damping ratio against {} (rows) and {} (columns), with a velocity margin of at least {}; {}:",
             t.rows.0.path(),
-            t.columns.0.path()
+            t.columns.0.path(),
+            n(g.margin_target),
+            if t.worst_case_over.is_empty() {
+                "every other parameter at the design's value".to_string()
+            } else {
+                format!(
+                    "each cell the worst case over the rest of the envelope ({}), every other parameter at the \
+                     design's value",
+                    t.worst_case_over.join("; ")
+                )
+            }
         )));
         b.push(Block::Table {
             class: "damping-table",
@@ -297,6 +311,17 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
         text: "Safe regions".into(),
     });
     let maps_start = 1 + g.trends.len();
+    b.push(Block::Paragraph(format!(
+        "Each map varies the damping ratio and one parameter over its report range, with a velocity margin of at \
+         least {}, every other parameter at the design's value{}.",
+        n(g.margin_target),
+        if g.envelope_text.is_empty() {
+            ""
+        } else {
+            " — not the envelope's worst case, which the least-damping figures above take: a point the maps show as \
+             safe can still stick elsewhere in the envelope"
+        }
+    )));
     for i in 0..g.maps.len() {
         b.push(Block::Figure(maps_start + i));
     }
@@ -330,20 +355,33 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
     });
     let r = &g.recommendations;
     b.push(Block::Paragraph(format!(
-        "The cheapest changes that remove stick-slip with a velocity margin of at least {}{} ({}), ranked by cost \
-         (cost is {}).",
-        n(g.margin_target),
+        "The cheapest changes that remove stick-slip{} with a velocity margin of at least {}, ranked by cost (cost is \
+         {}). {} {}",
         if g.envelope_text.is_empty() {
             ""
         } else {
             " over the envelope"
         },
-        if g.own_vary {
-            "parameters, bounds and costs from the problem's [[design.vary]]"
+        n(g.recommendation_margin),
+        cost_text(&g.recommendation_costs),
+        if g.margin_is_default {
+            "That margin is the report's default, so that a fix has room (design.margin sets it)."
         } else {
-            "each trend parameter free within its report range, all at cost 1"
+            "That margin is the problem's design.margin."
         },
-        cost_text(&g.recommendation_costs)
+        if g.own_vary {
+            "The parameters, bounds and costs are the problem's [[design.vary]].".to_string()
+        } else {
+            format!(
+                "They change only what a designer controls — {} — each within its report range or a factor of 3 of \
+                 its value, all at cost 1; the friction changes only if the problem's [[design.vary]] lists it.",
+                g.recommendation_costs
+                    .iter()
+                    .map(|(f, _)| f.path())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        },
     )));
     let mut rows = Vec::new();
     if r.status == Status::Optimal {
