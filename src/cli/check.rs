@@ -8,7 +8,9 @@ use clap::Args;
 use stickslip::error::Error;
 use stickslip::problem::overrides::Override;
 
-use super::shared::{load_spec, stdout_error};
+use stickslip::problem::spec::ProblemSpec;
+
+use super::shared::{read_problem, stdout_error};
 
 #[derive(Debug, Args)]
 pub struct CheckArgs {
@@ -21,7 +23,12 @@ pub struct CheckArgs {
 
 /// Checks the file and prints one line saying it is valid (with what it holds).
 pub fn check(args: &CheckArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
-    let spec = load_spec(&args.file, &args.overrides)?;
+    // [compare]'s values are reported by check beside every other problem.
+    let spec = ProblemSpec::parse_unchecked(
+        &read_problem(&args.file)?,
+        &args.file.display().to_string(),
+        &args.overrides,
+    )?;
     spec.refuse_overrides_of_axes(&args.overrides, &["sweep", "envelope"])?;
     let summary = stickslip::query::check::check(&spec).map_err(Error::Several)?;
     writeln!(stdout, "{}: valid ({summary})", args.file.display()).map_err(stdout_error)?;

@@ -4,13 +4,13 @@ use clap::{Args, ValueEnum};
 
 use stickslip::report;
 
-use super::shared::{Format, ProblemArgs};
+use super::shared::{Format, ProblemArgs, Verbosity};
 
 #[derive(Debug, Args)]
 pub struct CompareArgs {
     #[command(flatten)]
     pub problem: ProblemArgs,
-    /// Friction models to run, the first being the reference [default: the file's model, then the others].
+    /// Friction models to run, the first being the reference [default: the file's model, then every other it has the keys for].
     #[arg(long, value_delimiter = ',', value_enum)]
     pub models: Vec<ModelArg>,
 }
@@ -33,26 +33,17 @@ impl From<ModelArg> for stickslip::model::friction::FrictionModel {
     }
 }
 
-/// The comparison as text in the chosen format.
-pub fn compare(args: &CompareArgs) -> anyhow::Result<String> {
+/// The comparison as text in the chosen format. Without `--models`, each
+/// model the file cannot be run under is named in a note, with why.
+pub fn compare(args: &CompareArgs, verbosity: Verbosity) -> anyhow::Result<String> {
     use stickslip::model::friction::FrictionModel;
     let spec = args.problem.load_spec()?;
     let models: Vec<FrictionModel> = if args.models.is_empty() {
-        let own = spec.friction.model.unwrap_or_default();
-        let mut all = vec![own];
-        all.extend(
-            [FrictionModel::Stiction, FrictionModel::Stribeck, FrictionModel::Lugre]
-                .into_iter()
-                .filter(|m| *m != own),
-        );
-        // Only the models the file has the parameters for.
-        all.into_iter()
-            .filter(|m| {
-                stickslip::query::compare::as_model(&spec, *m)
-                    .and_then(|s| s.scenario().validate())
-                    .is_ok()
-            })
-            .collect()
+        let (models, left_out) = stickslip::query::compare::default_models(&spec);
+        for l in left_out {
+            verbosity.note(format!("compare: {} left out: {}", l.model.name(), l.reason));
+        }
+        models
     } else {
         args.models.iter().map(|&m| m.into()).collect()
     };

@@ -125,7 +125,7 @@ fn run_command(cli: &Cli, verbosity: Verbosity, stdout: &mut dyn Write) -> anyho
             writeln!(stdout, "{}", serde_json::to_string_pretty(&schema)?).map_err(stdout_error)?;
         }
         Command::Compare(args) => {
-            let text = compare::compare(args)?;
+            let text = compare::compare(args, verbosity)?;
             stdout.write_all(text.as_bytes()).map_err(stdout_error)?;
         }
         Command::MinDamping(args) => {

@@ -15,6 +15,7 @@ use crate::engine::method::SimulationSpec;
 use crate::engine::metrics::Metrics;
 use crate::error::{Error, InputError};
 use crate::model::design::{Design, DesignSpec, FrictionSpec, SystemSpec};
+use crate::model::friction::FrictionModel;
 use crate::problem::fields::Field;
 use crate::problem::overrides::{set_path, Override};
 use crate::problem::scenario::Scenario;
@@ -62,6 +63,114 @@ pub struct ProblemSpec {
     /// `[[figure]]`: figures of a sweep.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub figure: Vec<FigureSpec>,
+    /// `[compare]`: the parameters of the other friction models, read by
+    /// `stickslip compare` only (every other command checks its values and
+    /// otherwise ignores it).
+    pub compare: Option<CompareSpec>,
+}
+
+/// The `[compare]` section as written: for each friction model other than the
+/// file's own, the keys of its friction law, so that `stickslip compare` can
+/// run the design under that model. `F_c`, `F_s` and the system are shared and
+/// stay in `[system]`/`[friction]`; the stiction model has no keys of its own,
+/// so there is no `[compare.stiction]`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CompareSpec {
+    /// `[compare.stribeck]`: the Stribeck law's keys, for a file whose model is not `stribeck`.
+    pub stribeck: Option<CompareStribeck>,
+    /// `[compare.lugre]`: the LuGre law's keys, for a file whose model is not `lugre`.
+    pub lugre: Option<CompareLugre>,
+}
+
+/// `[compare.stribeck]`: the keys of the Stribeck law, as in `[friction]`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CompareStribeck {
+    /// Stribeck velocity `v_s` (m/s), > 0; needed unless the file's model is
+    /// `lugre`, whose `friction.stribeck_velocity` is taken otherwise.
+    pub stribeck_velocity: Option<f64>,
+    /// Stribeck exponent `δ` (–), > 0, default 2.
+    pub stribeck_exponent: Option<f64>,
+    /// Viscous friction `σ_v` (N·s/m), ≥ 0; default the file's own viscous
+    /// friction term (LuGre's `friction.sigma2`, 0 from stiction).
+    pub viscous: Option<f64>,
+}
+
+/// `[compare.lugre]`: the keys of the LuGre law, as in `[friction]`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CompareLugre {
+    /// Bristle stiffness `σ0` (N/m), > 0 (and at most 1e9 times the spring's stiffness); needed.
+    pub sigma0: Option<f64>,
+    /// Bristle damping `σ1` (N·s/m), ≥ 0; needed.
+    pub sigma1: Option<f64>,
+    /// Viscous friction `σ2` (N·s/m), ≥ 0; default the file's own viscous
+    /// friction term (Stribeck's `friction.viscous`, 0 from stiction).
+    pub sigma2: Option<f64>,
+    /// Stribeck velocity `v_s` (m/s), > 0; needed unless the file's model is
+    /// `stribeck`, whose `friction.stribeck_velocity` is taken otherwise.
+    pub stribeck_velocity: Option<f64>,
+    /// Below this `|v|` (m/s) a LuGre block counts as stuck, > 0, default 1e-4 (at most u/10).
+    pub stuck_velocity: Option<f64>,
+}
+
+/// What a key of `[compare.MODEL]` may hold: `true` for > 0, `false` for ≥ 0, and its unit.
+type KeyRule = (&'static str, Option<f64>, bool, &'static str);
+
+impl CompareSpec {
+    /// The keys written in `[compare.<model>]`, with their rule; none for stiction.
+    pub fn keys(&self, model: FrictionModel) -> Vec<KeyRule> {
+        match model {
+            FrictionModel::Stiction => Vec::new(),
+            FrictionModel::Stribeck => {
+                let s = self.stribeck.unwrap_or_default();
+                vec![
+                    ("stribeck_velocity", s.stribeck_velocity, true, "m/s"),
+                    ("stribeck_exponent", s.stribeck_exponent, true, "dimensionless"),
+                    ("viscous", s.viscous, false, "N·s/m"),
+                ]
+            }
+            FrictionModel::Lugre => {
+                let l = self.lugre.unwrap_or_default();
+                vec![
+                    ("sigma0", l.sigma0, true, "N/m"),
+                    ("sigma1", l.sigma1, false, "N·s/m"),
+                    ("sigma2", l.sigma2, false, "N·s/m"),
+                    ("stribeck_velocity", l.stribeck_velocity, true, "m/s"),
+                    ("stuck_velocity", l.stuck_velocity, true, "m/s"),
+                ]
+            }
+        }
+    }
+
+    /// Every bad value of the section for a file of model `own`: a key in the
+    /// own model's section (`[friction]` holds those), or a value out of the
+    /// range `[friction]` allows for it. Errors name `compare.<model>.<key>`.
+    pub fn problems(&self, own: FrictionModel) -> Vec<InputError> {
+        let mut errors = Vec::new();
+        for model in [FrictionModel::Stribeck, FrictionModel::Lugre] {
+            for (key, value, strict, unit) in self.keys(model) {
+                let Some(v) = value else { continue };
+                let field = format!("compare.{}.{key}", model.name());
+                let shown = crate::numerics::format::format_shortest(v);
+                if model == own {
+                    errors.push(InputError::new(
+                        field,
+                        shown,
+                        format!(
+                            "absent with model = \"{}\": [friction] holds the file's own model's keys (friction.{key})",
+                            own.name()
+                        ),
+                    ));
+                } else if !(v.is_finite() && if strict { v > 0.0 } else { v >= 0.0 }) {
+                    let sign = if strict { ">" } else { "≥" };
+                    errors.push(InputError::new(field, shown, format!("a finite number {sign} 0 ({unit})")));
+                }
+            }
+        }
+        errors
+    }
 }
 
 /// How the cost of changing a parameter grows.
@@ -275,8 +384,28 @@ fn syntax(origin: &str, error: toml::de::Error) -> Error {
 
 impl ProblemSpec {
     /// Parse problem text and apply the overrides in order. `origin` names the
-    /// text in messages (usually the file name).
+    /// text in messages (usually the file name). The values of `[compare]` are
+    /// checked here, since no later step of the other commands reads them.
     pub fn parse(text: &str, origin: &str, overrides: &[Override]) -> Result<Self, Error> {
+        let spec = Self::parse_unchecked(text, origin, overrides)?;
+        let mut problems: Vec<Error> = spec.compare_problems().into_iter().map(Error::from).collect();
+        match problems.len() {
+            0 => Ok(spec),
+            1 => Err(problems.remove(0)),
+            _ => Err(Error::Several(problems)),
+        }
+    }
+
+    /// Every bad value of `[compare]` ([`CompareSpec::problems`] for the file's model).
+    pub fn compare_problems(&self) -> Vec<InputError> {
+        self.compare
+            .map(|c| c.problems(self.friction.model.unwrap_or_default()))
+            .unwrap_or_default()
+    }
+
+    /// [`ProblemSpec::parse`] without the check of `[compare]`'s values, for
+    /// `stickslip check`, which reports them beside every other problem.
+    pub fn parse_unchecked(text: &str, origin: &str, overrides: &[Override]) -> Result<Self, Error> {
         let mut spec: ProblemSpec = toml::from_str(text).map_err(|e| syntax(origin, e))?;
         if overrides.is_empty() {
             return Ok(spec);

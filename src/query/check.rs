@@ -34,6 +34,17 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
             Err(e) => errors.push(e.into()),
         }
     }
+    // [compare]: the values of the other models' keys, and no own-model keys there.
+    errors.extend(spec.compare_problems().into_iter().map(Error::from));
+    if let Some(c) = &spec.compare {
+        let given: Vec<&str> = [(c.stribeck.is_some(), "stribeck"), (c.lugre.is_some(), "lugre")]
+            .into_iter()
+            .filter_map(|(given, name)| given.then_some(name))
+            .collect();
+        if !given.is_empty() {
+            summary.push(format!("compare keys of {}", given.join(" and ")));
+        }
+    }
     let mut figures_checked = false;
     if spec.sweep.is_some() {
         match Sweep::from_spec(spec) {
