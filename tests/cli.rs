@@ -172,7 +172,7 @@ fn bad_input_names_the_field_the_value_and_the_allowed_range() {
         (&["friction.model=coulomb"], "--set friction.model=coulomb: unknown variant `coulomb`, expected one of `stiction`, `stribeck`, `lugre`"),
         (&["system.damper=wall"], "--set system.damper=wall: unknown variant `wall`, expected `drive` or `ground`"),
         (&["system.mass.value=1"], "--set system.mass.value=1: `system.mass` is not a section"),
-        (&["nosuch.key=1"], "--set nosuch.key=1: unknown field `nosuch`, expected one of `title`, `system`, `friction`, `simulation`, `sweep`, `envelope`, `design`, `report`, `safe_region`, `figure`"),
+        (&["nosuch.key=1"], "--set nosuch.key=1: unknown field `nosuch`, expected one of `title`, `system`, `friction`, `simulation`, `sweep`, `envelope`, `design`, `report`, `safe_region`, `figure`, `compare`"),
     ];
     for (sets, message) in cases {
         let mut cmd = stickslip();

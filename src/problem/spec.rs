@@ -120,7 +120,7 @@ type KeyRule = (&'static str, Option<f64>, bool, &'static str);
 
 impl CompareSpec {
     /// The keys written in `[compare.<model>]`, with their rule; none for stiction.
-    pub fn keys(&self, model: FrictionModel) -> Vec<KeyRule> {
+    pub(crate) fn keys(&self, model: FrictionModel) -> Vec<KeyRule> {
         match model {
             FrictionModel::Stiction => Vec::new(),
             FrictionModel::Stribeck => {
@@ -165,7 +165,11 @@ impl CompareSpec {
                     ));
                 } else if !(v.is_finite() && if strict { v > 0.0 } else { v >= 0.0 }) {
                     let sign = if strict { ">" } else { "≥" };
-                    errors.push(InputError::new(field, shown, format!("a finite number {sign} 0 ({unit})")));
+                    errors.push(InputError::new(
+                        field,
+                        shown,
+                        format!("a finite number {sign} 0 ({unit})"),
+                    ));
                 }
             }
         }

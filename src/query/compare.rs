@@ -48,7 +48,11 @@ pub fn missing_keys(spec: &ProblemSpec, target: FrictionModel) -> Vec<&'static s
             ]
         }
     };
-    needed.into_iter().filter(|(_, given)| !given).map(|(key, _)| key).collect()
+    needed
+        .into_iter()
+        .filter(|(_, given)| !given)
+        .map(|(key, _)| key)
+        .collect()
 }
 
 /// How to give a missing key of `[compare.<target>]`.
@@ -89,7 +93,10 @@ fn missing_sentence(target: FrictionModel, keys: &[&str]) -> String {
         Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
         _ => paths.join(""),
     };
-    format!("needs {list} ({})", how_to_add(target, keys.first().copied().unwrap_or("…")))
+    format!(
+        "needs {list} ({})",
+        how_to_add(target, keys.first().copied().unwrap_or("…"))
+    )
 }
 
 /// The problem under another friction model.
