@@ -19,7 +19,6 @@ use std::io::Write;
 use clap::{Parser, Subcommand};
 
 use stickslip::error::Error;
-use stickslip::problem::spec::ProblemSpec;
 
 use shared::{stdout_error, Verbosity};
 
@@ -121,7 +120,7 @@ fn run_command(cli: &Cli, verbosity: Verbosity, stdout: &mut dyn Write) -> anyho
             stdout.write_all(&script).map_err(stdout_error)?;
         }
         Command::Schema => {
-            let schema = schemars::schema_for!(ProblemSpec);
+            let schema = stickslip::problem::spec::json_schema();
             writeln!(stdout, "{}", serde_json::to_string_pretty(&schema)?).map_err(stdout_error)?;
         }
         Command::Compare(args) => {

@@ -17,14 +17,18 @@ use serde::{Deserialize, Serialize};
 pub struct SimulationSpec {
     /// Simulated time (s), > 0. Default: five steady cycles after the first
     /// break-away, or 200 s after the last break-away without stick-slip.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub duration: Option<f64>,
     /// Time step of the time series (s), > 0. Default: duration / 2000.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub output_step: Option<f64>,
     /// `exact` (stiction only, the default there) or `numerical` (always for stribeck and lugre).
     pub engine: Option<Engine>,
     /// Relative tolerance of the numerical engine, in (0, 0.01], default 1e-8.
+    #[schemars(range(max = 0.01), extend("exclusiveMinimum" = 0))]
     pub rtol: Option<f64>,
     /// Absolute tolerance of the numerical engine, relative to each state's scale, in (0, 0.01], default 1e-8.
+    #[schemars(range(max = 0.01), extend("exclusiveMinimum" = 0))]
     pub atol: Option<f64>,
 }
 

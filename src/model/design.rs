@@ -63,52 +63,172 @@ impl DamperPlacement {
 /// one is reported by name.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(
+    description = "`[system]`: the block, spring, damper and drive. Required: `mass`, `stiffness`, \
+                   `drive_velocity` and one of `damping_ratio` or `damping`.",
+    transform = system_schema
+)]
 pub struct SystemSpec {
     /// Block mass `m` (kg), > 0.
+    #[schemars(required, extend("exclusiveMinimum" = 0))]
     pub mass: Option<f64>,
     /// Spring stiffness `k` (N/m), > 0.
+    #[schemars(required, extend("exclusiveMinimum" = 0))]
     pub stiffness: Option<f64>,
     /// Damping ratio `ζ = c / (2 √(k m))` (–), ≥ 0. Exclusive with `damping`.
+    #[schemars(range(min = 0))]
     pub damping_ratio: Option<f64>,
     /// Viscous damping `c` (N·s/m), ≥ 0. Exclusive with `damping_ratio`.
+    #[schemars(range(min = 0))]
     pub damping: Option<f64>,
     /// Driver velocity `u` (m/s), > 0.
+    #[schemars(required, extend("exclusiveMinimum" = 0))]
     pub drive_velocity: Option<f64>,
     /// Damper placement, default `drive`.
     pub damper: Option<DamperPlacement>,
     /// Gravitational acceleration `g` (m/s²), > 0, default 9.81; used by `friction.mu`.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub gravity: Option<f64>,
 }
 
 /// The `[friction]` section as written.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(
+    description = "`[friction]`: the friction model and its forces. Required: one of `mu` or \
+                   `kinetic_force`, one of `static_ratio` or `static_force`, and the keys the model \
+                   needs (`stribeck_velocity` for stribeck; `stribeck_velocity`, `sigma0`, `sigma1` and \
+                   `sigma2` for lugre).",
+    transform = friction_schema
+)]
 pub struct FrictionSpec {
     /// Friction model, default `stiction`.
     pub model: Option<FrictionModel>,
     /// Friction coefficient `μ` (–), > 0, giving `F_c = μ m g`. Exclusive with `kinetic_force`.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub mu: Option<f64>,
     /// Kinetic friction force `F_c` (N), > 0. Exclusive with `mu`.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub kinetic_force: Option<f64>,
     /// Ratio `F_s / F_c` (–), ≥ 1. Exclusive with `static_force`.
+    #[schemars(range(min = 1))]
     pub static_ratio: Option<f64>,
     /// Static friction force `F_s` (N), ≥ `F_c`. Exclusive with `static_ratio`.
+    #[schemars(
+        description = "Static friction force `F_s` (N), ≥ `F_c` (the kinetic force, given or `μ m g`: a rule \
+                       between fields that the schema checks only as > 0). Exclusive with `static_ratio`.",
+        extend("exclusiveMinimum" = 0)
+    )]
     pub static_force: Option<f64>,
     /// Stribeck velocity `v_s` (m/s), > 0: `stribeck` and `lugre`.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub stribeck_velocity: Option<f64>,
     /// Stribeck exponent `δ` (–), > 0, default 2: `stribeck`.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub stribeck_exponent: Option<f64>,
     /// Viscous friction `σ_v` (N·s/m), ≥ 0, default 0: `stribeck`.
+    #[schemars(range(min = 0))]
     pub viscous: Option<f64>,
     /// Bristle stiffness `σ0` (N/m), > 0: `lugre`.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub sigma0: Option<f64>,
     /// Bristle damping `σ1` (N·s/m), ≥ 0: `lugre`.
+    #[schemars(range(min = 0))]
     pub sigma1: Option<f64>,
     /// Viscous friction `σ2` (N·s/m), ≥ 0: `lugre`.
+    #[schemars(range(min = 0))]
     pub sigma2: Option<f64>,
     /// Below this `|v|` (m/s) a LuGre block counts as stuck, > 0, default 1e-4: `lugre`.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub stuck_velocity: Option<f64>,
 }
+
+/// The schema's rule for the either-or pairs of `section` (`system`,
+/// `friction`): exactly one field of each pair.
+fn one_of_each_pair(schema: &mut schemars::Schema, section: &str) {
+    let field = |path: &'static str| path.strip_prefix(section).and_then(|p| p.strip_prefix('.'));
+    let rules = EXCLUSIVE_PAIRS.iter().filter_map(|&(a, b)| {
+        let (a, b) = (field(a)?, field(b)?);
+        Some(serde_json::json!({
+            "description": format!("Exactly one of `{a}` and `{b}` (a [sweep] or [envelope] axis of either replaces this value at each point, but the fixed design must be valid on its own)."),
+            "oneOf": [{ "required": [a] }, { "required": [b] }]
+        }))
+    });
+    all_of(schema, rules);
+}
+
+/// Append `rules` to the `allOf` of `schema`.
+fn all_of(schema: &mut schemars::Schema, rules: impl IntoIterator<Item = serde_json::Value>) {
+    let list = schema
+        .ensure_object()
+        .entry("allOf")
+        .or_insert_with(|| serde_json::Value::Array(Vec::new()));
+    if let serde_json::Value::Array(list) = list {
+        list.extend(rules);
+    }
+}
+
+fn system_schema(schema: &mut schemars::Schema) {
+    one_of_each_pair(schema, "system");
+}
+
+/// The schema's rules for `[friction]`: the either-or pairs, and for each
+/// model the keys it requires and the keys of other models it refuses
+/// ([`MODEL_KEYS`]).
+fn friction_schema(schema: &mut schemars::Schema) {
+    one_of_each_pair(schema, "friction");
+    let rules = FRICTION_MODELS.iter().map(|&model| {
+        let required: Vec<&str> = MODEL_KEYS
+            .iter()
+            .filter(|(_, _, _, needs)| needs.contains(&model))
+            .map(|(key, _, _, _)| *key)
+            .collect();
+        let refused: serde_json::Map<String, serde_json::Value> = MODEL_KEYS
+            .iter()
+            .filter(|(_, _, takes, _)| !takes.contains(&model))
+            .map(|(key, _, _, _)| (key.to_string(), serde_json::Value::Bool(false)))
+            .collect();
+        // Without `model` the default model applies.
+        let condition = if model == FrictionModel::default() {
+            serde_json::json!({ "properties": { "model": { "const": model.name() } } })
+        } else {
+            serde_json::json!({ "properties": { "model": { "const": model.name() } }, "required": ["model"] })
+        };
+        let mut then = serde_json::json!({ "properties": refused });
+        if !required.is_empty() {
+            then["required"] = required.into();
+        }
+        serde_json::json!({
+            "description": format!("The keys that model = \"{}\" requires, and those of other models it refuses.", model.name()),
+            "if": condition,
+            "then": then
+        })
+    });
+    all_of(schema, rules);
+}
+
+/// Every friction model.
+const FRICTION_MODELS: [FrictionModel; 3] = [FrictionModel::Stiction, FrictionModel::Stribeck, FrictionModel::Lugre];
+
+/// The keys of each friction model beyond the forces: the key, its value,
+/// the models that take it, and the models that require it (the others
+/// have a default).
+type ModelKey = (&'static str, fn(&FrictionSpec) -> Option<f64>, &'static [FrictionModel], &'static [FrictionModel]);
+
+/// The keys of each friction model beyond the forces ([`ModelKey`]).
+const MODEL_KEYS: [ModelKey; 7] = {
+    use FrictionModel::{Lugre, Stribeck};
+    [
+        ("stribeck_velocity", |f| f.stribeck_velocity, &[Stribeck, Lugre], &[Stribeck, Lugre]),
+        ("stribeck_exponent", |f| f.stribeck_exponent, &[Stribeck], &[]),
+        ("viscous", |f| f.viscous, &[Stribeck], &[]),
+        ("sigma0", |f| f.sigma0, &[Lugre], &[Lugre]),
+        ("sigma1", |f| f.sigma1, &[Lugre], &[Lugre]),
+        ("sigma2", |f| f.sigma2, &[Lugre], &[Lugre]),
+        ("stuck_velocity", |f| f.stuck_velocity, &[Lugre], &[]),
+    ]
+};
+
 
 /// A design as written by a user.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -352,19 +472,7 @@ fn one_of(
 
 /// The keys of each friction model beyond the forces, checked against the model.
 fn friction_law(f: &FrictionSpec, model: FrictionModel) -> Result<FrictionLaw, InputError> {
-    let keys: [(&str, Option<f64>, &[FrictionModel]); 7] = [
-        (
-            "stribeck_velocity",
-            f.stribeck_velocity,
-            &[FrictionModel::Stribeck, FrictionModel::Lugre],
-        ),
-        ("stribeck_exponent", f.stribeck_exponent, &[FrictionModel::Stribeck]),
-        ("viscous", f.viscous, &[FrictionModel::Stribeck]),
-        ("sigma0", f.sigma0, &[FrictionModel::Lugre]),
-        ("sigma1", f.sigma1, &[FrictionModel::Lugre]),
-        ("sigma2", f.sigma2, &[FrictionModel::Lugre]),
-        ("stuck_velocity", f.stuck_velocity, &[FrictionModel::Lugre]),
-    ];
+    let keys = MODEL_KEYS.iter().map(|&(key, value, models, _)| (key, value(f), models));
     for (key, value, models) in keys {
         if let Some(v) = value {
             if !models.contains(&model) {

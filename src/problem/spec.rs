@@ -11,11 +11,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::engine::exact::Motion;
 use crate::engine::method::Method;
-use crate::engine::method::SimulationSpec;
+use crate::engine::method::{Engine, SimulationSpec};
 use crate::engine::metrics::Metrics;
 use crate::error::{Error, InputError};
 use crate::model::design::{Design, DesignSpec, FrictionSpec, SystemSpec};
-use crate::problem::fields::Field;
+use crate::engine::metrics::METRIC_NAMES;
+use crate::model::design::EXCLUSIVE_PAIRS;
+use crate::model::friction::FrictionModel;
+use crate::problem::fields::{Field, FIELDS};
 use crate::problem::overrides::{set_path, Override};
 use crate::problem::scenario::Scenario;
 use crate::problem::tables::dotted_leaves;
@@ -26,32 +29,43 @@ pub const MAX_SERIES_ROWS: f64 = 1e7;
 /// A whole problem file as written.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(
+    description = "A stickslip problem file (TOML). The schema checks the sections and keys, the type and \
+                   range of each value, the either-or pairs and the keys of each friction model; \
+                   `stickslip check` also checks what it cannot say: that every number is finite, the \
+                   rules between fields named in their descriptions, and that the design's derived \
+                   scales fit a double.",
+    transform = problem_schema
+)]
 pub struct ProblemSpec {
     /// A title for outputs and reports.
     pub title: Option<String>,
     /// `[system]`: mass, spring, damper and drive.
-    // Without a description in the schema, as before these docs.
-    #[schemars(description = "")]
     #[serde(default)]
     pub system: SystemSpec,
     /// `[friction]`: the friction model and its forces.
-    #[schemars(description = "")]
     #[serde(default)]
     pub friction: FrictionSpec,
     /// `[simulation]`: duration, output step, engine and tolerances.
-    #[schemars(description = "")]
     #[serde(default)]
     pub simulation: SimulationSpec,
     /// `[sweep]`: parameter paths (TOML dotted keys) mapped to lists or ranges; see [`crate::query::sweep`].
-    // The schema's text predates the layers; it changes with the schema's own issue, not here.
     #[schemars(
-        description = "`[sweep]`: parameter paths (TOML dotted keys) mapped to lists or ranges; see [`crate::sweep`]."
+        schema_with = "sweep_schema",
+        description = "`[sweep]`: the parameters of a grid of designs, as dotted keys (`friction.mu = [0.1, 0.2]`), \
+             each a non-empty list of values or a range. The grid is every combination of them; at each \
+             point a value replaces the fixed one of its parameter and of its either-or partner. Every \
+             point must be a valid design (a rule the schema does not check)."
     )]
-    #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub sweep: Option<toml::Table>,
     /// `[envelope]`: parameters that vary in service; see [`crate::query::envelope`].
-    #[schemars(description = "`[envelope]`: parameters that vary in service; see [`crate::envelope`].")]
-    #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
+    #[schemars(
+        schema_with = "envelope_schema",
+        description = "`[envelope]`: the design parameters that vary in service, as dotted keys \
+             (`system.drive_velocity = { from = 0.0005, to = 0.01 }`), each a non-empty list of values \
+             or an interval. Advice must hold over all of it; every point must be a valid design \
+             (a rule the schema does not check)."
+    )]
     pub envelope: Option<toml::Table>,
     /// `[design]`: the required margin and what the design advisor may change.
     pub design: Option<AdvisorSpec>,
@@ -79,13 +93,18 @@ pub enum CostModel {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct VarySpec {
-    /// Parameter path, e.g. `system.damping_ratio`.
+    /// Parameter path, e.g. `system.damping_ratio`: a design parameter
+    /// (not `system.gravity` or `simulation.duration`), neither it nor its
+    /// either-or partner in `[envelope]` or an earlier entry.
+    #[schemars(schema_with = "vary_parameter")]
     pub param: String,
-    /// Lower bound, in the parameter's unit.
+    /// Lower bound, in the parameter's unit: a valid value of the parameter,
+    /// > 0 with `cost_model = "log"`.
     pub min: f64,
-    /// Upper bound, in the parameter's unit.
+    /// Upper bound, in the parameter's unit: a valid value of the parameter, > `min`.
     pub max: f64,
     /// Weight of a change, > 0, default 1.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub cost: Option<f64>,
     /// Default `log`.
     pub cost_model: Option<CostModel>,
@@ -97,10 +116,13 @@ pub struct VarySpec {
 pub struct AdvisorSpec {
     /// Required velocity margin `M_target` in `[0, 1]`, default 0: the
     /// stick-slip boundary itself (every design strictly above it is free of stick-slip).
+    #[schemars(range(min = 0, max = 1))]
     pub margin: Option<f64>,
     /// Largest damping ratio min-damping may propose, > 0, default 1.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub max_damping_ratio: Option<f64>,
-    /// Most SQP iterations of `design`, default 100.
+    /// Most SQP iterations of `design`, ≥ 1, default 100.
+    #[schemars(range(min = 1, max = u32::MAX))]
     pub max_iterations: Option<u32>,
     /// What counts as cured: `no_sticking` (the block never sticks again) or
     /// `steady_sliding` (it never sticks and steady sliding is stable, so any
@@ -138,13 +160,17 @@ impl Criterion {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ReportSpec {
-    /// Ranges of the trends, dotted keys: `range.friction.mu = { from, to }`.
+    /// Ranges of the trends, dotted keys: `range.friction.mu = { from, to }`
+    /// with `from < to`, for the trend parameters `system.damping_ratio`,
+    /// `friction.static_ratio`, `system.drive_velocity` and `friction.mu`.
     #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub range: Option<toml::Table>,
-    /// Two parameters with lists of values: least damping over both.
+    /// Two parameters (dotted keys, not one either-or pair) with lists of
+    /// values: the least damping at each pair of values.
     #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub damping_table: Option<toml::Table>,
     /// Points per trend, 11 to 1001, default 101.
+    #[schemars(range(min = 11, max = 1001))]
     pub samples: Option<u32>,
 }
 
@@ -152,11 +178,14 @@ pub struct ReportSpec {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SafeRegionSpec {
-    /// Parameter path of the first axis (`--x` overrides it).
+    /// Parameter path of the first axis (`--x` overrides it): a design parameter.
+    #[schemars(schema_with = "design_parameter")]
     pub x: Option<String>,
-    /// Parameter path of the second axis (`--y` overrides it).
+    /// Parameter path of the second axis (`--y` overrides it): a design parameter other than `x`.
+    #[schemars(schema_with = "design_parameter")]
     pub y: Option<String>,
-    /// Ranges of the axes as dotted keys: `range.system.drive_velocity = { from = 0.01, to = 1.0 }`.
+    /// Ranges of the axes as dotted keys: `range.system.drive_velocity = { from = 0.01, to = 1.0 }`,
+    /// `from < to`.
     #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub range: Option<toml::Table>,
 }
@@ -165,15 +194,194 @@ pub struct SafeRegionSpec {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FigureSpec {
-    /// Parameter path of the horizontal axis.
+    /// Parameter path of the horizontal axis: a parameter swept over at least two values.
+    #[schemars(schema_with = "any_parameter")]
     pub x: String,
-    /// Parameter path of the vertical axis (the depth axis of the surface).
+    /// Parameter path of the vertical axis (the depth axis of the surface),
+    /// another parameter swept over at least two values.
+    #[schemars(schema_with = "any_parameter")]
     pub y: String,
     /// Metric shown, default `sticking_time`.
+    #[schemars(schema_with = "metric_name")]
     pub metric: Option<String>,
-    /// Values of other swept parameters (dotted keys), default their first swept value.
+    /// Values of other swept parameters (dotted keys), default their first
+    /// swept value; not the figure's axes or their either-or partners.
     #[schemars(with = "Option<serde_json::Map<String, serde_json::Value>>")]
     pub fixed: Option<toml::Table>,
+}
+
+/// The JSON Schema of a problem file (draft 2020-12), as `stickslip schema`
+/// prints it.
+pub fn json_schema() -> serde_json::Value {
+    let mut schema = schemars::generate::SchemaSettings::draft2020_12()
+        .into_generator()
+        .into_root_schema_for::<ProblemSpec>()
+        .to_value();
+    without_null(&mut schema);
+    schema
+}
+
+/// Drop what TOML cannot write or an editor needs not know: the `null` that
+/// an absent optional key allows in JSON, and number formats (`double`).
+fn without_null(schema: &mut serde_json::Value) {
+    use serde_json::Value;
+    let Value::Object(map) = schema else {
+        if let Value::Array(items) = schema {
+            items.iter_mut().for_each(without_null);
+        }
+        return;
+    };
+    if let Some(Value::Array(types)) = map.get("type") {
+        let kept: Vec<Value> = types.iter().filter(|t| *t != "null").cloned().collect();
+        if let [only] = kept.as_slice() {
+            map.insert("type".into(), only.clone());
+        }
+    }
+    if let Some(Value::Array(alternatives)) = map.get("anyOf") {
+        let kept: Vec<Value> = alternatives
+            .iter()
+            .filter(|a| a.get("type").is_none_or(|t| t != "null"))
+            .cloned()
+            .collect();
+        if let [Value::Object(only)] = kept.as_slice() {
+            let only = only.clone();
+            map.remove("anyOf");
+            map.extend(only);
+        }
+    }
+    if map.get("format").is_some_and(Value::is_string) {
+        map.remove("format");
+    }
+    for (key, value) in map.iter_mut() {
+        match (key.as_str(), value) {
+            // Keys of a map of names: each value is a schema.
+            ("properties" | "$defs", Value::Object(named)) => named.values_mut().for_each(without_null),
+            (_, value) => without_null(value),
+        }
+    }
+}
+
+/// `[system]` and `[friction]` are required (`mass`, `stiffness`, a
+/// friction force), the exact engine only with the stiction model; the
+/// sections' defaults are no values a file could write.
+fn problem_schema(schema: &mut schemars::Schema) {
+    schema.insert("required".into(), serde_json::json!(["system", "friction"]));
+    let exact = Engine::Exact;
+    schema.insert(
+        "allOf".into(),
+        serde_json::json!([{
+            "description": "The exact engine solves the stiction model only.",
+            "if": {
+                "properties": { "simulation": { "properties": { "engine": { "const": exact } }, "required": ["engine"] } },
+                "required": ["simulation"]
+            },
+            "then": { "properties": { "friction": { "properties": { "model": { "const": FrictionModel::Stiction } } } } }
+        }]),
+    );
+    if let Some(serde_json::Value::Object(properties)) = schema.get_mut("properties") {
+        for section in ["system", "friction", "simulation"] {
+            if let Some(serde_json::Value::Object(property)) = properties.get_mut(section) {
+                property.remove("default");
+            }
+        }
+    }
+}
+
+/// A parameter path among `fields`, for a key such as `figure.x`.
+fn parameter_among(fields: impl Iterator<Item = Field>) -> schemars::Schema {
+    let paths: Vec<&str> = fields.map(Field::path).collect();
+    schemars::json_schema!({ "type": "string", "enum": paths })
+}
+
+fn any_parameter(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    parameter_among(FIELDS.iter().map(|f| f.0))
+}
+
+fn design_parameter(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    parameter_among(FIELDS.iter().map(|f| f.0).filter(|&f| f != Field::Duration))
+}
+
+fn vary_parameter(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    parameter_among(
+        FIELDS
+            .iter()
+            .map(|f| f.0)
+            .filter(|&f| f != Field::Duration && f != Field::Gravity),
+    )
+}
+
+fn metric_name(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    schemars::json_schema!({ "type": "string", "enum": METRIC_NAMES })
+}
+
+/// `[sweep]`: each parameter a list of values or `{ from, to, steps, scale }`.
+fn sweep_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    let range = serde_json::json!({
+        "description": "`{ from, to, steps }`: `steps` values from `from` to `to`, evenly spaced, \
+                        or logarithmically with `scale = \"log\"` (then `from` and `to` > 0).",
+        "type": "object",
+        "properties": {
+            "from": { "type": "number" },
+            "to": { "type": "number" },
+            "steps": { "description": "A whole number from 1 to 10^7.", "type": "number", "minimum": 1, "maximum": 1e7, "multipleOf": 1 },
+            "scale": { "description": "Default `linear`.", "enum": ["linear", "log"] }
+        },
+        "required": ["from", "to", "steps"],
+        "additionalProperties": false,
+        "if": { "properties": { "scale": { "const": "log" } }, "required": ["scale"] },
+        "then": { "properties": { "from": { "exclusiveMinimum": 0 }, "to": { "exclusiveMinimum": 0 } } }
+    });
+    let mut schema = dotted_schema(FIELDS.iter().map(|f| f.0), range);
+    schema.insert("minProperties".into(), 1.into());
+    schema
+}
+
+/// `[envelope]`: each design parameter a list of values or `{ from, to }`.
+fn envelope_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    let interval = serde_json::json!({
+        "description": "`{ from, to }`, every value between them (`from` ≤ `to`, a rule the schema does not check).",
+        "type": "object",
+        "properties": { "from": { "type": "number" }, "to": { "type": "number" } },
+        "required": ["from", "to"],
+        "additionalProperties": false
+    });
+    dotted_schema(FIELDS.iter().map(|f| f.0).filter(|&f| f != Field::Duration), interval)
+}
+
+/// A table of dotted parameter paths (`system.mass`) among `fields`, each a
+/// non-empty list of numbers or a table of the form `range`; at most one
+/// field of each either-or pair.
+fn dotted_schema(fields: impl Iterator<Item = Field>, range: serde_json::Value) -> schemars::Schema {
+    let list = serde_json::json!({
+        "description": "A non-empty list of values, in the parameter's unit.",
+        "type": "array",
+        "minItems": 1,
+        "items": { "type": "number" }
+    });
+    // An empty table at a parameter's path holds no axis: the tool ignores it.
+    let empty = serde_json::json!({ "type": "object", "maxProperties": 0 });
+    let leaf = serde_json::json!({ "anyOf": [list, range, empty] });
+    let mut sections = serde_json::Map::new();
+    for field in fields {
+        let (section, key) = field.path().split_once('.').expect("a parameter path is section.key");
+        let table = sections.entry(section).or_insert_with(|| {
+            let pairs: Vec<serde_json::Value> = EXCLUSIVE_PAIRS
+                .iter()
+                .filter_map(|&(a, b)| {
+                    let (a, b) = (a.strip_prefix(section)?.strip_prefix('.')?, b.strip_prefix(section)?.strip_prefix('.')?);
+                    Some(serde_json::json!({ "not": { "required": [a, b] } }))
+                })
+                .collect();
+            let mut table = serde_json::json!({ "type": "object", "properties": {}, "additionalProperties": false });
+            if !pairs.is_empty() {
+                table["description"] = "At most one field of each either-or pair.".into();
+                table["allOf"] = pairs.into();
+            }
+            table
+        });
+        table["properties"][key] = leaf.clone();
+    }
+    schemars::json_schema!({ "type": "object", "properties": sections, "additionalProperties": false })
 }
 
 /// A validated problem: the design, how to simulate it and for how long.
