@@ -213,13 +213,23 @@ const FRICTION_MODELS: [FrictionModel; 3] = [FrictionModel::Stiction, FrictionMo
 /// The keys of each friction model beyond the forces: the key, its value,
 /// the models that take it, and the models that require it (the others
 /// have a default).
-type ModelKey = (&'static str, fn(&FrictionSpec) -> Option<f64>, &'static [FrictionModel], &'static [FrictionModel]);
+type ModelKey = (
+    &'static str,
+    fn(&FrictionSpec) -> Option<f64>,
+    &'static [FrictionModel],
+    &'static [FrictionModel],
+);
 
 /// The keys of each friction model beyond the forces ([`ModelKey`]).
 const MODEL_KEYS: [ModelKey; 7] = {
     use FrictionModel::{Lugre, Stribeck};
     [
-        ("stribeck_velocity", |f| f.stribeck_velocity, &[Stribeck, Lugre], &[Stribeck, Lugre]),
+        (
+            "stribeck_velocity",
+            |f| f.stribeck_velocity,
+            &[Stribeck, Lugre],
+            &[Stribeck, Lugre],
+        ),
         ("stribeck_exponent", |f| f.stribeck_exponent, &[Stribeck], &[]),
         ("viscous", |f| f.viscous, &[Stribeck], &[]),
         ("sigma0", |f| f.sigma0, &[Lugre], &[Lugre]),
@@ -228,7 +238,6 @@ const MODEL_KEYS: [ModelKey; 7] = {
         ("stuck_velocity", |f| f.stuck_velocity, &[Lugre], &[]),
     ]
 };
-
 
 /// A design as written by a user.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -472,7 +481,9 @@ fn one_of(
 
 /// The keys of each friction model beyond the forces, checked against the model.
 fn friction_law(f: &FrictionSpec, model: FrictionModel) -> Result<FrictionLaw, InputError> {
-    let keys = MODEL_KEYS.iter().map(|&(key, value, models, _)| (key, value(f), models));
+    let keys = MODEL_KEYS
+        .iter()
+        .map(|&(key, value, models, _)| (key, value(f), models));
     for (key, value, models) in keys {
         if let Some(v) = value {
             if !models.contains(&model) {

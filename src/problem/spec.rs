@@ -13,10 +13,10 @@ use crate::engine::exact::Motion;
 use crate::engine::method::Method;
 use crate::engine::method::{Engine, SimulationSpec};
 use crate::engine::metrics::Metrics;
-use crate::error::{Error, InputError};
-use crate::model::design::{Design, DesignSpec, FrictionSpec, SystemSpec};
 use crate::engine::metrics::METRIC_NAMES;
+use crate::error::{Error, InputError};
 use crate::model::design::EXCLUSIVE_PAIRS;
+use crate::model::design::{Design, DesignSpec, FrictionSpec, SystemSpec};
 use crate::model::friction::FrictionModel;
 use crate::problem::fields::{Field, FIELDS};
 use crate::problem::overrides::{set_path, Override};
@@ -179,9 +179,13 @@ pub struct ReportSpec {
 #[serde(deny_unknown_fields)]
 pub struct SafeRegionSpec {
     /// Parameter path of the first axis (`--x` overrides it): a design parameter.
+    // Optional: a `schema_with` field is otherwise required.
+    #[serde(default)]
     #[schemars(schema_with = "design_parameter")]
     pub x: Option<String>,
     /// Parameter path of the second axis (`--y` overrides it): a design parameter other than `x`.
+    // Optional: a `schema_with` field is otherwise required.
+    #[serde(default)]
     #[schemars(schema_with = "design_parameter")]
     pub y: Option<String>,
     /// Ranges of the axes as dotted keys: `range.system.drive_velocity = { from = 0.01, to = 1.0 }`,
@@ -202,6 +206,8 @@ pub struct FigureSpec {
     #[schemars(schema_with = "any_parameter")]
     pub y: String,
     /// Metric shown, default `sticking_time`.
+    // Optional: a `schema_with` field is otherwise required.
+    #[serde(default)]
     #[schemars(schema_with = "metric_name")]
     pub metric: Option<String>,
     /// Values of other swept parameters (dotted keys), default their first
@@ -222,7 +228,8 @@ pub fn json_schema() -> serde_json::Value {
 }
 
 /// Drop what TOML cannot write or an editor needs not know: the `null` that
-/// an absent optional key allows in JSON, and number formats (`double`).
+/// an absent optional key allows in JSON (and a default of `null`), and
+/// number formats (`double`).
 fn without_null(schema: &mut serde_json::Value) {
     use serde_json::Value;
     let Value::Object(map) = schema else {
@@ -251,6 +258,9 @@ fn without_null(schema: &mut serde_json::Value) {
     }
     if map.get("format").is_some_and(Value::is_string) {
         map.remove("format");
+    }
+    if map.get("default").is_some_and(Value::is_null) {
+        map.remove("default");
     }
     for (key, value) in map.iter_mut() {
         match (key.as_str(), value) {
@@ -368,7 +378,10 @@ fn dotted_schema(fields: impl Iterator<Item = Field>, range: serde_json::Value) 
             let pairs: Vec<serde_json::Value> = EXCLUSIVE_PAIRS
                 .iter()
                 .filter_map(|&(a, b)| {
-                    let (a, b) = (a.strip_prefix(section)?.strip_prefix('.')?, b.strip_prefix(section)?.strip_prefix('.')?);
+                    let (a, b) = (
+                        a.strip_prefix(section)?.strip_prefix('.')?,
+                        b.strip_prefix(section)?.strip_prefix('.')?,
+                    );
                     Some(serde_json::json!({ "not": { "required": [a, b] } }))
                 })
                 .collect();
