@@ -886,3 +886,22 @@ fn the_schema_names_no_internal_paths_and_keeps_no_null() {
         assert!(!text.contains(internal), "the schema holds {internal}");
     }
 }
+
+#[test]
+fn every_friction_model_has_its_rule_of_keys() {
+    let schema = schema();
+    let models: Vec<&str> = schema["$defs"]["FrictionModel"]["oneOf"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["const"].as_str().unwrap())
+        .collect();
+    assert_eq!(models, ["stiction", "stribeck", "lugre"]);
+    let rules = schema["$defs"]["FrictionSpec"]["allOf"].as_array().unwrap();
+    for model in models {
+        let ruled = rules
+            .iter()
+            .any(|r| r["if"]["properties"]["model"]["const"] == model && r["then"]["properties"].is_object());
+        assert!(ruled, "no rule of keys for {model}");
+    }
+}

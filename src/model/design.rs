@@ -210,6 +210,11 @@ fn friction_schema(schema: &mut schemars::Schema) {
 /// Every friction model.
 const FRICTION_MODELS: [FrictionModel; 3] = [FrictionModel::Stiction, FrictionModel::Stribeck, FrictionModel::Lugre];
 
+// A new model fails to compile here until it is in FRICTION_MODELS and MODEL_KEYS.
+const _: () = match FrictionModel::Stiction {
+    FrictionModel::Stiction | FrictionModel::Stribeck | FrictionModel::Lugre => (),
+};
+
 /// The keys of each friction model beyond the forces: the key, its value,
 /// the models that take it, and the models that require it (the others
 /// have a default).
