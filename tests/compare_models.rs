@@ -3,7 +3,7 @@
 //! a model left out is named. Each compared column is checked against
 //! `simulate` of the same design written by hand as a file of that model.
 
-mod common;
+use crate::common;
 
 use common::{problem, stickslip};
 
@@ -32,8 +32,8 @@ fn path(name: &str) -> String {
 }
 
 /// A problem file with `body` in a temporary directory (kept alive by the returned guard).
-fn file(body: &str) -> (tempfile::TempDir, String) {
-    let dir = tempfile::tempdir().unwrap();
+fn file(body: &str) -> (common::TempDir, String) {
+    let dir = common::tempdir().unwrap();
     let p = dir.path().join("p.toml");
     std::fs::write(&p, body).unwrap();
     let s = p.to_str().unwrap().to_string();

@@ -7,6 +7,7 @@ mod common;
 
 mod advisor;
 mod cli;
+mod compare_models;
 mod error_catalogue;
 mod exact_engine;
 mod fuzz_merge_and_outputs;
@@ -19,6 +20,7 @@ mod properties;
 mod report;
 mod report_honesty;
 mod report_provenance;
+mod schema;
 mod sweep;
 mod trust_advisor;
 mod trust_cli;
