@@ -5,8 +5,8 @@ use crate::common;
 
 use std::path::Path;
 
-use assert_cmd::Command;
 use common::brute_force;
+use common::Command;
 use common::{motion, simulate};
 use stickslip::problem::fields::Field;
 use stickslip::problem::scenario::Scenario;

@@ -6,8 +6,7 @@ use common::problem;
 
 use std::path::Path;
 
-use assert_cmd::Command;
-use predicates::prelude::*;
+use common::Command;
 
 fn stickslip() -> Command {
     Command::cargo_bin("stickslip").expect("binary built")
@@ -225,15 +224,16 @@ fn file_errors_point_at_line_and_column() {
     let dir = common::tempdir().unwrap();
     let unknown = dir.path().join("unknown.toml");
     std::fs::write(&unknown, "[system]\nmass = 1\nmas = 2\n").unwrap();
-    stickslip().arg("simulate").arg(&unknown).assert().code(2).stderr(
-        predicate::str::contains("TOML parse error at line 3, column 1")
-            .and(predicate::str::contains("unknown field `mas`")),
-    );
+    stickslip()
+        .arg("simulate")
+        .arg(&unknown)
+        .assert()
+        .code(2)
+        .stderr(common::contains("TOML parse error at line 3, column 1").and(common::contains("unknown field `mas`")));
     let wrong_type = dir.path().join("type.toml");
     std::fs::write(&wrong_type, "[system]\nmass = \"heavy\"\n").unwrap();
     stickslip().arg("simulate").arg(&wrong_type).assert().code(2).stderr(
-        predicate::str::contains("line 2, column 8")
-            .and(predicate::str::contains("invalid type: string \"heavy\", expected f64")),
+        common::contains("line 2, column 8").and(common::contains("invalid type: string \"heavy\", expected f64")),
     );
     let missing = dir.path().join("missing.toml");
     std::fs::write(&missing, "[system]\nstiffness = 2\n").unwrap();
@@ -265,7 +265,7 @@ fn io_failures_exit_1_and_leave_nothing_behind() {
         .arg(dir.path().join("absent.toml"))
         .assert()
         .code(1)
-        .stderr(predicate::str::contains("No such file or directory"));
+        .stderr(common::contains("No such file or directory"));
     // A path below a regular file cannot be created, even by root.
     let blocker = dir.path().join("file");
     std::fs::write(&blocker, "x").unwrap();
@@ -293,7 +293,7 @@ fn io_failures_exit_1_and_leave_nothing_behind() {
         .arg(&series)
         .assert()
         .code(2)
-        .stderr(predicate::str::contains(
+        .stderr(common::contains(
             "simulation.output_step = 0.000000001: must be a step ≥",
         ));
     assert_eq!(std::fs::read_to_string(&series).unwrap(), "earlier result");

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use assert_cmd::Command;
+use crate::common::Command;
 use stickslip::{Motion, Problem};
 
 fn shipped(name: &str) -> Problem {

@@ -6,7 +6,7 @@ use crate::common;
 
 use std::path::Path;
 
-use assert_cmd::Command;
+use common::Command;
 use stickslip::model::friction::FrictionModel;
 use stickslip::query::compare::{as_model, compare};
 use stickslip::{Metrics, ProblemSpec};

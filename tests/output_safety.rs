@@ -6,7 +6,7 @@ use crate::common;
 
 use common::{names, problem};
 
-use assert_cmd::Command;
+use common::Command;
 
 #[test]
 fn a_write_that_fails_midway_leaves_the_earlier_result_intact() {
@@ -24,7 +24,7 @@ fn a_write_that_fails_midway_leaves_the_earlier_result_intact() {
     assert!(earlier.len() < 60_000);
     // A sweep of 200 000 rows into a file-size limit of 64 KiB: the write fails
     // with EFBIG part-way (SIGXFSZ ignored, so the process sees the error).
-    let binary = assert_cmd::cargo::cargo_bin("stickslip");
+    let binary = common::cargo_bin("stickslip");
     let status = std::process::Command::new("bash")
         .arg("-c")
         .arg(format!(
@@ -161,7 +161,7 @@ fn check_completions_and_schema_work() {
         .arg(problem("design-slideway.toml"))
         .assert()
         .success()
-        .stdout(predicates::str::contains(
+        .stdout(common::contains(
             "valid (stiction design, exact engine, an envelope of 3 parameters, 3 design variables)",
         ));
     for shell in ["bash", "zsh", "fish"] {

@@ -6,9 +6,9 @@ use crate::common;
 
 use std::path::Path;
 
-use assert_cmd::Command;
 use common::html::Element;
 use common::simulate;
+use common::Command;
 use stickslip::DamperPlacement;
 
 fn select<'a>(doc: &'a Element, css: &str) -> Vec<&'a Element> {

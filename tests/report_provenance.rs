@@ -4,7 +4,7 @@
 use crate::common;
 use std::path::{Path, PathBuf};
 
-use assert_cmd::Command;
+use common::Command;
 
 fn problem(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("problems").join(name)

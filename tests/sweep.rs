@@ -6,10 +6,9 @@ use crate::common;
 
 use std::path::{Path, PathBuf};
 
-use assert_cmd::Command;
 use common::brute_force;
+use common::Command;
 use common::{motion, simulate};
-use predicates::prelude::*;
 use stickslip::problem::fields::Field;
 use stickslip::query::figures::FigureData;
 use stickslip::query::margin::margin;
@@ -158,7 +157,7 @@ fn merge_refuses_incomplete_or_foreign_shards() {
         .arg(dir.path().join("m"))
         .assert()
         .code(2)
-        .stderr(predicate::str::contains(
+        .stderr(common::contains(
             "merge = shards [1, 3]: must be each of the shards 1 to 3 exactly once",
         ));
     let foreign = shard(2, 3, &["--set", "system.mass=2"]);
@@ -169,7 +168,7 @@ fn merge_refuses_incomplete_or_foreign_shards() {
         .arg(dir.path().join("m"))
         .assert()
         .code(2)
-        .stderr(predicate::str::contains("must be shards of the same sweep"));
+        .stderr(common::contains("must be shards of the same sweep"));
     assert!(!dir.path().join("m").join("sweep.csv").exists());
 }
 

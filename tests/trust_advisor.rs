@@ -9,7 +9,7 @@ use common::problem;
 
 use std::path::{Path, PathBuf};
 
-use assert_cmd::Command;
+use common::Command;
 use rand::{Rng, SeedableRng};
 use stickslip::problem::fields::Field;
 use stickslip::problem::scenario::Scenario;
@@ -633,7 +633,7 @@ fn finding_n8_a_damping_ratio_beyond_its_scale_says_at_most() {
         .args(["--set", "system.damping_ratio=1e200"])
         .assert()
         .code(2)
-        .stderr(predicates::str::contains("is at most 1e150"));
+        .stderr(common::contains("is at most 1e150"));
 }
 
 #[test]
@@ -655,9 +655,7 @@ fn finding_n5_n6_points_the_numerical_engine_cannot_resolve_are_refused_at_once_
             .arg(&file)
             .assert()
             .code(2)
-            .stderr(predicates::str::contains(
-                "must be at most 1e4 for the numerical engine",
-            ));
+            .stderr(common::contains("must be at most 1e4 for the numerical engine"));
     }
     std::fs::write(
         &file,
@@ -672,5 +670,5 @@ fn finding_n5_n6_points_the_numerical_engine_cannot_resolve_are_refused_at_once_
         .arg(&file)
         .assert()
         .code(2)
-        .stderr(predicates::str::contains("for the numerical engine"));
+        .stderr(common::contains("for the numerical engine"));
 }

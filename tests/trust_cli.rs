@@ -10,8 +10,7 @@ use common::stickslip;
 use std::os::unix::fs::{symlink, PermissionsExt};
 use std::path::{Path, PathBuf};
 
-use assert_cmd::Command;
-use predicates::prelude::*;
+use common::Command;
 
 /// A copy of the problem `name` in `dir`, and its text.
 fn copy(name: &str, dir: &Path) -> (PathBuf, Vec<u8>) {
@@ -260,7 +259,7 @@ fn finding_08_margin_errors_name_the_flag_and_the_number_as_written() {
         .args(["--set", "design.margin=2"])
         .assert()
         .code(2)
-        .stderr(predicate::str::starts_with(
+        .stderr(common::starts_with(
             "error: design.margin = 2: must be a number from 0 to 1",
         ));
 }
@@ -273,10 +272,10 @@ fn finding_08_a_number_beyond_double_precision_is_called_one() {
         .args(["--set", "system.mass=1e400"])
         .assert()
         .code(2)
-        .stderr(predicate::str::contains(
+        .stderr(common::contains(
             "`1e400` is a number out of the range of double precision",
         ))
-        .stderr(predicate::str::contains("string").not());
+        .stderr(common::contains("string").not());
     // A string that is meant as one stays one (and is refused by its field).
     stickslip()
         .arg("simulate")
@@ -284,7 +283,7 @@ fn finding_08_a_number_beyond_double_precision_is_called_one() {
         .args(["--set", "friction.model=infinite"])
         .assert()
         .code(2)
-        .stderr(predicate::str::contains("out of the range").not());
+        .stderr(common::contains("out of the range").not());
 }
 
 #[test]
@@ -345,7 +344,7 @@ fn finding_08_threads_errors_give_one_range() {
 /// Interrupt a long sweep into `out` (relative to `dir`) once its rows file is being written.
 fn interrupt_sweep(dir: &Path, out: &str) {
     // 2.7 million points: several seconds of rows after the temporary file appears.
-    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("stickslip"))
+    let mut child = std::process::Command::new(common::cargo_bin("stickslip"))
         .arg("sweep")
         .arg(problem("seed-sweep.toml"))
         .args([
@@ -390,7 +389,7 @@ fn finding_10_sigint_removes_every_directory_level_the_sweep_created() {
 fn finding_10_help_into_a_full_device_is_an_error() {
     for args in [&["--help"][..], &["--version"], &["simulate", "--help"]] {
         let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
-        let out = std::process::Command::new(assert_cmd::cargo::cargo_bin("stickslip"))
+        let out = std::process::Command::new(common::cargo_bin("stickslip"))
             .args(args)
             .stdout(full)
             .output()
@@ -406,7 +405,7 @@ fn finding_10_help_into_a_full_device_is_an_error() {
         .arg("--help")
         .assert()
         .success()
-        .stdout(predicate::str::contains("Usage: stickslip"));
+        .stdout(common::contains("Usage: stickslip"));
 }
 
 #[test]

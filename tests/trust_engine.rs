@@ -5,7 +5,7 @@ use crate::common;
 
 use common::problem;
 
-use assert_cmd::Command;
+use common::Command;
 use stickslip::engine::method::steady_sliding;
 use stickslip::Problem;
 

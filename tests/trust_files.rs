@@ -13,7 +13,6 @@ use std::io::Write;
 use std::os::unix::fs::{FileTypeExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 
-use predicates::prelude::*;
 use stickslip::io::files as output;
 
 /// The shards 1..=n of the seed sweep in `root/s1` … `root/sn`.
@@ -206,7 +205,7 @@ fn defect_14_merge_refuses_an_out_among_its_inputs() {
             .arg(&out)
             .assert()
             .code(2)
-            .stderr(predicate::str::contains(format!(
+            .stderr(common::contains(format!(
                 "--out = {}: must be a directory apart from the shards'",
                 out.display()
             )));
@@ -234,7 +233,7 @@ fn defect_03_special_files_stay_special() {
         .args(["--series", "/dev/null", "--plot", "/dev/null"])
         .assert()
         .code(2)
-        .stderr(predicate::str::contains("also given as /dev/null"));
+        .stderr(common::contains("also given as /dev/null"));
     stickslip()
         .arg("simulate")
         .arg(problem("seed-sample.toml"))
@@ -249,7 +248,7 @@ fn defect_03_special_files_stay_special() {
         .args(["--series", "/dev/full"])
         .assert()
         .code(1)
-        .stderr(predicate::str::contains("/dev/full: No space left on device"));
+        .stderr(common::contains("/dev/full: No space left on device"));
     assert!(std::fs::metadata("/dev/full").unwrap().file_type().is_char_device());
     assert!(names(Path::new("/dev")).iter().all(|n| !n.ends_with(".tmp")));
     let _ = dir;
@@ -315,7 +314,7 @@ fn defect_03_a_directory_target_is_refused_and_leaves_no_temporary_file() {
         .arg(&target)
         .assert()
         .code(2)
-        .stderr(predicate::str::contains(format!(
+        .stderr(common::contains(format!(
             "{} = a directory: must be a file to write",
             target.display()
         )));
@@ -354,7 +353,7 @@ fn defect_04_sigint_during_sweep_leaves_no_temporary_file() {
     let earlier = std::fs::read(out.join("sweep.csv")).unwrap();
     for (signal, code) in [("-INT", 130), ("-TERM", 143)] {
         // 2.7 million points: several seconds of rows after the temporary file appears.
-        let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("stickslip"))
+        let mut child = std::process::Command::new(common::cargo_bin("stickslip"))
             .arg("sweep")
             .arg(problem("seed-sweep.toml"))
             .args([
@@ -404,7 +403,7 @@ fn defect_04_a_report_that_cannot_be_written_leaves_the_earlier_report_intact() 
         .arg(&out)
         .assert()
         .code(2)
-        .stderr(predicate::str::contains("report.html = a directory"));
+        .stderr(common::contains("report.html = a directory"));
     let unchanged = || {
         for (name, bytes) in &before {
             if name != "report.html" {
@@ -424,7 +423,7 @@ fn defect_04_a_report_that_cannot_be_written_leaves_the_earlier_report_intact() 
         .arg(&out)
         .assert()
         .code(1)
-        .stderr(predicate::str::contains("report.html: No such file or directory"));
+        .stderr(common::contains("report.html: No such file or directory"));
     unchanged();
 }
 
@@ -453,7 +452,7 @@ fn defect_09_problem_files_are_capped_at_16_mib() {
         run.timeout(std::time::Duration::from_secs(60))
             .assert()
             .code(2)
-            .stderr(predicate::str::contains("16 MiB"));
+            .stderr(common::contains("16 MiB"));
     }
 }
 
@@ -511,7 +510,7 @@ fn defect_09_threads_are_capped() {
 /// Run the binary with stdout on /dev/full: the exit code and stderr.
 fn into_full_device(args: &[&str]) -> (Option<i32>, String) {
     let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
-    let out = std::process::Command::new(assert_cmd::cargo::cargo_bin("stickslip"))
+    let out = std::process::Command::new(common::cargo_bin("stickslip"))
         .args(args)
         .stdout(full)
         .output()
@@ -557,5 +556,5 @@ fn defect_14_shards_outside_a_job_array_is_refused() {
         .arg(dir.path().join("x"))
         .assert()
         .code(2)
-        .stderr(predicate::str::contains("cannot be used with"));
+        .stderr(common::contains("cannot be used with"));
 }

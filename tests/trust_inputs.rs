@@ -4,7 +4,7 @@
 use crate::common;
 use std::path::{Path, PathBuf};
 
-use assert_cmd::Command;
+use common::Command;
 use stickslip::problem::fields::Field;
 use stickslip::problem::scenario::Scenario;
 use stickslip::query::boundary::Branches;

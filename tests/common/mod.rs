@@ -1,12 +1,14 @@
 //! Independent references shared by the tests: designs and their exact
 //! metrics, a brute-force simulation (also the benchmarks' baseline), an HTML
-//! tree reader, golden files and temporary directories.
+//! tree reader, a command runner, golden files and temporary directories.
 #![allow(dead_code)]
 
 pub mod brute_force;
+pub mod cmd;
 pub mod designs;
 pub mod html;
 
+pub use cmd::{cargo_bin, contains, starts_with, Command};
 pub use designs::*;
 
 /// Cases per property test: `PROPTEST_CASES` if set (long runs), else `default`.
@@ -27,8 +29,8 @@ pub fn seed() -> proptest::test_runner::RngSeed {
 }
 
 /// The binary, outside any job array whatever the test's environment.
-pub fn stickslip() -> assert_cmd::Command {
-    let mut command = assert_cmd::Command::cargo_bin("stickslip").unwrap();
+pub fn stickslip() -> cmd::Command {
+    let mut command = cmd::Command::cargo_bin("stickslip").unwrap();
     for name in [
         "SLURM_ARRAY_TASK_ID",
         "SLURM_ARRAY_TASK_MIN",
