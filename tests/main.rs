@@ -17,6 +17,7 @@ mod library_api;
 mod numerical;
 mod output_safety;
 mod properties;
+mod readme;
 mod report;
 mod report_honesty;
 mod report_provenance;
