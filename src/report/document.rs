@@ -74,7 +74,7 @@ pub fn figures(g: &Guideline) -> Result<Vec<Figure>, String> {
                 "Sticking time and stick-slip frequency against {}, other parameters at the design's values.",
                 trend.field.path()
             ),
-            svg: plot::trend_svg(trend)?,
+            svg: plot::trend_svg(trend, trend.field.value_in(&g.design, 0.0))?,
         });
     }
     for map in &g.maps {
@@ -498,7 +498,9 @@ h1{font-size:1.7em;border-bottom:2px solid #444}h2{margin-top:2em;border-bottom:
 table{border-collapse:collapse;margin:1em 0;width:100%}th,td{border:1px solid #bbb;padding:.35em .6em;text-align:left;vertical-align:top}\
 th{background:#eee}td.holds{background:#dff0d8}td.holds-only-in-a-range{background:#fcf8e3}td.does-not-hold{background:#f2dede}\
 figure{margin:1.5em 0;page-break-inside:avoid;break-inside:avoid}figure svg{max-width:100%;height:auto;display:block}\
-figcaption{font-size:.9em;color:#555}@media print{body{margin:0;max-width:none}h2{page-break-after:avoid}figure svg{max-height:115mm;width:auto;margin:0 auto}}";
+figcaption{font-size:.9em;color:#555}table.claims,tr{page-break-inside:avoid;break-inside:avoid}\
+@media print{body{margin:0;max-width:none}h2{page-break-after:avoid;break-after:avoid}figure svg{width:100%;max-width:100%;height:auto;margin:0}\
+figure,table.claims{page-break-inside:avoid;break-inside:avoid}}";
 
 /// The whole report as one self-contained HTML page.
 pub fn html(g: &Guideline, figures: &[Figure], blocks: &[Block]) -> String {

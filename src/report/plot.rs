@@ -1,12 +1,76 @@
 //! SVG figures (plotters, SVG backend, no system fonts needed).
+//!
+//! Sizes are chosen for print: every figure is [`WIDTH`] pixels wide and its
+//! smallest text is [`SMALL`] (plotters' size; the SVG's `font-size` is that
+//! over 1.24), so that at the 17 cm text width of an A4 page no text is
+//! smaller than 9 pt. Two things plotters' SVG backend cannot do are done on
+//! its text afterwards, by [`finish`]: dashed strokes (a dashed line and its
+//! legend sample are drawn in a stand-in colour, then given their colour and
+//! one `stroke-dasharray`), and heat-map cells (a stand-in rectangle drawn in
+//! their place in the drawing order is replaced by one `<path>` per colour,
+//! each cell a run of equal colour along a row, so a map of 101 × 101 cells
+//! is tens of kilobytes while its boundary stays an exact polyline).
+
+use std::fmt::Write as _;
 
 use plotters::coord::types::RangedCoordf64;
+use plotters::coord::CoordTranslate;
 use plotters::prelude::*;
 
 use crate::engine::trajectory::State;
 use crate::query::figures::FigureData;
 use crate::query::guideline::Trend;
 use crate::query::safe_region::{AxisRange, Boundary2d, SafeIntervals};
+
+/// Width of every figure in pixels: with [`SMALL`] text, 9 pt at 17 cm.
+pub const WIDTH: u32 = 800;
+/// The smallest text: tick labels, legends, the colour scale.
+const SMALL: u32 = 19;
+/// Axis titles.
+const MEDIUM: u32 = 20;
+/// Figure titles.
+const LARGE: u32 = 22;
+/// Room right of a chart for half of its last tick label.
+const RIGHT_MARGIN: u32 = 34;
+/// Length of a legend's line sample, long enough to show a dash pattern.
+const SAMPLE: i32 = 30;
+
+/// Stand-in colours of dashed strokes and the colour [`finish`] gives them.
+const DASHED_BLACK: RGBColor = RGBColor(1, 1, 1);
+const DASHED_RED: RGBColor = RGBColor(254, 1, 1);
+const DASHES: [(RGBColor, RGBColor); 2] = [(DASHED_BLACK, BLACK), (DASHED_RED, RED)];
+/// The dash pattern of every dashed line and its legend sample.
+pub const DASH_PATTERN: &str = "8 5";
+/// Stand-in colour of the rectangle that [`finish`] replaces by the heat map's cells.
+const CELLS_SLOT: RGBColor = RGBColor(1, 2, 3);
+/// Colour levels of a heat map's scale.
+const LEVELS: usize = 64;
+/// Marker of the current design on the maps and the universal chart.
+const DESIGN: RGBColor = BLUE;
+
+fn hex(c: RGBColor) -> String {
+    format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
+}
+
+/// The SVG text as plotters left it, with dashed strokes given their colour
+/// and pattern, and the heat map's `cells` (if any) in place of their stand-in.
+fn finish(mut svg: String, cells: Option<&str>) -> String {
+    for (stand_in, colour) in DASHES {
+        svg = svg.replace(
+            &format!("stroke=\"{}\"", hex(stand_in)),
+            &format!("stroke=\"{}\" stroke-dasharray=\"{DASH_PATTERN}\"", hex(colour)),
+        );
+    }
+    if let Some(cells) = cells {
+        let slot = format!("fill=\"{}\"", hex(CELLS_SLOT));
+        if let Some(at) = svg.find(&slot) {
+            let start = svg[..at].rfind('<').unwrap_or(at);
+            let end = svg[at..].find("/>\n").map_or(svg.len(), |e| at + e + 3);
+            svg.replace_range(start..end, cells);
+        }
+    }
+    svg
+}
 
 /// The legend of a 2-D chart, in one style for every figure.
 fn draw_legend<'a, DB: DrawingBackend + 'a>(
@@ -18,9 +82,91 @@ fn draw_legend<'a, DB: DrawingBackend + 'a>(
         .position(position)
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
-        .label_font(("sans-serif", 14))
+        .label_font(("sans-serif", SMALL))
+        .legend_area_size(SAMPLE + 8)
         .draw()
         .map_err(draw_error)
+}
+
+/// A legend's line sample in `style`.
+fn sample(style: ShapeStyle) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + SAMPLE, y)], style)
+}
+
+/// A legend's filled-box sample.
+fn swatch(colour: RGBColor) -> impl Fn((i32, i32)) -> Rectangle<(i32, i32)> {
+    move |(x, y)| Rectangle::new([(x, y - 6), (x + SAMPLE, y + 6)], colour.filled())
+}
+
+/// The legend corner farthest from `at` in the chart `x × y`, so that the
+/// legend never covers the point.
+fn far_corner(x: (f64, f64), y: (f64, f64), at: (f64, f64)) -> SeriesLabelPosition {
+    let left = at.0 < 0.5 * (x.0 + x.1);
+    let low = at.1 < 0.5 * (y.0 + y.1);
+    match (left, low) {
+        (true, true) => SeriesLabelPosition::UpperRight,
+        (true, false) => SeriesLabelPosition::LowerRight,
+        (false, true) => SeriesLabelPosition::UpperLeft,
+        (false, false) => SeriesLabelPosition::LowerLeft,
+    }
+}
+
+/// `lo..hi` widened by 4 % of its span at each end that `mark` lies within
+/// 2 % of, so that a mark at the end of a range is drawn inside the plot
+/// rather than on its axis.
+fn padded(lo: f64, hi: f64, mark: f64) -> (f64, f64) {
+    let span = hi - lo;
+    if !(span > 0.0) || !mark.is_finite() {
+        return (lo, hi);
+    }
+    let near = |end: f64| (mark - end).abs() <= 0.02 * span;
+    (
+        if near(lo) { lo - 0.04 * span } else { lo },
+        if near(hi) { hi + 0.04 * span } else { hi },
+    )
+}
+
+/// Estimated width in pixels of `text` in sans-serif at plotters' `size`:
+/// 0.6 em a character, generous for digits and lower case.
+fn text_width(text: &str, size: u32) -> i32 {
+    (0.6 * f64::from(size) / 1.24 * text.chars().count() as f64).ceil() as i32
+}
+
+/// `area` below its title, which is drawn centred at [`LARGE`] size, or in
+/// two lines at [`MEDIUM`] size when it is too long for one: before and after
+/// its " — " (the fixed values of a sweep's figure) or else at a space near its middle.
+fn titled<'a>(
+    area: &DrawingArea<SVGBackend<'a>, plotters::coord::Shift>,
+    title: &str,
+) -> Result<DrawingArea<SVGBackend<'a>, plotters::coord::Shift>, String> {
+    let width = area.dim_in_pixel().0 as i32;
+    let lines: Vec<String> = if text_width(title, LARGE) <= width - 20 {
+        vec![title.to_string()]
+    } else if let Some((a, b)) = title.split_once(" — ") {
+        vec![a.to_string(), b.to_string()]
+    } else {
+        let middle = title.len() / 2;
+        let cut = title
+            .match_indices(' ')
+            .map(|(i, _)| i)
+            .min_by_key(|&i| i.abs_diff(middle))
+            .unwrap_or(title.len());
+        vec![title[..cut].to_string(), title[cut..].trim().to_string()]
+    };
+    let size = if lines.len() == 1 { LARGE } else { MEDIUM };
+    let style = ("sans-serif", size)
+        .into_font()
+        .color(&BLACK)
+        .pos(plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Center,
+            plotters::style::text_anchor::VPos::Top,
+        ));
+    let line_height = (f64::from(size) * 1.15).ceil() as i32;
+    for (k, line) in lines.iter().enumerate() {
+        area.draw_text(line, &style, (width / 2, 6 + k as i32 * line_height))
+            .map_err(draw_error)?;
+    }
+    Ok(area.margin(10 + lines.len() as i32 * line_height, 0, 0, 0))
 }
 
 /// Drawing errors carry no data worth keeping; the renderer reports them as text.
@@ -47,21 +193,20 @@ fn range_of(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
 pub fn time_response_svg(title: &str, samples: &[State], drive_velocity: f64) -> Result<String, String> {
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (900, 900)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, 960)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_error)?;
-        let root = root.titled(title, ("sans-serif", 22)).map_err(draw_error)?;
+        let root = titled(&root, title)?;
         let panels = root.split_evenly((3, 1));
         let t_end = samples.last().map_or(1.0, |s| s.t).max(f64::MIN_POSITIVE);
-        type Curve<'a> = (&'a str, RGBColor, bool, Box<dyn Fn(&State) -> f64 + 'a>);
+        type Curve<'a> = (&'a str, RGBColor, Box<dyn Fn(&State) -> f64 + 'a>);
         let specs: [(&str, Vec<Curve>); 3] = [
             (
                 "displacement [m]",
                 vec![
-                    ("block x", BLUE, false, Box::new(|s: &State| s.x)),
+                    ("block x", BLUE, Box::new(|s: &State| s.x)),
                     (
                         "driver y = u t",
-                        BLACK,
-                        true,
+                        DASHED_BLACK,
                         Box::new(move |s: &State| drive_velocity * s.t),
                     ),
                 ],
@@ -69,48 +214,49 @@ pub fn time_response_svg(title: &str, samples: &[State], drive_velocity: f64) ->
             (
                 "velocity [m/s]",
                 vec![
-                    ("block v", RED, false, Box::new(|s: &State| s.v)),
-                    ("driver u", BLACK, true, Box::new(move |_: &State| drive_velocity)),
+                    ("block v", RED, Box::new(|s: &State| s.v)),
+                    ("driver u", DASHED_BLACK, Box::new(move |_: &State| drive_velocity)),
                 ],
             ),
             (
                 "friction force [N]",
-                vec![(
-                    "friction",
-                    RGBColor(0, 140, 0),
-                    false,
-                    Box::new(|s: &State| s.friction_force),
-                )],
+                vec![("friction", RGBColor(0, 140, 0), Box::new(|s: &State| s.friction_force))],
             ),
         ];
         for (panel, (y_label, curves)) in panels.iter().zip(specs) {
-            let y_range = range_of(curves.iter().flat_map(|(_, _, _, f)| samples.iter().map(f)));
+            let y_range = range_of(curves.iter().flat_map(|(_, _, f)| samples.iter().map(f)));
+            // Head room for the legend above the curves.
+            let y_range = if curves.len() > 1 {
+                y_range.start..y_range.end + 0.35 * (y_range.end - y_range.start)
+            } else {
+                y_range
+            };
             let mut chart = ChartBuilder::on(panel)
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(80)
+                .margin(8)
+                .margin_right(RIGHT_MARGIN)
+                .x_label_area_size(48)
+                .y_label_area_size(78)
                 .build_cartesian_2d(0.0..t_end, y_range)
                 .map_err(draw_error)?;
             chart
                 .configure_mesh()
                 .x_desc("time t [s]")
                 .y_desc(y_label)
-                .label_style(("sans-serif", 14))
+                .x_labels(8)
+                .y_labels(6)
+                .label_style(("sans-serif", SMALL))
+                .axis_desc_style(("sans-serif", MEDIUM))
+                .light_line_style(BLACK.mix(0.04))
                 .draw()
                 .map_err(draw_error)?;
-            for (name, color, dashed, f) in &curves {
+            for (name, color, f) in &curves {
                 let points: Vec<(f64, f64)> = samples.iter().map(|s| (s.t, f(s))).collect();
                 let style = ShapeStyle::from(color).stroke_width(2);
-                let series = if *dashed {
-                    chart.draw_series(DashedLineSeries::new(points, 6, 4, style))
-                } else {
-                    chart.draw_series(LineSeries::new(points, style))
-                }
-                .map_err(draw_error)?;
-                let legend_color = *color;
-                series
+                chart
+                    .draw_series(LineSeries::new(points, style))
+                    .map_err(draw_error)?
                     .label(*name)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], legend_color));
+                    .legend(sample(style));
             }
             if curves.len() < 2 {
                 continue;
@@ -119,42 +265,107 @@ pub fn time_response_svg(title: &str, samples: &[State], drive_velocity: f64) ->
         }
         root.present().map_err(draw_error)?;
     }
-    Ok(svg)
+    Ok(finish(svg, None))
 }
 
-/// Filled cells centred on the samples `xs × ys`, their edges half-way
-/// between neighbouring samples, coloured by `color(i, j)`.
-fn cells(xs: &[f64], ys: &[f64], color: impl Fn(usize, usize) -> RGBColor) -> Vec<Rectangle<(f64, f64)>> {
-    let edges = |v: &[f64]| -> Vec<f64> {
-        let mut e = vec![v[0]];
+/// Edges of the cells centred on the samples `v`: half-way between
+/// neighbours, the outer ones at the first and last sample.
+fn edges(v: &[f64]) -> Vec<f64> {
+    let mut e = Vec::with_capacity(v.len() + 1);
+    if let (Some(&first), Some(&last)) = (v.first(), v.last()) {
+        e.push(first);
         e.extend(v.windows(2).map(|w| 0.5 * (w[0] + w[1])));
-        e.push(v[v.len() - 1]);
-        e
-    };
+        e.push(last);
+    }
+    e
+}
+
+/// Filled cells centred on the samples `xs × ys`, coloured by `colour(i, j)`,
+/// as SVG text: one `<path>` per colour, each horizontal run of equal colour
+/// one rectangle of it, in the pixel positions `to_px` gives.
+fn cell_paths(
+    xs: &[f64],
+    ys: &[f64],
+    to_px: impl Fn(f64, f64) -> (i32, i32),
+    colour: impl Fn(usize, usize) -> RGBColor,
+) -> String {
     let (xe, ye) = (edges(xs), edges(ys));
-    let mut out = Vec::with_capacity(xs.len() * ys.len());
-    for i in 0..xs.len() {
-        for j in 0..ys.len() {
-            out.push(Rectangle::new(
-                [(xe[i], ye[j]), (xe[i + 1], ye[j + 1])],
-                color(i, j).filled(),
-            ));
+    if xe.is_empty() || ye.is_empty() {
+        return String::new();
+    }
+    let px: Vec<i32> = xe.iter().map(|&x| to_px(x, ye[0]).0).collect();
+    let py: Vec<i32> = ye.iter().map(|&y| to_px(xe[0], y).1).collect();
+    let mut paths: Vec<(RGBColor, String)> = Vec::new();
+    for j in 0..ys.len() {
+        let (top, bottom) = (py[j].min(py[j + 1]), py[j].max(py[j + 1]));
+        if top == bottom {
+            continue;
+        }
+        let mut i = 0;
+        while i < xs.len() {
+            let c = colour(i, j);
+            let mut k = i + 1;
+            while k < xs.len() && colour(k, j) == c {
+                k += 1;
+            }
+            let (left, right) = (px[i].min(px[k]), px[i].max(px[k]));
+            if right > left {
+                let slot = match paths.iter().position(|p| p.0 == c) {
+                    Some(s) => s,
+                    None => {
+                        paths.push((c, String::new()));
+                        paths.len() - 1
+                    }
+                };
+                let _ = write!(paths[slot].1, "M{left} {top}H{right}V{bottom}H{left}Z");
+            }
+            i = k;
         }
     }
+    let mut out = String::from("<g class=\"cells\" shape-rendering=\"crispEdges\" stroke=\"none\">\n");
+    for (c, d) in paths {
+        let _ = writeln!(out, "<path fill=\"{}\" d=\"{d}\"/>", hex(c));
+    }
+    out.push_str("</g>\n");
     out
 }
 
-/// Colour of a metric value scaled to `[lo, hi]`; grey where undefined.
-fn value_color(v: f64, lo: f64, hi: f64) -> RGBColor {
+/// The stand-in that [`finish`] replaces by the cells: drawn where the cells
+/// belong in the drawing order (after the axes, before the curves).
+fn cells_slot<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    at: (f64, f64),
+) -> Result<(), String> {
+    chart
+        .draw_series([Rectangle::new([at, at], CELLS_SLOT.filled())])
+        .map_err(draw_error)?;
+    Ok(())
+}
+
+/// Colour level (`0..LEVELS`) of a metric value scaled to `[lo, hi]`; `None` where undefined.
+fn level(v: f64, lo: f64, hi: f64) -> Option<usize> {
     if !v.is_finite() {
-        return RGBColor(200, 200, 200);
+        return None;
     }
     let t = if hi > lo {
         ((v - lo) / (hi - lo)).clamp(0.0, 1.0)
     } else {
         0.0
     };
-    ViridisRGB::get_color(t)
+    Some((t * (LEVELS - 1) as f64).round() as usize)
+}
+
+/// Colour of a level; grey where undefined.
+fn level_color(level: Option<usize>) -> RGBColor {
+    match level {
+        Some(l) => ViridisRGB::get_color(l as f64 / (LEVELS - 1) as f64),
+        None => RGBColor(200, 200, 200),
+    }
+}
+
+/// Colour of a metric value scaled to `[lo, hi]`, one of [`LEVELS`]; grey where undefined.
+fn value_color(v: f64, lo: f64, hi: f64) -> RGBColor {
+    level_color(level(v, lo, hi))
 }
 
 fn finite_range<'a>(rows: impl Iterator<Item = &'a Vec<f64>>) -> (f64, f64) {
@@ -172,92 +383,129 @@ fn metric_label(figure: &FigureData) -> String {
     }
 }
 
-/// The metric over the sweep's own grid as a 3-D surface (the reference
-/// paper's Figs. 4–6).
+/// Indices `0..n` thinned to at most `most`, the first and last kept.
+fn thinned(n: usize, most: usize) -> Vec<usize> {
+    if n <= most || most < 2 {
+        return (0..n).collect();
+    }
+    let stride = (n - 1).div_ceil(most - 1);
+    let mut out: Vec<usize> = (0..n).step_by(stride).collect();
+    if out.last() != Some(&(n - 1)) {
+        out.push(n - 1);
+    }
+    out
+}
+
+/// Most mesh lines of a surface per axis.
+const SURFACE_MESH: usize = 31;
+
+/// The metric over the two parameters as a 3-D surface (the reference
+/// paper's Figs. 4–6), on the finer of the sweep's grid and the map's,
+/// thinned to at most 31 lines per axis.
 pub fn sweep_surface_svg(figure: &FigureData) -> Result<String, String> {
+    let (xs_all, ys_all, values) = if figure.map_x.len() * figure.map_y.len() > figure.x.values.len() * figure.y.values.len() {
+        (&figure.map_x, &figure.map_y, &figure.map)
+    } else {
+        (&figure.x.values, &figure.y.values, &figure.surface)
+    };
+    let (ix, iy) = (thinned(xs_all.len(), SURFACE_MESH), thinned(ys_all.len(), SURFACE_MESH));
+    let xs: Vec<f64> = ix.iter().map(|&i| xs_all[i]).collect();
+    let ys: Vec<f64> = iy.iter().map(|&j| ys_all[j]).collect();
+    let grid: Vec<Vec<f64>> = ix.iter().map(|&i| iy.iter().map(|&j| values[i][j]).collect()).collect();
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (960, 760)).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_error)?;
-        let root = root.titled(&figure.title, ("sans-serif", 18)).map_err(draw_error)?;
+        let canvas = SVGBackend::with_string(&mut svg, (WIDTH, 720)).into_drawing_area();
+        canvas.fill(&WHITE).map_err(draw_error)?;
+        let root = titled(&canvas, &figure.title)?;
         let (x_lo, x_hi) = figure.x.range();
         let (y_lo, y_hi) = figure.y.range();
-        let (z_lo, z_hi) = finite_range(figure.surface.iter());
+        let (z_lo, z_hi) = finite_range(grid.iter());
         let z_top = if z_hi > z_lo { z_hi } else { z_lo + 1.0 };
         let mut chart = ChartBuilder::on(&root)
-            .margin(30)
+            .margin(10)
+            .margin_bottom(40)
             .build_cartesian_3d(x_lo..x_hi, z_lo..z_top, y_lo..y_hi)
             .map_err(draw_error)?;
         chart.with_projection(|mut p| {
             p.yaw = 0.6;
             p.pitch = 0.35;
-            p.scale = 0.8;
+            p.scale = 0.72;
             p.into_matrix()
         });
         chart
             .configure_axes()
-            .light_grid_style(BLACK.mix(0.12))
-            .max_light_lines(4)
-            .label_style(("sans-serif", 13))
+            .light_grid_style(BLACK.mix(0.08))
+            .max_light_lines(1)
+            .x_labels(5)
+            .y_labels(5)
+            .z_labels(5)
+            .label_style(("sans-serif", SMALL))
             .draw()
             .map_err(draw_error)?;
         let lookup = |values: &[f64], v: f64| values.iter().position(|&w| w == v).unwrap_or(0);
         let height = |xv: f64, yv: f64| {
-            let h = figure.surface[lookup(&figure.x.values, xv)][lookup(&figure.y.values, yv)];
+            let h = grid[lookup(&xs, xv)][lookup(&ys, yv)];
             if h.is_finite() {
                 h
             } else {
                 z_lo
             }
         };
-        let style = |h: &f64| value_color(*h, z_lo, z_top).mix(0.85).filled();
+        let style = |h: &f64| value_color(*h, z_lo, z_top).mix(0.9).filled();
         chart
-            .draw_series(
-                SurfaceSeries::xoz(figure.x.values.iter().copied(), figure.y.values.iter().copied(), height)
-                    .style_func(&style),
-            )
+            .draw_series(SurfaceSeries::xoz(xs.iter().copied(), ys.iter().copied(), height).style_func(&style))
             .map_err(draw_error)?;
-        let label_style = ("sans-serif", 15).into_font().color(&BLACK);
-        // Each title at the middle of the edge that carries its axis's ticks.
+        // Each title beyond the tick labels of the edge that carries its
+        // axis's ticks, moved inwards where it would run off the canvas.
         let labels = [
             (
                 figure.x.field.label(),
-                (0.5 * (x_lo + x_hi), z_lo, y_hi + 0.12 * (y_hi - y_lo)),
+                (0.5 * (x_lo + x_hi), z_lo, y_hi + 0.42 * (y_hi - y_lo)),
             ),
             (
                 figure.y.field.label(),
-                (x_hi + 0.08 * (x_hi - x_lo), z_lo, 0.5 * (y_lo + y_hi)),
+                (x_hi + 0.32 * (x_hi - x_lo), z_lo, 0.5 * (y_lo + y_hi)),
             ),
-            (metric_label(figure), (x_lo, z_top + 0.06 * (z_top - z_lo), y_lo)),
+            (metric_label(figure), (x_lo, z_top + 0.1 * (z_top - z_lo), y_lo)),
         ];
-        chart
-            .draw_series(
-                labels
-                    .iter()
-                    .map(|(text, at)| Text::new(text.clone(), *at, label_style.clone())),
-            )
-            .map_err(draw_error)?;
-        root.present().map_err(draw_error)?;
+        let style = ("sans-serif", MEDIUM).into_font().color(&BLACK).pos(
+            plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Center,
+            ),
+        );
+        for (text, at) in labels {
+            let (px, py) = chart.as_coord_spec().translate(&at);
+            let half = text_width(&text, MEDIUM) / 2 + 6;
+            let px = px.clamp(half, WIDTH as i32 - half);
+            canvas.draw_text(&text, &style, (px, py)).map_err(draw_error)?;
+        }
+        canvas.present().map_err(draw_error)?;
     }
-    Ok(svg)
+    Ok(finish(svg, None))
 }
+
+/// Radius of a sweep grid point's dot.
+const DOT: i32 = 4;
 
 /// The metric over a fine grid as a heat map with a colour scale, the
 /// sweep's grid points, and the exact stick-slip boundary (`M = 0`).
 pub fn sweep_map_svg(figure: &FigureData) -> Result<String, String> {
     let mut svg = String::new();
+    let cells;
     {
-        let root = SVGBackend::with_string(&mut svg, (960, 760)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, 700)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_error)?;
-        let root = root.titled(&figure.title, ("sans-serif", 18)).map_err(draw_error)?;
-        let (main, scale_area) = root.split_horizontally(820);
+        let root = titled(&root, &figure.title)?;
+        let (main, scale_area) = root.split_horizontally(WIDTH - 130);
         let (x_lo, x_hi) = figure.x.range();
         let (y_lo, y_hi) = figure.y.range();
         let (v_lo, v_hi) = finite_range(figure.map.iter());
         let mut chart = ChartBuilder::on(&main)
-            .margin(15)
-            .x_label_area_size(50)
-            .y_label_area_size(70)
+            .margin(10)
+            .margin_right(RIGHT_MARGIN)
+            .x_label_area_size(56)
+            .y_label_area_size(78)
             .build_cartesian_2d(x_lo..x_hi, y_lo..y_hi)
             .map_err(draw_error)?;
         chart
@@ -265,69 +513,75 @@ pub fn sweep_map_svg(figure: &FigureData) -> Result<String, String> {
             .disable_mesh()
             .x_desc(figure.x.field.label())
             .y_desc(figure.y.field.label())
-            .label_style(("sans-serif", 14))
+            .x_labels(6)
+            .y_labels(6)
+            .label_style(("sans-serif", SMALL))
+            .axis_desc_style(("sans-serif", MEDIUM))
             .draw()
             .map_err(draw_error)?;
-        chart
-            .draw_series(cells(&figure.map_x, &figure.map_y, |i, j| {
-                value_color(figure.map[i][j], v_lo, v_hi)
-            }))
-            .map_err(draw_error)?;
+        cells = cell_paths(
+            &figure.map_x,
+            &figure.map_y,
+            |x, y| chart.backend_coord(&(x, y)),
+            |i, j| value_color(figure.map[i][j], v_lo, v_hi),
+        );
+        cells_slot(&mut chart, (x_lo, y_lo))?;
         chart
             .draw_series(figure.x.values.iter().flat_map(|&xv| {
-                figure
-                    .y
-                    .values
-                    .iter()
-                    .map(move |&yv| Circle::new((xv, yv), 3, WHITE.mix(0.9).filled()))
+                figure.y.values.iter().map(move |&yv| {
+                    EmptyElement::at((xv, yv))
+                        + Circle::new((0, 0), DOT, WHITE.filled())
+                        + Circle::new((0, 0), DOT, BLACK.stroke_width(1))
+                })
             }))
             .map_err(draw_error)?
             .label("sweep grid points")
-            .legend(|(x, y)| Circle::new((x + 10, y), 3, BLACK.filled()));
+            .legend(|(x, y)| {
+                EmptyElement::at((x + SAMPLE / 2, y))
+                    + Circle::new((0, 0), DOT, WHITE.filled())
+                    + Circle::new((0, 0), DOT, BLACK.stroke_width(1))
+            });
         for (k, branch) in figure.boundary.iter().enumerate() {
+            let style = ShapeStyle::from(&RED).stroke_width(3);
             let series = chart
-                .draw_series(LineSeries::new(
-                    branch.iter().copied(),
-                    ShapeStyle::from(&RED).stroke_width(3),
-                ))
+                .draw_series(LineSeries::new(branch.iter().copied(), style))
                 .map_err(draw_error)?;
             if k == 0 {
-                series
-                    .label("stick-slip boundary (velocity margin = 0)")
-                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(3)));
+                series.label("stick-slip boundary (margin = 0)").legend(sample(style));
             }
         }
         draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
 
+        let v_top = if v_hi > v_lo { v_hi } else { v_lo + 1.0 };
         let mut scale = ChartBuilder::on(&scale_area)
-            .margin_top(15)
-            .margin_bottom(65)
-            .margin_right(10)
-            .y_label_area_size(60)
-            .caption(metric_label(figure), ("sans-serif", 13))
-            .build_cartesian_2d(0.0..1.0, v_lo..if v_hi > v_lo { v_hi } else { v_lo + 1.0 })
+            .margin_top(10)
+            .margin_bottom(66)
+            .margin_right(12)
+            .y_label_area_size(78)
+            .caption(metric_label(figure), ("sans-serif", SMALL))
+            .build_cartesian_2d(0.0..1.0, v_lo..v_top)
             .map_err(draw_error)?;
         scale
             .configure_mesh()
             .disable_mesh()
             .disable_x_axis()
-            .label_style(("sans-serif", 12))
+            .y_labels(8)
+            .label_style(("sans-serif", SMALL))
             .draw()
             .map_err(draw_error)?;
-        let steps = 100;
-        let span = if v_hi > v_lo { v_hi - v_lo } else { 1.0 };
+        let span = v_top - v_lo;
         scale
-            .draw_series((0..steps).map(|i| {
+            .draw_series((0..LEVELS).map(|l| {
                 let (a, b) = (
-                    v_lo + span * i as f64 / steps as f64,
-                    v_lo + span * (i + 1) as f64 / steps as f64,
+                    v_lo + span * l as f64 / LEVELS as f64,
+                    v_lo + span * (l + 1) as f64 / LEVELS as f64,
                 );
-                Rectangle::new([(0.0, a), (1.0, b)], value_color(0.5 * (a + b), v_lo, v_hi).filled())
+                Rectangle::new([(0.0, a), (1.0, b)], level_color(Some(l)).filled())
             }))
             .map_err(draw_error)?;
         root.present().map_err(draw_error)?;
     }
-    Ok(svg)
+    Ok(finish(svg, Some(&cells)))
 }
 
 const SAFE_FILL: RGBColor = RGBColor(200, 235, 200);
@@ -335,64 +589,74 @@ const STICK_FILL: RGBColor = RGBColor(245, 205, 200);
 
 /// The safe region in two parameters: the safe side shaded green, the
 /// stick-slip side red, the boundary traced by root finding in black, and
-/// the current design marked.
+/// the current design marked (the ranges padded where it lies on their end).
 pub fn safe_region_svg(region: &Boundary2d, design: (f64, f64), title: &str) -> Result<String, String> {
     let mut svg = String::new();
+    let cells;
     {
-        let root = SVGBackend::with_string(&mut svg, (900, 720)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, 660)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_error)?;
-        let root = root.titled(title, ("sans-serif", 18)).map_err(draw_error)?;
+        let root = titled(&root, title)?;
         let (x, y) = (&region.x, &region.y);
+        let (x_lo, x_hi) = padded(x.lo, x.hi, design.0);
+        let (y_lo, y_hi) = padded(y.lo, y.hi, design.1);
         let mut chart = ChartBuilder::on(&root)
-            .margin(15)
-            .x_label_area_size(50)
-            .y_label_area_size(80)
-            .build_cartesian_2d(x.lo..x.hi, y.lo..y.hi)
+            .margin(10)
+            .margin_right(RIGHT_MARGIN)
+            .x_label_area_size(56)
+            .y_label_area_size(78)
+            .build_cartesian_2d(x_lo..x_hi, y_lo..y_hi)
             .map_err(draw_error)?;
         chart
             .configure_mesh()
             .x_desc(x.field.label())
             .y_desc(y.field.label())
-            .label_style(("sans-serif", 14))
+            .x_labels(8)
+            .y_labels(8)
+            .label_style(("sans-serif", SMALL))
+            .axis_desc_style(("sans-serif", MEDIUM))
             .light_line_style(BLACK.mix(0.05))
             .draw()
             .map_err(draw_error)?;
-        chart
-            .draw_series(cells(&region.xs, &region.ys, |i, j| match region.safe[i][j] {
+        cells = cell_paths(
+            &region.xs,
+            &region.ys,
+            |a, b| chart.backend_coord(&(a, b)),
+            |i, j| match region.safe[i][j] {
                 Some(true) => SAFE_FILL,
                 Some(false) => STICK_FILL,
                 None => RGBColor(220, 220, 220),
-            }))
-            .map_err(draw_error)?;
+            },
+        );
+        cells_slot(&mut chart, (x_lo, y_lo))?;
         for (k, branch) in region.branches.iter().enumerate() {
+            let style = BLACK.stroke_width(3);
             let series = chart
-                .draw_series(LineSeries::new(branch.iter().copied(), BLACK.stroke_width(3)))
+                .draw_series(LineSeries::new(branch.iter().copied(), style))
                 .map_err(draw_error)?;
             if k == 0 {
-                series
-                    .label("boundary (velocity margin = target)")
-                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(3)));
+                series.label("boundary (margin = target)").legend(sample(style));
             }
         }
         chart
-            .draw_series(std::iter::once(Cross::new(design, 8, BLUE.stroke_width(3))))
+            .draw_series(std::iter::once(Cross::new(design, 9, DESIGN.stroke_width(3))))
             .map_err(draw_error)?
             .label("current design")
-            .legend(|(x, y)| Cross::new((x + 10, y), 5, BLUE.stroke_width(2)));
+            .legend(|(x, y)| Cross::new((x + SAMPLE / 2, y), 6, DESIGN.stroke_width(3)));
         chart
             .draw_series([Rectangle::new([(x.lo, y.lo), (x.lo, y.lo)], SAFE_FILL.filled())])
             .map_err(draw_error)?
             .label("no stick-slip")
-            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], SAFE_FILL.filled()));
+            .legend(swatch(SAFE_FILL));
         chart
             .draw_series([Rectangle::new([(x.lo, y.lo), (x.lo, y.lo)], STICK_FILL.filled())])
             .map_err(draw_error)?
             .label("stick-slip")
-            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], STICK_FILL.filled()));
-        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+            .legend(swatch(STICK_FILL));
+        draw_legend(&mut chart, far_corner((x_lo, x_hi), (y_lo, y_hi), design))?;
         root.present().map_err(draw_error)?;
     }
-    Ok(svg)
+    Ok(finish(svg, Some(&cells)))
 }
 
 /// The margin along one parameter with its safe intervals shaded green,
@@ -406,9 +670,9 @@ pub fn safe_intervals_svg(
 ) -> Result<String, String> {
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, 540)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_error)?;
-        let root = root.titled(title, ("sans-serif", 18)).map_err(draw_error)?;
+        let root = titled(&root, title)?;
         let y = range_of(
             region
                 .samples
@@ -417,17 +681,22 @@ pub fn safe_intervals_svg(
                 .filter(|m| m.is_finite())
                 .chain([target]),
         );
+        let (x_lo, x_hi) = padded(axis.lo, axis.hi, current);
         let mut chart = ChartBuilder::on(&root)
-            .margin(15)
-            .x_label_area_size(50)
-            .y_label_area_size(70)
-            .build_cartesian_2d(axis.lo..axis.hi, y.clone())
+            .margin(10)
+            .margin_right(RIGHT_MARGIN)
+            .x_label_area_size(56)
+            .y_label_area_size(78)
+            .build_cartesian_2d(x_lo..x_hi, y.clone())
             .map_err(draw_error)?;
         chart
             .configure_mesh()
             .x_desc(axis.field.label())
             .y_desc("velocity margin v_min/u [–]")
-            .label_style(("sans-serif", 14))
+            .x_labels(8)
+            .y_labels(8)
+            .label_style(("sans-serif", SMALL))
+            .axis_desc_style(("sans-serif", MEDIUM))
             .light_line_style(BLACK.mix(0.05))
             .draw()
             .map_err(draw_error)?;
@@ -440,112 +709,125 @@ pub fn safe_intervals_svg(
             )
             .map_err(draw_error)?
             .label("no stick-slip")
-            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], SAFE_FILL.filled()));
+            .legend(swatch(SAFE_FILL));
+        let margin_style = BLACK.stroke_width(2);
         chart
-            .draw_series(LineSeries::new(region.samples.iter().copied(), BLACK.stroke_width(2)))
+            .draw_series(LineSeries::new(region.samples.iter().copied(), margin_style))
             .map_err(draw_error)?
             .label("velocity margin")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+            .legend(sample(margin_style));
+        let target_style = ShapeStyle::from(&DASHED_RED).stroke_width(2);
         chart
-            .draw_series(DashedLineSeries::new(
-                vec![(axis.lo, target), (axis.hi, target)],
-                8,
-                5,
-                ShapeStyle::from(&RED).stroke_width(2),
-            ))
+            .draw_series(LineSeries::new(vec![(axis.lo, target), (axis.hi, target)], target_style))
             .map_err(draw_error)?
             .label("target")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+            .legend(sample(target_style));
         if (axis.lo..=axis.hi).contains(&current) {
+            let style = DESIGN.stroke_width(2);
             chart
-                .draw_series(LineSeries::new(
-                    vec![(current, y.start), (current, y.end)],
-                    BLUE.stroke_width(2),
-                ))
+                .draw_series(LineSeries::new(vec![(current, y.start), (current, y.end)], style))
                 .map_err(draw_error)?
                 .label("current design")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+                .legend(sample(style));
         }
-        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
         root.present().map_err(draw_error)?;
     }
-    Ok(svg)
+    Ok(finish(svg, None))
 }
 
 /// The universal chart of the stiction model: `ζ*(β)`, stick-slip below it,
-/// with the design placed at its `(β, ζ)`.
+/// with the design placed at its `(β, ζ)` and the legend in the corner
+/// farthest from it.
 pub fn universal_chart_svg(curve: &[(f64, f64)], design: (f64, f64), title: &str) -> Result<String, String> {
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (900, 680)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, 620)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_error)?;
-        let root = root.titled(title, ("sans-serif", 18)).map_err(draw_error)?;
+        let root = titled(&root, title)?;
         let beta_max = curve.last().map_or(1.0, |p| p.0);
         let zeta_top = curve.iter().map(|p| p.1).fold(design.1, f64::max).max(0.1) * 1.15;
+        let (x_lo, x_hi) = padded(0.0, beta_max, design.0);
+        let (y_lo, y_hi) = padded(0.0, zeta_top, design.1);
         let mut chart = ChartBuilder::on(&root)
-            .margin(15)
-            .x_label_area_size(50)
-            .y_label_area_size(80)
-            .build_cartesian_2d(0.0..beta_max, 0.0..zeta_top)
+            .margin(10)
+            .margin_right(RIGHT_MARGIN)
+            .x_label_area_size(56)
+            .y_label_area_size(78)
+            .build_cartesian_2d(x_lo..x_hi, y_lo..y_hi)
             .map_err(draw_error)?;
         chart
             .configure_mesh()
             .x_desc("friction drop β = (F_s − F_c) / (u √(k m)) [–]")
             .y_desc("damping ratio ζ [–]")
-            .label_style(("sans-serif", 14))
+            .x_labels(8)
+            .y_labels(8)
+            .label_style(("sans-serif", SMALL))
+            .axis_desc_style(("sans-serif", MEDIUM))
+            .light_line_style(BLACK.mix(0.05))
             .draw()
             .map_err(draw_error)?;
         chart
             .draw_series(AreaSeries::new(curve.iter().copied(), 0.0, STICK_FILL.filled()))
             .map_err(draw_error)?
             .label("stick-slip (ζ < ζ*(β))")
-            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], STICK_FILL.filled()));
+            .legend(swatch(STICK_FILL));
+        let curve_style = BLACK.stroke_width(3);
         chart
-            .draw_series(LineSeries::new(curve.iter().copied(), BLACK.stroke_width(3)))
+            .draw_series(LineSeries::new(curve.iter().copied(), curve_style))
             .map_err(draw_error)?
             .label("critical damping ratio ζ*(β)")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(3)));
+            .legend(sample(curve_style));
         chart
-            .draw_series(std::iter::once(Cross::new(design, 8, BLUE.stroke_width(3))))
+            .draw_series(std::iter::once(Cross::new(design, 9, DESIGN.stroke_width(3))))
             .map_err(draw_error)?
             .label(format!("this design: β = {:.4}, ζ = {:.4}", design.0, design.1))
-            .legend(|(x, y)| Cross::new((x + 10, y), 5, BLUE.stroke_width(2)));
-        draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
+            .legend(|(x, y)| Cross::new((x + SAMPLE / 2, y), 6, DESIGN.stroke_width(3)));
+        draw_legend(&mut chart, far_corner((x_lo, x_hi), (y_lo, y_hi), design))?;
         root.present().map_err(draw_error)?;
     }
-    Ok(svg)
+    Ok(finish(svg, None))
 }
 
 /// Sticking time (top) and stick-slip frequency (bottom) against one
-/// parameter, with the straight line fitted over the stick-slip side and the
-/// stick-slip boundary marked.
-pub(crate) fn trend_svg(trend: &Trend) -> Result<String, String> {
+/// parameter, with the straight line fitted over the stick-slip side, the
+/// stick-slip boundary and the `current` design's value marked.
+pub(crate) fn trend_svg(trend: &Trend, current: f64) -> Result<String, String> {
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (900, 640)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, 720)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_error)?;
         let title = format!("sticking time and frequency against {}", trend.field.path());
-        let root = root.titled(&title, ("sans-serif", 18)).map_err(draw_error)?;
+        let root = titled(&root, &title)?;
         let panels = root.split_evenly((2, 1));
         let (lo, hi) = (trend.values[0], *trend.values.last().unwrap_or(&1.0));
+        let (x_lo, x_hi) = padded(lo, hi, current);
         let frequency: Vec<f64> = trend.frequency.iter().map(|f| f.unwrap_or(f64::NAN)).collect();
         let series: [(&str, &[f64]); 2] = [
             ("sticking time [s]", &trend.sticking_time),
             ("frequency [Hz]", &frequency),
         ];
+        let curve_style = RGBColor(0, 130, 0).stroke_width(2);
         for (k, (panel, (label, values))) in panels.iter().zip(series).enumerate() {
             let y = range_of(values.iter().copied().filter(|v| v.is_finite()).chain([0.0]));
+            // Head room for the legend above the curves.
+            let y = y.start..y.end + 0.45 * (y.end - y.start);
             let mut chart = ChartBuilder::on(panel)
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(70)
-                .build_cartesian_2d(lo..hi, y.clone())
+                .margin(8)
+                .margin_right(RIGHT_MARGIN)
+                .x_label_area_size(48)
+                .y_label_area_size(78)
+                .build_cartesian_2d(x_lo..x_hi, y.clone())
                 .map_err(draw_error)?;
             chart
                 .configure_mesh()
                 .x_desc(trend.field.label())
                 .y_desc(label)
-                .label_style(("sans-serif", 13))
+                .x_labels(8)
+                .y_labels(5)
+                .label_style(("sans-serif", SMALL))
+                .axis_desc_style(("sans-serif", MEDIUM))
+                .light_line_style(BLACK.mix(0.04))
                 .draw()
                 .map_err(draw_error)?;
             // Lines broken where stick-slip starts or stops (sticking time jumps
@@ -565,11 +847,10 @@ pub(crate) fn trend_svg(trend: &Trend) -> Result<String, String> {
             runs.push(run);
             for (i, r) in runs.into_iter().filter(|r| !r.is_empty()).enumerate() {
                 let s = chart
-                    .draw_series(LineSeries::new(r, BLUE.stroke_width(2)))
+                    .draw_series(LineSeries::new(r, curve_style))
                     .map_err(draw_error)?;
                 if i == 0 {
-                    s.label(label.split(" [").next().unwrap_or(label))
-                        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+                    s.label(label.split(" [").next().unwrap_or(label)).legend(sample(curve_style));
                 }
             }
             if let (0, Some(fit)) = (k, trend.fit) {
@@ -577,29 +858,33 @@ pub(crate) fn trend_svg(trend: &Trend) -> Result<String, String> {
                     (fit.from, fit.intercept + fit.slope * fit.from),
                     (fit.to, fit.intercept + fit.slope * fit.to),
                 ];
+                let style = ShapeStyle::from(&DASHED_BLACK).stroke_width(2);
                 chart
-                    .draw_series(DashedLineSeries::new(
-                        line,
-                        8,
-                        5,
-                        ShapeStyle::from(&BLACK).stroke_width(2),
-                    ))
+                    .draw_series(LineSeries::new(line, style))
                     .map_err(draw_error)?
                     .label(format!("fit: slope {:.4}, R² = {:.4}", fit.slope, fit.r_squared))
-                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+                    .legend(sample(style));
             }
             for (i, &b) in trend.boundary.iter().enumerate() {
+                let style = RED.stroke_width(2);
                 let s = chart
-                    .draw_series(LineSeries::new(vec![(b, y.start), (b, y.end)], RED.stroke_width(2)))
+                    .draw_series(LineSeries::new(vec![(b, y.start), (b, y.end)], style))
                     .map_err(draw_error)?;
                 if i == 0 {
-                    s.label(format!("stick-slip boundary at {:.4}", b))
-                        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+                    s.label(format!("stick-slip boundary at {:.4}", b)).legend(sample(style));
                 }
+            }
+            if (lo..=hi).contains(&current) {
+                let style = DESIGN.stroke_width(2);
+                chart
+                    .draw_series(LineSeries::new(vec![(current, y.start), (current, y.end)], style))
+                    .map_err(draw_error)?
+                    .label(format!("current design at {:.4}", current))
+                    .legend(sample(style));
             }
             draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         }
         root.present().map_err(draw_error)?;
     }
-    Ok(svg)
+    Ok(finish(svg, None))
 }
