@@ -127,9 +127,9 @@ fn padded(lo: f64, hi: f64, mark: f64) -> (f64, f64) {
 }
 
 /// Estimated width in pixels of `text` in sans-serif at plotters' `size`:
-/// 0.6 em a character, generous for digits and lower case.
+/// 0.62 em a character, generous for digits and lower case.
 fn text_width(text: &str, size: u32) -> i32 {
-    (0.6 * f64::from(size) / 1.24 * text.chars().count() as f64).ceil() as i32
+    (0.62 * f64::from(size) / 1.24 * text.chars().count() as f64).ceil() as i32
 }
 
 /// `area` below its title, which is drawn centred at [`LARGE`] size, or in
@@ -403,11 +403,12 @@ const SURFACE_MESH: usize = 31;
 /// paper's Figs. 4–6), on the finer of the sweep's grid and the map's,
 /// thinned to at most 31 lines per axis.
 pub fn sweep_surface_svg(figure: &FigureData) -> Result<String, String> {
-    let (xs_all, ys_all, values) = if figure.map_x.len() * figure.map_y.len() > figure.x.values.len() * figure.y.values.len() {
-        (&figure.map_x, &figure.map_y, &figure.map)
-    } else {
-        (&figure.x.values, &figure.y.values, &figure.surface)
-    };
+    let (xs_all, ys_all, values) =
+        if figure.map_x.len() * figure.map_y.len() > figure.x.values.len() * figure.y.values.len() {
+            (&figure.map_x, &figure.map_y, &figure.map)
+        } else {
+            (&figure.x.values, &figure.y.values, &figure.surface)
+        };
     let (ix, iy) = (thinned(xs_all.len(), SURFACE_MESH), thinned(ys_all.len(), SURFACE_MESH));
     let xs: Vec<f64> = ix.iter().map(|&i| xs_all[i]).collect();
     let ys: Vec<f64> = iy.iter().map(|&j| ys_all[j]).collect();
@@ -424,6 +425,7 @@ pub fn sweep_surface_svg(figure: &FigureData) -> Result<String, String> {
         let mut chart = ChartBuilder::on(&root)
             .margin(10)
             .margin_bottom(40)
+            .margin_right(90)
             .build_cartesian_3d(x_lo..x_hi, z_lo..z_top, y_lo..y_hi)
             .map_err(draw_error)?;
         chart.with_projection(|mut p| {
@@ -456,29 +458,43 @@ pub fn sweep_surface_svg(figure: &FigureData) -> Result<String, String> {
             .draw_series(SurfaceSeries::xoz(xs.iter().copied(), ys.iter().copied(), height).style_func(&style))
             .map_err(draw_error)?;
         // Each title beyond the tick labels of the edge that carries its
-        // axis's ticks, moved inwards where it would run off the canvas.
+        // axis's ticks (the y title left-aligned right of them), moved inwards
+        // where it would run off the canvas.
+        use plotters::style::text_anchor::{HPos, Pos, VPos};
         let labels = [
             (
                 figure.x.field.label(),
                 (0.5 * (x_lo + x_hi), z_lo, y_hi + 0.42 * (y_hi - y_lo)),
+                HPos::Center,
+                (0, 0),
             ),
             (
                 figure.y.field.label(),
-                (x_hi + 0.32 * (x_hi - x_lo), z_lo, 0.5 * (y_lo + y_hi)),
+                (x_hi, z_lo, 0.5 * (y_lo + y_hi)),
+                HPos::Left,
+                (60, 16),
             ),
-            (metric_label(figure), (x_lo, z_top + 0.1 * (z_top - z_lo), y_lo)),
+            (
+                metric_label(figure),
+                (x_lo, z_top + 0.1 * (z_top - z_lo), y_lo),
+                HPos::Center,
+                (0, 0),
+            ),
         ];
-        let style = ("sans-serif", MEDIUM).into_font().color(&BLACK).pos(
-            plotters::style::text_anchor::Pos::new(
-                plotters::style::text_anchor::HPos::Center,
-                plotters::style::text_anchor::VPos::Center,
-            ),
-        );
-        for (text, at) in labels {
+        for (text, at, h_pos, (dx, dy)) in labels {
             let (px, py) = chart.as_coord_spec().translate(&at);
-            let half = text_width(&text, MEDIUM) / 2 + 6;
-            let px = px.clamp(half, WIDTH as i32 - half);
-            canvas.draw_text(&text, &style, (px, py)).map_err(draw_error)?;
+            let width = text_width(&text, MEDIUM);
+            let (lo, hi) = match h_pos {
+                HPos::Left => (6, WIDTH as i32 - width - 6),
+                _ => (width / 2 + 6, WIDTH as i32 - width / 2 - 6),
+            };
+            let style = ("sans-serif", MEDIUM)
+                .into_font()
+                .color(&BLACK)
+                .pos(Pos::new(h_pos, VPos::Center));
+            canvas
+                .draw_text(&text, &style, ((px + dx).clamp(lo, hi.max(lo)), py + dy))
+                .map_err(draw_error)?;
         }
         canvas.present().map_err(draw_error)?;
     }
@@ -497,7 +513,7 @@ pub fn sweep_map_svg(figure: &FigureData) -> Result<String, String> {
         let root = SVGBackend::with_string(&mut svg, (WIDTH, 700)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_error)?;
         let root = titled(&root, &figure.title)?;
-        let (main, scale_area) = root.split_horizontally(WIDTH - 130);
+        let (main, scale_area) = root.split_horizontally(WIDTH - 150);
         let (x_lo, x_hi) = figure.x.range();
         let (y_lo, y_hi) = figure.y.range();
         let (v_lo, v_hi) = finite_range(figure.map.iter());
@@ -557,8 +573,7 @@ pub fn sweep_map_svg(figure: &FigureData) -> Result<String, String> {
             .margin_top(10)
             .margin_bottom(66)
             .margin_right(12)
-            .y_label_area_size(78)
-            .caption(metric_label(figure), ("sans-serif", SMALL))
+            .y_label_area_size(100)
             .build_cartesian_2d(0.0..1.0, v_lo..v_top)
             .map_err(draw_error)?;
         scale
@@ -566,7 +581,9 @@ pub fn sweep_map_svg(figure: &FigureData) -> Result<String, String> {
             .disable_mesh()
             .disable_x_axis()
             .y_labels(8)
+            .y_desc(metric_label(figure))
             .label_style(("sans-serif", SMALL))
+            .axis_desc_style(("sans-serif", MEDIUM))
             .draw()
             .map_err(draw_error)?;
         let span = v_top - v_lo;
@@ -718,7 +735,10 @@ pub fn safe_intervals_svg(
             .legend(sample(margin_style));
         let target_style = ShapeStyle::from(&DASHED_RED).stroke_width(2);
         chart
-            .draw_series(LineSeries::new(vec![(axis.lo, target), (axis.hi, target)], target_style))
+            .draw_series(LineSeries::new(
+                vec![(axis.lo, target), (axis.hi, target)],
+                target_style,
+            ))
             .map_err(draw_error)?
             .label("target")
             .legend(sample(target_style));
@@ -737,8 +757,7 @@ pub fn safe_intervals_svg(
 }
 
 /// The universal chart of the stiction model: `ζ*(β)`, stick-slip below it,
-/// with the design placed at its `(β, ζ)` and the legend in the corner
-/// farthest from it.
+/// with the design placed at its `(β, ζ)` and the legend where neither is.
 pub fn universal_chart_svg(curve: &[(f64, f64)], design: (f64, f64), title: &str) -> Result<String, String> {
     let mut svg = String::new();
     {
@@ -783,7 +802,15 @@ pub fn universal_chart_svg(curve: &[(f64, f64)], design: (f64, f64), title: &str
             .map_err(draw_error)?
             .label(format!("this design: β = {:.4}, ζ = {:.4}", design.0, design.1))
             .legend(|(x, y)| Cross::new((x + SAMPLE / 2, y), 6, DESIGN.stroke_width(3)));
-        draw_legend(&mut chart, far_corner((x_lo, x_hi), (y_lo, y_hi), design))?;
+        // Above the curve at small β is free of it: the legend goes there
+        // unless the design does.
+        let design_upper_left = design.0 < 0.5 * (x_lo + x_hi) && design.1 > 0.5 * (y_lo + y_hi);
+        let corner = if design_upper_left {
+            SeriesLabelPosition::LowerRight
+        } else {
+            SeriesLabelPosition::UpperLeft
+        };
+        draw_legend(&mut chart, corner)?;
         root.present().map_err(draw_error)?;
     }
     Ok(finish(svg, None))
@@ -846,11 +873,10 @@ pub(crate) fn trend_svg(trend: &Trend, current: f64) -> Result<String, String> {
             }
             runs.push(run);
             for (i, r) in runs.into_iter().filter(|r| !r.is_empty()).enumerate() {
-                let s = chart
-                    .draw_series(LineSeries::new(r, curve_style))
-                    .map_err(draw_error)?;
+                let s = chart.draw_series(LineSeries::new(r, curve_style)).map_err(draw_error)?;
                 if i == 0 {
-                    s.label(label.split(" [").next().unwrap_or(label)).legend(sample(curve_style));
+                    s.label(label.split(" [").next().unwrap_or(label))
+                        .legend(sample(curve_style));
                 }
             }
             if let (0, Some(fit)) = (k, trend.fit) {
@@ -871,7 +897,8 @@ pub(crate) fn trend_svg(trend: &Trend, current: f64) -> Result<String, String> {
                     .draw_series(LineSeries::new(vec![(b, y.start), (b, y.end)], style))
                     .map_err(draw_error)?;
                 if i == 0 {
-                    s.label(format!("stick-slip boundary at {:.4}", b)).legend(sample(style));
+                    s.label(format!("stick-slip boundary at {:.4}", b))
+                        .legend(sample(style));
                 }
             }
             if (lo..=hi).contains(&current) {
