@@ -1,7 +1,8 @@
 //! Figure data of a sweep: a metric over two swept parameters with the others
-//! held fixed, on the sweep's own grid (for the 3-D surface, like the
-//! reference paper's Figs. 4–6) and on a fine grid (for the heat map), with
-//! the exact stick-slip boundary traced by root finding on the margin.
+//! held fixed, on the sweep's own grid and on a fine grid (for the heat map,
+//! and for the 3-D surface like the reference paper's Figs. 4–6 when it is
+//! the finer), with the exact stick-slip boundary traced by root finding on
+//! the margin.
 
 use crate::engine::metrics::{metric_unit, METRIC_NAMES};
 use crate::error::InputError;

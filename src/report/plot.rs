@@ -116,7 +116,7 @@ fn far_corner(x: (f64, f64), y: (f64, f64), at: (f64, f64)) -> SeriesLabelPositi
 /// rather than on its axis.
 fn padded(lo: f64, hi: f64, mark: f64) -> (f64, f64) {
     let span = hi - lo;
-    if !(span > 0.0) || !mark.is_finite() {
+    if !span.is_finite() || span <= 0.0 || !mark.is_finite() {
         return (lo, hi);
     }
     let near = |end: f64| (mark - end).abs() <= 0.02 * span;
@@ -572,8 +572,9 @@ pub fn sweep_map_svg(figure: &FigureData) -> Result<String, String> {
         let mut scale = ChartBuilder::on(&scale_area)
             .margin_top(10)
             .margin_bottom(66)
-            .margin_right(12)
-            .y_label_area_size(100)
+            .margin_left(6)
+            .margin_right(6)
+            .right_y_label_area_size(96)
             .build_cartesian_2d(0.0..1.0, v_lo..v_top)
             .map_err(draw_error)?;
         scale
