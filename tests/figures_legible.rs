@@ -6,7 +6,7 @@
 //! checked against the axes' own tick labels (a second route to the
 //! renderer's transform).
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -206,10 +206,10 @@ fn all_figures(dir: &Path) -> Vec<(String, String)> {
 }
 
 fn figures() -> &'static Vec<(String, String)> {
-    static FIGURES: std::sync::OnceLock<(tempfile::TempDir, Vec<(String, String)>)> = std::sync::OnceLock::new();
+    static FIGURES: std::sync::OnceLock<(common::TempDir, Vec<(String, String)>)> = std::sync::OnceLock::new();
     &FIGURES
         .get_or_init(|| {
-            let dir = tempfile::tempdir().unwrap();
+            let dir = common::tempdir().unwrap();
             let figures = all_figures(dir.path());
             (dir, figures)
         })
@@ -244,7 +244,7 @@ fn heat_maps_are_at_most_200_kb() {
 #[test]
 fn the_boundary_is_the_csvs_polyline_point_for_point() {
     let svg = figure("region/safe-region.svg");
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let out = dir.path().join("r");
     run(
         &[
@@ -545,7 +545,7 @@ fn no_text_runs_off_a_figure_and_none_is_below_9_pt_at_a4_width() {
 
 #[test]
 fn the_printed_report_keeps_figures_and_the_claims_table_whole() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir().unwrap();
     let out = dir.path().join("r");
     run(
         &[

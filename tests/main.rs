@@ -11,6 +11,7 @@ mod compare_models;
 mod error_catalogue;
 mod exact_engine;
 mod fuzz_merge_and_outputs;
+mod figures_legible;
 mod fuzz_problem_files;
 mod layering;
 mod library_api;
