@@ -135,7 +135,7 @@ fn y_transform(all: &[Element], frame: (f64, f64, f64, f64)) -> impl Fn(f64) -> 
 }
 
 /// Least squares `px = a + b v`.
-fn fit(points: &[(f64, f64)]) -> impl Fn(f64) -> f64 {
+fn fit(points: &[(f64, f64)]) -> impl Fn(f64) -> f64 + use<> {
     assert!(points.len() >= 3, "tick labels {points:?}");
     let n = points.len() as f64;
     let (mv, mp) = (

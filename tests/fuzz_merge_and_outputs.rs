@@ -236,7 +236,7 @@ fn damage(rng: &mut ChaCha8Rng, dirs: &[PathBuf], args: &mut Vec<PathBuf>, forma
             "shuffle the arguments".into()
         }
         _ => {
-            let junk: Vec<u8> = (0..rng.gen_range(1..64)).map(|_| rng.gen()).collect();
+            let junk: Vec<u8> = (0..rng.gen_range(1..64)).map(|_| rng.r#gen()).collect();
             let mut bytes = read(&rows);
             bytes.extend(junk);
             std::fs::write(&rows, bytes).unwrap();
