@@ -40,43 +40,22 @@ impl Element {
     }
 }
 
-/// Every element of `svg` in document order (tags only; no nesting kept).
+/// Every element of `svg` in document order (no nesting kept), read by the tests' HTML/SVG reader.
 fn elements(svg: &str) -> Vec<Element> {
-    let mut out = Vec::new();
-    let mut rest = svg;
-    while let Some(open) = rest.find('<') {
-        rest = &rest[open + 1..];
-        if rest.starts_with('/') {
-            continue;
-        }
-        let close = rest.find('>').unwrap();
-        let inner = rest[..close].trim_end_matches('/');
-        let (tag, mut attrs_text) = inner.split_once(' ').unwrap_or((inner, ""));
-        let mut attrs = BTreeMap::new();
-        while let Some(eq) = attrs_text.find("=\"") {
-            let key = attrs_text[..eq].trim().to_string();
-            let after = &attrs_text[eq + 2..];
-            let end = after.find('"').unwrap();
-            attrs.insert(key, after[..end].to_string());
-            attrs_text = &after[end + 1..];
-        }
-        let text = if tag == "text" {
-            let body = &rest[close + 1..];
-            body[..body.find("</text>").unwrap()]
-                .trim()
-                .replace("&lt;", "<")
-                .replace("&amp;", "&")
-        } else {
-            String::new()
-        };
-        out.push(Element {
-            tag: tag.to_string(),
-            attrs,
-            text,
-        });
-        rest = &rest[close + 1..];
-    }
-    out
+    let document = common::html::Element::parse(svg);
+    document
+        .all()
+        .into_iter()
+        .map(|e| Element {
+            tag: e.tag.clone(),
+            attrs: e.attributes.iter().cloned().collect(),
+            text: if e.tag == "text" {
+                e.text().trim().to_string()
+            } else {
+                String::new()
+            },
+        })
+        .collect()
 }
 
 fn svg_size(all: &[Element]) -> (f64, f64) {

@@ -171,6 +171,13 @@ impl Element {
                     .is_some_and(|c| c.split_whitespace().any(|w| w == class)))
     }
 
+    /// Every element inside, in document order.
+    pub fn all(&self) -> Vec<&Element> {
+        let mut out = Vec::new();
+        self.descendants(&mut out);
+        out
+    }
+
     fn descendants<'a>(&'a self, out: &mut Vec<&'a Element>) {
         for child in &self.children {
             if let Node::Element(e) = child {
