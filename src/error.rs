@@ -79,11 +79,21 @@ pub enum Error {
         reason: Box<Error>,
     },
     /// Several problems, reported at once (`stickslip check`).
-    #[error("{} problems:\n{}", .0.len(), .0.iter().map(|e| format!("  {e}")).collect::<Vec<_>>().join("\n"))]
+    #[error("{}:\n{}", count(.0.len(), "problem", "problems"), .0.iter().map(|e| format!("  {e}")).collect::<Vec<_>>().join("\n"))]
     Several(Vec<Error>),
     /// A numerical method failed where it should not have.
     #[error("numerical failure: {0}")]
     Numerical(String),
+    /// An input file named by the user (a problem file, a shard's manifest)
+    /// that cannot be read: missing, a directory, no permission. Bad input.
+    #[error("{}", path.display())]
+    Unreadable {
+        /// The file as named.
+        path: PathBuf,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
+    },
     /// A file could not be read or written.
     #[error("{}", path.display())]
     Io {
@@ -93,6 +103,11 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+}
+
+/// `1 problem`, `3 problems`: a count with the noun in its number.
+pub fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
 }
 
 impl From<crate::numerics::roots::Failure> for Error {
@@ -106,6 +121,14 @@ impl Error {
     /// place (`standard output`).
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Error {
         Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+
+    /// An input file named by the user that cannot be read (bad input, exit code 2).
+    pub fn unreadable(path: impl Into<PathBuf>, source: std::io::Error) -> Error {
+        Error::Unreadable {
             path: path.into(),
             source,
         }

@@ -15,10 +15,12 @@ mod simulate;
 mod sweep;
 
 use std::io::Write;
+use std::path::Path;
 
 use clap::{Parser, Subcommand};
 
 use stickslip::error::Error;
+use stickslip::problem::overrides::Override;
 use stickslip::problem::spec::ProblemSpec;
 
 use shared::{stdout_error, Verbosity};
@@ -98,7 +100,7 @@ pub fn run(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
         Verbosity::Notes
     };
     let started = std::time::Instant::now();
-    let result = run_command(cli, verbosity, stdout);
+    let result = run_command(cli, verbosity, stdout).map_err(|e| located(e, cli.command.problem()));
     verbosity.detail(format!("took {:.3} s", started.elapsed().as_secs_f64()));
     result
 }
@@ -144,6 +146,51 @@ fn run_command(cli: &Cli, verbosity: Verbosity, stdout: &mut dyn Write) -> anyho
         }
     }
     Ok(())
+}
+
+impl Command {
+    /// The problem file and `--set` overrides of a command that reads one.
+    fn problem(&self) -> Option<(&Path, &[Override])> {
+        let (file, overrides) = match self {
+            Command::Simulate(a) => (&a.problem.file, &a.problem.overrides),
+            Command::Sweep(a) => (&a.problem.file, &a.problem.overrides),
+            Command::Compare(a) => (&a.problem.file, &a.problem.overrides),
+            Command::MinDamping(a) => (&a.problem.file, &a.problem.overrides),
+            Command::Design(a) => (&a.problem.file, &a.problem.overrides),
+            Command::SafeRegion(a) => (&a.problem.file, &a.problem.overrides),
+            Command::Report(a) => (&a.file, &a.overrides),
+            Command::Check(a) => (&a.file, &a.overrides),
+            Command::Completions { .. } | Command::Schema | Command::Merge(_) => return None,
+        };
+        Some((file.as_path(), overrides.as_slice()))
+    }
+}
+
+/// A bad value says where it came from: the problem file, or the `--set`
+/// that wrote it (`problems/x.toml: system.mass = -1: must be …`,
+/// `--set system.mass=-1: system.mass = -1: must be …`). A flag's error
+/// names the flag already, a syntax or I/O error its file.
+fn located(error: anyhow::Error, problem: Option<(&Path, &[Override])>) -> anyhow::Error {
+    let Some((file, overrides)) = problem else {
+        return error;
+    };
+    let file_name = file.display().to_string();
+    let origin = match error.downcast_ref::<Error>() {
+        Some(Error::Input(e)) if e.field.starts_with("--") || e.field == file_name => return error,
+        Some(Error::Input(e)) => {
+            let written_by = |o: &&Override| {
+                let p = o.path();
+                e.field == p || e.field.starts_with(&format!("{p}.")) || e.field.starts_with(&format!("{p}["))
+            };
+            match overrides.iter().rev().find(written_by) {
+                Some(o) => format!("--set {}", o.written()),
+                None => file_name,
+            }
+        }
+        Some(Error::SweepPoint { .. } | Error::Several(_)) => file_name,
+        _ => return error,
+    };
+    error.context(origin)
 }
 
 /// The exit code for an error: 2 for bad input, 1 for anything else.

@@ -371,12 +371,14 @@ pub const MAX_PROBLEM_FILE: u64 = 16 << 20;
 
 /// The UTF-8 text of the file at `path`, which may hold at most `limit` bytes.
 pub(crate) fn read_capped(path: &Path, limit: u64) -> Result<String, Error> {
-    let file = std::fs::File::open(path).map_err(|source| Error::io(path, source))?;
+    // A missing file, a directory or one without permission is the user's
+    // naming of it: bad input, with the path and the system's reason.
+    let file = std::fs::File::open(path).map_err(|source| Error::unreadable(path, source))?;
     let mut bytes = Vec::new();
     use std::io::Read;
     file.take(limit + 1)
         .read_to_end(&mut bytes)
-        .map_err(|source| Error::io(path, source))?;
+        .map_err(|source| Error::unreadable(path, source))?;
     if bytes.len() as u64 > limit {
         return Err(InputError::new(
             path.display().to_string(),
