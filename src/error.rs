@@ -78,8 +78,23 @@ pub enum Error {
         /// What is wrong with the point.
         reason: Box<Error>,
     },
+    /// Several bad points of a sweep: how many, and the first of them.
+    #[error("{}{}{}:\n{}", crate::error::count(*.count as usize, "bad sweep point", "bad sweep points"),
+        if .checked < .total { format!(" among the {} checked of {} (an even sample)", .checked, .total) } else { String::new() },
+        if (.first.len() as u64) < *.count { format!(", the first {} of them", .first.len()) } else { String::new() },
+        .first.iter().map(|e| format!("    {e}")).collect::<Vec<_>>().join("\n"))]
+    SweepPoints {
+        /// How many points are bad.
+        count: u64,
+        /// How many points were checked.
+        checked: u64,
+        /// How many points the sweep has.
+        total: u64,
+        /// The first of them ([`Error::SweepPoint`]s), in row order.
+        first: Vec<Error>,
+    },
     /// Several problems, reported at once (`stickslip check`).
-    #[error("{}:\n{}", count(.0.len(), "problem", "problems"), .0.iter().map(|e| format!("  {e}")).collect::<Vec<_>>().join("\n"))]
+    #[error("{}:\n{}", crate::error::count(.0.len(), "problem", "problems"), .0.iter().map(|e| format!("  {e}")).collect::<Vec<_>>().join("\n"))]
     Several(Vec<Error>),
     /// A numerical method failed where it should not have.
     #[error("numerical failure: {0}")]
@@ -140,7 +155,9 @@ impl Error {
         match self {
             Error::Io { .. } | Error::Numerical(_) => false,
             Error::SweepPoint { reason, .. } => reason.is_input_error(),
-            Error::Several(errors) => errors.iter().all(Error::is_input_error),
+            Error::Several(errors) | Error::SweepPoints { first: errors, .. } => {
+                errors.iter().all(Error::is_input_error)
+            }
             _ => true,
         }
     }

@@ -101,7 +101,10 @@ pub fn run(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
     };
     let started = std::time::Instant::now();
     let result = run_command(cli, verbosity, stdout).map_err(|e| located(e, cli.command.problem()));
-    verbosity.detail(format!("took {:.3} s", started.elapsed().as_secs_f64()));
+    verbosity.detail(format!(
+        "took {} s",
+        stickslip::numerics::format::format_significant(started.elapsed().as_secs_f64(), 3)
+    ));
     result
 }
 

@@ -4,9 +4,10 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use stickslip::error::Error;
+use stickslip::error::{Error, InputError};
 use stickslip::io::files;
-use stickslip::numerics::format::format_significant;
+use stickslip::engine::method::Engine;
+use stickslip::numerics::format::{format_shortest, format_significant};
 use stickslip::report;
 
 use super::shared::{Format, ProblemArgs, Verbosity};
@@ -18,20 +19,45 @@ pub struct SimulateArgs {
     /// Write the time series (t, x, v, friction force, mode) as CSV.
     #[arg(long, value_name = "PATH.csv")]
     pub series: Option<PathBuf>,
-    /// Write displacement, velocity and friction force against time as SVG.
+    /// Write displacement, velocity and friction force against time as SVG: a name
+    /// ending in .svg (any case), or one without an extension such as /dev/stdout; any
+    /// other extension (.png, .pdf, …) is refused.
     #[arg(long, value_name = "PATH.svg")]
     pub plot: Option<PathBuf>,
 }
 
+/// The plot is SVG: a name that promises another format (`out.png`) is
+/// refused rather than filled with SVG bytes.
+fn refuse_other_than_svg(path: &Path) -> Result<(), Error> {
+    match path.extension() {
+        Some(ext) if !ext.eq_ignore_ascii_case("svg") => Err(InputError::new(
+            "--plot",
+            path.display(),
+            "a name ending in .svg, or one without an extension (the plot is written as SVG only)",
+        )
+        .into()),
+        _ => Ok(()),
+    }
+}
+
 /// The metrics as text in the chosen format; writes the series and figure when asked.
 pub fn simulate(args: &SimulateArgs, verbosity: Verbosity) -> anyhow::Result<String> {
+    if let Some(path) = &args.plot {
+        refuse_other_than_svg(path)?;
+    }
     let problem = args.problem.load()?;
+    let tolerances = problem.method().tolerances();
+    let engine = match problem.method().engine() {
+        Engine::Exact => "exact engine (closed form, no tolerances)".to_string(),
+        Engine::Numerical => format!(
+            "numerical engine (rtol {}, atol {})",
+            format_shortest(tolerances.rtol),
+            format_shortest(tolerances.atol)
+        ),
+    };
     verbosity.detail(format!(
-        "{} friction, {:?} engine (rtol {}, atol {}), simulated for {} s",
+        "{} friction, {engine}, simulated for {} s",
         problem.design().friction().model().name(),
-        problem.method().engine(),
-        stickslip::numerics::format::format_shortest(problem.method().tolerances().rtol),
-        stickslip::numerics::format::format_shortest(problem.method().tolerances().atol),
         format_significant(problem.duration(), 7)
     ));
     let metrics = problem.method().metrics(problem.design(), problem.duration())?;

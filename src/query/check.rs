@@ -2,9 +2,9 @@
 //! every problem reported at once (a field that depends on a bad one is not
 //! judged again).
 
-use crate::engine::method::Method;
+use crate::engine::method::{Engine, Method};
 use crate::engine::metrics::METRIC_NAMES;
-use crate::error::{Error, InputError};
+use crate::error::{count, Error, InputError};
 use crate::problem::fields::Field;
 use crate::problem::spec::ProblemSpec;
 use crate::problem::tables::dotted_leaves;
@@ -15,6 +15,53 @@ use crate::query::sweep::{Sweep, Workers};
 
 /// Most sweep points `check` validates (an even sample of larger grids).
 pub const MAX_CHECKED_POINTS: u64 = 1 << 20;
+
+/// Bad sweep points `check` lists (it counts them all).
+pub const MAX_LISTED_POINTS: usize = 20;
+
+/// Every bad point of the points `check` validates, after the parallel check
+/// found the first (`first`): the first [`MAX_LISTED_POINTS`] and the count.
+fn every_bad_point(sweep: &Sweep, first: Error) -> Error {
+    if !matches!(first, Error::SweepPoint { .. }) {
+        return first;
+    }
+    let total = sweep.grid.len();
+    let checked = total.min(MAX_CHECKED_POINTS);
+    // The same points as `validate_sample`: all of them, or an even spread with both ends.
+    let index = |k: u64| {
+        if total <= MAX_CHECKED_POINTS {
+            k
+        } else {
+            (u128::from(k) * u128::from(total - 1) / u128::from(MAX_CHECKED_POINTS - 1)) as u64
+        }
+    };
+    let mut values = vec![0.0; sweep.grid.axes.len()];
+    let mut listed = Vec::new();
+    let mut bad = 0u64;
+    for i in (0..checked).map(index) {
+        if let Err(reason) = sweep.scenario_at(i, &mut values).validate_for_simulation() {
+            bad += 1;
+            if listed.len() < MAX_LISTED_POINTS {
+                listed.push(Error::SweepPoint {
+                    index: i,
+                    parameters: sweep.describe(i),
+                    reason: Box::new(reason.into()),
+                });
+            }
+        }
+    }
+    match bad {
+        // Nothing found again (cannot happen): the parallel check's point stands.
+        0 => first,
+        1 => listed.pop().unwrap_or(first),
+        count => Error::SweepPoints {
+            count,
+            checked,
+            total,
+            first: listed,
+        },
+    }
+}
 
 /// A summary of a valid problem, or every problem found.
 pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
@@ -30,7 +77,13 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
     if let Some(d) = &design {
         summary.push(format!("{} design", d.friction().model().name()));
         match spec.scenario().validate().and_then(|_| Method::of(&spec.simulation, d)) {
-            Ok(method) => summary.push(format!("{:?} engine", method.engine()).to_lowercase()),
+            Ok(method) => summary.push(
+                match method.engine() {
+                    Engine::Exact => "exact engine",
+                    Engine::Numerical => "numerical engine",
+                }
+                .to_string(),
+            ),
             Err(e) => errors.push(e.into()),
         }
     }
@@ -45,7 +98,7 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
                 match Workers::new(None) {
                     Ok(workers) => {
                         if let Err(e) = sweep.validate_sample(MAX_CHECKED_POINTS, &workers) {
-                            errors.push(e);
+                            errors.push(every_bad_point(&sweep, e));
                         }
                         if total > MAX_CHECKED_POINTS {
                             summary.push(format!(
@@ -81,11 +134,17 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
     }
     if (spec.envelope.is_some() || spec.design.is_some()) && design.is_some() {
         match Advisor::from_spec(spec) {
-            Ok(a) => summary.push(format!(
-                "an envelope of {} parameters, {} design variables",
-                a.envelope.axes.len(),
-                a.vary.len()
-            )),
+            Ok(a) => {
+                let axes = a.envelope.axes.len();
+                summary.push(if axes == 0 {
+                    "no envelope (the nominal operating point)".to_string()
+                } else {
+                    format!("an envelope of {}", count(axes, "parameter", "parameters"))
+                });
+                if !a.vary.is_empty() {
+                    summary.push(count(a.vary.len(), "design variable", "design variables"));
+                }
+            }
             Err(e) => errors.push(e.into()),
         }
     }
