@@ -60,7 +60,12 @@ fn checked_json(checked: &Checked) -> Value {
 
 /// The worst point's lines beyond its margin: the steady-sliding mode, and a
 /// warning where an oscillation lasts although the block no longer sticks.
-fn mode_text(worst: &WorstPoint) -> String {
+fn mode_text(worst: &WorstPoint, criterion: Criterion) -> String {
+    let remedy = match criterion {
+        // The criterion in use already asks for stable sliding: it is what is not met.
+        Criterion::SteadySliding => "(design.criterion = \"steady_sliding\", in use, is not met there)",
+        Criterion::NoSticking => "(design.criterion = \"steady_sliding\" removes it too)",
+    };
     match worst.mode_damping {
         Some(z) if z > 0.0 => format!(
             "  sliding mode   damping ratio {} of steady sliding there (stable)\n",
@@ -69,7 +74,7 @@ fn mode_text(worst: &WorstPoint) -> String {
         Some(z) => format!(
             "  sliding mode   damping ratio {} of steady sliding there (unstable: a lasting oscillation)\n  \
              warning        steady sliding is unstable there: even without sticking, a friction-induced\n                 \
-             oscillation lasts (design.criterion = \"steady_sliding\" removes it too)\n",
+             oscillation lasts {remedy}\n",
             format_significant(z, 7)
         ),
         None => String::new(),
@@ -118,6 +123,45 @@ fn worst_point_text(worst: &WorstPoint) -> String {
         .join(", ")
 }
 
+/// What would help an infeasible min-damping: the margin reached at the
+/// bound, where it is lowest, and the bound that would do (or that none does).
+fn infeasible_hint(answer: &MinDamping, target: f64) -> String {
+    let n = |x: f64| format_significant(x, 7);
+    let mut out = format!(
+        "what would help: at design.max_damping_ratio = {} the worst-case margin is {} (required {}{}{}),\n  \
+         lowest at {}\n",
+        n(answer.max_damping_ratio),
+        n(answer.margin),
+        if target == 0.0 { "> " } else { "≥ " },
+        n(target),
+        if answer.criterion == Criterion::SteadySliding {
+            ", with stable steady sliding"
+        } else {
+            ""
+        },
+        worst_point_text(&answer.worst_point),
+    );
+    out.push_str(&match answer.would_meet_at {
+        Some(z) => {
+            // Shown to 7 digits, rounded up: a bound of the value shown still reaches it.
+            let mut shown = n(z);
+            if shown.parse::<f64>().is_ok_and(|s| s < z) {
+                shown = n(z * (1.0 + 1e-6));
+            }
+            format!(
+                "  raise design.max_damping_ratio to at least {shown} (--set design.max_damping_ratio={shown}):\n  \
+                 the same search meets the requirement there; run min-damping again for a checked answer\n"
+            )
+        }
+        None => format!(
+            "  no damping ratio up to {} meets it: lower the required margin (design.margin) or narrow the\n  \
+             envelope where it is lowest\n",
+            n(crate::query::advisor::min_damping::HINT_DAMPING_RATIO)
+        ),
+    });
+    out
+}
+
 /// A min-damping answer as pretty JSON.
 pub fn min_damping_json(answer: &MinDamping) -> String {
     let value = json!({
@@ -130,6 +174,8 @@ pub fn min_damping_json(answer: &MinDamping) -> String {
         "damping_at_nominal_only": coefficient_is_nominal(answer),
         "margin": answer.margin,
         "worst_point": worst_point_json(&answer.worst_point),
+        "max_damping_ratio": answer.max_damping_ratio,
+        "would_meet_at_damping_ratio": answer.would_meet_at,
     });
     serde_json::to_string_pretty(&value).expect("plain values") + "\n"
 }
@@ -154,7 +200,7 @@ pub fn min_damping_table(answer: &MinDamping, target: f64) -> String {
         }
     };
     format!(
-        "{verdict}:\n  damping_ratio  {}\n  damping        {} N·s/m{}\n  margin         {}\n  worst point    {}\n{}  criterion      {}\n  checked        {}\n",
+        "{verdict}:\n  damping_ratio  {}\n  damping        {} N·s/m{}\n  margin         {}\n  worst point    {}\n{}  criterion      {}\n  checked        {}\n{}",
         format_significant(answer.damping_ratio, 10),
         format_significant(answer.damping, 10),
         if coefficient_is_nominal(answer) {
@@ -164,9 +210,14 @@ pub fn min_damping_table(answer: &MinDamping, target: f64) -> String {
         },
         format_significant(answer.margin, 7),
         worst_point_text(&answer.worst_point),
-        mode_text(&answer.worst_point),
+        mode_text(&answer.worst_point, answer.criterion),
         answer.criterion.name(),
         checked_text(&answer.checked),
+        if answer.status == Status::Infeasible {
+            infeasible_hint(answer, target)
+        } else {
+            String::new()
+        },
     )
 }
 
@@ -231,7 +282,7 @@ pub fn design_table(answer: &DesignAnswer, target: f64) -> String {
         format_significant(answer.margin, 6),
         format_significant(target, 6),
         worst_point_text(&answer.worst_point),
-        mode_text(&answer.worst_point).trim_start(),
+        mode_text(&answer.worst_point, answer.criterion).trim_start(),
         answer.criterion.name(),
         checked_text(&answer.checked),
     );
@@ -250,7 +301,7 @@ pub fn design_table(answer: &DesignAnswer, target: f64) -> String {
         ));
     }
     out.push_str(&unchanged_text(&unchanged));
-    out.push_str("\none-parameter alternatives, cheapest first:\n");
+    out.push_str("\none-parameter alternatives, feasible ones first, each group cheapest first:\n");
     for a in &answer.alternatives {
         out.push_str(&format!(
             "  {:<24} {:<10} → {:<12} cost {:<10} margin {}\n",

@@ -37,17 +37,25 @@ pub fn simulation_table(title: Option<&str>, design: &Design, metrics: &Metrics)
     out
 }
 
-/// One line per metric: name, value and unit.
+/// One line per metric: name, value and unit, the names in a column as wide as the longest.
 pub(crate) fn metrics_lines(metrics: &Metrics) -> String {
+    const STABILITY: &str = "sliding_stability_margin";
+    let entries: Vec<_> = metrics.entries().into_iter().chain(metrics.oscillation_entries()).collect();
+    let width = entries
+        .iter()
+        .map(|(name, _, _)| name.chars().count())
+        .chain(metrics.sliding_stability_margin.map(|_| STABILITY.len()))
+        .max()
+        .unwrap_or(0);
     let mut out = String::new();
-    for (name, unit, value) in metrics.entries().into_iter().chain(metrics.oscillation_entries()) {
+    for (name, unit, value) in entries {
         let missing = if metrics.is_undetermined(name) {
             "undetermined"
         } else {
             "—"
         };
         let text = metric_text(value, unit, readable(missing));
-        out.push_str(&format!("  {name:<16} {}\n", text.trim_end()));
+        out.push_str(&format!("  {name:<width$} {}\n", text.trim_end()));
     }
     if let Some(m) = metrics.sliding_stability_margin {
         let verdict = if m < 0.0 {
@@ -56,11 +64,21 @@ pub(crate) fn metrics_lines(metrics: &Metrics) -> String {
             "steady sliding stable"
         };
         out.push_str(&format!(
-            "  sliding_stability_margin {} N·s/m ({verdict})\n",
+            "  {STABILITY:<width$} {} N·s/m ({verdict})\n",
             format_significant(m, 7)
         ));
     }
     out
+}
+
+/// A relative difference as a percentage to 3 decimals; one that rounds to
+/// zero is `0.000%`, never `-0.000%`.
+fn percent_text(difference: f64) -> String {
+    let text = format!("{:+.3}%", 100.0 * difference);
+    match text.trim_start_matches(['+', '-']) {
+        "0.000%" => "0.000%".to_string(),
+        _ => text,
+    }
 }
 
 /// Metrics of several models side by side, with the relative difference of
@@ -98,7 +116,7 @@ pub fn comparison_table(results: &[(crate::model::friction::FrictionModel, Metri
                 let diff = differences[i][k].flatten();
                 out.push_str(&format!(
                     "{:>12}",
-                    diff.map_or("".into(), |d| format!("{:+.3}%", 100.0 * d))
+                    diff.map_or("".into(), percent_text)
                 ));
             }
         }

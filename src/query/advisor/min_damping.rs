@@ -35,7 +35,18 @@ pub struct MinDamping {
     pub margin: f64,
     /// Where over the envelope the margin is lowest with this damping.
     pub worst_point: WorstPoint,
+    /// The bound searched up to, `design.max_damping_ratio` (–).
+    pub max_damping_ratio: f64,
+    /// For an infeasible answer: the least damping ratio that would meet the
+    /// requirement with the bound raised, found by the same search up to
+    /// [`HINT_DAMPING_RATIO`] (not checked over the envelope); `None` when no
+    /// ratio up to it does, or the answer is not infeasible.
+    pub would_meet_at: Option<f64>,
 }
+
+/// How far past its bound an infeasible min-damping looks for a damping
+/// ratio that would meet the requirement (the numerical engine's limit of ζ).
+pub const HINT_DAMPING_RATIO: f64 = 1e4;
 
 impl Advisor {
     /// The least damping with the required margin over the envelope. The
@@ -102,6 +113,8 @@ impl Advisor {
             held: field,
             margin: worst.margin,
             worst_point: worst,
+            max_damping_ratio: self.max_damping_ratio,
+            would_meet_at: None,
         })
     }
 
@@ -122,10 +135,27 @@ impl Advisor {
         }
         let at_hi = at(hi)?;
         if !self.meets(at_hi.value - self.target) {
-            return self.damping_answer(Status::Infeasible, hi, at_hi);
+            let mut answer = self.damping_answer(Status::Infeasible, hi, at_hi)?;
+            answer.would_meet_at = self.would_meet_at(hi, per_ratio);
+            return Ok(answer);
         }
         let v = least_meeting::<Error>(|v| Ok(self.meets(at(v)?.value - self.target)), 0.0, hi)?;
         self.damping_answer(Status::Optimal, v, at(v)?)
+    }
+
+    /// The least damping ratio above the bound `hi` (in the searched field's
+    /// unit) that meets the requirement, up to [`HINT_DAMPING_RATIO`]; `None`
+    /// where none does or a damping that high cannot be evaluated.
+    fn would_meet_at(&self, hi: f64, per_ratio: f64) -> Option<f64> {
+        let limit = HINT_DAMPING_RATIO * per_ratio;
+        if limit <= hi {
+            return None;
+        }
+        let meets = |v: f64| -> Result<bool, Error> { Ok(self.meets(self.worst(&self.with_damping(v))?.value - self.target)) };
+        if !meets(limit).ok()? {
+            return None;
+        }
+        least_meeting(meets, hi, limit).ok().map(|v| v / per_ratio)
     }
 
     /// When the search's answers keep failing their check (a margin that is
