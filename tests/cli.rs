@@ -180,7 +180,13 @@ fn bad_input_names_the_field_the_value_and_the_allowed_range() {
         for s in *sets {
             cmd.args(["--set", s]);
         }
-        cmd.assert().code(2).stdout("").stderr(format!("error: {message}\n"));
+        // A value from --set names the --set it came from.
+        let expected = if message.starts_with("--set") {
+            message.to_string()
+        } else {
+            format!("--set {}: {message}", sets[sets.len() - 1])
+        };
+        cmd.assert().code(2).stdout("").stderr(format!("error: {expected}\n"));
     }
 }
 
@@ -216,7 +222,7 @@ fn either_or_pairs_must_have_exactly_one() {
             .arg(&path)
             .assert()
             .code(2)
-            .stderr(format!("error: {expected}\n"));
+            .stderr(format!("error: {}: {expected}\n", path.display()));
     }
 }
 
@@ -242,7 +248,10 @@ fn file_errors_point_at_line_and_column() {
         .arg(&missing)
         .assert()
         .code(2)
-        .stderr("error: system.mass = missing: must be a finite number > 0 (kg)\n");
+        .stderr(format!(
+            "error: {}: system.mass = missing: must be a finite number > 0 (kg)\n",
+            missing.display()
+        ));
     let binary = dir.path().join("binary.toml");
     std::fs::write(&binary, b"\xff\xfe[system]").unwrap();
     stickslip()
@@ -264,7 +273,8 @@ fn io_failures_exit_1_and_leave_nothing_behind() {
         .arg("simulate")
         .arg(dir.path().join("absent.toml"))
         .assert()
-        .code(1)
+        // A problem file that cannot be read is bad input, like a bad value in it.
+        .code(2)
         .stderr(predicate::str::contains("No such file or directory"));
     // A path below a regular file cannot be created, even by root.
     let blocker = dir.path().join("file");

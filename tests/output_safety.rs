@@ -214,7 +214,7 @@ fn check_completions_and_schema_work() {
         .unwrap();
     let text = String::from_utf8_lossy(&verbose.stderr);
     assert!(
-        text.contains("lugre friction, Numerical engine (rtol 1e-8, atol 1e-8)") && text.contains("took "),
+        text.contains("lugre friction, numerical engine (rtol 1e-8, atol 1e-8)") && text.contains("took "),
         "{text}"
     );
 }

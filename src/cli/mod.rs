@@ -171,15 +171,24 @@ impl Command {
 
 /// A bad value says where it came from: the problem file, or the `--set`
 /// that wrote it (`problems/x.toml: system.mass = -1: must be …`,
-/// `--set system.mass=-1: system.mass = -1: must be …`). A flag's error
-/// names the flag already, a syntax or I/O error its file.
+/// `--set system.mass=-1: system.mass = -1: must be …`). A flag's or an
+/// environment variable's error names it already, a syntax or I/O error its file.
 fn located(error: anyhow::Error, problem: Option<(&Path, &[Override])>) -> anyhow::Error {
     let Some((file, overrides)) = problem else {
         return error;
     };
     let file_name = file.display().to_string();
     let origin = match error.downcast_ref::<Error>() {
-        Some(Error::Input(e)) if e.field.starts_with("--") || e.field == file_name => return error,
+        // A flag, an environment variable (SLURM_ARRAY_TASK_ID) or the file itself.
+        Some(Error::Input(e))
+            if e.field.starts_with("--")
+                || e.field.split(", ").all(|name| {
+                    name.chars().all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_')
+                })
+                || e.field == file_name =>
+        {
+            return error
+        }
         Some(Error::Input(e)) => {
             let written_by = |o: &&Override| {
                 let p = o.path();

@@ -80,13 +80,26 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
         ))
         .into());
     }
-    if shard.is_some() && args.out.is_none() {
-        return Err(Error::from(InputError::new(
-            "--out",
-            "missing",
-            "a directory: merge joins the shards' directories",
-        ))
-        .into());
+    if let (Some(picked), None) = (shard, &args.out) {
+        let allowed = match (args.shard, std::env::var_os("SLURM_ARRAY_TASK_ID")) {
+            (Some(_), _) => "a directory: merge joins the shards' directories".to_string(),
+            // A job array picked the part: say how each task runs its part.
+            (None, slurm) => {
+                let id = if slurm.is_some() {
+                    "$SLURM_ARRAY_TASK_ID"
+                } else {
+                    "$JOB_COMPLETION_INDEX"
+                };
+                format!(
+                    "a directory for this task's part (the job array picks shard {}/{} here): run each task as \
+                     `stickslip sweep {} --out results/shard-{id}`, then `stickslip merge results/shard-* --out results/all`",
+                    picked.index,
+                    picked.count,
+                    args.problem.file.display(),
+                )
+            }
+        };
+        return Err(Error::from(InputError::new("--out", "missing", allowed)).into());
     }
     if args.plot && args.out.is_none() {
         return Err(Error::from(InputError::new(
@@ -170,10 +183,14 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
                 }
                 files::commit_all(files)?;
                 out_dir.keep();
+                let points = range.end - range.start;
                 verbosity.note(format!(
-                    "wrote {} ({} points){}",
+                    "wrote {} ({}){}",
                     rows_path.display(),
-                    range.end - range.start,
+                    match shard {
+                        Some(s) => format!("shard {}/{}: {points} of {total} points", s.index, s.count),
+                        None => format!("{points} points"),
+                    },
                     if figures.is_empty() {
                         String::new()
                     } else {
