@@ -156,7 +156,7 @@ fn infeasible_hint(answer: &MinDamping, target: f64) -> String {
         None => format!(
             "  no damping ratio up to {} meets it: lower the required margin (design.margin) or narrow the\n  \
              envelope where it is lowest\n",
-            n(crate::query::advisor::min_damping::HINT_DAMPING_RATIO)
+            n(crate::query::advisor::min_damping::HINT_DAMPING_RATIO.max(answer.max_damping_ratio))
         ),
     });
     out
