@@ -66,12 +66,24 @@ fn design_leaves_unchanged_parameters_out_of_changes_and_prints_them_exactly() {
     }
     // Unchanged values are the file's, exactly.
     for param in &unchanged {
-        assert_eq!(answer["parameters"][param].as_f64().unwrap(), toml_value(&file, param), "{param}");
+        assert_eq!(
+            answer["parameters"][param].as_f64().unwrap(),
+            toml_value(&file, param),
+            "{param}"
+        );
     }
     let (_, table, _) = run(&["design", path_str(&file)]);
     let changes = table.split("changes:\n").nth(1).unwrap().split("\n\n").next().unwrap();
-    assert!(!changes.contains("(+0.00%)") && !changes.contains("(-0.00%)"), "{changes}");
-    let listed = changes.split("(unchanged: ").nth(1).unwrap().trim_end().trim_end_matches(')');
+    assert!(
+        !changes.contains("(+0.00%)") && !changes.contains("(-0.00%)"),
+        "{changes}"
+    );
+    let listed = changes
+        .split("(unchanged: ")
+        .nth(1)
+        .unwrap()
+        .trim_end()
+        .trim_end_matches(')');
     for item in listed.split(", ") {
         let (param, value) = item.split_once(" = ").unwrap();
         assert!(unchanged.contains(&param), "{item}");
@@ -115,7 +127,10 @@ fn design_alternatives_are_feasible_first_and_the_first_is_feasible_by_simulatio
         feasible[first_infeasible..].iter().all(|f| !f),
         "a feasible alternative after an infeasible one: {feasible:?}"
     );
-    assert!(first_infeasible > 0 && first_infeasible < feasible.len(), "{feasible:?}");
+    assert!(
+        first_infeasible > 0 && first_infeasible < feasible.len(),
+        "{feasible:?}"
+    );
     // Within each group, cheapest first.
     let costs: Vec<f64> = alternatives.iter().map(|a| a["cost"].as_f64().unwrap()).collect();
     for group in [&costs[..first_infeasible], &costs[first_infeasible..]] {
@@ -138,8 +153,13 @@ fn design_alternatives_are_feasible_first_and_the_first_is_feasible_by_simulatio
 
 /// The number after `marker` in `text`.
 fn number_after(text: &str, marker: &str) -> f64 {
-    let rest = text.split(marker).nth(1).unwrap_or_else(|| panic!("no {marker:?} in {text}"));
-    let end = rest.find(|c: char| !(c.is_ascii_digit() || "+-.e".contains(c))).unwrap_or(rest.len());
+    let rest = text
+        .split(marker)
+        .nth(1)
+        .unwrap_or_else(|| panic!("no {marker:?} in {text}"));
+    let end = rest
+        .find(|c: char| !(c.is_ascii_digit() || "+-.e".contains(c)))
+        .unwrap_or(rest.len());
     rest[..end].parse().unwrap()
 }
 
@@ -149,11 +169,17 @@ fn an_infeasible_min_damping_says_what_would_help() {
     let f = path_str(&file);
     let (code, table, _) = run(&["min-damping", f, "--set", "design.max_damping_ratio=0.1"]);
     assert_eq!(code, 0);
-    assert!(table.contains("no damping within the bound meets the requirement"), "{table}");
+    assert!(
+        table.contains("no damping within the bound meets the requirement"),
+        "{table}"
+    );
     // The margin reached at the bound, against simulate at the bound.
     let reached = number_after(&table, "at design.max_damping_ratio = 0.1 the worst-case margin is ");
     let simulated = simulated_margin(f, &["system.damping_ratio=0.1".into()]);
-    assert!((reached - simulated).abs() <= 1e-6 * simulated.abs(), "{reached} vs {simulated}");
+    assert!(
+        (reached - simulated).abs() <= 1e-6 * simulated.abs(),
+        "{reached} vs {simulated}"
+    );
     assert!(reached < 0.0);
     // The bound that would do: met there, not met just below it, and a checked answer with it.
     let raise = number_after(&table, "raise design.max_damping_ratio to at least ");
@@ -162,11 +188,25 @@ fn an_infeasible_min_damping_says_what_would_help() {
     let bound = format!("design.max_damping_ratio={raise:?}");
     let answer = json(&["min-damping", f, "--set", &bound, "--format", "json"]);
     assert_eq!(answer["status"], "optimal", "{answer}");
-    let hint = json(&["min-damping", f, "--set", "design.max_damping_ratio=0.1", "--format", "json"]);
+    let hint = json(&[
+        "min-damping",
+        f,
+        "--set",
+        "design.max_damping_ratio=0.1",
+        "--format",
+        "json",
+    ]);
     assert_eq!(hint["max_damping_ratio"], 0.1);
     assert!((hint["would_meet_at_damping_ratio"].as_f64().unwrap() - raise).abs() <= 1e-6 * raise);
     // A stricter requirement moves the bound that would do, and the margin stays the one at the bound.
-    let (_, strict, _) = run(&["min-damping", f, "--set", "design.max_damping_ratio=0.1", "--margin", "0.5"]);
+    let (_, strict, _) = run(&[
+        "min-damping",
+        f,
+        "--set",
+        "design.max_damping_ratio=0.1",
+        "--margin",
+        "0.5",
+    ]);
     assert!((number_after(&strict, "the worst-case margin is ") - simulated).abs() <= 1e-6 * simulated.abs());
     assert!(strict.contains("(required ≥ 0.5)"), "{strict}");
     let stricter = number_after(&strict, "raise design.max_damping_ratio to at least ");
@@ -191,13 +231,19 @@ fn the_steady_sliding_warning_does_not_suggest_the_criterion_in_use() {
         "design.criterion=no_sticking",
     ]);
     assert!(other.contains("criterion      no_sticking"), "{other}");
-    assert!(other.contains("design.criterion = \"steady_sliding\" removes it too"), "{other}");
+    assert!(
+        other.contains("design.criterion = \"steady_sliding\" removes it too"),
+        "{other}"
+    );
 }
 
 #[test]
 fn check_lists_twenty_bad_sweep_points_and_counts_them_all() {
     let dir = tempfile::tempdir().unwrap();
-    let ratios: Vec<f64> = [0.5, 1.0].into_iter().chain((0..25).map(|i| 2e4 + 1e3 * i as f64)).collect();
+    let ratios: Vec<f64> = [0.5, 1.0]
+        .into_iter()
+        .chain((0..25).map(|i| 2e4 + 1e3 * i as f64))
+        .collect();
     let list: Vec<String> = ratios.iter().map(|z| format!("{z:?}")).collect();
     let text = format!(
         "[system]\nmass = 1.0\nstiffness = 2.0\ndamping_ratio = 0.1\ndrive_velocity = 0.1\n\
@@ -213,8 +259,14 @@ fn check_lists_twenty_bad_sweep_points_and_counts_them_all() {
     let (code, stdout, stderr) = run(&["check", path_str(&file)]);
     assert_eq!(code, 2, "{stderr}");
     assert!(stdout.is_empty());
-    assert!(stderr.starts_with(&format!("error: {}: 1 problem:\n", file.display())), "{stderr}");
-    assert!(stderr.contains("  25 bad sweep points, the first 20 of them:\n"), "{stderr}");
+    assert!(
+        stderr.starts_with(&format!("error: {}: 1 problem:\n", file.display())),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("  25 bad sweep points, the first 20 of them:\n"),
+        "{stderr}"
+    );
     let listed: Vec<u64> = stderr
         .lines()
         .filter_map(|l| l.trim_start().strip_prefix("sweep point "))
@@ -234,20 +286,35 @@ fn check_lists_twenty_bad_sweep_points_and_counts_them_all() {
 fn check_says_no_envelope_rather_than_an_envelope_of_0_parameters() {
     let (code, stdout, _) = run(&["check", path_str(&problem("min-damping.toml"))]);
     assert_eq!(code, 0);
-    assert!(stdout.contains("no envelope") && !stdout.contains("0 parameters"), "{stdout}");
+    assert!(
+        stdout.contains("no envelope") && !stdout.contains("0 parameters"),
+        "{stdout}"
+    );
     assert!(!stdout.contains("0 design variables"), "{stdout}");
     let (_, stdout, _) = run(&["check", path_str(&problem("design-slideway.toml"))]);
-    assert!(stdout.contains("an envelope of 3 parameters, 3 design variables"), "{stdout}");
+    assert!(
+        stdout.contains("an envelope of 3 parameters, 3 design variables"),
+        "{stdout}"
+    );
 }
 
 #[test]
 fn verbose_lines_read_naturally_with_numbers_in_shortest_form() {
     let (_, _, lugre) = run(&["-v", "simulate", path_str(&problem("lugre-1995.toml"))]);
-    assert!(lugre.contains("lugre friction, numerical engine (rtol 1e-8, atol 1e-8), simulated for 100 s"), "{lugre}");
+    assert!(
+        lugre.contains("lugre friction, numerical engine (rtol 1e-8, atol 1e-8), simulated for 100 s"),
+        "{lugre}"
+    );
     let (_, _, exact) = run(&["-v", "simulate", path_str(&problem("seed-sample.toml"))]);
-    assert!(exact.contains("stiction friction, exact engine (closed form, no tolerances)"), "{exact}");
+    assert!(
+        exact.contains("stiction friction, exact engine (closed form, no tolerances)"),
+        "{exact}"
+    );
     for text in [&lugre, &exact] {
-        assert!(!text.contains("0.00000001") && !text.contains("Exact") && !text.contains("Numerical"), "{text}");
+        assert!(
+            !text.contains("0.00000001") && !text.contains("Exact") && !text.contains("Numerical"),
+            "{text}"
+        );
         assert!(text.contains("took "));
     }
 }
@@ -260,13 +327,19 @@ fn a_missing_or_unreadable_problem_file_is_bad_input_naming_the_path() {
         let (code, stdout, stderr) = run(&[command, path_str(&missing)]);
         assert_eq!(code, 2, "{command}: {stderr}");
         assert!(stdout.is_empty());
-        assert_eq!(stderr, format!("error: {}: No such file or directory (os error 2)\n", missing.display()));
+        assert_eq!(
+            stderr,
+            format!("error: {}: No such file or directory (os error 2)\n", missing.display())
+        );
     }
     // A directory in its place. (A file without read permission cannot be
     // tested here: the tests run as root, whom permissions do not stop.)
     let (code, _, stderr) = run(&["simulate", path_str(dir.path())]);
     assert_eq!(code, 2, "{stderr}");
-    assert!(stderr.starts_with(&format!("error: {}: ", dir.path().display())), "{stderr}");
+    assert!(
+        stderr.starts_with(&format!("error: {}: ", dir.path().display())),
+        "{stderr}"
+    );
 }
 
 #[test]
@@ -279,9 +352,17 @@ fn a_bad_value_names_the_file_or_the_set_it_came_from() {
     assert_eq!(code, 2);
     assert_eq!(
         stderr,
-        format!("error: {}: system.mass = -1: must be a finite number > 0 (kg)\n", file.display())
+        format!(
+            "error: {}: system.mass = -1: must be a finite number > 0 (kg)\n",
+            file.display()
+        )
     );
-    let (code, _, stderr) = run(&["simulate", path_str(&problem("seed-sample.toml")), "--set", "system.mass=-1"]);
+    let (code, _, stderr) = run(&[
+        "simulate",
+        path_str(&problem("seed-sample.toml")),
+        "--set",
+        "system.mass=-1",
+    ]);
     assert_eq!(code, 2);
     assert_eq!(
         stderr,
@@ -306,7 +387,10 @@ fn a_plot_name_other_than_svg_is_refused_and_nothing_is_written() {
         ]);
         assert_eq!(code, 2, "{stderr}");
         assert!(stdout.is_empty());
-        assert!(stderr.contains(&format!("--plot = {}", plot.display())) && stderr.contains(".svg"), "{stderr}");
+        assert!(
+            stderr.contains(&format!("--plot = {}", plot.display())) && stderr.contains(".svg"),
+            "{stderr}"
+        );
         assert!(common::names(dir.path()).is_empty(), "{:?}", common::names(dir.path()));
     }
     // .svg in any case is written, and it is SVG.
@@ -344,14 +428,20 @@ fn a_slurm_task_says_how_to_run_a_shard_and_which_one_it_ran() {
     assert!(stdout.is_empty());
     assert!(stderr.contains("shard 2/4"), "{stderr}");
     assert!(stderr.contains("--out results/shard-$SLURM_ARRAY_TASK_ID"), "{stderr}");
-    assert!(stderr.contains("stickslip merge results/shard-* --out results/all"), "{stderr}");
+    assert!(
+        stderr.contains("stickslip merge results/shard-* --out results/all"),
+        "{stderr}"
+    );
     // With --out: task 2 of 1..4 is shard 2/4; its points, as K/N of 675 by integer division.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("shard-2");
     let (code, _, stderr) = run_with(&["sweep", path_str(&file), "--out", path_str(&out)], &env);
     assert_eq!(code, 0, "{stderr}");
     let points = 2 * total / 4 - total / 4;
-    assert!(stderr.contains(&format!("(shard 2/4: {points} of {total} points)")), "{stderr}");
+    assert!(
+        stderr.contains(&format!("(shard 2/4: {points} of {total} points)")),
+        "{stderr}"
+    );
     let rows = std::fs::read_to_string(out.join("sweep.csv")).unwrap().lines().count() as u64;
     assert_eq!(rows, points + 1, "a header and the shard's rows");
 }
@@ -361,13 +451,20 @@ fn metric_names_sit_in_one_column_as_wide_as_the_longest() {
     for name in ["seed-sample.toml", "stribeck-unstable.toml"] {
         let (_, table, _) = run(&["simulate", path_str(&problem(name))]);
         let lines: Vec<&str> = table.split("\n\n").nth(1).unwrap().lines().collect();
-        let longest = lines.iter().map(|l| l.split_whitespace().next().unwrap().len()).max().unwrap();
+        let longest = lines
+            .iter()
+            .map(|l| l.split_whitespace().next().unwrap().len())
+            .max()
+            .unwrap();
         assert!(longest >= "velocity_amplitude".len());
         for line in &lines {
             // Two spaces, the name padded to the longest, one space, the value.
             let value_at = 2 + longest + 1;
             let name = line.split_whitespace().next().unwrap();
-            assert!(line[value_at - 1..].starts_with(' ') && !line[value_at..].starts_with(' '), "{name}: {line:?}");
+            assert!(
+                line[value_at - 1..].starts_with(' ') && !line[value_at..].starts_with(' '),
+                "{name}: {line:?}"
+            );
         }
     }
 }
@@ -378,10 +475,22 @@ fn a_difference_that_rounds_to_zero_is_printed_without_a_sign() {
     use stickslip::model::friction::FrictionModel;
     // Two designs 1e-12 apart: every difference rounds to 0.000%, some of them from below.
     let a = common::simulate(&common::design(1.0, 2.0, 0.141, 0.1, 0.1, 1.5, DamperPlacement::Drive));
-    let b = common::simulate(&common::design(1.0 + 1e-12, 2.0, 0.141, 0.1, 0.1, 1.5, DamperPlacement::Drive));
+    let b = common::simulate(&common::design(
+        1.0 + 1e-12,
+        2.0,
+        0.141,
+        0.1,
+        0.1,
+        1.5,
+        DamperPlacement::Drive,
+    ));
     let results = [(FrictionModel::Stiction, a), (FrictionModel::Stiction, b)];
     let differences = stickslip::query::compare::relative_differences(&results);
-    assert!(differences[1].iter().flatten().flatten().any(|d| *d < 0.0 && d.abs() < 5e-6));
+    assert!(differences[1]
+        .iter()
+        .flatten()
+        .flatten()
+        .any(|d| *d < 0.0 && d.abs() < 5e-6));
     let table = stickslip::report::table::comparison_table(&results);
     assert!(!table.contains("-0.000%") && !table.contains("+0.000%"), "{table}");
     assert!(table.matches("0.000%").count() >= 5, "{table}");

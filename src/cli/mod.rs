@@ -183,7 +183,8 @@ fn located(error: anyhow::Error, problem: Option<(&Path, &[Override])>) -> anyho
         Some(Error::Input(e))
             if e.field.starts_with("--")
                 || e.field.split(", ").all(|name| {
-                    name.chars().all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_')
+                    name.chars()
+                        .all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_')
                 })
                 || e.field == file_name =>
         {

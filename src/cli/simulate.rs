@@ -4,9 +4,9 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
+use stickslip::engine::method::Engine;
 use stickslip::error::{Error, InputError};
 use stickslip::io::files;
-use stickslip::engine::method::Engine;
 use stickslip::numerics::format::{format_shortest, format_significant};
 use stickslip::report;
 

@@ -40,7 +40,11 @@ pub fn simulation_table(title: Option<&str>, design: &Design, metrics: &Metrics)
 /// One line per metric: name, value and unit, the names in a column as wide as the longest.
 pub(crate) fn metrics_lines(metrics: &Metrics) -> String {
     const STABILITY: &str = "sliding_stability_margin";
-    let entries: Vec<_> = metrics.entries().into_iter().chain(metrics.oscillation_entries()).collect();
+    let entries: Vec<_> = metrics
+        .entries()
+        .into_iter()
+        .chain(metrics.oscillation_entries())
+        .collect();
     let width = entries
         .iter()
         .map(|(name, _, _)| name.chars().count())
@@ -114,10 +118,7 @@ pub fn comparison_table(results: &[(crate::model::friction::FrictionModel, Metri
             out.push_str(&format!("{:>16}", metric_text(value, "", readable("—"))));
             if i > 0 {
                 let diff = differences[i][k].flatten();
-                out.push_str(&format!(
-                    "{:>12}",
-                    diff.map_or("".into(), percent_text)
-                ));
+                out.push_str(&format!("{:>12}", diff.map_or("".into(), percent_text)));
             }
         }
         out.push('\n');

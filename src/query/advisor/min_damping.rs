@@ -151,7 +151,8 @@ impl Advisor {
         if limit <= hi {
             return None;
         }
-        let meets = |v: f64| -> Result<bool, Error> { Ok(self.meets(self.worst(&self.with_damping(v))?.value - self.target)) };
+        let meets =
+            |v: f64| -> Result<bool, Error> { Ok(self.meets(self.worst(&self.with_damping(v))?.value - self.target)) };
         if !meets(limit).ok()? {
             return None;
         }
