@@ -414,7 +414,8 @@ fn advisor_commands_print_the_documented_keys_and_reject_bad_queries() {
             .arg(&bad)
             .assert()
             .code(2)
-            .stderr(message.to_string());
+            // A bad value names the file it came from.
+            .stderr(message.replacen("error: ", &format!("error: {}: ", bad.display()), 1));
     }
 }
 

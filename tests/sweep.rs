@@ -312,8 +312,9 @@ fn an_invalid_point_is_reported_before_any_work_with_its_parameters() {
         .code(2)
         .stdout("")
         .stderr(
-            "error: sweep point 27 (friction.mu = 0.1, friction.static_ratio = 0.9, system.damping_ratio = 0, \
-             system.drive_velocity = 0.1): friction.static_ratio = 0.9: must be a finite number ≥ 1 (F_s/F_c)\n",
+            "error: --set sweep.friction.static_ratio=[1.2, 0.9]: sweep point 27 (friction.mu = 0.1, \
+             friction.static_ratio = 0.9, system.damping_ratio = 0, system.drive_velocity = 0.1): \
+             friction.static_ratio = 0.9: must be a finite number ≥ 1 (F_s/F_c)\n",
         );
     assert!(!out.join("sweep.csv").exists());
     stickslip()
@@ -331,7 +332,12 @@ fn an_invalid_point_is_reported_before_any_work_with_its_parameters() {
         ])
         .assert()
         .code(2)
-        .stderr("error: sweep = missing: must be a [sweep] section mapping parameter paths to values\n");
+        .stderr(format!(
+            "error: {}: sweep = missing: must be a [sweep] section mapping parameter paths to values\n",
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("problems/seed-sample.toml")
+                .display()
+        ));
 }
 
 #[test]

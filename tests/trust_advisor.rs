@@ -306,10 +306,11 @@ fn defect_08_a_vary_whose_partner_is_held_in_the_envelope_is_refused() {
         text_of("min-damping.toml")
     );
     std::fs::write(&file, text).unwrap();
-    stickslip().arg("design").arg(&file).assert().code(2).stderr(
-        "error: design.vary[1].param = system.damping_ratio: must be a parameter whose other form \
+    stickslip().arg("design").arg(&file).assert().code(2).stderr(format!(
+        "error: {}: design.vary[1].param = system.damping_ratio: must be a parameter whose other form \
          (system.damping) is not in [envelope]\n",
-    );
+        file.display()
+    ));
 }
 
 #[test]
@@ -322,12 +323,10 @@ fn defect_13_advisor_messages_name_values_the_user_wrote() {
         vary("param = \"system.damping_ratio\"\nmin = -1\nmax = 1\ncost_model = \"linear\"\n"),
     )
     .unwrap();
-    stickslip()
-        .arg("design")
-        .arg(&file)
-        .assert()
-        .code(2)
-        .stderr("error: design.vary[1].min = -1: must be a finite number ≥ 0 (dimensionless)\n");
+    stickslip().arg("design").arg(&file).assert().code(2).stderr(format!(
+        "error: {}: design.vary[1].min = -1: must be a finite number ≥ 0 (dimensionless)\n",
+        file.display()
+    ));
     // Valid bounds decades apart, in either cost model: an answer, not an error.
     for model in ["log", "linear"] {
         std::fs::write(
@@ -498,8 +497,9 @@ fn finding_02_min_damping_refuses_the_damping_in_its_envelope() {
             .assert()
             .code(2)
             .stderr(format!(
-                "error: envelope.{path} = given: must be absent for min-damping, which searches the damping \
-             itself (design can keep it in [envelope])\n"
+                "error: {}: envelope.{path} = given: must be absent for min-damping, which searches the damping \
+             itself (design can keep it in [envelope])\n",
+                file.display()
             ));
     }
 }

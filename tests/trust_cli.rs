@@ -33,15 +33,22 @@ fn assert_refused(command: &mut Command, dir: &Path, output: &str, input: &str) 
 fn finding_05_an_output_equal_to_the_problem_file_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let (mine, text) = copy("seed-sample.toml", dir.path());
-    for flag in ["--series", "--plot"] {
-        assert_refused(
-            stickslip().args(["-q", "simulate", "seed-sample.toml", flag, "seed-sample.toml"]),
-            dir.path(),
-            "seed-sample.toml = the input file seed-sample.toml",
-            "seed-sample.toml",
-        );
-        assert_eq!(std::fs::read(&mine).unwrap(), text, "{flag}");
-    }
+    assert_refused(
+        stickslip().args(["-q", "simulate", "seed-sample.toml", "--series", "seed-sample.toml"]),
+        dir.path(),
+        "seed-sample.toml = the input file seed-sample.toml",
+        "seed-sample.toml",
+    );
+    assert_eq!(std::fs::read(&mine).unwrap(), text, "--series");
+    // --plot is refused for the name alone (not .svg), and the file is kept too.
+    let out = stickslip()
+        .args(["-q", "simulate", "seed-sample.toml", "--plot", "seed-sample.toml"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--plot = seed-sample.toml"));
+    assert_eq!(std::fs::read(&mine).unwrap(), text, "--plot");
     // Through a symbolic link and through a hard link.
     symlink("seed-sample.toml", dir.path().join("link.csv")).unwrap();
     std::fs::hard_link(&mine, dir.path().join("hard.svg")).unwrap();
@@ -253,7 +260,7 @@ fn finding_08_margin_errors_name_the_flag_and_the_number_as_written() {
             .code(2)
             .stderr("error: --margin = -1e-9: must be a number from 0 to 1 (the velocity margin v_min/u)\n");
     }
-    // From the file, the file's field is named.
+    // From --set, the --set and the file's field are named.
     stickslip()
         .arg("min-damping")
         .arg(problem("min-damping.toml"))
@@ -261,7 +268,7 @@ fn finding_08_margin_errors_name_the_flag_and_the_number_as_written() {
         .assert()
         .code(2)
         .stderr(predicate::str::starts_with(
-            "error: design.margin = 2: must be a number from 0 to 1",
+            "error: --set design.margin=2: design.margin = 2: must be a number from 0 to 1",
         ));
 }
 
@@ -318,7 +325,8 @@ fn finding_08_the_envelope_offers_only_parameters_it_accepts() {
         assert_eq!(
             stderr,
             format!(
-                "error: envelope.{entry} = {value}: must be a parameter of the design, one of system.mass, system.stiffness, system.damping_ratio, system.damping, system.drive_velocity, system.gravity, friction.mu, friction.kinetic_force, friction.static_ratio, friction.static_force\n"
+                "error: {}: envelope.{entry} = {value}: must be a parameter of the design, one of system.mass, system.stiffness, system.damping_ratio, system.damping, system.drive_velocity, system.gravity, friction.mu, friction.kinetic_force, friction.static_ratio, friction.static_force\n",
+                path.display()
             )
         );
     }

@@ -71,7 +71,7 @@ fn defect_05_a_short_numerical_run_leaves_the_cycle_undetermined_and_follows_the
             "--verbose",
         ],
     );
-    assert!(table.contains("sticking_time    undetermined"), "{table}");
+    assert!(table.contains("sticking_time      undetermined"), "{table}");
     assert!(why.contains("ended before a complete stick-slip cycle"), "{why}");
     // Ended after the break-away but before the velocity peak: the peak is unknown too.
     let (_, out, _) = simulate(
@@ -97,7 +97,9 @@ fn defect_05_a_short_numerical_run_leaves_the_cycle_undetermined_and_follows_the
     );
     assert_eq!(code, 2);
     assert!(
-        err.starts_with("error: simulation.duration = 5: must be longer than the time to the first break-away"),
+        err.starts_with(
+            "error: --set simulation.duration=5: simulation.duration = 5: must be longer than the time to the first break-away"
+        ),
         "{err}"
     );
     // A normal duration determines everything, as before.
@@ -129,8 +131,9 @@ fn defect_09_numerical_work_is_bounded() {
     assert_eq!(code, 2, "{err}");
     assert!(out.is_empty());
     assert!(
-        err.starts_with("error: simulation.duration = 1000000000000: must be at most about")
-            && err.contains("solver steps per run"),
+        err.starts_with(
+            "error: --set simulation.duration=1e12: simulation.duration = 1000000000000: must be at most about"
+        ) && err.contains("solver steps per run"),
         "{err}"
     );
     // A slip far shorter than the rounding of the time it happens at would
@@ -192,12 +195,15 @@ fn defect_10_designs_whose_scales_overflow_are_refused_by_name() {
 fn defect_13_messages_show_short_numbers_and_the_limit_that_helps() {
     let (code, _, err) = simulate("seed-sample.toml", &["--set", "system.mass=-1e300"]);
     assert_eq!(code, 2);
-    assert_eq!(err, "error: system.mass = -1e300: must be a finite number > 0 (kg)\n");
+    assert_eq!(
+        err,
+        "error: --set system.mass=-1e300: system.mass = -1e300: must be a finite number > 0 (kg)\n"
+    );
     // The same wherever an input error is raised.
     let (_, _, err) = simulate("seed-sample.toml", &["--set", "simulation.output_step=-1e-300"]);
     assert_eq!(
         err,
-        "error: simulation.output_step = -1e-300: must be a finite number > 0 (s)\n"
+        "error: --set simulation.output_step=-1e-300: simulation.output_step = -1e-300: must be a finite number > 0 (s)\n"
     );
     // A stuck threshold above the drive velocity: raising the duration cannot help.
     let (code, _, err) = simulate("lugre-1995.toml", &["--set", "friction.stuck_velocity=1"]);

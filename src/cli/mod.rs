@@ -179,17 +179,8 @@ fn located(error: anyhow::Error, problem: Option<(&Path, &[Override])>) -> anyho
     };
     let file_name = file.display().to_string();
     let origin = match error.downcast_ref::<Error>() {
-        // A flag, an environment variable (SLURM_ARRAY_TASK_ID) or the file itself.
-        Some(Error::Input(e))
-            if e.field.starts_with("--")
-                || e.field.split(", ").all(|name| {
-                    name.chars()
-                        .all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_')
-                })
-                || e.field == file_name =>
-        {
-            return error
-        }
+        // Not a value of the problem (a flag, an environment variable, an output path).
+        Some(Error::Input(e)) if !is_problem_field(&e.field) => return error,
         Some(Error::Input(e)) => {
             let written_by = |o: &&Override| {
                 let p = o.path();
@@ -200,10 +191,47 @@ fn located(error: anyhow::Error, problem: Option<(&Path, &[Override])>) -> anyho
                 None => file_name,
             }
         }
-        Some(Error::SweepPoint { .. } | Error::Several(_)) => file_name,
+        // A bad point of an axis that a --set wrote (`--set sweep.friction.mu=[…]`).
+        Some(Error::SweepPoint { reason, .. }) => match reason.as_ref() {
+            Error::Input(e) => match overrides
+                .iter()
+                .rev()
+                .find(|o| o.path() == format!("sweep.{}", e.field))
+            {
+                Some(o) => format!("--set {}", o.written()),
+                None => file_name,
+            },
+            _ => file_name,
+        },
+        Some(Error::Several(_)) => file_name,
         _ => return error,
     };
     error.context(origin)
+}
+
+/// Whether an error's field is a place in the problem file (`system.mass`,
+/// `design.vary[1].min`, `envelope corner`), not a flag (`--out`), an
+/// environment variable (`SLURM_ARRAY_TASK_ID`) or an output path.
+fn is_problem_field(field: &str) -> bool {
+    const SECTIONS: [&str; 10] = [
+        "title",
+        "system",
+        "friction",
+        "simulation",
+        "sweep",
+        "envelope",
+        "design",
+        "report",
+        "safe_region",
+        "figure",
+    ];
+    let first = field.split(|c: char| !(c.is_ascii_lowercase() || c == '_')).next();
+    // An output refused for what it is (read-only, the input file) exists; a pair reads `a / b`.
+    let a_path = field.contains('/') || Path::new(field).exists();
+    (first.is_some_and(|section| SECTIONS.contains(&section)) && !a_path)
+        || field.contains(" / ")
+        // A derived quantity: `the friction drop β = … (F_s − F_c = …, system.mass = …)`.
+        || field.starts_with("the ")
 }
 
 /// The exit code for an error: 2 for bad input, 1 for anything else.
