@@ -78,12 +78,37 @@ pub enum Error {
         /// What is wrong with the point.
         reason: Box<Error>,
     },
+    /// Several bad points of a sweep: how many, and the first of them.
+    #[error("{}{}{}:\n{}", crate::error::count(*.count as usize, "bad sweep point", "bad sweep points"),
+        if .checked < .total { format!(" among the {} checked of {} (an even sample)", .checked, .total) } else { String::new() },
+        if (.first.len() as u64) < *.count { format!(", the first {} of them", .first.len()) } else { String::new() },
+        .first.iter().map(|e| format!("    {e}")).collect::<Vec<_>>().join("\n"))]
+    SweepPoints {
+        /// How many points are bad.
+        count: u64,
+        /// How many points were checked.
+        checked: u64,
+        /// How many points the sweep has.
+        total: u64,
+        /// The first of them ([`Error::SweepPoint`]s), in row order.
+        first: Vec<Error>,
+    },
     /// Several problems, reported at once (`stickslip check`).
-    #[error("{} problems:\n{}", .0.len(), .0.iter().map(|e| format!("  {e}")).collect::<Vec<_>>().join("\n"))]
+    #[error("{}:\n{}", crate::error::count(.0.len(), "problem", "problems"), .0.iter().map(|e| format!("  {e}")).collect::<Vec<_>>().join("\n"))]
     Several(Vec<Error>),
     /// A numerical method failed where it should not have.
     #[error("numerical failure: {0}")]
     Numerical(String),
+    /// An input file named by the user (a problem file, a shard's manifest)
+    /// that cannot be read: missing, a directory, no permission. Bad input.
+    #[error("{}", path.display())]
+    Unreadable {
+        /// The file as named.
+        path: PathBuf,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
+    },
     /// A file could not be read or written.
     #[error("{}", path.display())]
     Io {
@@ -93,6 +118,11 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+}
+
+/// `1 problem`, `3 problems`: a count with the noun in its number.
+pub fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
 }
 
 impl From<crate::numerics::roots::Failure> for Error {
@@ -111,13 +141,23 @@ impl Error {
         }
     }
 
+    /// An input file named by the user that cannot be read (bad input, exit code 2).
+    pub fn unreadable(path: impl Into<PathBuf>, source: std::io::Error) -> Error {
+        Error::Unreadable {
+            path: path.into(),
+            source,
+        }
+    }
+
     /// True when the user's input is at fault (exit code 2), false for
     /// environment failures such as I/O (exit code 1).
     pub fn is_input_error(&self) -> bool {
         match self {
             Error::Io { .. } | Error::Numerical(_) => false,
             Error::SweepPoint { reason, .. } => reason.is_input_error(),
-            Error::Several(errors) => errors.iter().all(Error::is_input_error),
+            Error::Several(errors) | Error::SweepPoints { first: errors, .. } => {
+                errors.iter().all(Error::is_input_error)
+            }
             _ => true,
         }
     }

@@ -212,7 +212,8 @@ fn a_model_without_its_keys_is_refused_when_asked_for_and_named_when_left_out() 
     let stderr = text(&out.stderr);
     assert_eq!(
         stderr,
-        "error: compare.stribeck.stribeck_velocity = missing: must be a finite number > 0 (m/s), needed to \
+        format!("error: {seed}: ")
+            + "compare.stribeck.stribeck_velocity = missing: must be a finite number > 0 (m/s), needed to \
          compare with model stribeck (add a [compare.stribeck] section or --set compare.stribeck.stribeck_velocity=…)\n"
     );
     // Every missing key of LuGre at once.
@@ -302,13 +303,14 @@ fn bad_compare_sections_are_refused_naming_the_key() {
     assert_eq!(out.status.code(), Some(2));
     assert_eq!(
         text(&out.stderr),
-        "error: compare.stribeck.stribeck_velocity = 0.2: must be absent with model = \"stribeck\": \
+        "error: --set compare.stribeck.stribeck_velocity=0.2: compare.stribeck.stribeck_velocity = 0.2: must be \
+         absent with model = \"stribeck\": \
          [friction] holds the file's own model's keys (friction.stribeck_velocity)\n"
     );
     let (_d, p) = file(&format!("{base}[compare.lugre]\nsigma0 = 1e5\n"));
     let out = run(&["simulate", &p, "--set", "friction.model=lugre"]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(text(&out.stderr).contains("error: compare.lugre.sigma0 = 100000: must be absent with model = \"lugre\""));
+    assert!(text(&out.stderr).contains("compare.lugre.sigma0 = 100000: must be absent with model = \"lugre\""));
 
     // A bad value: refused by every command that reads the file, listed by check.
     let (_d, p) = file(&format!("{base}[compare.stribeck]\nstribeck_velocity = -1\n"));
@@ -319,8 +321,8 @@ fn bad_compare_sections_are_refused_naming_the_key() {
         assert!(out.stdout.is_empty(), "{command}");
         let expected = match command {
             // check lists its problems, however many.
-            "check" => format!("error: 1 problems:\n  {message}\n"),
-            _ => format!("error: {message}\n"),
+            "check" => format!("error: {p}: 1 problem:\n  {message}\n"),
+            _ => format!("error: {p}: {message}\n"),
         };
         assert_eq!(text(&out.stderr), expected, "{command}");
     }
@@ -351,7 +353,8 @@ fn bad_compare_sections_are_refused_naming_the_key() {
     assert_eq!(out.status.code(), Some(2));
     assert_eq!(
         text(&out.stderr),
-        "error: compare.lugre.stuck_velocity = 0: must be a finite number > 0 (m/s)\n"
+        "error: --set compare.lugre.stuck_velocity=0: compare.lugre.stuck_velocity = 0: must be a finite number > 0 \
+         (m/s)\n"
     );
 }
 
@@ -372,7 +375,7 @@ fn limits_of_the_converted_design_name_the_compare_key() {
     assert_eq!(out.status.code(), Some(2));
     let stderr = text(&out.stderr);
     assert!(
-        stderr.starts_with("error: compare.lugre.sigma0 = 1000000000000: must be"),
+        stderr.starts_with("error: --set compare.lugre.sigma0=1e12: compare.lugre.sigma0 = 1000000000000: must be"),
         "{stderr}"
     );
     assert!(stderr.contains("1e9 × system.stiffness"), "{stderr}");
@@ -394,7 +397,7 @@ fn limits_of_the_converted_design_name_the_compare_key() {
     assert_eq!(out.status.code(), Some(2));
     let stderr = text(&out.stderr);
     assert!(
-        stderr.starts_with("error: compare.lugre.stuck_velocity = 0.0001: must be"),
+        stderr.contains("seed-sample.toml: compare.lugre.stuck_velocity = 0.0001: must be"),
         "{stderr}"
     );
 }

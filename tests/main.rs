@@ -13,6 +13,7 @@ mod exact_engine;
 mod figures_legible;
 mod fuzz_merge_and_outputs;
 mod fuzz_problem_files;
+mod honest_outputs;
 mod layering;
 mod library_api;
 mod numerical;

@@ -15,10 +15,12 @@ mod simulate;
 mod sweep;
 
 use std::io::Write;
+use std::path::Path;
 
 use clap::{Parser, Subcommand};
 
 use stickslip::error::Error;
+use stickslip::problem::overrides::Override;
 
 use shared::{stdout_error, Verbosity};
 
@@ -97,8 +99,11 @@ pub fn run(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
         Verbosity::Notes
     };
     let started = std::time::Instant::now();
-    let result = run_command(cli, verbosity, stdout);
-    verbosity.detail(format!("took {:.3} s", started.elapsed().as_secs_f64()));
+    let result = run_command(cli, verbosity, stdout).map_err(|e| located(e, cli.command.problem()));
+    verbosity.detail(format!(
+        "took {} s",
+        stickslip::numerics::format::format_significant(started.elapsed().as_secs_f64(), 3)
+    ));
     result
 }
 
@@ -143,6 +148,77 @@ fn run_command(cli: &Cli, verbosity: Verbosity, stdout: &mut dyn Write) -> anyho
         }
     }
     Ok(())
+}
+
+impl Command {
+    /// The problem file and `--set` overrides of a command that reads one.
+    fn problem(&self) -> Option<(&Path, &[Override])> {
+        let (file, overrides) = match self {
+            Command::Simulate(a) => (&a.problem.file, &a.problem.overrides),
+            Command::Sweep(a) => (&a.problem.file, &a.problem.overrides),
+            Command::Compare(a) => (&a.problem.file, &a.problem.overrides),
+            Command::MinDamping(a) => (&a.problem.file, &a.problem.overrides),
+            Command::Design(a) => (&a.problem.file, &a.problem.overrides),
+            Command::SafeRegion(a) => (&a.problem.file, &a.problem.overrides),
+            Command::Report(a) => (&a.file, &a.overrides),
+            Command::Check(a) => (&a.file, &a.overrides),
+            Command::Completions { .. } | Command::Schema | Command::Merge(_) => return None,
+        };
+        Some((file.as_path(), overrides.as_slice()))
+    }
+}
+
+/// A bad value says where it came from: the problem file, or the `--set`
+/// that wrote it (`problems/x.toml: system.mass = -1: must be …`,
+/// `--set system.mass=-1: system.mass = -1: must be …`). A flag's or an
+/// environment variable's error names it already, a syntax or I/O error its file.
+fn located(error: anyhow::Error, problem: Option<(&Path, &[Override])>) -> anyhow::Error {
+    let Some((file, overrides)) = problem else {
+        return error;
+    };
+    let file_name = file.display().to_string();
+    let origin = match error.downcast_ref::<Error>() {
+        // Not a value of the problem (a flag, an environment variable, an output path).
+        Some(Error::Input(e)) if !is_problem_field(&e.field) => return error,
+        Some(Error::Input(e)) => {
+            let written_by = |o: &&Override| {
+                let p = o.path();
+                e.field == p || e.field.starts_with(&format!("{p}.")) || e.field.starts_with(&format!("{p}["))
+            };
+            match overrides.iter().rev().find(written_by) {
+                Some(o) => format!("--set {}", o.written()),
+                None => file_name,
+            }
+        }
+        // A bad point of an axis that a --set wrote (`--set sweep.friction.mu=[…]`).
+        Some(Error::SweepPoint { reason, .. }) => match reason.as_ref() {
+            Error::Input(e) => match overrides
+                .iter()
+                .rev()
+                .find(|o| o.path() == format!("sweep.{}", e.field))
+            {
+                Some(o) => format!("--set {}", o.written()),
+                None => file_name,
+            },
+            _ => file_name,
+        },
+        Some(Error::Several(_)) => file_name,
+        _ => return error,
+    };
+    error.context(origin)
+}
+
+/// Whether an error's field is a place in the problem file (`system.mass`,
+/// `design.vary[1].min`, `envelope corner`), not a flag (`--out`), an
+/// environment variable (`SLURM_ARRAY_TASK_ID`) or an output path.
+fn is_problem_field(field: &str) -> bool {
+    let first = field.split(|c: char| !(c.is_ascii_lowercase() || c == '_')).next();
+    // An output refused for what it is (read-only, the input file) exists; a pair reads `a / b`.
+    let a_path = field.contains('/') || Path::new(field).exists();
+    (first.is_some_and(|section| stickslip::problem::spec::SECTIONS.contains(&section)) && !a_path)
+        || field.contains(" / ")
+        // A derived quantity: `the friction drop β = … (F_s − F_c = …, system.mass = …)`.
+        || field.starts_with("the ")
 }
 
 /// The exit code for an error: 2 for bad input, 1 for anything else.

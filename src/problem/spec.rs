@@ -26,6 +26,22 @@ use crate::problem::tables::dotted_leaves;
 /// Most rows a time series (`--series`, `--plot`) may have.
 pub const MAX_SERIES_ROWS: f64 = 1e7;
 
+/// The top-level keys of a problem file, as [`ProblemSpec`] names them (a test holds
+/// the two together): a place in the file starts with one of them.
+pub const SECTIONS: [&str; 11] = [
+    "title",
+    "system",
+    "friction",
+    "simulation",
+    "sweep",
+    "envelope",
+    "design",
+    "report",
+    "safe_region",
+    "figure",
+    "compare",
+];
+
 /// A whole problem file as written.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -732,12 +748,14 @@ pub const MAX_PROBLEM_FILE: u64 = 16 << 20;
 
 /// The UTF-8 text of the file at `path`, which may hold at most `limit` bytes.
 pub(crate) fn read_capped(path: &Path, limit: u64) -> Result<String, Error> {
-    let file = std::fs::File::open(path).map_err(|source| Error::io(path, source))?;
+    // A missing file, a directory or one without permission is the user's
+    // naming of it: bad input, with the path and the system's reason.
+    let file = std::fs::File::open(path).map_err(|source| Error::unreadable(path, source))?;
     let mut bytes = Vec::new();
     use std::io::Read;
     file.take(limit + 1)
         .read_to_end(&mut bytes)
-        .map_err(|source| Error::io(path, source))?;
+        .map_err(|source| Error::unreadable(path, source))?;
     if bytes.len() as u64 > limit {
         return Err(InputError::new(
             path.display().to_string(),
@@ -753,4 +771,22 @@ pub(crate) fn read_capped(path: &Path, limit: u64) -> Result<String, Error> {
             e.utf8_error().valid_up_to()
         ),
     })
+}
+
+#[cfg(test)]
+mod sections_tests {
+    #[test]
+    fn sections_are_the_problem_files_top_level_keys() {
+        let schema = super::json_schema();
+        let mut keys: Vec<&str> = schema["properties"]
+            .as_object()
+            .unwrap()
+            .keys()
+            .map(String::as_str)
+            .collect();
+        let mut sections = super::SECTIONS.to_vec();
+        keys.sort_unstable();
+        sections.sort_unstable();
+        assert_eq!(keys, sections);
+    }
 }
