@@ -215,6 +215,24 @@ fn an_infeasible_min_damping_says_what_would_help() {
 }
 
 #[test]
+fn an_infeasible_numerical_min_damping_names_the_bound_without_a_search_past_it() {
+    // Stribeck's default criterion (steady sliding) is out of reach within ζ ≤ 1 here; a search
+    // past the bound would cost a whole query of the numerical engine, so the hint says what to
+    // raise without claiming a value, and JSON says it was not searched.
+    let f = path_str(&common::problem("stribeck-unstable.toml")).to_string();
+    let (code, table, _) = run(&["min-damping", &f]);
+    assert_eq!(code, 0);
+    assert!(table.contains("no damping within the bound meets the requirement"), "{table}");
+    assert!(table.contains("at design.max_damping_ratio = 1 the worst-case margin is"), "{table}");
+    assert!(table.contains("raise design.max_damping_ratio (--set design.max_damping_ratio=…)"), "{table}");
+    assert!(!table.contains("no damping ratio up to"), "{table}");
+    let answer = json(&["min-damping", &f, "--format", "json"]);
+    assert_eq!(answer["status"], "infeasible");
+    assert_eq!(answer["would_meet_searched"], false);
+    assert!(answer["would_meet_at_damping_ratio"].is_null());
+}
+
+#[test]
 fn the_steady_sliding_warning_does_not_suggest_the_criterion_in_use() {
     let file = problem("stribeck-unstable.toml");
     let f = path_str(&file);

@@ -153,11 +153,15 @@ fn infeasible_hint(answer: &MinDamping, target: f64) -> String {
                  the same search meets the requirement there; run min-damping again for a checked answer\n"
             )
         }
-        None => format!(
+        None if answer.would_meet_searched => format!(
             "  no damping ratio up to {} meets it: lower the required margin (design.margin) or narrow the\n  \
              envelope where it is lowest\n",
             n(crate::query::advisor::min_damping::HINT_DAMPING_RATIO.max(answer.max_damping_ratio))
         ),
+        // The numerical engine's search past the bound would cost a query of its own.
+        None => "  raise design.max_damping_ratio (--set design.max_damping_ratio=…), lower the required margin\n  \
+                 (design.margin) or narrow the envelope where it is lowest\n"
+            .to_string(),
     });
     out
 }
@@ -176,6 +180,7 @@ pub fn min_damping_json(answer: &MinDamping) -> String {
         "worst_point": worst_point_json(&answer.worst_point),
         "max_damping_ratio": answer.max_damping_ratio,
         "would_meet_at_damping_ratio": answer.would_meet_at,
+        "would_meet_searched": answer.would_meet_searched,
     });
     serde_json::to_string_pretty(&value).expect("plain values") + "\n"
 }

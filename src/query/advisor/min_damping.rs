@@ -3,6 +3,7 @@
 use serde::Serialize;
 
 use crate::error::{Error, InputError};
+use crate::model::friction::FrictionModel;
 use crate::numerics::roots::least_meeting;
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
@@ -40,8 +41,12 @@ pub struct MinDamping {
     /// For an infeasible answer: the least damping ratio that would meet the
     /// requirement with the bound raised, found by the same search up to
     /// [`HINT_DAMPING_RATIO`] (not checked over the envelope); `None` when no
-    /// ratio up to it does, or the answer is not infeasible.
+    /// ratio up to it does, or it was not searched.
     pub would_meet_at: Option<f64>,
+    /// Whether [`would_meet_at`](Self::would_meet_at) was searched: for an
+    /// infeasible answer of the stiction model, whose exact engine makes the
+    /// search cheap; the numerical engine's would cost a query of its own.
+    pub would_meet_searched: bool,
 }
 
 /// How far past its bound an infeasible min-damping looks for a damping
@@ -70,6 +75,14 @@ impl Advisor {
         })?;
         if answer.status == Status::Unverified {
             return self.min_damping_by_checks(answer);
+        }
+        let mut answer = answer;
+        if answer.status == Status::Infeasible
+            && self.base.design.friction.model.unwrap_or_default() == FrictionModel::Stiction
+        {
+            let (per_ratio, _) = self.damping_scales()?;
+            answer.would_meet_at = self.would_meet_at(self.max_damping_ratio * per_ratio, per_ratio);
+            answer.would_meet_searched = true;
         }
         Ok(answer)
     }
@@ -115,6 +128,7 @@ impl Advisor {
             worst_point: worst,
             max_damping_ratio: self.max_damping_ratio,
             would_meet_at: None,
+            would_meet_searched: false,
         })
     }
 
@@ -135,9 +149,7 @@ impl Advisor {
         }
         let at_hi = at(hi)?;
         if !self.meets(at_hi.value - self.target) {
-            let mut answer = self.damping_answer(Status::Infeasible, hi, at_hi)?;
-            answer.would_meet_at = self.would_meet_at(hi, per_ratio);
-            return Ok(answer);
+            return self.damping_answer(Status::Infeasible, hi, at_hi);
         }
         let v = least_meeting::<Error>(|v| Ok(self.meets(at(v)?.value - self.target)), 0.0, hi)?;
         self.damping_answer(Status::Optimal, v, at(v)?)
