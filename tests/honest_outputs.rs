@@ -117,6 +117,32 @@ fn slideway_envelope_margin(change: &str) -> f64 {
 }
 
 #[test]
+fn an_alternative_that_reaches_its_bound_reports_the_bound_exactly() {
+    // The slideway's mass and stiffness alone are not enough within their bounds: each ends at
+    // the bound written in the file, to the last digit (exp(ln max) need not give max back).
+    let file = common::problem("design-slideway.toml");
+    let answer = json(&["design", path_str(&file), "--format", "json"]);
+    let text = std::fs::read_to_string(&file).unwrap();
+    let spec: toml::Table = text.parse().unwrap();
+    let bound = |param: &str, key: &str| -> f64 {
+        let vary = spec["design"]["vary"].as_array().unwrap();
+        let entry = vary.iter().find(|v| v["param"].as_str() == Some(param)).unwrap();
+        entry[key].as_float().unwrap()
+    };
+    let mut seen = 0;
+    for alternative in answer["alternatives"].as_array().unwrap() {
+        let param = alternative["param"].as_str().unwrap();
+        if alternative["status"] == "infeasible" {
+            let new = alternative["new"].as_f64().unwrap();
+            let (min, max) = (bound(param, "min"), bound(param, "max"));
+            assert!(new == min || new == max, "{param}: {new} is not exactly {min} or {max}");
+            seen += 1;
+        }
+    }
+    assert_eq!(seen, 2, "{answer}");
+}
+
+#[test]
 fn design_alternatives_are_feasible_first_and_the_first_is_feasible_by_simulation() {
     let file = problem("design-slideway.toml");
     let answer = json(&["design", path_str(&file), "--format", "json"]);
@@ -222,9 +248,18 @@ fn an_infeasible_numerical_min_damping_names_the_bound_without_a_search_past_it(
     let f = path_str(&common::problem("stribeck-unstable.toml")).to_string();
     let (code, table, _) = run(&["min-damping", &f]);
     assert_eq!(code, 0);
-    assert!(table.contains("no damping within the bound meets the requirement"), "{table}");
-    assert!(table.contains("at design.max_damping_ratio = 1 the worst-case margin is"), "{table}");
-    assert!(table.contains("raise design.max_damping_ratio (--set design.max_damping_ratio=…)"), "{table}");
+    assert!(
+        table.contains("no damping within the bound meets the requirement"),
+        "{table}"
+    );
+    assert!(
+        table.contains("at design.max_damping_ratio = 1 the worst-case margin is"),
+        "{table}"
+    );
+    assert!(
+        table.contains("raise design.max_damping_ratio (--set design.max_damping_ratio=…)"),
+        "{table}"
+    );
     assert!(!table.contains("no damping ratio up to"), "{table}");
     let answer = json(&["min-damping", &f, "--format", "json"]);
     assert_eq!(answer["status"], "infeasible");

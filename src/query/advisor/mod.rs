@@ -115,9 +115,11 @@ impl Variable {
     /// The value of a coordinate, held to the bounds (`y · scale` of a bound
     /// can round past it, or underflow to 0 over a range of 1e-300 to 1e300).
     fn value(&self, y: f64) -> f64 {
-        // The start itself, exactly (exp(ln p) need not give p back).
-        if y == self.coordinate(self.initial) {
-            return self.initial;
+        // The start and the bounds themselves, exactly (exp(ln p) need not give p back).
+        for exact in [self.initial, self.min, self.max] {
+            if y == self.coordinate(exact) {
+                return exact;
+            }
         }
         let p = match self.model {
             CostModel::Log => y.exp(),
