@@ -1,10 +1,10 @@
 //! SVG figures (plotters, SVG backend, no system fonts needed).
 //!
 //! Sizes are chosen for print: every figure is [`WIDTH`] pixels wide and its
-//! smallest text is [`SMALL`] (plotters' size; the SVG's `font-size` is that
+//! smallest text is `SMALL` (plotters' size; the SVG's `font-size` is that
 //! over 1.24), so that at the 17 cm text width of an A4 page no text is
 //! smaller than 9 pt. Two things plotters' SVG backend cannot do are done on
-//! its text afterwards, by [`finish`]: dashed strokes (a dashed line and its
+//! its text afterwards, by `finish`: dashed strokes (a dashed line and its
 //! legend sample are drawn in a stand-in colour, then given their colour and
 //! one `stroke-dasharray`), and heat-map cells (a stand-in rectangle drawn in
 //! their place in the drawing order is replaced by one `<path>` per colour,
@@ -22,7 +22,7 @@ use crate::query::figures::FigureData;
 use crate::query::guideline::Trend;
 use crate::query::safe_region::{AxisRange, Boundary2d, SafeIntervals};
 
-/// Width of every figure in pixels: with [`SMALL`] text, 9 pt at 17 cm.
+/// Width of every figure in pixels: with `SMALL` text, 9 pt at 17 cm.
 pub const WIDTH: u32 = 800;
 /// The smallest text: tick labels, legends, the colour scale.
 const SMALL: u32 = 19;
