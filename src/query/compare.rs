@@ -64,14 +64,13 @@ fn how_to_add(target: FrictionModel, key: &str) -> String {
 /// One error per key the problem lacks to run under `target`
 /// ([`missing_keys`]), named `compare.<target>.<key>`, saying how to add it.
 pub fn missing_errors(spec: &ProblemSpec, target: FrictionModel) -> Vec<InputError> {
+    // Each key's rule (> 0 or ≥ 0, its unit) from the one table that validates it.
+    let rules = spec.compare.unwrap_or_default().keys(target);
     missing_keys(spec, target)
         .into_iter()
         .map(|key| {
-            let (sign, unit) = match key {
-                "sigma0" => (">", "N/m"),
-                "sigma1" => ("≥", "N·s/m"),
-                _ => (">", "m/s"),
-            };
+            let &(_, _, positive, unit) = rules.iter().find(|(k, ..)| *k == key).expect("a key of the model");
+            let sign = if positive { ">" } else { "≥" };
             InputError::new(
                 format!("compare.{}.{key}", target.name()),
                 "missing",
