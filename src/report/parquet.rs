@@ -1,0 +1,662 @@
+//! Sweep rows as an Apache Parquet file, written and read through the
+//! `parquet` crate's column writers and readers (no Arrow).
+//!
+//! A sweep file has one column per swept parameter, named by its path
+//! (`friction.mu`, a required `DOUBLE`, in the order of the grid's axes, as
+//! the CSV header), then one per metric in
+//! [`METRICS`](crate::engine::metrics::METRICS) order:
+//!
+//! | metric | Parquet type | |
+//! |---|---|---|
+//! | `freezing_time`, `velocity_margin` | `DOUBLE` | required |
+//! | `sticking_time`, `slip_time`, `period`, `frequency`, `peak_velocity` | `DOUBLE` | optional: null exactly where the CSV cell is empty |
+//! | `stick_count` | `INT64`, logical type unsigned 64-bit integer | required |
+//! | `stick_slip` | `BOOLEAN` | required |
+//!
+//! Rows go in row groups of [`ROW_GROUP`] rows (the last one shorter), so
+//! that memory stays flat and the bytes depend only on the rows, not on how
+//! many threads computed them or how the sweep cut its work. The file's
+//! key-value metadata holds `stickslip.version`, `stickslip.problem` (the
+//! problem file's text as read) and, when overrides were given,
+//! `stickslip.set` (a JSON list of `"PATH=VALUE"`).
+//!
+//! Encodings: dictionary for the parameter columns and `stick_count`
+//! (few distinct values in a grid), plain for the measured metrics, no
+//! compression (snappy saved too little for its time; measured on the
+//! 10^6-design sweep).
+
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use parquet::basic::{Compression, LogicalType, Repetition, Type as PhysicalType};
+use parquet::column::reader::ColumnReader;
+use parquet::column::writer::ColumnWriter;
+use parquet::errors::ParquetError;
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::{EnabledStatistics, WriterProperties, WriterVersion};
+use parquet::file::reader::{FileReader, RowGroupReader};
+use parquet::file::serialized_reader::SerializedFileReader;
+use parquet::file::writer::SerializedFileWriter;
+use parquet::schema::types::{ColumnPath, Type};
+
+use crate::engine::metrics::{MetricValue, Metrics, METRICS};
+use crate::error::Error;
+use crate::query::sweep::Grid;
+
+/// Rows per row group (the last one of a file may hold fewer).
+pub const ROW_GROUP: usize = 1 << 17;
+
+/// The file name of a sweep's Parquet rows.
+pub const FILE_NAME: &str = "sweep.parquet";
+
+/// Metadata key of the tool's version.
+pub const VERSION_KEY: &str = "stickslip.version";
+/// Metadata key of the problem file's text.
+pub const PROBLEM_KEY: &str = "stickslip.problem";
+/// Metadata key of the `--set` overrides (a JSON list of `"PATH=VALUE"`), present only when given.
+pub const SET_KEY: &str = "stickslip.set";
+
+/// How a metric is stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    /// A required `DOUBLE`.
+    Number,
+    /// An optional `DOUBLE`, null where the metric is undefined.
+    Optional,
+    /// A required `INT64` holding an unsigned 64-bit count.
+    Count,
+    /// A required `BOOLEAN`.
+    Flag,
+}
+
+/// The column kind of each metric, in [`METRICS`] order.
+const KINDS: [Kind; 9] = {
+    use Kind::*;
+    [Number, Optional, Optional, Optional, Optional, Optional, Count, Number, Flag]
+};
+
+/// The key-value metadata of a sweep of the problem `text` with the `--set` overrides `overrides` (as written).
+pub fn sweep_metadata(text: &str, overrides: &[&str]) -> Vec<(String, String)> {
+    let mut pairs = vec![
+        (VERSION_KEY.to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        (PROBLEM_KEY.to_string(), text.to_string()),
+    ];
+    if !overrides.is_empty() {
+        pairs.push((
+            SET_KEY.to_string(),
+            serde_json::to_string(overrides).expect("a list of strings"),
+        ));
+    }
+    pairs
+}
+
+/// The column names of the parameters of `grid`, in axis order.
+pub fn parameter_names(grid: &Grid) -> Vec<String> {
+    grid.axes().iter().map(|a| a.field.path().to_string()).collect()
+}
+
+/// The schema of a sweep file over the parameters `parameters`.
+fn schema(parameters: &[String]) -> Result<Type, ParquetError> {
+    let mut fields = Vec::with_capacity(parameters.len() + KINDS.len());
+    for name in parameters {
+        fields.push(Arc::new(
+            Type::primitive_type_builder(name, PhysicalType::DOUBLE)
+                .with_repetition(Repetition::REQUIRED)
+                .build()?,
+        ));
+    }
+    for ((name, _), kind) in METRICS.iter().zip(KINDS) {
+        let column = match kind {
+            Kind::Number => Type::primitive_type_builder(name, PhysicalType::DOUBLE).with_repetition(Repetition::REQUIRED),
+            Kind::Optional => {
+                Type::primitive_type_builder(name, PhysicalType::DOUBLE).with_repetition(Repetition::OPTIONAL)
+            }
+            Kind::Count => Type::primitive_type_builder(name, PhysicalType::INT64)
+                .with_repetition(Repetition::REQUIRED)
+                .with_logical_type(Some(LogicalType::integer(64, false))),
+            Kind::Flag => Type::primitive_type_builder(name, PhysicalType::BOOLEAN).with_repetition(Repetition::REQUIRED),
+        };
+        fields.push(Arc::new(column.build()?));
+    }
+    Type::group_type_builder("stickslip_sweep").with_fields(fields).build()
+}
+
+/// The writer's settings: one fixed set, so that equal rows give equal bytes.
+fn properties(parameters: &[String], metadata: &[(String, String)]) -> WriterProperties {
+    let mut builder = WriterProperties::builder()
+        .set_writer_version(WriterVersion::PARQUET_1_0)
+        .set_compression(Compression::UNCOMPRESSED)
+        .set_dictionary_enabled(false)
+        .set_statistics_enabled(EnabledStatistics::Chunk)
+        .set_created_by(format!("stickslip {}", env!("CARGO_PKG_VERSION")))
+        .set_key_value_metadata(Some(
+            metadata
+                .iter()
+                .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+                .collect(),
+        ));
+    // A grid has few distinct values per parameter, a sweep few stick counts.
+    for name in parameters.iter().map(String::as_str).chain(["stick_count"]) {
+        builder = builder.set_column_dictionary_enabled(ColumnPath::from(name), true);
+    }
+    builder.build()
+}
+
+/// One row group's values, column by column.
+#[derive(Debug, Default)]
+struct Buffers {
+    parameters: Vec<Vec<f64>>,
+    /// `freezing_time` and `velocity_margin`.
+    numbers: [Vec<f64>; 2],
+    /// The non-null values of each optional metric and its definition levels (1 set, 0 null).
+    optional: [(Vec<f64>, Vec<i16>); 5],
+    counts: Vec<i64>,
+    flags: Vec<bool>,
+    rows: usize,
+}
+
+impl Buffers {
+    fn new(parameters: usize) -> Buffers {
+        let mut b = Buffers {
+            parameters: (0..parameters).map(|_| Vec::with_capacity(ROW_GROUP)).collect(),
+            ..Buffers::default()
+        };
+        for v in &mut b.numbers {
+            v.reserve(ROW_GROUP);
+        }
+        for (v, d) in &mut b.optional {
+            v.reserve(ROW_GROUP);
+            d.reserve(ROW_GROUP);
+        }
+        b.counts.reserve(ROW_GROUP);
+        b.flags.reserve(ROW_GROUP);
+        b
+    }
+
+    fn clear(&mut self) {
+        self.parameters.iter_mut().for_each(Vec::clear);
+        self.numbers.iter_mut().for_each(Vec::clear);
+        for (v, d) in &mut self.optional {
+            v.clear();
+            d.clear();
+        }
+        self.counts.clear();
+        self.flags.clear();
+        self.rows = 0;
+    }
+}
+
+/// One column's values of a row group, as the column writers take them.
+enum Slice<'a> {
+    /// Doubles, with definition levels for an optional column.
+    Doubles(&'a [f64], Option<&'a [i16]>),
+    Counts(&'a [i64]),
+    Flags(&'a [bool]),
+}
+
+/// Sweep rows streamed into a Parquet file: [`push`](ParquetRows::push) each
+/// point in index order, then [`finish`](ParquetRows::finish).
+pub struct ParquetRows<W: Write + Send> {
+    writer: SerializedFileWriter<W>,
+    origin: PathBuf,
+    buffers: Buffers,
+    rows: u64,
+}
+
+impl<W: Write + Send> std::fmt::Debug for ParquetRows<W> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ParquetRows")
+            .field("origin", &self.origin)
+            .field("rows", &self.rows)
+            .finish_non_exhaustive()
+    }
+}
+
+/// A failure writing the file `origin`.
+fn write_error(origin: &Path, e: ParquetError) -> Error {
+    match e {
+        ParquetError::External(e) => match e.downcast::<std::io::Error>() {
+            Ok(io) => Error::io(origin, *io),
+            Err(e) => Error::io(origin, std::io::Error::other(e)),
+        },
+        e => Error::io(origin, std::io::Error::other(e)),
+    }
+}
+
+impl<W: Write + Send> ParquetRows<W> {
+    /// A file on `sink` (named `origin` in errors) with one column per name
+    /// of `parameters` (see [`parameter_names`]) before the metrics, and the
+    /// key-value `metadata` (see [`sweep_metadata`]).
+    pub fn new(
+        sink: W,
+        origin: impl Into<PathBuf>,
+        parameters: &[String],
+        metadata: &[(String, String)],
+    ) -> Result<ParquetRows<W>, Error> {
+        let origin = origin.into();
+        let schema = schema(parameters).map_err(|e| write_error(&origin, e))?;
+        let writer = SerializedFileWriter::new(sink, Arc::new(schema), Arc::new(properties(parameters, metadata)))
+            .map_err(|e| write_error(&origin, e))?;
+        Ok(ParquetRows {
+            writer,
+            origin,
+            buffers: Buffers::new(parameters.len()),
+            rows: 0,
+        })
+    }
+
+    /// Rows pushed so far.
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    /// Appends the row of a point: its `values` (one per parameter column) and `metrics`.
+    pub fn push(&mut self, values: &[f64], metrics: &Metrics) -> Result<(), Error> {
+        let b = &mut self.buffers;
+        if values.len() != b.parameters.len() {
+            return Err(Error::Numerical(format!(
+                "a row of {} parameter values for the {} parameter columns of {}",
+                values.len(),
+                b.parameters.len(),
+                self.origin.display()
+            )));
+        }
+        for (column, &v) in b.parameters.iter_mut().zip(values) {
+            column.push(v);
+        }
+        let (mut number, mut optional) = (0, 0);
+        for (kind, value) in KINDS.into_iter().zip(metrics.values()) {
+            match (kind, value) {
+                (Kind::Number, MetricValue::Number(Some(x))) => {
+                    b.numbers[number].push(x);
+                    number += 1;
+                }
+                (Kind::Optional, MetricValue::Number(x)) => {
+                    let (values, levels) = &mut b.optional[optional];
+                    match x {
+                        Some(x) => {
+                            values.push(x);
+                            levels.push(1);
+                        }
+                        None => levels.push(0),
+                    }
+                    optional += 1;
+                }
+                (Kind::Count, MetricValue::Count(n)) => b.counts.push(n as i64),
+                (Kind::Flag, MetricValue::Flag(f)) => b.flags.push(f),
+                (kind, value) => {
+                    return Err(Error::Numerical(format!(
+                        "metric value {value:?} in a {kind:?} column of {}",
+                        self.origin.display()
+                    )))
+                }
+            }
+        }
+        b.rows += 1;
+        self.rows += 1;
+        if b.rows == ROW_GROUP {
+            self.write_group()?;
+        }
+        Ok(())
+    }
+
+    /// Writes the buffered rows as one row group.
+    fn write_group(&mut self) -> Result<(), Error> {
+        let origin = &self.origin;
+        let fail = |e| write_error(origin, e);
+        let b = &self.buffers;
+        let mut columns: Vec<Slice<'_>> = b.parameters.iter().map(|c| Slice::Doubles(c, None)).collect();
+        let (mut numbers, mut optional) = (b.numbers.iter(), b.optional.iter());
+        for kind in KINDS {
+            columns.push(match kind {
+                Kind::Number => Slice::Doubles(numbers.next().expect("two numbers"), None),
+                Kind::Optional => {
+                    let (values, levels) = optional.next().expect("five optional metrics");
+                    Slice::Doubles(values, Some(levels))
+                }
+                Kind::Count => Slice::Counts(&b.counts),
+                Kind::Flag => Slice::Flags(&b.flags),
+            });
+        }
+        let mut group = self.writer.next_row_group().map_err(fail)?;
+        for slice in columns {
+            let mut column = group
+                .next_column()
+                .map_err(fail)?
+                .ok_or_else(|| fail(ParquetError::General("fewer columns than the schema's".into())))?;
+            match (column.untyped(), slice) {
+                (ColumnWriter::DoubleColumnWriter(w), Slice::Doubles(values, levels)) => {
+                    w.write_batch(values, levels, None)
+                }
+                (ColumnWriter::Int64ColumnWriter(w), Slice::Counts(values)) => w.write_batch(values, None, None),
+                (ColumnWriter::BoolColumnWriter(w), Slice::Flags(values)) => w.write_batch(values, None, None),
+                _ => Err(ParquetError::General("a column of another type than the schema's".into())),
+            }
+            .map_err(fail)?;
+            column.close().map_err(fail)?;
+        }
+        group.close().map_err(fail)?;
+        self.buffers.clear();
+        Ok(())
+    }
+
+    /// Writes the last row group and the footer, and returns the sink.
+    pub fn finish(mut self) -> Result<W, Error> {
+        if self.buffers.rows > 0 {
+            self.write_group()?;
+        }
+        let origin = self.origin;
+        self.writer.into_inner().map_err(|e| write_error(&origin, e))
+    }
+}
+
+/// The error for a file that is not a sweep's Parquet file as the sweep wrote it.
+fn bad_file(path: &Path, what: impl std::fmt::Display) -> Error {
+    Error::Syntax {
+        origin: path.display().to_string(),
+        message: format!("not a Parquet file of `stickslip sweep --format parquet`: {what}"),
+    }
+}
+
+/// A sweep's Parquet file opened for reading, its schema checked.
+pub struct ParquetSweep {
+    path: PathBuf,
+    reader: SerializedFileReader<File>,
+    parameters: Vec<String>,
+    metadata: Vec<(String, String)>,
+    rows: u64,
+}
+
+impl std::fmt::Debug for ParquetSweep {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ParquetSweep")
+            .field("path", &self.path)
+            .field("parameters", &self.parameters)
+            .field("rows", &self.rows)
+            .finish_non_exhaustive()
+    }
+}
+
+impl ParquetSweep {
+    /// Opens `path` and checks that it holds a sweep's columns: doubles
+    /// named by parameter paths, then the metric columns exactly as
+    /// [`ParquetRows`] writes them, in row groups of at most [`ROW_GROUP`]
+    /// rows. A damaged or foreign file is an [`Error::Syntax`] naming it.
+    pub fn open(path: &Path) -> Result<ParquetSweep, Error> {
+        let file = File::open(path).map_err(|e| Error::unreadable(path, e))?;
+        let reader = SerializedFileReader::new(file).map_err(|e| bad_file(path, e))?;
+        let meta = reader.metadata();
+        let file_meta = meta.file_metadata();
+        let fields = file_meta.schema().get_fields();
+        if fields.len() < KINDS.len() {
+            return Err(bad_file(path, format!("{} columns", fields.len())));
+        }
+        let parameters: Vec<String> = fields[..fields.len() - KINDS.len()]
+            .iter()
+            .map(|f| f.name().to_string())
+            .collect();
+        let expected = schema(&parameters).map_err(|e| bad_file(path, e))?;
+        if file_meta.schema() != &expected {
+            return Err(bad_file(
+                path,
+                "its columns are not a sweep's (parameter doubles, then the metrics)",
+            ));
+        }
+        if file_meta.num_rows() < 0 {
+            return Err(bad_file(path, format!("{} rows", file_meta.num_rows())));
+        }
+        let mut rows = 0u64;
+        for (i, group) in meta.row_groups().iter().enumerate() {
+            let n = group.num_rows();
+            if !(0..=ROW_GROUP as i64).contains(&n) {
+                return Err(bad_file(
+                    path,
+                    format!("row group {i} has {n} rows (at most {ROW_GROUP} are written)"),
+                ));
+            }
+            rows += n as u64;
+        }
+        if rows != file_meta.num_rows() as u64 {
+            return Err(bad_file(
+                path,
+                format!("its row groups hold {rows} rows, its footer says {}", file_meta.num_rows()),
+            ));
+        }
+        let metadata = file_meta
+            .key_value_metadata()
+            .map(|kv| {
+                kv.iter()
+                    .map(|kv| (kv.key.clone(), kv.value.clone().unwrap_or_default()))
+                    .collect()
+            })
+            .unwrap_or_default();
+        Ok(ParquetSweep {
+            path: path.to_path_buf(),
+            reader,
+            parameters,
+            metadata,
+            rows,
+        })
+    }
+
+    /// The parameter columns' names, in order.
+    pub fn parameters(&self) -> &[String] {
+        &self.parameters
+    }
+
+    /// The key-value metadata, in the file's order.
+    pub fn metadata(&self) -> &[(String, String)] {
+        &self.metadata
+    }
+
+    /// The value of metadata `key`, if present.
+    pub fn metadata_value(&self, key: &str) -> Option<&str> {
+        self.metadata.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
+    }
+
+    /// Rows in the file.
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    /// Calls `each` with every row in order: its parameter values and its
+    /// metrics (those the file holds; `sliding_stability_margin`,
+    /// `velocity_amplitude`, `steady_sliding` and `undetermined` are `None`).
+    /// Stops at the first error, of the file or of `each`.
+    pub fn for_each_row(&self, mut each: impl FnMut(&[f64], &Metrics) -> Result<(), Error>) -> Result<(), Error> {
+        let path = &self.path;
+        let mut values = vec![0.0; self.parameters.len()];
+        for g in 0..self.reader.num_row_groups() {
+            let group = self.reader.get_row_group(g).map_err(|e| bad_file(path, e))?;
+            let rows = group.metadata().num_rows() as usize;
+            let columns = read_group(&*group, self.parameters.len(), rows).map_err(|e| bad_file(path, e))?;
+            for r in 0..rows {
+                for (v, column) in values.iter_mut().zip(&columns.parameters) {
+                    *v = column[r];
+                }
+                each(&values, &columns.metrics(r))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One row group decoded: each column's values, an optional column with a value per row.
+struct Decoded {
+    parameters: Vec<Vec<f64>>,
+    numbers: Vec<Vec<f64>>,
+    optional: Vec<Vec<Option<f64>>>,
+    counts: Vec<i64>,
+    flags: Vec<bool>,
+}
+
+impl Decoded {
+    fn metrics(&self, r: usize) -> Metrics {
+        let optional = |i: usize| self.optional[i][r];
+        Metrics {
+            freezing_time: self.numbers[0][r],
+            sticking_time: optional(0),
+            slip_time: optional(1),
+            period: optional(2),
+            frequency: optional(3),
+            peak_velocity: optional(4),
+            stick_count: self.counts[r] as u64,
+            velocity_margin: self.numbers[1][r],
+            stick_slip: self.flags[r],
+            sliding_stability_margin: None,
+            velocity_amplitude: None,
+            steady_sliding: None,
+            undetermined: None,
+        }
+    }
+}
+
+/// Reads every column of a row group of `rows` rows (at most [`ROW_GROUP`]),
+/// refusing a column that holds another number of rows.
+fn read_group(group: &dyn RowGroupReader, parameters: usize, rows: usize) -> Result<Decoded, ParquetError> {
+    let count = |column: usize, read: usize| {
+        if read == rows {
+            Ok(())
+        } else {
+            Err(ParquetError::General(format!(
+                "column {column} holds {read} rows of its row group's {rows}"
+            )))
+        }
+    };
+    // Read past `rows` by one, so that a column holding more rows than its group says is seen.
+    let doubles = |column: usize, optional: bool| -> Result<(Vec<f64>, Vec<i16>), ParquetError> {
+        let (mut values, mut levels) = (Vec::new(), Vec::new());
+        let read = match group.get_column_reader(column)? {
+            ColumnReader::DoubleColumnReader(mut r) => {
+                r.read_records(rows + 1, optional.then_some(&mut levels), None, &mut values)?.0
+            }
+            _ => return Err(ParquetError::General(format!("column {column} is not DOUBLE"))),
+        };
+        count(column, read)?;
+        Ok((values, levels))
+    };
+    let mut decoded = Decoded {
+        parameters: Vec::with_capacity(parameters),
+        numbers: Vec::new(),
+        optional: Vec::new(),
+        counts: Vec::new(),
+        flags: Vec::new(),
+    };
+    for column in 0..parameters {
+        decoded.parameters.push(doubles(column, false)?.0);
+    }
+    for (i, kind) in KINDS.into_iter().enumerate() {
+        let column = parameters + i;
+        match kind {
+            Kind::Number => decoded.numbers.push(doubles(column, false)?.0),
+            Kind::Optional => {
+                let (values, levels) = doubles(column, true)?;
+                let mut values = values.into_iter();
+                let cells: Vec<Option<f64>> = levels.iter().map(|&l| if l == 1 { values.next() } else { None }).collect();
+                if values.next().is_some() || levels.iter().zip(&cells).any(|(&l, c)| l == 1 && c.is_none()) {
+                    return Err(ParquetError::General(format!(
+                        "column {column}: values and definition levels disagree"
+                    )));
+                }
+                decoded.optional.push(cells);
+            }
+            Kind::Count => {
+                let mut values = Vec::new();
+                let read = match group.get_column_reader(column)? {
+                    ColumnReader::Int64ColumnReader(mut r) => r.read_records(rows + 1, None, None, &mut values)?.0,
+                    _ => return Err(ParquetError::General(format!("column {column} is not INT64"))),
+                };
+                count(column, read)?;
+                decoded.counts = values;
+            }
+            Kind::Flag => {
+                let mut values = Vec::new();
+                let read = match group.get_column_reader(column)? {
+                    ColumnReader::BoolColumnReader(mut r) => r.read_records(rows + 1, None, None, &mut values)?.0,
+                    _ => return Err(ParquetError::General(format!("column {column} is not BOOLEAN"))),
+                };
+                count(column, read)?;
+                decoded.flags = values;
+            }
+        }
+    }
+    Ok(decoded)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn metrics(k: u64) -> Metrics {
+        let cycle = k % 3 != 0;
+        let x = k as f64;
+        Metrics {
+            freezing_time: 0.5 + x,
+            sticking_time: (k % 5 != 0).then_some(x * 0.25),
+            slip_time: cycle.then_some(x * 0.125),
+            period: cycle.then_some(x * 0.375),
+            frequency: cycle.then(|| 1.0 / (x + 1.0)),
+            peak_velocity: (k % 7 != 0).then_some(-x),
+            stick_count: k * 0x1_0000_0001 + (u64::MAX - 1000),
+            velocity_margin: f64::from_bits(0x3ff0_0000_0000_0000 + k),
+            stick_slip: cycle,
+            sliding_stability_margin: None,
+            velocity_amplitude: None,
+            steady_sliding: None,
+            undetermined: None,
+        }
+    }
+
+    /// The optional columns are exactly the `Option` fields of `Metrics` among `METRICS`.
+    #[test]
+    fn kinds_follow_the_metrics_type() {
+        let mut none = metrics(0);
+        none.sticking_time = None;
+        none.peak_velocity = None;
+        for ((kind, value), (name, _)) in KINDS.into_iter().zip(none.values()).zip(METRICS) {
+            let expected = match value {
+                MetricValue::Number(None) => Kind::Optional,
+                MetricValue::Number(Some(_)) => Kind::Number,
+                MetricValue::Count(_) => Kind::Count,
+                MetricValue::Flag(_) => Kind::Flag,
+            };
+            assert_eq!(kind, expected, "{name}");
+        }
+    }
+
+    #[test]
+    fn rows_read_back_as_written_over_several_row_groups() {
+        let dir = std::env::temp_dir().join(format!("stickslip-parquet-unit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("rows.parquet");
+        let names = vec!["friction.mu".to_string(), "system.mass".to_string()];
+        let meta = sweep_metadata("a = 1\n", &["friction.mu=0.2"]);
+        let n = ROW_GROUP as u64 * 2 + 17;
+        let mut rows = ParquetRows::new(File::create(&path).unwrap(), &path, &names, &meta).unwrap();
+        for k in 0..n {
+            rows.push(&[k as f64 * 0.5, -(k as f64)], &metrics(k)).unwrap();
+        }
+        assert!(rows.push(&[1.0], &metrics(0)).is_err());
+        rows.finish().unwrap().sync_all().unwrap();
+
+        let file = ParquetSweep::open(&path).unwrap();
+        assert_eq!(file.parameters(), names.as_slice());
+        assert_eq!(file.rows(), n);
+        assert_eq!(file.reader.num_row_groups(), 3);
+        assert_eq!(file.metadata_value(PROBLEM_KEY), Some("a = 1\n"));
+        assert_eq!(file.metadata_value(SET_KEY), Some("[\"friction.mu=0.2\"]"));
+        assert_eq!(file.metadata_value(VERSION_KEY), Some(env!("CARGO_PKG_VERSION")));
+        let mut k = 0u64;
+        file.for_each_row(|values, m| {
+            assert_eq!(values, [k as f64 * 0.5, -(k as f64)]);
+            assert_eq!(*m, metrics(k), "row {k}");
+            k += 1;
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(k, n);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
