@@ -11,6 +11,7 @@ use clap::Args;
 use stickslip::error::{Error, InputError};
 use stickslip::io::files::{self, AtomicFile};
 use stickslip::query::shard::{self, Join, ShardManifest, MANIFEST_FILE, MAX_MANIFEST, MAX_ROW};
+use stickslip::report::parquet::{ParquetRows, ParquetSweep};
 use stickslip::report::rows::json_frame;
 
 use super::shared::Verbosity;
@@ -75,6 +76,9 @@ pub fn merge(args: &MergeArgs, verbosity: Verbosity) -> anyhow::Result<()> {
     }
     shard::order_parts(&mut parts).map_err(Error::from)?;
     let first = &parts[0].0;
+    if first.format == "parquet" {
+        return merge_parquet(&parts, &args.out, verbosity);
+    }
     let mut join = Join::new(first, json_frame());
     let name = first.rows_file();
     // The shards' rows are read only after the output is created: protect them now.
@@ -117,6 +121,70 @@ pub fn merge(args: &MergeArgs, verbosity: Verbosity) -> anyhow::Result<()> {
         "wrote {} ({} points from {} shards)",
         out_path.display(),
         join.written(),
+        parts.len()
+    ));
+    Ok(())
+}
+
+/// The FNV-1a hash of the bytes of the file `path` (of the shard `m` in `dir`), read in blocks.
+fn file_checksum(m: &ShardManifest, dir: &Path, path: &Path) -> Result<u64, Error> {
+    let mut file = match std::fs::File::open(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err(shard::missing_rows(m, dir).into()),
+        opened => opened.map_err(|e| Error::unreadable(path, e))?,
+    };
+    let mut hash = shard::FNV1A_START;
+    let mut block = vec![0u8; 1 << 20];
+    loop {
+        let n = std::io::Read::read(&mut file, &mut block).map_err(|e| Error::io(path, e))?;
+        if n == 0 {
+            return Ok(hash);
+        }
+        hash = shard::fnv1a(hash, &block[..n]);
+    }
+}
+
+/// Joins Parquet shards (checked and ordered): each file's checksum before
+/// it is parsed, its columns and metadata against the first shard's, its
+/// row count; the rows are decoded and written again through the same
+/// writer and row groups, so that the result is the unsharded sweep's file.
+fn merge_parquet(parts: &[(ShardManifest, &Path)], out_dir: &Path, verbosity: Verbosity) -> anyhow::Result<()> {
+    let name = parts[0].0.rows_file();
+    let mut files = Vec::with_capacity(parts.len());
+    for (m, dir) in parts {
+        let path = dir.join(&name);
+        let hash = file_checksum(m, dir, &path)?;
+        shard::check_checksum(m, dir, hash).map_err(Error::from)?;
+        let file = ParquetSweep::open(&path)?;
+        shard::check_rows(m, dir, file.rows()).map_err(Error::from)?;
+        if let Some((first, _)) = files.first() {
+            let first: &ParquetSweep = first;
+            if first.parameters() != file.parameters() {
+                return Err(Error::from(shard::differs_from_first(m, dir, "columns")).into());
+            }
+            if first.metadata() != file.metadata() {
+                return Err(Error::from(shard::differs_from_first(m, dir, "key-value metadata")).into());
+            }
+        }
+        files.push((file, path));
+    }
+    for (_, path) in &files {
+        files::protect_input(path);
+    }
+    let out_dir_guard = files::OutputDir::create("--out", out_dir)?;
+    let out_path = out_dir.join(&name);
+    let mut out = AtomicFile::create(&out_path)?;
+    let first = &files[0].0;
+    let mut rows = ParquetRows::new(&mut out, &out_path, first.parameters(), first.metadata())?;
+    for (file, _) in &files {
+        file.for_each_row(|values, metrics| rows.push(values, metrics))?;
+    }
+    let written = rows.rows();
+    rows.finish()?;
+    out.commit()?;
+    out_dir_guard.keep();
+    verbosity.note(format!(
+        "wrote {} ({written} points from {} shards)",
+        out_path.display(),
         parts.len()
     ));
     Ok(())

@@ -45,17 +45,29 @@ pub enum Format {
     Csv,
 }
 
-/// Arguments shared by every command that reads a problem file.
+/// Output formats of `sweep`: rows as text on stdout or in `--out`, or a
+/// Parquet file in `--out` only (binary columns are no terminal's text).
+/// A command of its own, so the others' `--format` does not list Parquet.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SweepFormat {
+    Table,
+    Json,
+    Csv,
+    Parquet,
+}
+
+/// Arguments shared by every command that reads a problem file; `F` is
+/// the command's `--format` ([`Format`], or [`SweepFormat`] for `sweep`).
 #[derive(Debug, Args)]
-pub struct ProblemArgs {
+pub struct ProblemArgs<F: ValueEnum + Clone + Send + Sync + 'static = Format> {
     /// The problem file (TOML).
     pub file: PathBuf,
     /// Override a field of the problem file, e.g. --set friction.mu=0.2 (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
     pub overrides: Vec<Override>,
-    /// Output format on stdout [default: table; csv for sweep].
+    /// Output format [default: table; csv for sweep; parquet for sweep --out only].
     #[arg(long, value_enum)]
-    pub format: Option<Format>,
+    pub format: Option<F>,
 }
 
 /// The text of a problem file, at most [`stickslip::problem::spec::MAX_PROBLEM_FILE`] bytes.
@@ -68,7 +80,7 @@ pub fn load_spec(file: &Path, overrides: &[Override]) -> Result<ProblemSpec, Err
     ProblemSpec::parse(&read_problem(file)?, &file.display().to_string(), overrides)
 }
 
-impl ProblemArgs {
+impl<F: ValueEnum + Clone + Send + Sync + 'static> ProblemArgs<F> {
     /// The validated problem of the file with the overrides applied.
     pub fn load(&self) -> Result<Problem, Error> {
         Problem::from_toml_str(

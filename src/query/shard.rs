@@ -161,6 +161,9 @@ impl Shard {
     }
 }
 
+/// The formats of a shard's rows file, each also its file extension.
+pub const FORMATS: [&str; 3] = ["csv", "json", "parquet"];
+
 /// The name of a shard's manifest in its output directory.
 pub const MANIFEST_FILE: &str = "shard.json";
 
@@ -187,7 +190,7 @@ pub struct ShardManifest {
     pub first_point: u64,
     /// Index one past this part's last point.
     pub end_point: u64,
-    /// Format of the rows file: `csv` or `json`.
+    /// Format of the rows file: `csv`, `json` or `parquet` (see [`FORMATS`]).
     pub format: String,
     /// FNV-1a hash of the effective problem (after --set), so parts of different sweeps are not joined.
     pub problem_hash: String,
@@ -242,7 +245,7 @@ impl ShardManifest {
         })
     }
 
-    /// The name of the rows file beside the manifest: `sweep.csv` or `sweep.json`.
+    /// The name of the rows file beside the manifest: `sweep.csv`, `sweep.json` or `sweep.parquet`.
     pub fn rows_file(&self) -> String {
         format!("sweep.{}", self.format)
     }
@@ -257,8 +260,12 @@ impl ShardManifest {
                 "a shard K of N with 1 ≤ K ≤ N, as sweep --shard K/N wrote it",
             ));
         }
-        if m.format != "csv" && m.format != "json" {
-            return Err(bad_shard(dir, format!("format {:?}", m.format), "\"csv\" or \"json\""));
+        if !FORMATS.contains(&m.format.as_str()) {
+            return Err(bad_shard(
+                dir,
+                format!("format {:?}", m.format),
+                "\"csv\", \"json\" or \"parquet\"",
+            ));
         }
         let range = Shard {
             index: m.shard,
@@ -289,7 +296,21 @@ impl ShardManifest {
 /// `parts` must not be empty.
 pub fn order_parts<D: AsRef<Path>>(parts: &mut [(ShardManifest, D)]) -> Result<(), InputError> {
     parts.sort_by_key(|(m, _)| m.shard);
-    let first = &parts[0].0;
+    let (first, first_dir) = (&parts[0].0, parts[0].1.as_ref());
+    // Said apart: the most likely mix-up, and the one a user can see in the directories.
+    if let Some((m, dir)) = parts.iter().find(|(m, _)| m.format != first.format) {
+        return Err(InputError::new(
+            "merge",
+            format!(
+                "{} holds {} rows, {} holds {} rows",
+                first_dir.display(),
+                first.format,
+                dir.as_ref().display(),
+                m.format
+            ),
+            "shards of one format (sweep --format with the same value for every shard)",
+        ));
+    }
     for (m, dir) in parts.iter() {
         if (m.shards, m.points, &m.format, &m.problem_hash)
             != (first.shards, first.points, &first.format, &first.problem_hash)
@@ -440,11 +461,7 @@ pub struct PartRows<'a> {
 impl PartRows<'_> {
     /// The error for a part whose rows file does not exist.
     pub fn missing(&self) -> InputError {
-        bad_shard(
-            self.dir,
-            format!("no {}", self.name),
-            "a shard directory as the sweep wrote it",
-        )
+        missing_rows(self.manifest, self.dir)
     }
 
     /// Checks the next `line` of the rows file (with its `\n`; at most
@@ -554,24 +571,59 @@ impl PartRows<'_> {
                 "a whole JSON array",
             ));
         }
-        if self.rows != m.rows {
-            return Err(bad_shard(
-                dir,
-                format!("{name} has {} rows", self.rows),
-                format!("{} rows, as its shard.json says (a truncated or edited shard)", m.rows),
-            ));
-        }
-        let checksum = hex_hash(self.hash);
-        if checksum != m.checksum {
-            return Err(bad_shard(
-                dir,
-                format!("{name} has checksum {checksum}"),
-                format!(
-                    "the checksum {} of its shard.json (the file changed after the sweep wrote it)",
-                    m.checksum
-                ),
-            ));
-        }
-        Ok(())
+        check_rows(m, dir, self.rows)?;
+        check_checksum(m, dir, self.hash)
     }
+}
+
+/// Refuses a rows file (of the shard `manifest`, in `dir`) that holds another
+/// number of rows than the manifest says.
+pub fn check_rows(manifest: &ShardManifest, dir: &Path, rows: u64) -> Result<(), InputError> {
+    if rows != manifest.rows {
+        return Err(bad_shard(
+            dir,
+            format!("{} has {rows} rows", manifest.rows_file()),
+            format!(
+                "{} rows, as its shard.json says (a truncated or edited shard)",
+                manifest.rows
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses a rows file (of the shard `manifest`, in `dir`) whose bytes have
+/// another FNV-1a hash than `hash`, the manifest's checksum.
+pub fn check_checksum(manifest: &ShardManifest, dir: &Path, hash: u64) -> Result<(), InputError> {
+    let checksum = hex_hash(hash);
+    if checksum != manifest.checksum {
+        return Err(bad_shard(
+            dir,
+            format!("{} has checksum {checksum}", manifest.rows_file()),
+            format!(
+                "the checksum {} of its shard.json (the file changed after the sweep wrote it)",
+                manifest.checksum
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses a Parquet rows file (of the shard `manifest`, in `dir`) whose
+/// columns or metadata (`what`) differ from the first shard's.
+pub fn differs_from_first(manifest: &ShardManifest, dir: &Path, what: &str) -> InputError {
+    bad_shard(
+        dir,
+        format!("the {what} of {} differ from the first shard's", manifest.rows_file()),
+        "shards written by one sweep: the same columns and metadata in every shard",
+    )
+}
+
+/// The error for a shard whose rows file (named by `manifest`) is missing.
+pub fn missing_rows(manifest: &ShardManifest, dir: &Path) -> InputError {
+    bad_shard(
+        dir,
+        format!("no {}", manifest.rows_file()),
+        "a shard directory as the sweep wrote it",
+    )
 }
