@@ -12,16 +12,18 @@ use stickslip::io::files::{self, AtomicFile};
 use stickslip::query::figures::{default_figures, validate_figures};
 use stickslip::query::shard::{Shard, ShardManifest, MANIFEST_FILE};
 use stickslip::query::sweep::{Sweep, Workers};
+use stickslip::problem::spec::ProblemSpec;
 use stickslip::report;
+use stickslip::report::parquet::{parameter_names, sweep_metadata, ParquetRows};
 use stickslip::report::rows::RowFormat;
 
-use super::shared::{stdout_error, Format, ProblemArgs, Verbosity};
+use super::shared::{read_problem, stdout_error, ProblemArgs, SweepFormat, Verbosity};
 
 #[derive(Debug, Args)]
 pub struct SweepArgs {
     #[command(flatten)]
-    pub problem: ProblemArgs,
-    /// Write DIR/sweep.csv (or sweep.json) instead of printing rows, and the figures with --plot.
+    pub problem: ProblemArgs<SweepFormat>,
+    /// Write DIR/sweep.csv (or sweep.json, sweep.parquet) instead of printing rows, and the figures with --plot.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Worker threads [default: all cores].
@@ -50,23 +52,52 @@ fn progress_bar(points: u64, verbosity: Verbosity) -> ProgressBar {
     bar
 }
 
+/// What a sweep writes its rows as.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Output {
+    /// Text rows, on stdout or in `--out`.
+    Rows(RowFormat),
+    /// `--out DIR/sweep.parquet`.
+    Parquet,
+}
+
+impl Output {
+    fn extension(self) -> &'static str {
+        match self {
+            Output::Rows(format) => format.extension(),
+            Output::Parquet => "parquet",
+        }
+    }
+}
+
 /// Writes the rows to `stdout`, or the rows, figures and shard manifest into `--out`.
 pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> anyhow::Result<()> {
-    let spec = args.problem.load_spec()?;
+    // The text is read once: it is parsed and, for Parquet, kept in the file's metadata.
+    let text = read_problem(&args.problem.file)?;
+    let spec = ProblemSpec::parse(&text, &args.problem.file.display().to_string(), &args.problem.overrides)?;
     spec.refuse_overrides_of_axes(&args.problem.overrides, &["sweep"])?;
     let sweep = Sweep::from_spec(&spec).map_err(Error::from)?;
-    let format = match args.problem.format.unwrap_or(Format::Csv) {
-        Format::Csv => RowFormat::Csv,
-        Format::Json => RowFormat::Json,
-        Format::Table => {
+    let output = match args.problem.format.unwrap_or(SweepFormat::Csv) {
+        SweepFormat::Csv => Output::Rows(RowFormat::Csv),
+        SweepFormat::Json => Output::Rows(RowFormat::Json),
+        SweepFormat::Parquet => Output::Parquet,
+        SweepFormat::Table => {
             return Err(Error::from(InputError::new(
                 "--format",
                 "table",
-                "csv or json (a sweep writes rows)",
+                "csv, json or parquet (a sweep writes rows)",
             ))
             .into())
         }
     };
+    if output == Output::Parquet && args.out.is_none() {
+        return Err(Error::from(InputError::new(
+            "--out",
+            "missing",
+            "a directory for --format parquet: it writes DIR/sweep.parquet (binary columns, not for standard output)",
+        ))
+        .into());
+    }
     let shard = match args.shard {
         Some(shard) => Some(shard),
         None => Shard::from_environment(args.shards, |name| std::env::var(name).ok()).map_err(Error::from)?,
@@ -139,7 +170,7 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
         }
         let bar = progress_bar(range.end - range.start, verbosity);
         let progress = |n: u64| bar.inc(n);
-        let write_rows = |sink: &mut dyn Write| -> Result<(), Error> {
+        let write_rows = |sink: &mut dyn Write, format: RowFormat| -> Result<(), Error> {
             let frame = |sink: &mut dyn Write, text: &str| {
                 sink.write_all(text.as_bytes())
                     .map_err(|source| Error::io("sweep output", source))
@@ -148,14 +179,25 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
             sweep.write_rows(range.clone(), &format, sink, &progress, &workers)?;
             frame(sink, format.tail())
         };
-        match &args.out {
-            None => {
+        let write_parquet = |file: &mut AtomicFile, path: &Path| -> Result<(), Error> {
+            let overrides: Vec<&str> = args.problem.overrides.iter().map(|o| o.written()).collect();
+            let parameters = parameter_names(sweep.grid());
+            let mut rows = ParquetRows::new(file, path, &parameters, &sweep_metadata(&text, &overrides))?;
+            evaluate_points(&sweep, range.clone(), &workers, &mut |points| {
+                points.iter().try_for_each(|(values, metrics)| rows.push(values, metrics))
+            }, &progress)?;
+            rows.finish()?;
+            Ok(())
+        };
+        match (&args.out, output) {
+            (None, Output::Parquet) => unreachable!("refused above"),
+            (None, Output::Rows(format)) => {
                 let mut buffered = std::io::BufWriter::with_capacity(1 << 20, stdout);
-                write_rows(&mut buffered)?;
+                write_rows(&mut buffered, format)?;
                 buffered.flush().map_err(stdout_error)?;
             }
-            Some(dir) => {
-                let rows_path = dir.join(format!("sweep.{}", format.extension()));
+            (Some(dir), output) => {
+                let rows_path = dir.join(format!("sweep.{}", output.extension()));
                 let manifest_path = dir.join(MANIFEST_FILE);
                 // Every output is checked before the rows are computed (a figure or the
                 // manifest may be a link to the problem file); a directory created
@@ -169,7 +211,10 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
                 let out_dir = files::OutputDir::create("--out", dir)?;
                 files::check_outputs(&paths)?;
                 let mut rows = AtomicFile::create(&rows_path)?;
-                write_rows(&mut rows)?;
+                match output {
+                    Output::Rows(format) => write_rows(&mut rows, format)?,
+                    Output::Parquet => write_parquet(&mut rows, &rows_path)?,
+                }
                 let checksum = rows.fnv1a();
                 // Rows, figures and manifest replace the earlier ones together or not at all.
                 let mut files = vec![rows];
@@ -177,7 +222,7 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
                     files.push(AtomicFile::with_bytes(path, svg.as_bytes())?);
                 }
                 if let Some(shard) = shard {
-                    let manifest = ShardManifest::new(shard, total, format.extension(), &spec, checksum);
+                    let manifest = ShardManifest::new(shard, total, output.extension(), &spec, checksum);
                     let json = manifest.to_json();
                     files.push(AtomicFile::with_bytes(&manifest_path, json.as_bytes())?);
                 }
@@ -201,5 +246,30 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
         }
         bar.finish_and_clear();
         Ok(())
+    }
+}
+
+/// Interim stand-in for `Sweep::evaluate_points` (serial).
+fn evaluate_points(
+    sweep: &Sweep,
+    range: std::ops::Range<u64>,
+    _workers: &Workers,
+    drain: &mut dyn FnMut(&Interim) -> Result<(), Error>,
+    progress: &dyn Fn(u64),
+) -> Result<(), Error> {
+    let mut values = vec![0.0; sweep.grid().axes().len()];
+    for i in range {
+        let m = sweep.metrics_at(i)?;
+        sweep.grid().values_at(i, &mut values);
+        drain(&Interim(values.clone(), m))?;
+        progress(1);
+    }
+    Ok(())
+}
+
+struct Interim(Vec<f64>, stickslip::engine::metrics::Metrics);
+impl Interim {
+    fn iter(&self) -> impl Iterator<Item = (&[f64], &stickslip::engine::metrics::Metrics)> {
+        std::iter::once((self.0.as_slice(), &self.1))
     }
 }
