@@ -18,6 +18,7 @@ mod layering;
 mod library_api;
 mod numerical;
 mod output_safety;
+mod parquet;
 mod properties;
 mod readme;
 mod report;

@@ -9,10 +9,10 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use stickslip::error::{Error, InputError};
 use stickslip::io::files::{self, AtomicFile};
+use stickslip::problem::spec::ProblemSpec;
 use stickslip::query::figures::{default_figures, validate_figures};
 use stickslip::query::shard::{Shard, ShardManifest, MANIFEST_FILE};
 use stickslip::query::sweep::{Sweep, Workers};
-use stickslip::problem::spec::ProblemSpec;
 use stickslip::report;
 use stickslip::report::parquet::{parameter_names, sweep_metadata, ParquetRows};
 use stickslip::report::rows::RowFormat;
@@ -183,9 +183,17 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
             let overrides: Vec<&str> = args.problem.overrides.iter().map(|o| o.written()).collect();
             let parameters = parameter_names(sweep.grid());
             let mut rows = ParquetRows::new(file, path, &parameters, &sweep_metadata(&text, &overrides))?;
-            evaluate_points(&sweep, range.clone(), &workers, &mut |points| {
-                points.iter().try_for_each(|(values, metrics)| rows.push(values, metrics))
-            }, &progress)?;
+            evaluate_points(
+                &sweep,
+                range.clone(),
+                &workers,
+                &mut |points| {
+                    points
+                        .iter()
+                        .try_for_each(|(values, metrics)| rows.push(values, metrics))
+                },
+                &progress,
+            )?;
             rows.finish()?;
             Ok(())
         };

@@ -74,7 +74,9 @@ enum Kind {
 /// The column kind of each metric, in [`METRICS`] order.
 const KINDS: [Kind; 9] = {
     use Kind::*;
-    [Number, Optional, Optional, Optional, Optional, Optional, Count, Number, Flag]
+    [
+        Number, Optional, Optional, Optional, Optional, Optional, Count, Number, Flag,
+    ]
 };
 
 /// The key-value metadata of a sweep of the problem `text` with the `--set` overrides `overrides` (as written).
@@ -109,14 +111,18 @@ fn schema(parameters: &[String]) -> Result<Type, ParquetError> {
     }
     for ((name, _), kind) in METRICS.iter().zip(KINDS) {
         let column = match kind {
-            Kind::Number => Type::primitive_type_builder(name, PhysicalType::DOUBLE).with_repetition(Repetition::REQUIRED),
+            Kind::Number => {
+                Type::primitive_type_builder(name, PhysicalType::DOUBLE).with_repetition(Repetition::REQUIRED)
+            }
             Kind::Optional => {
                 Type::primitive_type_builder(name, PhysicalType::DOUBLE).with_repetition(Repetition::OPTIONAL)
             }
             Kind::Count => Type::primitive_type_builder(name, PhysicalType::INT64)
                 .with_repetition(Repetition::REQUIRED)
                 .with_logical_type(Some(LogicalType::integer(64, false))),
-            Kind::Flag => Type::primitive_type_builder(name, PhysicalType::BOOLEAN).with_repetition(Repetition::REQUIRED),
+            Kind::Flag => {
+                Type::primitive_type_builder(name, PhysicalType::BOOLEAN).with_repetition(Repetition::REQUIRED)
+            }
         };
         fields.push(Arc::new(column.build()?));
     }
@@ -332,7 +338,9 @@ impl<W: Write + Send> ParquetRows<W> {
                 }
                 (ColumnWriter::Int64ColumnWriter(w), Slice::Counts(values)) => w.write_batch(values, None, None),
                 (ColumnWriter::BoolColumnWriter(w), Slice::Flags(values)) => w.write_batch(values, None, None),
-                _ => Err(ParquetError::General("a column of another type than the schema's".into())),
+                _ => Err(ParquetError::General(
+                    "a column of another type than the schema's".into(),
+                )),
             }
             .map_err(fail)?;
             column.close().map_err(fail)?;
@@ -386,7 +394,12 @@ impl ParquetSweep {
     /// rows. A damaged or foreign file is an [`Error::Syntax`] naming it.
     pub fn open(path: &Path) -> Result<ParquetSweep, Error> {
         let file = File::open(path).map_err(|e| Error::unreadable(path, e))?;
-        let reader = SerializedFileReader::new(file).map_err(|e| bad_file(path, e))?;
+        // The parquet crate trusts sizes in a footer and page headers (a list
+        // of 2^31 row groups is allocated before it is read, and offsets are
+        // asserted): they are checked here first.
+        let footer = guard::footer(&file).map_err(|e| bad_file(path, e))?;
+        let reader = SerializedFileReader::new(file.try_clone().map_err(|e| Error::unreadable(path, e))?)
+            .map_err(|e| bad_file(path, e))?;
         let meta = reader.metadata();
         let file_meta = meta.file_metadata();
         let fields = file_meta.schema().get_fields();
@@ -417,11 +430,19 @@ impl ParquetSweep {
                 ));
             }
             rows += n as u64;
+            for column in group.columns() {
+                let start = column.dictionary_page_offset().unwrap_or(column.data_page_offset());
+                guard::pages(&file, start, column.compressed_size(), footer)
+                    .map_err(|e| bad_file(path, format!("row group {i}, column {}: {e}", column.column_path())))?;
+            }
         }
         if rows != file_meta.num_rows() as u64 {
             return Err(bad_file(
                 path,
-                format!("its row groups hold {rows} rows, its footer says {}", file_meta.num_rows()),
+                format!(
+                    "its row groups hold {rows} rows, its footer says {}",
+                    file_meta.num_rows()
+                ),
             ));
         }
         let metadata = file_meta
@@ -530,7 +551,8 @@ fn read_group(group: &dyn RowGroupReader, parameters: usize, rows: usize) -> Res
         let (mut values, mut levels) = (Vec::new(), Vec::new());
         let read = match group.get_column_reader(column)? {
             ColumnReader::DoubleColumnReader(mut r) => {
-                r.read_records(rows + 1, optional.then_some(&mut levels), None, &mut values)?.0
+                r.read_records(rows + 1, optional.then_some(&mut levels), None, &mut values)?
+                    .0
             }
             _ => return Err(ParquetError::General(format!("column {column} is not DOUBLE"))),
         };
@@ -554,7 +576,10 @@ fn read_group(group: &dyn RowGroupReader, parameters: usize, rows: usize) -> Res
             Kind::Optional => {
                 let (values, levels) = doubles(column, true)?;
                 let mut values = values.into_iter();
-                let cells: Vec<Option<f64>> = levels.iter().map(|&l| if l == 1 { values.next() } else { None }).collect();
+                let cells: Vec<Option<f64>> = levels
+                    .iter()
+                    .map(|&l| if l == 1 { values.next() } else { None })
+                    .collect();
                 if values.next().is_some() || levels.iter().zip(&cells).any(|(&l, c)| l == 1 && c.is_none()) {
                     return Err(ParquetError::General(format!(
                         "column {column}: values and definition levels disagree"
@@ -583,6 +608,212 @@ fn read_group(group: &dyn RowGroupReader, parameters: usize, rows: usize) -> Res
         }
     }
     Ok(decoded)
+}
+
+/// Checks of the sizes the `parquet` crate trusts, made before it reads them:
+/// a walk of the footer's Thrift (compact protocol) bounding every list and
+/// string by the bytes left, and of each column chunk's page headers.
+mod guard {
+    use std::fs::File;
+    use std::os::unix::fs::FileExt;
+
+    use super::ROW_GROUP;
+
+    /// The largest footer read: a sweep's is a few KiB per row group.
+    const MAX_FOOTER: u64 = 64 << 20;
+    /// The largest page read: the writer's pages are about 1 MiB.
+    const MAX_PAGE: i64 = 64 << 20;
+    /// Nesting of Thrift structures (a footer's is 4 deep).
+    const MAX_DEPTH: usize = 16;
+
+    /// A compact-protocol reader over `bytes` that only checks and skips,
+    /// keeping the integers of the outer structure and its members.
+    struct Walk<'a> {
+        bytes: &'a [u8],
+        at: usize,
+        /// `(outer field, inner field or 0, value)` of integer fields at depth 1 and 2.
+        ints: Vec<(i16, i16, i64)>,
+    }
+
+    impl Walk<'_> {
+        fn byte(&mut self) -> Result<u8, String> {
+            let b = *self.bytes.get(self.at).ok_or("Thrift data cut short")?;
+            self.at += 1;
+            Ok(b)
+        }
+
+        fn varint(&mut self) -> Result<u64, String> {
+            let mut value = 0u64;
+            for shift in (0..70).step_by(7) {
+                let b = self.byte()?;
+                value |= u64::from(b & 0x7f) << shift;
+                if b & 0x80 == 0 {
+                    return Ok(value);
+                }
+            }
+            Err("a Thrift integer of more than 10 bytes".into())
+        }
+
+        fn zigzag(&mut self) -> Result<i64, String> {
+            let v = self.varint()?;
+            Ok((v >> 1) as i64 ^ -((v & 1) as i64))
+        }
+
+        /// A count of elements of at least one byte each: no more than the bytes left.
+        fn count(&mut self, n: u64) -> Result<usize, String> {
+            let left = (self.bytes.len() - self.at) as u64;
+            if n > left {
+                return Err(format!("a Thrift list of {n} elements in {left} bytes"));
+            }
+            Ok(n as usize)
+        }
+
+        fn skip(&mut self, n: usize) -> Result<(), String> {
+            if n > self.bytes.len() - self.at {
+                return Err("Thrift data cut short".into());
+            }
+            self.at += n;
+            Ok(())
+        }
+
+        /// A value of compact type `kind`; `path` names the fields above it.
+        fn value(&mut self, kind: u8, depth: usize, path: (i16, i16), in_list: bool) -> Result<(), String> {
+            match kind {
+                1 | 2 if !in_list => Ok(()),
+                1 | 2 | 3 => self.skip(1),
+                4..=6 => {
+                    let v = self.zigzag()?;
+                    if depth <= 2 {
+                        self.ints.push((path.0, path.1, v));
+                    }
+                    Ok(())
+                }
+                7 => self.skip(8),
+                8 => {
+                    let n = self.varint()?;
+                    let n = self.count(n)?;
+                    self.skip(n)
+                }
+                9 | 10 => {
+                    let header = self.byte()?;
+                    let n = match header >> 4 {
+                        15 => self.varint()?,
+                        n => u64::from(n),
+                    };
+                    let n = self.count(n)?;
+                    for _ in 0..n {
+                        self.value(header & 0x0f, depth + 1, (-1, -1), true)?;
+                    }
+                    Ok(())
+                }
+                11 => {
+                    let n = self.varint()?;
+                    let n = self.count(n)?;
+                    if n > 0 {
+                        let kinds = self.byte()?;
+                        for _ in 0..n {
+                            self.value(kinds >> 4, depth + 1, (-1, -1), true)?;
+                            self.value(kinds & 0x0f, depth + 1, (-1, -1), true)?;
+                        }
+                    }
+                    Ok(())
+                }
+                12 => self.structure(depth + 1, path.0),
+                other => Err(format!("Thrift type {other}")),
+            }
+        }
+
+        /// A structure at `depth` (1 for the outer one), a member of field `outer`.
+        fn structure(&mut self, depth: usize, outer: i16) -> Result<(), String> {
+            if depth > MAX_DEPTH {
+                return Err(format!("Thrift structures nested more than {MAX_DEPTH} deep"));
+            }
+            let mut id: i16 = 0;
+            loop {
+                let header = self.byte()?;
+                if header == 0 {
+                    return Ok(());
+                }
+                id = match header >> 4 {
+                    0 => i16::try_from(self.zigzag()?).map_err(|_| "a Thrift field id out of range")?,
+                    delta => id.wrapping_add(i16::from(delta)),
+                };
+                let path = if depth == 1 { (id, 0) } else { (outer, id) };
+                self.value(header & 0x0f, depth, path, false)?;
+            }
+        }
+    }
+
+    /// Walks the Thrift structure at the start of `bytes`: its length and integer fields.
+    fn walk(bytes: &[u8]) -> Result<(usize, Vec<(i16, i16, i64)>), String> {
+        let mut w = Walk {
+            bytes,
+            at: 0,
+            ints: Vec::new(),
+        };
+        w.structure(1, 0)?;
+        Ok((w.at, w.ints))
+    }
+
+    fn read_at(file: &File, at: u64, n: usize) -> Result<Vec<u8>, String> {
+        let mut buffer = vec![0; n];
+        file.read_exact_at(&mut buffer, at)
+            .map_err(|e| format!("reading {n} bytes at {at}: {e}"))?;
+        Ok(buffer)
+    }
+
+    /// Checks the footer of `file`; returns where it starts (the end of the column data).
+    pub(super) fn footer(file: &File) -> Result<u64, String> {
+        let len = file.metadata().map_err(|e| e.to_string())?.len();
+        if len < 12 {
+            return Err(format!("{len} bytes, fewer than a Parquet file's frame"));
+        }
+        let tail = read_at(file, len - 8, 8)?;
+        if read_at(file, 0, 4)? != b"PAR1" || &tail[4..] != b"PAR1" {
+            return Err("no PAR1 at its start and end".into());
+        }
+        let footer = u64::from(u32::from_le_bytes(tail[..4].try_into().expect("4 bytes")));
+        if footer > len - 12 || footer > MAX_FOOTER {
+            return Err(format!("a footer of {footer} bytes in a file of {len}"));
+        }
+        let start = len - 8 - footer;
+        let bytes = read_at(file, start, footer as usize)?;
+        walk(&bytes).map_err(|e| format!("its footer: {e}"))?;
+        Ok(start)
+    }
+
+    /// Checks the page headers of the column chunk of `size` bytes at `start`,
+    /// which must lie between the leading PAR1 and `end`, the footer's start.
+    pub(super) fn pages(file: &File, start: i64, size: i64, end: u64) -> Result<(), String> {
+        if start < 4 || size < 0 || (start as u64).checked_add(size as u64).is_none_or(|e| e > end) {
+            return Err(format!("bytes {start} to {start} + {size}, outside the column data"));
+        }
+        let (mut at, stop) = (start as u64, start as u64 + size as u64);
+        while at < stop {
+            let window = read_at(file, at, (stop - at).min(64 << 10) as usize)?;
+            let (length, ints) = walk(&window).map_err(|e| format!("the page header at {at}: {e}"))?;
+            let int = |outer: i16, inner: i16| ints.iter().find(|i| (i.0, i.1) == (outer, inner)).map(|i| i.2);
+            let (uncompressed, compressed) = (int(2, 0).unwrap_or(-1), int(3, 0).unwrap_or(-1));
+            if !(0..=MAX_PAGE).contains(&uncompressed) || !(0..=MAX_PAGE).contains(&compressed) {
+                return Err(format!(
+                    "the page at {at} claims {compressed} bytes ({uncompressed} uncompressed)"
+                ));
+            }
+            // Data page (5), dictionary page (7), data page v2 (8): their value counts.
+            for header in [5, 7, 8] {
+                if let Some(n) = int(header, 1) {
+                    if !(0..=ROW_GROUP as i64).contains(&n) {
+                        return Err(format!("the page at {at} claims {n} values"));
+                    }
+                }
+            }
+            at += length as u64 + compressed as u64;
+        }
+        if at != stop {
+            return Err(format!("its last page ends at {at}, past the chunk's end {stop}"));
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]
