@@ -41,7 +41,7 @@ use parquet::file::serialized_reader::SerializedFileReader;
 use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::{ColumnPath, Type};
 
-use crate::engine::metrics::{MetricValue, Metrics, METRICS};
+use crate::engine::metrics::{Metrics, METRICS};
 use crate::error::Error;
 use crate::query::sweep::Grid;
 
@@ -272,34 +272,19 @@ impl<W: Write + Send> ParquetRows<W> {
         for (column, &v) in b.parameters.iter_mut().zip(values) {
             column.push(v);
         }
-        let (mut number, mut optional) = (0, 0);
-        for (kind, value) in KINDS.into_iter().zip(metrics.values()) {
-            match (kind, value) {
-                (Kind::Number, MetricValue::Number(Some(x))) => {
-                    b.numbers[number].push(x);
-                    number += 1;
-                }
-                (Kind::Optional, MetricValue::Number(x)) => {
-                    let (values, levels) = &mut b.optional[optional];
-                    match x {
-                        Some(x) => {
-                            values.push(x);
-                            levels.push(1);
-                        }
-                        None => levels.push(0),
-                    }
-                    optional += 1;
-                }
-                (Kind::Count, MetricValue::Count(n)) => b.counts.push(n as i64),
-                (Kind::Flag, MetricValue::Flag(f)) => b.flags.push(f),
-                (kind, value) => {
-                    return Err(Error::Numerical(format!(
-                        "metric value {value:?} in a {kind:?} column of {}",
-                        self.origin.display()
-                    )))
-                }
+        // In METRICS order, as KINDS says (a unit test holds them together).
+        let m = metrics;
+        b.numbers[0].push(m.freezing_time);
+        let optional = [m.sticking_time, m.slip_time, m.period, m.frequency, m.peak_velocity];
+        for ((values, levels), x) in b.optional.iter_mut().zip(optional) {
+            levels.push(i16::from(x.is_some()));
+            if let Some(x) = x {
+                values.push(x);
             }
         }
+        b.counts.push(m.stick_count as i64);
+        b.numbers[1].push(m.velocity_margin);
+        b.flags.push(m.stick_slip);
         b.rows += 1;
         self.rows += 1;
         if b.rows == ROW_GROUP {
@@ -819,6 +804,7 @@ mod guard {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::engine::metrics::MetricValue;
 
     fn metrics(k: u64) -> Metrics {
         let cycle = k % 3 != 0;
@@ -889,5 +875,35 @@ mod tests {
         .unwrap();
         assert_eq!(k, n);
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+    #[test]
+    #[ignore]
+    fn time_writer() {
+        let names: Vec<String> = ["friction.mu", "friction.static_ratio", "system.damping_ratio", "system.drive_velocity"].iter().map(|s| s.to_string()).collect();
+        let n: u64 = std::env::var("ROWS").ok().and_then(|v| v.parse().ok()).unwrap_or(1_000_000);
+        let ms: Vec<Metrics> = (0..4096u64).map(|k| {
+            let x = 1.0 + (k as f64).sqrt() * 0.37;
+            Metrics { freezing_time: x * 1.1, sticking_time: Some(x * 0.3), slip_time: (k % 3 != 0).then_some(x * 0.7), period: (k % 3 != 0).then_some(x), frequency: (k % 3 != 0).then_some(1.0 / x), peak_velocity: Some(x * 0.01), stick_count: k % 7, velocity_margin: -x * 0.001, stick_slip: k % 3 != 0, sliding_stability_margin: None, velocity_amplitude: None, steady_sliding: None, undetermined: None }
+        }).collect();
+        let path = std::path::Path::new("/tmp/time_writer.parquet");
+        let t = std::time::Instant::now();
+        let f = std::io::BufWriter::new(File::create(path).unwrap());
+        let mut rows = ParquetRows::new(f, path, &names, &[]).unwrap();
+        let mut v = [0.0; 4];
+        for i in 0..n {
+            v[0] = 0.1 + (i / 100_000 % 10) as f64 * 0.04;
+            v[1] = 1.1 + (i / 10_000 % 10) as f64 * 0.07;
+            v[2] = (i / 100 % 100) as f64 * 0.011;
+            v[3] = 0.05 + (i % 100) as f64 * 0.0045;
+            rows.push(&v, &ms[(i % 4096) as usize]).unwrap();
+        }
+        rows.finish().unwrap();
+        let dt = t.elapsed();
+        eprintln!("TIMING {n} rows: {:?} = {:.1} ns/row, {} bytes", dt, dt.as_nanos() as f64 / n as f64, std::fs::metadata(path).unwrap().len());
     }
 }
