@@ -34,12 +34,13 @@ fn throughput(c: &mut Criterion) {
     group.throughput(Throughput::Elements(points));
     for threads in [1, 2] {
         let workers = Workers::new(Some(threads)).unwrap();
+        let csv = RowFormat::Csv.rows(million.grid());
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         group.bench_function(format!("csv_{threads}_threads"), |b| {
             b.iter(|| {
                 let mut sink = std::io::sink();
                 million
-                    .write_rows(0..points, &RowFormat::Csv, &mut sink, &|_| {}, &workers)
+                    .write_rows(0..points, &csv, &mut sink, &|_| {}, &workers)
                     .unwrap();
             })
         });
@@ -69,7 +70,13 @@ fn throughput(c: &mut Criterion) {
             let mut out = Vec::with_capacity(1 << 17);
             paper.validate(0..paper.grid().len(), &workers).unwrap();
             paper
-                .write_rows(0..paper.grid().len(), &RowFormat::Csv, &mut out, &|_| {}, &workers)
+                .write_rows(
+                    0..paper.grid().len(),
+                    &RowFormat::Csv.rows(paper.grid()),
+                    &mut out,
+                    &|_| {},
+                    &workers,
+                )
                 .unwrap();
             out
         })

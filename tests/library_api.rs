@@ -70,7 +70,13 @@ fn finding_a_sweep_refuses_point_ranges_outside_its_grid() {
         assert!(refused.contains(&format!("within 0..{total}")), "{refused}");
         let mut out = Vec::new();
         assert!(sweep
-            .write_rows(range, &stickslip::RowFormat::Csv, &mut out, &|_| {}, &workers)
+            .write_rows(
+                range,
+                &stickslip::RowFormat::Csv.rows(sweep.grid()),
+                &mut out,
+                &|_| {},
+                &workers
+            )
             .is_err());
         assert!(out.is_empty());
     }

@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use stickslip::error::{Error, InputError};
 use stickslip::io::files::{self, AtomicFile};
 use stickslip::query::figures::{default_figures, validate_figures};
-use stickslip::query::shard::{Shard, ShardManifest, MANIFEST_FILE};
+use stickslip::query::shard::{Checksummed, Shard, ShardManifest, MANIFEST_FILE};
 use stickslip::query::sweep::{Sweep, Workers};
 use stickslip::report;
 use stickslip::report::rows::RowFormat;
@@ -137,6 +137,7 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
                 figures.push((format!("{}-map.svg", data.name), map));
             }
         }
+        let rows = format.rows(sweep.grid());
         let bar = progress_bar(range.end - range.start, verbosity);
         let progress = |n: u64| bar.inc(n);
         let write_rows = |sink: &mut dyn Write| -> Result<(), Error> {
@@ -145,7 +146,7 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
                     .map_err(|source| Error::io("sweep output", source))
             };
             frame(sink, &format.head(sweep.grid()))?;
-            sweep.write_rows(range.clone(), &format, sink, &progress, &workers)?;
+            sweep.write_rows(range.clone(), &rows, sink, &progress, &workers)?;
             frame(sink, format.tail())
         };
         match &args.out {
@@ -169,14 +170,24 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
                 let out_dir = files::OutputDir::create("--out", dir)?;
                 files::check_outputs(&paths)?;
                 let mut rows = AtomicFile::create(&rows_path)?;
-                write_rows(&mut rows)?;
-                let checksum = rows.fnv1a();
+                // Only a shard's manifest needs the checksum, and hashing is serial.
+                let checksum = match shard {
+                    Some(_) => {
+                        let mut hashed = Checksummed::new(&mut rows);
+                        write_rows(&mut hashed)?;
+                        Some(hashed.hash())
+                    }
+                    None => {
+                        write_rows(&mut rows)?;
+                        None
+                    }
+                };
                 // Rows, figures and manifest replace the earlier ones together or not at all.
                 let mut files = vec![rows];
                 for ((_, svg), path) in figures.iter().zip(&figure_paths) {
                     files.push(AtomicFile::with_bytes(path, svg.as_bytes())?);
                 }
-                if let Some(shard) = shard {
+                if let (Some(shard), Some(checksum)) = (shard, checksum) {
                     let manifest = ShardManifest::new(shard, total, format.extension(), &spec, checksum);
                     let json = manifest.to_json();
                     files.push(AtomicFile::with_bytes(&manifest_path, json.as_bytes())?);

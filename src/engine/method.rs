@@ -119,12 +119,25 @@ impl Method {
     /// where times are computed, not in [`Method::of`]: margins need none of
     /// them, and the advisor searches bounds such as ζ ≤ 1e300.
     pub fn metrics(&self, design: &Design, duration: f64) -> Result<Metrics, Error> {
+        self.metrics_until(design, Some(duration))
+    }
+
+    /// [`Method::metrics`] until `duration`, or until the motion's
+    /// [default duration](Method::default_duration) when `None` (the exact
+    /// motion is worked out once for both).
+    pub fn metrics_until(&self, design: &Design, duration: Option<f64>) -> Result<Metrics, Error> {
         // The design's own scales first: an infinite default duration comes from them.
         design.check_time_scales()?;
-        positive(duration, "simulation.duration")?;
         match self.engine {
-            Engine::Exact => Ok(Motion::of_stiction_forces(design).metrics(duration)),
+            Engine::Exact => {
+                let motion = Motion::of_stiction_forces(design);
+                let duration = duration.unwrap_or_else(|| motion.default_duration());
+                positive(duration, "simulation.duration")?;
+                Ok(motion.metrics(duration))
+            }
             Engine::Numerical => {
+                let duration = duration.unwrap_or_else(|| numerical::default_duration(design));
+                positive(duration, "simulation.duration")?;
                 let run = numerical::run(design, duration, self.tolerances, None)?;
                 let margin = numerical::velocity_margin(design, self.tolerances)?;
                 let mut metrics = numerical::metrics_of(&run, duration, design.drive_velocity(), margin)?;

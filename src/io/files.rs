@@ -21,7 +21,6 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Mutex, MutexGuard};
 
 use crate::error::{Error, InputError};
-use crate::query::shard::{fnv1a, FNV1A_START};
 
 /// Temporary files of this process that exist right now. Files are created,
 /// renamed and removed while holding the lock, so the signal handler, which
@@ -209,7 +208,6 @@ pub struct AtomicFile {
     /// `None` for a file written in place.
     temporary: Option<PathBuf>,
     writer: Option<BufWriter<File>>,
-    hash: u64,
     /// Whether a regular file was at the target before.
     replaces: bool,
 }
@@ -262,7 +260,6 @@ impl AtomicFile {
             target,
             temporary,
             writer: Some(BufWriter::with_capacity(1 << 20, file)),
-            hash: FNV1A_START,
             replaces,
         })
     }
@@ -272,11 +269,6 @@ impl AtomicFile {
         let mut file = AtomicFile::create(path)?;
         file.write_all(bytes).map_err(|e| file.io(e))?;
         Ok(file)
-    }
-
-    /// The FNV-1a hash of the bytes written so far.
-    pub fn fnv1a(&self) -> u64 {
-        self.hash
     }
 
     fn io(&self, source: std::io::Error) -> Error {
@@ -313,9 +305,7 @@ fn keep_permissions(file: &File, existing: &fs::Metadata) -> std::io::Result<()>
 
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        let n = self.writer.as_mut().expect("not yet committed").write(buf)?;
-        self.hash = fnv1a(self.hash, &buf[..n]);
-        Ok(n)
+        self.writer.as_mut().expect("not yet committed").write(buf)
     }
     fn flush(&mut self) -> std::io::Result<()> {
         self.writer.as_mut().expect("not yet committed").flush()

@@ -340,11 +340,13 @@ fn required(value: Option<f64>, field: &str, allowed: &str) -> Result<f64, Input
     value.ok_or_else(|| InputError::new(field, "missing", allowed))
 }
 
-fn check(value: f64, field: &str, ok: bool, allowed: &str) -> Result<f64, InputError> {
+/// `value` if it is finite and `ok`; the message is only written for an
+/// error, so that checking a valid design allocates nothing.
+fn check(value: f64, field: &str, ok: bool, allowed: impl std::fmt::Display) -> Result<f64, InputError> {
     if value.is_finite() && ok {
         Ok(value)
     } else {
-        Err(InputError::new(field, format_shortest(value), allowed))
+        Err(InputError::new(field, format_shortest(value), allowed.to_string()))
     }
 }
 
@@ -390,10 +392,33 @@ fn scale(
     ))
 }
 
+/// Whether every derived scale of [`check_scales`], computed directly, lies
+/// ten orders of magnitude inside its range: then the logarithms are not
+/// needed (a sweep checks millions of designs). Direct computation can only
+/// err by overflowing, underflowing or losing precision in a subnormal,
+/// never by ten orders while staying finite and normal, so a design passed
+/// here passes the exact check; any other goes on to it.
+fn scales_well_inside(d: &Design) -> bool {
+    const SLACK: f64 = 1e10;
+    let (m, k, u, c) = (d.mass, d.stiffness, d.drive_velocity, d.damping);
+    let (fc, fs) = (d.friction.kinetic_force(), d.friction.static_force());
+    let inside = |x: f64, lo: f64, hi: f64| x.is_normal() && x >= lo * SLACK && x <= hi / SLACK;
+    let (lo, hi) = SCALE_RANGE;
+    let root_km = (k * m).sqrt();
+    inside(2.0 * std::f64::consts::PI * (m / k).sqrt(), lo, hi)
+        && inside(fs / k / u, lo, hi)
+        && inside(fs / k, lo, hi)
+        && (c == 0.0 || (c / (2.0 * root_km) <= DAMPING_LIMIT / SLACK && c / m <= DAMPING_LIMIT / SLACK))
+        && (fs <= fc || (fs - fc) / (u * root_km) <= hi / SLACK)
+}
+
 /// Refuse to simulate designs whose derived scales overflow or underflow
 /// (k = u = 1e-200 gives a freezing time of 1e400 s, infinite). Margins
 /// need none of these scales, so the advisor may still search such designs.
 fn check_scales(d: &Design) -> Result<(), InputError> {
+    if scales_well_inside(d) {
+        return Ok(());
+    }
     let l = f64::log10;
     let (m, k, u, c) = (d.mass, d.stiffness, d.drive_velocity, d.damping);
     let (fc, fs) = (d.friction.kinetic_force(), d.friction.static_force());
@@ -456,11 +481,45 @@ fn check_scales(d: &Design) -> Result<(), InputError> {
 }
 
 fn positive(value: f64, field: &str, unit: &str) -> Result<f64, InputError> {
-    check(value, field, value > 0.0, &format!("a finite number > 0 ({unit})"))
+    check(value, field, value > 0.0, format_args!("a finite number > 0 ({unit})"))
 }
 
 fn non_negative(value: f64, field: &str, unit: &str) -> Result<f64, InputError> {
-    check(value, field, value >= 0.0, &format!("a finite number ≥ 0 ({unit})"))
+    check(value, field, value >= 0.0, format_args!("a finite number ≥ 0 ({unit})"))
+}
+
+/// The viscous damping `c` (N·s/m) of a damping ratio (`Ok`) or a coefficient (`Err`).
+fn damping_of(given: Result<f64, f64>, stiffness: f64, mass: f64) -> f64 {
+    match given {
+        Ok(ratio) => critical_damping(stiffness, mass) * ratio,
+        Err(coefficient) => coefficient,
+    }
+}
+
+/// `F_c` (N) of a friction coefficient (`Ok`, `μ m g`) or a force (`Err`).
+fn kinetic_force_of(given: Result<f64, f64>, mass: f64, gravity: f64) -> f64 {
+    match given {
+        Ok(mu) => mu * mass * gravity,
+        Err(force) => force,
+    }
+}
+
+/// `F_s` (N) of a ratio to `F_c` (`Ok`) or a force (`Err`).
+fn static_force_of(given: Result<f64, f64>, kinetic_force: f64) -> f64 {
+    match given {
+        Ok(ratio) => ratio * kinetic_force,
+        Err(force) => force,
+    }
+}
+
+/// The one of two optional fields that is given (`Ok` the first, `Err` the
+/// second); `None` when both or neither are.
+fn either(first: Option<f64>, second: Option<f64>) -> Option<Result<f64, f64>> {
+    match (first, second) {
+        (Some(a), None) => Some(Ok(a)),
+        (None, Some(b)) => Some(Err(b)),
+        _ => None,
+    }
 }
 
 /// Exactly one of two optional fields; returns which one was given.
@@ -469,16 +528,11 @@ fn one_of(
     second: Option<f64>,
     (first_name, second_name): (&str, &str),
 ) -> Result<Result<f64, f64>, InputError> {
-    match (first, second) {
-        (Some(a), None) => Ok(Ok(a)),
-        (None, Some(b)) => Ok(Err(b)),
-        (given_first, _) => Err(InputError::new(
+    match either(first, second) {
+        Some(given) => Ok(given),
+        None => Err(InputError::new(
             format!("{first_name} / {second_name}"),
-            if given_first.is_some() {
-                "both given"
-            } else {
-                "neither given"
-            },
+            if first.is_some() { "both given" } else { "neither given" },
             format!("exactly one of {first_name} or {second_name}"),
         )),
     }
@@ -546,6 +600,31 @@ fn friction_law(f: &FrictionSpec, model: FrictionModel) -> Result<FrictionLaw, I
 }
 
 impl DesignSpec {
+    /// The [`Design`] of a spec known to be valid, with its friction `law`:
+    /// the values [`DesignSpec::validate_all`] derives, without its checks
+    /// (a sweep whose every point is proven valid builds millions of them).
+    /// `None` where a required field is missing or a pair is not one of two.
+    pub fn derive(&self, law: FrictionLaw) -> Option<Design> {
+        let (s, f) = (&self.system, &self.friction);
+        let (mass, stiffness) = (s.mass?, s.stiffness?);
+        let gravity = s.gravity.unwrap_or(STANDARD_GRAVITY);
+        let kinetic_force = kinetic_force_of(either(f.mu, f.kinetic_force)?, mass, gravity);
+        Some(Design {
+            mass,
+            stiffness,
+            damping: damping_of(either(s.damping_ratio, s.damping)?, stiffness, mass),
+            drive_velocity: s.drive_velocity?,
+            damper: s.damper.unwrap_or_default(),
+            gravity,
+            friction: Friction::new(
+                f.model.unwrap_or_default(),
+                law,
+                kinetic_force,
+                static_force_of(either(f.static_ratio, f.static_force)?, kinetic_force),
+            ),
+        })
+    }
+
     /// Check every field and build the [`Design`]. The first bad field is reported.
     pub fn validate(&self) -> Result<Design, InputError> {
         self.validate_all().map_err(|errors| {
@@ -582,13 +661,14 @@ impl DesignSpec {
         let damping = match one_of(s.damping_ratio, s.damping, EXCLUSIVE_PAIRS[0]) {
             Err(e) => take(Err(e)),
             Ok(Ok(ratio)) => take(non_negative(ratio, "system.damping_ratio", "dimensionless"))
-                .and_then(|ratio| Some(critical_damping(stiffness?, mass?) * ratio)),
+                .and_then(|ratio| Some(damping_of(Ok(ratio), stiffness?, mass?))),
             Ok(Err(coefficient)) => take(non_negative(coefficient, "system.damping", "N·s/m")),
         }
         .and_then(|c| take(check(c, "system.damping", c.is_finite(), "a finite number ≥ 0 (N·s/m)")));
         let kinetic_force = match one_of(f.mu, f.kinetic_force, EXCLUSIVE_PAIRS[1]) {
             Err(e) => take(Err(e)),
-            Ok(Ok(mu)) => take(positive(mu, "friction.mu", "dimensionless")).and_then(|mu| Some(mu * mass? * gravity?)),
+            Ok(Ok(mu)) => take(positive(mu, "friction.mu", "dimensionless"))
+                .and_then(|mu| Some(kinetic_force_of(Ok(mu), mass?, gravity?))),
             Ok(Err(force)) => take(positive(force, "friction.kinetic_force", "N")),
         }
         .and_then(|fc| {
@@ -607,13 +687,13 @@ impl DesignSpec {
                 ratio >= 1.0,
                 "a finite number ≥ 1 (F_s/F_c)",
             ))
-            .and_then(|ratio| Some(ratio * kinetic_force?)),
+            .and_then(|ratio| Some(static_force_of(Ok(ratio), kinetic_force?))),
             Ok(Err(force)) => match kinetic_force {
                 Some(fc) => take(check(
                     force,
                     "friction.static_force",
                     force >= fc,
-                    &format!(
+                    format_args!(
                         "a finite number ≥ the kinetic friction force {} (N)",
                         format_significant(fc, 12)
                     ),

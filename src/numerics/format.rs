@@ -10,15 +10,31 @@ const EXACT_POWERS: [f64; 23] = [
 /// (`7.158096`, `1.5e-7`); used wherever text is meant to be read or diffed.
 /// Plain notation for magnitudes in `[1e-5, 1e15)`, exponent notation outside.
 pub fn format_significant(x: f64, digits: usize) -> String {
+    let mut out = Vec::with_capacity(24);
+    push_significant(x, digits, &mut out);
+    String::from_utf8(out).expect("numbers are ASCII")
+}
+
+/// [`format_significant`] appended to `out`, without allocating for the
+/// numbers a sweep writes (magnitudes from about `1e-10` to `1e22` at 12 digits).
+pub fn push_significant(x: f64, digits: usize, out: &mut Vec<u8>) {
     if !x.is_finite() {
-        return x.to_string();
+        out.extend_from_slice(if x.is_nan() {
+            b"NaN"
+        } else if x > 0.0 {
+            b"inf"
+        } else {
+            b"-inf"
+        });
+        return;
     }
     if x == 0.0 {
-        return "0".to_string();
+        out.push(b'0');
+        return;
     }
     match significant_digits(x, digits) {
-        Some((mantissa, exponent)) => layout(x < 0.0, &mantissa, exponent),
-        None => slow_format(x, digits),
+        Some((mantissa, exponent)) => layout(x < 0.0, mantissa, exponent, out),
+        None => out.extend_from_slice(slow_format(x, digits).as_bytes()),
     }
 }
 
@@ -33,64 +49,98 @@ pub fn format_shortest(x: f64) -> String {
     }
 }
 
-/// The decimal digits (trailing zeros removed) and the decimal exponent of
-/// `|x|` rounded to `digits` significant digits, by scaling with an exact
-/// power of ten (one rounding); `None` where no exact power fits.
-fn significant_digits(x: f64, digits: usize) -> Option<(String, i32)> {
-    if !(1..=15).contains(&digits) {
+/// `floor(log10 a)` for a normal `a > 0`, from its binary exponent `e`:
+/// `log10 a` lies in `[e log10 2, (e + 1) log10 2)`, an interval shorter than
+/// 1, so the floor is the estimate or one more. The comparison with a power of
+/// ten settles it exactly for exponents up to 22 (exact powers); elsewhere it
+/// may be one off, which [`significant_digits`] detects.
+fn decimal_exponent(a: f64) -> i32 {
+    let binary = ((a.to_bits() >> 52) & 0x7ff) as i32 - 1023;
+    // ⌊e log10 2⌋ in integers (315653 / 2^20 ≈ log10 2; exact for |e| ≤ 2620).
+    let estimate = (binary * 315_653) >> 20;
+    let next = estimate + 1;
+    let reaches_next = match EXACT_POWERS.get(next.unsigned_abs() as usize) {
+        Some(&power) if next >= 0 => a >= power,
+        Some(&power) => a * power >= 1.0,
+        None => a.log10() >= f64::from(next),
+    };
+    if reaches_next {
+        next
+    } else {
+        estimate
+    }
+}
+
+/// The decimal digits of `|x|` rounded to `digits` significant digits, as an
+/// integer `n` with `10^(digits−1) ≤ n < 10^digits`, and the decimal
+/// exponent of its first digit, by scaling with an exact power of ten (one
+/// rounding); `None` where no exact power fits or `x` is subnormal.
+fn significant_digits(x: f64, digits: usize) -> Option<(u64, i32)> {
+    if !(1..=15).contains(&digits) || !x.is_normal() {
         return None;
     }
     let a = x.abs();
-    let mut exponent = a.log10().floor() as i32;
-    let shift = digits as i32 - 1 - exponent;
-    let power = *EXACT_POWERS.get(shift.unsigned_abs() as usize)?;
-    let scaled = if shift >= 0 { a * power } else { a / power };
-    let mut n = scaled.round() as u64;
     let limit = EXACT_POWERS[digits] as u64;
+    let rounded = |exponent: i32| -> Option<u64> {
+        let shift = digits as i32 - 1 - exponent;
+        let power = *EXACT_POWERS.get(shift.unsigned_abs() as usize)?;
+        let scaled = if shift >= 0 { a * power } else { a / power };
+        // Below 2^52 adding ½ is exact, so truncating rounds half away from
+        // zero as `round` does, without its library call.
+        Some(if scaled < 4_503_599_627_370_496.0 {
+            (scaled + 0.5) as u64
+        } else {
+            scaled.round() as u64
+        })
+    };
+    let mut exponent = decimal_exponent(a);
+    let mut n = rounded(exponent)?;
     if n >= limit {
-        // Rounding carried into a new digit (9.99… → 10.0…), or log10 was one low.
-        n = (n + 5) / 10;
+        // The rounding carried into a new digit (9.99… → 10.0…), or the
+        // exponent was one low: round again from `a` at the next exponent.
         exponent += 1;
+        n = rounded(exponent)?;
     } else if n < limit / 10 {
-        // log10 was one high.
-        return None;
+        // The exponent was one high.
+        exponent -= 1;
+        n = rounded(exponent)?;
     }
-    let mut text = n.to_string();
-    while text.len() > 1 && text.ends_with('0') {
-        text.pop();
-    }
-    Some((text, exponent))
+    (limit / 10..limit).contains(&n).then_some((n, exponent))
 }
 
-/// Place the decimal point: `digits` × 10^(exponent − len + 1).
-fn layout(negative: bool, digits: &str, exponent: i32) -> String {
-    let mut out = String::with_capacity(digits.len() + 8);
+/// Place the decimal point in the digits of `mantissa` (trailing zeros
+/// dropped), the first of which has the decimal exponent `exponent`.
+fn layout(negative: bool, mut mantissa: u64, exponent: i32, out: &mut Vec<u8>) {
+    while mantissa % 10 == 0 {
+        mantissa /= 10;
+    }
+    let mut buffer = itoa::Buffer::new();
+    let digits = buffer.format(mantissa).as_bytes();
     if negative {
-        out.push('-');
+        out.push(b'-');
     }
     let len = digits.len() as i32;
     if !(-5..15).contains(&exponent) {
-        out.push_str(&digits[..1]);
+        out.push(digits[0]);
         if len > 1 {
-            out.push('.');
-            out.push_str(&digits[1..]);
+            out.push(b'.');
+            out.extend_from_slice(&digits[1..]);
         }
-        out.push('e');
-        out.push_str(&exponent.to_string());
+        out.push(b'e');
+        out.extend_from_slice(itoa::Buffer::new().format(exponent).as_bytes());
     } else if exponent < 0 {
-        out.push_str("0.");
-        out.extend(std::iter::repeat_n('0', (-exponent - 1) as usize));
-        out.push_str(digits);
+        out.extend_from_slice(b"0.");
+        out.extend(std::iter::repeat_n(b'0', (-exponent - 1) as usize));
+        out.extend_from_slice(digits);
     } else if exponent + 1 >= len {
-        out.push_str(digits);
-        out.extend(std::iter::repeat_n('0', (exponent + 1 - len) as usize));
+        out.extend_from_slice(digits);
+        out.extend(std::iter::repeat_n(b'0', (exponent + 1 - len) as usize));
     } else {
         let point = (exponent + 1) as usize;
-        out.push_str(&digits[..point]);
-        out.push('.');
-        out.push_str(&digits[point..]);
+        out.extend_from_slice(&digits[..point]);
+        out.push(b'.');
+        out.extend_from_slice(&digits[point..]);
     }
-    out
 }
 
 /// The reference way: Rust's exact decimal rounding, then the shortest form.

@@ -52,7 +52,7 @@ impl Scenario {
 
     /// The metrics of this scenario.
     pub fn metrics(&self) -> Result<Metrics, Error> {
-        let (design, method, duration) = self.resolve()?;
-        method.metrics(&design, duration)
+        let (design, duration) = self.validate()?;
+        Method::of(&self.simulation, &design)?.metrics_until(&design, duration)
     }
 }

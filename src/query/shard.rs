@@ -31,6 +31,39 @@ pub fn fnv1a(hash: u64, bytes: &[u8]) -> u64 {
         .fold(hash, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
 }
 
+/// A writer that passes the bytes on to `inner` and keeps their FNV-1a hash
+/// (a shard's checksum), so that the rows are hashed as they are written.
+pub struct Checksummed<W> {
+    inner: W,
+    hash: u64,
+}
+
+impl<W: std::io::Write> Checksummed<W> {
+    /// Hash what is written to `inner` from now on.
+    pub fn new(inner: W) -> Checksummed<W> {
+        Checksummed {
+            inner,
+            hash: FNV1A_START,
+        }
+    }
+
+    /// The FNV-1a hash of the bytes written so far.
+    pub fn hash(&self) -> u64 {
+        self.hash
+    }
+}
+
+impl<W: std::io::Write> std::io::Write for Checksummed<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.hash = fnv1a(self.hash, &buf[..n]);
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
+}
+
 /// A 64-bit FNV-1a hash as the 16 lower-case hex digits of a manifest.
 pub fn hex_hash(hash: u64) -> String {
     format!("{hash:016x}")

@@ -15,11 +15,14 @@
 
 use std::io::Write;
 use std::ops::Range;
+use std::sync::mpsc;
 
 use rayon::prelude::*;
 
+use crate::engine::method::Method;
 use crate::engine::metrics::Metrics;
 use crate::error::{Error, InputError};
+use crate::model::friction::FrictionLaw;
 use crate::numerics::format::format_significant;
 use crate::numerics::spacing::{spaced, Ends};
 use crate::problem::fields::Field;
@@ -164,9 +167,55 @@ impl Grid {
         }
     }
 
+    /// A cursor at point `index` that steps through the following points
+    /// without dividing the index again for each.
+    fn cursor(&self, mut index: u64) -> Cursor<'_> {
+        let mut positions = vec![0; self.axes.len()];
+        for (axis, position) in self.axes.iter().zip(positions.iter_mut()).rev() {
+            let n = axis.values.len() as u64;
+            *position = (index % n) as usize;
+            index /= n;
+        }
+        let values = self.axes.iter().zip(&positions).map(|(a, &p)| a.values[p]).collect();
+        Cursor {
+            axes: &self.axes,
+            positions,
+            values,
+        }
+    }
+
     /// The axis of `field`, if it is swept.
     pub fn axis(&self, field: Field) -> Option<&Axis> {
         self.axes.iter().find(|a| a.field == field)
+    }
+}
+
+/// A point of a grid and its values; [`Cursor::advance`] moves to the next
+/// point as an odometer does (last axis fastest).
+struct Cursor<'a> {
+    axes: &'a [Axis],
+    positions: Vec<usize>,
+    values: Vec<f64>,
+}
+
+impl Cursor<'_> {
+    fn point(&self) -> GridPoint<'_> {
+        GridPoint {
+            values: &self.values,
+            positions: &self.positions,
+        }
+    }
+
+    fn advance(&mut self) {
+        for ((axis, position), value) in self.axes.iter().zip(&mut self.positions).zip(&mut self.values).rev() {
+            *position += 1;
+            if *position < axis.values.len() {
+                *value = axis.values[*position];
+                return;
+            }
+            *position = 0;
+            *value = axis.values[0];
+        }
     }
 }
 
@@ -191,12 +240,21 @@ impl Sweep {
     }
 }
 
+/// A point of a grid: each axis's value and its position among that axis's values.
+#[derive(Debug, Clone, Copy)]
+pub struct GridPoint<'a> {
+    /// The value of each axis, in the grid's order.
+    pub values: &'a [f64],
+    /// The position of each value in its axis's [`Axis::values`].
+    pub positions: &'a [usize],
+}
+
 /// Renders one evaluated point of a sweep as text; the renderers of
 /// `report` implement it, so that a sweep knows no output format.
 pub trait RowRenderer: Sync {
-    /// Append the row of point `values` (one per axis of `grid`) with its
-    /// `metrics` to `out`; `more` tells whether rows follow in this range.
-    fn row(&self, grid: &Grid, values: &[f64], metrics: &Metrics, more: bool, out: &mut String);
+    /// Append the row of `point` with its `metrics` to `out`; `more` tells
+    /// whether rows follow in this range.
+    fn row(&self, point: &GridPoint, metrics: &Metrics, more: bool, out: &mut Vec<u8>);
 }
 
 /// The worker threads a sweep runs on.
@@ -234,9 +292,66 @@ impl Workers {
 }
 
 /// Points evaluated and formatted by one task.
-const CHUNK: u64 = 2048;
-/// Chunks held in memory at once, so memory stays flat however large the sweep.
-const CHUNKS_IN_FLIGHT: u64 = 64;
+const CHUNK: u64 = 1024;
+/// Chunks handed out at once; two such sets are in memory (one being
+/// filled, one being written), so memory stays flat however large the sweep.
+const CHUNKS_IN_FLIGHT: u64 = 32;
+
+/// What [`Sweep::corners_prove_valid`] found, shared by every point.
+#[derive(Debug, Clone, Copy)]
+struct ProvenValid {
+    law: FrictionLaw,
+    method: Method,
+}
+
+/// The most axes whose corners [`Sweep::validate`] checks instead of every point.
+const MAX_CORNER_AXES: usize = 12;
+
+/// What the workers record a chunk of points into; reused from chunk to chunk.
+pub trait ChunkBuffer: Default + Send {
+    /// Empty it for the next chunk, keeping its memory.
+    fn clear(&mut self);
+}
+
+impl ChunkBuffer for Vec<u8> {
+    fn clear(&mut self) {
+        Vec::clear(self);
+    }
+}
+
+/// The evaluated points of one chunk of a sweep, in index order.
+#[derive(Debug, Default)]
+pub struct EvaluatedPoints {
+    /// Each point's axis values, one after the other.
+    values: Vec<f64>,
+    metrics: Vec<Metrics>,
+}
+
+impl ChunkBuffer for EvaluatedPoints {
+    fn clear(&mut self) {
+        self.values.clear();
+        self.metrics.clear();
+    }
+}
+
+impl EvaluatedPoints {
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.metrics.len()
+    }
+
+    /// Whether the chunk has no point.
+    pub fn is_empty(&self) -> bool {
+        self.metrics.is_empty()
+    }
+
+    /// Each point's axis values (one per axis of the grid, in its order) and metrics.
+    pub fn iter(&self) -> impl Iterator<Item = (&[f64], &Metrics)> {
+        let axes = self.values.len() / self.metrics.len().max(1);
+        // A grid has at least one axis, so `axes` ≥ 1 whenever there are points.
+        self.values.chunks_exact(axes.max(1)).zip(&self.metrics)
+    }
+}
 
 /// `range` cut into chunks of [`CHUNK`] points, handed out
 /// [`CHUNKS_IN_FLIGHT`] chunks at a time.
@@ -272,8 +387,13 @@ impl Sweep {
     /// The scenario at point `index`.
     pub fn scenario_at(&self, index: u64, values: &mut [f64]) -> Scenario {
         self.grid.values_at(index, values);
+        self.scenario_of(values)
+    }
+
+    /// The scenario whose swept fields take `values` (one per axis).
+    fn scenario_of(&self, values: &[f64]) -> Scenario {
         let mut scenario = self.base;
-        for (axis, &v) in self.grid.axes.iter().zip(values.iter()) {
+        for (axis, &v) in self.grid.axes.iter().zip(values) {
             axis.field.set(&mut scenario, v);
         }
         scenario
@@ -296,8 +416,73 @@ impl Sweep {
     /// point (lowest index) is reported with its parameters.
     pub fn validate(&self, range: Range<u64>, workers: &Workers) -> Result<(), Error> {
         self.check_range(&range)?;
+        if self.corners_prove_valid().is_some() {
+            return Ok(());
+        }
         let start = range.start;
         self.validate_points(range.end - range.start, |k| start + k, workers)
+    }
+
+    /// The friction law and method every point shares, when every point of
+    /// the grid is proven valid from the corners of the box its axes span
+    /// (each axis at its least or its greatest value); `None` otherwise.
+    ///
+    /// Every rule a point must meet ([`Scenario::validate_for_simulation`])
+    /// bounds a quantity that, with the other fields fixed, is monotone in
+    /// each swept field: a field itself (> 0, ≥ 1), `F_s − F_c`, or a derived
+    /// scale that is a product of powers of the fields (`F_s/(k u)`,
+    /// `c/(2√(k m))`, `(F_s − F_c)/(u √(k m))`, …). A monotone quantity takes
+    /// its extremes over a box at corners, so rules met at every corner are met
+    /// at every point. Only worth it when the corners are far fewer than the
+    /// points; a failing corner leaves the decision (and the message naming
+    /// the first bad point) to the check of every point.
+    fn corners_prove_valid(&self) -> Option<ProvenValid> {
+        let extremes: Vec<(f64, f64)> = self
+            .grid
+            .axes
+            .iter()
+            .map(|a| {
+                a.values
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                        (lo.min(v), hi.max(v))
+                    })
+            })
+            .collect();
+        let varying: Vec<usize> = (0..extremes.len())
+            .filter(|&i| extremes[i].0 != extremes[i].1)
+            .collect();
+        if varying.len() > MAX_CORNER_AXES || 1u64 << varying.len() >= self.grid.len() {
+            return None;
+        }
+        let mut values: Vec<f64> = extremes.iter().map(|e| e.0).collect();
+        let all_valid = (0..1u64 << varying.len()).all(|corner| {
+            for (bit, &axis) in varying.iter().enumerate() {
+                values[axis] = if corner >> bit & 1 == 0 {
+                    extremes[axis].0
+                } else {
+                    extremes[axis].1
+                };
+            }
+            self.scenario_of(&values).validate_for_simulation().is_ok()
+        });
+        // No swept field is a key of the friction law or the method, so any
+        // point's serve for all.
+        let (design, method, _) = self.scenario_of(&values).resolve().ok()?;
+        all_valid.then_some(ProvenValid {
+            law: design.friction().law(),
+            method,
+        })
+    }
+
+    /// The metrics at the point whose swept fields take `values`: built
+    /// without checks where the grid is `proven` valid, checked otherwise.
+    fn metrics_of(&self, values: &[f64], proven: Option<&ProvenValid>) -> Result<Metrics, Error> {
+        let scenario = self.scenario_of(values);
+        match proven.and_then(|p| Some((scenario.design.derive(p.law)?, p.method))) {
+            Some((design, method)) => method.metrics_until(&design, scenario.simulation.duration),
+            None => scenario.metrics(),
+        }
     }
 
     /// Check `count` points spread evenly over the grid, both ends included
@@ -357,21 +542,91 @@ impl Sweep {
         }
     }
 
-    fn render_chunk(&self, range: Range<u64>, rows: &dyn RowRenderer, last: u64) -> Result<String, Error> {
-        let mut text = String::with_capacity(160 * (range.end - range.start) as usize);
-        let mut values = vec![0.0; self.grid.axes.len()];
+    /// Evaluate the points of `range` into `buffer` through `fill` (told whether
+    /// rows follow up to `last`); the first point that fails stops the chunk.
+    fn fill_chunk<B>(
+        &self,
+        range: Range<u64>,
+        fill: &(dyn Fn(&mut B, &GridPoint, &Metrics, bool) + Sync),
+        last: u64,
+        proven: Option<&ProvenValid>,
+        buffer: &mut B,
+    ) -> Result<(), Error> {
+        let mut cursor = self.grid.cursor(range.start);
         for i in range {
+            let point = cursor.point();
             let metrics = self
-                .scenario_at(i, &mut values)
-                .metrics()
+                .metrics_of(point.values, proven)
                 .map_err(|reason| Error::SweepPoint {
                     index: i,
                     parameters: self.describe(i),
                     reason: Box::new(reason),
                 })?;
-            rows.row(&self.grid, &values, &metrics, i < last, &mut text);
+            fill(buffer, &point, &metrics, i < last);
+            cursor.advance();
         }
-        Ok(text)
+        Ok(())
+    }
+
+    /// Evaluate the points of `range` on `workers`, chunk by chunk: the workers
+    /// record each point into a chunk's buffer through `fill`, and `drain` gets
+    /// the buffers in index order on the calling thread while the workers go
+    /// on with the next chunks. Two sets of [`CHUNKS_IN_FLIGHT`] buffers are
+    /// reused throughout, so memory stays flat and the hot path allocates
+    /// nothing once they have grown.
+    fn evaluate<B: ChunkBuffer>(
+        &self,
+        range: Range<u64>,
+        workers: &Workers,
+        fill: &(dyn Fn(&mut B, &GridPoint, &Metrics, bool) + Sync),
+        drain: &mut dyn FnMut(&B) -> Result<(), Error>,
+        progress: &dyn Fn(u64),
+    ) -> Result<(), Error> {
+        self.check_range(&range)?;
+        let last = range.end.saturating_sub(1);
+        let proven = self.corners_prove_valid();
+        let proven = proven.as_ref();
+        type Filled<B> = (Vec<Range<u64>>, Vec<B>, Result<(), Error>);
+        std::thread::scope(|scope| {
+            let (filled_tx, filled_rx) = mpsc::sync_channel::<Filled<B>>(1);
+            let (empty_tx, empty_rx) = mpsc::channel::<Vec<B>>();
+            for _ in 0..2 {
+                let set = (0..CHUNKS_IN_FLIGHT).map(|_| B::default()).collect();
+                empty_tx.send(set).expect("the receiver is alive");
+            }
+            scope.spawn(move || {
+                for batch in batches(range) {
+                    // Fails once the caller stopped (it drops its ends of the channels).
+                    let Ok(mut buffers) = empty_rx.recv() else { return };
+                    let results: Vec<Result<(), Error>> = workers.pool.install(|| {
+                        batch
+                            .par_iter()
+                            .zip(buffers.par_iter_mut())
+                            .map(|(chunk, buffer)| {
+                                buffer.clear();
+                                self.fill_chunk(chunk.clone(), fill, last, proven, buffer)
+                            })
+                            .collect()
+                    });
+                    // The first failure in index order.
+                    let result: Result<(), Error> = results.into_iter().collect();
+                    let failed = result.is_err();
+                    if filled_tx.send((batch, buffers, result)).is_err() || failed {
+                        return;
+                    }
+                }
+            });
+            for (batch, buffers, result) in filled_rx {
+                result?;
+                for (chunk, buffer) in batch.iter().zip(&buffers) {
+                    drain(buffer)?;
+                    progress(chunk.end - chunk.start);
+                }
+                // Refused only when the workers are done.
+                let _ = empty_tx.send(buffers);
+            }
+            Ok(())
+        })
     }
 
     /// Evaluate the points of `range` and write their rows, rendered by
@@ -385,21 +640,27 @@ impl Sweep {
         progress: &dyn Fn(u64),
         workers: &Workers,
     ) -> Result<(), Error> {
-        self.check_range(&range)?;
-        let io = |source| Error::io("sweep output", source);
-        let last = range.end.saturating_sub(1);
-        for batch in batches(range) {
-            let texts: Vec<Result<String, Error>> = workers.pool.install(|| {
-                batch
-                    .par_iter()
-                    .map(|r| self.render_chunk(r.clone(), rows, last))
-                    .collect()
-            });
-            for (text, r) in texts.into_iter().zip(&batch) {
-                sink.write_all(text?.as_bytes()).map_err(io)?;
-                progress(r.end - r.start);
-            }
-        }
-        Ok(())
+        let fill = |text: &mut Vec<u8>, point: &GridPoint, metrics: &Metrics, more: bool| {
+            rows.row(point, metrics, more, text);
+        };
+        let mut drain = |text: &Vec<u8>| sink.write_all(text).map_err(|source| Error::io("sweep output", source));
+        self.evaluate(range, workers, &fill, &mut drain, progress)
+    }
+
+    /// Evaluate the points of `range` on `workers`; `drain` gets them in
+    /// index order, a chunk at a time, on the calling thread. The points are
+    /// the same for any number of workers.
+    pub fn evaluate_points(
+        &self,
+        range: Range<u64>,
+        workers: &Workers,
+        drain: &mut dyn FnMut(&EvaluatedPoints) -> Result<(), Error>,
+        progress: &dyn Fn(u64),
+    ) -> Result<(), Error> {
+        let fill = |points: &mut EvaluatedPoints, point: &GridPoint, metrics: &Metrics, _: bool| {
+            points.values.extend_from_slice(point.values);
+            points.metrics.push(*metrics);
+        };
+        self.evaluate(range, workers, &fill, drain, progress)
     }
 }

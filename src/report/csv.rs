@@ -2,6 +2,7 @@
 
 use crate::engine::metrics::{Metrics, METRIC_NAMES};
 use crate::engine::trajectory::State;
+use crate::numerics::format::push_significant;
 use crate::report::{format_significant, metric_cell, CSV_DIGITS};
 
 /// Header and one row of metrics.
@@ -12,34 +13,19 @@ pub fn metrics_csv(metrics: &Metrics) -> String {
     format!("{}\n{}\n", names.join(","), row.join(","))
 }
 
-/// One sweep point: parameter values, then metrics.
-pub(crate) fn sweep_csv_row(values: &[f64], metrics: &Metrics, out: &mut String) {
-    for &v in values {
-        out.push_str(&format_significant(v, CSV_DIGITS));
-        out.push(',');
-    }
-    for (i, (_, _, value)) in metrics.entries().into_iter().enumerate() {
-        if i > 0 {
-            out.push(',');
-        }
-        out.push_str(&metric_cell(value));
-    }
-    out.push('\n');
-}
-
 /// A time series: `t,x,v,friction_force,mode`, one row per sample.
 pub fn series_csv(samples: &[State]) -> String {
-    let mut out = String::with_capacity(64 * samples.len() + 32);
-    out.push_str("t,x,v,friction_force,mode\n");
+    let mut out = Vec::with_capacity(64 * samples.len() + 32);
+    out.extend_from_slice(b"t,x,v,friction_force,mode\n");
     for s in samples {
         for value in [s.t, s.x, s.v, s.friction_force] {
-            out.push_str(&format_significant(value, CSV_DIGITS));
-            out.push(',');
+            push_significant(value, CSV_DIGITS, &mut out);
+            out.push(b',');
         }
-        out.push_str(s.mode.name());
-        out.push('\n');
+        out.extend_from_slice(s.mode.name().as_bytes());
+        out.push(b'\n');
     }
-    out
+    String::from_utf8(out).expect("numbers and mode names are ASCII")
 }
 
 /// One row of metrics per model, then one row of relative differences to the first model per model.

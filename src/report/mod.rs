@@ -11,7 +11,7 @@ pub mod table;
 
 use crate::engine::metrics::{MetricValue, Metrics};
 pub use crate::numerics::format::format_significant;
-use crate::query::sweep::Grid;
+use crate::numerics::format::push_significant;
 
 /// Significant digits of numbers in every CSV output (sweep rows, metrics,
 /// series, comparisons, advisor answers) and of the values an advisor table
@@ -41,53 +41,30 @@ pub(crate) const CSV_STYLE: MetricStyle<'static> = MetricStyle {
 /// followed by ` unit` (when `unit` is not empty), a count as itself, a flag
 /// as one of `style.flag`.
 pub(crate) fn metric_text(value: MetricValue, unit: &str, style: MetricStyle) -> String {
+    let mut out = Vec::new();
+    push_metric_text(value, unit, style, &mut out);
+    String::from_utf8(out).expect("metric text is UTF-8")
+}
+
+/// [`metric_text`] appended to `out`, without allocating.
+pub(crate) fn push_metric_text(value: MetricValue, unit: &str, style: MetricStyle, out: &mut Vec<u8>) {
     match value {
-        MetricValue::Number(Some(x)) if unit.is_empty() => format_significant(x, style.digits),
-        MetricValue::Number(Some(x)) => format!("{} {unit}", format_significant(x, style.digits)),
-        MetricValue::Number(None) => style.missing.to_string(),
-        MetricValue::Count(n) => n.to_string(),
-        MetricValue::Flag(b) => style.flag[usize::from(!b)].to_string(),
+        MetricValue::Number(Some(x)) => {
+            push_significant(x, style.digits, out);
+            if !unit.is_empty() {
+                out.push(b' ');
+                out.extend_from_slice(unit.as_bytes());
+            }
+        }
+        MetricValue::Number(None) => out.extend_from_slice(style.missing.as_bytes()),
+        MetricValue::Count(n) => out.extend_from_slice(itoa::Buffer::new().format(n).as_bytes()),
+        MetricValue::Flag(b) => out.extend_from_slice(style.flag[usize::from(!b)].as_bytes()),
     }
 }
 
-/// A metric value as CSV text: empty where undefined.
+/// A metric value as a CSV cell: 12 digits, empty where undefined, flags `true`/`false`.
 pub fn metric_cell(value: MetricValue) -> String {
     metric_text(value, "", CSV_STYLE)
-}
-
-/// A JSON number (shortest round-trip form) or `null`.
-fn push_json_number(x: Option<f64>, out: &mut String) {
-    match x {
-        Some(x) if x.is_finite() => out.push_str(ryu::Buffer::new().format_finite(x)),
-        _ => out.push_str("null"),
-    }
-}
-
-/// One sweep point as a JSON object on one line: parameter paths, then
-/// metrics; a comma follows unless it is the last row.
-pub(crate) fn json_sweep_row(grid: &Grid, values: &[f64], metrics: &Metrics, comma: bool, out: &mut String) {
-    out.push_str("  {");
-    for (axis, &v) in grid.axes.iter().zip(values) {
-        out.push('"');
-        out.push_str(axis.field.path());
-        out.push_str("\":");
-        push_json_number(Some(v), out);
-        out.push(',');
-    }
-    for (i, (name, _, value)) in metrics.entries().into_iter().enumerate() {
-        if i > 0 {
-            out.push(',');
-        }
-        out.push('"');
-        out.push_str(name);
-        out.push_str("\":");
-        match value {
-            MetricValue::Number(x) => push_json_number(x, out),
-            MetricValue::Count(n) => out.push_str(itoa::Buffer::new().format(n)),
-            MetricValue::Flag(b) => out.push_str(if b { "true" } else { "false" }),
-        }
-    }
-    out.push_str(if comma { "},\n" } else { "}\n" });
 }
 
 /// Metrics as a JSON value keyed by metric name (null where undefined).
