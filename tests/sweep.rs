@@ -320,7 +320,7 @@ fn an_invalid_point_is_reported_before_any_work_with_its_parameters() {
         .args(["sweep", seed_sweep().to_str().unwrap(), "--format", "table"])
         .assert()
         .code(2)
-        .stderr("error: --format = table: must be csv or json (a sweep writes rows)\n");
+        .stderr("error: --format = table: must be csv, json or parquet (a sweep writes rows)\n");
     stickslip()
         .args([
             "sweep",

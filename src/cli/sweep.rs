@@ -11,7 +11,7 @@ use stickslip::error::{Error, InputError};
 use stickslip::io::files::{self, AtomicFile};
 use stickslip::problem::spec::ProblemSpec;
 use stickslip::query::figures::{default_figures, validate_figures};
-use stickslip::query::shard::{Shard, ShardManifest, MANIFEST_FILE};
+use stickslip::query::shard::{Checksummed, Shard, ShardManifest, MANIFEST_FILE};
 use stickslip::query::sweep::{Sweep, Workers};
 use stickslip::report;
 use stickslip::report::parquet::{parameter_names, sweep_metadata, ParquetRows};
@@ -176,15 +176,14 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
                     .map_err(|source| Error::io("sweep output", source))
             };
             frame(sink, &format.head(sweep.grid()))?;
-            sweep.write_rows(range.clone(), &format, sink, &progress, &workers)?;
+            sweep.write_rows(range.clone(), &format.rows(sweep.grid()), sink, &progress, &workers)?;
             frame(sink, format.tail())
         };
-        let write_parquet = |file: &mut AtomicFile, path: &Path| -> Result<(), Error> {
+        let write_parquet = |file: &mut (dyn Write + Send), path: &Path| -> Result<(), Error> {
             let overrides: Vec<&str> = args.problem.overrides.iter().map(|o| o.written()).collect();
             let parameters = parameter_names(sweep.grid());
             let mut rows = ParquetRows::new(file, path, &parameters, &sweep_metadata(&text, &overrides))?;
-            evaluate_points(
-                &sweep,
+            sweep.evaluate_points(
                 range.clone(),
                 &workers,
                 &mut |points| {
@@ -219,17 +218,28 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
                 let out_dir = files::OutputDir::create("--out", dir)?;
                 files::check_outputs(&paths)?;
                 let mut rows = AtomicFile::create(&rows_path)?;
-                match output {
-                    Output::Rows(format) => write_rows(&mut rows, format)?,
-                    Output::Parquet => write_parquet(&mut rows, &rows_path)?,
-                }
-                let checksum = rows.fnv1a();
+                let write = |sink: &mut (dyn Write + Send)| match output {
+                    Output::Rows(format) => write_rows(sink, format),
+                    Output::Parquet => write_parquet(sink, &rows_path),
+                };
+                // Only a shard's manifest needs the checksum, and hashing is serial.
+                let checksum = match shard {
+                    Some(_) => {
+                        let mut hashed = Checksummed::new(&mut rows);
+                        write(&mut hashed)?;
+                        Some(hashed.hash())
+                    }
+                    None => {
+                        write(&mut rows)?;
+                        None
+                    }
+                };
                 // Rows, figures and manifest replace the earlier ones together or not at all.
                 let mut files = vec![rows];
                 for ((_, svg), path) in figures.iter().zip(&figure_paths) {
                     files.push(AtomicFile::with_bytes(path, svg.as_bytes())?);
                 }
-                if let Some(shard) = shard {
+                if let (Some(shard), Some(checksum)) = (shard, checksum) {
                     let manifest = ShardManifest::new(shard, total, output.extension(), &spec, checksum);
                     let json = manifest.to_json();
                     files.push(AtomicFile::with_bytes(&manifest_path, json.as_bytes())?);
@@ -254,30 +264,5 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
         }
         bar.finish_and_clear();
         Ok(())
-    }
-}
-
-/// Interim stand-in for `Sweep::evaluate_points` (serial).
-fn evaluate_points(
-    sweep: &Sweep,
-    range: std::ops::Range<u64>,
-    _workers: &Workers,
-    drain: &mut dyn FnMut(&Interim) -> Result<(), Error>,
-    progress: &dyn Fn(u64),
-) -> Result<(), Error> {
-    let mut values = vec![0.0; sweep.grid().axes().len()];
-    for i in range {
-        let m = sweep.metrics_at(i)?;
-        sweep.grid().values_at(i, &mut values);
-        drain(&Interim(values.clone(), m))?;
-        progress(1);
-    }
-    Ok(())
-}
-
-struct Interim(Vec<f64>, stickslip::engine::metrics::Metrics);
-impl Interim {
-    fn iter(&self) -> impl Iterator<Item = (&[f64], &stickslip::engine::metrics::Metrics)> {
-        std::iter::once((self.0.as_slice(), &self.1))
     }
 }

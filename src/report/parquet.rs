@@ -884,12 +884,39 @@ mod timing {
     #[test]
     #[ignore]
     fn time_writer() {
-        let names: Vec<String> = ["friction.mu", "friction.static_ratio", "system.damping_ratio", "system.drive_velocity"].iter().map(|s| s.to_string()).collect();
-        let n: u64 = std::env::var("ROWS").ok().and_then(|v| v.parse().ok()).unwrap_or(1_000_000);
-        let ms: Vec<Metrics> = (0..4096u64).map(|k| {
-            let x = 1.0 + (k as f64).sqrt() * 0.37;
-            Metrics { freezing_time: x * 1.1, sticking_time: Some(x * 0.3), slip_time: (k % 3 != 0).then_some(x * 0.7), period: (k % 3 != 0).then_some(x), frequency: (k % 3 != 0).then_some(1.0 / x), peak_velocity: Some(x * 0.01), stick_count: k % 7, velocity_margin: -x * 0.001, stick_slip: k % 3 != 0, sliding_stability_margin: None, velocity_amplitude: None, steady_sliding: None, undetermined: None }
-        }).collect();
+        let names: Vec<String> = [
+            "friction.mu",
+            "friction.static_ratio",
+            "system.damping_ratio",
+            "system.drive_velocity",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let n: u64 = std::env::var("ROWS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(1_000_000);
+        let ms: Vec<Metrics> = (0..4096u64)
+            .map(|k| {
+                let x = 1.0 + (k as f64).sqrt() * 0.37;
+                Metrics {
+                    freezing_time: x * 1.1,
+                    sticking_time: Some(x * 0.3),
+                    slip_time: (k % 3 != 0).then_some(x * 0.7),
+                    period: (k % 3 != 0).then_some(x),
+                    frequency: (k % 3 != 0).then_some(1.0 / x),
+                    peak_velocity: Some(x * 0.01),
+                    stick_count: k % 7,
+                    velocity_margin: -x * 0.001,
+                    stick_slip: k % 3 != 0,
+                    sliding_stability_margin: None,
+                    velocity_amplitude: None,
+                    steady_sliding: None,
+                    undetermined: None,
+                }
+            })
+            .collect();
         let path = std::path::Path::new("/tmp/time_writer.parquet");
         let t = std::time::Instant::now();
         let f = std::io::BufWriter::new(File::create(path).unwrap());
@@ -904,6 +931,11 @@ mod timing {
         }
         rows.finish().unwrap();
         let dt = t.elapsed();
-        eprintln!("TIMING {n} rows: {:?} = {:.1} ns/row, {} bytes", dt, dt.as_nanos() as f64 / n as f64, std::fs::metadata(path).unwrap().len());
+        eprintln!(
+            "TIMING {n} rows: {:?} = {:.1} ns/row, {} bytes",
+            dt,
+            dt.as_nanos() as f64 / n as f64,
+            std::fs::metadata(path).unwrap().len()
+        );
     }
 }
