@@ -20,10 +20,13 @@
 //! problem file's text as read) and, when overrides were given,
 //! `stickslip.set` (a JSON list of `"PATH=VALUE"`).
 //!
-//! Encodings: dictionary for the parameter columns and `stick_count`
-//! (few distinct values in a grid), plain for the measured metrics, no
-//! compression (snappy saved too little for its time; measured on the
-//! 10^6-design sweep).
+//! Encodings, chosen by measuring the 10^6-design sweep: dictionary for the
+//! parameter columns and `stick_count` (few distinct values in a grid; the
+//! file is half the size of a plain one, 38.5 MB against 77.6 MB, for about
+//! the same time), plain for the measured metrics; no compression (snappy
+//! made the file 19 % smaller and the run slower). Statistics per column
+//! chunk (min/max of each row group, for readers that skip row groups), not
+//! per page.
 
 use std::fs::File;
 use std::io::Write;
@@ -875,67 +878,5 @@ mod tests {
         .unwrap();
         assert_eq!(k, n);
         std::fs::remove_dir_all(&dir).unwrap();
-    }
-}
-
-#[cfg(test)]
-mod timing {
-    use super::*;
-    #[test]
-    #[ignore]
-    fn time_writer() {
-        let names: Vec<String> = [
-            "friction.mu",
-            "friction.static_ratio",
-            "system.damping_ratio",
-            "system.drive_velocity",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        let n: u64 = std::env::var("ROWS")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(1_000_000);
-        let ms: Vec<Metrics> = (0..4096u64)
-            .map(|k| {
-                let x = 1.0 + (k as f64).sqrt() * 0.37;
-                Metrics {
-                    freezing_time: x * 1.1,
-                    sticking_time: Some(x * 0.3),
-                    slip_time: (k % 3 != 0).then_some(x * 0.7),
-                    period: (k % 3 != 0).then_some(x),
-                    frequency: (k % 3 != 0).then_some(1.0 / x),
-                    peak_velocity: Some(x * 0.01),
-                    stick_count: k % 7,
-                    velocity_margin: -x * 0.001,
-                    stick_slip: k % 3 != 0,
-                    sliding_stability_margin: None,
-                    velocity_amplitude: None,
-                    steady_sliding: None,
-                    undetermined: None,
-                }
-            })
-            .collect();
-        let path = std::path::Path::new("/tmp/time_writer.parquet");
-        let t = std::time::Instant::now();
-        let f = std::io::BufWriter::new(File::create(path).unwrap());
-        let mut rows = ParquetRows::new(f, path, &names, &[]).unwrap();
-        let mut v = [0.0; 4];
-        for i in 0..n {
-            v[0] = 0.1 + (i / 100_000 % 10) as f64 * 0.04;
-            v[1] = 1.1 + (i / 10_000 % 10) as f64 * 0.07;
-            v[2] = (i / 100 % 100) as f64 * 0.011;
-            v[3] = 0.05 + (i % 100) as f64 * 0.0045;
-            rows.push(&v, &ms[(i % 4096) as usize]).unwrap();
-        }
-        rows.finish().unwrap();
-        let dt = t.elapsed();
-        eprintln!(
-            "TIMING {n} rows: {:?} = {:.1} ns/row, {} bytes",
-            dt,
-            dt.as_nanos() as f64 / n as f64,
-            std::fs::metadata(path).unwrap().len()
-        );
     }
 }
