@@ -70,6 +70,15 @@ impl Output {
     }
 }
 
+/// The error for `--format parquet` without `--out`.
+fn parquet_needs_out() -> Error {
+    Error::from(InputError::new(
+        "--out",
+        "missing",
+        "a directory for --format parquet: it writes DIR/sweep.parquet (binary columns, not for standard output)",
+    ))
+}
+
 /// Writes the rows to `stdout`, or the rows, figures and shard manifest into `--out`.
 pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> anyhow::Result<()> {
     // The text is read once: it is parsed and, for Parquet, kept in the file's metadata.
@@ -91,12 +100,7 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
         }
     };
     if output == Output::Parquet && args.out.is_none() {
-        return Err(Error::from(InputError::new(
-            "--out",
-            "missing",
-            "a directory for --format parquet: it writes DIR/sweep.parquet (binary columns, not for standard output)",
-        ))
-        .into());
+        return Err(parquet_needs_out().into());
     }
     let shard = match args.shard {
         Some(shard) => Some(shard),
@@ -197,7 +201,7 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
             Ok(())
         };
         match (&args.out, output) {
-            (None, Output::Parquet) => unreachable!("refused above"),
+            (None, Output::Parquet) => return Err(parquet_needs_out().into()),
             (None, Output::Rows(format)) => {
                 let mut buffered = std::io::BufWriter::with_capacity(1 << 20, stdout);
                 write_rows(&mut buffered, format)?;

@@ -614,13 +614,16 @@ mod guard {
     /// Nesting of Thrift structures (a footer's is 4 deep).
     const MAX_DEPTH: usize = 16;
 
+    /// An integer field: `(outer field, inner field or 0, value)`.
+    type Int = (i16, i16, i64);
+
     /// A compact-protocol reader over `bytes` that only checks and skips,
     /// keeping the integers of the outer structure and its members.
     struct Walk<'a> {
         bytes: &'a [u8],
         at: usize,
-        /// `(outer field, inner field or 0, value)` of integer fields at depth 1 and 2.
-        ints: Vec<(i16, i16, i64)>,
+        /// The integer fields at depth 1 and 2.
+        ints: Vec<Int>,
     }
 
     impl Walk<'_> {
@@ -668,7 +671,7 @@ mod guard {
         fn value(&mut self, kind: u8, depth: usize, path: (i16, i16), in_list: bool) -> Result<(), String> {
             match kind {
                 1 | 2 if !in_list => Ok(()),
-                1 | 2 | 3 => self.skip(1),
+                1..=3 => self.skip(1),
                 4..=6 => {
                     let v = self.zigzag()?;
                     if depth <= 2 {
@@ -733,7 +736,7 @@ mod guard {
     }
 
     /// Walks the Thrift structure at the start of `bytes`: its length and integer fields.
-    fn walk(bytes: &[u8]) -> Result<(usize, Vec<(i16, i16, i64)>), String> {
+    fn walk(bytes: &[u8]) -> Result<(usize, Vec<Int>), String> {
         let mut w = Walk {
             bytes,
             at: 0,
