@@ -15,7 +15,7 @@ use rand::{Rng, SeedableRng};
 use stickslip::query::shard::hex_fnv1a;
 use stickslip::query::sweep::Sweep;
 use stickslip::report::format_significant;
-use stickslip::report::parquet::{ParquetSweep, PROBLEM_KEY, SET_KEY, VERSION_KEY};
+use stickslip::report::parquet::{ParquetSweep, PROBLEM_KEY, ROW_GROUP, SET_KEY, VERSION_KEY};
 use stickslip::ProblemSpec;
 
 /// A Stribeck sweep whose short run leaves cycle metrics undetermined
@@ -40,7 +40,7 @@ system.damping = [0.05, 0.1, 0.4, 3.0]
 system.drive_velocity = [0.1, 0.6, 2.0]
 ";
 
-/// More points than a row group (2^17): 10 × 10 × 40 × 40 = 160 000 exact designs.
+/// More points than a row group: 10 × 10 × 40 × 40 = 160 000 exact designs.
 const LARGE: &str = "[system]
 mass = 1.0
 stiffness = 2.0
@@ -219,11 +219,12 @@ fn bytes_do_not_depend_on_threads_and_merged_shards_are_the_unsharded_file() {
         "--threads 1 and 2 differ"
     );
     let reader = SerializedFileReader::new(std::fs::File::open(out("t1/sweep.parquet")).unwrap()).unwrap();
-    assert_eq!(
-        reader.metadata().num_row_groups(),
-        2,
-        "160 000 rows: a full row group and a shorter one"
+    let groups = 160_000usize.div_ceil(ROW_GROUP);
+    assert!(
+        groups >= 2 && 160_000 % ROW_GROUP != 0,
+        "full row groups and a shorter one"
     );
+    assert_eq!(reader.metadata().num_row_groups(), groups);
 
     let mut args = vec!["merge".to_string()];
     for k in [3, 1, 2] {

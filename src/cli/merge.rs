@@ -11,7 +11,7 @@ use clap::Args;
 use stickslip::error::{Error, InputError};
 use stickslip::io::files::{self, AtomicFile};
 use stickslip::query::shard::{self, Join, ShardManifest, MANIFEST_FILE, MAX_MANIFEST, MAX_ROW};
-use stickslip::report::parquet::{ParquetRows, ParquetSweep};
+use stickslip::report::parquet::{write_parquet, ParquetSweep};
 use stickslip::report::rows::json_frame;
 
 use super::shared::Verbosity;
@@ -174,12 +174,14 @@ fn merge_parquet(parts: &[(ShardManifest, &Path)], out_dir: &Path, verbosity: Ve
     let out_path = out_dir.join(&name);
     let mut out = AtomicFile::create(&out_path)?;
     let first = &files[0].0;
-    let mut rows = ParquetRows::new(&mut out, &out_path, first.parameters(), first.metadata())?;
-    for (file, _) in &files {
-        file.for_each_row(|values, metrics| rows.push(values, metrics))?;
-    }
-    let written = rows.rows();
-    rows.finish()?;
+    let mut written = 0;
+    write_parquet(&mut out, &out_path, first.parameters(), first.metadata(), |rows| {
+        for (file, _) in &files {
+            file.for_each_row(|values, metrics| rows.push(values, metrics))?;
+        }
+        written = rows.rows();
+        Ok(())
+    })?;
     out.commit()?;
     out_dir_guard.keep();
     verbosity.note(format!(

@@ -12,9 +12,9 @@ use stickslip::io::files::{self, AtomicFile};
 use stickslip::problem::spec::ProblemSpec;
 use stickslip::query::figures::{default_figures, validate_figures};
 use stickslip::query::shard::{Checksummed, Shard, ShardManifest, MANIFEST_FILE};
-use stickslip::query::sweep::{Sweep, Workers};
+use stickslip::query::sweep::{EvaluatedPoints, Sweep, Workers};
 use stickslip::report;
-use stickslip::report::parquet::{parameter_names, sweep_metadata, ParquetRows};
+use stickslip::report::parquet::{parameter_names, sweep_metadata, write_parquet};
 use stickslip::report::rows::RowFormat;
 
 use super::shared::{read_problem, stdout_error, ProblemArgs, SweepFormat, Verbosity};
@@ -186,18 +186,14 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
         let write_parquet = |file: &mut (dyn Write + Send), path: &Path| -> Result<(), Error> {
             let overrides: Vec<&str> = args.problem.overrides.iter().map(|o| o.written()).collect();
             let parameters = parameter_names(sweep.grid());
-            let mut rows = ParquetRows::new(file, path, &parameters, &sweep_metadata(&text, &overrides))?;
-            sweep.evaluate_points(
-                range.clone(),
-                &workers,
-                &mut |points| {
+            write_parquet(file, path, &parameters, &sweep_metadata(&text, &overrides), |rows| {
+                let mut drain = |points: &EvaluatedPoints| {
                     points
                         .iter()
                         .try_for_each(|(values, metrics)| rows.push(values, metrics))
-                },
-                &progress,
-            )?;
-            rows.finish()?;
+                };
+                sweep.evaluate_points(range.clone(), &workers, &mut drain, &progress)
+            })?;
             Ok(())
         };
         match (&args.out, output) {

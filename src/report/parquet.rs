@@ -15,7 +15,10 @@
 //!
 //! Rows go in row groups of [`ROW_GROUP`] rows (the last one shorter), so
 //! that memory stays flat and the bytes depend only on the rows, not on how
-//! many threads computed them or how the sweep cut its work. The file's
+//! many threads computed them or how the sweep cut its work. A full row
+//! group is encoded on a thread of its own while the next one fills
+//! ([`write_parquet`]): encoding a group at once on the thread that takes
+//! the rows stalled the sweep's workers, whose output it stopped draining. The file's
 //! key-value metadata holds `stickslip.version`, `stickslip.problem` (the
 //! problem file's text as read) and, when overrides were given,
 //! `stickslip.set` (a JSON list of `"PATH=VALUE"`).
@@ -31,7 +34,7 @@
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{mpsc, Arc};
 
 use parquet::basic::{Compression, LogicalType, Repetition, Type as PhysicalType};
 use parquet::column::reader::ColumnReader;
@@ -49,7 +52,7 @@ use crate::error::Error;
 use crate::query::sweep::Grid;
 
 /// Rows per row group (the last one of a file may hold fewer).
-pub const ROW_GROUP: usize = 1 << 17;
+pub const ROW_GROUP: usize = 1 << 16;
 
 /// The file name of a sweep's Parquet rows.
 pub const FILE_NAME: &str = "sweep.parquet";
@@ -205,16 +208,20 @@ enum Slice<'a> {
     Flags(&'a [bool]),
 }
 
-/// Sweep rows streamed into a Parquet file: [`push`](ParquetRows::push) each
-/// point in index order, then [`finish`](ParquetRows::finish).
-pub struct ParquetRows<W: Write + Send> {
-    writer: SerializedFileWriter<W>,
-    origin: PathBuf,
+/// Sweep rows streamed into a Parquet file, given to the closure of
+/// [`write_parquet`]: [`push`](ParquetRows::push) each point in index order.
+/// A full row group goes to an encoder thread while the next one fills.
+pub struct ParquetRows<'a> {
+    origin: &'a Path,
     buffers: Buffers,
+    /// Full row groups, to the encoder.
+    full: mpsc::SyncSender<Buffers>,
+    /// Encoded row groups' buffers, back for reuse.
+    empty: mpsc::Receiver<Buffers>,
     rows: u64,
 }
 
-impl<W: Write + Send> std::fmt::Debug for ParquetRows<W> {
+impl std::fmt::Debug for ParquetRows<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ParquetRows")
             .field("origin", &self.origin)
@@ -234,28 +241,68 @@ fn write_error(origin: &Path, e: ParquetError) -> Error {
     }
 }
 
-impl<W: Write + Send> ParquetRows<W> {
-    /// A file on `sink` (named `origin` in errors) with one column per name
-    /// of `parameters` (see [`parameter_names`]) before the metrics, and the
-    /// key-value `metadata` (see [`sweep_metadata`]).
-    pub fn new(
-        sink: W,
-        origin: impl Into<PathBuf>,
-        parameters: &[String],
-        metadata: &[(String, String)],
-    ) -> Result<ParquetRows<W>, Error> {
-        let origin = origin.into();
-        let schema = schema(parameters).map_err(|e| write_error(&origin, e))?;
-        let writer = SerializedFileWriter::new(sink, Arc::new(schema), Arc::new(properties(parameters, metadata)))
-            .map_err(|e| write_error(&origin, e))?;
-        Ok(ParquetRows {
-            writer,
+/// The error of a push once the encoder has stopped (its own error is the one reported).
+fn encoder_stopped(origin: &Path) -> Error {
+    Error::io(origin, std::io::Error::other("the Parquet encoder stopped"))
+}
+
+/// Writes a sweep's Parquet file to `sink` (named `origin` in errors), with
+/// one column per name of `parameters` (see [`parameter_names`]) before the
+/// metrics and the key-value `metadata` (see [`sweep_metadata`]): `rows` pushes
+/// the rows in order; row groups are encoded on a thread of their own
+/// meanwhile. Returns the sink once the footer is written.
+pub fn write_parquet<W: Write + Send>(
+    sink: W,
+    origin: &Path,
+    parameters: &[String],
+    metadata: &[(String, String)],
+    rows: impl FnOnce(&mut ParquetRows<'_>) -> Result<(), Error>,
+) -> Result<W, Error> {
+    let schema = schema(parameters).map_err(|e| write_error(origin, e))?;
+    let mut writer = SerializedFileWriter::new(sink, Arc::new(schema), Arc::new(properties(parameters, metadata)))
+        .map_err(|e| write_error(origin, e))?;
+    std::thread::scope(|scope| {
+        let (full_tx, full_rx) = mpsc::sync_channel::<Buffers>(1);
+        let (empty_tx, empty_rx) = mpsc::channel::<Buffers>();
+        // Two sets of buffers: one filling while the other is encoded.
+        empty_tx
+            .send(Buffers::new(parameters.len()))
+            .map_err(|_| encoder_stopped(origin))?;
+        let encoder = scope.spawn(move || -> Result<SerializedFileWriter<W>, Error> {
+            for mut group in full_rx {
+                write_group(&mut writer, &group, origin)?;
+                group.clear();
+                // Refused only once the rows are all pushed.
+                let _ = empty_tx.send(group);
+            }
+            Ok(writer)
+        });
+        let mut pushed = ParquetRows {
             origin,
             buffers: Buffers::new(parameters.len()),
+            full: full_tx,
+            empty: empty_rx,
             rows: 0,
-        })
-    }
+        };
+        let result = rows(&mut pushed).and_then(|()| {
+            if pushed.buffers.rows > 0 {
+                pushed.send()?;
+            }
+            Ok(())
+        });
+        // Ends the encoder's loop.
+        drop(pushed);
+        let encoded = encoder
+            .join()
+            .map_err(|_| Error::io(origin, std::io::Error::other("the Parquet encoder panicked")))?;
+        // The encoder's error is the cause of a push's.
+        let writer = encoded?;
+        result?;
+        writer.into_inner().map_err(|e| write_error(origin, e))
+    })
+}
 
+impl ParquetRows<'_> {
     /// Rows pushed so far.
     pub fn rows(&self) -> u64 {
         self.rows
@@ -291,61 +338,56 @@ impl<W: Write + Send> ParquetRows<W> {
         b.rows += 1;
         self.rows += 1;
         if b.rows == ROW_GROUP {
-            self.write_group()?;
+            self.send()?;
         }
         Ok(())
     }
 
-    /// Writes the buffered rows as one row group.
-    fn write_group(&mut self) -> Result<(), Error> {
-        let origin = &self.origin;
-        let fail = |e| write_error(origin, e);
-        let b = &self.buffers;
-        let mut columns: Vec<Slice<'_>> = b.parameters.iter().map(|c| Slice::Doubles(c, None)).collect();
-        let (mut numbers, mut optional) = (b.numbers.iter(), b.optional.iter());
-        for kind in KINDS {
-            columns.push(match kind {
-                Kind::Number => Slice::Doubles(numbers.next().expect("two numbers"), None),
-                Kind::Optional => {
-                    let (values, levels) = optional.next().expect("five optional metrics");
-                    Slice::Doubles(values, Some(levels))
-                }
-                Kind::Count => Slice::Counts(&b.counts),
-                Kind::Flag => Slice::Flags(&b.flags),
-            });
-        }
-        let mut group = self.writer.next_row_group().map_err(fail)?;
-        for slice in columns {
-            let mut column = group
-                .next_column()
-                .map_err(fail)?
-                .ok_or_else(|| fail(ParquetError::General("fewer columns than the schema's".into())))?;
-            match (column.untyped(), slice) {
-                (ColumnWriter::DoubleColumnWriter(w), Slice::Doubles(values, levels)) => {
-                    w.write_batch(values, levels, None)
-                }
-                (ColumnWriter::Int64ColumnWriter(w), Slice::Counts(values)) => w.write_batch(values, None, None),
-                (ColumnWriter::BoolColumnWriter(w), Slice::Flags(values)) => w.write_batch(values, None, None),
-                _ => Err(ParquetError::General(
-                    "a column of another type than the schema's".into(),
-                )),
+    /// Hands the buffered rows to the encoder and takes an empty set back.
+    fn send(&mut self) -> Result<(), Error> {
+        let empty = self.empty.recv().map_err(|_| encoder_stopped(self.origin))?;
+        let full = std::mem::replace(&mut self.buffers, empty);
+        self.full.send(full).map_err(|_| encoder_stopped(self.origin))
+    }
+}
+
+/// Writes the rows of `b` as one row group of `writer` (the file `origin`).
+fn write_group<W: Write + Send>(writer: &mut SerializedFileWriter<W>, b: &Buffers, origin: &Path) -> Result<(), Error> {
+    let fail = |e| write_error(origin, e);
+    let mut columns: Vec<Slice<'_>> = b.parameters.iter().map(|c| Slice::Doubles(c, None)).collect();
+    let (mut numbers, mut optional) = (b.numbers.iter(), b.optional.iter());
+    for kind in KINDS {
+        columns.push(match kind {
+            Kind::Number => Slice::Doubles(numbers.next().expect("two numbers"), None),
+            Kind::Optional => {
+                let (values, levels) = optional.next().expect("five optional metrics");
+                Slice::Doubles(values, Some(levels))
             }
-            .map_err(fail)?;
-            column.close().map_err(fail)?;
-        }
-        group.close().map_err(fail)?;
-        self.buffers.clear();
-        Ok(())
+            Kind::Count => Slice::Counts(&b.counts),
+            Kind::Flag => Slice::Flags(&b.flags),
+        });
     }
-
-    /// Writes the last row group and the footer, and returns the sink.
-    pub fn finish(mut self) -> Result<W, Error> {
-        if self.buffers.rows > 0 {
-            self.write_group()?;
+    let mut group = writer.next_row_group().map_err(fail)?;
+    for slice in columns {
+        let mut column = group
+            .next_column()
+            .map_err(fail)?
+            .ok_or_else(|| fail(ParquetError::General("fewer columns than the schema's".into())))?;
+        match (column.untyped(), slice) {
+            (ColumnWriter::DoubleColumnWriter(w), Slice::Doubles(values, levels)) => {
+                w.write_batch(values, levels, None)
+            }
+            (ColumnWriter::Int64ColumnWriter(w), Slice::Counts(values)) => w.write_batch(values, None, None),
+            (ColumnWriter::BoolColumnWriter(w), Slice::Flags(values)) => w.write_batch(values, None, None),
+            _ => Err(ParquetError::General(
+                "a column of another type than the schema's".into(),
+            )),
         }
-        let origin = self.origin;
-        self.writer.into_inner().map_err(|e| write_error(&origin, e))
+        .map_err(fail)?;
+        column.close().map_err(fail)?;
     }
+    group.close().map_err(fail)?;
+    Ok(())
 }
 
 /// The error for a file that is not a sweep's Parquet file as the sweep wrote it.
@@ -857,12 +899,21 @@ mod tests {
         let names = vec!["friction.mu".to_string(), "system.mass".to_string()];
         let meta = sweep_metadata("a = 1\n", &["friction.mu=0.2"]);
         let n = ROW_GROUP as u64 * 2 + 17;
-        let mut rows = ParquetRows::new(File::create(&path).unwrap(), &path, &names, &meta).unwrap();
-        for k in 0..n {
-            rows.push(&[k as f64 * 0.5, -(k as f64)], &metrics(k)).unwrap();
-        }
-        assert!(rows.push(&[1.0], &metrics(0)).is_err());
-        rows.finish().unwrap().sync_all().unwrap();
+        let file = write_parquet(File::create(&path).unwrap(), &path, &names, &meta, |rows| {
+            for k in 0..n {
+                rows.push(&[k as f64 * 0.5, -(k as f64)], &metrics(k))?;
+            }
+            assert!(rows.push(&[1.0], &metrics(0)).is_err());
+            Ok(())
+        })
+        .unwrap();
+        file.sync_all().unwrap();
+        // An error of the rows is the writer's.
+        let failed = write_parquet(Vec::new(), &path, &names, &meta, |rows| {
+            rows.push(&[0.0, 0.0], &metrics(1))?;
+            Err(Error::Numerical("stop".into()))
+        });
+        assert_eq!(failed.unwrap_err().to_string(), "numerical failure: stop");
 
         let file = ParquetSweep::open(&path).unwrap();
         assert_eq!(file.parameters(), names.as_slice());
