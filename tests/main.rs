@@ -25,6 +25,7 @@ mod report_honesty;
 mod report_provenance;
 mod schema;
 mod sweep;
+mod throughput;
 mod trust_advisor;
 mod trust_cli;
 mod trust_engine;

@@ -208,6 +208,9 @@ pub struct AtomicFile {
     /// `None` for a file written in place.
     temporary: Option<PathBuf>,
     writer: Option<BufWriter<File>>,
+    /// Bytes written, and how many of them have been handed to the disk.
+    written: u64,
+    handed_to_disk: u64,
     /// Whether a regular file was at the target before.
     replaces: bool,
 }
@@ -260,6 +263,8 @@ impl AtomicFile {
             target,
             temporary,
             writer: Some(BufWriter::with_capacity(1 << 20, file)),
+            written: 0,
+            handed_to_disk: 0,
             replaces,
         })
     }
@@ -305,11 +310,46 @@ fn keep_permissions(file: &File, existing: &fs::Metadata) -> std::io::Result<()>
 
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.writer.as_mut().expect("not yet committed").write(buf)
+        let writer = self.writer.as_mut().expect("not yet committed");
+        let n = writer.write(buf)?;
+        self.written += n as u64;
+        if self.temporary.is_some() && self.written - self.handed_to_disk >= WRITEBACK_STEP {
+            start_writeback(
+                writer.get_ref(),
+                self.handed_to_disk,
+                self.written - self.handed_to_disk,
+            );
+            self.handed_to_disk = self.written;
+        }
+        Ok(n)
     }
     fn flush(&mut self) -> std::io::Result<()> {
         self.writer.as_mut().expect("not yet committed").flush()
     }
+}
+
+/// How many bytes a large output writes before the disk is asked to start
+/// writing them out, so that the sync before the rename (which made a
+/// 120 MB sweep wait 0.2 s) finds little left to do.
+const WRITEBACK_STEP: u64 = 8 << 20;
+
+/// Ask the kernel to start writing `len` bytes of `file` from `offset` to
+/// the disk, without waiting (Linux); a hint only, so a failure is ignored:
+/// the sync before the rename still makes the file durable.
+fn start_writeback(file: &File, offset: u64, len: u64) {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::fd::AsRawFd;
+        let (Ok(offset), Ok(len)) = (i64::try_from(offset), i64::try_from(len)) else {
+            return;
+        };
+        // SAFETY: a plain system call on an open descriptor; it reads no memory of ours.
+        unsafe {
+            libc::sync_file_range(file.as_raw_fd(), offset, len, libc::SYNC_FILE_RANGE_WRITE);
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = (file, offset, len);
 }
 
 impl Drop for AtomicFile {

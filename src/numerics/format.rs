@@ -6,6 +6,17 @@ const EXACT_POWERS: [f64; 23] = [
     1e21, 1e22,
 ];
 
+/// Powers of ten as integers (10^0 ..= 10^19).
+const INTEGER_POWERS: [u64; 20] = {
+    let mut powers = [1u64; 20];
+    let mut i = 1;
+    while i < 20 {
+        powers[i] = powers[i - 1] * 10;
+        i += 1;
+    }
+    powers
+};
+
 /// A number at `digits` significant digits, in its shortest form
 /// (`7.158096`, `1.5e-7`); used wherever text is meant to be read or diffed.
 /// Plain notation for magnitudes in `[1e-5, 1e15)`, exponent notation outside.
@@ -33,7 +44,7 @@ pub fn push_significant(x: f64, digits: usize, out: &mut Vec<u8>) {
         return;
     }
     match significant_digits(x, digits) {
-        Some((mantissa, exponent)) => layout(x < 0.0, mantissa, exponent, out),
+        Some((mantissa, exponent)) => layout(x < 0.0, mantissa, digits, exponent, out),
         None => out.extend_from_slice(slow_format(x, digits).as_bytes()),
     }
 }
@@ -80,7 +91,7 @@ fn significant_digits(x: f64, digits: usize) -> Option<(u64, i32)> {
         return None;
     }
     let a = x.abs();
-    let limit = EXACT_POWERS[digits] as u64;
+    let limit = INTEGER_POWERS[digits];
     let rounded = |exponent: i32| -> Option<u64> {
         let shift = digits as i32 - 1 - exponent;
         let power = *EXACT_POWERS.get(shift.unsigned_abs() as usize)?;
@@ -108,46 +119,100 @@ fn significant_digits(x: f64, digits: usize) -> Option<(u64, i32)> {
     (limit / 10..limit).contains(&n).then_some((n, exponent))
 }
 
-/// Place the decimal point in the digits of `mantissa` (trailing zeros
-/// dropped), the first of which has the decimal exponent `exponent`.
-fn layout(negative: bool, mut mantissa: u64, exponent: i32, out: &mut Vec<u8>) {
-    while mantissa % 10 == 0 {
-        mantissa /= 10;
+/// Two decimal digits of every number below 100.
+const DIGIT_PAIRS: &[u8; 200] = b"0001020304050607080910111213141516171819\
+2021222324252627282930313233343536373839\
+4041424344454647484950515253545556575859\
+6061626364656667686970717273747576777879\
+8081828384858687888990919293949596979899";
+
+/// `n`'s last `dst.len()` decimal digits, with leading zeros, into `dst`.
+fn fixed_digits(mut n: u64, dst: &mut [u8]) {
+    let mut end = dst.len();
+    while end >= 2 {
+        let pair = 2 * (n % 100) as usize;
+        n /= 100;
+        dst[end - 2..end].copy_from_slice(&DIGIT_PAIRS[pair..pair + 2]);
+        end -= 2;
     }
-    let mut buffer = itoa::Buffer::new();
-    let digits = buffer.format(mantissa).as_bytes();
+    if end == 1 {
+        dst[0] = b'0' + (n % 10) as u8;
+    }
+}
+
+/// The number of decimal digits of `n` ≥ 1.
+fn digit_count(n: u64) -> usize {
+    INTEGER_POWERS[1..].iter().take_while(|&&p| n >= p).count() + 1
+}
+
+/// Place the decimal point in `mantissa`, whose `count` digits start at the
+/// decimal exponent `exponent`, and drop the trailing zeros. The text is
+/// written straight into `out`'s spare room (no copy, no allocation once
+/// `out` has grown).
+fn layout(negative: bool, mantissa: u64, count: usize, exponent: i32, out: &mut Vec<u8>) {
+    let start = out.len();
+    // A sign, 20 digits, a point, 5 zeros, or an exponent: at most 32 bytes
+    // (a constant-size copy, which compiles to a few stores).
+    out.extend_from_slice(&[b'0'; 32]);
+    let text = &mut out[start..];
+    let mut n = usize::from(negative);
     if negative {
-        out.push(b'-');
+        text[0] = b'-';
     }
-    let len = digits.len() as i32;
-    if !(-5..15).contains(&exponent) {
-        out.push(digits[0]);
-        if len > 1 {
-            out.push(b'.');
-            out.extend_from_slice(&digits[1..]);
+    let end = if !(-5..15).contains(&exponent) {
+        text[n] = b'0' + (mantissa / INTEGER_POWERS[count - 1]) as u8;
+        text[n + 1] = b'.';
+        fixed_digits(mantissa, &mut text[n + 2..n + 1 + count]);
+        n = trim_fraction(text, n + 1 + count);
+        text[n] = b'e';
+        n += 1;
+        if exponent < 0 {
+            text[n] = b'-';
+            n += 1;
         }
-        out.push(b'e');
-        out.extend_from_slice(itoa::Buffer::new().format(exponent).as_bytes());
+        let width = digit_count(u64::from(exponent.unsigned_abs()));
+        fixed_digits(u64::from(exponent.unsigned_abs()), &mut text[n..n + width]);
+        n + width
     } else if exponent < 0 {
-        out.extend_from_slice(b"0.");
-        out.extend(std::iter::repeat_n(b'0', (-exponent - 1) as usize));
-        out.extend_from_slice(digits);
-    } else if exponent + 1 >= len {
-        out.extend_from_slice(digits);
-        out.extend(std::iter::repeat_n(b'0', (exponent + 1 - len) as usize));
+        // "0.", the zeros after the point (text is zero-filled), the digits.
+        text[n + 1] = b'.';
+        let first = n + 1 + exponent.unsigned_abs() as usize;
+        fixed_digits(mantissa, &mut text[first..first + count]);
+        trim_fraction(text, first + count)
     } else {
-        let point = (exponent + 1) as usize;
-        out.extend_from_slice(&digits[..point]);
-        out.push(b'.');
-        out.extend_from_slice(&digits[point..]);
+        let whole = exponent as usize + 1;
+        if whole >= count {
+            // No fraction: the digits, then zeros up to the point.
+            fixed_digits(mantissa, &mut text[n..n + count]);
+            n + whole
+        } else {
+            let split = INTEGER_POWERS[count - whole];
+            fixed_digits(mantissa / split, &mut text[n..n + whole]);
+            text[n + whole] = b'.';
+            fixed_digits(mantissa % split, &mut text[n + whole + 1..n + count + 1]);
+            trim_fraction(text, n + count + 1)
+        }
+    };
+    out.truncate(start + end);
+}
+
+/// The end of `text[..end]`, a number with a decimal point, once trailing
+/// zeros of its fraction (and a bare point) are dropped.
+fn trim_fraction(text: &[u8], mut end: usize) -> usize {
+    while text[end - 1] == b'0' {
+        end -= 1;
     }
+    if text[end - 1] == b'.' {
+        end -= 1;
+    }
+    end
 }
 
 /// The reference way: Rust's exact decimal rounding, then the shortest form.
 fn slow_format(x: f64, digits: usize) -> String {
     let rounded: f64 = format!("{:.*e}", digits.saturating_sub(1), x).parse().unwrap_or(x);
-    let magnitude = rounded.abs().log10();
-    if (-5.0..15.0).contains(&magnitude) {
+    // Compared directly: log10(999999999999999) rounds to 15.
+    if (1e-5..1e15).contains(&rounded.abs()) {
         format!("{rounded}")
     } else {
         format!("{rounded:e}")
@@ -193,5 +258,53 @@ mod tests {
         assert_eq!(format_significant(2.5e20, 12), "2.5e20");
         assert_eq!(format_significant(0.0, 12), "0");
         assert_eq!(format_significant(1e-300, 12), "1e-300");
+    }
+
+    #[test]
+    fn every_layout_and_its_boundaries_match_exact_decimal_rounding() {
+        // Each branch of the layout (exponent form either side, leading zeros,
+        // zeros before the point, a point inside), at and beside its boundaries;
+        // no decimal ties (within an ulp of one either rounding is right).
+        let cases = [
+            1e15,
+            999999999999999.0,
+            123456789012345.0,
+            99999999999999.0,
+            1e14,
+            1e-5,
+            9.9999999999999e-6,
+            1.23456789e-6,
+            0.00012,
+            0.1,
+            0.99999999999951,
+            1.0,
+            10.0,
+            12.5,
+            100000000000.0,
+            123456789012.25,
+            1e22,
+            1.7976931348623157e308,
+            5e-324,
+            2.2250738585072014e-308,
+            4.503599627370497e15,
+            -2.5e-300,
+            -0.000012345,
+            3.0e-11,
+            7.0e-12,
+            1e23,
+        ];
+        for x in cases {
+            for digits in [1, 3, 7, 12, 15] {
+                assert_eq!(
+                    format_significant(x, digits),
+                    slow_format(x, digits),
+                    "{x:e} at {digits} digits"
+                );
+            }
+        }
+        let mut out = b"a,".to_vec();
+        push_significant(-7.25, 12, &mut out);
+        push_significant(f64::NAN, 12, &mut out);
+        assert_eq!(out, b"a,-7.25NaN");
     }
 }
