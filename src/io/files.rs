@@ -262,7 +262,8 @@ impl AtomicFile {
             path: path.to_path_buf(),
             target,
             temporary,
-            writer: Some(BufWriter::with_capacity(1 << 20, file)),
+            // Writes of a buffer's size or more (a sweep's chunks) go straight to the file.
+            writer: Some(BufWriter::with_capacity(64 << 10, file)),
             written: 0,
             handed_to_disk: 0,
             replaces,

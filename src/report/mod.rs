@@ -56,6 +56,8 @@ pub(crate) fn push_metric_text(value: MetricValue, unit: &str, style: MetricStyl
                 out.extend_from_slice(unit.as_bytes());
             }
         }
+        // Empty in CSV: nothing to copy.
+        MetricValue::Number(None) if style.missing.is_empty() => {}
         MetricValue::Number(None) => out.extend_from_slice(style.missing.as_bytes()),
         MetricValue::Count(n) => out.extend_from_slice(itoa::Buffer::new().format(n).as_bytes()),
         MetricValue::Flag(b) => out.extend_from_slice(style.flag[usize::from(!b)].as_bytes()),
