@@ -4,7 +4,7 @@
 //! A sweep file has one column per swept parameter, named by its path
 //! (`friction.mu`, a required `DOUBLE`, in the order of the grid's axes, as
 //! the CSV header), then one per metric in
-//! [`METRICS`](crate::engine::metrics::METRICS) order:
+//! [`METRICS`] order:
 //!
 //! | metric | Parquet type | |
 //! |---|---|---|
