@@ -208,9 +208,11 @@ pub struct AtomicFile {
     /// `None` for a file written in place.
     temporary: Option<PathBuf>,
     writer: Option<BufWriter<File>>,
-    /// Bytes written, and how many of them have been handed to the disk.
+    /// Bytes written, and how many of them when the disk was last asked to sync.
     written: u64,
-    handed_to_disk: u64,
+    synced: u64,
+    /// Syncs the data written so far while more is written (a large file).
+    background: Option<BackgroundSync>,
     /// Whether a regular file was at the target before.
     replaces: bool,
 }
@@ -265,7 +267,8 @@ impl AtomicFile {
             // Writes of a buffer's size or more (a sweep's chunks) go straight to the file.
             writer: Some(BufWriter::with_capacity(64 << 10, file)),
             written: 0,
-            handed_to_disk: 0,
+            synced: 0,
+            background: None,
             replaces,
         })
     }
@@ -285,6 +288,9 @@ impl AtomicFile {
     fn finish(&mut self) -> Result<(), Error> {
         let writer = self.writer.as_mut().expect("not yet committed");
         writer.flush().map_err(|e| Error::io(&self.path, e))?;
+        if let Some(mut background) = self.background.take() {
+            background.stop();
+        }
         if self.temporary.is_some() {
             writer.get_ref().sync_all().map_err(|e| Error::io(&self.path, e))?;
         }
@@ -314,13 +320,11 @@ impl Write for AtomicFile {
         let writer = self.writer.as_mut().expect("not yet committed");
         let n = writer.write(buf)?;
         self.written += n as u64;
-        if self.temporary.is_some() && self.written - self.handed_to_disk >= WRITEBACK_STEP {
-            start_writeback(
-                writer.get_ref(),
-                self.handed_to_disk,
-                self.written - self.handed_to_disk,
-            );
-            self.handed_to_disk = self.written;
+        if self.temporary.is_some() && self.written - self.synced >= SYNC_STEP {
+            self.background
+                .get_or_insert_with(|| BackgroundSync::start(writer.get_ref()))
+                .request();
+            self.synced = self.written;
         }
         Ok(n)
     }
@@ -329,28 +333,60 @@ impl Write for AtomicFile {
     }
 }
 
-/// How many bytes a large output writes before the disk is asked to start
-/// writing them out, so that the sync before the rename (which made a
-/// 120 MB sweep wait 0.2 s) finds little left to do.
-const WRITEBACK_STEP: u64 = 8 << 20;
+/// How many bytes a large output writes between syncs in the background.
+const SYNC_STEP: u64 = 16 << 20;
 
-/// Ask the kernel to start writing `len` bytes of `file` from `offset` to
-/// the disk, without waiting (Linux); a hint only, so a failure is ignored:
-/// the sync before the rename still makes the file durable.
-fn start_writeback(file: &File, offset: u64, len: u64) {
-    #[cfg(target_os = "linux")]
-    {
-        use std::os::fd::AsRawFd;
-        let (Ok(offset), Ok(len)) = (i64::try_from(offset), i64::try_from(len)) else {
-            return;
-        };
-        // SAFETY: a plain system call on an open descriptor; it reads no memory of ours.
-        unsafe {
-            libc::sync_file_range(file.as_raw_fd(), offset, len, libc::SYNC_FILE_RANGE_WRITE);
+/// Syncs a file's data to the disk on a thread of its own while the file is
+/// still being written, so that the sync before the rename has little left:
+/// a virtual machine's disk takes about 1 ms per MB to sync, and a 120 MB
+/// sweep waited 0.12 s at its end, with the workers done. A sync already
+/// asked for and not yet started absorbs a new request.
+struct BackgroundSync {
+    requests: Option<std::sync::mpsc::SyncSender<()>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl BackgroundSync {
+    /// A thread that syncs `file`; without one (no handle or thread to be
+    /// had) requests do nothing and the final sync does all the work.
+    fn start(file: &File) -> BackgroundSync {
+        let (requests, received) = std::sync::mpsc::sync_channel::<()>(1);
+        let thread = file.try_clone().ok().and_then(|file| {
+            std::thread::Builder::new()
+                .name("sync".into())
+                .spawn(move || {
+                    // A failure here is not the file's: the final sync reports it.
+                    for () in received {
+                        let _ = file.sync_data();
+                    }
+                })
+                .ok()
+        });
+        BackgroundSync {
+            requests: thread.is_some().then_some(requests),
+            thread,
         }
     }
-    #[cfg(not(target_os = "linux"))]
-    let _ = (file, offset, len);
+
+    fn request(&self) {
+        if let Some(requests) = &self.requests {
+            let _ = requests.try_send(());
+        }
+    }
+
+    /// Wait for the sync under way, if any, and end the thread.
+    fn stop(&mut self) {
+        self.requests.take();
+        if let Some(thread) = self.thread.take() {
+            let _ = thread.join();
+        }
+    }
+}
+
+impl Drop for BackgroundSync {
+    fn drop(&mut self) {
+        self.stop();
+    }
 }
 
 impl Drop for AtomicFile {
