@@ -29,7 +29,7 @@ use stickslip::ProblemSpec;
 const RUNS: usize = 5;
 
 /// The output formats of `sweep --out`, as `--format` takes them.
-const FORMATS: [&str; 1] = ["csv"];
+const FORMATS: [&str; 2] = ["csv", "parquet"];
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")

@@ -16,6 +16,7 @@ use stickslip::query::shard::hex_fnv1a;
 use stickslip::query::sweep::Sweep;
 use stickslip::report::format_significant;
 use stickslip::report::parquet::{ParquetSweep, PROBLEM_KEY, ROW_GROUP, SET_KEY, VERSION_KEY};
+use stickslip::Error;
 use stickslip::ProblemSpec;
 
 /// A Stribeck sweep whose short run leaves cycle metrics undetermined
@@ -181,7 +182,7 @@ fn metadata_holds_the_problem_text_the_version_and_the_overrides() {
     let seed = common::problem("seed-sweep.toml");
     let text = std::fs::read_to_string(&seed).unwrap();
     sweep(&seed, &dir.path().join("a"), &["--format", "parquet"]);
-    let file = ParquetSweep::open(&dir.path().join("a/sweep.parquet")).unwrap();
+    let file = open_parquet(&dir.path().join("a/sweep.parquet")).unwrap();
     assert_eq!(file.metadata_value(PROBLEM_KEY), Some(text.as_str()));
     assert_eq!(file.metadata_value(VERSION_KEY), Some(env!("CARGO_PKG_VERSION")));
     assert_eq!(file.metadata_value(SET_KEY), None, "no --set given");
@@ -198,7 +199,7 @@ fn metadata_holds_the_problem_text_the_version_and_the_overrides() {
             "system.stiffness = 3",
         ],
     );
-    let file = ParquetSweep::open(&dir.path().join("b/sweep.parquet")).unwrap();
+    let file = open_parquet(&dir.path().join("b/sweep.parquet")).unwrap();
     assert_eq!(
         file.metadata_value(SET_KEY),
         Some(r#"["system.mass=2","system.stiffness = 3"]"#)
@@ -358,7 +359,7 @@ fn the_reader_refuses_hostile_files_without_panicking() {
     let attempt = |bytes: &[u8]| {
         std::fs::write(&path, bytes).unwrap();
         tried.set(tried.get() + 1);
-        match ParquetSweep::open(&path) {
+        match open_parquet(&path) {
             Err(e) => {
                 assert!(e.is_input_error(), "{e}");
                 assert!(e.to_string().contains("hostile.parquet"), "{e}");
@@ -393,7 +394,7 @@ fn the_reader_refuses_hostile_files_without_panicking() {
     bytes.extend_from_slice(&(forged.len() as u32).to_le_bytes());
     bytes.extend_from_slice(b"PAR1");
     std::fs::write(&path, &bytes).unwrap();
-    let error = ParquetSweep::open(&path).unwrap_err().to_string();
+    let error = open_parquet(&path).unwrap_err().to_string();
     assert!(error.contains("a Thrift list of 2147483647 elements"), "{error}");
     attempt(b"PAR1");
     attempt(b"");
@@ -479,4 +480,10 @@ fn parquet_needs_out_and_keeps_the_figures_and_other_commands_refuse_it() {
         .assert()
         .code(2)
         .stderr(common::contains("invalid value 'parquet' for '--format <FORMAT>'"));
+}
+
+/// The Parquet rows file at `path`, opened and checked.
+fn open_parquet(path: &Path) -> Result<ParquetSweep, Error> {
+    let file = std::fs::File::open(path).map_err(|e| Error::unreadable(path, e))?;
+    ParquetSweep::read(file, path)
 }

@@ -147,6 +147,12 @@ fn file_checksum(m: &ShardManifest, dir: &Path, path: &Path) -> Result<u64, Erro
 /// it is parsed, its columns and metadata against the first shard's, its
 /// row count; the rows are decoded and written again through the same
 /// writer and row groups, so that the result is the unsharded sweep's file.
+/// The Parquet rows file at `path`, opened and checked.
+fn open_parquet(path: &Path) -> Result<ParquetSweep, Error> {
+    let file = std::fs::File::open(path).map_err(|e| Error::unreadable(path, e))?;
+    ParquetSweep::read(file, path)
+}
+
 fn merge_parquet(parts: &[(ShardManifest, &Path)], out_dir: &Path, verbosity: Verbosity) -> anyhow::Result<()> {
     let name = parts[0].0.rows_file();
     let mut files = Vec::with_capacity(parts.len());
@@ -154,7 +160,7 @@ fn merge_parquet(parts: &[(ShardManifest, &Path)], out_dir: &Path, verbosity: Ve
         let path = dir.join(&name);
         let hash = file_checksum(m, dir, &path)?;
         shard::check_checksum(m, dir, hash).map_err(Error::from)?;
-        let file = ParquetSweep::open(&path)?;
+        let file = open_parquet(&path)?;
         shard::check_rows(m, dir, file.rows()).map_err(Error::from)?;
         if let Some((first, _)) = files.first() {
             let first: &ParquetSweep = first;

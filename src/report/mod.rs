@@ -1,4 +1,4 @@
-//! Pure renderers: each turns results into text or bytes and touches no file
+//! Pure renderers: each turns results into text or bytes and opens no file
 //! (files are written in one place, the `io` layer above this one).
 
 pub mod advice;

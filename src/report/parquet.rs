@@ -418,12 +418,12 @@ impl std::fmt::Debug for ParquetSweep {
 }
 
 impl ParquetSweep {
-    /// Opens `path` and checks that it holds a sweep's columns: doubles
-    /// named by parameter paths, then the metric columns exactly as
-    /// [`ParquetRows`] writes them, in row groups of at most [`ROW_GROUP`]
-    /// rows. A damaged or foreign file is an [`Error::Syntax`] naming it.
-    pub fn open(path: &Path) -> Result<ParquetSweep, Error> {
-        let file = File::open(path).map_err(|e| Error::unreadable(path, e))?;
+    /// Reads `file` (opened by the caller from `path`, which messages name)
+    /// and checks that it holds a sweep's columns: doubles named by parameter
+    /// paths, then the metric columns exactly as [`ParquetRows`] writes them,
+    /// in row groups of at most [`ROW_GROUP`] rows. A damaged or foreign file
+    /// is an [`Error::Syntax`] naming it.
+    pub fn read(file: File, path: &Path) -> Result<ParquetSweep, Error> {
         // The parquet crate trusts sizes in a footer and page headers (a list
         // of 2^31 row groups is allocated before it is read, and offsets are
         // asserted): they are checked here first.
