@@ -915,7 +915,7 @@ mod tests {
         });
         assert_eq!(failed.unwrap_err().to_string(), "numerical failure: stop");
 
-        let file = ParquetSweep::open(&path).unwrap();
+        let file = ParquetSweep::read(File::open(&path).unwrap(), &path).unwrap();
         assert_eq!(file.parameters(), names.as_slice());
         assert_eq!(file.rows(), n);
         assert_eq!(file.reader.num_row_groups(), 3);
