@@ -221,6 +221,19 @@ fn an_invalid_point_found_while_writing_is_the_first_one() {
 }
 
 #[test]
+fn the_paper_sweep_prints_the_rows_it_printed_before_the_fast_path() {
+    // The golden file was written by the binary before the output path was
+    // rewritten (commit 9ddbbfa): the same 12-digit text, byte for byte.
+    let problem = crate::common::problem("seed-sweep.toml");
+    let printed = crate::common::stickslip()
+        .args(["sweep", problem.to_str().unwrap()])
+        .assert()
+        .success();
+    let printed = String::from_utf8(printed.get_output().stdout.clone()).unwrap();
+    crate::common::assert_golden("seed_sweep_csv", &printed);
+}
+
+#[test]
 fn a_file_larger_than_the_sync_step_is_written_whole() {
     // Past 16 MB the output file is synced in the background while rows are
     // still written; the file must equal the rows printed to stdout.
