@@ -218,3 +218,53 @@ fn check_completions_and_schema_work() {
         "{text}"
     );
 }
+
+#[test]
+fn an_out_directory_that_cannot_be_made_is_bad_input_naming_out() {
+    // A dangling link and a path under a file were raw system errors (exit 1).
+    let dir = common::tempdir().unwrap();
+    std::os::unix::fs::symlink(dir.path().join("nowhere"), dir.path().join("dangling")).unwrap();
+    let seed = problem("seed-sweep.toml");
+    let under_a_file = seed.join("results");
+    for (out, reason) in [
+        (dir.path().join("dangling"), "is a link to nothing".to_string()),
+        (
+            under_a_file.clone(),
+            format!("creating {} failed", under_a_file.display()),
+        ),
+    ] {
+        let assert = common::stickslip()
+            .arg("sweep")
+            .arg(&seed)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .code(2);
+        let stderr = String::from_utf8(assert.get_output().stderr.clone()).unwrap();
+        assert!(stderr.contains(&format!("--out = {}", out.display())), "{stderr}");
+        assert!(stderr.contains(&reason), "{stderr}");
+    }
+    assert_eq!(names(dir.path()), ["dangling"]);
+}
+
+#[test]
+fn a_full_device_is_named_when_the_rows_fill_it() {
+    // Rows past the first buffer's worth are written by the sweep itself; its
+    // errors said "sweep output" instead of naming standard output.
+    let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+    let out = std::process::Command::new(common::cargo_bin("stickslip"))
+        .args(["sweep", problem("seed-sweep.toml").to_str().unwrap()])
+        .args([
+            "--set",
+            "sweep.system.drive_velocity={ from = 0.05, to = 0.5, steps = 1200 }",
+        ])
+        .stdout(full)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(
+        stderr.trim(),
+        "error: standard output: No space left on device (os error 28)"
+    );
+}

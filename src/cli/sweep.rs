@@ -174,13 +174,17 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
         }
         let bar = progress_bar(range.end - range.start, verbosity);
         let progress = |n: u64| bar.inc(n);
-        let write_rows = |sink: &mut dyn Write, format: RowFormat| -> Result<(), Error> {
-            let frame = |sink: &mut dyn Write, text: &str| {
-                sink.write_all(text.as_bytes())
-                    .map_err(|source| Error::io("sweep output", source))
-            };
+        // `io_error` names the destination in a failed write (a full disk, a closed pipe).
+        let write_rows = |sink: &mut dyn Write, format: RowFormat, io_error: &dyn Fn(std::io::Error) -> Error| {
+            let frame = |sink: &mut dyn Write, text: &str| sink.write_all(text.as_bytes()).map_err(io_error);
             frame(sink, &format.head(sweep.grid()))?;
-            sweep.write_rows(range.clone(), &format.rows(sweep.grid()), sink, &progress, &workers)?;
+            // The library writes nothing but the sink, so its I/O errors are the sink's.
+            sweep
+                .write_rows(range.clone(), &format.rows(sweep.grid()), sink, &progress, &workers)
+                .map_err(|e| match e {
+                    Error::Io { source, .. } => io_error(source),
+                    e => e,
+                })?;
             frame(sink, format.tail())
         };
         let write_parquet = |file: &mut (dyn Write + Send), path: &Path| -> Result<(), Error> {
@@ -200,7 +204,7 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
             (None, Output::Parquet) => return Err(parquet_needs_out().into()),
             (None, Output::Rows(format)) => {
                 let mut buffered = std::io::BufWriter::with_capacity(1 << 20, stdout);
-                write_rows(&mut buffered, format)?;
+                write_rows(&mut buffered, format, &stdout_error)?;
                 buffered.flush().map_err(stdout_error)?;
             }
             (Some(dir), output) => {
@@ -219,7 +223,7 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
                 files::check_outputs(&paths)?;
                 let mut rows = AtomicFile::create(&rows_path)?;
                 let write = |sink: &mut (dyn Write + Send)| match output {
-                    Output::Rows(format) => write_rows(sink, format),
+                    Output::Rows(format) => write_rows(sink, format, &|source| Error::io(&rows_path, source)),
                     Output::Parquet => write_parquet(sink, &rows_path),
                 };
                 // Only a shard's manifest needs the checksum, and hashing is serial.

@@ -502,7 +502,26 @@ fn check_dir(flag: &str, path: &Path) -> Result<(), Error> {
 /// Create the output directory `path` (given with `flag`) and its parents.
 pub fn create_dir(flag: &str, path: &Path) -> Result<(), Error> {
     check_dir(flag, path)?;
-    fs::create_dir_all(path).map_err(|source| Error::io(path, source))
+    fs::create_dir_all(path).map_err(|source| not_creatable(flag, path, path, &source))
+}
+
+/// The error for an output directory `path` (given with `flag`) whose level
+/// `level` could not be created: the path is the user's to change, so it is
+/// bad input (exit 2), with the system's reason; a dangling link is named as one.
+fn not_creatable(flag: &str, path: &Path, level: &Path, source: &std::io::Error) -> Error {
+    let dangling =
+        fs::symlink_metadata(level).is_ok_and(|m| m.file_type().is_symlink()) && fs::metadata(level).is_err();
+    let reason = if dangling {
+        format!("{} is a link to nothing", level.display())
+    } else {
+        format!("creating {} failed: {source}", level.display())
+    };
+    InputError::new(
+        flag,
+        path.display(),
+        format!("a directory this run can create or write into ({reason})"),
+    )
+    .into()
 }
 
 /// An output directory, created if missing; the levels this run created are
@@ -534,7 +553,7 @@ impl OutputDir {
                 }
                 // Made by another process meanwhile: not ours to remove.
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
-                Err(source) => return Err(Error::io(level, source)),
+                Err(source) => return Err(not_creatable(flag, path, level, &source)),
             }
         }
         create_dir(flag, path)?;
