@@ -77,7 +77,14 @@ pub fn read_problem(path: &Path) -> Result<String, Error> {
 
 /// The problem of `file` with `overrides` applied, parsed but not yet validated.
 pub fn load_spec(file: &Path, overrides: &[Override]) -> Result<ProblemSpec, Error> {
-    ProblemSpec::parse(&read_problem(file)?, &file.display().to_string(), overrides)
+    Ok(load_text_and_spec(file, overrides)?.1)
+}
+
+/// The text of `file` as read, and [`load_spec`] of it.
+pub fn load_text_and_spec(file: &Path, overrides: &[Override]) -> Result<(String, ProblemSpec), Error> {
+    let text = read_problem(file)?;
+    let spec = ProblemSpec::parse(&text, &file.display().to_string(), overrides)?;
+    Ok((text, spec))
 }
 
 impl<F: ValueEnum + Clone + Send + Sync + 'static> ProblemArgs<F> {
@@ -93,6 +100,11 @@ impl<F: ValueEnum + Clone + Send + Sync + 'static> ProblemArgs<F> {
     /// The problem of the file with the overrides applied, parsed but not yet validated.
     pub fn load_spec(&self) -> Result<ProblemSpec, Error> {
         load_spec(&self.file, &self.overrides)
+    }
+
+    /// The file's text as read, and [`ProblemArgs::load_spec`] of it.
+    pub fn load_text_and_spec(&self) -> Result<(String, ProblemSpec), Error> {
+        load_text_and_spec(&self.file, &self.overrides)
     }
 }
 

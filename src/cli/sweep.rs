@@ -9,7 +9,6 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use stickslip::error::{Error, InputError};
 use stickslip::io::files::{self, AtomicFile};
-use stickslip::problem::spec::ProblemSpec;
 use stickslip::query::figures::{default_figures, validate_figures};
 use stickslip::query::shard::{Checksummed, Shard, ShardManifest, MANIFEST_FILE};
 use stickslip::query::sweep::{EvaluatedPoints, Sweep, Workers};
@@ -17,7 +16,7 @@ use stickslip::report;
 use stickslip::report::parquet::{parameter_names, sweep_metadata, write_parquet};
 use stickslip::report::rows::RowFormat;
 
-use super::shared::{read_problem, stdout_error, ProblemArgs, SweepFormat, Verbosity};
+use super::shared::{stdout_error, ProblemArgs, SweepFormat, Verbosity};
 
 #[derive(Debug, Args)]
 pub struct SweepArgs {
@@ -82,8 +81,7 @@ fn parquet_needs_out() -> Error {
 /// Writes the rows to `stdout`, or the rows, figures and shard manifest into `--out`.
 pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> anyhow::Result<()> {
     // The text is read once: it is parsed and, for Parquet, kept in the file's metadata.
-    let text = read_problem(&args.problem.file)?;
-    let spec = ProblemSpec::parse(&text, &args.problem.file.display().to_string(), &args.problem.overrides)?;
+    let (text, spec) = args.problem.load_text_and_spec()?;
     spec.refuse_overrides_of_axes(&args.problem.overrides, &["sweep"])?;
     let sweep = Sweep::from_spec(&spec).map_err(Error::from)?;
     let output = match args.problem.format.unwrap_or(SweepFormat::Csv) {

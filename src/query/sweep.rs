@@ -159,22 +159,29 @@ impl Grid {
     }
 
     /// The value of each axis at point `index` (last axis fastest).
-    pub fn values_at(&self, mut index: u64, out: &mut [f64]) {
-        for (axis, slot) in self.axes.iter().zip(out.iter_mut()).rev() {
-            let n = axis.values.len() as u64;
-            *slot = axis.values[(index % n) as usize];
-            index /= n;
+    pub fn values_at(&self, index: u64, out: &mut [f64]) {
+        for ((axis, position), slot) in self.positions_at(index).zip(out.iter_mut().rev()) {
+            *slot = axis.values[position];
         }
+    }
+
+    /// Each axis with the position of its value at point `index` (last axis
+    /// fastest), the last axis first.
+    fn positions_at(&self, mut index: u64) -> impl Iterator<Item = (&Axis, usize)> {
+        self.axes.iter().rev().map(move |axis| {
+            let n = axis.values.len() as u64;
+            let position = (index % n) as usize;
+            index /= n;
+            (axis, position)
+        })
     }
 
     /// A cursor at point `index` that steps through the following points
     /// without dividing the index again for each.
-    fn cursor(&self, mut index: u64) -> Cursor<'_> {
+    fn cursor(&self, index: u64) -> Cursor<'_> {
         let mut positions = vec![0; self.axes.len()];
-        for (axis, position) in self.axes.iter().zip(positions.iter_mut()).rev() {
-            let n = axis.values.len() as u64;
-            *position = (index % n) as usize;
-            index /= n;
+        for ((_, at), position) in self.positions_at(index).zip(positions.iter_mut().rev()) {
+            *position = at;
         }
         let values = self.axes.iter().zip(&positions).map(|(a, &p)| a.values[p]).collect();
         Cursor {
@@ -456,7 +463,7 @@ impl Sweep {
             return None;
         }
         let mut values: Vec<f64> = extremes.iter().map(|e| e.0).collect();
-        let all_valid = (0..1u64 << varying.len()).all(|corner| {
+        let valid = (0..1u64 << varying.len()).all(|corner| {
             for (bit, &axis) in varying.iter().enumerate() {
                 values[axis] = if corner >> bit & 1 == 0 {
                     extremes[axis].0
@@ -466,10 +473,13 @@ impl Sweep {
             }
             self.scenario_of(&values).validate_for_simulation().is_ok()
         });
+        if !valid {
+            return None;
+        }
         // No swept field is a key of the friction law or the method, so any
         // point's serve for all.
         let (design, method, _) = self.scenario_of(&values).resolve().ok()?;
-        all_valid.then_some(ProvenValid {
+        Some(ProvenValid {
             law: design.friction().law(),
             method,
         })
