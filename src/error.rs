@@ -99,6 +99,12 @@ pub enum Error {
     /// A numerical method failed where it should not have.
     #[error("numerical failure: {0}")]
     Numerical(String),
+    /// A question that has no answer for this input (a query on a model that could not be identified).
+    #[error("{0}")]
+    NoAnswer(String),
+    /// A figure could not be drawn (the plotting backend's message).
+    #[error("figure: {0}")]
+    Figure(String),
     /// An input file named by the user (a problem file, a shard's manifest)
     /// that cannot be read: missing, a directory, no permission. Bad input.
     #[error("{}", path.display())]
@@ -153,7 +159,7 @@ impl Error {
     /// environment failures such as I/O (exit code 1).
     pub fn is_input_error(&self) -> bool {
         match self {
-            Error::Io { .. } | Error::Numerical(_) => false,
+            Error::Io { .. } | Error::Numerical(_) | Error::Figure(_) | Error::NoAnswer(_) => false,
             Error::SweepPoint { reason, .. } => reason.is_input_error(),
             Error::Several(errors) | Error::SweepPoints { first: errors, .. } => {
                 errors.iter().all(Error::is_input_error)

@@ -22,6 +22,7 @@
 //! | [`problem`] | the problem-file schema ([`ProblemSpec`]), `--set` overrides, parameter paths, scenarios |
 //! | [`query`] | margins, envelopes, sweeps, the design advisor, safe regions, comparisons, the guideline's numbers, checks |
 //! | [`report`] | pure renderers: tables, CSV, JSON, Markdown/HTML, SVG |
+//! | [`commands`] | each command's answer and its renderings, shared by the CLI, the Python package and the server |
 //! | `io` | atomic output files and their clean-up on a signal (with the `cli` feature) |
 //!
 //! The command-line tool is a separate binary on top of these
@@ -182,6 +183,7 @@
 
 #![deny(missing_docs)]
 
+pub mod commands;
 pub mod engine;
 pub mod error;
 #[cfg(feature = "cli")]

@@ -22,7 +22,8 @@ const RANKS: &[(&str, u32)] = &[
     ("problem", 4),
     ("query", 5),
     ("report", 6),
-    ("io", 7),
+    ("commands", 7),
+    ("io", 8),
 ];
 
 /// The binary's module tree below `src/main.rs`; it is not in the library.

@@ -6,10 +6,13 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 
+use anyhow::Context;
+
+use stickslip::commands::advice::Query;
+use stickslip::commands::identify;
 use stickslip::io::files;
-use stickslip::problem::measurement::Measurement;
-use stickslip::query::advisor::Advisor;
-use stickslip::query::identify::{self, record, Identification, Status};
+use stickslip::query;
+use stickslip::query::advisor::Status;
 use stickslip::report;
 
 use super::shared::{ProblemArgs, Verbosity};
@@ -41,138 +44,62 @@ pub struct IdentifyArgs {
     pub then: Option<Then>,
 }
 
+impl From<Then> for Query {
+    fn from(then: Then) -> Query {
+        match then {
+            Then::MinDamping => Query::MinDamping,
+            Then::Design => Query::Design,
+        }
+    }
+}
+
 /// The identification (and the follow-up query's answer) as text, with the
 /// follow-up's status when there is one; writes `--out`.
-pub fn identify(
-    args: &IdentifyArgs,
-    verbosity: Verbosity,
-) -> anyhow::Result<(String, Option<stickslip::query::advisor::Status>)> {
+pub fn identify(args: &IdentifyArgs, verbosity: Verbosity) -> anyhow::Result<(String, Option<Status>)> {
     let spec = args.problem.load_spec()?;
     let base = args.problem.file.parent().unwrap_or(Path::new(""));
     if let Some(file) = spec.measurement.as_ref().and_then(|m| m.file.as_ref()) {
         files::protect_input(&base.join(file));
     }
-    let answer = identify::identify(&spec, base)?;
-    let format = args.problem.format.unwrap_or(IdentifyFormat::Table);
+    let answer = query::identify::identify(&spec, base)?;
     let follow_up = match args.then {
-        Some(query) => Some(then(&answer, query, format)?),
+        Some(then) => {
+            let query = Query::from(then);
+            let advice = identify::then(&answer, query).with_context(|| format!("--then {}", query.name()))?;
+            Some((query, advice))
+        }
         None => None,
     };
     if let Some(dir) = &args.out {
-        write_outputs(args, &spec, base, &answer, dir, verbosity)?;
-    }
-    let mut text = match format {
-        IdentifyFormat::Table => report::identify::identification_table(&answer),
-        IdentifyFormat::Json => String::new(),
-    };
-    match (format, &follow_up) {
-        (IdentifyFormat::Table, Some((query, answer_text, _))) => {
-            text.push_str(&format!(
-                "\n{} on the identified model:\n{answer_text}",
-                query_name(*query)
+        let source = args.problem.file.display().to_string();
+        let written = identify::files(&spec, base, &answer, &source)?;
+        if written.is_empty() {
+            verbosity.note(format!(
+                "nothing written to {}: the parameters are not identifiable",
+                dir.display()
             ));
+        } else {
+            let out_dir = files::OutputDir::create("--out", dir)?;
+            let paths: Vec<(PathBuf, Vec<u8>)> = written.into_iter().map(|(n, b)| (dir.join(n), b)).collect();
+            files::write_all(&paths)?;
+            out_dir.keep();
+            let names: Vec<String> = paths.iter().map(|(p, _)| p.display().to_string()).collect();
+            verbosity.note(format!("wrote {}", names.join(", ")));
         }
-        (IdentifyFormat::Json, follow) => {
-            let mut object = serde_json::Map::new();
-            object.insert("identify".into(), report::identify::identification_json_value(&answer));
-            if let Some((query, answer_text, _)) = follow {
-                let value: serde_json::Value = serde_json::from_str(answer_text)?;
-                object.insert(query_name(*query).replace('-', "_"), value);
+    }
+    let text = match args.problem.format.unwrap_or(IdentifyFormat::Table) {
+        IdentifyFormat::Table => {
+            let mut text = report::identify::identification_table(&answer);
+            if let Some((query, advice)) = &follow_up {
+                text.push_str(&format!(
+                    "\n{} on the identified model:\n{}",
+                    query.name(),
+                    advice.table()
+                ));
             }
-            let value = if follow.is_some() {
-                serde_json::Value::Object(object)
-            } else {
-                report::identify::identification_json_value(&answer)
-            };
-            text = serde_json::to_string_pretty(&value)? + "\n";
+            text
         }
-        (IdentifyFormat::Table, None) => {}
-    }
-    Ok((text, follow_up.map(|(_, _, status)| status)))
-}
-
-fn query_name(query: Then) -> &'static str {
-    match query {
-        Then::MinDamping => "min-damping",
-        Then::Design => "design",
-    }
-}
-
-/// The follow-up query on the identified model: its text in `format` and status.
-fn then(
-    answer: &Identification,
-    query: Then,
-    format: IdentifyFormat,
-) -> anyhow::Result<(Then, String, stickslip::query::advisor::Status)> {
-    if answer.status != Status::Converged {
-        anyhow::bail!(
-            "--then {}: the identification is {}{}, so there is no identified model to run it on",
-            query_name(query),
-            answer.status.name(),
-            answer.reason.as_ref().map(|r| format!(" ({r})")).unwrap_or_default()
-        );
-    }
-    let advisor = Advisor::from_spec(&answer.identified)?;
-    Ok(match query {
-        Then::MinDamping => {
-            let a = advisor.min_damping()?;
-            let text = match format {
-                IdentifyFormat::Table => report::advice::min_damping_table(&a, advisor.target()),
-                IdentifyFormat::Json => report::advice::min_damping_json(&a),
-            };
-            (query, text, a.status)
-        }
-        Then::Design => {
-            let a = advisor.design()?;
-            let text = match format {
-                IdentifyFormat::Table => report::advice::design_table(&a, advisor.target()),
-                IdentifyFormat::Json => report::advice::design_json(&a),
-            };
-            (query, text, a.status)
-        }
-    })
-}
-
-fn write_outputs(
-    args: &IdentifyArgs,
-    spec: &stickslip::problem::spec::ProblemSpec,
-    base: &Path,
-    answer: &Identification,
-    dir: &Path,
-    verbosity: Verbosity,
-) -> anyhow::Result<()> {
-    if answer.status == Status::NotIdentifiable {
-        verbosity.note(format!(
-            "nothing written to {}: the parameters are not identifiable",
-            dir.display()
-        ));
-        return Ok(());
-    }
-    let out_dir = files::OutputDir::create("--out", dir)?;
-    let source = args.problem.file.display().to_string();
-    let mut files: Vec<(PathBuf, Vec<u8>)> = vec![(
-        dir.join("identified.toml"),
-        report::identify::identified_toml(answer, &source)?.into_bytes(),
-    )];
-    if let Some(measurement) = &spec.measurement {
-        if let Measurement::Record(rec) = Measurement::read(measurement, base)? {
-            let fitted = record::fitted_signals(spec, &rec, answer)?;
-            files.push((
-                dir.join("fit.csv"),
-                report::identify::fitted_record_csv(&fitted).into_bytes(),
-            ));
-            let title = format!(
-                "{} — measured and fitted",
-                spec.title.as_deref().unwrap_or("identification")
-            );
-            let svg = report::plot::identification_svg(&title, &fitted).map_err(anyhow::Error::msg)?;
-            files.push((dir.join("fit.svg"), svg.into_bytes()));
-        }
-    }
-    let borrowed: Vec<(&Path, Vec<u8>)> = files.iter().map(|(p, b)| (p.as_path(), b.clone())).collect();
-    files::write_all(&borrowed)?;
-    out_dir.keep();
-    let names: Vec<String> = files.iter().map(|(p, _)| p.display().to_string()).collect();
-    verbosity.note(format!("wrote {}", names.join(", ")));
-    Ok(())
+        IdentifyFormat::Json => identify::json(&answer, follow_up.as_ref().map(|(q, a)| (*q, a))),
+    };
+    Ok((text, follow_up.map(|(_, advice)| advice.status())))
 }

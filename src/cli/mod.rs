@@ -71,12 +71,12 @@ pub enum Command {
     /// A guideline report (self-contained HTML and Markdown with SVG figures) that checks the paper's conclusions.
     #[command(after_help = "Example:\n  stickslip report problems/guideline-report.toml --out report")]
     Report(report::ReportArgs),
-    /// Check a problem file and report every problem at once.
     /// Fit friction and damping to a measurement (a time record, a friction curve or the cycle's period and sticking time).
     #[command(
         after_help = "Examples:\n  stickslip identify problems/identify-rig.toml --out fitted\n  stickslip identify problems/identify-rig.toml --then min-damping --format json"
     )]
     Identify(identify::IdentifyArgs),
+    /// Check a problem file and report every problem at once.
     #[command(after_help = "Example:\n  stickslip check problems/design-slideway.toml --set design.margin=0.2")]
     Check(check::CheckArgs),
     /// Print a shell completion script (bash, zsh, fish, powershell, elvish).
@@ -183,56 +183,16 @@ impl Command {
 }
 
 /// A bad value says where it came from: the problem file, or the `--set`
-/// that wrote it (`problems/x.toml: system.mass = -1: must be …`,
-/// `--set system.mass=-1: system.mass = -1: must be …`). A flag's or an
-/// environment variable's error names it already, a syntax or I/O error its file.
+/// that wrote it ([`stickslip::commands::origin`]).
 fn located(error: anyhow::Error, problem: Option<(&Path, &[Override])>) -> anyhow::Error {
-    let Some((file, overrides)) = problem else {
-        return error;
+    let origin = match (problem, error.downcast_ref::<Error>()) {
+        (Some((file, overrides)), Some(e)) => stickslip::commands::origin(e, &file.display().to_string(), overrides),
+        _ => None,
     };
-    let file_name = file.display().to_string();
-    let origin = match error.downcast_ref::<Error>() {
-        // Not a value of the problem (a flag, an environment variable, an output path).
-        Some(Error::Input(e)) if !is_problem_field(&e.field) => return error,
-        Some(Error::Input(e)) => {
-            let written_by = |o: &&Override| {
-                let p = o.path();
-                e.field == p || e.field.starts_with(&format!("{p}.")) || e.field.starts_with(&format!("{p}["))
-            };
-            match overrides.iter().rev().find(written_by) {
-                Some(o) => format!("--set {}", o.written()),
-                None => file_name,
-            }
-        }
-        // A bad point of an axis that a --set wrote (`--set sweep.friction.mu=[…]`).
-        Some(Error::SweepPoint { reason, .. }) => match reason.as_ref() {
-            Error::Input(e) => match overrides
-                .iter()
-                .rev()
-                .find(|o| o.path() == format!("sweep.{}", e.field))
-            {
-                Some(o) => format!("--set {}", o.written()),
-                None => file_name,
-            },
-            _ => file_name,
-        },
-        Some(Error::Several(_)) => file_name,
-        _ => return error,
-    };
-    error.context(origin)
-}
-
-/// Whether an error's field is a place in the problem file (`system.mass`,
-/// `design.vary[1].min`, `envelope corner`), not a flag (`--out`), an
-/// environment variable (`SLURM_ARRAY_TASK_ID`) or an output path.
-fn is_problem_field(field: &str) -> bool {
-    let first = field.split(|c: char| !(c.is_ascii_lowercase() || c == '_')).next();
-    // An output refused for what it is (read-only, the input file) exists; a pair reads `a / b`.
-    let a_path = field.contains('/') || Path::new(field).exists();
-    (first.is_some_and(|section| stickslip::problem::spec::SECTIONS.contains(&section)) && !a_path)
-        || field.contains(" / ")
-        // A derived quantity: `the friction drop β = … (F_s − F_c = …, system.mass = …)`.
-        || field.starts_with("the ")
+    match origin {
+        Some(origin) => error.context(origin),
+        None => error,
+    }
 }
 
 /// The exit code for an error: 2 for bad input, 1 for anything else.

@@ -1,13 +1,12 @@
 //! `stickslip report`: the guideline report as HTML and Markdown with figures.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::Args;
 
+use stickslip::commands::guideline;
 use stickslip::io::files;
 use stickslip::problem::overrides::Override;
-use stickslip::query::guideline::Guideline;
-use stickslip::report::document;
 
 use super::shared::{load_spec, Verbosity};
 
@@ -27,31 +26,25 @@ pub struct ReportArgs {
 pub fn report(args: &ReportArgs, verbosity: Verbosity) -> anyhow::Result<()> {
     let spec = load_spec(&args.file, &args.overrides)?;
     spec.refuse_overrides_of_axes(&args.overrides, &["envelope"])?;
-    let guideline = Guideline::compute(&spec)?;
     let mut command = format!("stickslip report {}", args.file.display());
     for o in &args.overrides {
         command.push_str(&format!(" --set {}", o.written()));
     }
     command.push_str(&format!(" --out {}", args.out.display()));
-    let figures = document::figures(&guideline).map_err(anyhow::Error::msg)?;
-    let blocks = document::blocks(&guideline, &command);
-    let html = document::html(&guideline, &figures, &blocks);
-    let markdown = document::markdown(&guideline, &figures, &blocks);
+    let report = guideline::report(&spec, &command)?;
     let out_dir = files::OutputDir::create("--out", &args.out)?;
-    let mut files: Vec<(PathBuf, Vec<u8>)> = figures
-        .iter()
-        .map(|f| (args.out.join(&f.file), f.svg.clone().into_bytes()))
+    let files: Vec<(PathBuf, Vec<u8>)> = report
+        .files()
+        .into_iter()
+        .map(|(name, bytes)| (args.out.join(name), bytes))
         .collect();
-    files.push((args.out.join("report.md"), markdown.into_bytes()));
-    files.push((args.out.join("report.html"), html.into_bytes()));
-    let borrowed: Vec<(&Path, Vec<u8>)> = files.iter().map(|(p, b)| (p.as_path(), b.clone())).collect();
-    files::write_all(&borrowed)?;
+    files::write_all(&files)?;
     out_dir.keep();
     verbosity.note(format!(
         "wrote {} and {} with {} figures",
         args.out.join("report.html").display(),
         args.out.join("report.md").display(),
-        figures.len()
+        report.figures.len()
     ));
     Ok(())
 }

@@ -464,12 +464,12 @@ pub fn commit_all(mut files: Vec<AtomicFile>) -> Result<(), Error> {
 
 /// Write several files as a set: every temporary file is written before any
 /// target is replaced (see [`commit_all`]).
-pub fn write_all(files: &[(&Path, Vec<u8>)]) -> Result<(), Error> {
+pub fn write_all<P: AsRef<Path>>(files: &[(P, Vec<u8>)]) -> Result<(), Error> {
     // Every path is checked before anything is written, even in place.
-    check_outputs(&files.iter().map(|(path, _)| *path).collect::<Vec<_>>())?;
+    check_outputs(&files.iter().map(|(path, _)| path.as_ref()).collect::<Vec<_>>())?;
     let mut pending = Vec::with_capacity(files.len());
     for (path, bytes) in files {
-        pending.push(AtomicFile::with_bytes(path, bytes)?);
+        pending.push(AtomicFile::with_bytes(path.as_ref(), bytes)?);
     }
     commit_all(pending)
 }

@@ -29,6 +29,9 @@ pub enum FrictionModel {
 }
 
 impl FrictionModel {
+    /// Every model, in the order of their names' lists.
+    pub const ALL: [FrictionModel; 3] = [FrictionModel::Stiction, FrictionModel::Stribeck, FrictionModel::Lugre];
+
     /// Its name in problem files and output (`stiction`, `stribeck`, `lugre`).
     pub fn name(self) -> &'static str {
         match self {

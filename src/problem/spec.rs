@@ -845,7 +845,7 @@ impl Problem {
 pub const MAX_PROBLEM_FILE: u64 = 16 << 20;
 
 /// The UTF-8 text of the file at `path`, which may hold at most `limit` bytes.
-pub(crate) fn read_capped(path: &Path, limit: u64) -> Result<String, Error> {
+pub fn read_capped(path: &Path, limit: u64) -> Result<String, Error> {
     // A missing file, a directory or one without permission is the user's
     // naming of it: bad input, with the path and the system's reason.
     let file = std::fs::File::open(path).map_err(|source| Error::unreadable(path, source))?;

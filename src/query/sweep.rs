@@ -296,6 +296,11 @@ impl Workers {
             .map_err(|e| Error::Numerical(format!("no thread pool: {e}")))?;
         Ok(Workers { pool })
     }
+
+    /// Run `work` on these workers: rayon's parallel iterators inside it use them.
+    pub fn install<R: Send>(&self, work: impl FnOnce() -> R + Send) -> R {
+        self.pool.install(work)
+    }
 }
 
 /// Points evaluated and formatted by one task.

@@ -20,6 +20,7 @@ use crate::report::plot;
 use crate::report::{metric_text, MetricStyle};
 
 /// A figure: its file name beside the Markdown, caption and SVG text.
+#[derive(Debug, Clone)]
 pub struct Figure {
     /// File name beside the Markdown, e.g. `response.svg`.
     pub file: String,

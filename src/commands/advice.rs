@@ -1,0 +1,105 @@
+//! The advisor's answers: the least damping and the cheapest design change,
+//! with a required margin given beside the problem (the CLI's `--margin`,
+//! Python's `margin=`) in place of the file's `design.margin`.
+
+use crate::error::{Error, InputError};
+use crate::problem::spec::ProblemSpec;
+use crate::query::advisor::design::DesignAnswer;
+use crate::query::advisor::min_damping::MinDamping;
+use crate::query::advisor::{Advisor, Status};
+use crate::report::advice;
+
+/// An advisor query.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Query {
+    /// The least damping that removes stick-slip over the envelope.
+    MinDamping,
+    /// The cheapest change of the `[[design.vary]]` parameters.
+    Design,
+}
+
+impl Query {
+    /// The command's name, `min-damping` or `design`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Query::MinDamping => "min-damping",
+            Query::Design => "design",
+        }
+    }
+}
+
+/// An advisor's answer, with the margin it was asked for.
+#[derive(Debug, Clone)]
+pub enum Advice {
+    /// The answer of `min-damping`.
+    MinDamping(Box<MinDamping>, f64),
+    /// The answer of `design`.
+    Design(Box<DesignAnswer>, f64),
+}
+
+impl Advice {
+    /// Whether the answer passed its check over the envelope.
+    pub fn status(&self) -> Status {
+        match self {
+            Advice::MinDamping(a, _) => a.status,
+            Advice::Design(a, _) => a.status,
+        }
+    }
+
+    /// The answer as `--format json` prints it.
+    pub fn json(&self) -> String {
+        match self {
+            Advice::MinDamping(a, _) => advice::min_damping_json(a),
+            Advice::Design(a, _) => advice::design_json(a),
+        }
+    }
+
+    /// The answer as `--format table` prints it.
+    pub fn table(&self) -> String {
+        match self {
+            Advice::MinDamping(a, target) => advice::min_damping_table(a, *target),
+            Advice::Design(a, target) => advice::design_table(a, *target),
+        }
+    }
+
+    /// The answer as `--format csv` prints it.
+    pub fn csv(&self) -> String {
+        match self {
+            Advice::MinDamping(a, _) => advice::min_damping_csv(a),
+            Advice::Design(a, _) => advice::design_csv(a),
+        }
+    }
+}
+
+/// The advisor of `spec`, with `margin` (named `margin_name` in errors) in
+/// place of `design.margin` when given.
+pub fn advisor(spec: &ProblemSpec, margin: Option<f64>, margin_name: &str) -> Result<Advisor, Error> {
+    let mut spec = spec.clone();
+    if let Some(m) = margin {
+        spec.design.get_or_insert_with(Default::default).margin = Some(m);
+    }
+    Advisor::from_spec(&spec).map_err(|e| match margin {
+        // The value came from the caller, not the file: name the argument, and
+        // the number in the shortest form that reads back as it (`-1e-9`).
+        Some(m) if e.field == "design.margin" => InputError {
+            field: margin_name.into(),
+            value: format!("{m:?}"),
+            ..e
+        }
+        .into(),
+        _ => e.into(),
+    })
+}
+
+/// The answer of `query` for `spec` ([`advisor`] with its margin).
+pub fn advise(spec: &ProblemSpec, query: Query, margin: Option<f64>, margin_name: &str) -> Result<Advice, Error> {
+    answer(&advisor(spec, margin, margin_name)?, query)
+}
+
+/// The answer of `query` from a built advisor.
+pub fn answer(advisor: &Advisor, query: Query) -> Result<Advice, Error> {
+    Ok(match query {
+        Query::MinDamping => Advice::MinDamping(Box::new(advisor.min_damping()?), advisor.target()),
+        Query::Design => Advice::Design(Box::new(advisor.design()?), advisor.target()),
+    })
+}

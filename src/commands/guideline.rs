@@ -1,0 +1,45 @@
+//! `report`: the guideline report of a problem as self-contained HTML and as
+//! Markdown beside its SVG figures.
+
+use crate::error::Error;
+use crate::problem::spec::ProblemSpec;
+use crate::query::guideline::Guideline;
+use crate::report::document::{self, Figure};
+
+/// The guideline report, ready to be written.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// `report.html`: the figures inline, no other file needed.
+    pub html: String,
+    /// `report.md`: it links the figures by their file names.
+    pub markdown: String,
+    /// The figures, each with its file name beside `report.md`.
+    pub figures: Vec<Figure>,
+}
+
+impl Report {
+    /// Every file of the report: `(name in the output directory, bytes)`.
+    pub fn files(&self) -> Vec<(String, Vec<u8>)> {
+        let mut files: Vec<(String, Vec<u8>)> = self
+            .figures
+            .iter()
+            .map(|f| (f.file.clone(), f.svg.clone().into_bytes()))
+            .collect();
+        files.push(("report.md".into(), self.markdown.clone().into_bytes()));
+        files.push(("report.html".into(), self.html.clone().into_bytes()));
+        files
+    }
+}
+
+/// The guideline report of `spec`; `command` is how it was asked for, quoted in the report
+/// so that a reader can make it again.
+pub fn report(spec: &ProblemSpec, command: &str) -> Result<Report, Error> {
+    let guideline = Guideline::compute(spec)?;
+    let figures = document::figures(&guideline).map_err(Error::Figure)?;
+    let blocks = document::blocks(&guideline, command);
+    Ok(Report {
+        html: document::html(&guideline, &figures, &blocks),
+        markdown: document::markdown(&guideline, &figures, &blocks),
+        figures,
+    })
+}

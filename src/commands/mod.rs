@@ -1,0 +1,85 @@
+//! What each command answers, for every front end: the command line, the
+//! Python package and the browser explorer's server all call these, so that
+//! the same problem gives the same numbers, the same JSON and the same error
+//! message whichever of them asked.
+//!
+//! A function here takes a parsed problem ([`ProblemSpec`](crate::problem::spec::ProblemSpec))
+//! and the command's options, runs the queries and returns the answer with its
+//! renderings. Nothing here reads or writes a file or prints: a front end
+//! decides where the text and the figures go.
+//!
+//! - [`advice`]: the advisor with a margin given beside the file (min-damping, design).
+//! - [`safe_region`]: safe intervals of one parameter, the boundary over two, or the universal chart.
+//! - [`guideline`]: the guideline report as HTML and Markdown with its figures.
+//! - [`identify`]: a query run on the identified model, the combined JSON, the fit's files.
+//! - [`origin`]: where a bad value came from, the prefix of every error message.
+
+pub mod advice;
+pub mod guideline;
+pub mod identify;
+pub mod safe_region;
+
+use std::path::Path;
+
+use crate::error::Error;
+use crate::problem::overrides::Override;
+use crate::problem::spec::SECTIONS;
+
+/// Where the bad value of `error` came from, as the prefix of its message: the
+/// problem file `file`, or the override that wrote the value
+/// (`problems/x.toml: system.mass = -1: must be …`, `--set system.mass=-1: …`).
+/// `None` when the error names its own origin already: a flag, an environment
+/// variable, a syntax error's or an I/O error's file.
+pub fn origin(error: &Error, file: &str, overrides: &[Override]) -> Option<String> {
+    let written = |path: &str| overrides.iter().rev().find(|o| o.path() == path);
+    match error {
+        // Not a value of the problem (a flag, an environment variable, an output path).
+        Error::Input(e) if !is_problem_field(&e.field) => None,
+        Error::Input(e) => {
+            let wrote = |o: &&Override| {
+                let p = o.path();
+                e.field == p || e.field.starts_with(&format!("{p}.")) || e.field.starts_with(&format!("{p}["))
+            };
+            Some(match overrides.iter().rev().find(wrote) {
+                Some(o) => format!("--set {}", o.written()),
+                None => file.to_string(),
+            })
+        }
+        // A bad point of an axis that a --set wrote (`--set sweep.friction.mu=[…]`).
+        Error::SweepPoint { reason, .. } => Some(match reason.as_ref() {
+            Error::Input(e) => match written(&format!("sweep.{}", e.field)) {
+                Some(o) => format!("--set {}", o.written()),
+                None => file.to_string(),
+            },
+            _ => file.to_string(),
+        }),
+        Error::Several(_) => Some(file.to_string()),
+        _ => None,
+    }
+}
+
+/// The whole message of `error` as the command line prints it after `error: `:
+/// [`origin`], then the error and its causes, joined by `: `.
+pub fn message(error: &Error, file: &str, overrides: &[Override]) -> String {
+    let mut text = origin(error, file, overrides).map(|o| o + ": ").unwrap_or_default();
+    text.push_str(&error.to_string());
+    let mut cause = std::error::Error::source(error);
+    while let Some(c) = cause {
+        text.push_str(&format!(": {c}"));
+        cause = c.source();
+    }
+    text
+}
+
+/// Whether an error's field is a place in the problem file (`system.mass`,
+/// `design.vary[1].min`, `envelope corner`), not a flag (`--out`), an
+/// environment variable (`SLURM_ARRAY_TASK_ID`) or an output path.
+fn is_problem_field(field: &str) -> bool {
+    let first = field.split(|c: char| !(c.is_ascii_lowercase() || c == '_')).next();
+    // An output refused for what it is (read-only, the input file) exists; a pair reads `a / b`.
+    let a_path = field.contains('/') || Path::new(field).exists();
+    (first.is_some_and(|section| SECTIONS.contains(&section)) && !a_path)
+        || field.contains(" / ")
+        // A derived quantity: `the friction drop β = … (F_s − F_c = …, system.mass = …)`.
+        || field.starts_with("the ")
+}

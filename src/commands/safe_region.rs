@@ -1,0 +1,183 @@
+//! `safe-region`: with one parameter its safe intervals, with two the
+//! stick-slip boundary over them, with none the universal ζ*(β) chart and the
+//! design's place on it; each with its text, CSV and figure.
+
+use crate::error::{Error, InputError};
+use crate::problem::spec::ProblemSpec;
+use crate::query::advisor::required_margin;
+use crate::query::safe_region::{self, AxisRange, Boundary2d, SafeIntervals};
+use crate::report::plot;
+use crate::report::safe_region::{self as render, ChartPoint};
+
+/// The answer of `safe-region`.
+#[derive(Debug, Clone)]
+pub enum SafeRegion {
+    /// One parameter: where along its range the margin meets the target.
+    Intervals {
+        /// The parameter and its range.
+        axis: AxisRange,
+        /// The safe intervals and the scanned margin.
+        sampled: SafeIntervals,
+        /// The design's value of the parameter.
+        current: f64,
+        /// The required margin.
+        target: f64,
+    },
+    /// Two parameters: the boundary between stick-slip and steady sliding.
+    Boundary {
+        /// The boundary.
+        region: Boundary2d,
+        /// The design's values of the two parameters.
+        current: (f64, f64),
+        /// The required margin.
+        target: f64,
+    },
+    /// No parameter: the universal chart ζ*(β) and the design on it.
+    Chart {
+        /// `(β, ζ*)` along the chart.
+        curve: Vec<(f64, f64)>,
+        /// The design's point.
+        point: ChartPoint,
+    },
+}
+
+/// The safe region of `spec` over `x` and `y` (the file's `[safe_region]`
+/// axes when `None`); `names` are what the caller calls the two axes in errors
+/// (`--x`, `--y` on the command line).
+pub fn safe_region(
+    spec: &ProblemSpec,
+    x: Option<&str>,
+    y: Option<&str>,
+    names: (&str, &str),
+) -> Result<SafeRegion, Error> {
+    let scenario = spec.scenario();
+    let (design, duration) = scenario.validate()?;
+    let target = required_margin(spec)?;
+    let section = spec.safe_region.clone().unwrap_or_default();
+    let x = x.map(str::to_string).or(section.x);
+    let y = y.map(str::to_string).or(section.y);
+    let current = |field: crate::problem::fields::Field| field.value_in(&design, duration.unwrap_or(0.0));
+    match (x, y) {
+        (Some(x), None) => {
+            let axis = safe_region::axis_range(spec, &x, names.0)?;
+            let sampled = safe_region::safe_intervals_sampled(&scenario, &axis, target)?;
+            Ok(SafeRegion::Intervals {
+                axis,
+                sampled,
+                current: current(axis.field),
+                target,
+            })
+        }
+        (Some(x), Some(y)) => {
+            let x_axis = safe_region::axis_range(spec, &x, names.0)?;
+            let y_axis = safe_region::axis_range(spec, &y, names.1)?;
+            if x_axis.field == y_axis.field {
+                let other = format!("a parameter other than {}", names.0);
+                return Err(InputError::new(names.1, y, other).into());
+            }
+            let region = safe_region::boundary_2d(&scenario, x_axis, y_axis, target);
+            Ok(SafeRegion::Boundary {
+                region,
+                current: (current(x_axis.field), current(y_axis.field)),
+                target,
+            })
+        }
+        (None, Some(_)) => Err(InputError::new(
+            names.1,
+            format!("given without {}", names.0),
+            format!("{} PATH first", names.0),
+        )
+        .into()),
+        (None, None) => {
+            let beta = safe_region::chart_friction_drop(&design)?;
+            let point = ChartPoint {
+                beta,
+                damping_ratio: design.damping_ratio(),
+                critical_damping_ratio: safe_region::critical_damping_ratio(beta)?,
+                velocity_margin: crate::query::margin::margin(&scenario)?,
+            };
+            let curve = safe_region::universal_chart((1.5 * beta).max(3.0), 301)?;
+            Ok(SafeRegion::Chart { curve, point })
+        }
+    }
+}
+
+impl SafeRegion {
+    /// The answer as `--format json` prints it.
+    pub fn json(&self) -> String {
+        match self {
+            SafeRegion::Intervals {
+                axis,
+                sampled,
+                current,
+                target,
+            } => render::intervals_json(axis, &sampled.intervals, *current, *target),
+            SafeRegion::Boundary { region, target, .. } => render::boundary_json(region, *target),
+            SafeRegion::Chart { point, .. } => render::chart_point_json(point),
+        }
+    }
+
+    /// The answer as `--format csv` prints it.
+    pub fn csv(&self) -> String {
+        match self {
+            SafeRegion::Chart { point, .. } => render::chart_point_csv(point),
+            _ => self.file_csv(),
+        }
+    }
+
+    /// The answer as `--format table` prints it; `out` is the directory its files went to.
+    pub fn table(&self, out: Option<&std::path::Path>) -> String {
+        match self {
+            SafeRegion::Intervals {
+                axis, sampled, current, ..
+            } => render::intervals_table(axis, &sampled.intervals, *current, out),
+            SafeRegion::Boundary { region, .. } => render::boundary_table(region, out),
+            SafeRegion::Chart { point, .. } => render::chart_point_table(point),
+        }
+    }
+
+    /// The stem of its files: `safe-intervals`, `safe-region` or `universal-chart`.
+    pub fn stem(&self) -> &'static str {
+        match self {
+            SafeRegion::Intervals { .. } => "safe-intervals",
+            SafeRegion::Boundary { .. } => "safe-region",
+            SafeRegion::Chart { .. } => "universal-chart",
+        }
+    }
+
+    /// The CSV file of the answer: the intervals, the boundary, or the chart's curve.
+    pub fn file_csv(&self) -> String {
+        match self {
+            SafeRegion::Intervals { axis, sampled, .. } => render::intervals_csv(axis, &sampled.intervals),
+            SafeRegion::Boundary { region, .. } => render::boundary_csv(region),
+            SafeRegion::Chart { curve, .. } => render::chart_csv(curve),
+        }
+    }
+
+    /// The figure of the answer as SVG, with the design marked on it.
+    pub fn svg(&self) -> Result<String, Error> {
+        match self {
+            SafeRegion::Intervals {
+                axis,
+                sampled,
+                current,
+                target,
+            } => plot::safe_intervals_svg(
+                sampled,
+                axis,
+                *target,
+                *current,
+                &render::intervals_title(axis, *target),
+            ),
+            SafeRegion::Boundary {
+                region,
+                current,
+                target,
+            } => plot::safe_region_svg(region, *current, &render::boundary_title(region, *target)),
+            SafeRegion::Chart { curve, point } => {
+                plot::universal_chart_svg(curve, (point.beta, point.damping_ratio), render::CHART_TITLE)
+            }
+        }
+        .map_err(Error::Figure)
+    }
+}
