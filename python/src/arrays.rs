@@ -1,0 +1,359 @@
+//! numpy in and out: the columns of a time series, of a sweep and of
+//! `simulate_many`, and the broadcasting of `simulate_many`'s arguments.
+
+use numpy::{PyArray1, PyReadonlyArray1};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyTuple};
+use rayon::prelude::*;
+
+use stickslip_core::engine::metrics::{MetricValue, Metrics, METRIC_NAMES, OSCILLATION_METRICS};
+use stickslip_core::engine::trajectory::State;
+use stickslip_core::error::{Error, InputError};
+use stickslip_core::model::design::{DamperPlacement, DesignSpec, FrictionSpec, SystemSpec};
+use stickslip_core::model::friction::FrictionModel;
+use stickslip_core::problem::overrides::Override;
+use stickslip_core::problem::scenario::Scenario;
+use stickslip_core::problem::spec::ProblemSpec;
+use stickslip_core::query::sweep::{Sweep, Workers};
+
+use crate::ProblemError;
+
+/// The most points `sweep` returns as arrays (about 1.5 GB with a few axes):
+/// beyond it, `simulate_many` in chunks or `stickslip sweep --format parquet`.
+const MAX_SWEEP_POINTS: u64 = 10_000_000;
+
+/// The most designs of one `simulate_many` call (about 8 GB of inputs and results).
+const MAX_ELEMENTS: usize = 100_000_000;
+
+/// Points a worker evaluates in one task of `simulate_many`.
+const CHUNK: usize = 4096;
+
+/// One column of numbers, counts, flags or names.
+pub enum Column {
+    /// Times, velocities, ratios; NaN where a metric is undetermined.
+    Float(Vec<f64>),
+    /// Counts.
+    Count(Vec<u64>),
+    /// Yes/no.
+    Flag(Vec<bool>),
+    /// Names (a series' mode).
+    Text(Vec<&'static str>),
+}
+
+/// The nine metric columns, filled one design at a time.
+fn metric_columns(capacity: usize) -> Vec<Column> {
+    METRIC_NAMES
+        .iter()
+        .map(|name| match *name {
+            "stick_count" => Column::Count(Vec::with_capacity(capacity)),
+            "stick_slip" => Column::Flag(Vec::with_capacity(capacity)),
+            _ => Column::Float(Vec::with_capacity(capacity)),
+        })
+        .collect()
+}
+
+fn push_metrics(columns: &mut [Column], metrics: &Metrics) {
+    for (column, value) in columns.iter_mut().zip(metrics.values()) {
+        match (column, value) {
+            (Column::Float(c), MetricValue::Number(x)) => c.push(x.unwrap_or(f64::NAN)),
+            (Column::Count(c), MetricValue::Count(n)) => c.push(n),
+            (Column::Flag(c), MetricValue::Flag(b)) => c.push(b),
+            // `metric_columns` gives each metric the kind of its value.
+            _ => unreachable!("a metric column of another kind"),
+        }
+    }
+}
+
+/// `columns` as a dict of numpy arrays named `names`, each of `shape` (1-D when empty and
+/// the columns are not scalars).
+pub fn columns_dict<'py>(
+    py: Python<'py>,
+    names: &[String],
+    columns: Vec<Column>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyDict>> {
+    let dict = PyDict::new(py);
+    let numpy = py.import("numpy")?;
+    for (name, column) in names.iter().zip(columns) {
+        let array: Bound<'py, PyAny> = match column {
+            Column::Float(v) => PyArray1::from_vec(py, v).into_any(),
+            Column::Count(v) => PyArray1::from_vec(py, v.into_iter().map(|n| n as i64).collect()).into_any(),
+            Column::Flag(v) => PyArray1::from_vec(py, v).into_any(),
+            Column::Text(v) => numpy.call_method1("asarray", (PyList::new(py, v)?,))?,
+        };
+        let array = if shape.is_empty() && array.len()? != 1 {
+            array
+        } else {
+            array.call_method1("reshape", (PyTuple::new(py, shape)?,))?
+        };
+        dict.set_item(name, array)?;
+    }
+    Ok(dict)
+}
+
+/// A time series as arrays t, x, v, friction, mode.
+pub fn series<'py>(py: Python<'py>, samples: &[State]) -> PyResult<Bound<'py, PyDict>> {
+    let names: Vec<String> = ["t", "x", "v", "friction", "mode"].map(String::from).to_vec();
+    let columns = vec![
+        Column::Float(samples.iter().map(|s| s.t).collect()),
+        Column::Float(samples.iter().map(|s| s.x).collect()),
+        Column::Float(samples.iter().map(|s| s.v).collect()),
+        Column::Float(samples.iter().map(|s| s.friction_force).collect()),
+        Column::Text(samples.iter().map(|s| s.mode.name()).collect()),
+    ];
+    columns_dict(py, &names, columns, &[])
+}
+
+/// Every point of the problem's sweep: the names of the CSV's columns and the columns.
+pub fn sweep_columns(
+    spec: &ProblemSpec,
+    overrides: &[Override],
+    threads: Option<usize>,
+) -> Result<(Vec<String>, Vec<Column>), Error> {
+    spec.refuse_overrides_of_axes(overrides, &["sweep"])?;
+    let sweep = Sweep::from_spec(spec)?;
+    let workers = Workers::new(threads)?;
+    let total = sweep.grid().len();
+    if total > MAX_SWEEP_POINTS {
+        return Err(InputError::new(
+            "sweep",
+            format!("{total} points"),
+            format!(
+                "at most {MAX_SWEEP_POINTS} points as arrays in memory; for more, simulate_many in chunks or \
+                 `stickslip sweep --format parquet`"
+            ),
+        )
+        .into());
+    }
+    sweep.validate(0..total, &workers)?;
+    let axes = sweep.grid().axes();
+    let mut names: Vec<String> = axes.iter().map(|a| a.field.path().to_string()).collect();
+    names.extend(METRIC_NAMES.iter().map(|n| n.to_string()));
+    let mut parameters: Vec<Vec<f64>> = axes.iter().map(|_| Vec::with_capacity(total as usize)).collect();
+    let mut metrics = metric_columns(total as usize);
+    let mut drain = |points: &stickslip_core::query::sweep::EvaluatedPoints| {
+        for (values, m) in points.iter() {
+            parameters
+                .iter_mut()
+                .zip(values)
+                .for_each(|(column, &v)| column.push(v));
+            push_metrics(&mut metrics, m);
+        }
+        Ok(())
+    };
+    sweep.evaluate_points(0..total, &workers, &mut drain, &|_| {})?;
+    let mut columns: Vec<Column> = parameters.into_iter().map(Column::Float).collect();
+    columns.extend(metrics);
+    Ok((names, columns))
+}
+
+/// The design parameters `simulate_many` takes, in the order its callers give them.
+pub const ARGUMENTS: [&str; 10] = [
+    "mass",
+    "stiffness",
+    "damping_ratio",
+    "damping",
+    "drive_velocity",
+    "kinetic_force",
+    "mu",
+    "gravity",
+    "static_ratio",
+    "static_force",
+];
+
+/// A design parameter of `simulate_many`: its values, one per element after
+/// broadcasting, or absent.
+struct Argument {
+    values: Option<Vec<f64>>,
+}
+
+impl Argument {
+    fn at(&self, i: usize) -> Option<f64> {
+        self.values.as_ref().map(|v| v[i])
+    }
+}
+
+/// The arguments given, as float64 arrays broadcast together, and their shape.
+fn broadcast<'py>(
+    py: Python<'py>,
+    given: &[(&'static str, Option<Bound<'py, PyAny>>)],
+) -> PyResult<(Vec<Argument>, Vec<usize>)> {
+    let numpy = py.import("numpy")?;
+    let mut arrays = Vec::new();
+    for (name, value) in given {
+        if let Some(value) = value {
+            let array = numpy.call_method1("asarray", (value,))?;
+            let dtype = array.getattr("dtype")?;
+            let kind: String = dtype.getattr("kind")?.extract()?;
+            if !"biuf".contains(kind.as_str()) || kind.is_empty() {
+                return Err(PyTypeError::new_err(format!(
+                    "simulate_many: {name} must be numbers (a float or an array of them), not an array of dtype {}",
+                    dtype.str()?
+                )));
+            }
+            arrays.push((*name, array));
+        }
+    }
+    let shapes = || {
+        arrays
+            .iter()
+            .map(|(name, a)| {
+                format!(
+                    "{name} {}",
+                    a.getattr("shape")
+                        .and_then(|s| s.str())
+                        .map(|s| s.to_string())
+                        .unwrap_or_default()
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let broadcast = numpy
+        .call_method1("broadcast_arrays", PyTuple::new(py, arrays.iter().map(|(_, a)| a))?)
+        .map_err(|_| {
+            ProblemError::new_err(format!(
+                "simulate_many: the arrays do not broadcast together: {}",
+                shapes()
+            ))
+        })?;
+    let shape: Vec<usize> = match arrays.is_empty() {
+        true => Vec::new(),
+        false => broadcast.get_item(0)?.getattr("shape")?.extract()?,
+    };
+    let count: usize = shape.iter().product();
+    if count > MAX_ELEMENTS {
+        return Err(ProblemError::new_err(format!(
+            "simulate_many: {count} designs (shape {shape:?}) at once: at most {MAX_ELEMENTS}; call it on chunks"
+        )));
+    }
+    let mut values: Vec<(&str, Vec<f64>)> = Vec::new();
+    for (k, (name, _)) in arrays.iter().enumerate() {
+        let b = broadcast.get_item(k)?;
+        let flat = numpy
+            .call_method1("ascontiguousarray", (b, numpy.getattr("float64")?))?
+            .call_method0("ravel")?;
+        let flat: PyReadonlyArray1<f64> = flat.extract()?;
+        values.push((*name, flat.as_slice()?.to_vec()));
+    }
+    let arguments = given
+        .iter()
+        .map(|(name, _)| Argument {
+            values: values
+                .iter()
+                .position(|(n, _)| n == name)
+                .map(|k| std::mem::take(&mut values[k].1)),
+        })
+        .collect();
+    Ok((arguments, shape))
+}
+
+/// The design of element `i`; `arguments` are in the order of [`ARGUMENTS`].
+fn scenario_at(arguments: &[Argument], damper: DamperPlacement, i: usize) -> Scenario {
+    let get = |k: usize| arguments[k].at(i);
+    Scenario {
+        design: DesignSpec {
+            system: SystemSpec {
+                mass: get(0),
+                stiffness: get(1),
+                damping_ratio: get(2),
+                damping: get(3),
+                drive_velocity: get(4),
+                damper: Some(damper),
+                gravity: get(7),
+            },
+            friction: FrictionSpec {
+                model: Some(FrictionModel::Stiction),
+                kinetic_force: get(5),
+                mu: get(6),
+                static_ratio: get(8),
+                static_force: get(9),
+                ..Default::default()
+            },
+        },
+        simulation: Default::default(),
+    }
+}
+
+/// The index of flat element `i` in an array of `shape`, as numpy writes it.
+fn index_in(shape: &[usize], mut i: usize) -> String {
+    if shape.len() <= 1 {
+        return i.to_string();
+    }
+    let mut index = vec![0; shape.len()];
+    for (k, &n) in shape.iter().enumerate().rev() {
+        index[k] = i % n.max(1);
+        i /= n.max(1);
+    }
+    format!(
+        "({})",
+        index.iter().map(usize::to_string).collect::<Vec<_>>().join(", ")
+    )
+}
+
+/// `stickslip.simulate_many`: every metric of every element.
+pub fn simulate_many<'py>(
+    py: Python<'py>,
+    given: &[(&'static str, Option<Bound<'py, PyAny>>)],
+    damper: &str,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let damper: DamperPlacement = serde_json::from_value(serde_json::Value::String(damper.to_string()))
+        .map_err(|_| ProblemError::new_err(format!("simulate_many: damper = {damper:?}: drive or ground")))?;
+    debug_assert!(given.iter().map(|(n, _)| *n).eq(ARGUMENTS));
+    let (arguments, shape) = broadcast(py, given)?;
+    let count: usize = shape.iter().product();
+    let outcome = py.detach(|| -> Result<Vec<Metrics>, (usize, Error)> {
+        let workers = Workers::new(threads).map_err(|e| (usize::MAX, e))?;
+        workers.install(|| {
+            let chunks: Vec<Result<Vec<Metrics>, (usize, Error)>> = (0..count.div_ceil(CHUNK))
+                .into_par_iter()
+                .map(|c| {
+                    (c * CHUNK..((c + 1) * CHUNK).min(count))
+                        .map(|i| scenario_at(&arguments, damper, i).metrics().map_err(|e| (i, e)))
+                        .collect()
+                })
+                .collect();
+            let mut all = Vec::with_capacity(count);
+            for chunk in chunks {
+                all.extend(chunk?);
+            }
+            Ok(all)
+        })
+    });
+    let metrics = outcome.map_err(|(i, e)| {
+        let message = if i == usize::MAX {
+            e.to_string()
+        } else {
+            format!("simulate_many: element {}: {e}", index_in(&shape, i))
+        };
+        if e.is_input_error() {
+            ProblemError::new_err(message)
+        } else {
+            PyRuntimeError::new_err(message)
+        }
+    })?;
+    let mut columns = metric_columns(count);
+    metrics.iter().for_each(|m| push_metrics(&mut columns, m));
+    // The steady oscillation's metrics too, as `simulate` gives them; whether
+    // the motion settles to sliding is 1.0 or 0.0, NaN where undetermined.
+    columns.push(Column::Float(
+        metrics
+            .iter()
+            .map(|m| m.velocity_amplitude.unwrap_or(f64::NAN))
+            .collect(),
+    ));
+    columns.push(Column::Float(
+        metrics
+            .iter()
+            .map(|m| m.steady_sliding.map_or(f64::NAN, |s| f64::from(u8::from(s))))
+            .collect(),
+    ));
+    let names: Vec<String> = METRIC_NAMES
+        .iter()
+        .chain(OSCILLATION_METRICS.iter().map(|(n, _)| n))
+        .map(|n| n.to_string())
+        .collect();
+    columns_dict(py, &names, columns, &shape)
+}

@@ -1,0 +1,478 @@
+//! The Python package `stickslip`: the library's commands on problems and on
+//! numpy arrays. Each function answers as the command line does — the same
+//! numbers, dictionaries whose keys are the JSON keys of `--format json`, and
+//! errors whose message is the CLI's — because each goes through the same
+//! library function (`stickslip::commands`, `stickslip::query`, `stickslip::report`).
+//!
+//! Errors: bad input raises `stickslip.ProblemError` (a `ValueError`), an
+//! unreadable or unwritable file `OSError`, anything else `RuntimeError`; a
+//! panic is caught at the boundary and raised as `RuntimeError`.
+
+mod arrays;
+mod files;
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+
+use pyo3::create_exception;
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use stickslip_core::commands::{self, advice, advice::Query, guideline, safe_region as regions};
+use stickslip_core::error::Error;
+use stickslip_core::model::friction::FrictionModel;
+use stickslip_core::problem::overrides::Override;
+use stickslip_core::problem::spec::{read_capped, ProblemSpec, MAX_PROBLEM_FILE};
+use stickslip_core::query;
+use stickslip_core::report as render;
+
+create_exception!(
+    stickslip,
+    ProblemError,
+    PyValueError,
+    "A problem, an argument or a file's content that is not valid; the message names the field, the value and the allowed range, as the command line prints it."
+);
+
+/// A problem: the text of a problem file, where it came from, and the
+/// overrides applied to it (`set=` of `load`, `with_`), in order. It is
+/// parsed again by each call, exactly as the command line parses a file with
+/// its `--set` flags, so that errors read the same.
+#[pyclass(module = "stickslip", frozen)]
+#[derive(Clone)]
+struct Problem {
+    text: String,
+    origin: String,
+    base: PathBuf,
+    overrides: Vec<Override>,
+}
+
+impl Problem {
+    fn spec(&self) -> Result<ProblemSpec, Error> {
+        ProblemSpec::parse(&self.text, &self.origin, &self.overrides)
+    }
+
+    /// The Python exception for `error`, with the CLI's message.
+    fn error(&self, error: Error) -> PyErr {
+        let message = commands::message(&error, &self.origin, &self.overrides);
+        to_python(error, message)
+    }
+
+    /// `work` on the parsed problem, its errors raised with the CLI's message.
+    fn with_spec<T>(&self, work: impl FnOnce(&ProblemSpec) -> Result<T, Error>) -> PyResult<T> {
+        self.spec().and_then(|spec| work(&spec)).map_err(|e| self.error(e))
+    }
+
+    /// The problem with `overrides` appended (checked by parsing).
+    fn overridden(&self, overrides: Vec<Override>) -> PyResult<Problem> {
+        let mut problem = self.clone();
+        problem.overrides.extend(overrides);
+        problem.with_spec(|_| Ok(()))?;
+        Ok(problem)
+    }
+}
+
+#[pymethods]
+impl Problem {
+    /// A problem from the text of a problem file (TOML); relative paths in it
+    /// (a measurement's `file`) are taken from the current directory.
+    #[staticmethod]
+    fn from_toml(text: String) -> PyResult<Problem> {
+        let problem = Problem {
+            text,
+            origin: "<problem text>".into(),
+            base: PathBuf::new(),
+            overrides: Vec::new(),
+        };
+        problem.with_spec(|_| Ok(()))?;
+        Ok(problem)
+    }
+
+    /// The problem as TOML text, with every override applied.
+    fn to_toml(&self) -> PyResult<String> {
+        self.with_spec(|spec| toml::to_string(spec).map_err(|e| Error::Numerical(format!("the problem as TOML: {e}"))))
+    }
+
+    /// A copy with fields changed: `p.with_(**{"system.mass": 2.0})`.
+    #[pyo3(signature = (**fields))]
+    fn with_(&self, fields: Option<&Bound<'_, PyDict>>) -> PyResult<Problem> {
+        self.overridden(overrides_of(fields)?)
+    }
+
+    /// Where the problem came from: its file, or `<problem text>`.
+    #[getter]
+    fn origin(&self) -> &str {
+        &self.origin
+    }
+
+    fn __repr__(&self) -> String {
+        let set: Vec<&str> = self.overrides.iter().map(Override::written).collect();
+        if set.is_empty() {
+            format!("Problem({:?})", self.origin)
+        } else {
+            format!("Problem({:?}, set={:?})", self.origin, set)
+        }
+    }
+}
+
+/// The exception for an error: `OSError` for a file, `ProblemError` for bad
+/// input, `RuntimeError` otherwise.
+fn to_python(error: Error, message: String) -> PyErr {
+    match &error {
+        Error::Io { source, path } | Error::Unreadable { source, path } => match source.raw_os_error() {
+            // OSError(errno, text, filename) becomes FileNotFoundError, PermissionError, …
+            Some(errno) => PyOSError::new_err((errno, message, path.display().to_string())),
+            None => PyOSError::new_err(message),
+        },
+        e if e.is_input_error() => ProblemError::new_err(message),
+        _ => PyRuntimeError::new_err(message),
+    }
+}
+
+/// `work`, with a panic raised as `RuntimeError` rather than crossing into Python.
+fn guarded<T>(work: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    catch_unwind(AssertUnwindSafe(work)).unwrap_or_else(|panic| {
+        let text = panic
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        Err(PyRuntimeError::new_err(format!(
+            "internal error (please report it): {text}"
+        )))
+    })
+}
+
+/// `--set path=value` overrides from a dict of paths and Python values.
+fn overrides_of(fields: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<Override>> {
+    let Some(fields) = fields else {
+        return Ok(Vec::new());
+    };
+    fields
+        .iter()
+        .map(|(path, value)| {
+            let path: String = path.extract()?;
+            let written = format!("{path}={}", toml_text(&value)?);
+            written
+                .parse::<Override>()
+                .map_err(|message| ProblemError::new_err(format!("--set {written}: {message}")))
+        })
+        .collect()
+}
+
+/// A Python value as TOML text: numbers, booleans, strings and lists of them.
+fn toml_text(value: &Bound<'_, PyAny>) -> PyResult<String> {
+    Ok(to_toml(value)?.to_string())
+}
+
+fn to_toml(value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    if let Ok(b) = value.extract::<bool>() {
+        if value.is_instance_of::<pyo3::types::PyBool>() {
+            return Ok(toml::Value::Boolean(b));
+        }
+    }
+    if value.is_instance_of::<pyo3::types::PyInt>() {
+        if let Ok(i) = value.extract::<i64>() {
+            return Ok(toml::Value::Integer(i));
+        }
+    }
+    if let Ok(x) = value.extract::<f64>() {
+        return Ok(toml::Value::Float(x));
+    }
+    if let Ok(s) = value.extract::<String>() {
+        return Ok(toml::Value::String(s));
+    }
+    if let Ok(list) = value.cast::<PyList>() {
+        return Ok(toml::Value::Array(
+            list.iter().map(|v| to_toml(&v)).collect::<PyResult<_>>()?,
+        ));
+    }
+    Err(ProblemError::new_err(format!(
+        "{}: not a number, a boolean, a string or a list of them",
+        value.repr().map(|r| r.to_string()).unwrap_or_default()
+    )))
+}
+
+/// A JSON text as Python objects (`json.loads`).
+fn from_json<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// Read a problem file, with `set` applied as `--set` overrides in order.
+#[pyfunction]
+#[pyo3(signature = (path, set = None))]
+fn load(path: PathBuf, set: Option<&Bound<'_, PyDict>>) -> PyResult<Problem> {
+    guarded(|| {
+        let origin = path.display().to_string();
+        let text = read_capped(&path, MAX_PROBLEM_FILE).map_err(|e| {
+            let message = commands::message(&e, &origin, &[]);
+            to_python(e, message)
+        })?;
+        let problem = Problem {
+            text,
+            origin,
+            base: path.parent().unwrap_or(Path::new("")).to_path_buf(),
+            overrides: Vec::new(),
+        };
+        problem.overridden(overrides_of(set)?)
+    })
+}
+
+/// The metrics of the problem's design: `stickslip simulate --format json`.
+#[pyfunction]
+fn simulate<'py>(py: Python<'py>, problem: &Problem) -> PyResult<Bound<'py, PyAny>> {
+    guarded(|| {
+        let metrics = py.detach(|| problem.with_spec(|spec| spec.validate()?.metrics()))?;
+        from_json(py, &render::metrics_json(&metrics))
+    })
+}
+
+/// The time series of `simulate --series`: arrays t, x, v, friction, mode
+/// (`"stuck"` or `"sliding"`), one sample every `step` seconds (default the
+/// file's `simulation.output_step`) plus every stick and break-away.
+#[pyfunction]
+#[pyo3(signature = (problem, step = None))]
+fn series<'py>(py: Python<'py>, problem: &Problem, step: Option<f64>) -> PyResult<Bound<'py, PyDict>> {
+    guarded(|| {
+        let problem = match step {
+            Some(step) => problem.overridden(vec![format!("simulation.output_step={step:?}")
+                .parse()
+                .map_err(PyValueError::new_err)?])?,
+            None => problem.clone(),
+        };
+        let samples = py.detach(|| {
+            problem.with_spec(|spec| {
+                let p = spec.validate()?;
+                p.check_series_size()?;
+                p.method().sample(p.design(), p.duration(), p.output_step())
+            })
+        })?;
+        arrays::series(py, &samples)
+    })
+}
+
+/// Every point of the problem's `[sweep]` grid: a dict of arrays, one per
+/// column of `stickslip sweep`'s CSV (the swept parameters, then the metrics).
+#[pyfunction]
+#[pyo3(signature = (problem, threads = None))]
+fn sweep<'py>(py: Python<'py>, problem: &Problem, threads: Option<usize>) -> PyResult<Bound<'py, PyDict>> {
+    guarded(|| {
+        let (names, columns) =
+            py.detach(|| problem.with_spec(|spec| arrays::sweep_columns(spec, &problem.overrides, threads)))?;
+        arrays::columns_dict(py, &names, columns, &[])
+    })
+}
+
+/// The velocity margin v_min/u of the problem's design (`safe-region` prints it with the chart).
+#[pyfunction]
+fn margin(py: Python<'_>, problem: &Problem) -> PyResult<f64> {
+    guarded(|| py.detach(|| problem.with_spec(|spec| query::margin::margin(&spec.scenario()))))
+}
+
+/// An advisor query as `stickslip QUERY --format json`; `margin` in place of
+/// the file's `design.margin` when given.
+fn advise<'py>(py: Python<'py>, problem: &Problem, query: Query, margin: Option<f64>) -> PyResult<Bound<'py, PyAny>> {
+    guarded(|| {
+        let json = py.detach(|| {
+            problem.with_spec(|spec| {
+                spec.refuse_overrides_of_axes(&problem.overrides, &["envelope"])?;
+                Ok(advice::advise(spec, query, margin, "margin")?.json())
+            })
+        })?;
+        from_json(py, &json)
+    })
+}
+
+/// The least damping that removes stick-slip over the envelope: `min-damping --format json`.
+#[pyfunction]
+#[pyo3(signature = (problem, margin = None))]
+fn min_damping<'py>(py: Python<'py>, problem: &Problem, margin: Option<f64>) -> PyResult<Bound<'py, PyAny>> {
+    advise(py, problem, Query::MinDamping, margin)
+}
+
+/// The cheapest change of the `[[design.vary]]` parameters: `design --format json`.
+#[pyfunction]
+#[pyo3(signature = (problem, margin = None))]
+fn design<'py>(py: Python<'py>, problem: &Problem, margin: Option<f64>) -> PyResult<Bound<'py, PyAny>> {
+    advise(py, problem, Query::Design, margin)
+}
+
+/// Safe intervals of one parameter (`x`), the boundary over two (`x`, `y`),
+/// or the design on the universal chart (neither): `safe-region --format json`.
+#[pyfunction]
+#[pyo3(signature = (problem, x = None, y = None))]
+fn safe_region<'py>(
+    py: Python<'py>,
+    problem: &Problem,
+    x: Option<String>,
+    y: Option<String>,
+) -> PyResult<Bound<'py, PyAny>> {
+    guarded(|| {
+        let json = py.detach(|| {
+            problem.with_spec(|spec| Ok(regions::safe_region(spec, x.as_deref(), y.as_deref(), ("x", "y"))?.json()))
+        })?;
+        from_json(py, &json)
+    })
+}
+
+/// The design under several friction models (the first is the reference):
+/// `compare --format json`. Without `models`, the file's model and every
+/// other it has the keys for.
+#[pyfunction]
+#[pyo3(signature = (problem, models = None))]
+fn compare<'py>(py: Python<'py>, problem: &Problem, models: Option<Vec<String>>) -> PyResult<Bound<'py, PyAny>> {
+    guarded(|| {
+        let models: Option<Vec<FrictionModel>> = models
+            .map(|names| names.iter().map(|n| model_named(n)).collect::<PyResult<_>>())
+            .transpose()?;
+        let json = py.detach(|| {
+            problem.with_spec(|spec| {
+                let models = models.unwrap_or_else(|| query::compare::default_models(spec).0);
+                Ok(render::comparison_json(&query::compare::compare(spec, &models)?))
+            })
+        })?;
+        from_json(py, &json)
+    })
+}
+
+fn model_named(name: &str) -> PyResult<FrictionModel> {
+    FrictionModel::ALL
+        .iter()
+        .copied()
+        .find(|m| m.name() == name)
+        .ok_or_else(|| {
+            let names: Vec<&str> = FrictionModel::ALL.iter().map(|m| m.name()).collect();
+            ProblemError::new_err(format!(
+                "models: {name:?} is not a friction model ({})",
+                names.join(", ")
+            ))
+        })
+}
+
+/// Write the guideline report (report.html, report.md and the figures) into
+/// the directory `out`, as `stickslip report FILE --out OUT` does; returns the
+/// paths written.
+#[pyfunction]
+#[pyo3(signature = (problem, out = PathBuf::from("report")))]
+fn report(py: Python<'_>, problem: &Problem, out: PathBuf) -> PyResult<Vec<String>> {
+    guarded(|| {
+        let mut command = format!("stickslip report {}", problem.origin);
+        for o in &problem.overrides {
+            command.push_str(&format!(" --set {}", o.written()));
+        }
+        command.push_str(&format!(" --out {}", out.display()));
+        py.detach(|| {
+            problem.with_spec(|spec| {
+                spec.refuse_overrides_of_axes(&problem.overrides, &["envelope"])?;
+                let report = guideline::report(spec, &command)?;
+                files::write_into(&out, report.files())
+            })
+        })
+    })
+}
+
+/// Fit the model to the problem's `[measurement]`: `identify --format json`.
+/// With `then="min-damping"` or `"design"`, that query on the identified model
+/// too (`{"identify": …, "min_damping": …}`); with `out`, identified.toml and
+/// (for a time record) fit.csv and fit.svg written there.
+#[pyfunction]
+#[pyo3(signature = (problem, then = None, out = None))]
+fn identify<'py>(
+    py: Python<'py>,
+    problem: &Problem,
+    then: Option<String>,
+    out: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyAny>> {
+    guarded(|| {
+        let query = match then.as_deref() {
+            None => None,
+            Some("min-damping") => Some(Query::MinDamping),
+            Some("design") => Some(Query::Design),
+            Some(other) => {
+                return Err(ProblemError::new_err(format!(
+                    "then: {other:?} is not a query to run on the identified model (\"min-damping\" or \"design\")"
+                )))
+            }
+        };
+        let json = py.detach(|| {
+            problem.with_spec(|spec| {
+                let answer = query::identify::identify(spec, &problem.base)?;
+                let follow_up = match query {
+                    Some(q) => Some((q, commands::identify::then(&answer, q)?)),
+                    None => None,
+                };
+                if let Some(dir) = &out {
+                    let written = commands::identify::files(spec, &problem.base, &answer, &problem.origin)?;
+                    if !written.is_empty() {
+                        files::write_into(dir, written)?;
+                    }
+                }
+                Ok(commands::identify::json(
+                    &answer,
+                    follow_up.as_ref().map(|(q, a)| (*q, a)),
+                ))
+            })
+        })?;
+        from_json(py, &json)
+    })
+}
+
+/// The metrics of many stiction designs at once, from numpy arrays (or
+/// scalars) of the design parameters broadcast together; see `stickslip.pyi`.
+#[pyfunction]
+#[pyo3(signature = (*, mass = None, stiffness = None, damping_ratio = None, damping = None,
+    drive_velocity = None, kinetic_force = None, mu = None, gravity = None, static_ratio = None,
+    static_force = None, damper = "drive".to_string(), threads = None))]
+#[allow(clippy::too_many_arguments)]
+fn simulate_many<'py>(
+    py: Python<'py>,
+    mass: Option<Bound<'py, PyAny>>,
+    stiffness: Option<Bound<'py, PyAny>>,
+    damping_ratio: Option<Bound<'py, PyAny>>,
+    damping: Option<Bound<'py, PyAny>>,
+    drive_velocity: Option<Bound<'py, PyAny>>,
+    kinetic_force: Option<Bound<'py, PyAny>>,
+    mu: Option<Bound<'py, PyAny>>,
+    gravity: Option<Bound<'py, PyAny>>,
+    static_ratio: Option<Bound<'py, PyAny>>,
+    static_force: Option<Bound<'py, PyAny>>,
+    damper: String,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyDict>> {
+    guarded(|| {
+        let given = [
+            ("mass", mass),
+            ("stiffness", stiffness),
+            ("damping_ratio", damping_ratio),
+            ("damping", damping),
+            ("drive_velocity", drive_velocity),
+            ("kinetic_force", kinetic_force),
+            ("mu", mu),
+            ("gravity", gravity),
+            ("static_ratio", static_ratio),
+            ("static_force", static_force),
+        ];
+        arrays::simulate_many(py, &given, &damper, threads)
+    })
+}
+
+/// The package: `import stickslip as ss`.
+#[pymodule]
+fn stickslip(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("ProblemError", m.py().get_type::<ProblemError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<Problem>()?;
+    m.add_function(wrap_pyfunction!(load, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(series, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_many, m)?)?;
+    m.add_function(wrap_pyfunction!(margin, m)?)?;
+    m.add_function(wrap_pyfunction!(min_damping, m)?)?;
+    m.add_function(wrap_pyfunction!(design, m)?)?;
+    m.add_function(wrap_pyfunction!(safe_region, m)?)?;
+    m.add_function(wrap_pyfunction!(compare, m)?)?;
+    m.add_function(wrap_pyfunction!(report, m)?)?;
+    m.add_function(wrap_pyfunction!(identify, m)?)?;
+    Ok(())
+}
