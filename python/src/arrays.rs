@@ -26,6 +26,9 @@ const MAX_SWEEP_POINTS: u64 = 10_000_000;
 /// The most designs of one `simulate_many` call (about 8 GB of inputs and results).
 const MAX_ELEMENTS: usize = 100_000_000;
 
+/// Designs of `simulate_many` computed between two checks for a signal (about 0.1 s of work).
+const BATCH: usize = 1 << 18;
+
 /// Points a worker evaluates in one task of `simulate_many`.
 const CHUNK: usize = 4096;
 
@@ -276,6 +279,33 @@ fn scenario_at(arguments: &[Argument], damper: DamperPlacement, i: usize) -> Sce
     }
 }
 
+/// The metrics of the designs of `range`, in order; the first bad one stops it.
+fn evaluate(
+    workers: &Workers,
+    arguments: &[Argument],
+    damper: DamperPlacement,
+    range: std::ops::Range<usize>,
+) -> Result<Vec<Metrics>, (usize, Error)> {
+    workers.install(|| {
+        let chunks: Vec<Result<Vec<Metrics>, (usize, Error)>> = range
+            .clone()
+            .step_by(CHUNK)
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .map(|start| {
+                (start..(start + CHUNK).min(range.end))
+                    .map(|i| scenario_at(arguments, damper, i).metrics().map_err(|e| (i, e)))
+                    .collect()
+            })
+            .collect();
+        let mut all = Vec::with_capacity(range.len());
+        for chunk in chunks {
+            all.extend(chunk?);
+        }
+        Ok(all)
+    })
+}
+
 /// The index of flat element `i` in an array of `shape`, as numpy writes it.
 fn index_in(shape: &[usize], mut i: usize) -> String {
     if shape.len() <= 1 {
@@ -304,30 +334,25 @@ pub fn simulate_many<'py>(
     debug_assert!(given.iter().map(|(n, _)| *n).eq(ARGUMENTS));
     let (arguments, shape) = broadcast(py, given)?;
     let count: usize = shape.iter().product();
-    let outcome = py.detach(|| -> Result<Vec<Metrics>, (usize, Error)> {
-        let workers = Workers::new(threads).map_err(|e| (usize::MAX, e))?;
-        workers.install(|| {
-            let chunks: Vec<Result<Vec<Metrics>, (usize, Error)>> = (0..count.div_ceil(CHUNK))
-                .into_par_iter()
-                .map(|c| {
-                    (c * CHUNK..((c + 1) * CHUNK).min(count))
-                        .map(|i| scenario_at(&arguments, damper, i).metrics().map_err(|e| (i, e)))
-                        .collect()
-                })
-                .collect();
-            let mut all = Vec::with_capacity(count);
-            for chunk in chunks {
-                all.extend(chunk?);
+    let workers = Workers::new(threads).map_err(|e| ProblemError::new_err(e.to_string()))?;
+    // The designs in batches, without the GIL; between batches Python may
+    // deliver a signal, so Ctrl-C stops a long call within a batch.
+    let mut metrics: Vec<Metrics> = Vec::with_capacity(count);
+    let mut outcome = Ok(());
+    for start in (0..count).step_by(BATCH) {
+        let batch = start..(start + BATCH).min(count);
+        let computed = py.detach(|| evaluate(&workers, &arguments, damper, batch));
+        match computed {
+            Ok(done) => metrics.extend(done),
+            Err(failure) => {
+                outcome = Err(failure);
+                break;
             }
-            Ok(all)
-        })
-    });
-    let metrics = outcome.map_err(|(i, e)| {
-        let message = if i == usize::MAX {
-            e.to_string()
-        } else {
-            format!("simulate_many: element {}: {e}", index_in(&shape, i))
-        };
+        }
+        py.check_signals()?;
+    }
+    outcome.map_err(|(i, e)| {
+        let message = format!("simulate_many: element {}: {e}", index_in(&shape, i));
         if e.is_input_error() {
             ProblemError::new_err(message)
         } else {

@@ -126,3 +126,25 @@ def test_sweep_refuses_an_override_of_an_axis_as_the_cli_does(cli):
     with pytest.raises(ss.ProblemError) as raised:
         ss.sweep(ss.load("problems/seed-sweep.toml", set={"system.damping_ratio": 0.3}))
     assert str(raised.value) == run.message()
+
+
+def test_ctrl_c_stops_a_long_call():
+    import os
+    import signal
+    import threading
+    import time
+
+    kwargs = dict(mass=1.0, stiffness=2.0, drive_velocity=0.1, mu=0.1, static_ratio=1.5)
+    start = time.perf_counter()
+    ss.simulate_many(damping_ratio=np.linspace(0.0, 1.0, 10**6), **kwargs)
+    million = time.perf_counter() - start
+    zeta = np.linspace(0.0, 1.0, 2 * 10**7)  # 20 times that
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        ss.simulate_many(damping_ratio=zeta, **kwargs)
+    timer.join()
+    # A signal pending at the end of a finished call would raise too: the call
+    # stopped at a batch, well before the 20 million designs were done.
+    assert time.perf_counter() - start < 0.5 + 8 * million
