@@ -72,6 +72,9 @@ impl Problem {
     }
 }
 
+/// What a pickled [`Problem`] holds: its text, origin, base directory and overrides as written.
+type Parts = (String, String, PathBuf, Vec<String>);
+
 #[pymethods]
 impl Problem {
     /// A problem from the text of a problem file (TOML); relative paths in it
@@ -103,6 +106,35 @@ impl Problem {
     #[getter]
     fn origin(&self) -> &str {
         &self.origin
+    }
+
+    /// Pickling (a Problem sent to a Dask or multiprocessing worker): its text, origin,
+    /// base directory and overrides as written.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Parts)> {
+        let p = slf.get();
+        let set = p.overrides.iter().map(|o| o.written().to_string()).collect();
+        Ok((
+            slf.getattr("_restore")?,
+            (p.text.clone(), p.origin.clone(), p.base.clone(), set),
+        ))
+    }
+
+    /// The inverse of `__reduce__`.
+    #[staticmethod]
+    fn _restore(text: String, origin: String, base: PathBuf, set: Vec<String>) -> PyResult<Problem> {
+        let overrides = set
+            .iter()
+            .map(|s| {
+                s.parse()
+                    .map_err(|message: String| ProblemError::new_err(format!("--set {s}: {message}")))
+            })
+            .collect::<PyResult<_>>()?;
+        Ok(Problem {
+            text,
+            origin,
+            base,
+            overrides,
+        })
     }
 
     fn __repr__(&self) -> String {

@@ -93,3 +93,12 @@ def test_results_are_plain_python_objects():
 def test_unknown_then_is_refused():
     with pytest.raises(ss.ProblemError, match="then"):
         ss.identify(ss.load("problems/identify-rig.toml"), then="sweep")
+
+
+def test_a_problem_pickles_with_its_overrides():
+    import pickle
+
+    p = ss.load("problems/seed-sample.toml", set={"system.damping_ratio": 0.2})
+    again = pickle.loads(pickle.dumps(p))
+    assert repr(again) == repr(p)
+    assert ss.simulate(again) == ss.simulate(p)
