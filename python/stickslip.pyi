@@ -59,7 +59,8 @@ def series(problem: Problem, step: Optional[float] = None) -> Dict[str, np.ndarr
 def sweep(problem: Problem, threads: Optional[int] = None) -> Dict[str, np.ndarray]:
     """Every point of the problem's ``[sweep]`` grid: one 1-D array per column of
     ``stickslip sweep``'s CSV (the swept parameters, then the metrics; NaN where a
-    metric is undetermined). ``pandas.DataFrame(ss.sweep(p))`` is the CSV."""
+    metric is undetermined). ``pandas.DataFrame(ss.sweep(p))`` is the CSV at full
+    precision (the CSV rounds to 12 significant digits). Ctrl-C stops it."""
 
 def simulate_many(
     *,
@@ -83,7 +84,8 @@ def simulate_many(
     broadcast shape per metric: floats (NaN where undetermined), ``stick_count``
     int64, ``stick_slip`` bool, ``steady_sliding`` 1.0/0.0/NaN. Runs on ``threads``
     worker threads (default all cores) without the GIL; the result is the same for
-    any thread count. A bad element raises ProblemError naming its index."""
+    any thread count. A bad element raises ProblemError naming its index; Ctrl-C
+    stops it between batches; at most 3e7 designs per call."""
 
 def margin(problem: Problem) -> float:
     """The velocity margin v_min/u of the problem's design (> 0: no stick-slip)."""

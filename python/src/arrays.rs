@@ -2,7 +2,7 @@
 //! `simulate_many`, and the broadcasting of `simulate_many`'s arguments.
 
 use numpy::{PyArray1, PyReadonlyArray1};
-use pyo3::exceptions::{PyRuntimeError, PyTypeError};
+use pyo3::exceptions::{PyMemoryError, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use rayon::prelude::*;
@@ -23,8 +23,9 @@ use crate::ProblemError;
 /// beyond it, `simulate_many` in chunks or `stickslip sweep --format parquet`.
 const MAX_SWEEP_POINTS: u64 = 10_000_000;
 
-/// The most designs of one `simulate_many` call (about 8 GB of inputs and results).
-const MAX_ELEMENTS: usize = 100_000_000;
+/// The most designs of one `simulate_many` call: at most 10 inputs and 11
+/// results of 8 bytes each, about 5 GB (call it on chunks for more).
+const MAX_ELEMENTS: usize = 30_000_000;
 
 /// Designs of `simulate_many` computed between two checks for a signal (about 0.1 s of work).
 const BATCH: usize = 1 << 18;
@@ -42,6 +43,19 @@ pub enum Column {
     Flag(Vec<bool>),
     /// Names (a series' mode).
     Text(Vec<&'static str>),
+}
+
+impl Column {
+    /// Room for `more` values, or a MemoryError (not an abort) when there is none.
+    fn reserve(&mut self, more: usize) -> PyResult<()> {
+        let reserved = match self {
+            Column::Float(v) => v.try_reserve_exact(more),
+            Column::Count(v) => v.try_reserve_exact(more),
+            Column::Flag(v) => v.try_reserve_exact(more),
+            Column::Text(v) => v.try_reserve_exact(more),
+        };
+        reserved.map_err(|_| PyMemoryError::new_err(format!("no memory for {more} results")))
+    }
 }
 
 /// The nine metric columns, filled one design at a time.
@@ -109,10 +123,12 @@ pub fn series<'py>(py: Python<'py>, samples: &[State]) -> PyResult<Bound<'py, Py
 }
 
 /// Every point of the problem's sweep: the names of the CSV's columns and the columns.
+/// `stop` is asked after every chunk of points whether to stop (a signal in Python).
 pub fn sweep_columns(
     spec: &ProblemSpec,
     overrides: &[Override],
     threads: Option<usize>,
+    stop: &dyn Fn() -> Result<(), Error>,
 ) -> Result<(Vec<String>, Vec<Column>), Error> {
     spec.refuse_overrides_of_axes(overrides, &["sweep"])?;
     let sweep = Sweep::from_spec(spec)?;
@@ -143,7 +159,7 @@ pub fn sweep_columns(
                 .for_each(|(column, &v)| column.push(v));
             push_metrics(&mut metrics, m);
         }
-        Ok(())
+        stop()
     };
     sweep.evaluate_points(0..total, &workers, &mut drain, &|_| {})?;
     let mut columns: Vec<Column> = parameters.into_iter().map(Column::Float).collect();
@@ -186,6 +202,15 @@ fn broadcast<'py>(
     let mut arrays = Vec::new();
     for (name, value) in given {
         if let Some(value) = value {
+            if numpy
+                .getattr("ma")?
+                .call_method1("isMaskedArray", (value,))?
+                .is_truthy()?
+            {
+                return Err(PyTypeError::new_err(format!(
+                    "simulate_many: {name} is a masked array: fill it first ({name}.filled(...)), its mask would be lost"
+                )));
+            }
             let array = numpy.call_method1("asarray", (value,))?;
             let dtype = array.getattr("dtype")?;
             let kind: String = dtype.getattr("kind")?.extract()?;
@@ -238,7 +263,11 @@ fn broadcast<'py>(
             .call_method1("ascontiguousarray", (b, numpy.getattr("float64")?))?
             .call_method0("ravel")?;
         let flat: PyReadonlyArray1<f64> = flat.extract()?;
-        values.push((*name, flat.as_slice()?.to_vec()));
+        let mut copy = Vec::new();
+        copy.try_reserve_exact(count)
+            .map_err(|_| PyMemoryError::new_err(format!("simulate_many: no memory for {count} values of {name}")))?;
+        copy.extend_from_slice(flat.as_slice()?);
+        values.push((*name, copy));
     }
     let arguments = given
         .iter()
@@ -322,6 +351,28 @@ fn index_in(shape: &[usize], mut i: usize) -> String {
     )
 }
 
+/// A `threads=` argument: `None` for all cores, else a whole number the workers accept.
+pub fn threads_of(threads: Option<Bound<'_, PyAny>>) -> PyResult<Option<usize>> {
+    let Some(threads) = threads else {
+        return Ok(None);
+    };
+    let count = match threads.is_instance_of::<pyo3::types::PyBool>() {
+        true => None,
+        false => threads.extract::<i128>().ok(),
+    };
+    match count.and_then(|n| usize::try_from(n).ok()) {
+        Some(n) if n >= 1 => Ok(Some(n)),
+        _ => {
+            // The workers' own message for a bad count, with the value as given.
+            let value = threads.repr().map(|r| r.to_string()).unwrap_or_default();
+            Err(match Workers::new(Some(0)) {
+                Err(Error::Input(e)) => ProblemError::new_err(InputError { value, ..e }.to_string()),
+                _ => ProblemError::new_err(format!("threads = {value}: a whole number ≥ 1")),
+            })
+        }
+    }
+}
+
 /// `stickslip.simulate_many`: every metric of every element.
 pub fn simulate_many<'py>(
     py: Python<'py>,
@@ -335,46 +386,36 @@ pub fn simulate_many<'py>(
     let (arguments, shape) = broadcast(py, given)?;
     let count: usize = shape.iter().product();
     let workers = Workers::new(threads).map_err(|e| ProblemError::new_err(e.to_string()))?;
+    // Every metric, then the steady oscillation's as `simulate` gives them:
+    // whether the motion settles to sliding is 1.0 or 0.0, NaN where undetermined.
+    let mut columns = metric_columns(0);
+    columns.extend([Column::Float(Vec::new()), Column::Float(Vec::new())]);
+    for column in &mut columns {
+        column.reserve(count)?;
+    }
     // The designs in batches, without the GIL; between batches Python may
     // deliver a signal, so Ctrl-C stops a long call within a batch.
-    let mut metrics: Vec<Metrics> = Vec::with_capacity(count);
-    let mut outcome = Ok(());
     for start in (0..count).step_by(BATCH) {
         let batch = start..(start + BATCH).min(count);
-        let computed = py.detach(|| evaluate(&workers, &arguments, damper, batch));
-        match computed {
-            Ok(done) => metrics.extend(done),
-            Err(failure) => {
-                outcome = Err(failure);
-                break;
+        let done = py
+            .detach(|| evaluate(&workers, &arguments, damper, batch))
+            .map_err(|(i, e)| {
+                let message = format!("simulate_many: element {}: {e}", index_in(&shape, i));
+                match e.is_input_error() {
+                    true => ProblemError::new_err(message),
+                    false => PyRuntimeError::new_err(message),
+                }
+            })?;
+        let (metrics, oscillation) = columns.split_at_mut(METRIC_NAMES.len());
+        for m in &done {
+            push_metrics(metrics, m);
+            if let [Column::Float(amplitude), Column::Float(settles)] = oscillation {
+                amplitude.push(m.velocity_amplitude.unwrap_or(f64::NAN));
+                settles.push(m.steady_sliding.map_or(f64::NAN, |s| f64::from(u8::from(s))));
             }
         }
         py.check_signals()?;
     }
-    outcome.map_err(|(i, e)| {
-        let message = format!("simulate_many: element {}: {e}", index_in(&shape, i));
-        if e.is_input_error() {
-            ProblemError::new_err(message)
-        } else {
-            PyRuntimeError::new_err(message)
-        }
-    })?;
-    let mut columns = metric_columns(count);
-    metrics.iter().for_each(|m| push_metrics(&mut columns, m));
-    // The steady oscillation's metrics too, as `simulate` gives them; whether
-    // the motion settles to sliding is 1.0 or 0.0, NaN where undetermined.
-    columns.push(Column::Float(
-        metrics
-            .iter()
-            .map(|m| m.velocity_amplitude.unwrap_or(f64::NAN))
-            .collect(),
-    ));
-    columns.push(Column::Float(
-        metrics
-            .iter()
-            .map(|m| m.steady_sliding.map_or(f64::NAN, |s| f64::from(u8::from(s))))
-            .collect(),
-    ));
     let names: Vec<String> = METRIC_NAMES
         .iter()
         .chain(OSCILLATION_METRICS.iter().map(|(n, _)| n))

@@ -81,6 +81,12 @@ impl Problem {
     /// (a measurement's `file`) are taken from the current directory.
     #[staticmethod]
     fn from_toml(text: String) -> PyResult<Problem> {
+        if text.len() as u64 > MAX_PROBLEM_FILE {
+            return Err(ProblemError::new_err(format!(
+                "problem text of {} bytes: at most {MAX_PROBLEM_FILE} bytes, as for a problem file",
+                text.len()
+            )));
+        }
         let problem = Problem {
             text,
             origin: "<problem text>".into(),
@@ -161,6 +167,12 @@ fn to_python(error: Error, message: String) -> PyErr {
     }
 }
 
+/// The exception for an error that names its own origin (an argument).
+fn raised(error: Error) -> PyErr {
+    let message = error.to_string();
+    to_python(error, message)
+}
+
 /// `work`, with a panic raised as `RuntimeError` rather than crossing into Python.
 fn guarded<T>(work: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
     catch_unwind(AssertUnwindSafe(work)).unwrap_or_else(|panic| {
@@ -184,19 +196,25 @@ fn overrides_of(fields: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<Override>> {
         .iter()
         .map(|(path, value)| {
             let path: String = path.extract()?;
-            let written = format!("{path}={}", toml_text(&value)?);
-            written
-                .parse::<Override>()
-                .map_err(|message| ProblemError::new_err(format!("--set {written}: {message}")))
+            override_of(&path, to_toml(&value)?)
         })
         .collect()
 }
 
-/// A Python value as TOML text: numbers, booleans, strings and lists of them.
-fn toml_text(value: &Bound<'_, PyAny>) -> PyResult<String> {
-    Ok(to_toml(value)?.to_string())
+/// The override `path=value`, as `--set` would write it.
+fn override_of(path: &str, value: toml::Value) -> PyResult<Override> {
+    if path.contains('=') || path.chars().any(char::is_whitespace) {
+        return Err(ProblemError::new_err(format!(
+            "{path:?}: not a parameter path such as system.mass (no `=`, no spaces)"
+        )));
+    }
+    let written = format!("{path}={value}");
+    written
+        .parse::<Override>()
+        .map_err(|message| ProblemError::new_err(format!("--set {written}: {message}")))
 }
 
+/// A Python value as a TOML value: numbers, booleans, strings and lists of them.
 fn to_toml(value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     if let Ok(b) = value.extract::<bool>() {
         if value.is_instance_of::<pyo3::types::PyBool>() {
@@ -214,13 +232,20 @@ fn to_toml(value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     if let Ok(s) = value.extract::<String>() {
         return Ok(toml::Value::String(s));
     }
+    if let Ok(table) = value.cast::<PyDict>() {
+        let mut out = toml::Table::new();
+        for (k, v) in table.iter() {
+            out.insert(k.extract::<String>()?, to_toml(&v)?);
+        }
+        return Ok(toml::Value::Table(out));
+    }
     if let Ok(list) = value.cast::<PyList>() {
         return Ok(toml::Value::Array(
             list.iter().map(|v| to_toml(&v)).collect::<PyResult<_>>()?,
         ));
     }
     Err(ProblemError::new_err(format!(
-        "{}: not a number, a boolean, a string or a list of them",
+        "{}: not a number, a boolean, a string, or a list or dict of them",
         value.repr().map(|r| r.to_string()).unwrap_or_default()
     )))
 }
@@ -233,10 +258,11 @@ fn from_json<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
 /// Read a problem file, with `set` applied as `--set` overrides in order.
 #[pyfunction]
 #[pyo3(signature = (path, set = None))]
-fn load(path: PathBuf, set: Option<&Bound<'_, PyDict>>) -> PyResult<Problem> {
+fn load(py: Python<'_>, path: PathBuf, set: Option<&Bound<'_, PyDict>>) -> PyResult<Problem> {
     guarded(|| {
         let origin = path.display().to_string();
-        let text = read_capped(&path, MAX_PROBLEM_FILE).map_err(|e| {
+        // Without the GIL: a path that blocks (a FIFO) holds up no other thread.
+        let text = py.detach(|| read_capped(&path, MAX_PROBLEM_FILE)).map_err(|e| {
             let message = commands::message(&e, &origin, &[]);
             to_python(e, message)
         })?;
@@ -267,9 +293,7 @@ fn simulate<'py>(py: Python<'py>, problem: &Problem) -> PyResult<Bound<'py, PyAn
 fn series<'py>(py: Python<'py>, problem: &Problem, step: Option<f64>) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
         let problem = match step {
-            Some(step) => problem.overridden(vec![format!("simulation.output_step={step:?}")
-                .parse()
-                .map_err(PyValueError::new_err)?])?,
+            Some(step) => problem.overridden(vec![override_of("simulation.output_step", toml::Value::Float(step))?])?,
             None => problem.clone(),
         };
         let samples = py.detach(|| {
@@ -287,10 +311,24 @@ fn series<'py>(py: Python<'py>, problem: &Problem, step: Option<f64>) -> PyResul
 /// column of `stickslip sweep`'s CSV (the swept parameters, then the metrics).
 #[pyfunction]
 #[pyo3(signature = (problem, threads = None))]
-fn sweep<'py>(py: Python<'py>, problem: &Problem, threads: Option<usize>) -> PyResult<Bound<'py, PyDict>> {
+fn sweep<'py>(py: Python<'py>, problem: &Problem, threads: Option<Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
-        let (names, columns) =
-            py.detach(|| problem.with_spec(|spec| arrays::sweep_columns(spec, &problem.overrides, threads)))?;
+        let threads = arrays::threads_of(threads)?;
+        // Between chunks the sweep takes the GIL for a moment, so that Ctrl-C stops it.
+        let signal: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
+        let stop = || match Python::attach(|py| py.check_signals()) {
+            Ok(()) => Ok(()),
+            Err(e) => {
+                *signal.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                Err(Error::NoAnswer("interrupted".into()))
+            }
+        };
+        let swept =
+            py.detach(|| problem.with_spec(|spec| arrays::sweep_columns(spec, &problem.overrides, threads, &stop)));
+        if let Some(e) = signal.lock().unwrap_or_else(|p| p.into_inner()).take() {
+            return Err(e);
+        }
+        let (names, columns) = swept?;
         arrays::columns_dict(py, &names, columns, &[])
     })
 }
@@ -357,6 +395,11 @@ fn compare<'py>(py: Python<'py>, problem: &Problem, models: Option<Vec<String>>)
         let models: Option<Vec<FrictionModel>> = models
             .map(|names| names.iter().map(|n| model_named(n)).collect::<PyResult<_>>())
             .transpose()?;
+        if models.as_ref().is_some_and(Vec::is_empty) {
+            return Err(ProblemError::new_err(
+                "models = []: at least one friction model (stiction, stribeck, lugre); None for the file's own and every other it has the keys for",
+            ));
+        }
         let json = py.detach(|| {
             problem.with_spec(|spec| {
                 let models = models.unwrap_or_else(|| query::compare::default_models(spec).0);
@@ -388,6 +431,7 @@ fn model_named(name: &str) -> PyResult<FrictionModel> {
 #[pyo3(signature = (problem, out = PathBuf::from("report")))]
 fn report(py: Python<'_>, problem: &Problem, out: PathBuf) -> PyResult<Vec<String>> {
     guarded(|| {
+        files::refuse_empty(&out).map_err(raised)?;
         let mut command = format!("stickslip report {}", problem.origin);
         for o in &problem.overrides {
             command.push_str(&format!(" --set {}", o.written()));
@@ -426,11 +470,18 @@ fn identify<'py>(
                 )))
             }
         };
+        if let Some(dir) = &out {
+            files::refuse_empty(dir).map_err(raised)?;
+        }
         let json = py.detach(|| {
             problem.with_spec(|spec| {
                 let answer = query::identify::identify(spec, &problem.base)?;
                 let follow_up = match query {
-                    Some(q) => Some((q, commands::identify::then(&answer, q)?)),
+                    Some(q) => Some((
+                        q,
+                        commands::identify::then(&answer, q)
+                            .map_err(|e| Error::NoAnswer(format!("then={:?}: {e}", q.name())))?,
+                    )),
                     None => None,
                 };
                 if let Some(dir) = &out {
@@ -469,9 +520,10 @@ fn simulate_many<'py>(
     static_ratio: Option<Bound<'py, PyAny>>,
     static_force: Option<Bound<'py, PyAny>>,
     damper: String,
-    threads: Option<usize>,
+    threads: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
+        let threads = arrays::threads_of(threads)?;
         let given = [
             ("mass", mass),
             ("stiffness", stiffness),

@@ -114,7 +114,7 @@ def test_bad_elements_shapes_and_dtypes():
         ss.simulate_many(**base, damper="wall")
     with pytest.raises(ss.ProblemError, match="threads = 0"):
         ss.simulate_many(**base, threads=0)
-    with pytest.raises(ss.ProblemError, match="at most 100000000"):
+    with pytest.raises(ss.ProblemError, match="at most 30000000"):
         ss.simulate_many(**{**base, "mass": np.broadcast_to(1.0, (20000, 10000))})
     with pytest.raises(TypeError):
         ss.simulate_many(1.0)
@@ -148,3 +148,31 @@ def test_ctrl_c_stops_a_long_call():
     # A signal pending at the end of a finished call would raise too: the call
     # stopped at a batch, well before the 20 million designs were done.
     assert time.perf_counter() - start < 0.5 + 8 * million
+
+
+def test_masked_arrays_are_refused():
+    masked = np.ma.masked_array([1.0, 2.0], mask=[False, True])
+    with pytest.raises(TypeError, match="masked array"):
+        ss.simulate_many(mass=masked, stiffness=2.0, damping_ratio=0.1, drive_velocity=0.1, mu=0.1, static_ratio=1.5)
+
+
+def test_ctrl_c_stops_a_long_sweep():
+    import os
+    import signal
+    import threading
+    import time
+
+    def swept(steps):
+        axis = {"from": 0.0, "to": 1.0, "steps": steps}
+        return ss.load("problems/seed-sample.toml", set={"sweep.system.damping_ratio": axis})
+
+    start = time.perf_counter()
+    ss.sweep(swept(10**5))
+    tenth = time.perf_counter() - start
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        ss.sweep(swept(4 * 10**6))  # 40 times the first
+    timer.join()
+    assert time.perf_counter() - start < 0.3 + 10 * tenth

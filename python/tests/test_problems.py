@@ -102,3 +102,34 @@ def test_a_problem_pickles_with_its_overrides():
     again = pickle.loads(pickle.dumps(p))
     assert repr(again) == repr(p)
     assert ss.simulate(again) == ss.simulate(p)
+
+
+def test_hostile_arguments_are_refused_clearly(cli, tmp_path):
+    p = ss.load("problems/seed-sample.toml")
+    with pytest.raises(ss.ProblemError, match="not a parameter path"):
+        p.with_(**{"system.mass=3.0 #": 1})
+    with pytest.raises(ss.ProblemError, match="at least one friction model"):
+        ss.compare(p, models=[])
+    with pytest.raises(ss.ProblemError, match="a directory path"):
+        ss.report(ss.load("problems/guideline-report.toml"), out="")
+    with pytest.raises(ss.ProblemError, match="at most 16777216 bytes"):
+        ss.Problem.from_toml("#" * (16 * 2**20 + 1))
+    run = cli("simulate", "problems/seed-sample.toml", "--set", "simulation.output_step=nan", "--series", tmp_path / "s.csv")
+    with pytest.raises(ss.ProblemError) as raised:
+        ss.series(p, step=float("nan"))
+    assert str(raised.value) == run.message()
+    for threads in (True, 0, -1, 10**30, 2.5):
+        with pytest.raises(ss.ProblemError, match="threads = .*: must be a whole number from 1 to"):
+            ss.sweep(ss.load("problems/seed-sweep.toml"), threads=threads)
+
+
+def test_concurrent_reports_into_one_directory(tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    p = ss.load("problems/guideline-report.toml")
+    out = str(tmp_path / "report")
+    with ThreadPoolExecutor(4) as pool:
+        written = list(pool.map(lambda _: ss.report(p, out=out), range(4)))
+    assert all(w == written[0] for w in written)
+    assert sorted(x.name for x in (tmp_path / "report").iterdir()) == sorted(
+        x.rsplit("/", 1)[1] for x in written[0])
