@@ -191,6 +191,8 @@ pub mod numerics;
 pub mod problem;
 pub mod query;
 pub mod report;
+#[cfg(feature = "serve")]
+pub mod serve;
 
 pub use engine::exact::Motion;
 pub use engine::method::{Engine, Method, SimulationSpec};

@@ -7,8 +7,6 @@ mod cli;
 use cli::{exit_code, run, Cli};
 
 fn main() -> ExitCode {
-    // Before any thread starts, so that every thread inherits the blocked signals.
-    stickslip::io::files::clean_up_on_signals();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         // --help and --version go to stdout: a failure to write them is a failure.
@@ -25,6 +23,10 @@ fn main() -> ExitCode {
         }
         Err(e) => e.exit(),
     };
+    // Before any thread starts, so that every thread inherits the blocked signals.
+    if !cli.command.handles_signals() {
+        stickslip::io::files::clean_up_on_signals();
+    }
     let mut stdout = std::io::stdout().lock();
     // The last line may still sit in stdout's buffer: a failure to flush it is a failure to write.
     let result = run(&cli, &mut stdout).and_then(|()| {

@@ -23,6 +23,7 @@ const RANKS: &[(&str, u32)] = &[
     ("query", 5),
     ("report", 6),
     ("io", 7),
+    ("serve", 8),
 ];
 
 /// The binary's module tree below `src/main.rs`; it is not in the library.

@@ -11,6 +11,8 @@ mod identify;
 mod merge;
 mod report;
 mod safe_region;
+#[cfg(feature = "serve")]
+mod serve;
 mod shared;
 mod simulate;
 mod sweep;
@@ -93,6 +95,10 @@ pub enum Command {
     /// Join the outputs of a sharded sweep (`sweep --shard K/N --out DIR`) into one.
     #[command(after_help = "Example:\n  stickslip merge out/shard-1 out/shard-2 out/shard-3 --out out/all")]
     Merge(merge::MergeArgs),
+    /// The design explorer in the browser: a local HTTP server with the page and its JSON API.
+    #[cfg(feature = "serve")]
+    #[command(after_help = "Example:\n  stickslip serve problems/seed-sample.toml --port 8765")]
+    Serve(serve::ServeArgs),
 }
 
 /// Run a parsed command line, writing results to `stdout` and files atomically.
@@ -159,11 +165,23 @@ fn run_command(cli: &Cli, verbosity: Verbosity, stdout: &mut dyn Write) -> anyho
             let text = safe_region::safe_region(args)?;
             stdout.write_all(text.as_bytes()).map_err(stdout_error)?;
         }
+        #[cfg(feature = "serve")]
+        Command::Serve(args) => serve::serve(args)?,
     }
     Ok(())
 }
 
 impl Command {
+    /// Whether the command stops on Ctrl-C by itself (`serve` shuts down gracefully and
+    /// writes no files), so that the process-wide signal clean-up must not take the signal.
+    pub fn handles_signals(&self) -> bool {
+        #[cfg(feature = "serve")]
+        if matches!(self, Command::Serve(_)) {
+            return true;
+        }
+        false
+    }
+
     /// The problem file and `--set` overrides of a command that reads one.
     fn problem(&self) -> Option<(&Path, &[Override])> {
         let (file, overrides) = match self {
@@ -176,6 +194,8 @@ impl Command {
             Command::Identify(a) => (&a.problem.file, &a.problem.overrides),
             Command::Report(a) => (&a.file, &a.overrides),
             Command::Check(a) => (&a.file, &a.overrides),
+            #[cfg(feature = "serve")]
+            Command::Serve(a) => return a.file.as_deref().map(|file| (file, &[] as &[Override])),
             Command::Completions { .. } | Command::Schema | Command::Merge(_) => return None,
         };
         Some((file.as_path(), overrides.as_slice()))
