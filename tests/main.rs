@@ -27,6 +27,7 @@ mod report;
 mod report_honesty;
 mod report_provenance;
 mod schema;
+mod serve;
 mod sticking_time;
 mod sweep;
 mod throughput;

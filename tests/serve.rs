@@ -1,0 +1,416 @@
+//! `stickslip serve`: the API answers what the command line prints, refuses what it
+//! must, keeps its limits, and answers many clients at once. Each test starts the
+//! binary on an ephemeral port (`--port 0`, the port read from its first stderr line)
+//! and talks to it with a small HTTP/1.1 client on `std::net::TcpStream`.
+
+use crate::common;
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::process::{Child, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+/// A running `stickslip serve`, stopped (SIGTERM, then a wait) when dropped.
+struct Server {
+    child: Child,
+    port: u16,
+    stderr: std::sync::mpsc::Receiver<String>,
+}
+
+impl Server {
+    fn start(args: &[&str]) -> Server {
+        let mut child = std::process::Command::new(common::cargo_bin("stickslip"))
+            .arg("serve")
+            .args(args)
+            .args(["--port", "0"])
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+        let first = lines.next().expect("a first stderr line").unwrap();
+        let port = first
+            .strip_prefix("listening on http://127.0.0.1:")
+            .and_then(|rest| rest.strip_suffix('/'))
+            .unwrap_or_else(|| panic!("first stderr line: {first}"))
+            .parse()
+            .unwrap();
+        let (send, stderr) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in lines.map_while(Result::ok) {
+                if send.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        Server { child, port, stderr }
+    }
+
+    fn get(&self, path: &str) -> (u16, String) {
+        http(self.port, "GET", path, b"")
+    }
+
+    fn post(&self, path: &str, body: &str) -> (u16, String) {
+        http(self.port, "POST", path, body.as_bytes())
+    }
+
+    /// SIGTERM, and the exit status of the graceful shutdown.
+    fn stop(mut self) -> std::process::ExitStatus {
+        // SAFETY: a signal to our own child, by its id.
+        unsafe { libc_kill(self.child.id() as i32, 15) };
+        let started = Instant::now();
+        loop {
+            if let Some(status) = self.child.try_wait().unwrap() {
+                return status;
+            }
+            assert!(started.elapsed() < Duration::from_secs(10), "serve did not stop on SIGTERM");
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
+unsafe extern "C" {
+    #[link_name = "kill"]
+    fn libc_kill(pid: i32, signal: i32) -> i32;
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        if self.child.try_wait().ok().flatten().is_none() {
+            self.child.kill().ok();
+            self.child.wait().ok();
+        }
+    }
+}
+
+/// One HTTP/1.1 request with `Connection: close`; the status and the body.
+fn http(port: u16, method: &str, path: &str, body: &[u8]) -> (u16, String) {
+    let mut stream = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    stream.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
+    let head = format!(
+        "{method} {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n",
+        body.len()
+    );
+    stream.write_all(head.as_bytes()).unwrap();
+    // A body over the limit may be refused before it is all sent: the answer still comes.
+    let _ = stream.write_all(body);
+    let mut answer = Vec::new();
+    let _ = stream.read_to_end(&mut answer);
+    let text = String::from_utf8(answer).expect("a UTF-8 answer");
+    let (head, body) = text.split_once("\r\n\r\n").unwrap_or_else(|| panic!("no head in {text:?}"));
+    let status = head.split(' ').nth(1).unwrap().parse().unwrap();
+    let length = head
+        .lines()
+        .find_map(|l| l.to_ascii_lowercase().strip_prefix("content-length:").map(|v| v.trim().parse::<usize>().unwrap()));
+    if let Some(length) = length {
+        assert_eq!(body.len(), length, "the body's length is its Content-Length");
+    }
+    (status, body.to_string())
+}
+
+/// A shipped problem file as a request body: its TOML read as JSON, without the
+/// sections the server refuses (`[measurement]`, and `[identify]` that needs it).
+fn problem_json(name: &str) -> Value {
+    let text = std::fs::read_to_string(common::problem(name)).unwrap();
+    let mut value = serde_json::to_value(toml::from_str::<toml::Table>(&text).unwrap()).unwrap();
+    let sections = value.as_object_mut().unwrap();
+    sections.remove("measurement");
+    sections.remove("identify");
+    value
+}
+
+/// `stickslip ARGS` on a problem file stripped like [`problem_json`]: what the server is sent.
+fn cli_json(command: &str, name: &str, extra: &[&str]) -> String {
+    let dir = common::tempdir().unwrap();
+    let path = dir.path().join(name);
+    let toml_text = toml::to_string(&toml::Value::try_from(problem_json(name)).unwrap()).unwrap();
+    std::fs::write(&path, toml_text).unwrap();
+    let assert = common::stickslip().arg(command).arg(&path).args(["--format", "json"]).args(extra).assert().success();
+    String::from_utf8(assert.get_output().stdout.clone()).unwrap()
+}
+
+fn shipped_problems() -> Vec<String> {
+    common::names(&common::problem(""))
+        .into_iter()
+        .filter(|n| n.ends_with(".toml"))
+        .collect()
+}
+
+fn error_of(body: &str) -> String {
+    let value: Value = serde_json::from_str(body).unwrap_or_else(|e| panic!("{e}: {body}"));
+    value["error"].as_str().unwrap_or_else(|| panic!("no error in {body}")).to_string()
+}
+
+#[test]
+fn every_endpoint_answers_the_cli_json_for_the_shipped_problems() {
+    let server = Server::start(&[]);
+    let problems = shipped_problems();
+    assert!(problems.len() >= 10, "{problems:?}");
+    for name in &problems {
+        let body = problem_json(name).to_string();
+        let (status, answer) = server.post("/api/simulate", &body);
+        assert_eq!(status, 200, "{name}: {answer}");
+        assert_eq!(answer, cli_json("simulate", name, &[]), "{name}: /api/simulate");
+        let (status, answer) = server.post("/api/min-damping", &body);
+        assert_eq!(status, 200, "{name}: {answer}");
+        assert_eq!(answer, cli_json("min-damping", name, &[]), "{name}: /api/min-damping");
+    }
+    for name in ["design-slideway.toml"] {
+        let (status, answer) = server.post("/api/design", &problem_json(name).to_string());
+        assert_eq!(status, 200, "{name}: {answer}");
+        assert_eq!(answer, cli_json("design", name, &[]), "{name}: /api/design");
+    }
+    for name in ["seed-sweep.toml"] {
+        let (status, answer) = server.post("/api/sweep", &problem_json(name).to_string());
+        assert_eq!(status, 200, "{name}: {answer}");
+        assert_eq!(answer, cli_json("sweep", name, &[]), "{name}: /api/sweep");
+    }
+    let (status, schema) = server.get("/api/schema");
+    assert_eq!(status, 200);
+    let printed = common::stickslip().arg("schema").assert().success();
+    assert_eq!(schema.as_bytes(), printed.get_output().stdout.as_slice());
+    // The starting problem is the file the server was given (the seed sample by default).
+    let (status, problem) = server.get("/api/problem");
+    assert_eq!(status, 200);
+    assert_eq!(serde_json::from_str::<Value>(&problem).unwrap(), problem_json("seed-sample.toml"));
+    assert!(server.stop().success(), "a graceful shutdown exits 0");
+}
+
+#[test]
+fn a_problem_given_on_the_command_line_is_the_starting_problem() {
+    let server = Server::start(&[common::problem("identify-rig.toml").to_str().unwrap()]);
+    let (_, problem) = server.get("/api/problem");
+    let problem: Value = serde_json::from_str(&problem).unwrap();
+    // Without the measurement, which no request may carry.
+    assert_eq!(problem, problem_json("identify-rig.toml"));
+    assert!(problem.get("measurement").is_none());
+    let (status, _) = server.post("/api/simulate", &problem.to_string());
+    assert_eq!(status, 200);
+}
+
+#[test]
+fn the_series_is_the_cli_series() {
+    let server = Server::start(&[]);
+    let mut body = problem_json("seed-sample.toml");
+    body["series"] = Value::Bool(true);
+    let (status, answer) = server.post("/api/simulate", &body.to_string());
+    assert_eq!(status, 200, "{answer}");
+    let answer: Value = serde_json::from_str(&answer).unwrap();
+    let metrics: Value = serde_json::from_str(&cli_json("simulate", "seed-sample.toml", &[])).unwrap();
+    assert_eq!(answer["metrics"], metrics);
+    let dir = common::tempdir().unwrap();
+    let csv_path = dir.path().join("series.csv");
+    common::stickslip()
+        .args(["simulate", common::problem("seed-sample.toml").to_str().unwrap(), "--series"])
+        .arg(&csv_path)
+        .assert()
+        .success();
+    let csv = std::fs::read_to_string(&csv_path).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let series = &answer["series"];
+    assert_eq!(series["t"].as_array().unwrap().len(), rows.len());
+    assert!(rows.len() > 1000);
+    for (i, row) in rows.iter().enumerate() {
+        for (column, key) in ["t", "x", "v", "friction"].iter().enumerate() {
+            let csv_value: f64 = row[column].parse().unwrap();
+            let json_value = series[key][i].as_f64().unwrap();
+            // The CSV has 12 significant digits.
+            assert!(
+                (csv_value - json_value).abs() <= 1e-11 * json_value.abs().max(1e-300) + 1e-300,
+                "row {i} {key}: {csv_value} vs {json_value}"
+            );
+        }
+        assert_eq!(series["mode"][i], row[4]);
+    }
+}
+
+#[test]
+fn bad_input_gets_the_cli_message_and_its_status() {
+    let server = Server::start(&[]);
+    // The same bad value through the command line and the API.
+    let mut body = problem_json("seed-sample.toml");
+    body["system"]["mass"] = serde_json::json!(-1.0);
+    let (status, answer) = server.post("/api/simulate", &body.to_string());
+    assert_eq!(status, 400, "{answer}");
+    let cli = common::stickslip()
+        .args(["simulate", common::problem("seed-sample.toml").to_str().unwrap(), "--set", "system.mass=-1"])
+        .assert()
+        .code(2);
+    let stderr = String::from_utf8(cli.get_output().stderr.clone()).unwrap();
+    let cli_message = stderr.trim().strip_prefix("error: --set system.mass=-1: ").unwrap();
+    assert_eq!(error_of(&answer), cli_message);
+    // An unknown section: the parser's own message.
+    let (status, answer) = server.post("/api/min-damping", r#"{"sytem": {"mass": 1.0}}"#);
+    assert_eq!(status, 400);
+    assert!(error_of(&answer).contains("unknown field `sytem`"), "{answer}");
+    // Not JSON, not an object.
+    for body in ["{", "[1]", "3"] {
+        let (status, answer) = server.post("/api/simulate", body);
+        assert_eq!(status, 400, "{body}: {answer}");
+        assert!(error_of(&answer).contains("the request body"), "{answer}");
+    }
+    // A flag of the wrong type.
+    let mut body = problem_json("seed-sample.toml");
+    body["series"] = serde_json::json!("yes");
+    let (status, answer) = server.post("/api/simulate", &body.to_string());
+    assert_eq!((status, error_of(&answer).starts_with("series = \"yes\"")), (400, true), "{answer}");
+}
+
+#[test]
+fn no_request_reads_or_writes_a_file() {
+    let server = Server::start(&[]);
+    let mut with_measurement = problem_json("seed-sample.toml");
+    with_measurement["measurement"] = serde_json::json!({ "file": "/etc/passwd", "time": "t" });
+    let mut with_path = problem_json("seed-sample.toml");
+    with_path["report"] = serde_json::json!({ "out": "/tmp/anything" });
+    for endpoint in ["/api/simulate", "/api/min-damping", "/api/design", "/api/sweep"] {
+        let (status, answer) = server.post(endpoint, &with_measurement.to_string());
+        assert_eq!(status, 400, "{endpoint}: {answer}");
+        assert!(error_of(&answer).contains("the server reads no files"), "{answer}");
+        let (status, answer) = server.post(endpoint, &with_path.to_string());
+        assert_eq!(status, 400, "{endpoint}: {answer}");
+        assert!(error_of(&answer).starts_with("report.out = "), "{answer}");
+    }
+}
+
+#[test]
+fn limits_of_size_paths_and_sweeps() {
+    let server = Server::start(&[]);
+    let (status, answer) = server.get("/nowhere");
+    assert_eq!(status, 404);
+    assert!(error_of(&answer).contains("/nowhere"));
+    let (status, answer) = server.post("/api/simulate", &" ".repeat((1 << 20) + 1));
+    assert_eq!(status, 413, "{answer}");
+    assert!(error_of(&answer).contains("1048576 bytes"));
+    // Just under the limit is read (and refused for what it is, not for its size).
+    let (status, _) = server.post("/api/simulate", &" ".repeat((1 << 20) - 10));
+    assert_eq!(status, 400);
+    // A grid of 101 × 1000 points is over the cap; the message names both numbers.
+    let mut body = problem_json("seed-sample.toml");
+    body["sweep"] = serde_json::json!({
+        "system.damping_ratio": { "from": 0.0, "to": 0.5, "steps": 101 },
+        "friction": { "static_ratio": { "from": 1.1, "to": 2.0, "steps": 1000 } },
+    });
+    let (status, answer) = server.post("/api/sweep", &body.to_string());
+    assert_eq!(status, 400, "{answer}");
+    let message = error_of(&answer);
+    assert!(message.contains("101000 points") && message.contains("at most 100000"), "{message}");
+    // 100 × 1000 is at the cap and answered.
+    body["sweep"]["system.damping_ratio"]["steps"] = serde_json::json!(100);
+    let (status, answer) = server.post("/api/sweep", &body.to_string());
+    assert_eq!(status, 200, "{answer}");
+    assert_eq!(serde_json::from_str::<Value>(&answer).unwrap().as_array().unwrap().len(), 100_000);
+}
+
+#[test]
+fn a_slow_request_times_out_without_blocking_the_others() {
+    let server = Server::start(&["--timeout", "2"]);
+    // LuGre integrated numerically at 100,000 points: far beyond 2 s.
+    let mut slow = problem_json("lugre-1995.toml");
+    slow["sweep"] = serde_json::json!({
+        "system": { "damping_ratio": { "from": 0.0, "to": 0.5, "steps": 1000 } },
+        "friction": { "static_ratio": { "from": 1.1, "to": 2.0, "steps": 100 } },
+    });
+    let port = server.port;
+    let started = Instant::now();
+    let slow_request = std::thread::spawn(move || http(port, "POST", "/api/sweep", slow.to_string().as_bytes()));
+    std::thread::sleep(Duration::from_millis(200));
+    let fast = problem_json("seed-sample.toml").to_string();
+    let expected = cli_json("simulate", "seed-sample.toml", &[]);
+    let mut answered_while_slow = 0;
+    while !slow_request.is_finished() && answered_while_slow < 20 {
+        let sent = Instant::now();
+        let (status, answer) = server.post("/api/simulate", &fast);
+        assert_eq!((status, answer.as_str()), (200, expected.as_str()));
+        assert!(sent.elapsed() < Duration::from_secs(1), "a fast request waited {:?}", sent.elapsed());
+        answered_while_slow += 1;
+    }
+    assert_eq!(answered_while_slow, 20, "fast requests answered while the slow one ran");
+    let (status, answer) = slow_request.join().unwrap();
+    let took = started.elapsed();
+    assert_eq!(status, 503, "{answer}");
+    assert!(error_of(&answer).contains("took longer than 2 s"), "{answer}");
+    assert!(took >= Duration::from_secs(2) && took < Duration::from_secs(5), "{took:?}");
+}
+
+#[test]
+fn two_thousand_requests_from_sixteen_clients() {
+    let server = Server::start(&[]);
+    let names = ["seed-sample.toml", "min-damping.toml", "safe-region.toml", "tolerable-stick.toml"];
+    let cases: Vec<(String, String)> = names
+        .iter()
+        .map(|n| (problem_json(n).to_string(), cli_json("simulate", n, &[])))
+        .collect();
+    let cases = std::sync::Arc::new(cases);
+    let port = server.port;
+    let started = Instant::now();
+    let clients: Vec<_> = (0..16)
+        .map(|client| {
+            let cases = cases.clone();
+            std::thread::spawn(move || {
+                (0..125)
+                    .map(|i| {
+                        let (body, expected) = &cases[(client + i) % cases.len()];
+                        let sent = Instant::now();
+                        let (status, answer) = http(port, "POST", "/api/simulate", body.as_bytes());
+                        let latency = sent.elapsed();
+                        assert_eq!((status, &answer), (200, expected));
+                        latency
+                    })
+                    .collect::<Vec<_>>()
+            })
+        })
+        .collect();
+    let mut latencies: Vec<Duration> = clients.into_iter().flat_map(|c| c.join().unwrap()).collect();
+    let wall = started.elapsed();
+    assert_eq!(latencies.len(), 2000);
+    latencies.sort();
+    let p50 = latencies[999];
+    let p99 = latencies[1979];
+    eprintln!(
+        "serve load test: 2000 /api/simulate from 16 clients in {wall:?}: p50 {p50:?}, p99 {p99:?}, max {:?}",
+        latencies[1999]
+    );
+    assert!(p99 < Duration::from_secs(2), "p99 {p99:?}");
+    // Nothing went to stderr but the start-up lines: no request made the server complain.
+    let extra: Vec<String> = server.stderr.try_iter().filter(|l| !l.starts_with("press Ctrl-C")).collect();
+    assert!(extra.is_empty(), "{extra:?}");
+}
+
+#[test]
+fn a_non_loopback_host_is_warned_about() {
+    let mut child = std::process::Command::new(common::cargo_bin("stickslip"))
+        .args(["serve", "--host", "0.0.0.0", "--port", "0"])
+        .stdin(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    let first = lines.next().unwrap().unwrap();
+    let second = lines.next().unwrap().unwrap();
+    child.kill().ok();
+    child.wait().ok();
+    assert!(first.starts_with("listening on http://0.0.0.0:"), "{first}");
+    assert!(second.contains("no authentication"), "{second}");
+}
+
+#[test]
+fn a_bad_starting_problem_or_flag_is_exit_2() {
+    let dir = common::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    std::fs::write(&path, "[system]\nmass = -1.0\n").unwrap();
+    common::stickslip()
+        .arg("serve")
+        .arg(&path)
+        .assert()
+        .code(2)
+        .stderr(common::contains("system.mass = -1"));
+    common::stickslip()
+        .args(["serve", "--timeout", "0"])
+        .assert()
+        .code(2)
+        .stderr(common::contains("--timeout"));
+}
