@@ -109,6 +109,7 @@ pub fn app(settings: Settings) -> Result<Router, Error> {
         .route("/api/min-damping", post(min_damping))
         .route("/api/design", post(design))
         .route("/api/sweep", post(sweep))
+        .route("/api/problem-file", post(problem_file))
         .fallback(not_found)
         .layer(DefaultBodyLimit::max(MAX_BODY))
         .with_state(shared))
@@ -200,7 +201,7 @@ async fn not_found(uri: axum::http::Uri) -> Failure {
         status: StatusCode::NOT_FOUND,
         message: format!(
             "no such page: {} (the page is /, the API /api/simulate, /api/min-damping, /api/design, \
-             /api/safe-region, /api/sweep, /api/report, /api/problem and /api/schema)",
+             /api/safe-region, /api/sweep, /api/report, /api/problem-file, /api/problem and /api/schema)",
             uri.path()
         ),
     }
@@ -416,6 +417,17 @@ async fn simulate(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRe
         Ok(Answer::json(answer.to_string() + "\n"))
     })
     .await
+}
+
+/// `POST /api/problem-file`: the request's problem as the TOML text that the server
+/// reads (checked: a problem that is not valid is a 400), for "download problem file".
+async fn problem_file(body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
+    let request = body_problem(body, &[])?;
+    ProblemSpec::parse(&request.text, ORIGIN, &[])?.validate()?;
+    Ok(Answer {
+        media_type: "application/toml",
+        text: format!("# A stickslip problem file, saved from the design explorer (stickslip serve).\n{}", request.text),
+    })
 }
 
 /// `POST /api/min-damping`: as `stickslip min-damping --format json` (the margin is `design.margin`).

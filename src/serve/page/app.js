@@ -1,0 +1,561 @@
+// The design explorer: sliders over the problem, the server's answers drawn on the
+// page's own canvas plotter (time response, gauge) and the server's own SVG figures
+// (universal chart, safe region). Every request body is the problem as JSON, with the
+// sections and keys of the problem file.
+'use strict';
+
+const $ = (id) => document.getElementById(id);
+
+// The parameters on sliders: a path in the problem, a scale, and for which models.
+const PARAMS = [
+  { path: 'system.mass', label: 'mass m', unit: 'kg', scale: 'log' },
+  { path: 'system.stiffness', label: 'stiffness k', unit: 'N/m', scale: 'log' },
+  { path: 'system.damping_ratio', label: 'damping ratio ζ', unit: '', scale: 'lin', min: 0, max: 1 },
+  { path: 'system.drive_velocity', label: 'drive velocity u', unit: 'm/s', scale: 'log' },
+  { path: 'friction.mu', label: 'friction coefficient μ', unit: '', scale: 'log' },
+  { path: 'friction.static_ratio', label: 'F_s / F_c', unit: '', scale: 'lin', min: 1, max: 3 },
+  { path: 'friction.stribeck_velocity', label: 'Stribeck velocity v_s', unit: 'm/s', scale: 'log', models: ['stribeck', 'lugre'], initial: 0.01 },
+  { path: 'friction.stribeck_exponent', label: 'Stribeck exponent δ', unit: '', scale: 'lin', min: 0.5, max: 4, models: ['stribeck'], initial: 2 },
+  { path: 'friction.viscous', label: 'viscous friction σ_v', unit: 'N·s/m', scale: 'lin', min: 0, max: 2, models: ['stribeck'], initial: 0 },
+  { path: 'friction.sigma0', label: 'bristle stiffness σ0', unit: 'N/m', scale: 'log', models: ['lugre'], initial: 1e5 },
+  { path: 'friction.sigma1', label: 'bristle damping σ1', unit: 'N·s/m', scale: 'log', models: ['lugre'], initial: 316.2 },
+  { path: 'friction.sigma2', label: 'viscous friction σ2', unit: 'N·s/m', scale: 'lin', min: 0, max: 2, models: ['lugre'], initial: 0.4 },
+  { path: 'friction.stuck_velocity', label: 'stuck below |v|', unit: 'm/s', scale: 'log', models: ['lugre'], initial: 1e-4 },
+];
+
+// Which [friction] keys each model takes beside μ and F_s/F_c.
+const MODEL_KEYS = {
+  stiction: [],
+  stribeck: ['stribeck_velocity', 'stribeck_exponent', 'viscous'],
+  lugre: ['sigma0', 'sigma1', 'sigma2', 'stribeck_velocity', 'stuck_velocity'],
+};
+
+const MAP_AXES = ['system.damping_ratio', 'friction.static_ratio', 'system.drive_velocity', 'friction.mu', 'system.mass', 'system.stiffness'];
+
+const METRICS = [
+  ['stick_slip', 'stick-slip', ''],
+  ['velocity_margin', 'velocity margin v_min/u', ''],
+  ['freezing_time', 'freezing time', 's'],
+  ['sticking_time', 'sticking time', 's'],
+  ['slip_time', 'slip time', 's'],
+  ['period', 'period', 's'],
+  ['frequency', 'frequency', 'Hz'],
+  ['peak_velocity', 'peak velocity', 'm/s'],
+  ['velocity_amplitude', 'velocity amplitude', 'm/s'],
+  ['stick_count', 'sticks', ''],
+  ['steady_sliding', 'steady sliding', ''],
+];
+
+const state = {
+  problem: null, // the problem as JSON, either-or pairs written as ζ, μ and F_s/F_c
+  sliders: {},
+  series: null,
+  metrics: null,
+  least: null,
+  inputAt: null, // performance.now() of the latest slider input not yet drawn
+};
+// What the browser test reads: input → redraw times (ms).
+window.stickslip = { redraws: [], state };
+
+function get(path) {
+  const [section, key] = path.split('.');
+  return state.problem[section] ? state.problem[section][key] : undefined;
+}
+
+function set(path, value) {
+  const [section, key] = path.split('.');
+  state.problem[section] = state.problem[section] || {};
+  state.problem[section][key] = value;
+}
+
+function model() {
+  return (state.problem.friction && state.problem.friction.model) || 'stiction';
+}
+
+function fmt(v, digits = 4) {
+  if (v === null || v === undefined) return '—';
+  if (typeof v === 'boolean') return v ? 'yes' : 'no';
+  if (typeof v !== 'number') return String(v);
+  if (v === 0) return '0';
+  const a = Math.abs(v);
+  if (a >= 1e5 || a < 1e-3) return v.toExponential(digits - 1).replace('e+', 'e');
+  return String(Number(v.toPrecision(digits)));
+}
+
+// The starting problem with its either-or pairs as the sliders' keys (ζ, μ, F_s/F_c).
+function normalise(problem) {
+  const s = (problem.system = problem.system || {});
+  const f = (problem.friction = problem.friction || {});
+  const g = s.gravity || 9.81;
+  if (s.damping !== undefined && s.damping_ratio === undefined) {
+    s.damping_ratio = s.damping / (2 * Math.sqrt(s.stiffness * s.mass));
+  }
+  delete s.damping;
+  const kinetic = f.kinetic_force !== undefined ? f.kinetic_force : f.mu * s.mass * g;
+  if (f.mu === undefined) f.mu = kinetic / (s.mass * g);
+  delete f.kinetic_force;
+  if (f.static_ratio === undefined && f.static_force !== undefined) f.static_ratio = f.static_force / kinetic;
+  delete f.static_force;
+  s.damper = s.damper || 'drive';
+  f.model = f.model || 'stiction';
+  return problem;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Requests.
+
+async function api(path, body, as = 'json') {
+  const response = await fetch(path, {
+    method: 'POST',
+    headers: { 'Content-Type': 'application/json' },
+    body: JSON.stringify(body),
+  });
+  if (!response.ok) {
+    let message = `HTTP ${response.status}`;
+    try { message = (await response.json()).error; } catch (_) { /* not JSON */ }
+    throw new Error(message);
+  }
+  return as === 'json' ? response.json() : response.text();
+}
+
+function body(extra) {
+  return Object.assign(JSON.parse(JSON.stringify(state.problem)), extra || {});
+}
+
+function showError(message) {
+  $('error').textContent = message || '';
+}
+
+// One request in flight per kind; a change while it runs sends one more when it ends.
+function coalesced(run) {
+  let busy = false;
+  let again = false;
+  const go = async () => {
+    if (busy) { again = true; return; }
+    busy = true;
+    try { await run(); } finally {
+      busy = false;
+      if (again) { again = false; go(); }
+    }
+  };
+  return go;
+}
+
+const refreshResponse = coalesced(async () => {
+  const sentAfter = state.inputAt;
+  try {
+    const answer = await api('/api/simulate', body({ series: true }));
+    state.series = answer.series;
+    state.metrics = answer.metrics;
+    showError('');
+    drawResponse();
+    showMetrics();
+    for (const tr of $('vary').querySelectorAll('tbody tr')) tr.querySelector('.now').textContent = fmt(get(tr.dataset.path));
+  } catch (e) {
+    showError(e.message);
+  }
+  if (sentAfter !== null) {
+    const ms = performance.now() - sentAfter;
+    window.stickslip.redraws.push(ms);
+    if (state.inputAt === sentAfter) state.inputAt = null;
+    window.dispatchEvent(new CustomEvent('stickslip:redrawn', { detail: ms }));
+  }
+  refreshLeast();
+  refreshChart();
+});
+
+const refreshLeast = coalesced(async () => {
+  const margin = Number($('margin').value);
+  const problem = body();
+  problem.design = Object.assign({}, problem.design || {}, { margin });
+  delete problem.design.vary;
+  try {
+    const answer = await api('/api/min-damping', problem);
+    state.least = answer;
+    const free = answer.status === 'optimal';
+    $('least').innerHTML = free
+      ? `ζ* = <b id="least-value">${fmt(answer.damping_ratio)}</b> (c = ${fmt(answer.damping)} N·s/m) gives margin ≥ ${fmt(margin)}` +
+        ` over ${answer.checked.points} checked point(s); now ζ = ${fmt(get('system.damping_ratio'))}.`
+      : `no damping up to ζ = ${fmt(answer.max_damping_ratio)} reaches the margin (${answer.status}).`;
+    $('apply-least').disabled = !free;
+  } catch (e) {
+    state.least = null;
+    $('least').textContent = e.message;
+    $('apply-least').disabled = true;
+  }
+});
+
+const refreshChart = coalesced(async () => {
+  const problem = body({ svg: true });
+  delete problem.safe_region;
+  try {
+    $('chart').innerHTML = await api('/api/safe-region', problem, 'text');
+  } catch (e) {
+    $('chart').textContent = e.message;
+  }
+});
+
+const refreshMap = coalesced(async () => {
+  const x = $('map-x').value;
+  const y = $('map-y').value;
+  const problem = body({ svg: true });
+  problem.safe_region = Object.assign({}, problem.safe_region || {}, { x, y });
+  $('map').classList.add('busy');
+  try {
+    $('map').innerHTML = await api('/api/safe-region', problem, 'text');
+  } catch (e) {
+    $('map').textContent = e.message;
+  }
+  $('map').classList.remove('busy');
+});
+
+let mapDrawn = false;
+let mapTimer = null;
+function changed() {
+  state.inputAt = state.inputAt === null ? performance.now() : state.inputAt;
+  refreshResponse();
+  if (mapDrawn) {
+    clearTimeout(mapTimer);
+    mapTimer = setTimeout(refreshMap, 400);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Sliders with number boxes.
+
+function sliderRange(p, value) {
+  if (p.scale === 'lin') return [Math.min(p.min, value), Math.max(p.max, value)];
+  const v = value > 0 ? value : 1;
+  return [v / 100, v * 100];
+}
+
+function toSlider(p, value) {
+  const [lo, hi] = state.sliders[p.path].range;
+  const s = p.scale === 'log' ? Math.log(value / lo) / Math.log(hi / lo) : (value - lo) / (hi - lo);
+  return Math.round(1000 * Math.min(1, Math.max(0, s)));
+}
+
+function fromSlider(p, position) {
+  const [lo, hi] = state.sliders[p.path].range;
+  const s = position / 1000;
+  const v = p.scale === 'log' ? lo * Math.pow(hi / lo, s) : lo + s * (hi - lo);
+  return Number(v.toPrecision(4));
+}
+
+function buildSliders() {
+  const box = $('sliders');
+  box.innerHTML = '';
+  for (const p of PARAMS) {
+    const id = p.path.replace('.', '-');
+    const row = document.createElement('div');
+    row.className = 'row slider-row';
+    row.dataset.path = p.path;
+    row.innerHTML =
+      `<label for="slider-${id}">${p.label}${p.unit ? ` <span class="unit">(${p.unit})</span>` : ''}</label>` +
+      `<input type="range" id="slider-${id}" min="0" max="1000" step="1">` +
+      `<input type="number" id="number-${id}" step="any" aria-label="${p.label}">`;
+    box.appendChild(row);
+    const slider = row.querySelector('input[type=range]');
+    const number = row.querySelector('input[type=number]');
+    state.sliders[p.path] = { row, slider, number, range: [0, 1] };
+    slider.addEventListener('input', () => {
+      const v = fromSlider(p, Number(slider.value));
+      set(p.path, v);
+      number.value = v;
+      changed();
+    });
+    number.addEventListener('change', () => {
+      const v = Number(number.value);
+      if (!Number.isFinite(v)) return;
+      set(p.path, v);
+      placeSlider(p);
+      changed();
+    });
+  }
+  showSliders();
+}
+
+function placeSlider(p) {
+  const s = state.sliders[p.path];
+  const value = get(p.path);
+  const [lo, hi] = s.range;
+  if (!(value >= lo && value <= hi) || (p.scale === 'log' && value > 0 && lo <= 0)) s.range = sliderRange(p, value);
+  s.slider.value = toSlider(p, value);
+  s.number.value = value;
+}
+
+function showSliders() {
+  const m = model();
+  for (const p of PARAMS) {
+    const s = state.sliders[p.path];
+    const used = !p.models || p.models.includes(m);
+    s.row.hidden = !used;
+    if (!used) continue;
+    if (get(p.path) === undefined) set(p.path, p.initial);
+    s.range = sliderRange(p, get(p.path));
+    placeSlider(p);
+  }
+}
+
+function setModel(m) {
+  const f = state.problem.friction;
+  for (const key of new Set(Object.values(MODEL_KEYS).flat())) {
+    if (!MODEL_KEYS[m].includes(key)) delete f[key];
+  }
+  f.model = m;
+  if (m === 'lugre' && f.sigma1 === undefined && f.sigma0 === undefined) {
+    f.sigma0 = 1e5;
+    f.sigma1 = Number(Math.sqrt(1e5 * state.problem.system.mass).toPrecision(4));
+  }
+  showSliders();
+  changed();
+}
+
+// ---------------------------------------------------------------------------------------------
+// The canvas plotter: three panels over one time axis, stick phases shaded.
+
+function niceTicks(lo, hi, count) {
+  const span = hi - lo || Math.abs(hi) || 1;
+  const raw = span / count;
+  const mag = Math.pow(10, Math.floor(Math.log10(raw)));
+  const step = [1, 2, 5, 10].map((m) => m * mag).find((s) => s >= raw);
+  const ticks = [];
+  for (let t = Math.ceil(lo / step) * step; t <= hi + step * 1e-9; t += step) ticks.push(Math.abs(t) < step * 1e-9 ? 0 : t);
+  return ticks;
+}
+
+function drawResponse() {
+  const canvas = $('response');
+  const dpr = window.devicePixelRatio || 1;
+  const width = canvas.clientWidth || 900;
+  const height = canvas.clientHeight || 420;
+  if (canvas.width !== Math.round(width * dpr)) canvas.width = Math.round(width * dpr);
+  if (canvas.height !== Math.round(height * dpr)) canvas.height = Math.round(height * dpr);
+  const ctx = canvas.getContext('2d');
+  ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+  ctx.clearRect(0, 0, width, height);
+  const s = state.series;
+  if (!s || s.t.length < 2) return;
+  const k = get('system.stiffness');
+  const u = get('system.drive_velocity');
+  const first = $('view').value === 'spring'
+    ? { label: 'spring force (N)', data: s.t.map((t, i) => k * (u * t - s.x[i])) }
+    : { label: 'position x (m)', data: s.x };
+  const panels = [first, { label: 'velocity v (m/s)', data: s.v }, { label: 'friction force (N)', data: s.friction }];
+  const left = 70, right = 12, top = 8, bottom = 28, gap = 14;
+  const plotW = width - left - right;
+  const plotH = (height - top - bottom - gap * (panels.length - 1)) / panels.length;
+  const t0 = s.t[0], t1 = s.t[s.t.length - 1];
+  const X = (t) => left + ((t - t0) / (t1 - t0)) * plotW;
+  ctx.font = '11px system-ui, sans-serif';
+  panels.forEach((panel, n) => {
+    const y0 = top + n * (plotH + gap);
+    let lo = Infinity, hi = -Infinity;
+    for (const v of panel.data) { if (v < lo) lo = v; if (v > hi) hi = v; }
+    if (lo === hi) { lo -= 1e-9 + Math.abs(lo) * 0.1; hi += 1e-9 + Math.abs(hi) * 0.1; }
+    const pad = (hi - lo) * 0.06;
+    lo -= pad; hi += pad;
+    const Y = (v) => y0 + plotH - ((v - lo) / (hi - lo)) * plotH;
+    // Stick phases.
+    ctx.fillStyle = 'rgba(214, 69, 65, 0.13)';
+    let start = null;
+    for (let i = 0; i < s.t.length; i++) {
+      const stuck = s.mode[i] === 'stick';
+      if (stuck && start === null) start = s.t[i];
+      if ((!stuck || i === s.t.length - 1) && start !== null) {
+        ctx.fillRect(X(start), y0, Math.max(1, X(s.t[i]) - X(start)), plotH);
+        start = null;
+      }
+    }
+    ctx.strokeStyle = '#bbb';
+    ctx.lineWidth = 1;
+    ctx.strokeRect(left, y0, plotW, plotH);
+    ctx.fillStyle = '#444';
+    ctx.textAlign = 'right';
+    ctx.textBaseline = 'middle';
+    for (const tick of niceTicks(lo, hi, 3)) {
+      ctx.fillText(fmt(tick, 3), left - 5, Y(tick));
+      ctx.strokeStyle = '#eee';
+      ctx.beginPath(); ctx.moveTo(left, Y(tick)); ctx.lineTo(left + plotW, Y(tick)); ctx.stroke();
+    }
+    ctx.textAlign = 'left';
+    ctx.textBaseline = 'top';
+    ctx.fillText(panel.label, left + 6, y0 + 4);
+    ctx.strokeStyle = ['#1f5fa8', '#2a8a4a', '#b3541e'][n];
+    ctx.lineWidth = 1.4;
+    ctx.beginPath();
+    // At most two points per pixel column: the extremes, so that no peak is lost.
+    const step = Math.max(1, Math.floor(s.t.length / (plotW * 2)));
+    for (let i = 0; i < s.t.length; i += step) {
+      let a = panel.data[i], b = a;
+      for (let j = i + 1; j < Math.min(i + step, s.t.length); j++) { a = Math.min(a, panel.data[j]); b = Math.max(b, panel.data[j]); }
+      const x = X(s.t[i]);
+      if (i === 0) ctx.moveTo(x, Y(panel.data[0]));
+      ctx.lineTo(x, Y(a));
+      if (b !== a) ctx.lineTo(x, Y(b));
+    }
+    ctx.stroke();
+  });
+  ctx.fillStyle = '#444';
+  ctx.textAlign = 'center';
+  ctx.textBaseline = 'top';
+  for (const tick of niceTicks(t0, t1, 8)) ctx.fillText(fmt(tick, 3), X(tick), height - bottom + 6);
+  ctx.fillText('time (s)', left + plotW / 2, height - 12);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Metrics, gauge, verdict.
+
+function showMetrics() {
+  const m = state.metrics;
+  const verdict = $('verdict');
+  verdict.textContent = m.stick_slip ? 'stick-slip' : 'free';
+  verdict.className = 'verdict ' + (m.stick_slip ? 'bad' : 'good');
+  const rows = METRICS.map(([key, label, unit]) => `<tr><th>${label}</th><td>${fmt(m[key], 6)}</td><td class="unit">${unit}</td></tr>`);
+  $('metrics').querySelector('tbody').innerHTML = rows.join('');
+  drawGauge(m.velocity_margin, Number($('margin').value));
+}
+
+// The velocity margin v_min/u on a bar from −1 to 1: below 0 the block stops (sticks).
+function drawGauge(margin, target) {
+  const w = 300, h = 54, x0 = 10, x1 = w - 10;
+  const clamp = (v) => Math.max(-1, Math.min(1, v));
+  const X = (v) => x0 + ((clamp(v) + 1) / 2) * (x1 - x0);
+  const color = margin >= target ? '#2a8a4a' : '#d64541';
+  const value = margin === null || margin === undefined ? '—' : fmt(margin, 3);
+  $('gauge').innerHTML =
+    `<svg viewBox="0 0 ${w} ${h}" width="${w}" height="${h}" role="img" aria-label="velocity margin ${value}">` +
+    `<rect x="${x0}" y="14" width="${X(0) - x0}" height="14" fill="#f6d5d4"/>` +
+    `<rect x="${X(0)}" y="14" width="${x1 - X(0)}" height="14" fill="#d7eedd"/>` +
+    (margin === null || margin === undefined ? '' : `<rect x="${Math.min(X(0), X(margin))}" y="17" width="${Math.abs(X(margin) - X(0))}" height="8" fill="${color}"/>`) +
+    `<line x1="${X(target)}" x2="${X(target)}" y1="10" y2="32" stroke="#333" stroke-dasharray="2,2"/>` +
+    `<text x="${x0}" y="44" font-size="10">−1</text><text x="${X(0)}" y="44" font-size="10" text-anchor="middle">0</text>` +
+    `<text x="${x1}" y="44" font-size="10" text-anchor="end">1</text>` +
+    `<text x="${w / 2}" y="10" font-size="11" text-anchor="middle">velocity margin v_min/u = ${value}</text></svg>`;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The design query.
+
+function buildVary() {
+  const tbody = $('vary').querySelector('tbody');
+  const given = ((state.problem.design || {}).vary || []);
+  tbody.innerHTML = '';
+  for (const path of MAP_AXES) {
+    const now = get(path);
+    const own = given.find((v) => v.param === path);
+    const min = own ? own.min : path === 'system.damping_ratio' ? Math.min(0.01, now) : path === 'friction.static_ratio' ? 1 : now / 2;
+    const max = own ? own.max : path === 'system.damping_ratio' ? 1 : path === 'friction.static_ratio' ? Math.max(1, now) : now * 2;
+    const cost = own && own.cost !== undefined ? own.cost : 1;
+    const id = path.replace('.', '-');
+    const tr = document.createElement('tr');
+    tr.dataset.path = path;
+    tr.innerHTML =
+      `<td><input type="checkbox" id="vary-${id}" ${own || (!given.length && path === 'system.damping_ratio') ? 'checked' : ''}></td>` +
+      `<td><label for="vary-${id}">${path}</label></td><td class="now">${fmt(now)}</td>` +
+      `<td><input type="number" step="any" class="min" value="${fmt(min)}"></td>` +
+      `<td><input type="number" step="any" class="max" value="${fmt(max)}"></td>` +
+      `<td><input type="number" step="any" class="cost" value="${cost}"></td>`;
+    tbody.appendChild(tr);
+  }
+}
+
+async function runDesign() {
+  const vary = [];
+  for (const tr of $('vary').querySelectorAll('tbody tr')) {
+    if (!tr.querySelector('input[type=checkbox]').checked) continue;
+    vary.push({
+      param: tr.dataset.path,
+      min: Number(tr.querySelector('.min').value),
+      max: Number(tr.querySelector('.max').value),
+      cost: Number(tr.querySelector('.cost').value),
+    });
+  }
+  const problem = body();
+  problem.design = Object.assign({}, problem.design || {}, { margin: Number($('margin').value), vary });
+  const out = $('design-answer');
+  out.textContent = 'running…';
+  try {
+    const a = await api('/api/design', problem);
+    const changes = (a.changes || []).map((c) =>
+      `<tr><td>${c.param}</td><td>${fmt(c.old)}</td><td>${fmt(c.new)}</td><td>${fmt(c.relative_change, 3)}</td><td>${fmt(c.cost, 3)}</td></tr>`);
+    const alternatives = (a.alternatives || []).map((c) =>
+      `<tr><td>${c.param}</td><td>${fmt(c.new)}</td><td>${fmt(c.margin, 3)}</td><td>${fmt(c.cost, 3)}</td><td>${c.status}</td></tr>`);
+    out.innerHTML =
+      `<p id="design-status">status <b>${a.status}</b>, cost ${fmt(a.cost, 4)}, margin ${fmt(a.margin, 4)}, checked at ${a.checked.points} point(s)</p>` +
+      `<h3>Changes</h3><table id="design-changes"><thead><tr><th>parameter</th><th>now</th><th>new</th><th>relative change</th><th>cost</th></tr></thead><tbody>${changes.join('') || '<tr><td colspan="5">none needed</td></tr>'}</tbody></table>` +
+      (alternatives.length ? `<h3>One parameter alone</h3><table><thead><tr><th>parameter</th><th>new</th><th>margin</th><th>cost</th><th>status</th></tr></thead><tbody>${alternatives.join('')}</tbody></table>` : '') +
+      (a.status === 'optimal' && changes.length ? '<button id="apply-design" type="button">apply these changes</button>' : '');
+    const apply = $('apply-design');
+    if (apply) {
+      apply.addEventListener('click', () => {
+        for (const c of a.changes) set(c.param, c.new);
+        showSliders();
+        buildVary();
+        changed();
+      });
+    }
+  } catch (e) {
+    out.textContent = e.message;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Downloads.
+
+function download(name, type, text) {
+  const url = URL.createObjectURL(new Blob([text], { type }));
+  const a = document.createElement('a');
+  a.href = url;
+  a.download = name;
+  document.body.appendChild(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 1000);
+}
+
+async function downloadAs(path, name, type, note) {
+  $('download-status').textContent = note;
+  try {
+    download(name, type, await api(path, body(), 'text'));
+    $('download-status').textContent = '';
+  } catch (e) {
+    $('download-status').textContent = e.message;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+async function start() {
+  const response = await fetch('/api/problem');
+  state.problem = normalise(await response.json());
+  $('title').textContent = state.problem.title || '';
+  $('model').value = model();
+  $('damper').value = state.problem.system.damper;
+  $('margin').value = (state.problem.design && state.problem.design.margin) || 0;
+  buildSliders();
+  buildVary();
+  for (const select of [$('map-x'), $('map-y')]) {
+    select.innerHTML = MAP_AXES.map((p) => `<option value="${p}">${p}</option>`).join('');
+  }
+  $('map-x').value = 'friction.static_ratio';
+  $('map-y').value = 'system.damping_ratio';
+  $('model').addEventListener('change', () => setModel($('model').value));
+  $('damper').addEventListener('change', () => { set('system.damper', $('damper').value); changed(); });
+  $('view').addEventListener('change', drawResponse);
+  $('margin').addEventListener('change', () => { refreshLeast(); if (state.metrics) showMetrics(); });
+  $('apply-least').addEventListener('click', () => {
+    if (!state.least) return;
+    set('system.damping_ratio', state.least.damping_ratio);
+    placeSlider(PARAMS.find((p) => p.path === 'system.damping_ratio'));
+    changed();
+  });
+  $('draw-map').addEventListener('click', () => { mapDrawn = true; refreshMap(); });
+  $('run-design').addEventListener('click', runDesign);
+  $('download-problem').addEventListener('click', () => downloadAs('/api/problem-file', 'problem.toml', 'application/toml', 'writing…'));
+  $('download-report').addEventListener('click', () => downloadAs('/api/report', 'report.html', 'text/html', 'computing the report…'));
+  window.addEventListener('resize', drawResponse);
+  refreshResponse();
+}
+
+start().catch((e) => showError(e.message));
