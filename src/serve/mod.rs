@@ -115,13 +115,20 @@ pub fn app(settings: Settings) -> Result<Router, Error> {
         .with_state(shared))
 }
 
-/// Serve `app` on `listener` until `shutdown` completes, then finish the
-/// requests in flight (graceful shutdown).
+/// Serve `app` on `listener` (each connection with `TCP_NODELAY`) until `shutdown`
+/// completes, then finish the requests in flight (graceful shutdown).
 pub async fn run(
     listener: tokio::net::TcpListener,
     app: Router,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
+    use axum::serve::ListenerExt;
+    // Without Nagle's algorithm: a small answer written in two parts would otherwise
+    // wait for the client's delayed acknowledgement (40 ms on Linux) before its second.
+    let listener = listener.tap_io(|stream| {
+        // A socket that refuses the option is served all the same, only later.
+        let _ = stream.set_nodelay(true);
+    });
     axum::serve(listener, app).with_graceful_shutdown(shutdown).await
 }
 

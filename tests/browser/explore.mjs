@@ -90,7 +90,10 @@ await step('the time from a slider input to the redrawn canvas', async () => {
   const sorted = [...redraws].sort((a, b) => a - b);
   const p50 = sorted[Math.floor(sorted.length / 2)];
   const max = sorted[sorted.length - 1];
-  console.log(`  input → redraw over ${sorted.length} slider moves: p50 ${p50.toFixed(1)} ms, max ${max.toFixed(1)} ms`);
+  const parts = await page.evaluate(() => window.stickslip.redraws);
+  const median = (key) => parts.map((p) => p[key]).sort((a, b) => a - b)[Math.floor(parts.length / 2)];
+  console.log(`  input → redraw over ${sorted.length} slider moves: p50 ${p50.toFixed(1)} ms, max ${max.toFixed(1)} ms` +
+    ` (page's medians: request ${median('request').toFixed(1)} ms, drawing ${median('draw').toFixed(1)} ms)`);
   check(p50 < 50, `median input → redraw ${p50} ms (target < 50 ms)`);
 });
 

@@ -143,8 +143,11 @@ function coalesced(run) {
 
 const refreshResponse = coalesced(async () => {
   const sentAfter = state.inputAt;
+  const sent = performance.now();
+  let answered = sent;
   try {
     const answer = await api('/api/simulate', body({ series: true }));
+    answered = performance.now();
     state.series = answer.series;
     state.metrics = answer.metrics;
     showError('');
@@ -155,14 +158,18 @@ const refreshResponse = coalesced(async () => {
     showError(e.message);
   }
   if (sentAfter !== null) {
-    const ms = performance.now() - sentAfter;
-    window.stickslip.redraws.push(ms);
+    const now = performance.now();
+    const ms = now - sentAfter;
+    window.stickslip.redraws.push({ total: ms, request: answered - sent, draw: now - answered });
     if (state.inputAt === sentAfter) state.inputAt = null;
     window.dispatchEvent(new CustomEvent('stickslip:redrawn', { detail: ms }));
   }
-  refreshLeast();
-  refreshChart();
+  // The least damping and the chart follow once the slider rests, so that while it moves
+  // the time response has the server and the page to itself.
+  clearTimeout(slowTimer);
+  slowTimer = setTimeout(() => { refreshLeast(); refreshChart(); }, state.inputAt === null ? 120 : 250);
 });
+let slowTimer = null;
 
 const refreshLeast = coalesced(async () => {
   const margin = Number($('margin').value);
