@@ -168,6 +168,64 @@ fn every_endpoint_answers_the_cli_json_for_the_shipped_problems() {
         assert_eq!(status, 200, "{name}: {answer}");
         assert_eq!(answer, cli_json("sweep", name, &[]), "{name}: /api/sweep");
     }
+    // The margin option is the command line's --margin.
+    let mut body = problem_json("min-damping.toml");
+    body["margin"] = serde_json::json!(0.2);
+    let (status, answer) = server.post("/api/min-damping", &body.to_string());
+    assert_eq!(status, 200, "{answer}");
+    assert_eq!(answer, cli_json("min-damping", "min-damping.toml", &["--margin", "0.2"]));
+    // Safe region: the chart point, one axis, two axes; as JSON, and the SVG that --out writes.
+    for (axes, stem) in [
+        (vec![], "universal-chart"),
+        (vec!["system.drive_velocity"], "safe-intervals"),
+        (vec!["friction.static_ratio", "system.damping_ratio"], "safe-region"),
+    ] {
+        let mut body = problem_json("safe-region.toml");
+        let mut flags = Vec::new();
+        for (key, axis) in ["x", "y"].iter().zip(&axes) {
+            body["safe_region"][key] = Value::from(*axis);
+            flags.extend([format!("--{key}"), axis.to_string()]);
+        }
+        let flags: Vec<&str> = flags.iter().map(String::as_str).collect();
+        let (status, answer) = server.post("/api/safe-region", &body.to_string());
+        assert_eq!(status, 200, "{axes:?}: {answer}");
+        assert_eq!(answer, cli_json("safe-region", "safe-region.toml", &flags), "{axes:?}");
+        body["svg"] = Value::Bool(true);
+        let (status, svg) = server.post("/api/safe-region", &body.to_string());
+        assert_eq!(status, 200, "{axes:?}: {svg}");
+        let out = common::tempdir().unwrap();
+        common::stickslip()
+            .arg("safe-region")
+            .arg(common::problem("safe-region.toml"))
+            .args(&flags)
+            .arg("--out")
+            .arg(out.path())
+            .assert()
+            .success();
+        let written = std::fs::read_to_string(out.path().join(format!("{stem}.svg"))).unwrap();
+        assert_eq!(svg, written, "{axes:?}: the SVG of --out");
+    }
+    // The report: report.html of `stickslip report`, but for the line that says how it was made.
+    let out = common::tempdir().unwrap();
+    let report_file = common::problem("guideline-report.toml");
+    common::stickslip().arg("report").arg(&report_file).arg("--out").arg(out.path()).assert().success();
+    let written = std::fs::read_to_string(out.path().join("report.html")).unwrap();
+    let (status, html) = server.post("/api/report", &problem_json("guideline-report.toml").to_string());
+    assert_eq!(status, 200, "{html}");
+    let cli_command = format!("stickslip report {} --out {}", report_file.display(), out.path().display());
+    assert!(written.contains(&cli_command));
+    assert!(html.contains(stickslip::serve::REPORT_COMMAND));
+    assert_eq!(html.replace(stickslip::serve::REPORT_COMMAND, &cli_command), written);
+    // The problem file of the download reads back as the same problem.
+    for name in &problems {
+        let (status, toml_text) = server.post("/api/problem-file", &problem_json(name).to_string());
+        assert_eq!(status, 200, "{name}: {toml_text}");
+        let dir = common::tempdir().unwrap();
+        let path = dir.path().join("saved.toml");
+        std::fs::write(&path, &toml_text).unwrap();
+        let printed = common::stickslip().arg("simulate").arg(&path).args(["--format", "json"]).assert().success();
+        assert_eq!(String::from_utf8(printed.get_output().stdout.clone()).unwrap(), cli_json("simulate", name, &[]), "{name}");
+    }
     let (status, schema) = server.get("/api/schema");
     assert_eq!(status, 200);
     let printed = common::stickslip().arg("schema").assert().success();
@@ -266,7 +324,15 @@ fn no_request_reads_or_writes_a_file() {
     with_measurement["measurement"] = serde_json::json!({ "file": "/etc/passwd", "time": "t" });
     let mut with_path = problem_json("seed-sample.toml");
     with_path["report"] = serde_json::json!({ "out": "/tmp/anything" });
-    for endpoint in ["/api/simulate", "/api/min-damping", "/api/design", "/api/sweep"] {
+    for endpoint in [
+        "/api/simulate",
+        "/api/min-damping",
+        "/api/design",
+        "/api/sweep",
+        "/api/safe-region",
+        "/api/report",
+        "/api/problem-file",
+    ] {
         let (status, answer) = server.post(endpoint, &with_measurement.to_string());
         assert_eq!(status, 400, "{endpoint}: {answer}");
         assert!(error_of(&answer).contains("the server reads no files"), "{answer}");

@@ -32,10 +32,11 @@ use axum::routing::{get, post};
 use axum::Router;
 use serde_json::{Map, Value};
 
+use crate::commands;
+use crate::commands::advice::Query;
 use crate::error::{Error, InputError};
 use crate::numerics::format::format_significant;
 use crate::problem::spec::{json_schema, Problem, ProblemSpec};
-use crate::query::advisor::Advisor;
 use crate::query::sweep::{Sweep, Workers};
 use crate::report;
 use crate::report::rows::RowFormat;
@@ -108,6 +109,8 @@ pub fn app(settings: Settings) -> Result<Router, Error> {
         .route("/api/simulate", post(simulate))
         .route("/api/min-damping", post(min_damping))
         .route("/api/design", post(design))
+        .route("/api/safe-region", post(safe_region))
+        .route("/api/report", post(guideline_report))
         .route("/api/sweep", post(sweep))
         .route("/api/problem-file", post(problem_file))
         .fallback(not_found)
@@ -437,27 +440,74 @@ async fn problem_file(body: Result<Bytes, BytesRejection>) -> Result<Answer, Fai
     })
 }
 
-/// `POST /api/min-damping`: as `stickslip min-damping --format json` (the margin is `design.margin`).
-async fn min_damping(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
-    let request = body_problem(body, &[])?;
-    compute(&shared, move |_| {
+/// The request's `"margin"` option, the command line's `--margin`: in place of `design.margin`.
+fn margin_option(request: &Request) -> Result<Option<f64>, Failure> {
+    match request.options.get("margin") {
+        None => Ok(None),
+        Some(value) => match value.as_f64() {
+            Some(m) => Ok(Some(m)),
+            None => Err(InputError::new("margin", value, "a number from 0 to 1 (the required v_min/u)").into()),
+        },
+    }
+}
+
+/// `POST /api/min-damping` and `POST /api/design`: as `stickslip min-damping` and
+/// `stickslip design` with `--format json` (`"margin"` is their `--margin`).
+async fn advise(shared: &Shared, body: Result<Bytes, BytesRejection>, query: Query) -> Result<Answer, Failure> {
+    let request = body_problem(body, &["margin"])?;
+    let margin = margin_option(&request)?;
+    compute(shared, move |_| {
         let spec = ProblemSpec::parse(&request.text, ORIGIN, &[])?;
-        let answer = Advisor::from_spec(&spec)?.min_damping()?;
-        Ok(Answer::json(report::advice::min_damping_json(&answer)))
+        Ok(Answer::json(commands::advice::advise(&spec, query, margin, "margin")?.json()))
     })
     .await
 }
 
-/// `POST /api/design`: as `stickslip design --format json`.
+async fn min_damping(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
+    advise(&shared, body, Query::MinDamping).await
+}
+
 async fn design(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
-    let request = body_problem(body, &[])?;
+    advise(&shared, body, Query::Design).await
+}
+
+/// `POST /api/safe-region`: as `stickslip safe-region --format json` over the axes of
+/// `[safe_region]` (x, y); with `"svg": true` the figure that its `--out` writes.
+async fn safe_region(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
+    let request = body_problem(body, &["svg"])?;
+    let svg = flag(&request, "svg")?;
     compute(&shared, move |_| {
         let spec = ProblemSpec::parse(&request.text, ORIGIN, &[])?;
-        let answer = Advisor::from_spec(&spec)?.design()?;
-        Ok(Answer::json(report::advice::design_json(&answer)))
+        let answer = commands::safe_region::safe_region(&spec, None, None, ("safe_region.x", "safe_region.y"))?;
+        Ok(if svg {
+            Answer {
+                media_type: "image/svg+xml",
+                text: answer.svg()?,
+            }
+        } else {
+            Answer::json(answer.json())
+        })
     })
     .await
 }
+
+/// `POST /api/report`: the guideline report as `stickslip report` writes its `report.html`
+/// (figures inline).
+async fn guideline_report(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
+    let request = body_problem(body, &[])?;
+    compute(&shared, move |_| {
+        let spec = ProblemSpec::parse(&request.text, ORIGIN, &[])?;
+        let report = commands::guideline::report(&spec, REPORT_COMMAND)?;
+        Ok(Answer {
+            media_type: "text/html; charset=utf-8",
+            text: report.html,
+        })
+    })
+    .await
+}
+
+/// How a report from the server says it was made.
+pub const REPORT_COMMAND: &str = "stickslip serve, POST /api/report";
 
 /// Bytes kept in memory until a deadline; a write after it fails, which stops a sweep.
 struct Until<'a> {
