@@ -66,7 +66,10 @@ impl Server {
             if let Some(status) = self.child.try_wait().unwrap() {
                 return status;
             }
-            assert!(started.elapsed() < Duration::from_secs(10), "serve did not stop on SIGTERM");
+            assert!(
+                started.elapsed() < Duration::from_secs(10),
+                "serve did not stop on SIGTERM"
+            );
             std::thread::sleep(Duration::from_millis(10));
         }
     }
@@ -100,11 +103,15 @@ fn http(port: u16, method: &str, path: &str, body: &[u8]) -> (u16, String) {
     let mut answer = Vec::new();
     let _ = stream.read_to_end(&mut answer);
     let text = String::from_utf8(answer).expect("a UTF-8 answer");
-    let (head, body) = text.split_once("\r\n\r\n").unwrap_or_else(|| panic!("no head in {text:?}"));
+    let (head, body) = text
+        .split_once("\r\n\r\n")
+        .unwrap_or_else(|| panic!("no head in {text:?}"));
     let status = head.split(' ').nth(1).unwrap().parse().unwrap();
-    let length = head
-        .lines()
-        .find_map(|l| l.to_ascii_lowercase().strip_prefix("content-length:").map(|v| v.trim().parse::<usize>().unwrap()));
+    let length = head.lines().find_map(|l| {
+        l.to_ascii_lowercase()
+            .strip_prefix("content-length:")
+            .map(|v| v.trim().parse::<usize>().unwrap())
+    });
     if let Some(length) = length {
         assert_eq!(body.len(), length, "the body's length is its Content-Length");
     }
@@ -128,7 +135,13 @@ fn cli_json(command: &str, name: &str, extra: &[&str]) -> String {
     let path = dir.path().join(name);
     let toml_text = toml::to_string(&toml::Value::try_from(problem_json(name)).unwrap()).unwrap();
     std::fs::write(&path, toml_text).unwrap();
-    let assert = common::stickslip().arg(command).arg(&path).args(["--format", "json"]).args(extra).assert().success();
+    let assert = common::stickslip()
+        .arg(command)
+        .arg(&path)
+        .args(["--format", "json"])
+        .args(extra)
+        .assert()
+        .success();
     String::from_utf8(assert.get_output().stdout.clone()).unwrap()
 }
 
@@ -141,7 +154,10 @@ fn shipped_problems() -> Vec<String> {
 
 fn error_of(body: &str) -> String {
     let value: Value = serde_json::from_str(body).unwrap_or_else(|e| panic!("{e}: {body}"));
-    value["error"].as_str().unwrap_or_else(|| panic!("no error in {body}")).to_string()
+    value["error"]
+        .as_str()
+        .unwrap_or_else(|| panic!("no error in {body}"))
+        .to_string()
 }
 
 #[test]
@@ -173,7 +189,10 @@ fn every_endpoint_answers_the_cli_json_for_the_shipped_problems() {
     body["margin"] = serde_json::json!(0.2);
     let (status, answer) = server.post("/api/min-damping", &body.to_string());
     assert_eq!(status, 200, "{answer}");
-    assert_eq!(answer, cli_json("min-damping", "min-damping.toml", &["--margin", "0.2"]));
+    assert_eq!(
+        answer,
+        cli_json("min-damping", "min-damping.toml", &["--margin", "0.2"])
+    );
     // Safe region: the chart point, one axis, two axes; as JSON, and the SVG that --out writes.
     for (axes, stem) in [
         (vec![], "universal-chart"),
@@ -208,11 +227,21 @@ fn every_endpoint_answers_the_cli_json_for_the_shipped_problems() {
     // The report: report.html of `stickslip report`, but for the line that says how it was made.
     let out = common::tempdir().unwrap();
     let report_file = common::problem("guideline-report.toml");
-    common::stickslip().arg("report").arg(&report_file).arg("--out").arg(out.path()).assert().success();
+    common::stickslip()
+        .arg("report")
+        .arg(&report_file)
+        .arg("--out")
+        .arg(out.path())
+        .assert()
+        .success();
     let written = std::fs::read_to_string(out.path().join("report.html")).unwrap();
     let (status, html) = server.post("/api/report", &problem_json("guideline-report.toml").to_string());
     assert_eq!(status, 200, "{html}");
-    let cli_command = format!("stickslip report {} --out {}", report_file.display(), out.path().display());
+    let cli_command = format!(
+        "stickslip report {} --out {}",
+        report_file.display(),
+        out.path().display()
+    );
     assert!(written.contains(&cli_command));
     assert!(html.contains(stickslip::serve::REPORT_COMMAND));
     assert_eq!(html.replace(stickslip::serve::REPORT_COMMAND, &cli_command), written);
@@ -223,8 +252,17 @@ fn every_endpoint_answers_the_cli_json_for_the_shipped_problems() {
         let dir = common::tempdir().unwrap();
         let path = dir.path().join("saved.toml");
         std::fs::write(&path, &toml_text).unwrap();
-        let printed = common::stickslip().arg("simulate").arg(&path).args(["--format", "json"]).assert().success();
-        assert_eq!(String::from_utf8(printed.get_output().stdout.clone()).unwrap(), cli_json("simulate", name, &[]), "{name}");
+        let printed = common::stickslip()
+            .arg("simulate")
+            .arg(&path)
+            .args(["--format", "json"])
+            .assert()
+            .success();
+        assert_eq!(
+            String::from_utf8(printed.get_output().stdout.clone()).unwrap(),
+            cli_json("simulate", name, &[]),
+            "{name}"
+        );
     }
     let (status, schema) = server.get("/api/schema");
     assert_eq!(status, 200);
@@ -233,7 +271,10 @@ fn every_endpoint_answers_the_cli_json_for_the_shipped_problems() {
     // The starting problem is the file the server was given (the seed sample by default).
     let (status, problem) = server.get("/api/problem");
     assert_eq!(status, 200);
-    assert_eq!(serde_json::from_str::<Value>(&problem).unwrap(), problem_json("seed-sample.toml"));
+    assert_eq!(
+        serde_json::from_str::<Value>(&problem).unwrap(),
+        problem_json("seed-sample.toml")
+    );
     assert!(server.stop().success(), "a graceful shutdown exits 0");
 }
 
@@ -262,7 +303,11 @@ fn the_series_is_the_cli_series() {
     let dir = common::tempdir().unwrap();
     let csv_path = dir.path().join("series.csv");
     common::stickslip()
-        .args(["simulate", common::problem("seed-sample.toml").to_str().unwrap(), "--series"])
+        .args([
+            "simulate",
+            common::problem("seed-sample.toml").to_str().unwrap(),
+            "--series",
+        ])
         .arg(&csv_path)
         .assert()
         .success();
@@ -294,7 +339,12 @@ fn bad_input_gets_the_cli_message_and_its_status() {
     let (status, answer) = server.post("/api/simulate", &body.to_string());
     assert_eq!(status, 400, "{answer}");
     let cli = common::stickslip()
-        .args(["simulate", common::problem("seed-sample.toml").to_str().unwrap(), "--set", "system.mass=-1"])
+        .args([
+            "simulate",
+            common::problem("seed-sample.toml").to_str().unwrap(),
+            "--set",
+            "system.mass=-1",
+        ])
         .assert()
         .code(2);
     let stderr = String::from_utf8(cli.get_output().stderr.clone()).unwrap();
@@ -314,7 +364,11 @@ fn bad_input_gets_the_cli_message_and_its_status() {
     let mut body = problem_json("seed-sample.toml");
     body["series"] = serde_json::json!("yes");
     let (status, answer) = server.post("/api/simulate", &body.to_string());
-    assert_eq!((status, error_of(&answer).starts_with("series = \"yes\"")), (400, true), "{answer}");
+    assert_eq!(
+        (status, error_of(&answer).starts_with("series = \"yes\"")),
+        (400, true),
+        "{answer}"
+    );
 }
 
 #[test]
@@ -363,12 +417,22 @@ fn limits_of_size_paths_and_sweeps() {
     let (status, answer) = server.post("/api/sweep", &body.to_string());
     assert_eq!(status, 400, "{answer}");
     let message = error_of(&answer);
-    assert!(message.contains("101000 points") && message.contains("at most 100000"), "{message}");
+    assert!(
+        message.contains("101000 points") && message.contains("at most 100000"),
+        "{message}"
+    );
     // 100 × 1000 is at the cap and answered.
     body["sweep"]["system.damping_ratio"]["steps"] = serde_json::json!(100);
     let (status, answer) = server.post("/api/sweep", &body.to_string());
     assert_eq!(status, 200, "{answer}");
-    assert_eq!(serde_json::from_str::<Value>(&answer).unwrap().as_array().unwrap().len(), 100_000);
+    assert_eq!(
+        serde_json::from_str::<Value>(&answer)
+            .unwrap()
+            .as_array()
+            .unwrap()
+            .len(),
+        100_000
+    );
 }
 
 #[test]
@@ -391,7 +455,11 @@ fn a_slow_request_times_out_without_blocking_the_others() {
         let sent = Instant::now();
         let (status, answer) = server.post("/api/simulate", &fast);
         assert_eq!((status, answer.as_str()), (200, expected.as_str()));
-        assert!(sent.elapsed() < Duration::from_secs(1), "a fast request waited {:?}", sent.elapsed());
+        assert!(
+            sent.elapsed() < Duration::from_secs(1),
+            "a fast request waited {:?}",
+            sent.elapsed()
+        );
         answered_while_slow += 1;
     }
     assert_eq!(answered_while_slow, 20, "fast requests answered while the slow one ran");
@@ -399,13 +467,21 @@ fn a_slow_request_times_out_without_blocking_the_others() {
     let took = started.elapsed();
     assert_eq!(status, 503, "{answer}");
     assert!(error_of(&answer).contains("took longer than 2 s"), "{answer}");
-    assert!(took >= Duration::from_secs(2) && took < Duration::from_secs(5), "{took:?}");
+    assert!(
+        took >= Duration::from_secs(2) && took < Duration::from_secs(5),
+        "{took:?}"
+    );
 }
 
 #[test]
 fn two_thousand_requests_from_sixteen_clients() {
     let server = Server::start(&[]);
-    let names = ["seed-sample.toml", "min-damping.toml", "safe-region.toml", "tolerable-stick.toml"];
+    let names = [
+        "seed-sample.toml",
+        "min-damping.toml",
+        "safe-region.toml",
+        "tolerable-stick.toml",
+    ];
     let cases: Vec<(String, String)> = names
         .iter()
         .map(|n| (problem_json(n).to_string(), cli_json("simulate", n, &[])))
@@ -442,7 +518,11 @@ fn two_thousand_requests_from_sixteen_clients() {
     );
     assert!(p99 < Duration::from_secs(2), "p99 {p99:?}");
     // Nothing went to stderr but the start-up lines: no request made the server complain.
-    let extra: Vec<String> = server.stderr.try_iter().filter(|l| !l.starts_with("press Ctrl-C")).collect();
+    let extra: Vec<String> = server
+        .stderr
+        .try_iter()
+        .filter(|l| !l.starts_with("press Ctrl-C"))
+        .collect();
     assert!(extra.is_empty(), "{extra:?}");
 }
 

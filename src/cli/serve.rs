@@ -29,7 +29,12 @@ pub struct ServeArgs {
 /// Serves the page and the API until Ctrl-C (or SIGTERM), then finishes the requests in flight.
 pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
     if !(0.01..=3600.0).contains(&args.timeout) {
-        return Err(Error::from(InputError::new("--timeout", args.timeout, "a number of seconds from 0.01 to 3600")).into());
+        return Err(Error::from(InputError::new(
+            "--timeout",
+            args.timeout,
+            "a number of seconds from 0.01 to 3600",
+        ))
+        .into());
     }
     let (problem, origin) = match &args.file {
         Some(path) => (read_problem(path)?, path.display().to_string()),
@@ -45,13 +50,15 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         .build()
         .map_err(|e| anyhow::anyhow!("cannot start the server's runtime: {e}"))?;
     runtime.block_on(async {
-        let listener = tokio::net::TcpListener::bind((args.host, args.port)).await.map_err(|e| {
-            Error::from(InputError::new(
-                "--port",
-                args.port,
-                format!("a port free on {} ({e})", args.host),
-            ))
-        })?;
+        let listener = tokio::net::TcpListener::bind((args.host, args.port))
+            .await
+            .map_err(|e| {
+                Error::from(InputError::new(
+                    "--port",
+                    args.port,
+                    format!("a port free on {} ({e})", args.host),
+                ))
+            })?;
         let address = listener.local_addr()?;
         // The first line on stderr, whatever the verbosity: scripts read the port from it.
         eprintln!("listening on http://{address}/");

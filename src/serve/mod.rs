@@ -90,7 +90,8 @@ pub fn app(settings: Settings) -> Result<Router, Error> {
     Problem::from_toml_str(&settings.problem, &settings.origin, &[])?;
     let table: toml::Table = toml::from_str(&settings.problem)
         .map_err(|e| InputError::new(settings.origin.clone(), "the problem file", e.to_string()))?;
-    let mut problem = serde_json::to_value(table).map_err(|e| InputError::new(settings.origin.clone(), "the problem file", e.to_string()))?;
+    let mut problem = serde_json::to_value(table)
+        .map_err(|e| InputError::new(settings.origin.clone(), "the problem file", e.to_string()))?;
     if let Some(sections) = problem.as_object_mut() {
         // The starting problem is sent back in requests: nothing in it may be refused there.
         sections.remove("measurement");
@@ -102,8 +103,14 @@ pub fn app(settings: Settings) -> Result<Router, Error> {
     });
     Ok(Router::new()
         .route("/", get(|| async { page("text/html; charset=utf-8", INDEX_HTML) }))
-        .route("/app.js", get(|| async { page("text/javascript; charset=utf-8", APP_JS) }))
-        .route("/style.css", get(|| async { page("text/css; charset=utf-8", STYLE_CSS) }))
+        .route(
+            "/app.js",
+            get(|| async { page("text/javascript; charset=utf-8", APP_JS) }),
+        )
+        .route(
+            "/style.css",
+            get(|| async { page("text/css; charset=utf-8", STYLE_CSS) }),
+        )
         .route("/api/problem", get(starting_problem))
         .route("/api/schema", get(schema))
         .route("/api/simulate", post(simulate))
@@ -203,7 +210,11 @@ impl IntoResponse for Answer {
 }
 
 fn page(media_type: &'static str, text: &'static str) -> Response {
-    ([(header::CONTENT_TYPE, media_type), (header::CACHE_CONTROL, "no-cache")], text).into_response()
+    (
+        [(header::CONTENT_TYPE, media_type), (header::CACHE_CONTROL, "no-cache")],
+        text,
+    )
+        .into_response()
 }
 
 async fn not_found(uri: axum::http::Uri) -> Failure {
@@ -268,10 +279,20 @@ pub fn request(body: &[u8], options: &[&str]) -> Result<Request, InputError> {
         ));
     }
     refuse_paths_and_nulls(&sections, "")?;
-    let table = toml::Value::try_from(Value::Object(sections))
-        .map_err(|e| InputError::new("the request body", "not a problem", format!("a problem file's values ({e})")))?;
-    let text = toml::to_string(&table)
-        .map_err(|e| InputError::new("the request body", "not a problem", format!("a problem file's values ({e})")))?;
+    let table = toml::Value::try_from(Value::Object(sections)).map_err(|e| {
+        InputError::new(
+            "the request body",
+            "not a problem",
+            format!("a problem file's values ({e})"),
+        )
+    })?;
+    let text = toml::to_string(&table).map_err(|e| {
+        InputError::new(
+            "the request body",
+            "not a problem",
+            format!("a problem file's values ({e})"),
+        )
+    })?;
     Ok(Request { text, options: taken })
 }
 
@@ -284,7 +305,9 @@ fn expand_dotted(map: Map<String, Value>) -> Map<String, Value> {
         let last = parts.pop().unwrap_or_default();
         let mut place = &mut out;
         for part in parts {
-            let entry = place.entry(part.to_string()).or_insert_with(|| Value::Object(Map::new()));
+            let entry = place
+                .entry(part.to_string())
+                .or_insert_with(|| Value::Object(Map::new()));
             if !entry.is_object() {
                 *entry = Value::Object(Map::new());
             }
@@ -310,7 +333,11 @@ fn expand_value(value: Value) -> Value {
 
 fn refuse_paths_and_nulls(map: &Map<String, Value>, at: &str) -> Result<(), InputError> {
     for (key, value) in map {
-        let place = if at.is_empty() { key.clone() } else { format!("{at}.{key}") };
+        let place = if at.is_empty() {
+            key.clone()
+        } else {
+            format!("{at}.{key}")
+        };
         if PATH_KEYS.contains(&key.as_str()) {
             return Err(InputError::new(
                 place,
@@ -325,7 +352,11 @@ fn refuse_paths_and_nulls(map: &Map<String, Value>, at: &str) -> Result<(), Inpu
 
 fn refuse_in_value(value: &Value, place: &str) -> Result<(), InputError> {
     match value {
-        Value::Null => Err(InputError::new(place, "null", "a value (TOML has no null: leave the key out)")),
+        Value::Null => Err(InputError::new(
+            place,
+            "null",
+            "a value (TOML has no null: leave the key out)",
+        )),
         Value::Object(map) => refuse_paths_and_nulls(map, place),
         Value::Array(items) => items
             .iter()
@@ -436,7 +467,10 @@ async fn problem_file(body: Result<Bytes, BytesRejection>) -> Result<Answer, Fai
     ProblemSpec::parse(&request.text, ORIGIN, &[])?.validate()?;
     Ok(Answer {
         media_type: "application/toml",
-        text: format!("# A stickslip problem file, saved from the design explorer (stickslip serve).\n{}", request.text),
+        text: format!(
+            "# A stickslip problem file, saved from the design explorer (stickslip serve).\n{}",
+            request.text
+        ),
     })
 }
 
@@ -458,12 +492,17 @@ async fn advise(shared: &Shared, body: Result<Bytes, BytesRejection>, query: Que
     let margin = margin_option(&request)?;
     compute(shared, move |_| {
         let spec = ProblemSpec::parse(&request.text, ORIGIN, &[])?;
-        Ok(Answer::json(commands::advice::advise(&spec, query, margin, "margin")?.json()))
+        Ok(Answer::json(
+            commands::advice::advise(&spec, query, margin, "margin")?.json(),
+        ))
     })
     .await
 }
 
-async fn min_damping(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
+async fn min_damping(
+    State(shared): State<Arc<Shared>>,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Answer, Failure> {
     advise(&shared, body, Query::MinDamping).await
 }
 
@@ -473,7 +512,10 @@ async fn design(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesReje
 
 /// `POST /api/safe-region`: as `stickslip safe-region --format json` over the axes of
 /// `[safe_region]` (x, y); with `"svg": true` the figure that its `--out` writes.
-async fn safe_region(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
+async fn safe_region(
+    State(shared): State<Arc<Shared>>,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Answer, Failure> {
     let request = body_problem(body, &["svg"])?;
     let svg = flag(&request, "svg")?;
     compute(&shared, move |_| {
@@ -493,7 +535,10 @@ async fn safe_region(State(shared): State<Arc<Shared>>, body: Result<Bytes, Byte
 
 /// `POST /api/report`: the guideline report as `stickslip report` writes its `report.html`
 /// (figures inline).
-async fn guideline_report(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
+async fn guideline_report(
+    State(shared): State<Arc<Shared>>,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Answer, Failure> {
     let request = body_problem(body, &[])?;
     compute(&shared, move |_| {
         let spec = ProblemSpec::parse(&request.text, ORIGIN, &[])?;
@@ -587,7 +632,10 @@ mod tests {
     #[test]
     fn paths_measurements_and_nulls_are_refused() {
         let refused = |body: &str| request(body.as_bytes(), &[]).unwrap_err();
-        assert_eq!(refused(r#"{"measurement": {"peak_velocity": 1.0}}"#).field, "measurement");
+        assert_eq!(
+            refused(r#"{"measurement": {"peak_velocity": 1.0}}"#).field,
+            "measurement"
+        );
         assert_eq!(refused(r#"{"report": {"out": "/tmp/x"}}"#).field, "report.out");
         assert_eq!(refused(r#"{"system": {"mass": null}}"#).field, "system.mass");
         assert_eq!(refused("[1, 2]").field, "the request body");

@@ -154,6 +154,12 @@ await step('no error on the page', async () => {
   check(pageErrors.length === 0, pageErrors.join('\n'));
 });
 
+// The screenshot shows the sample design again, sticking, beside the design answer.
+await dampingNumber.fill('0.141');
+await dampingNumber.dispatchEvent('change');
+await waitVerdict('stick-slip');
+await page.waitForFunction(() => document.querySelector('#chart svg') && document.querySelector('#chart').textContent.includes('0.141'), null, { timeout: 15000 });
+await page.waitForTimeout(600);
 await page.evaluate(() => window.scrollTo(0, 0));
 await page.screenshot({ path: screenshot, fullPage: true });
 console.log(`screenshot: ${screenshot}`);
