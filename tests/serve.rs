@@ -174,12 +174,24 @@ fn every_endpoint_answers_the_cli_json_for_the_shipped_problems() {
         assert_eq!(status, 200, "{name}: {answer}");
         assert_eq!(answer, cli_json("min-damping", name, &[]), "{name}: /api/min-damping");
     }
-    for name in ["design-slideway.toml"] {
+    // Every shipped problem with a design question, and every one with a sweep.
+    let with = |section: &str| -> Vec<&String> {
+        let found: Vec<&String> = problems
+            .iter()
+            .filter(|n| problem_json(n).get(section).is_some())
+            .collect();
+        assert!(!found.is_empty(), "a shipped problem has [{section}]");
+        found
+    };
+    for name in with("design")
+        .into_iter()
+        .filter(|n| problem_json(n)["design"].get("vary").is_some())
+    {
         let (status, answer) = server.post("/api/design", &problem_json(name).to_string());
         assert_eq!(status, 200, "{name}: {answer}");
         assert_eq!(answer, cli_json("design", name, &[]), "{name}: /api/design");
     }
-    for name in ["seed-sweep.toml"] {
+    for name in with("sweep") {
         let (status, answer) = server.post("/api/sweep", &problem_json(name).to_string());
         assert_eq!(status, 200, "{name}: {answer}");
         assert_eq!(answer, cli_json("sweep", name, &[]), "{name}: /api/sweep");
