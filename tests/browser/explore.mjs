@@ -149,6 +149,18 @@ await step('download report: the guideline report as HTML', async () => {
   check(text.includes('<svg'), 'the report has its figures inline');
 });
 
+await step('the LuGre model shows its parameters and is simulated numerically', async () => {
+  const before = await page.evaluate(() => window.stickslip.redraws.length);
+  await page.locator('#model').selectOption('lugre');
+  await page.waitForSelector('#slider-friction-sigma0', { state: 'visible' });
+  check(await page.locator('#slider-friction-stribeck_exponent').isHidden(), 'no Stribeck exponent for LuGre');
+  await page.waitForFunction((n) => window.stickslip.state.metrics && window.stickslip.state.problem.friction.model === 'lugre'
+    && document.getElementById('error').textContent === '' && window.stickslip.redraws.length >= n, before, { timeout: 15000 });
+  await page.locator('#model').selectOption('stiction');
+  await page.waitForSelector('#slider-friction-sigma0', { state: 'hidden' });
+  check(!('sigma0' in (await page.evaluate(() => window.stickslip.state.problem.friction))), 'back to stiction: no LuGre keys sent');
+});
+
 await step('no error on the page', async () => {
   check((await page.locator('#error').textContent()) === '', await page.locator('#error').textContent());
   check(pageErrors.length === 0, pageErrors.join('\n'));
