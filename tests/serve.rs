@@ -57,10 +57,10 @@ impl Server {
         http(self.port, "POST", path, body.as_bytes())
     }
 
-    /// SIGTERM, and the exit status of the graceful shutdown.
-    fn stop(mut self) -> std::process::ExitStatus {
+    /// Send `signal` (2 for Ctrl-C's SIGINT, 15 for SIGTERM); the exit status of the graceful shutdown.
+    fn stop(mut self, signal: i32) -> std::process::ExitStatus {
         // SAFETY: a signal to our own child, by its id.
-        unsafe { libc_kill(self.child.id() as i32, 15) };
+        unsafe { libc_kill(self.child.id() as i32, signal) };
         let started = Instant::now();
         loop {
             if let Some(status) = self.child.try_wait().unwrap() {
@@ -287,7 +287,8 @@ fn every_endpoint_answers_the_cli_json_for_the_shipped_problems() {
         serde_json::from_str::<Value>(&problem).unwrap(),
         problem_json("seed-sample.toml")
     );
-    assert!(server.stop().success(), "a graceful shutdown exits 0");
+    // Ctrl-C: a graceful shutdown, exit 0 (not the CLI's 130 of a run interrupted).
+    assert!(server.stop(2).success(), "a graceful shutdown exits 0");
 }
 
 #[test]
@@ -300,6 +301,7 @@ fn a_problem_given_on_the_command_line_is_the_starting_problem() {
     assert!(problem.get("measurement").is_none());
     let (status, _) = server.post("/api/simulate", &problem.to_string());
     assert_eq!(status, 200);
+    assert!(server.stop(15).success(), "SIGTERM: a graceful shutdown, exit 0");
 }
 
 #[test]
