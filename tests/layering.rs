@@ -24,6 +24,7 @@ const RANKS: &[(&str, u32)] = &[
     ("report", 6),
     ("commands", 7),
     ("io", 8),
+    ("serve", 9),
 ];
 
 /// The binary's module tree below `src/main.rs`; it is not in the library.
