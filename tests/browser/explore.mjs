@@ -166,10 +166,23 @@ await step('no error on the page', async () => {
   check(pageErrors.length === 0, pageErrors.join('\n'));
 });
 
-// The screenshot shows the sample design again, sticking, beside the design answer.
+// The screenshot shows the sample design again, sticking, beside the design answer for it.
 await dampingNumber.fill('0.141');
 await dampingNumber.dispatchEvent('change');
 await waitVerdict('stick-slip');
+await page.locator('#run-design').click();
+await page.waitForSelector('#design-status', { timeout: 30000 });
+await step('a design answer is withdrawn when the design changes', async () => {
+  const old = await page.locator('#design-changes tbody tr').first().textContent();
+  check(old.includes('0.141'), `the answer starts from the current ζ: ${old}`);
+  await dampingNumber.fill('0.142');
+  await dampingNumber.dispatchEvent('change');
+  await page.waitForFunction(() => document.querySelector('#design-answer').textContent.includes('run design again'), null, { timeout: 5000 });
+  await dampingNumber.fill('0.141');
+  await dampingNumber.dispatchEvent('change');
+  await page.locator('#run-design').click();
+  await page.waitForSelector('#design-status', { timeout: 30000 });
+});
 await page.waitForFunction(() => document.querySelector('#chart svg') && document.querySelector('#chart').textContent.includes('0.141'), null, { timeout: 15000 });
 await page.waitForTimeout(600);
 await page.evaluate(() => window.scrollTo(0, 0));

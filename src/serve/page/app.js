@@ -220,6 +220,12 @@ let mapDrawn = false;
 let mapTimer = null;
 function changed() {
   state.inputAt = state.inputAt === null ? performance.now() : state.inputAt;
+  // A design answer is for the design it was asked for: once that changes it is withdrawn.
+  const answer = $('design-answer');
+  if (answer.dataset.shown) {
+    delete answer.dataset.shown;
+    answer.innerHTML = '<p class="note">the design changed since the last query: run design again</p>';
+  }
   refreshResponse();
   if (mapDrawn) {
     clearTimeout(mapTimer);
@@ -493,6 +499,7 @@ async function runDesign() {
       `<h3>Changes</h3><table id="design-changes"><thead><tr><th>parameter</th><th>now</th><th>new</th><th>relative change</th><th>cost</th></tr></thead><tbody>${changes.join('') || '<tr><td colspan="5">none needed</td></tr>'}</tbody></table>` +
       (alternatives.length ? `<h3>One parameter alone</h3><table><thead><tr><th>parameter</th><th>new</th><th>margin</th><th>cost</th><th>status</th></tr></thead><tbody>${alternatives.join('')}</tbody></table>` : '') +
       (a.status === 'optimal' && changes.length ? '<button id="apply-design" type="button">apply these changes</button>' : '');
+    out.dataset.shown = 'yes';
     const apply = $('apply-design');
     if (apply) {
       apply.addEventListener('click', () => {
