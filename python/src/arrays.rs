@@ -7,11 +7,12 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use rayon::prelude::*;
 
+use stickslip_core::engine::method::Method;
 use stickslip_core::engine::metrics::{MetricValue, Metrics, METRIC_NAMES, OSCILLATION_METRICS};
 use stickslip_core::engine::trajectory::State;
 use stickslip_core::error::{Error, InputError};
 use stickslip_core::model::design::{DamperPlacement, DesignSpec, FrictionSpec, SystemSpec};
-use stickslip_core::model::friction::FrictionModel;
+use stickslip_core::model::friction::{FrictionLaw, FrictionModel};
 use stickslip_core::problem::overrides::Override;
 use stickslip_core::problem::scenario::Scenario;
 use stickslip_core::problem::spec::ProblemSpec;
@@ -29,9 +30,6 @@ const MAX_ELEMENTS: usize = 30_000_000;
 
 /// Designs of `simulate_many` computed between two checks for a signal (about 0.1 s of work).
 const BATCH: usize = 1 << 18;
-
-/// Points a worker evaluates in one task of `simulate_many`.
-const CHUNK: usize = 4096;
 
 /// One column of numbers, counts, flags or names.
 pub enum Column {
@@ -281,26 +279,27 @@ fn broadcast<'py>(
     Ok((arguments, shape))
 }
 
-/// The design of element `i`; `arguments` are in the order of [`ARGUMENTS`].
-fn scenario_at(arguments: &[Argument], damper: DamperPlacement, i: usize) -> Scenario {
-    let get = |k: usize| arguments[k].at(i);
+/// The design whose [`ARGUMENTS`] take `values`.
+fn scenario_of(values: [Option<f64>; 10], damper: DamperPlacement) -> Scenario {
+    let [mass, stiffness, damping_ratio, damping, drive_velocity, kinetic_force, mu, gravity, static_ratio, static_force] =
+        values;
     Scenario {
         design: DesignSpec {
             system: SystemSpec {
-                mass: get(0),
-                stiffness: get(1),
-                damping_ratio: get(2),
-                damping: get(3),
-                drive_velocity: get(4),
+                mass,
+                stiffness,
+                damping_ratio,
+                damping,
+                drive_velocity,
                 damper: Some(damper),
-                gravity: get(7),
+                gravity,
             },
             friction: FrictionSpec {
                 model: Some(FrictionModel::Stiction),
-                kinetic_force: get(5),
-                mu: get(6),
-                static_ratio: get(8),
-                static_force: get(9),
+                kinetic_force,
+                mu,
+                static_ratio,
+                static_force,
                 ..Default::default()
             },
         },
@@ -308,31 +307,84 @@ fn scenario_at(arguments: &[Argument], damper: DamperPlacement, i: usize) -> Sce
     }
 }
 
-/// The metrics of the designs of `range`, in order; the first bad one stops it.
+/// The design of element `i`; `arguments` are in the order of [`ARGUMENTS`].
+fn scenario_at(arguments: &[Argument], damper: DamperPlacement, i: usize) -> Scenario {
+    scenario_of(std::array::from_fn(|k| arguments[k].at(i)), damper)
+}
+
+/// What every design of the call shares when the corners of the box its
+/// arguments span are valid: each rule a design must meet bounds a quantity
+/// monotone in each field (a field, F_s − F_c, a product of powers), so every
+/// design inside that box is valid too, as for a sweep's grid. Then each
+/// design is built without checks. `None` (each design checked) for a NaN or
+/// when the box has a bad corner.
+fn proven_valid(arguments: &[Argument], damper: DamperPlacement, count: usize) -> Option<(FrictionLaw, Method)> {
+    let mut extremes: [(Option<f64>, Option<f64>); 10] = [(None, None); 10];
+    for (k, argument) in arguments.iter().enumerate() {
+        if let Some(values) = &argument.values {
+            if values.iter().any(|v| v.is_nan()) {
+                return None;
+            }
+            let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            extremes[k] = (Some(lo), Some(hi));
+        }
+    }
+    let varying: Vec<usize> = (0..10).filter(|&k| extremes[k].0 != extremes[k].1).collect();
+    if 1usize << varying.len() >= count {
+        return None;
+    }
+    let corner = |bits: usize| {
+        let mut values: [Option<f64>; 10] = std::array::from_fn(|k| extremes[k].0);
+        for (bit, &k) in varying.iter().enumerate() {
+            if bits >> bit & 1 == 1 {
+                values[k] = extremes[k].1;
+            }
+        }
+        scenario_of(values, damper)
+    };
+    if !(0..1usize << varying.len()).all(|bits| corner(bits).validate_for_simulation().is_ok()) {
+        return None;
+    }
+    // No argument is a key of the friction law or the method: any corner's serve for all.
+    let (design, method, _) = corner(0).resolve().ok()?;
+    Some((design.friction().law(), method))
+}
+
+/// The metrics of element `i`: built without checks where the call is proven
+/// valid, else checked as a sweep checks each point.
+fn metrics_at(
+    arguments: &[Argument],
+    damper: DamperPlacement,
+    proven: Option<(FrictionLaw, Method)>,
+    i: usize,
+) -> Result<Metrics, Error> {
+    let scenario = scenario_at(arguments, damper, i);
+    match proven.and_then(|(law, method)| Some((scenario.design.derive(law)?, method))) {
+        Some((design, method)) => method.metrics_until(&design, None),
+        None => {
+            scenario.validate_for_simulation()?;
+            scenario.metrics()
+        }
+    }
+}
+
+/// The metrics of the designs of `range` into `out`, in order (a buffer reused from
+/// batch to batch: no allocation, and no page faults, per batch).
 fn evaluate(
     workers: &Workers,
     arguments: &[Argument],
     damper: DamperPlacement,
+    proven: Option<(FrictionLaw, Method)>,
     range: std::ops::Range<usize>,
-) -> Result<Vec<Metrics>, (usize, Error)> {
+    out: &mut Vec<Result<Metrics, Error>>,
+) {
     workers.install(|| {
-        let chunks: Vec<Result<Vec<Metrics>, (usize, Error)>> = range
-            .clone()
-            .step_by(CHUNK)
-            .collect::<Vec<_>>()
+        range
             .into_par_iter()
-            .map(|start| {
-                (start..(start + CHUNK).min(range.end))
-                    .map(|i| scenario_at(arguments, damper, i).metrics().map_err(|e| (i, e)))
-                    .collect()
-            })
-            .collect();
-        let mut all = Vec::with_capacity(range.len());
-        for chunk in chunks {
-            all.extend(chunk?);
-        }
-        Ok(all)
-    })
+            .map(|i| metrics_at(arguments, damper, proven, i))
+            .collect_into_vec(out)
+    });
 }
 
 /// The index of flat element `i` in an array of `shape`, as numpy writes it.
@@ -393,22 +445,23 @@ pub fn simulate_many<'py>(
     for column in &mut columns {
         column.reserve(count)?;
     }
+    let proven = py.detach(|| proven_valid(&arguments, damper, count));
     // The designs in batches, without the GIL; between batches Python may
     // deliver a signal, so Ctrl-C stops a long call within a batch.
+    let mut done = Vec::new();
     for start in (0..count).step_by(BATCH) {
         let batch = start..(start + BATCH).min(count);
-        let done = py
-            .detach(|| evaluate(&workers, &arguments, damper, batch))
-            .map_err(|(i, e)| {
-                let message = format!("simulate_many: element {}: {e}", index_in(&shape, i));
+        py.detach(|| evaluate(&workers, &arguments, damper, proven, batch, &mut done));
+        let (metrics, oscillation) = columns.split_at_mut(METRIC_NAMES.len());
+        for (k, m) in done.drain(..).enumerate() {
+            let m = m.map_err(|e| {
+                let message = format!("simulate_many: element {}: {e}", index_in(&shape, start + k));
                 match e.is_input_error() {
                     true => ProblemError::new_err(message),
                     false => PyRuntimeError::new_err(message),
                 }
             })?;
-        let (metrics, oscillation) = columns.split_at_mut(METRIC_NAMES.len());
-        for m in &done {
-            push_metrics(metrics, m);
+            push_metrics(metrics, &m);
             if let [Column::Float(amplitude), Column::Float(settles)] = oscillation {
                 amplitude.push(m.velocity_amplitude.unwrap_or(f64::NAN));
                 settles.push(m.steady_sliding.map_or(f64::NAN, |s| f64::from(u8::from(s))));

@@ -176,3 +176,19 @@ def test_ctrl_c_stops_a_long_sweep():
         ss.sweep(swept(4 * 10**6))  # 40 times the first
     timer.join()
     assert time.perf_counter() - start < 0.3 + 10 * tenth
+
+
+def test_designs_checked_one_by_one_where_the_box_has_a_bad_corner():
+    # Each design has F_s ≥ F_c, but the box they span has a corner with F_s < F_c:
+    # no proof from the corners, so each design is checked, and all are computed.
+    kinetic = np.array([1.0, 2.0, 1.2])
+    static = np.array([1.5, 2.5, 1.3])
+    r = ss.simulate_many(mass=1.0, stiffness=2.0, damping_ratio=0.1, drive_velocity=0.1, kinetic_force=kinetic,
+                         static_force=static)
+    p = ss.load("problems/seed-sample.toml")
+    for k in range(3):
+        one = ss.simulate(p.with_(**{"friction.kinetic_force": float(kinetic[k]), "friction.static_force": float(static[k]),
+                                     "system.damping_ratio": 0.1}))
+        for name in ["period", "sticking_time", "freezing_time", "velocity_margin"]:
+            expected = one[name]
+            assert math.isnan(r[name][k]) if expected is None else r[name][k] == expected, (name, k)
