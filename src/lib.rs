@@ -24,9 +24,10 @@
 //! | [`report`] | pure renderers: tables, CSV, JSON, Markdown/HTML, SVG |
 //! | [`commands`] | each command's answer and its renderings, shared by the CLI, the Python package and the server |
 //! | `io` | atomic output files and their clean-up on a signal (with the `cli` feature) |
+//! | `serve` | the browser explorer's HTTP server, its JSON API and page (with the `serve` feature) |
 //!
 //! The command-line tool is a separate binary on top of these
-//! (`src/cli/`). The library never prints; its only process-wide state is
+//! (`src/cli/`), and the Python package a crate of its own (`python/`). The library never prints; its only process-wide state is
 //! `io`'s list of temporary files to remove on a signal, built with the CLI.
 //!
 //! ## A design in code, simulated by its own engine
