@@ -231,41 +231,88 @@ pub fn time_response_svg(title: &str, samples: &[State], drive_velocity: f64) ->
             } else {
                 y_range
             };
-            let mut chart = ChartBuilder::on(panel)
-                .margin(8)
-                .margin_right(RIGHT_MARGIN)
-                .x_label_area_size(48)
-                .y_label_area_size(78)
-                .build_cartesian_2d(0.0..t_end, y_range)
-                .map_err(draw_error)?;
-            chart
-                .configure_mesh()
-                .x_desc("time t [s]")
-                .y_desc(y_label)
-                .x_labels(8)
-                .y_labels(6)
-                .label_style(("sans-serif", SMALL))
-                .axis_desc_style(("sans-serif", MEDIUM))
-                .light_line_style(BLACK.mix(0.04))
-                .draw()
-                .map_err(draw_error)?;
-            for (name, color, f) in &curves {
-                let points: Vec<(f64, f64)> = samples.iter().map(|s| (s.t, f(s))).collect();
-                let style = ShapeStyle::from(color).stroke_width(2);
-                chart
-                    .draw_series(LineSeries::new(points, style))
-                    .map_err(draw_error)?
-                    .label(*name)
-                    .legend(sample(style));
-            }
-            if curves.len() < 2 {
-                continue;
-            }
-            draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+            let curves: Vec<TimeCurve> = curves
+                .iter()
+                .map(|(name, color, f)| {
+                    let points = samples.iter().map(|s| (s.t, f(s))).collect();
+                    (*name, ShapeStyle::from(color).stroke_width(2), points)
+                })
+                .collect();
+            time_panel(panel, &RESPONSE_AXES, 0.0..t_end, y_range, y_label, curves)?;
         }
         root.present().map_err(draw_error)?;
     }
     Ok(finish(svg, None))
+}
+
+/// A curve of a panel against time: its legend name, line style and `(t, value)` points.
+type TimeCurve<'a> = (&'a str, ShapeStyle, Vec<(f64, f64)>);
+
+/// The axes of a stack of panels against time: the time axis's name, the label
+/// areas' sizes (px) and the count of value ticks.
+struct TimeAxes {
+    x_desc: &'static str,
+    x_area: u32,
+    y_area: u32,
+    y_labels: usize,
+}
+
+/// The simulated time response's panels.
+const RESPONSE_AXES: TimeAxes = TimeAxes {
+    x_desc: "time t [s]",
+    x_area: 48,
+    y_area: 78,
+    y_labels: 6,
+};
+
+/// A measured record's panels (its own clock).
+const RECORD_AXES: TimeAxes = TimeAxes {
+    x_desc: "record time t [s]",
+    x_area: 40,
+    y_area: 90,
+    y_labels: 5,
+};
+
+/// One panel against time: its axes and mesh over `t` and `y`, the curves, and
+/// a legend in the upper left when there are several.
+fn time_panel(
+    panel: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    axes: &TimeAxes,
+    t: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    y_desc: &str,
+    curves: Vec<TimeCurve>,
+) -> Result<(), String> {
+    let mut chart = ChartBuilder::on(panel)
+        .margin(8)
+        .margin_right(RIGHT_MARGIN)
+        .x_label_area_size(axes.x_area)
+        .y_label_area_size(axes.y_area)
+        .build_cartesian_2d(t, y)
+        .map_err(draw_error)?;
+    chart
+        .configure_mesh()
+        .x_desc(axes.x_desc)
+        .y_desc(y_desc)
+        .x_labels(8)
+        .y_labels(axes.y_labels)
+        .label_style(("sans-serif", SMALL))
+        .axis_desc_style(("sans-serif", MEDIUM))
+        .light_line_style(BLACK.mix(0.04))
+        .draw()
+        .map_err(draw_error)?;
+    let several = curves.len() > 1;
+    for (name, style, points) in curves {
+        chart
+            .draw_series(LineSeries::new(points, style))
+            .map_err(draw_error)?
+            .label(name)
+            .legend(sample(style));
+    }
+    if several {
+        draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+    }
+    Ok(())
 }
 
 /// Edges of the cells centred on the samples `v`: half-way between
@@ -964,37 +1011,15 @@ pub fn identification_svg(
                     vec![("measured − fitted", BLUE, &residual)],
                 ),
             ] {
-                let mut chart = ChartBuilder::on(panel)
-                    .margin(8)
-                    .margin_right(RIGHT_MARGIN)
-                    .x_label_area_size(40)
-                    .y_label_area_size(90)
-                    .build_cartesian_2d(t0..t1, range)
-                    .map_err(draw_error)?;
-                chart
-                    .configure_mesh()
-                    .x_desc("record time t [s]")
-                    .y_desc(y_label)
-                    .x_labels(8)
-                    .y_labels(5)
-                    .label_style(("sans-serif", SMALL))
-                    .axis_desc_style(("sans-serif", MEDIUM))
-                    .light_line_style(BLACK.mix(0.04))
-                    .draw()
-                    .map_err(draw_error)?;
-                let several = curves.len() > 1;
-                for (name, color, values) in curves {
-                    let points: Vec<(f64, f64)> = keep.iter().map(|&i| (record.time[i], values[i])).collect();
-                    let style = ShapeStyle::from(color).stroke_width(if name == "measured" { 1 } else { 2 });
-                    chart
-                        .draw_series(LineSeries::new(points, style))
-                        .map_err(draw_error)?
-                        .label(name)
-                        .legend(sample(style));
-                }
-                if several {
-                    draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
-                }
+                let curves: Vec<TimeCurve> = curves
+                    .into_iter()
+                    .map(|(name, color, values)| {
+                        let points = keep.iter().map(|&i| (record.time[i], values[i])).collect();
+                        let width = if name == "measured" { 1 } else { 2 };
+                        (name, ShapeStyle::from(color).stroke_width(width), points)
+                    })
+                    .collect();
+                time_panel(panel, &RECORD_AXES, t0..t1, range, &y_label, curves)?;
             }
         }
         root.present().map_err(draw_error)?;
