@@ -432,11 +432,7 @@ fn model_named(name: &str) -> PyResult<FrictionModel> {
 fn report(py: Python<'_>, problem: &Problem, out: PathBuf) -> PyResult<Vec<String>> {
     guarded(|| {
         files::refuse_empty(&out).map_err(raised)?;
-        let mut command = format!("stickslip report {}", problem.origin);
-        for o in &problem.overrides {
-            command.push_str(&format!(" --set {}", o.written()));
-        }
-        command.push_str(&format!(" --out {}", out.display()));
+        let command = guideline::command_line(&problem.origin, &problem.overrides, &out);
         py.detach(|| {
             problem.with_spec(|spec| {
                 spec.refuse_overrides_of_axes(&problem.overrides, &["envelope"])?;

@@ -26,11 +26,7 @@ pub struct ReportArgs {
 pub fn report(args: &ReportArgs, verbosity: Verbosity) -> anyhow::Result<()> {
     let spec = load_spec(&args.file, &args.overrides)?;
     spec.refuse_overrides_of_axes(&args.overrides, &["envelope"])?;
-    let mut command = format!("stickslip report {}", args.file.display());
-    for o in &args.overrides {
-        command.push_str(&format!(" --set {}", o.written()));
-    }
-    command.push_str(&format!(" --out {}", args.out.display()));
+    let command = guideline::command_line(&args.file.display().to_string(), &args.overrides, &args.out);
     let report = guideline::report(&spec, &command)?;
     let out_dir = files::OutputDir::create("--out", &args.out)?;
     let files: Vec<(PathBuf, Vec<u8>)> = report

@@ -1,7 +1,10 @@
 //! `report`: the guideline report of a problem as self-contained HTML and as
 //! Markdown beside its SVG figures.
 
+use std::path::Path;
+
 use crate::error::Error;
+use crate::problem::overrides::Override;
 use crate::problem::spec::ProblemSpec;
 use crate::query::guideline::Guideline;
 use crate::report::document::{self, Figure};
@@ -29,6 +32,17 @@ impl Report {
         files.push(("report.html".into(), self.html.clone().into_bytes()));
         files
     }
+}
+
+/// The command line that makes the report of the problem file `file` with
+/// `overrides` into `out`, quoted in the report (whichever front end made it).
+pub fn command_line(file: &str, overrides: &[Override], out: &Path) -> String {
+    let mut command = format!("stickslip report {file}");
+    for o in overrides {
+        command.push_str(&format!(" --set {}", o.written()));
+    }
+    command.push_str(&format!(" --out {}", out.display()));
+    command
 }
 
 /// The guideline report of `spec`; `command` is how it was asked for, quoted in the report
