@@ -277,7 +277,7 @@ fn an_infeasible_design_reports_the_least_bad_design() {
     let answer = Advisor::from_spec(&s).unwrap().design().unwrap();
     assert_eq!(answer.status, Status::Infeasible);
     let least = answer.least_bad.as_ref().expect("the least-bad design");
-    assert_eq!(least.status, Status::Optimal);
+    assert_eq!(least.status, Status::LeastBad);
     let (zeta, k) = (
         parameter(least, "system.damping_ratio"),
         parameter(least, "system.stiffness"),
@@ -339,4 +339,293 @@ fn the_guideline_report_states_the_floor_and_the_jump() {
         claim.shows
     );
     assert!(claim.shows.contains("jumps to 0"), "{}", claim.shows);
+}
+
+/// A random stiction problem for the sticking-time objective: a design, an
+/// envelope over the drive velocity and the friction coefficient, 1–3 varied
+/// parameters with their costs, and a budget.
+struct RandomObjective {
+    base: [f64; 6],
+    damper: DamperPlacement,
+    /// `(index into base, min, max, cost)`: 0 mass, 1 stiffness, 2 damping ratio.
+    vary: Vec<(usize, f64, f64, f64)>,
+    budget: f64,
+    /// `design.margin`, in every other problem: the objective keeps it only where
+    /// the budget allows it, and is free of stick-slip at least where it can be.
+    margin: Option<f64>,
+}
+
+impl RandomObjective {
+    fn draw(rng: &mut rand_chacha::ChaCha8Rng) -> RandomObjective {
+        use rand::seq::SliceRandom;
+        use rand::Rng;
+        let base = [
+            rng.gen_range(0.5..5.0),
+            rng.gen_range(5.0..500.0),
+            rng.gen_range(0.01..0.1),
+            rng.gen_range(0.05..0.5),
+            rng.gen_range(0.1..0.4),
+            rng.gen_range(1.2..1.8),
+        ];
+        let mut which = vec![0, 1, 2];
+        which.shuffle(rng);
+        let count = rng.gen_range(1..=3);
+        let vary = which[..count]
+            .iter()
+            .map(|&i| {
+                let (lo, hi) = match i {
+                    0 => (0.5 * base[0], base[0]),
+                    1 => (0.5 * base[1], 10.0 * base[1]),
+                    _ => (0.005, 1.0),
+                };
+                (i, lo, hi, rng.gen_range(0.5..3.0))
+            })
+            .collect();
+        RandomObjective {
+            base,
+            damper: if rng.gen_bool(0.5) {
+                DamperPlacement::Drive
+            } else {
+                DamperPlacement::Ground
+            },
+            vary,
+            budget: rng.gen_range(0.3..3.0),
+            margin: rng.gen_bool(0.5).then(|| rng.gen_range(0.05..0.3)),
+        }
+    }
+
+    fn toml(&self) -> String {
+        let [m, k, zeta, u, mu, ratio] = self.base;
+        let damper = match self.damper {
+            DamperPlacement::Drive => "drive",
+            DamperPlacement::Ground => "ground",
+        };
+        let mut text = format!(
+            "[system]\nmass = {m:?}\nstiffness = {k:?}\ndamping_ratio = {zeta:?}\ndrive_velocity = {u:?}\n\
+             damper = \"{damper}\"\n\n[friction]\nmodel = \"stiction\"\nmu = {mu:?}\nstatic_ratio = {ratio:?}\n\n\
+             [envelope]\nsystem.drive_velocity = {{ from = {:?}, to = {u:?} }}\nfriction.mu = {{ from = {:?}, to = {:?} }}\n\n\
+             [design]\nobjective = \"sticking_time\"\nbudget = {:?}\n",
+            u / 3.0,
+            0.9 * mu,
+            1.1 * mu,
+            self.budget
+        );
+        if let Some(margin) = self.margin {
+            text += &format!("margin = {margin:?}\n");
+        }
+        for &(i, lo, hi, cost) in &self.vary {
+            let param = ["system.mass", "system.stiffness", "system.damping_ratio"][i];
+            text += &format!("\n[[design.vary]]\nparam = \"{param}\"\nmin = {lo:?}\nmax = {hi:?}\ncost = {cost:?}\n");
+        }
+        text
+    }
+
+    /// The longest steady stick over the envelope by the exact engine, at its
+    /// corners and midpoints (the stick is longest at the slowest drive and the
+    /// largest friction, a corner).
+    fn worst(&self, design: [f64; 3]) -> f64 {
+        let [m, k, zeta] = design;
+        let [_, _, _, u, mu, ratio] = self.base;
+        let mut worst = 0.0f64;
+        for uu in [u / 3.0, 2.0 * u / 3.0, u] {
+            for mm in [0.9 * mu, mu, 1.1 * mu] {
+                worst = worst.max(stick(m, k, zeta, uu, mm, ratio, self.damper));
+            }
+        }
+        worst
+    }
+
+    /// The cost of a design (log cost model), as the problem file defines it.
+    fn cost(&self, design: [f64; 3]) -> f64 {
+        self.vary
+            .iter()
+            .map(|&(i, _, _, cost)| cost * (design[i] / self.base[i]).ln().abs())
+            .sum()
+    }
+
+    /// Over a dense log grid of the varied box: the least worst-case stick within
+    /// the budget, and the cost of the cheapest design free of stick-slip (if any).
+    fn grid(&self) -> (f64, Option<f64>) {
+        let per = [0, 400, 48, 15][self.vary.len()];
+        let axes: Vec<Vec<f64>> = self
+            .vary
+            .iter()
+            .map(|&(_, lo, hi, _)| {
+                (0..per)
+                    .map(|j| lo * (hi / lo).powf(j as f64 / (per - 1) as f64))
+                    .collect()
+            })
+            .collect();
+        let (mut best, mut cheapest_free) = (f64::INFINITY, None::<f64>);
+        let mut index = vec![0; axes.len()];
+        loop {
+            let mut design = [self.base[0], self.base[1], self.base[2]];
+            for (a, &(i, _, _, _)) in self.vary.iter().enumerate() {
+                design[i] = axes[a][index[a]];
+            }
+            let (cost, worst) = (self.cost(design), self.worst(design));
+            if cost <= self.budget {
+                best = best.min(worst);
+            }
+            if worst == 0.0 && cheapest_free.is_none_or(|c| cost < c) {
+                cheapest_free = Some(cost);
+            }
+            let Some(a) = (0..index.len()).find(|&a| index[a] + 1 < per) else {
+                break;
+            };
+            index[a] += 1;
+            index[..a].iter_mut().for_each(|i| *i = 0);
+        }
+        (best, cheapest_free)
+    }
+}
+
+/// The objective's answer on random problems of 1–3 varied parameters: within the
+/// budget, its sticking time the exact engine's over the envelope, and never longer
+/// than the best design of a dense grid within the budget — a design free of
+/// stick-slip there means an answer free of it.
+#[test]
+fn the_sticking_time_objective_is_never_worse_than_a_dense_grid_within_the_budget() {
+    use rand::SeedableRng;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(25);
+    for case in 0..common::cases(24) {
+        let mut problem = RandomObjective::draw(&mut rng);
+        // Every other problem gets a budget that just affords the cheapest stick-free design
+        // of the grid: a thin stick-free region within the budget, which a search must not miss.
+        if case % 2 == 1 {
+            if let (_, Some(cheapest)) = problem.grid() {
+                problem.budget = cheapest * (1.0 + 1e-12);
+            }
+        }
+        let text = problem.toml();
+        let spec = ProblemSpec::parse(&text, "random", &[]).unwrap();
+        let answer = Advisor::from_spec(&spec).unwrap().design().unwrap();
+        assert_eq!(answer.status, Status::Optimal, "case {case}:\n{text}");
+        let design = [
+            parameter(&answer, "system.mass"),
+            parameter(&answer, "system.stiffness"),
+            parameter(&answer, "system.damping_ratio"),
+        ];
+        assert!(
+            problem.cost(design) <= problem.budget * (1.0 + 1e-9),
+            "case {case}:\n{text}"
+        );
+        let reported = answer.sticking.as_ref().unwrap().sticking_time;
+        let simulated = problem.worst(design);
+        assert!(
+            (reported - simulated).abs() <= 1e-9 * simulated.max(1e-12),
+            "case {case}: reported {reported}, simulated {simulated}\n{text}"
+        );
+        let (grid, _) = problem.grid();
+        assert!(
+            simulated <= grid * (1.0 + 1e-6),
+            "case {case}: answer {simulated} against the grid's {grid}\n{text}"
+        );
+    }
+}
+
+/// The slideway's sample from the issue: ζ alone to 0.36895 costs 1.9986 and removes
+/// sticking everywhere, so a budget of 2 must find a design free of stick-slip,
+/// although the file's margin of 0.1 is out of the budget's reach.
+#[test]
+fn a_stick_free_design_within_the_budget_wins_over_the_files_margin() {
+    let mut s = spec("design-slideway.toml");
+    let section = s.design.as_mut().unwrap();
+    section.objective = Some("sticking_time".into());
+    section.budget = Some(2.0);
+    let answer = Advisor::from_spec(&s).unwrap().design().unwrap();
+    assert_eq!(answer.status, Status::Optimal);
+    let sticking = answer.sticking.as_ref().unwrap();
+    assert_eq!((sticking.sticking_time, sticking.branch), (0.0, Branch::NoStickSlip));
+    assert!(
+        answer.cost <= 2.0 && answer.margin > 0.0 && answer.margin < 0.1,
+        "{answer:?}"
+    );
+    assert_eq!(answer.required_margin, Some(0.0));
+    let table = stickslip()
+        .arg("design")
+        .arg(problem("design-slideway.toml"))
+        .args(["--set", "design.objective=sticking_time", "--set", "design.budget=2"])
+        .output()
+        .unwrap();
+    let table = String::from_utf8(table.stdout).unwrap();
+    assert!(
+        table.starts_with("status: optimal   cost 1.99865   worst-case sticking time 0 s,"),
+        "{table}"
+    );
+    assert!(
+        table.contains("the margin 0.1 asked for is out of reach within the budget"),
+        "{table}"
+    );
+}
+
+/// Every line of an answer names the criterion the search used: a sticking-time
+/// limit is not a margin requirement, and a least-bad design is not `optimal`.
+#[test]
+fn an_answer_names_the_criterion_it_was_searched_for() {
+    let file = problem("tolerable-stick.toml");
+    let out = |args: &[&str]| {
+        let out = stickslip().arg("design").arg(&file).args(args).output().unwrap();
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let table = out(&[]);
+    assert!(table.contains("(required ≤ 0.05 s, or no stick-slip)"), "{table}");
+    assert!(table.contains("criterion: max_sticking_time"), "{table}");
+    assert!(!table.contains("(required 0)"), "{table}");
+    let json: serde_json::Value = serde_json::from_str(&out(&["--format", "json"])).unwrap();
+    assert_eq!(json["criterion"], "max_sticking_time");
+    assert_eq!(json["required_margin"], serde_json::Value::Null);
+    let infeasible = out(&["--set", "design.max_sticking_time=0.02"]);
+    assert!(infeasible.starts_with("status: infeasible"), "{infeasible}");
+    assert!(
+        infeasible.contains("least-bad design within the bounds (it misses the requirement): least_bad"),
+        "{infeasible}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&out(&["--set", "design.max_sticking_time=0.02", "--format", "json"])).unwrap();
+    assert_eq!(json["least_bad"]["status"], "least_bad");
+    let min_damping = stickslip().arg("min-damping").arg(&file).output().unwrap();
+    let min_damping = String::from_utf8(min_damping.stdout).unwrap();
+    assert!(
+        min_damping.contains("criterion      max_sticking_time"),
+        "{min_damping}"
+    );
+}
+
+/// A change that does nothing for the objective is left out: on the budget's
+/// boundary the compass search leaves traces of every parameter changed.
+#[test]
+fn the_least_sticking_design_leaves_out_changes_it_does_not_need() {
+    let mut s = spec("design-slideway.toml");
+    let section = s.design.as_mut().unwrap();
+    section.objective = Some("sticking_time".into());
+    section.budget = Some(1.0);
+    let answer = Advisor::from_spec(&s).unwrap().design().unwrap();
+    let changed: Vec<&str> = answer
+        .changes
+        .iter()
+        .filter(|c| c.new != c.old)
+        .map(|c| c.param)
+        .collect();
+    assert_eq!(changed, ["system.stiffness"], "{:?}", answer.changes);
+    assert!((answer.cost - 1.0).abs() < 1e-9, "{}", answer.cost);
+}
+
+/// A weight whose largest change would cost more than a float holds is refused.
+#[test]
+fn a_vary_cost_that_overflows_is_refused() {
+    let text = std::fs::read_to_string(problem("design-slideway.toml"))
+        .unwrap()
+        .replace("cost = 3.0", "cost = 1e308");
+    let dir = common::tempdir().unwrap();
+    let file = dir.path().join("heavy.toml");
+    std::fs::write(&file, text).unwrap();
+    stickslip()
+        .arg("design")
+        .arg(&file)
+        .assert()
+        .code(2)
+        .stderr(common::contains(
+            "design.vary[2].cost = 1e308: must be a weight of at most",
+        ));
 }

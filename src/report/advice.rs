@@ -7,7 +7,7 @@ use crate::problem::spec::Criterion;
 use crate::query::advisor::design::{Change, DesignAnswer};
 use crate::query::advisor::min_damping::MinDamping;
 use crate::query::advisor::sticking::{Branch, Sticking};
-use crate::query::advisor::{Checked, Status};
+use crate::query::advisor::{Checked, DesignObjective, Status};
 use crate::query::envelope::WorstPoint;
 use crate::query::safe_region::AxisRange;
 use crate::report::{format_significant, metrics_json_value, table::metrics_lines, CSV_DIGITS};
@@ -36,6 +36,70 @@ fn status_name(status: Status) -> &'static str {
         Status::Infeasible => "infeasible",
         Status::MaxIterations => "max_iterations",
         Status::Unverified => "unverified",
+        Status::LeastBad => "least_bad",
+    }
+}
+
+/// The requirement a design answer was searched for, by name: the margin
+/// criterion, `max_sticking_time`, or `least_sticking_time` (the objective).
+fn requirement_name(answer: &DesignAnswer) -> &'static str {
+    match answer.required_margin {
+        Some(_) => answer.criterion.name(),
+        None if answer.sticking.as_ref().is_some_and(|s| s.limit.is_some()) => "max_sticking_time",
+        None => "least_sticking_time",
+    }
+}
+
+/// The requirement a min-damping answer was searched for: `max_sticking_time`
+/// where the problem sets a limit, else the margin criterion.
+fn min_damping_criterion(answer: &MinDamping) -> &'static str {
+    if answer.sticking.as_ref().is_some_and(|s| s.limit.is_some()) {
+        "max_sticking_time"
+    } else {
+        answer.criterion.name()
+    }
+}
+
+/// "(required ≥ 0.1)", or "(required > 0)" where any margin above 0 will do.
+fn required_text(target: f64) -> String {
+    if target == 0.0 {
+        "(required > 0)".to_string()
+    } else {
+        format!("(required ≥ {})", format_significant(target, 6))
+    }
+}
+
+/// The first line of a design table after its status and cost: the measure of
+/// the requirement the answer was searched for, against what was asked.
+fn requirement_text(answer: &DesignAnswer, asked_margin: f64) -> String {
+    let n = |x: f64| format_significant(x, 6);
+    let margin = format!("worst-case margin {}", n(answer.margin));
+    match (answer.required_margin, &answer.sticking) {
+        (Some(target), _) if answer.objective == DesignObjective::StickingTime => {
+            let note = if asked_margin > target {
+                format!(
+                    " (the margin {} asked for is out of reach within the budget; the sticking-time objective \
+                     takes the cheapest design free of stick-slip)",
+                    n(asked_margin)
+                )
+            } else {
+                format!(" {}", required_text(target))
+            };
+            format!("worst-case sticking time 0 s, {margin}{note}")
+        }
+        (Some(target), _) => format!("{margin} {}", required_text(target)),
+        (None, Some(s)) => match s.limit {
+            Some(limit) => format!(
+                "worst-case sticking time {} s (required ≤ {} s, or no stick-slip), {margin}",
+                n(s.sticking_time),
+                n(limit)
+            ),
+            None => format!(
+                "worst-case sticking time {} s (the least found), {margin}",
+                n(s.sticking_time)
+            ),
+        },
+        (None, None) => margin,
     }
 }
 
@@ -235,7 +299,7 @@ fn infeasible_hint(answer: &MinDamping, target: f64) -> String {
 pub fn min_damping_json(answer: &MinDamping) -> String {
     let value = json!({
         "status": status_name(answer.status),
-        "criterion": answer.criterion.name(),
+        "criterion": min_damping_criterion(answer),
         "checked": checked_json(&answer.checked),
         "damping_ratio": answer.damping_ratio,
         "damping": answer.damping,
@@ -281,7 +345,9 @@ pub fn min_damping_table(answer: &MinDamping, target: f64) -> String {
             format_significant(target, 6),
             if steady { " and stable steady sliding" } else { "" }
         ),
-        Status::Infeasible => "no damping within the bound meets the requirement; at the bound".to_string(),
+        Status::Infeasible | Status::LeastBad => {
+            "no damping within the bound meets the requirement; at the bound".to_string()
+        }
         Status::MaxIterations => "search stopped at its iteration limit at".to_string(),
         Status::Unverified => {
             "UNVERIFIED: the search's answer misses the requirement at the worst point below".to_string()
@@ -296,10 +362,15 @@ pub fn min_damping_table(answer: &MinDamping, target: f64) -> String {
         } else {
             ""
         },
-        format_significant(answer.margin, 7),
+        format_significant(answer.margin, 7)
+            + if min_damping_criterion(answer) == "max_sticking_time" {
+                " (informative: the sticking-time limit is the requirement)"
+            } else {
+                ""
+            },
         worst_point_text(&answer.worst_point),
         mode_text(&answer.worst_point, answer.criterion),
-        answer.criterion.name(),
+        min_damping_criterion(answer),
         checked_text(&answer.checked),
         if answer.status == Status::Infeasible {
             infeasible_hint(answer, target)
@@ -335,7 +406,7 @@ pub fn min_damping_csv(answer: &MinDamping) -> String {
         row.push(format_significant(z, CSV_DIGITS));
     }
     header.extend(["criterion".into(), "checked_points".into()]);
-    row.extend([answer.criterion.name().into(), answer.checked.points.to_string()]);
+    row.extend([min_damping_criterion(answer).into(), answer.checked.points.to_string()]);
     format!("{}\n{}\n", header.join(","), row.join(","))
 }
 
@@ -343,7 +414,8 @@ pub fn min_damping_csv(answer: &MinDamping) -> String {
 pub fn design_json(answer: &DesignAnswer) -> String {
     let value = json!({
         "status": status_name(answer.status),
-        "criterion": answer.criterion.name(),
+        "criterion": requirement_name(answer),
+        "required_margin": answer.required_margin,
         "checked": checked_json(&answer.checked),
         "parameters": Value::Object(answer.parameters.iter().map(|(p, v)| (p.to_string(), json!(v))).collect()),
         "changes": split_changes(answer).0,
@@ -402,17 +474,17 @@ fn changes_text(answer: &DesignAnswer) -> String {
     out
 }
 
-/// A design answer as a table for a terminal, against the required margin `target`.
-pub fn design_table(answer: &DesignAnswer, target: f64) -> String {
+/// A design answer as a table for a terminal; `asked_margin` is the margin the
+/// problem asked for (`design.margin` or `--margin`, 0 where it asked for none).
+pub fn design_table(answer: &DesignAnswer, asked_margin: f64) -> String {
     let mut out = format!(
-        "status: {}   cost {}   worst-case margin {} (required {})\nworst point: {}\n{}criterion: {}, checked: {}\n\nchanges:\n",
+        "status: {}   cost {}   {}\nworst point: {}\n{}criterion: {}, checked: {}\n\nchanges:\n",
         status_name(answer.status),
         format_significant(answer.cost, 6),
-        format_significant(answer.margin, 6),
-        format_significant(target, 6),
+        requirement_text(answer, asked_margin),
         worst_point_text(&answer.worst_point),
         mode_text(&answer.worst_point, answer.criterion).trim_start(),
-        answer.criterion.name(),
+        requirement_name(answer),
         checked_text(&answer.checked),
     );
     out.push_str(&changes_text(answer));
@@ -442,7 +514,7 @@ pub fn design_table(answer: &DesignAnswer, target: f64) -> String {
     }
     if let Some(least) = &answer.least_bad {
         out.push_str(&format!(
-            "\nleast-bad design within the bounds{}: {}   cost {}\n",
+            "\nleast-bad design within the bounds{} (it misses the requirement): {}   cost {}\n",
             if answer.budget.is_some() { " and the budget" } else { "" },
             status_name(least.status),
             format_significant(least.cost, 6)

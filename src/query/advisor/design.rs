@@ -73,6 +73,9 @@ pub struct DesignAnswer {
     pub worst_point: WorstPoint,
     /// One-parameter changes, cheapest first (infeasible ones last).
     pub alternatives: Vec<Alternative>,
+    /// The worst-case velocity margin the answer was searched to meet (above 0
+    /// where it is 0); `None` where the requirement was a sticking time.
+    pub required_margin: Option<f64>,
     /// The answer re-simulated at its nominal operating point.
     pub metrics: Metrics,
     /// SQP iterations taken.
@@ -418,7 +421,7 @@ impl Advisor {
     }
 
     /// The least-bad design ([`Advisor::least_sticking`]) as an answer, its
-    /// sticking time re-simulated over the envelope: `optimal` when the
+    /// sticking time re-simulated over the envelope: `least_bad` when the
     /// re-simulation finds no longer stick than the search, else `unverified`.
     /// `None` for a model other than stiction or when nothing is within the budget.
     fn least_bad(&self) -> Result<Option<DesignAnswer>, Error> {
@@ -428,7 +431,8 @@ impl Advisor {
         let Some((y, searched)) = self.least_sticking()? else {
             return Ok(None);
         };
-        let mut answer = self.answer_at(&y, Status::Optimal, Vec::new(), 0)?;
+        let mut answer = self.answer_at(&y, Status::LeastBad, Vec::new(), 0)?;
+        answer.required_margin = None;
         let sticking = self.sticking_of(&answer.scenario)?.expect("a stiction design");
         answer.checked = Checked {
             points: sticking.samples,
@@ -442,22 +446,36 @@ impl Advisor {
         Ok(Some(answer))
     }
 
-    /// `design.objective = "sticking_time"`: (a) the cost-optimal removal when
-    /// it is within the budget (sticking time 0), else (b) the least-bad design.
+    /// `design.objective = "sticking_time"`: (a) the cost-optimal removal within the
+    /// budget — with the file's `design.margin` where it asks for one, else (or where
+    /// that is out of the budget's reach) with none, so that a design free of
+    /// stick-slip always beats one that still sticks — else (b) the least-bad design.
     fn design_for_sticking(&self) -> Result<DesignAnswer, Error> {
-        let mut by_margin = self.clone();
-        by_margin.max_sticking_time = None;
-        let mut removal = by_margin.verified(Advisor::design_once, |answer| answer.scenario)?;
-        removal.objective = DesignObjective::StickingTime;
-        if found_within(&removal, self) {
-            removal.sticking = self.sticking_of(&removal.scenario)?;
-            if removal.sticking.as_ref().is_some_and(|s| s.sticking_time > 0.0) {
-                removal.status = Status::Unverified;
+        let targets: &[f64] = if self.target > 0.0 { &[self.target, 0.0] } else { &[0.0] };
+        let mut removal = None;
+        for &target in targets {
+            let mut by_margin = self.clone();
+            by_margin.max_sticking_time = None;
+            by_margin.target = target;
+            let mut answer = by_margin.verified(Advisor::design_once, |answer| answer.scenario)?;
+            answer.objective = DesignObjective::StickingTime;
+            if found_within(&answer, self) {
+                answer.sticking = self.sticking_of(&answer.scenario)?;
+                if answer.sticking.as_ref().is_some_and(|s| s.sticking_time > 0.0) {
+                    answer.status = Status::Unverified;
+                }
+                return Ok(answer);
             }
-            return Ok(removal);
+            // The removal with the least demand is the one to report beside a least-bad design.
+            removal = Some(answer);
         }
+        let mut removal = removal.expect("at least one removal target");
         match self.least_bad()? {
             Some(mut answer) => {
+                // The objective's answer is the least worst-case sticking time itself.
+                if answer.status == Status::LeastBad {
+                    answer.status = Status::Optimal;
+                }
                 answer.alternatives = removal.alternatives;
                 answer.iterations = removal.iterations;
                 Ok(answer)
@@ -580,6 +598,7 @@ impl Advisor {
             margin: worst.margin,
             worst_point: worst,
             alternatives,
+            required_margin: self.max_sticking_time.is_none().then_some(self.target),
             metrics,
             iterations,
             objective: self.goal,

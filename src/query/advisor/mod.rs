@@ -62,6 +62,9 @@ pub enum Status {
     /// The search ended, but an independent check over the envelope found a
     /// point that misses the requirement (reported as the worst point).
     Unverified,
+    /// The design within the bounds (and the budget) with the least worst-case
+    /// sticking time, re-simulated: it still misses the requirement.
+    LeastBad,
 }
 
 /// A parameter the design search may change.
@@ -451,6 +454,23 @@ impl Advisor {
                 model,
                 initial,
             });
+        }
+        // Every cost the search can meet is finite: the largest change of each
+        // parameter (to a bound), summed over all of them, does not overflow.
+        let count = vary.len() as f64;
+        for (i, v) in vary.iter().enumerate() {
+            let per_weight = v.cost_of(v.min).max(v.cost_of(v.max)) / v.cost;
+            let most = f64::MAX / count / per_weight.max(1.0);
+            if !(v.cost <= most) {
+                return Err(InputError::new(
+                    format!("design.vary[{}].cost", i + 1),
+                    v.cost,
+                    format!(
+                        "a weight of at most {} (so that every change within the bounds has a finite cost)",
+                        crate::numerics::format::format_significant(most, 3)
+                    ),
+                ));
+            }
         }
         Ok(Advisor {
             base,

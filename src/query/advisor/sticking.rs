@@ -103,6 +103,9 @@ pub struct Sticking {
 pub const COARSE_DESIGNS: usize = 1000;
 /// Rounds of the compass search of [`Advisor::least_sticking`].
 pub const COMPASS_ROUNDS: usize = 400;
+/// A change of the least-sticking design that shortens the worst stick by less than
+/// this (relative) is left out: six digits, as the tables print it.
+pub const NEEDLESS_CHANGE: f64 = 1e-6;
 
 /// `scenario` with the envelope parameters of `worst` set.
 pub(crate) fn at_point(scenario: &Scenario, worst: &WorstPoint) -> Scenario {
@@ -190,14 +193,29 @@ impl Advisor {
         )
     }
 
+    /// `y` with its changes from `start` scaled up by one common factor until they
+    /// cost the budget (each held to its bounds); `y` itself without a budget.
+    fn spend_budget(&self, y: Vec<f64>, start: &[f64]) -> Vec<f64> {
+        let Some(budget) = self.budget else { return y };
+        let spent = self.cost_of(&y);
+        if !(spent > 0.0 && spent < budget) {
+            return y;
+        }
+        let factor = budget / spent * (1.0 - 1e-12);
+        let (lo, hi) = self.bounds();
+        (0..y.len())
+            .map(|j| (start[j] + factor * (y[j] - start[j])).clamp(lo[j], hi[j]))
+            .collect()
+    }
+
     /// The design within the bounds and the budget with the least worst-case
     /// sticking time, in search coordinates, with that time (by the
     /// worst-point search): a grid of at most [`COARSE_DESIGNS`] designs over
     /// the bounds box (and the start), then a compass search from the best of
     /// them (a step that would pass the budget moves along it instead, the
     /// other parameters drawn back towards their start), and each parameter
-    /// that can return to its start without a longer stick (by more than a
-    /// relative 1e-9) does. Ties go to
+    /// that can return to its start, its cost spent on the others, without a
+    /// longer stick (by more than a relative [`NEEDLESS_CHANGE`]) does. Ties go to
     /// the cheaper design. `None` when no point of the grid
     /// nor the start is within the budget.
     pub fn least_sticking(&self) -> Result<Option<(Vec<f64>, f64)>, Error> {
@@ -274,16 +292,27 @@ impl Advisor {
                 }
             }
         }
-        // A parameter that can go back to its start without a longer stick does.
-        for (i, v) in self.vary.iter().enumerate() {
-            let mut trial = y.clone();
-            trial[i] = v.coordinate(v.initial.clamp(v.min, v.max));
-            if trial[i] == y[i] {
+        // A change that shortens the worst stick by less than a relative
+        // [`NEEDLESS_CHANGE`] is not worth its cost: it goes back to its start and what
+        // it cost is spent on the other changes (the compass stops at a kink of the
+        // budget's boundary with a trace of every parameter changed). Smallest share first.
+        let start: Vec<f64> = self
+            .vary
+            .iter()
+            .map(|v| v.coordinate(v.initial.clamp(v.min, v.max)))
+            .collect();
+        let share = |y: &[f64], i: usize| self.vary[i].weight() * (y[i] - start[i]).abs();
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| share(&y, a).total_cmp(&share(&y, b)));
+        for i in order {
+            if y[i] == start[i] {
                 continue;
             }
-            // Within 1e-9 of it: a change of the last digits is no change worth making.
+            let mut trial = y.clone();
+            trial[i] = start[i];
+            let trial = self.spend_budget(trial, &start);
             let wt = self.worst_sticking_time(&trial)?;
-            if wt <= w * (1.0 + 1e-9) {
+            if wt <= w * (1.0 + NEEDLESS_CHANGE) {
                 (y, w) = (trial, wt);
             }
         }
