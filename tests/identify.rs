@@ -562,3 +562,32 @@ fn bad_records_are_refused_naming_the_file_the_row_and_the_column() {
         .code(2)
         .stderr(contains("nosuch.csv"));
 }
+
+/// With `position` alone the offset of the position hides the friction level in a
+/// record from mid-run: the fit's assumption (from rest, the spring relaxed) is
+/// checked on the record, and a record that does not show it is not identifiable,
+/// naming what would identify it. The shipped mid-run record once gave
+/// F_s = 0.488, F_c = 3.6e-12 (truth 1.4715, 0.981) as `converged`.
+#[test]
+fn a_position_record_from_mid_run_is_not_identifiable_naming_what_is_missing() {
+    let truth_toml = truth(TRUE_DAMPING, 1.4715, 0.981);
+    for skip in [11.3, 13.9, 17.2] {
+        let mid_run = Rig {
+            skip,
+            ..rig(&truth_toml, 0.01)
+        };
+        let answer = identify_from(&mid_run, &thirty_percent_off(), "position = \"x\"", OFF);
+        assert_eq!(answer.status, Status::NotIdentifiable, "skip {skip}: {answer:?}");
+        let reason = answer.reason.as_deref().unwrap();
+        assert!(reason.contains("starting from rest with the spring relaxed"), "{reason}");
+        assert!(reason.contains("measurement.spring_force") && reason.contains("measurement.drive_position"));
+        assert!(answer.standard_errors.is_empty() && answer.metrics.is_none());
+    }
+    let text = std::fs::read_to_string(common::problem("identify-rig.toml"))
+        .unwrap()
+        .replace("spring_force = \"F\"\n", "")
+        .replace("drive_position = \"y\"\n", "");
+    let spec = ProblemSpec::parse(&text, "identify-rig.toml", &[]).unwrap();
+    let answer = identify(&spec, &common::problem("identify-rig.toml").parent().unwrap()).unwrap();
+    assert_eq!(answer.status, Status::NotIdentifiable, "{answer:?}");
+}

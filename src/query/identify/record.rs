@@ -494,6 +494,38 @@ fn spring_force_estimate(record: &Window, k: f64, u: f64) -> Vec<f64> {
     }
 }
 
+/// Noise levels by which every later stick of a record from rest must start above
+/// the record's first force (troughs of a noisy signal sit a few levels low).
+const START_FROM_REST_NOISE: f64 = 3.0;
+
+/// Why a position-only record does not look like a start from rest, if it does not.
+///
+/// With `position` alone the offset of the position and the friction level cannot
+/// be told apart in the steady cycle (the stretch swings about `F_c/k`, whatever
+/// the offset); only the opening does it, so the fit assumes the spring relaxed and
+/// the drive starting at `t = 0`. The record can show that much: its implied force
+/// `k (u t − (x − x₀))` then starts at `k u t₀ ≈ 0`, below every later stick's start
+/// `F_e` (above 0 wherever the spring still pulls as the block sticks, as it does for
+/// `F_s < 2 F_c` and any damping). A record from mid-run starts inside a stick
+/// (`F ≥ F_e`) or a slip, and a later stick starts no higher than its first force.
+fn unlike_a_start_from_rest(force: &[f64], features: &Features, noise: f64) -> Option<String> {
+    let first = *force.first()?;
+    let lowest = features.troughs.iter().copied().fold(f64::INFINITY, f64::min);
+    if lowest.is_finite() && lowest > first + START_FROM_REST_NOISE * noise {
+        return None;
+    }
+    let n = |x: f64| crate::numerics::format::format_significant(x, 3);
+    Some(format!(
+        "with position alone the fit rests on the record starting from rest with the spring relaxed and the drive \
+         starting at t = 0, and the record does not show it: the force its positions imply, k (u t − (x − x₀)), is \
+         {} N at its start and {} N where a later stick starts (from rest every later stick starts higher). In a \
+         record from mid-run the position's unknown zero hides the friction level (only F_s − F_c shows): record \
+         the spring force (measurement.spring_force) or the drive's position (measurement.drive_position) beside it",
+        n(first),
+        if lowest.is_finite() { n(lowest) } else { "no value".to_string() },
+    ))
+}
+
 /// The record inside `[identify] window`.
 struct Window<'a> {
     time: &'a [f64],
@@ -740,6 +772,11 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
             features.peaks.len(),
             if features.peaks.len() == 1 { "" } else { "s" }
         ));
+    }
+    if from_rest {
+        if let Some(reason) = unlike_a_start_from_rest(&force, &features, force_noise) {
+            return not_identifiable(reason);
+        }
     }
     let gaps: Vec<f64> = features.peaks.windows(2).map(|w| w[1].0 - w[0].0).collect();
     let measured_period = percentile(&gaps, 0.5);
