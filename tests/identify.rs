@@ -267,12 +267,12 @@ fn a_lugre_fit_is_verified_against_the_records_own_noise() {
     match far.status {
         Status::Converged => assert_recovered(&far, &want),
         status => {
-            assert_eq!(status, Status::NotIdentifiable);
+            assert_eq!(status, Status::PoorFit);
             assert!(
                 far.reason.as_ref().unwrap().contains("times the record's own noise"),
                 "{far:?}"
             );
-            assert!(far.metrics.is_none() && far.standard_errors.is_empty());
+            assert!(far.standard_errors.is_empty());
         }
     }
 }
@@ -579,7 +579,10 @@ fn a_position_record_from_mid_run_is_not_identifiable_naming_what_is_missing() {
         let answer = identify_from(&mid_run, &thirty_percent_off(), "position = \"x\"", OFF);
         assert_eq!(answer.status, Status::NotIdentifiable, "skip {skip}: {answer:?}");
         let reason = answer.reason.as_deref().unwrap();
-        assert!(reason.contains("starting from rest with the spring relaxed"), "{reason}");
+        assert!(
+            reason.contains("starting from rest with the spring relaxed"),
+            "{reason}"
+        );
         assert!(reason.contains("measurement.spring_force") && reason.contains("measurement.drive_position"));
         assert!(answer.standard_errors.is_empty() && answer.metrics.is_none());
     }

@@ -637,3 +637,70 @@ fn shipped_curve_problem_predicts_stick_slip_from_the_falling_curve() {
     assert!(id.sliding_stability_margin.unwrap() < 0.0);
     assert!(id.metrics.as_ref().unwrap().stick_slip);
 }
+
+/// A Coulomb plus viscous curve, `F = sgn(v) (1 + 0.5 |v|)`, fitted with the Stribeck
+/// model has no drop whose shape could be known: never `converged` with a Stribeck
+/// velocity of 4e-19 ± 1.65, but not identifiable, naming the simpler fit it supports.
+#[test]
+fn a_curve_without_a_stribeck_drop_does_not_determine_its_shape() {
+    let dir = common::tempdir().unwrap();
+    let mut named_coulomb = 0;
+    let even = |count: usize| -> Vec<f64> {
+        let v: Vec<f64> = (0..count)
+            .map(|i| 0.01 + 0.99 * i as f64 / (count - 1) as f64)
+            .collect();
+        v.iter().copied().chain(v.iter().map(|x| -x)).collect()
+    };
+    let cases = [
+        (speeds(0.01, 1.0, 40, true), 0.001, 1),
+        (speeds(0.01, 1.0, 40, true), 0.01, 2),
+        (speeds(0.01, 1.0, 25, true), 0.01, 5),
+        (even(40), 0.001, 2),
+        (even(40), 0.01, 2),
+        (even(60), 0.003, 9),
+    ];
+    for (v, noise, seed) in cases {
+        let count = v.len();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let rows: Vec<(f64, f64)> = v
+            .into_iter()
+            .map(|v| {
+                (
+                    v,
+                    v.signum() * (1.0 + 0.5 * v.abs()) * (1.0 + noise * gaussian(&mut rng)),
+                )
+            })
+            .collect();
+        write_curve(dir.path(), "coulomb.csv", &rows, None);
+        let id = run(
+            &stribeck_problem((0.8, 1.8, 0.05, 1.5, 0.3), "coulomb.csv", ""),
+            dir.path(),
+        )
+        .unwrap();
+        assert_eq!(id.status, Status::NotIdentifiable, "{count} {noise} {seed}: {id:?}");
+        let reason = id.reason.unwrap();
+        if reason.contains("no Stribeck drop") {
+            named_coulomb += 1;
+            assert!(reason.contains("Coulomb plus viscous friction, F_c = "), "{reason}");
+        }
+        assert!(id.metrics.is_none() && id.sliding_stability_margin.is_none_or(f64::is_finite));
+    }
+    assert!(named_coulomb > 0);
+}
+
+/// A summary whose peak velocity no design of its period and sticking time has is
+/// not reproduced: `poor_fit`, never `converged` beside a reason saying so.
+#[test]
+fn a_summary_no_design_reproduces_is_a_poor_fit() {
+    let text = std::fs::read_to_string(common::problem("identify-summary.toml")).unwrap();
+    let id = run(&format!("{text}\npeak_velocity = 5.0\n"), Path::new(".")).unwrap();
+    assert_eq!(id.status, Status::PoorFit, "{id:?}");
+    assert!(id.reason.as_deref().unwrap().contains("peak_velocity = 5 m/s"));
+    assert!(residual(&id, "peak_velocity") > 4.0);
+    common::stickslip()
+        .arg("identify")
+        .arg(common::problem("identify-summary.toml"))
+        .args(["--set", "measurement.peak_velocity=5"])
+        .assert()
+        .stdout(common::starts_with("identification from a cycle summary: poor_fit"));
+}

@@ -18,6 +18,10 @@ pub enum Status {
     MaxIterations,
     /// The data do not determine the parameters; [`Identification::reason`] says why.
     NotIdentifiable,
+    /// The best fit found does not reproduce the measurement (a residual above what
+    /// the record's noise allows, or a summary's third number no design of the
+    /// other two has); [`Identification::reason`] says by how much.
+    PoorFit,
 }
 
 impl Status {
@@ -27,6 +31,7 @@ impl Status {
             Status::Converged => "converged",
             Status::MaxIterations => "max_iterations",
             Status::NotIdentifiable => "not_identifiable",
+            Status::PoorFit => "poor_fit",
         }
     }
 }

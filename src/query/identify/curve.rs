@@ -161,6 +161,96 @@ fn fit(problem: &CurveResiduals, setup: &Setup, paths: &[String]) -> Result<Curv
     })
 }
 
+/// Standard errors of the Stribeck drop `F_s − F_c` below which the drop counts as shown.
+const SIGNIFICANT_DROP: f64 = 2.0;
+
+/// Why the shape of a Stribeck drop (`v_s`, `δ`) is not determined, if it is not: a
+/// shape parameter whose standard error exceeds its value, or a curve whose fitted drop `F_s − F_c` is within [`SIGNIFICANT_DROP`] standard errors
+/// of 0 shows no drop, and a drop of nothing has no shape (it gave `v_s = 4e-19 ± 1.65`
+/// and `δ = 0.0013 ± 2040` as converged). The simpler law the curve does support,
+/// Coulomb plus viscous, is fitted and named in the reason.
+fn undetermined_drop(
+    whole: &CurveFit,
+    paths: &[String],
+    all: &CurveResiduals,
+    max_iterations: u64,
+) -> Result<Option<String>, Error> {
+    let at = |name: &str| paths.iter().position(|p| p == name);
+    let shape: Vec<&str> = ["friction.stribeck_velocity", "friction.stribeck_exponent"]
+        .into_iter()
+        .filter(|p| at(p).is_some())
+        .collect();
+    let (Some(s), Some(c)) = (at("friction.static_force"), at("friction.kinetic_force")) else {
+        return Ok(None);
+    };
+    if shape.is_empty() || whole.standard_errors.len() != paths.len() {
+        return Ok(None);
+    }
+    let (sd_s, sd_c) = (whole.standard_errors[s].1, whole.standard_errors[c].1);
+    let variance = sd_s * sd_s + sd_c * sd_c - 2.0 * whole.correlation[s][c] * sd_s * sd_c;
+    let (drop, sd) = (whole.params[s] - whole.params[c], variance.max(0.0).sqrt());
+    let n = |x: f64| format_significant(x, 3);
+    if drop > SIGNIFICANT_DROP * sd && sd.is_finite() {
+        // A drop is shown; a shape whose standard error exceeds its value is not (not even its size).
+        let unknown: Vec<String> = shape
+            .iter()
+            .filter_map(|p| at(p))
+            .filter(|&i| !(whole.standard_errors[i].1 < whole.params[i].abs()))
+            .map(|i| {
+                format!(
+                    "{} = {} ± {}",
+                    paths[i],
+                    n(whole.params[i]),
+                    n(whole.standard_errors[i].1)
+                )
+            })
+            .collect();
+        if !unknown.is_empty() {
+            return Ok(Some(format!(
+                "the curve does not determine the shape of its Stribeck drop: {} (a standard error above the value: not \
+                 even its size is known); measure at velocities around the drop, or fix them in the problem file",
+                unknown.join(", ")
+            )));
+        }
+        return Ok(None);
+    }
+    let coulomb_paths = ["friction.kinetic_force".to_string(), "friction.viscous".to_string()];
+    let law = Law::Coulomb {
+        kinetic: Ok(0),
+        viscous: Ok(1),
+    };
+    let speed = &all.speed;
+    let coulomb = CurveResiduals {
+        speed: speed.clone(),
+        magnitude: all.magnitude.clone(),
+        law: &law,
+    };
+    let max_speed = speed.iter().fold(0.0f64, |m, v| m.max(*v)).max(f64::MIN_POSITIVE);
+    let level = whole.params[c].abs().max(f64::MIN_POSITIVE);
+    let setup = Setup {
+        start: vec![level, 0.0],
+        lower: vec![0.0, 0.0],
+        upper: vec![f64::INFINITY; 2],
+        scale: vec![level, level / max_speed],
+        max_iterations,
+    };
+    let simpler = fit(&coulomb, &setup, &coulomb_paths)?;
+    let value = |i: usize| match simpler.standard_errors.get(i) {
+        Some((_, e)) => format!("{} ± {}", n(simpler.params[i]), n(*e)),
+        None => n(simpler.params[i]),
+    };
+    Ok(Some(format!(
+        "the curve shows no Stribeck drop: F_s − F_c = {} ± {} N is within {SIGNIFICANT_DROP} standard errors of 0, so \
+         its shape ({}) is not determined; the curve is Coulomb plus viscous friction, F_c = {} N and σ_v = {} N·s/m \
+         (friction.model = \"stiction\" with friction.kinetic_force, and the viscous term as sliding damping)",
+        n(drop),
+        n(sd),
+        shape.join(", "),
+        value(0),
+        value(1),
+    )))
+}
+
 /// The fitted paths: `identify.fit` checked against the model's curve, or all of them.
 fn fitted_paths(spec: &ProblemSpec, model: FrictionModel, has_breakaway: bool) -> Result<Vec<String>, InputError> {
     let allowed = curve_parameters(model);
@@ -349,7 +439,10 @@ pub(crate) fn identify_curve(spec: &ProblemSpec, curve: &FrictionCurve) -> Resul
         law: &law,
     };
     let all = problem_of(&|_| true);
-    let whole = fit(&all, &setup, &curve_paths)?;
+    let mut whole = fit(&all, &setup, &curve_paths)?;
+    if whole.undetermined.is_none() {
+        whole.undetermined = undetermined_drop(&whole, &curve_paths, &all, max_iterations)?;
+    }
 
     // Each side on its own, from the whole fit.
     let mut sides = Vec::new();
@@ -502,7 +595,8 @@ pub(crate) fn identify_curve(spec: &ProblemSpec, curve: &FrictionCurve) -> Resul
         time_offset: None,
         cycles_used: None,
         iterations: whole.iterations,
-        sliding_stability_margin: Some(sliding_stability_margin),
+        // A curve not determined may have no finite slope at the drive velocity.
+        sliding_stability_margin: Some(sliding_stability_margin).filter(|m| m.is_finite()),
         sides,
         identified,
         metrics,

@@ -522,7 +522,11 @@ fn unlike_a_start_from_rest(force: &[f64], features: &Features, noise: f64) -> O
          record from mid-run the position's unknown zero hides the friction level (only F_s − F_c shows): record \
          the spring force (measurement.spring_force) or the drive's position (measurement.drive_position) beside it",
         n(first),
-        if lowest.is_finite() { n(lowest) } else { "no value".to_string() },
+        if lowest.is_finite() {
+            n(lowest)
+        } else {
+            "no value".to_string()
+        },
     ))
 }
 
@@ -938,7 +942,7 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
     }
     // The check by a second route: a model that fits leaves the record's own noise,
     // which its second differences show without any model. A residual well above it
-    // is a local minimum or the wrong friction model, not an identification.
+    // is a local minimum or the wrong friction model: a poor fit, not an identification.
     if status != Status::NotIdentifiable {
         let rms = fit.rms(&evaluation.fitted);
         for ((signal, raw), rms) in fit.signals.iter().zip(&window.signals).zip(&rms) {
@@ -948,7 +952,7 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
             let allowed = (RESIDUAL_TO_NOISE * noise_level(&raw.values)).max(RESIDUAL_FLOOR * (hi - lo));
             if *rms > allowed {
-                status = Status::NotIdentifiable;
+                status = Status::PoorFit;
                 reason = Some(format!(
                     "the best fit found leaves an rms residual of {} {} in {}, above {} {} ({RESIDUAL_TO_NOISE} times \
                      the record's own noise): the record is not this model's motion at any parameters the fit \

@@ -28,7 +28,8 @@
 //! `rms_residual` of `period` and `sticking_time` is the identified design's
 //! value minus the measured one. A measured `peak_velocity` is a third number
 //! that the two unknowns already fix: it is checked, not fitted (its residual
-//! is reported too, and a mismatch above 5 % is named in `reason`).
+//! is reported too, and a mismatch above 5 % makes the answer `poor_fit`, named
+//! in `reason`).
 
 use std::cell::Cell;
 
@@ -328,6 +329,10 @@ pub(crate) fn identify_summary(spec: &ProblemSpec, summary: &CycleSummary) -> Re
         });
         let off = (predicted - measured).abs();
         if off.is_nan() || off > PEAK_VELOCITY_TOLERANCE * measured {
+            // Two numbers fix the design; a third that it does not have is not reproduced.
+            if status == Status::Converged {
+                status = Status::PoorFit;
+            }
             notes.push(format!(
                 "measurement.peak_velocity = {} m/s, but the design with this period and sticking time peaks at {} m/s: \
                  the three numbers are not of one stiction design with these m, k, u (F_c does not enter the cycle, so \
