@@ -102,6 +102,10 @@ pub enum Error {
     /// A question that has no answer for this input (a query on a model that could not be identified).
     #[error("{0}")]
     NoAnswer(String),
+    /// The computation was stopped by its caller ([`crate::numerics::cancel`]):
+    /// a time limit or a shutdown, not bad input.
+    #[error("{}", crate::numerics::cancel::Cancelled)]
+    Cancelled,
     /// A figure could not be drawn (the plotting backend's message).
     #[error("figure: {0}")]
     Figure(String),
@@ -137,6 +141,12 @@ impl From<crate::numerics::roots::Failure> for Error {
     }
 }
 
+impl From<crate::numerics::cancel::Cancelled> for Error {
+    fn from(_: crate::numerics::cancel::Cancelled) -> Self {
+        Error::Cancelled
+    }
+}
+
 impl Error {
     /// A failure reading or writing `path`: a file, or a stream named in its
     /// place (`standard output`).
@@ -159,7 +169,7 @@ impl Error {
     /// environment failures such as I/O (exit code 1).
     pub fn is_input_error(&self) -> bool {
         match self {
-            Error::Io { .. } | Error::Numerical(_) | Error::Figure(_) | Error::NoAnswer(_) => false,
+            Error::Io { .. } | Error::Numerical(_) | Error::Figure(_) | Error::NoAnswer(_) | Error::Cancelled => false,
             Error::SweepPoint { reason, .. } => reason.is_input_error(),
             Error::Several(errors) | Error::SweepPoints { first: errors, .. } => {
                 errors.iter().all(Error::is_input_error)

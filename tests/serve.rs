@@ -78,6 +78,30 @@ impl Server {
 unsafe extern "C" {
     #[link_name = "kill"]
     fn libc_kill(pid: i32, signal: i32) -> i32;
+    #[link_name = "sysconf"]
+    fn libc_sysconf(name: i32) -> i64;
+}
+
+impl Server {
+    /// The CPU time the server process has used so far (user and system, all
+    /// threads), from `/proc/PID/stat`.
+    fn cpu(&self) -> Duration {
+        let stat = std::fs::read_to_string(format!("/proc/{}/stat", self.child.id())).unwrap();
+        // The fields after the command's name, which is in parentheses: utime and stime are 14 and 15.
+        let fields: Vec<&str> = stat.rsplit_once(')').unwrap().1.split_whitespace().collect();
+        let ticks: u64 = fields[11].parse::<u64>().unwrap() + fields[12].parse::<u64>().unwrap();
+        // SAFETY: sysconf(_SC_CLK_TCK), _SC_CLK_TCK = 2 on Linux.
+        let per_second = unsafe { libc_sysconf(2) } as f64;
+        Duration::from_secs_f64(ticks as f64 / per_second)
+    }
+
+    /// The CPU time the server uses in `window`, once `settle` has passed.
+    fn cpu_in(&self, settle: Duration, window: Duration) -> Duration {
+        std::thread::sleep(settle);
+        let before = self.cpu();
+        std::thread::sleep(window);
+        self.cpu() - before
+    }
 }
 
 impl Drop for Server {
@@ -91,12 +115,28 @@ impl Drop for Server {
 
 /// One HTTP/1.1 request with `Connection: close`; the status and the body.
 fn http(port: u16, method: &str, path: &str, body: &[u8]) -> (u16, String) {
+    http_with(
+        port,
+        method,
+        path,
+        &[
+            ("Host", &format!("127.0.0.1:{port}")),
+            ("Content-Type", "application/json"),
+        ],
+        body,
+    )
+}
+
+/// One HTTP/1.1 request with `Connection: close` and these headers (no others but its
+/// length); the status and the body.
+fn http_with(port: u16, method: &str, path: &str, headers: &[(&str, &str)], body: &[u8]) -> (u16, String) {
     let mut stream = TcpStream::connect(("127.0.0.1", port)).unwrap();
     stream.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
-    let head = format!(
-        "{method} {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n",
-        body.len()
-    );
+    let mut head = format!("{method} {path} HTTP/1.1\r\nConnection: close\r\n");
+    for (name, value) in headers {
+        head.push_str(&format!("{name}: {value}\r\n"));
+    }
+    head.push_str(&format!("Content-Length: {}\r\n\r\n", body.len()));
     stream.write_all(head.as_bytes()).unwrap();
     // A body over the limit may be refused before it is all sent: the answer still comes.
     let _ = stream.write_all(body);
@@ -573,4 +613,325 @@ fn a_bad_starting_problem_or_flag_is_exit_2() {
         .assert()
         .code(2)
         .stderr(common::contains("--timeout"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Who may ask: the Host, the Origin, the content type.
+
+#[test]
+fn a_foreign_host_header_is_refused() {
+    let server = Server::start(&["--allow-host", "explorer.example"]);
+    let port = server.port;
+    let body = problem_json("seed-sample.toml").to_string();
+    let json = ("Content-Type", "application/json");
+    for host in ["attacker.com", "attacker.com:80", &format!("attacker.com:{port}"), "127.0.0.1.attacker.com"] {
+        let (status, answer) = http_with(port, "GET", "/api/problem", &[("Host", host)], b"");
+        assert_eq!(status, 403, "{host}: {answer}");
+        assert!(error_of(&answer).contains(&format!("Host: {host} names no address")), "{answer}");
+        let (status, answer) = http_with(port, "POST", "/api/simulate", &[("Host", host), json], body.as_bytes());
+        assert_eq!(status, 403, "{host}: {answer}");
+        let (status, _) = http_with(port, "GET", "/", &[("Host", host)], b"");
+        assert_eq!(status, 403, "{host}: the page too");
+    }
+    // No Host at all, and an absolute URI naming another host.
+    let (status, _) = http_with(port, "GET", "/api/problem", &[], b"");
+    assert_eq!(status, 403);
+    let (status, _) = http_with(
+        port,
+        "GET",
+        "http://attacker.com/api/problem",
+        &[("Host", &format!("127.0.0.1:{port}"))],
+        b"",
+    );
+    assert_eq!(status, 403);
+    // The names of the server: loopback names, the address served, an allowed name.
+    for host in [
+        format!("127.0.0.1:{port}"),
+        format!("localhost:{port}"),
+        format!("LocalHost.:{port}"),
+        format!("[::1]:{port}"),
+        "127.0.0.2".to_string(),
+        "explorer.example".to_string(),
+    ] {
+        let (status, answer) = http_with(port, "POST", "/api/simulate", &[("Host", &host), json], body.as_bytes());
+        assert_eq!(status, 200, "{host}: {answer}");
+    }
+}
+
+#[test]
+fn a_post_that_is_not_json_is_refused() {
+    let server = Server::start(&[]);
+    let port = server.port;
+    let host = format!("127.0.0.1:{port}");
+    let body = problem_json("seed-sample.toml").to_string();
+    // The "simple" requests a page of any site may send without a preflight, and none at all.
+    for content_type in [
+        Some("text/plain"),
+        Some("text/plain;charset=UTF-8"),
+        Some("application/x-www-form-urlencoded"),
+        Some("multipart/form-data; boundary=x"),
+        None,
+    ] {
+        let mut headers = vec![("Host", host.as_str())];
+        headers.extend(content_type.map(|t| ("Content-Type", t)));
+        let (status, answer) = http_with(port, "POST", "/api/simulate", &headers, body.as_bytes());
+        assert_eq!(status, 415, "{content_type:?}: {answer}");
+        assert!(error_of(&answer).contains("must be sent as application/json"), "{answer}");
+    }
+    let (status, answer) = http_with(
+        port,
+        "POST",
+        "/api/simulate",
+        &[("Host", &host), ("Content-Type", "Application/JSON; charset=utf-8")],
+        body.as_bytes(),
+    );
+    assert_eq!(status, 200, "{answer}");
+}
+
+#[test]
+fn a_request_from_another_origin_is_refused() {
+    let server = Server::start(&[]);
+    let port = server.port;
+    let host = format!("127.0.0.1:{port}");
+    let body = problem_json("seed-sample.toml").to_string();
+    let json = ("Content-Type", "application/json");
+    for origin in [
+        "http://attacker.com".to_string(),
+        format!("http://attacker.com:{port}"),
+        format!("http://localhost:{port}"),
+        format!("http://127.0.0.1:{}", port.wrapping_add(1)),
+        "null".to_string(),
+        format!("ftp://127.0.0.1:{port}"),
+    ] {
+        let headers = [("Host", host.as_str()), ("Origin", origin.as_str()), json];
+        let (status, answer) = http_with(port, "POST", "/api/simulate", &headers, body.as_bytes());
+        assert_eq!(status, 403, "{origin}: {answer}");
+        assert!(error_of(&answer).contains("is not this page's own"), "{answer}");
+        let (status, _) = http_with(port, "GET", "/api/problem", &headers, b"");
+        assert_eq!(status, 403, "{origin}: GET");
+    }
+    // The page's own origin, as the browser sends it with the page's fetches.
+    let origin = format!("http://{host}");
+    let headers = [("Host", host.as_str()), ("Origin", origin.as_str()), json];
+    let (status, answer) = http_with(port, "POST", "/api/simulate", &headers, body.as_bytes());
+    assert_eq!(status, 200, "{answer}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Limits: cancellation in CPU seconds, the workers, slow clients, SIGTERM under load.
+
+/// Requests that compute for far longer than a second: a Stribeck sweep (the
+/// numerical engine at each point), a LuGre min-damping over an envelope (the
+/// advisor's rounds), a long LuGre simulation (one run of the engine).
+fn slow_requests() -> Vec<(&'static str, String)> {
+    let mut sweep = problem_json("stribeck-unstable.toml");
+    sweep["sweep"] = serde_json::json!({
+        "system": { "damping": { "from": 0.0, "to": 0.3, "steps": 300 } },
+        "friction": { "static_force": { "from": 1.1, "to": 2.0, "steps": 300 } },
+    });
+    let mut min_damping = problem_json("lugre-1995.toml");
+    min_damping["envelope"] = serde_json::json!({
+        "system": { "drive_velocity": { "from": 0.01, "to": 0.3 }, "mass": { "from": 0.5, "to": 2.0 } },
+        "friction": { "static_force": { "from": 1.2, "to": 2.0 } },
+    });
+    let mut simulate = problem_json("lugre-1995.toml");
+    simulate["simulation"]["duration"] = serde_json::json!(60000.0);
+    vec![
+        ("/api/sweep", sweep.to_string()),
+        ("/api/min-damping", min_damping.to_string()),
+        ("/api/simulate", simulate.to_string()),
+    ]
+}
+
+#[test]
+fn a_request_past_its_time_limit_stops_its_computation() {
+    let server = Server::start(&["--timeout", "1"]);
+    let idle = server.cpu_in(Duration::ZERO, Duration::from_millis(500));
+    for (endpoint, body) in slow_requests() {
+        let before = server.cpu();
+        let (status, answer) = server.post(endpoint, &body);
+        assert_eq!(status, 503, "{endpoint}: {answer}");
+        assert!(error_of(&answer).contains("took longer than 1 s"), "{answer}");
+        let computed = server.cpu() - before;
+        // The computation ran until its limit, and stopped there: within 0.2 s the
+        // process is as idle as before it.
+        let after = server.cpu_in(Duration::from_millis(200), Duration::from_secs(1));
+        eprintln!("{endpoint}: {computed:?} of CPU until the 503, {after:?} in the second after it (idle: {idle:?})");
+        assert!(computed >= Duration::from_millis(100), "{endpoint} computed {computed:?}");
+        assert!(after <= idle + Duration::from_millis(100), "{endpoint}: {after:?} of CPU after the 503");
+    }
+}
+
+#[test]
+fn a_request_beyond_the_workers_is_busy_at_once() {
+    let server = Server::start(&["--workers", "1", "--timeout", "2"]);
+    let port = server.port;
+    let (endpoint, slow) = slow_requests().remove(0);
+    let slow_request = std::thread::spawn(move || http(port, "POST", endpoint, slow.as_bytes()));
+    let fast = problem_json("seed-sample.toml").to_string();
+    // Once the slow request holds the worker, every other computation is refused at once.
+    let mut busy = 0;
+    while !slow_request.is_finished() {
+        let (status, answer) = server.post("/api/simulate", &fast);
+        if status == 503 {
+            assert!(error_of(&answer).contains("the server is busy: 1 computations"), "{answer}");
+            busy += 1;
+        } else {
+            assert_eq!(status, 200, "{answer}");
+            assert_eq!(busy, 0, "answered after a busy answer while the slow request ran");
+        }
+        // What needs no worker is answered.
+        assert_eq!(server.get("/api/problem").0, 200);
+    }
+    assert!(busy > 0, "no request was refused while the only worker computed");
+    assert_eq!(slow_request.join().unwrap().0, 503);
+    // The worker is free again once the cancelled computation has stopped.
+    let mut answered = None;
+    for _ in 0..100 {
+        let (status, answer) = server.post("/api/simulate", &fast);
+        if status == 200 {
+            answered = Some(answer);
+            break;
+        }
+        assert!(error_of(&answer).contains("busy"), "{answer}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_eq!(answered, Some(cli_json("simulate", "seed-sample.toml", &[])));
+}
+
+#[test]
+fn sigterm_under_load_stops_the_server_at_once() {
+    let server = Server::start(&["--timeout", "600"]);
+    let port = server.port;
+    let clients: Vec<_> = slow_requests()
+        .into_iter()
+        .map(|(endpoint, body)| std::thread::spawn(move || http(port, "POST", endpoint, body.as_bytes())))
+        .collect();
+    // Computing: well over a core's second of CPU in the last second.
+    let started = Instant::now();
+    while server.cpu_in(Duration::ZERO, Duration::from_millis(300)) < Duration::from_millis(200) {
+        assert!(started.elapsed() < Duration::from_secs(30), "the slow requests never computed");
+    }
+    let signalled = Instant::now();
+    assert!(server.stop(15).success(), "SIGTERM: exit 0");
+    let took = signalled.elapsed();
+    eprintln!("SIGTERM with 3 computations running: exited in {took:?}");
+    // Each computation would run for minutes; the grace is half a second.
+    assert!(took < Duration::from_secs(5), "{took:?}");
+    for client in clients {
+        let (status, answer) = client.join().unwrap();
+        assert_eq!(status, 503, "{answer}");
+        assert!(error_of(&answer).contains("the server is stopping"), "{answer}");
+    }
+}
+
+/// Whether the server closes `stream` (an end of file, an error, or an answer
+/// whose status is given) before `patience`, while `feed` is called between reads.
+fn closed_by_server(stream: &mut TcpStream, patience: Duration, mut feed: impl FnMut(&mut TcpStream)) -> Option<String> {
+    stream.set_read_timeout(Some(Duration::from_millis(100))).unwrap();
+    let started = Instant::now();
+    let mut got = Vec::new();
+    while started.elapsed() < patience {
+        let mut buffer = [0u8; 4096];
+        match stream.read(&mut buffer) {
+            Ok(0) => return Some(String::from_utf8_lossy(&got).to_string()),
+            Ok(n) => got.extend_from_slice(&buffer[..n]),
+            Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => {
+                feed(stream)
+            }
+            Err(_) => return Some(String::from_utf8_lossy(&got).to_string()),
+        }
+    }
+    None
+}
+
+#[test]
+fn slow_and_silent_connections_are_closed() {
+    let server = Server::start(&["--read-timeout", "0.5"]);
+    let port = server.port;
+    let patience = Duration::from_secs(20);
+    let connect = || TcpStream::connect(("127.0.0.1", port)).unwrap();
+    // Silent: connected, nothing sent.
+    let mut silent = connect();
+    assert!(closed_by_server(&mut silent, patience, |_| {}).is_some(), "a silent connection stayed open");
+    // A head sent a byte at a time, for ever.
+    let mut slow_head = connect();
+    let trickle = b"POST /api/simulate HTTP/1.1\r\nX-Slow: ".iter().copied().chain(std::iter::repeat(b'a'));
+    let mut trickle = trickle.into_iter();
+    let closed = closed_by_server(&mut slow_head, patience, |s| {
+        let _ = s.write_all(&[trickle.next().unwrap()]);
+    });
+    assert!(closed.is_some(), "a head that never ends stayed open");
+    // A body that stops: 408.
+    let mut slow_body = connect();
+    let head = format!(
+        "POST /api/simulate HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\nContent-Length: 100\r\n\r\n{{\"system\""
+    );
+    slow_body.write_all(head.as_bytes()).unwrap();
+    let answer = closed_by_server(&mut slow_body, patience, |_| {}).expect("a body that stops stayed open");
+    assert!(answer.starts_with("HTTP/1.1 408"), "{answer}");
+    assert!(answer.contains("did not arrive within 0.5 s"), "{answer}");
+    // Idle after an answer (keep-alive).
+    let mut idle = connect();
+    let request = format!("GET /api/schema HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n\r\n");
+    idle.write_all(request.as_bytes()).unwrap();
+    let answer = closed_by_server(&mut idle, patience, |_| {}).expect("an idle connection stayed open");
+    assert!(answer.starts_with("HTTP/1.1 200"), "{answer}");
+    // The server answers as before.
+    assert_eq!(server.get("/api/problem").0, 200);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Messages speak of the JSON that was sent.
+
+#[test]
+fn messages_name_the_json_keys_and_numbers_that_were_sent() {
+    let server = Server::start(&[]);
+    let refused = |body: &Value| {
+        let (status, answer) = server.post("/api/simulate", &body.to_string());
+        assert_eq!(status, 400, "{answer}");
+        let message = error_of(&answer);
+        assert!(!message.contains("TOML") && !message.contains("line"), "{message}");
+        message
+    };
+    // A value of the wrong kind: its path, not a line of the TOML the server made.
+    let mut body = problem_json("seed-sample.toml");
+    body["system"]["mass"] = serde_json::json!("heavy");
+    let message = refused(&body);
+    assert!(message.contains("system.mass: invalid type: string \"heavy\""), "{message}");
+    // An unknown key inside a section.
+    let mut body = problem_json("seed-sample.toml");
+    body["system"]["mas"] = serde_json::json!(1.0);
+    assert!(refused(&body).contains("system.mas: unknown field `mas`"));
+    // A number that no 64-bit float holds, as written (not "system.mass = 0").
+    let text = problem_json("seed-sample.toml")
+        .to_string()
+        .replacen("\"mass\":1.0", "\"mass\":1e-400", 1);
+    assert!(text.contains("1e-400"), "{text}");
+    let (status, answer) = server.post("/api/simulate", &text);
+    assert_eq!(status, 400, "{answer}");
+    assert!(error_of(&answer).starts_with("system.mass = 1e-400: must be"), "{answer}");
+    // The entries of design.vary are numbered from 1, as the command line numbers them.
+    let mut body = problem_json("design-slideway.toml");
+    body["design"]["vary"][0]["min"] = Value::Null;
+    let (status, answer) = server.post("/api/design", &body.to_string());
+    assert_eq!(status, 400, "{answer}");
+    assert!(error_of(&answer).starts_with("design.vary[1].min = null"), "{answer}");
+    body["design"]["vary"][0]["min"] = serde_json::json!("low");
+    let (status, answer) = server.post("/api/design", &body.to_string());
+    assert_eq!(status, 400, "{answer}");
+    assert!(error_of(&answer).contains("design.vary[1].min: invalid type"), "{answer}");
+    // One lower bound for the output step of a series: the step it names is answered.
+    let mut body = problem_json("seed-sample.toml");
+    body["series"] = Value::Bool(true);
+    body["simulation"] = serde_json::json!({ "duration": 100.0, "output_step": 1e-9 });
+    let message = refused(&body);
+    let bound = message
+        .split("a step ≥ ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .unwrap_or_else(|| panic!("{message}"));
+    body["simulation"]["output_step"] = serde_json::json!(bound.parse::<f64>().unwrap());
+    let (status, answer) = server.post("/api/simulate", &body.to_string());
+    assert_eq!(status, 200, "{bound}: {answer}");
 }

@@ -21,12 +21,26 @@ pub struct ServeArgs {
     /// Port to listen on; 0 picks a free one (the URL printed says which).
     #[arg(long, default_value_t = 8765, value_name = "PORT")]
     pub port: u16,
-    /// Time limit of one computation (s), from 0.01 to 3600; a later answer is HTTP 503.
+    /// Time limit of one computation (s), from 0.01 to 3600; a later answer is HTTP 503 and the
+    /// computation is stopped.
     #[arg(long, default_value_t = 10.0, value_name = "SECONDS")]
     pub timeout: f64,
+    /// Computations at once, from 1 to 1024; one more request is HTTP 503 at once
+    /// [default: 4 per core, at least 16].
+    #[arg(long, value_name = "N")]
+    pub workers: Option<usize>,
+    /// Time a connection has to send its request head, from its opening or its last answer
+    /// (an idle connection is closed then), and then its body (s), from 0.1 to 600.
+    #[arg(long, default_value_t = 10.0, value_name = "SECONDS")]
+    pub read_timeout: f64,
+    /// A further name the Host header may give, beside localhost, the loopback addresses and the
+    /// address served (the machine's name with --host 0.0.0.0, a proxy's); may be repeated.
+    #[arg(long = "allow-host", value_name = "NAME")]
+    pub allow_hosts: Vec<String>,
 }
 
-/// Serves the page and the API until Ctrl-C (or SIGTERM), then finishes the requests in flight.
+/// Serves the page and the API until Ctrl-C (or SIGTERM), then cancels the computations
+/// running and finishes the answers in flight, within a second.
 pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
     if !(0.01..=3600.0).contains(&args.timeout) {
         return Err(Error::from(InputError::new(
@@ -36,6 +50,18 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         ))
         .into());
     }
+    if !(0.1..=600.0).contains(&args.read_timeout) {
+        return Err(Error::from(InputError::new(
+            "--read-timeout",
+            args.read_timeout,
+            "a number of seconds from 0.1 to 600",
+        ))
+        .into());
+    }
+    let workers = args.workers.unwrap_or_else(serve::default_workers);
+    if !(1..=1024).contains(&workers) {
+        return Err(Error::from(InputError::new("--workers", workers, "a whole number from 1 to 1024")).into());
+    }
     let (problem, origin) = match &args.file {
         Some(path) => (read_problem(path)?, path.display().to_string()),
         None => (serve::DEFAULT_PROBLEM.to_string(), "the seed sample".to_string()),
@@ -44,12 +70,17 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         problem,
         origin,
         timeout: Duration::from_secs_f64(args.timeout),
+        workers,
+        read_timeout: Duration::from_secs_f64(args.read_timeout),
+        allowed_hosts: args.allow_hosts.clone(),
     })?;
+    // The blocking pool holds the computations, at most `workers` of them at once.
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
+        .max_blocking_threads(workers)
         .build()
         .map_err(|e| anyhow::anyhow!("cannot start the server's runtime: {e}"))?;
-    runtime.block_on(async {
+    let served = runtime.block_on(async {
         let listener = tokio::net::TcpListener::bind((args.host, args.port))
             .await
             .map_err(|e| {
@@ -65,14 +96,18 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         if !args.host.is_loopback() {
             eprintln!(
                 "warning: --host {} lets other machines reach the page, which has no authentication; \
-                 anyone who can connect can run computations on this machine",
+                 anyone who can connect can run computations on this machine (by an address, or a \
+                 name given with --allow-host)",
                 args.host
             );
         }
         eprintln!("press Ctrl-C to stop");
         serve::run(listener, app, stopped()).await?;
         anyhow::Ok(())
-    })
+    });
+    // The computations were cancelled: a worker that has not yet noticed is not waited for.
+    runtime.shutdown_timeout(Duration::from_millis(100));
+    served
 }
 
 /// Ctrl-C or SIGTERM.

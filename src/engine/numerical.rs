@@ -38,7 +38,9 @@
 //! the solvers cannot resolve: a freezing-time scale beyond
 //! [`MAX_PERIODS_PER_FREEZE`] natural periods, a damping ratio above
 //! [`MAX_EXPLICIT_DAMPING_RATIO`] for the explicit slip, LuGre bristles
-//! stiffer than `1e9 k` or a stuck threshold above `u/10`. A run takes at
+//! stiffer than `1e9 k` or a stuck threshold above `u/10`. A run stops with
+//! [`Error::Cancelled`] within [`cancel::CHECK_EVERY`] steps of its caller's
+//! token being cancelled ([`crate::numerics::cancel`]). A run takes at
 //! most [`MAX_RUN_STEPS`] solver steps (refused early, naming
 //! `simulation.duration`, when its pace says it would take more) and keeps a
 //! bounded number of events; a linearly stable slide that has settled onto
@@ -53,6 +55,7 @@ use crate::engine::trajectory::{Mode, State};
 use crate::error::{Error, InputError};
 use crate::model::design::{DamperPlacement, Design};
 use crate::model::friction::{lugre_g, Friction, FrictionLaw};
+use crate::numerics::cancel;
 use crate::numerics::format::format_significant;
 
 type M = NalgebraMat<f64>;
@@ -199,6 +202,9 @@ impl Run {
     /// far (checked at every power of two from 2²⁰ steps) says it will be.
     fn count_step(&mut self, t: f64, duration: f64) -> Result<(), Error> {
         self.steps += 1;
+        if self.steps % cancel::CHECK_EVERY == 0 {
+            cancel::check()?;
+        }
         let checkpoint = self.steps >= 1 << 20 && self.steps.is_power_of_two();
         let projected = self.steps as f64 * duration / t.max(f64::MIN_POSITIVE);
         if self.steps > MAX_RUN_STEPS || (checkpoint && projected > MAX_RUN_STEPS as f64) {
@@ -399,7 +405,12 @@ fn integrate_slip<T>(
     problem.ode_options.min_timestep = min_timestep(p.m / p.k);
     let mut solver = problem.tsit45().map_err(solver_error)?;
     let mut t_before = t_start;
+    let mut steps = 0u64;
     loop {
+        steps += 1;
+        if steps % cancel::CHECK_EVERY == 0 {
+            cancel::check()?;
+        }
         solver.step().map_err(solver_error)?;
         let t_after = solver.state().t;
         let dense = |t: f64| -> Result<[f64; 2], Error> {
@@ -891,6 +902,8 @@ fn resolution_error(m: f64, k: f64, u: f64, fs: f64, periods: f64) -> InputError
 
 /// A numerical run of `design` until `duration`, sampled every `step` if given.
 pub fn run(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -> Result<Run, Error> {
+    // Also before each run: a sweep's points may each take fewer steps than a check's interval.
+    cancel::check()?;
     check_resolution(design)?;
     match design.friction().law() {
         FrictionLaw::Lugre { .. } => run_lugre(design, duration, tol, step),
@@ -907,6 +920,7 @@ pub fn run(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -
 pub fn velocity_margin(design: &Design, tol: Tolerances) -> Result<f64, Error> {
     // What the engine cannot resolve in a run it cannot in a margin either:
     // refused at once by name, not after minutes of solver steps.
+    cancel::check()?;
     check_resolution(design)?;
     let p = Plant::new(design);
     let u = p.u;

@@ -16,6 +16,7 @@
 use argmin::core::{Executor, IterState, Operator, Problem, Solver, State, TerminationReason, TerminationStatus, KV};
 use nalgebra::{DMatrix, DVector};
 
+use crate::numerics::cancel::{self, Cancelled};
 use crate::numerics::roots::Failure;
 
 /// A least-squares problem: its residuals at a parameter vector, `None` where
@@ -167,6 +168,9 @@ where
         problem: &mut Problem<AsOperator<'_, R>>,
         state: LmState,
     ) -> Result<(LmState, Option<KV>), argmin::core::Error> {
+        // A cancelled caller stops the fit between iterations (the model's own
+        // evaluations may stop it sooner).
+        cancel::check()?;
         let p = state.get_param().cloned().unwrap_or_default();
         let cost = state.get_cost();
         let operator = problem
@@ -229,10 +233,11 @@ where
 }
 
 /// Minimise `½ ‖r(p)‖²` from `setup.start` within the bounds. An error of the
-/// problem comes back as it is.
+/// problem comes back as it is; a cancelled caller's token ([`cancel`]) stops
+/// the fit at its next iteration with [`Cancelled`].
 pub fn levenberg_marquardt<R: Residuals>(problem: &R, setup: &Setup) -> Result<Fit, R::Error>
 where
-    R::Error: std::error::Error + From<Failure> + Send + Sync + 'static,
+    R::Error: std::error::Error + From<Failure> + From<Cancelled> + Send + Sync + 'static,
 {
     let solver = Marquardt {
         setup,
@@ -247,7 +252,10 @@ where
         .run()
         .map_err(|e| match e.downcast::<R::Error>() {
             Ok(error) => error,
-            Err(other) => R::Error::from(Failure(format!("least squares: {other}"))),
+            Err(other) => match other.downcast::<Cancelled>() {
+                Ok(cancelled) => R::Error::from(cancelled),
+                Err(other) => R::Error::from(Failure(format!("least squares: {other}"))),
+            },
         })?;
     let state = result.state();
     let params = state.get_param().cloned().unwrap_or_default();
@@ -332,6 +340,12 @@ mod tests {
     use super::*;
     use crate::numerics::roots::TestError;
 
+    impl From<Cancelled> for TestError {
+        fn from(cancelled: Cancelled) -> Self {
+            TestError(Failure(cancelled.to_string()))
+        }
+    }
+
     /// `y = a exp(−b t)` sampled without noise.
     struct Decay {
         t: Vec<f64>,
@@ -377,6 +391,15 @@ mod tests {
             "{:?}",
             fit.params
         );
+    }
+
+    #[test]
+    fn a_cancelled_fit_stops_at_its_next_iteration() {
+        let problem = decay();
+        let token = cancel::Cancel::new();
+        token.cancel();
+        let failed = cancel::scope(Some(&token), || levenberg_marquardt(&problem, &setup(vec![0.5, 5.0])));
+        assert_eq!(failed.unwrap_err().to_string(), Cancelled.to_string());
     }
 
     #[test]

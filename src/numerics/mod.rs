@@ -1,6 +1,8 @@
 //! Numerical building blocks that know nothing of friction: root finding,
-//! one-dimensional minimisation, least squares, spacing of samples, numbers as text.
+//! one-dimensional minimisation, least squares, spacing of samples, numbers as text,
+//! and the cancellation of a long computation.
 
+pub mod cancel;
 pub mod format;
 pub mod least_squares;
 pub mod minimum;

@@ -299,6 +299,7 @@ impl Envelope {
         points: &[Vec<f64>],
     ) -> Result<Vec<(f64, Vec<f64>)>, Error> {
         use rayon::prelude::*;
+        crate::numerics::cancel::check()?;
         let at = |p: &Vec<f64>| Ok((objective.value(&self.point(scenario, p))?, p.clone()));
         // A few exact (stiction) evaluations cost less than waking the thread pool.
         if points.len() < PARALLEL_POINTS
@@ -306,7 +307,8 @@ impl Envelope {
         {
             return points.iter().map(at).collect();
         }
-        points.par_iter().map(at).collect()
+        // Rayon's workers run it under the caller's cancellation token.
+        points.par_iter().map(crate::numerics::cancel::carried(at)).collect()
     }
 
     /// Per interval axis: [`VERIFY_POINTS`], fewer only where the product over

@@ -23,6 +23,7 @@ use crate::engine::method::Method;
 use crate::engine::metrics::Metrics;
 use crate::error::{Error, InputError};
 use crate::model::friction::FrictionLaw;
+use crate::numerics::cancel;
 use crate::numerics::format::format_significant;
 use crate::numerics::spacing::{spaced, Ends};
 use crate::problem::fields::Field;
@@ -588,7 +589,8 @@ impl Sweep {
     /// the buffers in index order on the calling thread while the workers go
     /// on with the next chunks. Two sets of [`CHUNKS_IN_FLIGHT`] buffers are
     /// reused throughout, so memory stays flat and the hot path allocates
-    /// nothing once they have grown.
+    /// nothing once they have grown. The caller's cancellation token
+    /// ([`cancel`]) stops it at the next chunk with [`Error::Cancelled`].
     fn evaluate<B: ChunkBuffer>(
         &self,
         range: Range<u64>,
@@ -601,6 +603,9 @@ impl Sweep {
         let last = range.end.saturating_sub(1);
         let proven = self.corners_prove_valid();
         let proven = proven.as_ref();
+        // The caller's cancellation, installed on the workers for each chunk and checked there.
+        let token = cancel::current();
+        let token = token.as_ref();
         type Filled<B> = (Vec<Range<u64>>, Vec<B>, Result<(), Error>);
         std::thread::scope(|scope| {
             let (filled_tx, filled_rx) = mpsc::sync_channel::<Filled<B>>(1);
@@ -619,7 +624,10 @@ impl Sweep {
                             .zip(buffers.par_iter_mut())
                             .map(|(chunk, buffer)| {
                                 buffer.clear();
-                                self.fill_chunk(chunk.clone(), fill, last, proven, buffer)
+                                cancel::scope(token, || {
+                                    cancel::check()?;
+                                    self.fill_chunk(chunk.clone(), fill, last, proven, buffer)
+                                })
                             })
                             .collect()
                     });

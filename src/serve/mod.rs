@@ -1,5 +1,5 @@
-//! The browser design explorer behind `stickslip serve`: an HTTP server (axum on
-//! tokio) with one page and a JSON API over the library's queries.
+//! The browser design explorer behind `stickslip serve`: an HTTP/1.1 server (hyper
+//! and axum on tokio) with one page and a JSON API over the library's queries.
 //!
 //! A request body is a problem as JSON, with the same sections and keys as the
 //! TOML file (`{"system": {"mass": 1.0, …}, "friction": {…}}`; a dotted key such
@@ -7,34 +7,64 @@
 //! It is turned into TOML text and read by [`ProblemSpec::parse`], so that a bad
 //! value gets the command line's message (HTTP 400, `{"error": message}`), and the
 //! answers are the command line's `--format json` text, made by the same renderers.
+//! A message speaks of the JSON that was sent: a key's path with arrays numbered
+//! from 1 as the command line numbers `design.vary[1]`, never a line of the TOML
+//! text the server made, and a number as written (`1e-400`, which no 64-bit float
+//! holds, is refused as written rather than read as 0).
+//!
+//! Who may ask (a web page of another site must not reach the API through the
+//! user's browser):
+//! - the `Host` header (or an absolute request URI) must name the server: a
+//!   loopback address, `localhost`, the address served, any address of the machine
+//!   when it serves all of them (`--host 0.0.0.0`), or a name of
+//!   [`Settings::allowed_hosts`] (`--allow-host`); another is 403, which stops DNS
+//!   rebinding, where a page's own name is made to point at 127.0.0.1;
+//! - a request with an `Origin` header must come from the page's own origin
+//!   (`http://` or `https://` and the request's `Host`): another, or `null`, is 403;
+//! - a `POST` must say `Content-Type: application/json` (415 otherwise), so that no
+//!   page can send one without the browser's preflight, which the server never
+//!   grants, and no form body is read as JSON.
 //!
 //! What a request cannot do:
 //! - read or write a file: a `[measurement]` section, or any key that names a path
 //!   (`file`, `path`, `dir`, `out`), is refused with 400;
 //! - send more than [`MAX_BODY`] bytes (413), or ask for more than
 //!   [`MAX_SWEEP_POINTS`] sweep points or [`MAX_SERIES_ROWS`] series rows (400);
-//! - hold a worker: every computation runs on tokio's blocking pool under the
-//!   server's time limit, and an answer that is late is a 503 with a message
-//!   while the other requests go on being answered. A sweep stops at its time
-//!   limit; another computation runs to its end in the background, unanswered.
+//! - hold a socket: a connection must send its request head within the read
+//!   timeout ([`Settings::read_timeout`]) of opening or of its last answer (else
+//!   it is closed), and its body within the same time again (else 408);
+//! - hold a worker: every computation runs on tokio's blocking pool, at most
+//!   [`Settings::workers`] at once (one more is a 503 "busy" at once), under the
+//!   server's time limit. At the limit, or when the client goes away, the
+//!   computation is cancelled ([`crate::numerics::cancel`]): the numerical
+//!   engine, a sweep's chunks, the advisor's rounds stop within a fraction of a
+//!   second and free their worker, and the late answer is a 503 with a message
+//!   while the other requests go on being answered.
+//!
+//! On Ctrl-C or SIGTERM the server stops accepting, cancels every computation
+//! (their requests get a 503), finishes the answers in flight and returns within
+//! [`SHUTDOWN_GRACE`], whatever the clients do.
 
 use std::future::Future;
-use std::io::Write;
+use std::net::{IpAddr, SocketAddr};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use axum::body::Bytes;
+use axum::body::{Body, Bytes};
 use axum::extract::rejection::BytesRejection;
-use axum::extract::{DefaultBodyLimit, State};
-use axum::http::{header, StatusCode};
+use axum::extract::{DefaultBodyLimit, Request as HttpRequest, State};
+use axum::http::{header, HeaderMap, Method, StatusCode};
+use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::Router;
+use http_body_util::BodyExt;
 use serde_json::{Map, Value};
 
 use crate::commands;
 use crate::commands::advice::Query;
 use crate::error::{Error, InputError};
+use crate::numerics::cancel::{self, Cancel};
 use crate::numerics::format::format_significant;
 use crate::problem::spec::{json_schema, Problem, ProblemSpec};
 use crate::query::sweep::{Sweep, Workers};
@@ -55,6 +85,10 @@ pub const MAX_SWEEP_POINTS: u64 = 100_000;
 /// `"series": true` returns (the duration over the output step).
 pub const MAX_SERIES_ROWS: f64 = 200_000.0;
 
+/// How long the server waits, once stopped, for the answers in flight (its
+/// computations are cancelled at once) before it returns regardless.
+pub const SHUTDOWN_GRACE: Duration = Duration::from_millis(500);
+
 /// The origin named in the messages of a request's problem.
 const ORIGIN: &str = "request";
 
@@ -72,8 +106,22 @@ pub struct Settings {
     pub problem: String,
     /// Where that text came from, for its error messages (a file name).
     pub origin: String,
-    /// The time limit of one computation; a later answer is a 503.
+    /// The time limit of one computation; a later answer is a 503, and the computation is cancelled.
     pub timeout: Duration,
+    /// Computations at once (blocking workers); one more request is a 503 at once.
+    pub workers: usize,
+    /// The time a connection has to send its request head (from its opening or its
+    /// last answer: an idle connection is closed then), and then its body.
+    pub read_timeout: Duration,
+    /// Names the `Host` header may give beside the loopback names and the address served.
+    pub allowed_hosts: Vec<String>,
+}
+
+/// Computations at once by default: 4 per core, at least 16 (the page sends a
+/// few at once, and most take milliseconds).
+pub fn default_workers() -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+    (4 * cores).max(16)
 }
 
 /// The state every handler shares.
@@ -82,11 +130,27 @@ struct Shared {
     /// The starting problem as JSON, without the sections the server refuses.
     problem: Value,
     timeout: Duration,
+    read_timeout: Duration,
+    workers: usize,
+    /// A permit per computation running.
+    running: Arc<tokio::sync::Semaphore>,
+    /// Cancelled when the server stops: the parent of every computation's token.
+    stopping: Cancel,
+    /// The address served and the further names of the `Host` header.
+    served: SocketAddr,
+    allowed_hosts: Vec<String>,
 }
 
-/// The router of the page and the API, for a validated starting problem: an
-/// error names the starting problem's first bad value, as the command line does.
-pub fn app(settings: Settings) -> Result<Router, Error> {
+/// The explorer for a validated starting problem, ready to [`run`].
+#[derive(Debug)]
+pub struct App {
+    settings: Settings,
+    problem: Value,
+}
+
+/// The explorer for `settings`, once its starting problem is valid: an error
+/// names the starting problem's first bad value, as the command line does.
+pub fn app(settings: Settings) -> Result<App, Error> {
     Problem::from_toml_str(&settings.problem, &settings.origin, &[])?;
     let table: toml::Table = toml::from_str(&settings.problem)
         .map_err(|e| InputError::new(settings.origin.clone(), "the problem file", e.to_string()))?;
@@ -97,49 +161,251 @@ pub fn app(settings: Settings) -> Result<Router, Error> {
         sections.remove("measurement");
         sections.remove("identify");
     }
-    let shared = Arc::new(Shared {
-        problem,
-        timeout: settings.timeout,
-    });
-    Ok(Router::new()
-        .route("/", get(|| async { page("text/html; charset=utf-8", INDEX_HTML) }))
-        .route(
-            "/app.js",
-            get(|| async { page("text/javascript; charset=utf-8", APP_JS) }),
-        )
-        .route(
-            "/style.css",
-            get(|| async { page("text/css; charset=utf-8", STYLE_CSS) }),
-        )
-        .route("/api/problem", get(starting_problem))
-        .route("/api/schema", get(schema))
-        .route("/api/simulate", post(simulate))
-        .route("/api/min-damping", post(min_damping))
-        .route("/api/design", post(design))
-        .route("/api/safe-region", post(safe_region))
-        .route("/api/report", post(guideline_report))
-        .route("/api/sweep", post(sweep))
-        .route("/api/problem-file", post(problem_file))
-        .fallback(not_found)
-        .layer(DefaultBodyLimit::max(MAX_BODY))
-        .with_state(shared))
+    Ok(App { settings, problem })
 }
 
-/// Serve `app` on `listener` (each connection with `TCP_NODELAY`) until `shutdown`
-/// completes, then finish the requests in flight (graceful shutdown).
+impl App {
+    /// The router of the page and the API for a server on `served`, and the token
+    /// that cancels every computation it starts.
+    pub fn router(&self, served: SocketAddr) -> (Router, Cancel) {
+        let stopping = Cancel::new();
+        let shared = Arc::new(Shared {
+            problem: self.problem.clone(),
+            timeout: self.settings.timeout,
+            read_timeout: self.settings.read_timeout,
+            workers: self.settings.workers,
+            running: Arc::new(tokio::sync::Semaphore::new(self.settings.workers)),
+            stopping: stopping.clone(),
+            served,
+            allowed_hosts: self
+                .settings
+                .allowed_hosts
+                .iter()
+                .map(|h| h.trim_end_matches('.').to_ascii_lowercase())
+                .collect(),
+        });
+        let router = Router::new()
+            .route("/", get(|| async { page("text/html; charset=utf-8", INDEX_HTML) }))
+            .route(
+                "/app.js",
+                get(|| async { page("text/javascript; charset=utf-8", APP_JS) }),
+            )
+            .route(
+                "/style.css",
+                get(|| async { page("text/css; charset=utf-8", STYLE_CSS) }),
+            )
+            .route("/api/problem", get(starting_problem))
+            .route("/api/schema", get(schema))
+            .route("/api/simulate", post(simulate))
+            .route("/api/min-damping", post(min_damping))
+            .route("/api/design", post(design))
+            .route("/api/safe-region", post(safe_region))
+            .route("/api/report", post(guideline_report))
+            .route("/api/sweep", post(sweep))
+            .route("/api/problem-file", post(problem_file))
+            .fallback(not_found)
+            .layer(DefaultBodyLimit::max(MAX_BODY))
+            // Outermost: who may ask, and the body read under its time limit, before any route.
+            .layer(middleware::from_fn_with_state(shared.clone(), guard))
+            .with_state(shared);
+        (router, stopping)
+    }
+}
+
+/// Serve the explorer on `listener` (each connection with `TCP_NODELAY` and the
+/// read timeout) until `shutdown` completes; then cancel every computation, let
+/// the answers in flight finish for at most [`SHUTDOWN_GRACE`], and return.
 pub async fn run(
     listener: tokio::net::TcpListener,
-    app: Router,
+    app: App,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
-    use axum::serve::ListenerExt;
-    // Without Nagle's algorithm: a small answer written in two parts would otherwise
-    // wait for the client's delayed acknowledgement (40 ms on Linux) before its second.
-    let listener = listener.tap_io(|stream| {
+    use hyper_util::rt::{TokioIo, TokioTimer};
+    let (router, stopping) = app.router(listener.local_addr()?);
+    let read_timeout = app.settings.read_timeout;
+    // Every connection holds a receiver; `closed()` on the sender is "all connections ended".
+    let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+    tokio::pin!(shutdown);
+    loop {
+        let stream = tokio::select! {
+            accepted = listener.accept() => match accepted {
+                Ok((stream, _)) => stream,
+                // Out of file descriptors, or a connection reset before it was accepted:
+                // wait a little rather than spin, and go on.
+                Err(_) => {
+                    tokio::time::sleep(Duration::from_millis(50)).await;
+                    continue;
+                }
+            },
+            () = &mut shutdown => break,
+        };
+        // Without Nagle's algorithm: a small answer written in two parts would otherwise
+        // wait for the client's delayed acknowledgement (40 ms on Linux) before its second.
         // A socket that refuses the option is served all the same, only later.
         let _ = stream.set_nodelay(true);
-    });
-    axum::serve(listener, app).with_graceful_shutdown(shutdown).await
+        let service = hyper_util::service::TowerToHyperService::new(router.clone());
+        let mut stop = stop_rx.clone();
+        tokio::spawn(async move {
+            let mut builder = hyper::server::conn::http1::Builder::new();
+            // The head's timer runs from the connection's opening and again from each
+            // answer: it closes slow and idle connections alike.
+            builder.timer(TokioTimer::new()).header_read_timeout(read_timeout);
+            let connection = builder.serve_connection(TokioIo::new(stream), service);
+            tokio::pin!(connection);
+            tokio::select! {
+                _ = connection.as_mut() => return,
+                _ = stop.wait_for(|stopped| *stopped) => connection.as_mut().graceful_shutdown(),
+            }
+            let _ = connection.await;
+        });
+    }
+    drop(listener);
+    stopping.cancel();
+    let _ = stop_tx.send(true);
+    drop(stop_rx);
+    let _ = tokio::time::timeout(SHUTDOWN_GRACE, stop_tx.closed()).await;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Who may ask.
+
+/// Refuse a request from elsewhere (its `Host`, its `Origin`, a `POST` that is not
+/// JSON), then read its body within the read timeout and [`MAX_BODY`].
+async fn guard(State(shared): State<Arc<Shared>>, request: HttpRequest, next: Next) -> Response {
+    match admitted(&shared, request).await {
+        Ok(request) => next.run(request).await,
+        Err(failure) => failure.into_response(),
+    }
+}
+
+async fn admitted(shared: &Shared, request: HttpRequest) -> Result<HttpRequest, Failure> {
+    let host = request_host(&request)?;
+    shared.check_host(&host)?;
+    check_origin(request.headers(), &host)?;
+    if request.method() != Method::POST {
+        return Ok(request);
+    }
+    check_json(request.headers())?;
+    let too_large = || Failure {
+        status: StatusCode::PAYLOAD_TOO_LARGE,
+        message: format!("the request body is larger than {MAX_BODY} bytes (1 MiB), the server's limit"),
+    };
+    let declared = request
+        .headers()
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse::<u64>().ok());
+    if declared.is_some_and(|n| n > MAX_BODY as u64) {
+        return Err(too_large());
+    }
+    let (parts, body) = request.into_parts();
+    let limited = http_body_util::Limited::new(body, MAX_BODY);
+    let bytes = match tokio::time::timeout(shared.read_timeout, limited.collect()).await {
+        Ok(Ok(collected)) => collected.to_bytes(),
+        Ok(Err(e)) if e.downcast_ref::<http_body_util::LengthLimitError>().is_some() => return Err(too_large()),
+        Ok(Err(e)) => return Err(Failure::bad_request(format!("the request body could not be read: {e}"))),
+        Err(_) => {
+            return Err(Failure {
+                status: StatusCode::REQUEST_TIMEOUT,
+                message: format!(
+                    "the request body did not arrive within {} s (stickslip serve --read-timeout)",
+                    format_significant(shared.read_timeout.as_secs_f64(), 6)
+                ),
+            })
+        }
+    };
+    Ok(HttpRequest::from_parts(parts, Body::from(bytes)))
+}
+
+fn forbidden(message: String) -> Failure {
+    Failure {
+        status: StatusCode::FORBIDDEN,
+        message,
+    }
+}
+
+/// The authority the request names: its URI's (absolute form), else its `Host` header.
+fn request_host(request: &HttpRequest) -> Result<String, Failure> {
+    if let Some(authority) = request.uri().authority() {
+        return Ok(authority.as_str().to_string());
+    }
+    match request.headers().get(header::HOST).map(|v| v.to_str()) {
+        Some(Ok(host)) => Ok(host.to_string()),
+        Some(Err(_)) => Err(forbidden("the Host header is not text: it must name this server".into())),
+        None => Err(forbidden("a request must have a Host header that names this server".into())),
+    }
+}
+
+/// `host[:port]` or `[v6][:port]` without its port, lower case, without a final dot.
+fn host_name(authority: &str) -> String {
+    let name = match authority.strip_prefix('[') {
+        Some(rest) => rest.split(']').next().unwrap_or_default(),
+        None => match authority.rsplit_once(':') {
+            Some((name, port)) if port.bytes().all(|b| b.is_ascii_digit()) => name,
+            _ => authority,
+        },
+    };
+    name.trim_end_matches('.').to_ascii_lowercase()
+}
+
+impl Shared {
+    /// Whether `authority` names this server. The port is not compared: a name
+    /// of the server reaches it whatever port a proxy in front of it uses.
+    fn check_host(&self, authority: &str) -> Result<(), Failure> {
+        let name = host_name(authority);
+        let served = self.served.ip();
+        let allowed = name == "localhost"
+            || self.allowed_hosts.iter().any(|h| *h == name)
+            || name.parse::<IpAddr>().is_ok_and(|ip| {
+                // An address names the machine it reaches: no page's name is rebound to it.
+                ip.is_loopback() || ip == served || served.is_unspecified()
+            });
+        if allowed {
+            return Ok(());
+        }
+        Err(forbidden(format!(
+            "Host: {authority} names no address of this server, which answers for {}, localhost and \
+             the loopback addresses (stickslip serve --allow-host NAME adds a name)",
+            self.served
+        )))
+    }
+}
+
+/// A request with an `Origin` must come from the page itself: `http(s)://` and its own `Host`.
+fn check_origin(headers: &HeaderMap, host: &str) -> Result<(), Failure> {
+    let Some(origin) = headers.get(header::ORIGIN) else {
+        // Not from a browser's page of another site: a browser names the origin of
+        // every cross-origin request, and of every same-origin POST.
+        return Ok(());
+    };
+    let text = origin.to_str().unwrap_or_default();
+    let own = ["http://", "https://"]
+        .iter()
+        .any(|scheme| text.get(..scheme.len()).is_some_and(|s| s.eq_ignore_ascii_case(scheme)) && text[scheme.len()..].eq_ignore_ascii_case(host));
+    if own {
+        return Ok(());
+    }
+    Err(forbidden(format!(
+        "Origin: {} is not this page's own (http://{host}): the API answers only the page it serves",
+        String::from_utf8_lossy(origin.as_bytes())
+    )))
+}
+
+/// A `POST` body must be declared JSON.
+fn check_json(headers: &HeaderMap) -> Result<(), Failure> {
+    let declared = headers.get(header::CONTENT_TYPE).map(|v| String::from_utf8_lossy(v.as_bytes()).to_string());
+    let media_type = declared.as_deref().map(|t| t.split(';').next().unwrap_or_default().trim());
+    if media_type.is_some_and(|t| t.eq_ignore_ascii_case("application/json")) {
+        return Ok(());
+    }
+    Err(Failure {
+        status: StatusCode::UNSUPPORTED_MEDIA_TYPE,
+        message: format!(
+            "Content-Type: {}: a request body must be sent as application/json",
+            declared.as_deref().unwrap_or("(none)")
+        ),
+    })
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -248,12 +514,14 @@ pub struct Request {
     pub text: String,
     /// The options named in `options`, as given.
     pub options: Map<String, Value>,
+    /// The problem as JSON (dotted keys expanded), for messages that name its keys.
+    json: Value,
 }
 
 /// The body of a request as a problem: a JSON object with the sections and keys
 /// of a problem file, plus the endpoint's `options`. Refused with a message: a
-/// body that is no JSON object, a `[measurement]` section, a key that names a
-/// path, a `null`, and anything TOML cannot hold.
+/// body that is no JSON object, a number no 64-bit float holds, a `[measurement]`
+/// section, a key that names a path, a `null`, and anything TOML cannot hold.
 pub fn request(body: &[u8], options: &[&str]) -> Result<Request, InputError> {
     let value: Value = serde_json::from_slice(body)
         .map_err(|e| InputError::new("the request body", "not JSON", format!("a JSON object ({e})")))?;
@@ -264,6 +532,9 @@ pub fn request(body: &[u8], options: &[&str]) -> Result<Request, InputError> {
             "a JSON object with the sections of a problem file, e.g. {\"system\": {…}, \"friction\": {…}}",
         ));
     };
+    if let Some(refused) = vanishing_number(body) {
+        return Err(refused);
+    }
     let mut taken = Map::new();
     for option in options {
         if let Some(v) = sections.remove(*option) {
@@ -279,7 +550,8 @@ pub fn request(body: &[u8], options: &[&str]) -> Result<Request, InputError> {
         ));
     }
     refuse_paths_and_nulls(&sections, "")?;
-    let table = toml::Value::try_from(Value::Object(sections)).map_err(|e| {
+    let json = Value::Object(sections);
+    let table = toml::Value::try_from(&json).map_err(|e| {
         InputError::new(
             "the request body",
             "not a problem",
@@ -293,7 +565,143 @@ pub fn request(body: &[u8], options: &[&str]) -> Result<Request, InputError> {
             format!("a problem file's values ({e})"),
         )
     })?;
-    Ok(Request { text, options: taken })
+    Ok(Request {
+        text,
+        options: taken,
+        json,
+    })
+}
+
+impl Request {
+    /// The request's problem, parsed as the command line parses a file. A value
+    /// of the wrong kind or an unknown key is named by its path in the JSON.
+    fn spec(&self) -> Result<ProblemSpec, Failure> {
+        ProblemSpec::parse(&self.text, ORIGIN, &[]).map_err(|error| match error {
+            // The parser's message quotes a line of the TOML text the server made: the
+            // same problem read from the JSON itself names the key instead.
+            Error::Syntax { .. } => Failure::from(self.syntax_error()),
+            error => Failure::from(error),
+        })
+    }
+
+    /// The request's problem, validated.
+    fn problem(&self) -> Result<Problem, Failure> {
+        Ok(self.spec()?.validate()?)
+    }
+
+    fn syntax_error(&self) -> Error {
+        let message = match serde_path_to_error::deserialize::<_, ProblemSpec>(&self.json) {
+            Err(e) => {
+                let path = json_path(e.path());
+                let inner = e.into_inner().to_string();
+                if path.is_empty() {
+                    inner
+                } else {
+                    format!("{path}: {inner}")
+                }
+            }
+            // Read from JSON but not from TOML (no such problem is known): TOML's message without its place.
+            Ok(_) => toml::from_str::<ProblemSpec>(&self.text)
+                .err()
+                .map_or_else(|| "not a problem".to_string(), |e| e.message().trim_end().to_string()),
+        };
+        Error::Syntax {
+            origin: "the request body".into(),
+            message,
+        }
+    }
+}
+
+/// A key's path as the command line writes it: `design.vary[1].min`, arrays from 1.
+fn json_path(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut text = String::new();
+    for segment in path {
+        match segment {
+            Segment::Seq { index } => text.push_str(&format!("[{}]", index + 1)),
+            Segment::Map { key } | Segment::Enum { variant: key } => {
+                if !text.is_empty() {
+                    text.push('.');
+                }
+                text.push_str(key);
+            }
+            Segment::Unknown => {}
+        }
+    }
+    text
+}
+
+/// The first number of `body` (valid JSON) that is not zero but that a 64-bit
+/// float rounds to zero (`1e-400`), refused as written at its path: read, it
+/// would be reported, or worse used, as 0.
+fn vanishing_number(body: &[u8]) -> Option<InputError> {
+    // Where the scan is: an object (with the key whose value is being read) or an array.
+    enum Frame {
+        Object(Option<String>),
+        Array(usize),
+    }
+    let mut stack: Vec<Frame> = Vec::new();
+    let mut i = 0;
+    while i < body.len() {
+        match body[i] {
+            b'{' => stack.push(Frame::Object(None)),
+            b'[' => stack.push(Frame::Array(0)),
+            b'}' | b']' => {
+                stack.pop();
+            }
+            b',' => match stack.last_mut() {
+                Some(Frame::Array(n)) => *n += 1,
+                Some(Frame::Object(key)) => *key = None,
+                None => {}
+            },
+            b'"' => {
+                let start = i;
+                i += 1;
+                while i < body.len() && body[i] != b'"' {
+                    i += if body[i] == b'\\' { 2 } else { 1 };
+                }
+                if let Some(Frame::Object(key @ None)) = stack.last_mut() {
+                    *key = serde_json::from_slice::<String>(&body[start..=i.min(body.len() - 1)]).ok();
+                }
+            }
+            b'-' | b'0'..=b'9' => {
+                let start = i;
+                while i + 1 < body.len() && matches!(body[i + 1], b'0'..=b'9' | b'.' | b'e' | b'E' | b'+' | b'-') {
+                    i += 1;
+                }
+                let text = String::from_utf8_lossy(&body[start..=i]).to_string();
+                let mantissa = text.split(['e', 'E']).next().unwrap_or_default();
+                let vanishes = text.parse::<f64>().is_ok_and(|x| x == 0.0)
+                    && mantissa.bytes().any(|b| matches!(b, b'1'..=b'9'));
+                if vanishes {
+                    let mut path = String::new();
+                    for frame in &stack {
+                        match frame {
+                            Frame::Object(Some(key)) => {
+                                if !path.is_empty() {
+                                    path.push('.');
+                                }
+                                path.push_str(key);
+                            }
+                            Frame::Array(n) => path.push_str(&format!("[{}]", n + 1)),
+                            Frame::Object(None) => {}
+                        }
+                    }
+                    // As written: `InputError::new` would show the number read, 0.
+                    return Some(InputError {
+                        field: path,
+                        value: text,
+                        allowed: "a number that a 64-bit float holds, 0 or at least 4.9e-324 in size \
+                                  (a smaller one would be read as 0)"
+                            .into(),
+                    });
+                }
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    None
 }
 
 /// `{"a.b": 1}` as `{"a": {"b": 1}}`, in every object, merged with what is there.
@@ -355,44 +763,77 @@ fn refuse_in_value(value: &Value, place: &str) -> Result<(), InputError> {
         Value::Null => Err(InputError::new(
             place,
             "null",
-            "a value (TOML has no null: leave the key out)",
+            "a value (a problem has no null: leave the key out)",
         )),
         Value::Object(map) => refuse_paths_and_nulls(map, place),
+        // Numbered from 1, as the command line numbers `design.vary[1]`.
         Value::Array(items) => items
             .iter()
             .enumerate()
-            .try_for_each(|(i, item)| refuse_in_value(item, &format!("{place}[{i}]"))),
+            .try_for_each(|(i, item)| refuse_in_value(item, &format!("{place}[{}]", i + 1))),
         _ => Ok(()),
     }
 }
 
-/// Run `work` on the blocking pool; an answer later than the server's limit is a 503.
+/// Cancels its token when dropped: when the client goes away, hyper drops the
+/// request's future, and the computation stops with it.
+struct CancelOnDrop(Cancel);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        self.0.cancel();
+    }
+}
+
+/// Run `work` on the blocking pool under a cancellation token, if a worker is
+/// free (else a 503 at once). At the time limit the token is cancelled and the
+/// answer is a 503; the worker is free again when the computation has stopped.
 async fn compute(
     shared: &Shared,
-    work: impl FnOnce(Instant) -> Result<Answer, Failure> + Send + 'static,
+    work: impl FnOnce() -> Result<Answer, Failure> + Send + 'static,
 ) -> Result<Answer, Failure> {
-    let limit = shared.timeout;
-    let deadline = Instant::now() + limit;
-    let late = || Failure {
+    let unavailable = |message: String| Failure {
         status: StatusCode::SERVICE_UNAVAILABLE,
-        message: format!(
-            "the computation took longer than {} s, the server's time limit (stickslip serve --timeout)",
-            format_significant(limit.as_secs_f64(), 6)
-        ),
+        message,
     };
-    match tokio::time::timeout(limit, tokio::task::spawn_blocking(move || work(deadline))).await {
-        Err(_) => Err(late()),
+    let Ok(permit) = shared.running.clone().try_acquire_owned() else {
+        return Err(unavailable(format!(
+            "the server is busy: {} computations are running, its most (stickslip serve --workers); \
+             try again when one has ended",
+            shared.workers
+        )));
+    };
+    let limit = shared.timeout;
+    let token = shared.stopping.child(Some(Instant::now() + limit));
+    let _cancel_on_drop = CancelOnDrop(token.clone());
+    let work_token = token.clone();
+    let task = tokio::task::spawn_blocking(move || {
+        let _permit = permit;
+        cancel::scope(Some(&work_token), work)
+    });
+    let outcome = tokio::time::timeout(limit, task).await;
+    let stopped = || {
+        if shared.stopping.is_cancelled() {
+            unavailable("the server is stopping (Ctrl-C or SIGTERM): the computation was cancelled".into())
+        } else {
+            unavailable(format!(
+                "the computation took longer than {} s, the server's time limit (stickslip serve --timeout), \
+                 and was stopped",
+                format_significant(limit.as_secs_f64(), 6)
+            ))
+        }
+    };
+    match outcome {
+        Err(_) => Err(stopped()),
         Ok(Err(joined)) => Err(Failure {
             status: StatusCode::INTERNAL_SERVER_ERROR,
             message: format!("the computation failed: {joined}"),
         }),
-        Ok(Ok(Err(failure))) if failure.message == TIMED_OUT => Err(late()),
+        // Cancelled, whatever error that made on the way out.
+        Ok(Ok(Err(_))) if token.is_cancelled() => Err(stopped()),
         Ok(Ok(answer)) => answer,
     }
 }
-
-/// The message of a sweep stopped at its deadline (replaced by the 503's own).
-const TIMED_OUT: &str = "the computation reached the server's time limit";
 
 /// The body as a problem, with its options, or the 400 (413 for too large a body).
 fn body_problem(body: Result<Bytes, BytesRejection>, options: &[&str]) -> Result<Request, Failure> {
@@ -420,15 +861,11 @@ fn flag(request: &Request, name: &str) -> Result<bool, Failure> {
 async fn simulate(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
     let request = body_problem(body, &["series"])?;
     let series = flag(&request, "series")?;
-    compute(&shared, move |_| {
-        let problem = Problem::from_toml_str(&request.text, ORIGIN, &[])?;
-        let metrics = problem.method().metrics(problem.design(), problem.duration())?;
-        if !series {
-            return Ok(Answer::json(report::metrics_json(&metrics)));
-        }
-        problem.check_series_size()?;
-        let rows = problem.duration() / problem.output_step();
-        if rows > MAX_SERIES_ROWS {
+    compute(&shared, move || {
+        let problem = request.problem()?;
+        // The server's bound on the step first: it is above the library's, so that a
+        // step raised to meet one message is not refused by the other.
+        if series && problem.duration() / problem.output_step() > MAX_SERIES_ROWS {
             return Err(InputError::new(
                 "simulation.output_step",
                 problem.output_step(),
@@ -441,6 +878,11 @@ async fn simulate(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRe
             )
             .into());
         }
+        let metrics = problem.method().metrics(problem.design(), problem.duration())?;
+        if !series {
+            return Ok(Answer::json(report::metrics_json(&metrics)));
+        }
+        problem.check_series_size()?;
         let samples = problem
             .method()
             .sample(problem.design(), problem.duration(), problem.output_step())?;
@@ -464,7 +906,7 @@ async fn simulate(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRe
 /// reads (checked: a problem that is not valid is a 400), for "download problem file".
 async fn problem_file(body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
     let request = body_problem(body, &[])?;
-    ProblemSpec::parse(&request.text, ORIGIN, &[])?.validate()?;
+    request.problem()?;
     Ok(Answer {
         media_type: "application/toml",
         text: format!(
@@ -490,8 +932,8 @@ fn margin_option(request: &Request) -> Result<Option<f64>, Failure> {
 async fn advise(shared: &Shared, body: Result<Bytes, BytesRejection>, query: Query) -> Result<Answer, Failure> {
     let request = body_problem(body, &["margin"])?;
     let margin = margin_option(&request)?;
-    compute(shared, move |_| {
-        let spec = ProblemSpec::parse(&request.text, ORIGIN, &[])?;
+    compute(shared, move || {
+        let spec = request.spec()?;
         Ok(Answer::json(
             commands::advice::advise(&spec, query, margin, "margin")?.json(),
         ))
@@ -518,8 +960,8 @@ async fn safe_region(
 ) -> Result<Answer, Failure> {
     let request = body_problem(body, &["svg"])?;
     let svg = flag(&request, "svg")?;
-    compute(&shared, move |_| {
-        let spec = ProblemSpec::parse(&request.text, ORIGIN, &[])?;
+    compute(&shared, move || {
+        let spec = request.spec()?;
         let answer = commands::safe_region::safe_region(&spec, None, None, ("safe_region.x", "safe_region.y"))?;
         Ok(if svg {
             Answer {
@@ -540,8 +982,8 @@ async fn guideline_report(
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Answer, Failure> {
     let request = body_problem(body, &[])?;
-    compute(&shared, move |_| {
-        let spec = ProblemSpec::parse(&request.text, ORIGIN, &[])?;
+    compute(&shared, move || {
+        let spec = request.spec()?;
         let report = commands::guideline::report(&spec, REPORT_COMMAND)?;
         Ok(Answer {
             media_type: "text/html; charset=utf-8",
@@ -554,32 +996,12 @@ async fn guideline_report(
 /// How a report from the server says it was made.
 pub const REPORT_COMMAND: &str = "stickslip serve, POST /api/report";
 
-/// Bytes kept in memory until a deadline; a write after it fails, which stops a sweep.
-struct Until<'a> {
-    out: &'a mut Vec<u8>,
-    deadline: Instant,
-}
-
-impl Write for Until<'_> {
-    fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
-        if Instant::now() > self.deadline {
-            return Err(std::io::Error::new(std::io::ErrorKind::TimedOut, TIMED_OUT));
-        }
-        self.out.extend_from_slice(bytes);
-        Ok(bytes.len())
-    }
-
-    fn flush(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
-
 /// `POST /api/sweep`: the grid's rows as `stickslip sweep --format json`, at most
 /// [`MAX_SWEEP_POINTS`] of them, computed on one thread.
 async fn sweep(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
     let request = body_problem(body, &[])?;
-    compute(&shared, move |deadline| {
-        let spec = ProblemSpec::parse(&request.text, ORIGIN, &[])?;
+    compute(&shared, move || {
+        let spec = request.spec()?;
         let sweep = Sweep::from_spec(&spec)?;
         let total = sweep.grid().len();
         if total > MAX_SWEEP_POINTS {
@@ -596,16 +1018,8 @@ async fn sweep(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRejec
         sweep.validate(0..total, &workers)?;
         let format = RowFormat::Json;
         let mut text = format.head(sweep.grid()).into_bytes();
-        let mut sink = Until {
-            out: &mut text,
-            deadline,
-        };
-        sweep
-            .write_rows(0..total, &format.rows(sweep.grid()), &mut sink, &|_| {}, &workers)
-            .map_err(|e| match e {
-                Error::Io { .. } => Failure::bad_request(TIMED_OUT),
-                e => e.into(),
-            })?;
+        // The rows stop at the next chunk once the computation is cancelled.
+        sweep.write_rows(0..total, &format.rows(sweep.grid()), &mut text, &|_| {}, &workers)?;
         text.extend_from_slice(format.tail().as_bytes());
         Ok(Answer::json(String::from_utf8(text).expect("rows are UTF-8")))
     })

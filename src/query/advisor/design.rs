@@ -219,6 +219,7 @@ impl Advisor {
         let total_weight: f64 = self.vary.iter().map(|v| v.weight()).sum();
         let mut penalty = 0.0f64;
         for iteration in 1..=self.max_iterations {
+            crate::numerics::cancel::check()?;
             let (g, gradient) = self.slack_and_gradient(&y)?;
             let steepest = gradient.iter().fold(0.0f64, |m, d| m.max(d.abs()));
             penalty = penalty.max(100.0 * total_weight / steepest.max(1e-6));

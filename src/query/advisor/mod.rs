@@ -480,6 +480,8 @@ impl Advisor {
 
     /// The worst point over the envelope (and any probes) of `scenario`.
     fn worst(&self, scenario: &Scenario) -> Result<WorstPoint, Error> {
+        // Every round of every search asks for a worst point: where a cancelled caller stops it.
+        crate::numerics::cancel::check()?;
         self.envelope.worst_point_of(scenario, self.objective())
     }
 
@@ -498,6 +500,7 @@ impl Advisor {
     ) -> Result<T, Error> {
         let mut advisor = self.clone();
         for round in 1..=CHECK_ROUNDS {
+            crate::numerics::cancel::check()?;
             let mut answer = query(&advisor)?;
             if !matches!(answer.status(), Status::Optimal | Status::MaxIterations) {
                 answer.record(

@@ -222,11 +222,11 @@ impl Advisor {
         let evaluated: Vec<(Vec<f64>, f64, f64)> = grid
             .into_par_iter()
             .filter(|y| self.affordable(self.cost_of(y)))
-            .map(|y| {
+            .map(crate::numerics::cancel::carried(|y: Vec<f64>| {
                 let w = self.worst_sticking_time(&y)?;
                 let c = self.cost_of(&y);
                 Ok((y, w, c))
-            })
+            }))
             .collect::<Result<_, Error>>()?;
         let Some((mut y, mut w, mut c)) =
             evaluated
@@ -237,6 +237,7 @@ impl Advisor {
         };
         let mut step: Vec<f64> = (0..n).map(|i| (hi[i] - lo[i]) / (per - 1) as f64).collect();
         for _ in 0..COMPASS_ROUNDS {
+            crate::numerics::cancel::check()?;
             let mut moved = false;
             for i in 0..n {
                 for sign in [-1.0, 1.0] {
