@@ -6,6 +6,7 @@
 mod common;
 
 mod advisor;
+mod cancel;
 mod cli;
 mod compare_models;
 mod error_catalogue;

@@ -608,11 +608,13 @@ fn a_bad_starting_problem_or_flag_is_exit_2() {
         .assert()
         .code(2)
         .stderr(common::contains("system.mass = -1"));
-    common::stickslip()
-        .args(["serve", "--timeout", "0"])
-        .assert()
-        .code(2)
-        .stderr(common::contains("--timeout"));
+    for (flag, value) in [("--timeout", "0"), ("--workers", "0"), ("--read-timeout", "0")] {
+        common::stickslip()
+            .args(["serve", flag, value])
+            .assert()
+            .code(2)
+            .stderr(common::contains(format!("{flag} = 0: must be")));
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -769,7 +771,11 @@ fn a_request_beyond_the_workers_is_busy_at_once() {
     let (endpoint, slow) = slow_requests().remove(0);
     let slow_request = std::thread::spawn(move || http(port, "POST", endpoint, slow.as_bytes()));
     let fast = problem_json("seed-sample.toml").to_string();
-    // Once the slow request holds the worker, every other computation is refused at once.
+    // Once the slow request holds the worker (the server computes), every other
+    // computation is refused at once.
+    while server.cpu_in(Duration::ZERO, Duration::from_millis(100)) == Duration::ZERO {
+        assert!(!slow_request.is_finished(), "{:?}", slow_request.join());
+    }
     let mut busy = 0;
     while !slow_request.is_finished() {
         let (status, answer) = server.post("/api/simulate", &fast);

@@ -1052,7 +1052,22 @@ mod tests {
         );
         assert_eq!(refused(r#"{"report": {"out": "/tmp/x"}}"#).field, "report.out");
         assert_eq!(refused(r#"{"system": {"mass": null}}"#).field, "system.mass");
+        assert_eq!(
+            refused(r#"{"design": {"vary": [{"min": 1}, {"min": null}]}}"#).field,
+            "design.vary[2].min"
+        );
         assert_eq!(refused("[1, 2]").field, "the request body");
         assert_eq!(refused("{").field, "the request body");
+    }
+
+    #[test]
+    fn a_number_that_rounds_to_zero_is_refused_as_written() {
+        let refused = |body: &str| request(body.as_bytes(), &[]).unwrap_err();
+        let error = refused(r#"{"system": {"stiffness": 2, "mass": 1e-400}}"#);
+        assert_eq!((error.field.as_str(), error.value.as_str()), ("system.mass", "1e-400"));
+        let error = refused(r#"{"a": [1, {"b\"]": [0, 0.0, -0E5, 0.5e-330]}]}"#);
+        assert_eq!((error.field.as_str(), error.value.as_str()), ("a[2].b\"][4]", "0.5e-330"));
+        // Zeros, small numbers a float holds, and numbers inside strings are read.
+        assert!(request(br#"{"x": [0, -0.0, 0e10, 5e-324, 1e300], "y": "1e-400"}"#, &[]).is_ok());
     }
 }
