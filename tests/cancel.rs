@@ -25,11 +25,15 @@ fn a_cancelled_numerical_run_stops_with_cancelled() {
     // About ten seconds of LuGre steps.
     let problem = Problem::from_toml_str(&text("lugre-1995.toml", ""), "lugre", &[]).unwrap();
     let duration = 60000.0;
-    let stopped = cancel::scope(Some(&expiring()), || problem.method().metrics(problem.design(), duration));
+    let stopped = cancel::scope(Some(&expiring()), || {
+        problem.method().metrics(problem.design(), duration)
+    });
     assert!(matches!(stopped, Err(Error::Cancelled)), "{stopped:?}");
     // Without a token, or under one not cancelled, a run is what it was.
     let alone = problem.method().metrics(problem.design(), problem.duration()).unwrap();
-    let under = cancel::scope(Some(&Cancel::new()), || problem.method().metrics(problem.design(), problem.duration()));
+    let under = cancel::scope(Some(&Cancel::new()), || {
+        problem.method().metrics(problem.design(), problem.duration())
+    });
     assert_eq!(format!("{alone:?}"), format!("{:?}", under.unwrap()));
 }
 
@@ -57,6 +61,8 @@ fn a_cancelled_sweep_and_advisor_stop_with_cancelled() {
          friction.static_force = { from = 1.2, to = 2.0 }\n",
     );
     let spec = ProblemSpec::parse(&advisor_text, "advisor", &[]).unwrap();
-    let stopped = cancel::scope(Some(&expiring()), || advise(&spec, Query::MinDamping, None, "margin").map(|_| ()));
+    let stopped = cancel::scope(Some(&expiring()), || {
+        advise(&spec, Query::MinDamping, None, "margin").map(|_| ())
+    });
     assert!(matches!(stopped, Err(Error::Cancelled)), "{stopped:?}");
 }

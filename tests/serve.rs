@@ -626,10 +626,18 @@ fn a_foreign_host_header_is_refused() {
     let port = server.port;
     let body = problem_json("seed-sample.toml").to_string();
     let json = ("Content-Type", "application/json");
-    for host in ["attacker.com", "attacker.com:80", &format!("attacker.com:{port}"), "127.0.0.1.attacker.com"] {
+    for host in [
+        "attacker.com",
+        "attacker.com:80",
+        &format!("attacker.com:{port}"),
+        "127.0.0.1.attacker.com",
+    ] {
         let (status, answer) = http_with(port, "GET", "/api/problem", &[("Host", host)], b"");
         assert_eq!(status, 403, "{host}: {answer}");
-        assert!(error_of(&answer).contains(&format!("Host: {host} names no address")), "{answer}");
+        assert!(
+            error_of(&answer).contains(&format!("Host: {host} names no address")),
+            "{answer}"
+        );
         let (status, answer) = http_with(port, "POST", "/api/simulate", &[("Host", host), json], body.as_bytes());
         assert_eq!(status, 403, "{host}: {answer}");
         let (status, _) = http_with(port, "GET", "/", &[("Host", host)], b"");
@@ -678,7 +686,10 @@ fn a_post_that_is_not_json_is_refused() {
         headers.extend(content_type.map(|t| ("Content-Type", t)));
         let (status, answer) = http_with(port, "POST", "/api/simulate", &headers, body.as_bytes());
         assert_eq!(status, 415, "{content_type:?}: {answer}");
-        assert!(error_of(&answer).contains("must be sent as application/json"), "{answer}");
+        assert!(
+            error_of(&answer).contains("must be sent as application/json"),
+            "{answer}"
+        );
     }
     let (status, answer) = http_with(
         port,
@@ -759,8 +770,14 @@ fn a_request_past_its_time_limit_stops_its_computation() {
         // process is as idle as before it.
         let after = server.cpu_in(Duration::from_millis(200), Duration::from_secs(1));
         eprintln!("{endpoint}: {computed:?} of CPU until the 503, {after:?} in the second after it (idle: {idle:?})");
-        assert!(computed >= Duration::from_millis(100), "{endpoint} computed {computed:?}");
-        assert!(after <= idle + Duration::from_millis(100), "{endpoint}: {after:?} of CPU after the 503");
+        assert!(
+            computed >= Duration::from_millis(100),
+            "{endpoint} computed {computed:?}"
+        );
+        assert!(
+            after <= idle + Duration::from_millis(100),
+            "{endpoint}: {after:?} of CPU after the 503"
+        );
     }
 }
 
@@ -780,7 +797,10 @@ fn a_request_beyond_the_workers_is_busy_at_once() {
     while !slow_request.is_finished() {
         let (status, answer) = server.post("/api/simulate", &fast);
         if status == 503 {
-            assert!(error_of(&answer).contains("the server is busy: 1 computations"), "{answer}");
+            assert!(
+                error_of(&answer).contains("the server is busy: 1 computations"),
+                "{answer}"
+            );
             busy += 1;
         } else {
             assert_eq!(status, 200, "{answer}");
@@ -816,7 +836,10 @@ fn sigterm_under_load_stops_the_server_at_once() {
     // Computing: well over a core's second of CPU in the last second.
     let started = Instant::now();
     while server.cpu_in(Duration::ZERO, Duration::from_millis(300)) < Duration::from_millis(200) {
-        assert!(started.elapsed() < Duration::from_secs(30), "the slow requests never computed");
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "the slow requests never computed"
+        );
     }
     let signalled = Instant::now();
     assert!(server.stop(15).success(), "SIGTERM: exit 0");
@@ -833,7 +856,11 @@ fn sigterm_under_load_stops_the_server_at_once() {
 
 /// Whether the server closes `stream` (an end of file, an error, or an answer
 /// whose status is given) before `patience`, while `feed` is called between reads.
-fn closed_by_server(stream: &mut TcpStream, patience: Duration, mut feed: impl FnMut(&mut TcpStream)) -> Option<String> {
+fn closed_by_server(
+    stream: &mut TcpStream,
+    patience: Duration,
+    mut feed: impl FnMut(&mut TcpStream),
+) -> Option<String> {
     stream.set_read_timeout(Some(Duration::from_millis(100))).unwrap();
     let started = Instant::now();
     let mut got = Vec::new();
@@ -842,9 +869,7 @@ fn closed_by_server(stream: &mut TcpStream, patience: Duration, mut feed: impl F
         match stream.read(&mut buffer) {
             Ok(0) => return Some(String::from_utf8_lossy(&got).to_string()),
             Ok(n) => got.extend_from_slice(&buffer[..n]),
-            Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => {
-                feed(stream)
-            }
+            Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => feed(stream),
             Err(_) => return Some(String::from_utf8_lossy(&got).to_string()),
         }
     }
@@ -859,10 +884,16 @@ fn slow_and_silent_connections_are_closed() {
     let connect = || TcpStream::connect(("127.0.0.1", port)).unwrap();
     // Silent: connected, nothing sent.
     let mut silent = connect();
-    assert!(closed_by_server(&mut silent, patience, |_| {}).is_some(), "a silent connection stayed open");
+    assert!(
+        closed_by_server(&mut silent, patience, |_| {}).is_some(),
+        "a silent connection stayed open"
+    );
     // A head sent a byte at a time, for ever.
     let mut slow_head = connect();
-    let trickle = b"POST /api/simulate HTTP/1.1\r\nX-Slow: ".iter().copied().chain(std::iter::repeat(b'a'));
+    let trickle = b"POST /api/simulate HTTP/1.1\r\nX-Slow: "
+        .iter()
+        .copied()
+        .chain(std::iter::repeat(b'a'));
     let mut trickle = trickle.into_iter();
     let closed = closed_by_server(&mut slow_head, patience, |s| {
         let _ = s.write_all(&[trickle.next().unwrap()]);
@@ -904,7 +935,10 @@ fn messages_name_the_json_keys_and_numbers_that_were_sent() {
     let mut body = problem_json("seed-sample.toml");
     body["system"]["mass"] = serde_json::json!("heavy");
     let message = refused(&body);
-    assert!(message.contains("system.mass: invalid type: string \"heavy\""), "{message}");
+    assert!(
+        message.contains("system.mass: invalid type: string \"heavy\""),
+        "{message}"
+    );
     // An unknown key inside a section.
     let mut body = problem_json("seed-sample.toml");
     body["system"]["mas"] = serde_json::json!(1.0);
@@ -916,7 +950,10 @@ fn messages_name_the_json_keys_and_numbers_that_were_sent() {
     assert!(text.contains("1e-400"), "{text}");
     let (status, answer) = server.post("/api/simulate", &text);
     assert_eq!(status, 400, "{answer}");
-    assert!(error_of(&answer).starts_with("system.mass = 1e-400: must be"), "{answer}");
+    assert!(
+        error_of(&answer).starts_with("system.mass = 1e-400: must be"),
+        "{answer}"
+    );
     // The entries of design.vary are numbered from 1, as the command line numbers them.
     let mut body = problem_json("design-slideway.toml");
     body["design"]["vary"][0]["min"] = Value::Null;
@@ -926,7 +963,10 @@ fn messages_name_the_json_keys_and_numbers_that_were_sent() {
     body["design"]["vary"][0]["min"] = serde_json::json!("low");
     let (status, answer) = server.post("/api/design", &body.to_string());
     assert_eq!(status, 400, "{answer}");
-    assert!(error_of(&answer).contains("design.vary[1].min: invalid type"), "{answer}");
+    assert!(
+        error_of(&answer).contains("design.vary[1].min: invalid type"),
+        "{answer}"
+    );
     // One lower bound for the output step of a series: the step it names is answered.
     let mut body = problem_json("seed-sample.toml");
     body["series"] = Value::Bool(true);

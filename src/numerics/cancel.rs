@@ -164,7 +164,10 @@ mod tests {
         let token = Cancel::new();
         token.cancel();
         let work = scope(Some(&token), || carried(|()| check()));
-        assert_eq!(std::thread::scope(|s| s.spawn(|| work(())).join().unwrap()), Err(Cancelled));
+        assert_eq!(
+            std::thread::scope(|s| s.spawn(|| work(())).join().unwrap()),
+            Err(Cancelled)
+        );
         assert_eq!(std::thread::scope(|s| s.spawn(check).join().unwrap()), Ok(()));
     }
 }

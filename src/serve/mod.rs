@@ -332,8 +332,12 @@ fn request_host(request: &HttpRequest) -> Result<String, Failure> {
     }
     match request.headers().get(header::HOST).map(|v| v.to_str()) {
         Some(Ok(host)) => Ok(host.to_string()),
-        Some(Err(_)) => Err(forbidden("the Host header is not text: it must name this server".into())),
-        None => Err(forbidden("a request must have a Host header that names this server".into())),
+        Some(Err(_)) => Err(forbidden(
+            "the Host header is not text: it must name this server".into(),
+        )),
+        None => Err(forbidden(
+            "a request must have a Host header that names this server".into(),
+        )),
     }
 }
 
@@ -356,7 +360,7 @@ impl Shared {
         let name = host_name(authority);
         let served = self.served.ip();
         let allowed = name == "localhost"
-            || self.allowed_hosts.iter().any(|h| *h == name)
+            || self.allowed_hosts.contains(&name)
             || name.parse::<IpAddr>().is_ok_and(|ip| {
                 // An address names the machine it reaches: no page's name is rebound to it.
                 ip.is_loopback() || ip == served || served.is_unspecified()
@@ -380,9 +384,10 @@ fn check_origin(headers: &HeaderMap, host: &str) -> Result<(), Failure> {
         return Ok(());
     };
     let text = origin.to_str().unwrap_or_default();
-    let own = ["http://", "https://"]
-        .iter()
-        .any(|scheme| text.get(..scheme.len()).is_some_and(|s| s.eq_ignore_ascii_case(scheme)) && text[scheme.len()..].eq_ignore_ascii_case(host));
+    let own = ["http://", "https://"].iter().any(|scheme| {
+        text.get(..scheme.len()).is_some_and(|s| s.eq_ignore_ascii_case(scheme))
+            && text[scheme.len()..].eq_ignore_ascii_case(host)
+    });
     if own {
         return Ok(());
     }
@@ -394,8 +399,12 @@ fn check_origin(headers: &HeaderMap, host: &str) -> Result<(), Failure> {
 
 /// A `POST` body must be declared JSON.
 fn check_json(headers: &HeaderMap) -> Result<(), Failure> {
-    let declared = headers.get(header::CONTENT_TYPE).map(|v| String::from_utf8_lossy(v.as_bytes()).to_string());
-    let media_type = declared.as_deref().map(|t| t.split(';').next().unwrap_or_default().trim());
+    let declared = headers
+        .get(header::CONTENT_TYPE)
+        .map(|v| String::from_utf8_lossy(v.as_bytes()).to_string());
+    let media_type = declared
+        .as_deref()
+        .map(|t| t.split(';').next().unwrap_or_default().trim());
     if media_type.is_some_and(|t| t.eq_ignore_ascii_case("application/json")) {
         return Ok(());
     }
@@ -671,8 +680,8 @@ fn vanishing_number(body: &[u8]) -> Option<InputError> {
                 }
                 let text = String::from_utf8_lossy(&body[start..=i]).to_string();
                 let mantissa = text.split(['e', 'E']).next().unwrap_or_default();
-                let vanishes = text.parse::<f64>().is_ok_and(|x| x == 0.0)
-                    && mantissa.bytes().any(|b| matches!(b, b'1'..=b'9'));
+                let vanishes =
+                    text.parse::<f64>().is_ok_and(|x| x == 0.0) && mantissa.bytes().any(|b| matches!(b, b'1'..=b'9'));
                 if vanishes {
                     let mut path = String::new();
                     for frame in &stack {
@@ -1066,7 +1075,10 @@ mod tests {
         let error = refused(r#"{"system": {"stiffness": 2, "mass": 1e-400}}"#);
         assert_eq!((error.field.as_str(), error.value.as_str()), ("system.mass", "1e-400"));
         let error = refused(r#"{"a": [1, {"b\"]": [0, 0.0, -0E5, 0.5e-330]}]}"#);
-        assert_eq!((error.field.as_str(), error.value.as_str()), ("a[2].b\"][4]", "0.5e-330"));
+        assert_eq!(
+            (error.field.as_str(), error.value.as_str()),
+            ("a[2].b\"][4]", "0.5e-330")
+        );
         // Zeros, small numbers a float holds, and numbers inside strings are read.
         assert!(request(br#"{"x": [0, -0.0, 0e10, 5e-324, 1e300], "y": "1e-400"}"#, &[]).is_ok());
     }
