@@ -914,6 +914,40 @@ fn slow_and_silent_connections_are_closed() {
     idle.write_all(request.as_bytes()).unwrap();
     let answer = closed_by_server(&mut idle, patience, |_| {}).expect("an idle connection stayed open");
     assert!(answer.starts_with("HTTP/1.1 200"), "{answer}");
+    // A large answer never read: the server stops writing it and closes.
+    let mut body = problem_json("seed-sample.toml");
+    body["sweep"] = serde_json::json!({
+        "system.damping_ratio": { "from": 0.0, "to": 0.5, "steps": 100 },
+        "friction": { "static_ratio": { "from": 1.1, "to": 2.0, "steps": 1000 } },
+    });
+    let body = body.to_string();
+    let mut unread = connect();
+    let head = format!(
+        "POST /api/sweep HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n",
+        body.len()
+    );
+    unread.write_all(head.as_bytes()).unwrap();
+    unread.write_all(body.as_bytes()).unwrap();
+    // Computed (the server idle again), then four times the limit without reading.
+    while server.cpu_in(Duration::ZERO, Duration::from_millis(200)) > Duration::ZERO {}
+    std::thread::sleep(Duration::from_secs(2));
+    let mut answer = Vec::new();
+    unread.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    let _ = unread.read_to_end(&mut answer);
+    let text = String::from_utf8_lossy(&answer);
+    let (head, rows) = text.split_once("\r\n\r\n").expect("the answer's head");
+    let length: usize = head
+        .lines()
+        .find_map(|l| {
+            l.to_ascii_lowercase()
+                .strip_prefix("content-length:")
+                .map(|v| v.trim().parse().unwrap())
+        })
+        .unwrap();
+    assert!(
+        rows.len() < length,
+        "the whole answer of {length} bytes was sent to a client that did not read"
+    );
     // The server answers as before.
     assert_eq!(server.get("/api/problem").0, 200);
 }

@@ -32,7 +32,8 @@
 //!   [`MAX_SWEEP_POINTS`] sweep points or [`MAX_SERIES_ROWS`] series rows (400);
 //! - hold a socket: a connection must send its request head within the read
 //!   timeout ([`Settings::read_timeout`]) of opening or of its last answer (else
-//!   it is closed), and its body within the same time again (else 408);
+//!   it is closed), and its body within the same time again (else 408); a client
+//!   that takes none of its answer for as long is cut off;
 //! - hold a worker: every computation runs on tokio's blocking pool, at most
 //!   [`Settings::workers`] at once (one more is a 503 "busy" at once), under the
 //!   server's time limit. At the limit, or when the client goes away, the
@@ -250,7 +251,12 @@ pub async fn run(
             // The head's timer runs from the connection's opening and again from each
             // answer: it closes slow and idle connections alike.
             builder.timer(TokioTimer::new()).header_read_timeout(read_timeout);
-            let connection = builder.serve_connection(TokioIo::new(stream), service);
+            let io = WriteDeadline {
+                inner: TokioIo::new(stream),
+                limit: read_timeout,
+                stalled: None,
+            };
+            let connection = builder.serve_connection(io, service);
             tokio::pin!(connection);
             tokio::select! {
                 _ = connection.as_mut() => return,
@@ -265,6 +271,94 @@ pub async fn run(
     drop(stop_rx);
     let _ = tokio::time::timeout(SHUTDOWN_GRACE, stop_tx.closed()).await;
     Ok(())
+}
+
+/// A connection whose answer fails once the client has taken none of it for
+/// `limit`: a client that asks and never reads does not hold the socket.
+struct WriteDeadline<T> {
+    inner: T,
+    limit: Duration,
+    /// Running while a write waits for the client.
+    stalled: Option<std::pin::Pin<Box<tokio::time::Sleep>>>,
+}
+
+impl<T> WriteDeadline<T> {
+    /// A write that is pending: an error once it has been for `limit`.
+    fn stall(&mut self, cx: &mut std::task::Context<'_>) -> std::task::Poll<std::io::Error> {
+        let limit = self.limit;
+        let sleep = self.stalled.get_or_insert_with(|| Box::pin(tokio::time::sleep(limit)));
+        sleep
+            .as_mut()
+            .poll(cx)
+            .map(|()| std::io::Error::new(std::io::ErrorKind::TimedOut, "the client took none of the answer"))
+    }
+
+    /// A write's outcome, with the stall it ends or continues.
+    fn track<R>(
+        &mut self,
+        cx: &mut std::task::Context<'_>,
+        polled: std::task::Poll<std::io::Result<R>>,
+    ) -> std::task::Poll<std::io::Result<R>> {
+        match polled {
+            std::task::Poll::Pending => self.stall(cx).map(Err),
+            ready => {
+                self.stalled = None;
+                ready
+            }
+        }
+    }
+}
+
+impl<T: hyper::rt::Read + Unpin> hyper::rt::Read for WriteDeadline<T> {
+    fn poll_read(
+        self: std::pin::Pin<&mut Self>,
+        cx: &mut std::task::Context<'_>,
+        buf: hyper::rt::ReadBufCursor<'_>,
+    ) -> std::task::Poll<std::io::Result<()>> {
+        std::pin::Pin::new(&mut self.get_mut().inner).poll_read(cx, buf)
+    }
+}
+
+impl<T: hyper::rt::Write + Unpin> hyper::rt::Write for WriteDeadline<T> {
+    fn poll_write(
+        self: std::pin::Pin<&mut Self>,
+        cx: &mut std::task::Context<'_>,
+        buf: &[u8],
+    ) -> std::task::Poll<std::io::Result<usize>> {
+        let this = self.get_mut();
+        let polled = std::pin::Pin::new(&mut this.inner).poll_write(cx, buf);
+        this.track(cx, polled)
+    }
+
+    fn poll_write_vectored(
+        self: std::pin::Pin<&mut Self>,
+        cx: &mut std::task::Context<'_>,
+        bufs: &[std::io::IoSlice<'_>],
+    ) -> std::task::Poll<std::io::Result<usize>> {
+        let this = self.get_mut();
+        let polled = std::pin::Pin::new(&mut this.inner).poll_write_vectored(cx, bufs);
+        this.track(cx, polled)
+    }
+
+    fn is_write_vectored(&self) -> bool {
+        self.inner.is_write_vectored()
+    }
+
+    fn poll_flush(
+        self: std::pin::Pin<&mut Self>,
+        cx: &mut std::task::Context<'_>,
+    ) -> std::task::Poll<std::io::Result<()>> {
+        let this = self.get_mut();
+        let polled = std::pin::Pin::new(&mut this.inner).poll_flush(cx);
+        this.track(cx, polled)
+    }
+
+    fn poll_shutdown(
+        self: std::pin::Pin<&mut Self>,
+        cx: &mut std::task::Context<'_>,
+    ) -> std::task::Poll<std::io::Result<()>> {
+        std::pin::Pin::new(&mut self.get_mut().inner).poll_shutdown(cx)
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
