@@ -558,3 +558,49 @@ fn defect_14_shards_outside_a_job_array_is_refused() {
         .code(2)
         .stderr(common::contains("cannot be used with"));
 }
+
+#[test]
+fn merge_refuses_an_out_that_reaches_the_shards_through_a_missing_directory() {
+    let root = common::tempdir().unwrap();
+    let dirs = shards(root.path(), 3, "csv");
+    // `missing/..` is the shards' parent once `missing` exists.
+    let out = root.path().join("missing").join("..");
+    stickslip()
+        .arg("merge")
+        .args(&dirs)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(2)
+        .stderr(common::contains("must be a directory apart from the shards'"));
+    assert_eq!(names(root.path()), ["s1", "s2", "s3"]);
+}
+
+#[test]
+fn an_output_directory_named_through_a_missing_level_leaves_only_itself() {
+    let root = common::tempdir().unwrap();
+    let out = root.path().join("new").join("..").join("out");
+    stickslip()
+        .args(["-q", "sweep"])
+        .arg(problem("seed-sweep.toml"))
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    assert_eq!(names(root.path()), ["out"]);
+    assert!(root.path().join("out").join("sweep.csv").is_file());
+}
+
+#[test]
+fn resolved_takes_dot_dot_past_a_missing_level_by_name() {
+    let root = common::tempdir().unwrap();
+    let real = std::fs::canonicalize(root.path()).unwrap();
+    assert_eq!(output::resolved(&root.path().join("missing").join("..")), real);
+    assert_eq!(
+        output::resolved(&root.path().join("a").join(".").join("..").join("b")),
+        real.join("b")
+    );
+    std::fs::create_dir(root.path().join("d")).unwrap();
+    std::os::unix::fs::symlink(root.path().join("d"), root.path().join("link")).unwrap();
+    assert_eq!(output::resolved(&root.path().join("link").join("x")), real.join("d").join("x"));
+}

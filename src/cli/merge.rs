@@ -26,25 +26,6 @@ pub struct MergeArgs {
     pub out: PathBuf,
 }
 
-/// `path` made absolute, with symbolic links and `..` resolved as far as it exists.
-fn resolved(path: &Path) -> PathBuf {
-    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
-    let mut existing = absolute.as_path();
-    let mut rest = Vec::new();
-    loop {
-        if let Ok(canonical) = std::fs::canonicalize(existing) {
-            return rest.iter().rev().fold(canonical, |p, name| p.join(name));
-        }
-        match (existing.file_name(), existing.parent()) {
-            (Some(name), Some(parent)) => {
-                rest.push(name.to_owned());
-                existing = parent;
-            }
-            _ => return absolute,
-        }
-    }
-}
-
 /// Checks the shards, then writes their rows joined into `--out`.
 pub fn merge(args: &MergeArgs, verbosity: Verbosity) -> anyhow::Result<()> {
     let mut parts = Vec::new();
@@ -58,10 +39,11 @@ pub fn merge(args: &MergeArgs, verbosity: Verbosity) -> anyhow::Result<()> {
         manifest.check(dir).map_err(Error::from)?;
         parts.push((manifest, dir.as_path()));
     }
-    // Checked before anything is created: --out among the shards would overwrite one.
-    let out = resolved(&args.out);
+    // Checked before anything is created, on the path as the kernel will reach it
+    // (`missing/..` is the shards' parent): --out among the shards would overwrite one.
+    let out = files::resolved(&args.out);
     for dir in &args.shards {
-        let shard = resolved(dir);
+        let shard = files::resolved(dir);
         if out.starts_with(&shard) || shard.starts_with(&out) {
             return Err(Error::from(InputError::new(
                 "--out",

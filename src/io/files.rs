@@ -16,7 +16,7 @@
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::{Component, Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Mutex, MutexGuard};
 
@@ -524,11 +524,39 @@ fn not_creatable(flag: &str, path: &Path, level: &Path, source: &std::io::Error)
     .into()
 }
 
+/// `path` as the kernel reaches it once its missing levels exist: absolute,
+/// links resolved as far as it exists, and `.` and `..` taken past that by
+/// name (a level still to be created is a plain directory, so `new/..` is
+/// where `new` is made). Compare outputs with inputs on this, not on the path
+/// as written: `missing/..` is the current directory.
+pub fn resolved(path: &Path) -> PathBuf {
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut out = PathBuf::new();
+    for component in absolute.components() {
+        match component {
+            Component::CurDir => {}
+            // `out` has its links resolved, so its parent by name is the real one.
+            Component::ParentDir => {
+                out.pop();
+            }
+            other => {
+                out.push(other);
+                if let Ok(canonical) = fs::canonicalize(&out) {
+                    out = canonical;
+                }
+            }
+        }
+    }
+    out
+}
+
 /// An output directory, created if missing; the levels this run created are
 /// removed again, if still empty, when the run fails or is interrupted, unless kept.
 pub struct OutputDir {
     /// The directories created, outermost first.
     created: Vec<PathBuf>,
+    /// The directory itself, [`resolved`].
+    target: PathBuf,
 }
 
 impl OutputDir {
@@ -543,7 +571,10 @@ impl OutputDir {
             .take_while(|p| !p.as_os_str().is_empty() && fs::symlink_metadata(p).is_err())
             .collect();
         missing.reverse();
-        let mut dir = OutputDir { created: Vec::new() };
+        let mut dir = OutputDir {
+            created: Vec::new(),
+            target: resolved(path),
+        };
         for level in missing {
             let mut live = live();
             match fs::create_dir(level) {
@@ -560,10 +591,14 @@ impl OutputDir {
         Ok(dir)
     }
 
-    /// The run succeeded: the directories stay.
+    /// The run succeeded: the directories on the way to the output stay; a
+    /// level created only to be left by `..` (`new` of `new/../out`) goes.
     pub fn keep(mut self) {
         let mut live = live();
-        for path in self.created.drain(..) {
+        for path in self.created.drain(..).rev() {
+            if !self.target.starts_with(resolved(&path)) {
+                let _ = fs::remove_dir(&path);
+            }
             forget(&mut live, &path);
         }
     }
