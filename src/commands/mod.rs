@@ -35,15 +35,31 @@ pub fn origin(error: &Error, file: &str, overrides: &[Override]) -> Option<Strin
     match error {
         // Not a value of the problem (a flag, an environment variable, an output path).
         Error::Input(e) if !is_problem_field(&e.field) => None,
+        // Each field of the error (a derived quantity names several:
+        // `system.damping_ratio, system.stiffness, system.mass`) from the
+        // override that wrote it last, or from the file.
         Error::Input(e) => {
-            let wrote = |o: &&Override| {
-                let p = o.path();
-                e.field == p || e.field.starts_with(&format!("{p}.")) || e.field.starts_with(&format!("{p}["))
-            };
-            Some(match overrides.iter().rev().find(wrote) {
-                Some(o) => format!("--set {}", o.written()),
-                None => file.to_string(),
-            })
+            let mut sources: Vec<String> = Vec::new();
+            let mut from_file = false;
+            for field in e.field.split(", ") {
+                let wrote = |o: &&Override| {
+                    let p = o.path();
+                    field == p || field.starts_with(&format!("{p}.")) || field.starts_with(&format!("{p}["))
+                };
+                match overrides.iter().rev().find(wrote) {
+                    Some(o) => {
+                        let source = format!("--set {}", o.written());
+                        if !sources.contains(&source) {
+                            sources.push(source);
+                        }
+                    }
+                    None => from_file = true,
+                }
+            }
+            if from_file {
+                sources.insert(0, file.to_string());
+            }
+            Some(sources.join(", "))
         }
         // A bad point of an axis that a --set wrote (`--set sweep.friction.mu=[…]`).
         Error::SweepPoint { reason, .. } => Some(match reason.as_ref() {

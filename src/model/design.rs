@@ -255,9 +255,16 @@ pub struct DesignSpec {
 
 /// The critical damping `2 √(k m)` (N·s/m) of stiffness `k` (N/m) and mass
 /// `m` (kg): the viscous damping `c` of damping ratio `ζ = 1`, so that
-/// `c = ζ · critical_damping(k, m)`.
+/// `c = ζ · critical_damping(k, m)`. The roots are taken apart: `k m`
+/// overflows for k = m = 1e155, whose `√(k m)` = 1e155 is a plain double.
 pub fn critical_damping(stiffness: f64, mass: f64) -> f64 {
-    2.0 * (stiffness * mass).sqrt()
+    2.0 * root_product(stiffness, mass)
+}
+
+/// `√(a b)` of positive `a` and `b` without forming `a b`, which overflows or
+/// underflows long before its root does.
+fn root_product(a: f64, b: f64) -> f64 {
+    a.sqrt() * b.sqrt()
 }
 
 /// The either-or pairs of the problem format: giving one replaces the other.
@@ -332,7 +339,7 @@ impl Design {
     /// The dimensionless friction drop `β = (F_s − F_c) / (u √(k m))`.
     pub fn friction_drop(&self) -> f64 {
         (self.friction.static_force() - self.friction.kinetic_force())
-            / (self.drive_velocity * (self.stiffness * self.mass).sqrt())
+            / (self.drive_velocity * root_product(self.stiffness, self.mass))
     }
 }
 
@@ -404,7 +411,7 @@ fn scales_well_inside(d: &Design) -> bool {
     let (fc, fs) = (d.friction.kinetic_force(), d.friction.static_force());
     let inside = |x: f64, lo: f64, hi: f64| x.is_normal() && x >= lo * SLACK && x <= hi / SLACK;
     let (lo, hi) = SCALE_RANGE;
-    let root_km = (k * m).sqrt();
+    let root_km = root_product(k, m);
     inside(2.0 * std::f64::consts::PI * (m / k).sqrt(), lo, hi)
         && inside(fs / k / u, lo, hi)
         && inside(fs / k, lo, hi)
@@ -478,6 +485,32 @@ fn check_scales(d: &Design) -> Result<(), InputError> {
         )?;
     }
     Ok(())
+}
+
+/// `value`, derived from the fields the user gave (`fields`, with the values
+/// written), if `ok`; else an error naming those fields and the derived
+/// quantity's magnitude `10^log10`, outside `[lo, f64::MAX]`: never the
+/// derived field itself, which the user did not write, nor its infinity.
+fn derived(
+    value: f64,
+    ok: bool,
+    (log10, lo): (f64, Option<f64>),
+    fields: &[(&str, f64)],
+    what: &str,
+    unit: &str,
+) -> Result<f64, InputError> {
+    if ok {
+        return Ok(value);
+    }
+    scale(log10, (lo, f64::MAX), fields, what, unit)?;
+    // Within the logarithms' rounding of the range's ends: the same rule, without the magnitude.
+    let names: Vec<&str> = fields.iter().map(|f| f.0).collect();
+    let values: Vec<String> = fields.iter().map(|f| format_significant(f.1, 12)).collect();
+    Err(InputError::new(
+        names.join(", "),
+        values.join(", "),
+        format!("a design whose {what} fits a double"),
+    ))
 }
 
 fn positive(value: f64, field: &str, unit: &str) -> Result<f64, InputError> {
@@ -658,27 +691,48 @@ impl DesignSpec {
             "system.gravity",
             "m/s²",
         ));
+        let l = f64::log10;
         let damping = match one_of(s.damping_ratio, s.damping, EXCLUSIVE_PAIRS[0]) {
             Err(e) => take(Err(e)),
-            Ok(Ok(ratio)) => take(non_negative(ratio, "system.damping_ratio", "dimensionless"))
-                .and_then(|ratio| Some(damping_of(Ok(ratio), stiffness?, mass?))),
+            Ok(Ok(ratio)) => take(non_negative(ratio, "system.damping_ratio", "dimensionless")).and_then(|ratio| {
+                let (k, m) = (stiffness?, mass?);
+                let c = damping_of(Ok(ratio), k, m);
+                take(derived(
+                    c,
+                    c.is_finite(),
+                    (l(2.0 * ratio) + 0.5 * (l(k) + l(m)), None),
+                    &[("system.damping_ratio", ratio), ("system.stiffness", k), ("system.mass", m)],
+                    "damping c = 2ζ √(k m)",
+                    " N·s/m",
+                ))
+            }),
             Ok(Err(coefficient)) => take(non_negative(coefficient, "system.damping", "N·s/m")),
-        }
-        .and_then(|c| take(check(c, "system.damping", c.is_finite(), "a finite number ≥ 0 (N·s/m)")));
+        };
+        // F_c's sources as the user gave them (gravity only if written), for F_c
+        // and F_s; in an array, so that checking a valid design allocates nothing.
+        let mut sources = [("", 0.0); 4];
+        let mut given = 0;
         let kinetic_force = match one_of(f.mu, f.kinetic_force, EXCLUSIVE_PAIRS[1]) {
             Err(e) => take(Err(e)),
-            Ok(Ok(mu)) => take(positive(mu, "friction.mu", "dimensionless"))
-                .and_then(|mu| Some(kinetic_force_of(Ok(mu), mass?, gravity?))),
-            Ok(Err(force)) => take(positive(force, "friction.kinetic_force", "N")),
-        }
-        .and_then(|fc| {
-            take(check(
-                fc,
-                "friction.kinetic_force",
-                fc > 0.0,
-                "a finite number > 0 (N) (from mu · mass · gravity)",
-            ))
-        });
+            Ok(Ok(mu)) => take(positive(mu, "friction.mu", "dimensionless")).and_then(|mu| {
+                let (m, g) = (mass?, gravity?);
+                sources[..3].copy_from_slice(&[("friction.mu", mu), ("system.mass", m), ("system.gravity", g)]);
+                given = if s.gravity.is_some() { 3 } else { 2 };
+                let fc = kinetic_force_of(Ok(mu), m, g);
+                take(derived(
+                    fc,
+                    fc.is_finite() && fc > 0.0,
+                    (l(mu) + l(m) + l(g), Some(f64::MIN_POSITIVE)),
+                    &sources[..given],
+                    "kinetic friction force F_c = μ m g",
+                    " N",
+                ))
+            }),
+            Ok(Err(force)) => {
+                (sources[0], given) = (("friction.kinetic_force", force), 1);
+                take(positive(force, "friction.kinetic_force", "N"))
+            }
+        };
         let static_force = match one_of(f.static_ratio, f.static_force, EXCLUSIVE_PAIRS[2]) {
             Err(e) => take(Err(e)),
             Ok(Ok(ratio)) => take(check(
@@ -687,7 +741,21 @@ impl DesignSpec {
                 ratio >= 1.0,
                 "a finite number ≥ 1 (F_s/F_c)",
             ))
-            .and_then(|ratio| Some(static_force_of(Ok(ratio), kinetic_force?))),
+            .and_then(|ratio| {
+                let fc = kinetic_force?;
+                let fs = static_force_of(Ok(ratio), fc);
+                // The ratio first, then F_c's sources.
+                sources.copy_within(..given, 1);
+                sources[0] = ("friction.static_ratio", ratio);
+                take(derived(
+                    fs,
+                    fs.is_finite(),
+                    (l(ratio) + l(fc), None),
+                    &sources[..=given],
+                    "static friction force F_s = static_ratio · F_c",
+                    " N",
+                ))
+            }),
             Ok(Err(force)) => match kinetic_force {
                 Some(fc) => take(check(
                     force,
@@ -705,15 +773,7 @@ impl DesignSpec {
                     "a finite number > 0 (N)",
                 )),
             },
-        }
-        .and_then(|fs| {
-            take(check(
-                fs,
-                "friction.static_force",
-                fs.is_finite(),
-                "a finite number (N)",
-            ))
-        });
+        };
         let model = f.model.unwrap_or_default();
         let law = friction_law(f, model).map_err(|e| errors.push(e)).ok();
         let (

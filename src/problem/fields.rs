@@ -225,7 +225,8 @@ impl Field {
             Field::Damping => design.damping(),
             Field::DriveVelocity => design.drive_velocity(),
             Field::Gravity => design.gravity(),
-            Field::Mu => f.kinetic_force() / (design.mass() * design.gravity()),
+            // Divided in turn: `m g` overflows for m = 1e308, `F_c / m / g` does not.
+            Field::Mu => f.kinetic_force() / design.mass() / design.gravity(),
             Field::KineticForce => f.kinetic_force(),
             Field::StaticRatio => f.static_force() / f.kinetic_force(),
             Field::StaticForce => f.static_force(),
