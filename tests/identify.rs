@@ -562,3 +562,30 @@ fn bad_records_are_refused_naming_the_file_the_row_and_the_column() {
         .code(2)
         .stderr(contains("nosuch.csv"));
 }
+
+#[test]
+fn the_identified_problem_writes_only_what_is_set_and_takes_appended_tables() {
+    let out = common::tempdir().unwrap();
+    // A summary to fit, and a [design] section without [[design.vary]].
+    let summary = std::fs::read_to_string(common::problem("identify-summary.toml")).unwrap();
+    let problem = out.path().join("summary.toml");
+    std::fs::write(&problem, format!("{summary}\n[design]\nmargin = 0.0\n")).unwrap();
+    let dir = out.path().join("fitted");
+    stickslip()
+        .args(["-q", "identify", "--out"])
+        .arg(&dir)
+        .arg(&problem)
+        .assert()
+        .success();
+    let identified = dir.join("identified.toml");
+    let text = std::fs::read_to_string(&identified).unwrap();
+    for empty in ["vary = []", "[simulation]"] {
+        assert!(!text.contains(empty), "{empty} in\n{text}");
+    }
+    // A user adds what the fit did not set: the tables parse where they are appended.
+    let appended = format!(
+        "{text}\n[simulation]\nduration = 50.0\n\n[[design.vary]]\nparam = \"system.damping\"\nmin = 0.01\nmax = 10.0\n"
+    );
+    std::fs::write(&identified, appended).unwrap();
+    stickslip().arg("check").arg(&identified).assert().success();
+}

@@ -60,7 +60,7 @@ pub fn simulate(args: &SimulateArgs, verbosity: Verbosity) -> anyhow::Result<Str
         problem.design().friction().model().name(),
         format_significant(problem.duration(), 7)
     ));
-    let metrics = problem.method().metrics(problem.design(), problem.duration())?;
+    let metrics = problem.metrics()?;
     metrics
         .undetermined_reason()
         .into_iter()
@@ -68,9 +68,7 @@ pub fn simulate(args: &SimulateArgs, verbosity: Verbosity) -> anyhow::Result<Str
     let mut files: Vec<(&Path, Vec<u8>)> = Vec::new();
     if args.series.is_some() || args.plot.is_some() {
         problem.check_series_size().map_err(Error::from)?;
-        let samples = problem
-            .method()
-            .sample(problem.design(), problem.duration(), problem.output_step())?;
+        let samples = problem.sample()?;
         if let Some(path) = &args.series {
             files.push((path, report::csv::series_csv(&samples).into_bytes()));
         }

@@ -126,6 +126,14 @@ impl Method {
     /// [default duration](Method::default_duration) when `None` (the exact
     /// motion is worked out once for both).
     pub fn metrics_until(&self, design: &Design, duration: Option<f64>) -> Result<Metrics, Error> {
+        let metrics = self.metrics_until_given(design, duration);
+        match duration {
+            Some(_) => metrics,
+            None => metrics.map_err(default_duration_named),
+        }
+    }
+
+    fn metrics_until_given(&self, design: &Design, duration: Option<f64>) -> Result<Metrics, Error> {
         // The design's own scales first: an infinite default duration comes from them.
         design.check_time_scales()?;
         match self.engine {
@@ -210,6 +218,29 @@ impl Method {
 /// the slip settles onto the steady slide).
 pub fn steady_sliding(design: &Design, method: &Method) -> Result<bool, Error> {
     method.steady_sliding(design)
+}
+
+/// `error` of a run until the default duration, which no `simulation.duration`
+/// of the user's set: a refusal of that duration (too long for the step
+/// budget, too short to see a break-away) names it as the default, so that it
+/// does not blame a field the file does not have.
+pub fn default_duration_named(error: Error) -> Error {
+    match error {
+        Error::Input(e) => Error::Input(default_duration_input(e)),
+        other => other,
+    }
+}
+
+/// [`default_duration_named`] of an [`InputError`].
+pub fn default_duration_input(e: InputError) -> InputError {
+    if e.field != "simulation.duration" {
+        return e;
+    }
+    InputError {
+        field: "the default simulation.duration".into(),
+        allowed: format!("{} (none is given: set a simulation.duration that is)", e.allowed),
+        ..e
+    }
 }
 
 /// A time (s) the engines can run to: finite and > 0 (a problem file's are

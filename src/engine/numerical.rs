@@ -254,8 +254,16 @@ impl Plant {
     /// The mode fixes the direction of friction for the whole phase (Modelica's
     /// Forward/Backward): with sgn(v) the right-hand side would jump at v = 0 and
     /// the error control would never step across the root that ends the phase.
+    /// The viscous term `σ v` stays a damper past `v = 0` (the velocity margin
+    /// carries a slip on there): as `sign · σ |v|` it would drive a reversed block
+    /// away at the rate σ/m, and the solver failed for σ ≳ 1e4 m/s.
     fn slip_acceleration(self, sign: f64) -> impl Fn(f64, f64, f64) -> f64 + Copy {
-        move |t, x, v| (self.applied(t, x, v) - sign * self.friction.sliding_magnitude(v.abs())) / self.m
+        let viscous = self.friction.viscous();
+        move |t, x, v| {
+            let speed = v.abs();
+            let friction = sign * (self.friction.sliding_magnitude(speed) - viscous * speed) + viscous * v;
+            (self.applied(t, x, v) - friction) / self.m
+        }
     }
 
     /// The time at which the block at rest at `x` feels `F_e = force`.
@@ -813,19 +821,42 @@ pub const MAX_PERIODS_PER_FREEZE: f64 = 1e10;
 pub fn check_resolution(design: &Design) -> Result<(), InputError> {
     let (m, k, u) = (design.mass(), design.stiffness(), design.drive_velocity());
     let fs = design.friction().static_force();
-    let periods = fs / (k * u) / (2.0 * std::f64::consts::PI * (m / k).sqrt());
+    // Divided in turn: `k u` can overflow where F_s/(k u) fits (check_time_scales bounds that).
+    let periods = fs / k / u / (2.0 * std::f64::consts::PI * (m / k).sqrt());
     if periods > MAX_PERIODS_PER_FREEZE {
         return Err(resolution_error(m, k, u, fs, periods));
     }
     let zeta = design.damping_ratio();
-    if !matches!(design.friction().law(), FrictionLaw::Lugre { .. }) && zeta > MAX_EXPLICIT_DAMPING_RATIO {
-        // The explicit solver takes about 4πζ steps per natural period when the damper is stiff.
+    // Every model's velocity margin, and the slips of the models with true
+    // sticking, are integrated explicitly: about 4πζ steps per natural period
+    // when the damping is stiff (LuGre's run is implicit, its margin is not).
+    if zeta > MAX_EXPLICIT_DAMPING_RATIO {
         return Err(InputError::new(
             "system.damping_ratio",
             format_significant(zeta, 12),
             format!(
                 "at most {MAX_EXPLICIT_DAMPING_RATIO:e} for the numerical engine (its explicit solver needs about \
                  4πζ steps per natural period); the exact engine takes any ζ for the stiction model"
+            ),
+        ));
+    }
+    // The viscous friction damps a slip as a damper to ground does, so the
+    // same bound holds for the two together: (c + σ)/(2 √(k m)) ≤ 1e4.
+    let viscous = design.friction().viscous();
+    let critical = crate::model::design::critical_damping(k, m);
+    if (design.damping() + viscous) / critical > MAX_EXPLICIT_DAMPING_RATIO {
+        let key = match design.friction().law() {
+            FrictionLaw::Lugre { .. } => "friction.sigma2",
+            _ => "friction.viscous",
+        };
+        return Err(InputError::new(
+            key,
+            crate::numerics::format::format_shortest(viscous),
+            format!(
+                "at most {} N·s/m for this design: viscous friction damps a slip as the damper does, and the \
+                 numerical engine's explicit solver needs about 4πζ steps per natural period, so \
+                 (system.damping + {key})/(2 √(k m)) must be at most {MAX_EXPLICIT_DAMPING_RATIO:e}",
+                format_significant((MAX_EXPLICIT_DAMPING_RATIO * critical - design.damping()).max(0.0), 12)
             ),
         ));
     }

@@ -137,6 +137,17 @@ impl Friction {
         }
     }
 
+    /// The law's viscous friction coefficient (N·s/m): Stribeck's `σ_v`,
+    /// LuGre's `σ2`, 0 for stiction. It is the part of the sliding friction
+    /// linear in `v`, acting on a sliding block as a damper to ground does.
+    pub fn viscous(&self) -> f64 {
+        match self.law {
+            FrictionLaw::Stiction => 0.0,
+            FrictionLaw::Stribeck { viscous, .. } => viscous,
+            FrictionLaw::Lugre { sigma2, .. } => sigma2,
+        }
+    }
+
     /// `d(sliding_magnitude)/d|v|` at speed `|v|` (N·s/m).
     pub fn sliding_slope(&self, speed: f64) -> f64 {
         let (fc, fs) = (self.kinetic_force, self.static_force);

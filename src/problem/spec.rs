@@ -59,13 +59,13 @@ pub struct ProblemSpec {
     /// A title for outputs and reports.
     pub title: Option<String>,
     /// `[system]`: mass, spring, damper and drive.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_default")]
     pub system: SystemSpec,
     /// `[friction]`: the friction model and its forces.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_default")]
     pub friction: FrictionSpec,
     /// `[simulation]`: duration, output step, engine and tolerances.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_default")]
     pub simulation: SimulationSpec,
     /// `[sweep]`: parameter paths (TOML dotted keys) mapped to lists or ranges; see [`crate::query::sweep`].
     #[schemars(
@@ -103,6 +103,14 @@ pub struct ProblemSpec {
     pub measurement: Option<MeasurementSpec>,
     /// `[identify]`: what `stickslip identify` fits, within which bounds and window.
     pub identify: Option<IdentifySpec>,
+}
+
+/// Whether `value` is its type's default: a section (or list) that reads back
+/// as its default when absent is not written (an empty `[simulation]` or a
+/// `vary = []` would refuse a `[simulation]` or `[[design.vary]]` appended
+/// to the text).
+fn is_default<T: Default + PartialEq>(value: &T) -> bool {
+    *value == T::default()
 }
 
 /// The `[measurement]` section as written: one of three kinds of measurement.
@@ -355,7 +363,7 @@ pub struct AdvisorSpec {
     #[schemars(range(min = 0))]
     pub budget: Option<f64>,
     /// The parameters `design` may change.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub vary: Vec<VarySpec>,
 }
 
@@ -639,6 +647,8 @@ pub struct Problem {
     design: Design,
     method: Method,
     duration: f64,
+    /// Whether `simulation.duration` was given (else `duration` is the default).
+    duration_given: bool,
     output_step: f64,
 }
 
@@ -669,7 +679,21 @@ impl Problem {
     /// The metrics of the problem's design as its file asks: its engine and
     /// tolerances, for its duration (what `stickslip simulate` prints).
     pub fn metrics(&self) -> Result<Metrics, Error> {
-        self.method.metrics(&self.design, self.duration)
+        self.named(self.method.metrics(&self.design, self.duration))
+    }
+
+    /// The time series of the problem's design every `output_step`, with
+    /// every event instant (what `stickslip simulate --series` writes).
+    pub fn sample(&self) -> Result<Vec<crate::engine::trajectory::State>, Error> {
+        self.named(self.method.sample(&self.design, self.duration, self.output_step))
+    }
+
+    /// `result` with a refusal of the default duration named as the default.
+    fn named<T>(&self, result: Result<T, Error>) -> Result<T, Error> {
+        match self.duration_given {
+            true => result,
+            false => result.map_err(crate::engine::method::default_duration_named),
+        }
     }
 }
 
@@ -788,6 +812,7 @@ impl ProblemSpec {
             design,
             method,
             duration,
+            duration_given: self.simulation.duration.is_some(),
             output_step: self.simulation.output_step.unwrap_or(duration / 2000.0),
         })
     }
@@ -810,6 +835,14 @@ impl Problem {
 
     /// Check that a time series of this problem stays within [`MAX_SERIES_ROWS`].
     pub fn check_series_size(&self) -> Result<(), InputError> {
+        let checked = self.check_series_rows();
+        match self.duration_given {
+            true => checked,
+            false => checked.map_err(crate::engine::method::default_duration_input),
+        }
+    }
+
+    fn check_series_rows(&self) -> Result<(), InputError> {
         // Every stick and break-away adds a row beside the grid; the stiction
         // model's count estimates it for every friction model.
         let events = 2.0 * Motion::of_stiction_forces(&self.design).stick_count(self.duration) as f64 + 2.0;

@@ -26,7 +26,7 @@ use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
 use crate::problem::spec::ProblemSpec;
 use crate::problem::spec::{AdvisorSpec, CostModel, VarySpec};
-use crate::problem::tables::{dotted_leaves, interval_for, number};
+use crate::problem::tables::{distinct_numbers, dotted_leaves, interval_for};
 use crate::query::advisor::design::DesignAnswer;
 use crate::query::advisor::min_damping::MinDamping;
 use crate::query::advisor::{Advisor, Status};
@@ -476,10 +476,7 @@ fn damping_table_axes(spec: &ProblemSpec) -> Result<Option<[TableAxis; 2]>, Inpu
         let name = format!("report.damping_table.{path}");
         let field = Field::from_path(&path, "report.damping_table")?;
         let values: Vec<f64> = match value {
-            toml::Value::Array(items) if !items.is_empty() => items
-                .iter()
-                .map(|v| number(v, &name, "a finite number"))
-                .collect::<Result<_, _>>()?,
+            toml::Value::Array(items) if !items.is_empty() => distinct_numbers(items, &name, "a finite number")?,
             other => return Err(InputError::new(name, other, "a non-empty list of finite numbers")),
         };
         axes.push((field, values));
@@ -622,10 +619,8 @@ impl Guideline {
         // time response of a size the series guard allows.
         let problem = spec.validate()?;
         problem.check_series_size()?;
-        let metrics = problem.method().metrics(problem.design(), problem.duration())?;
-        let response = problem
-            .method()
-            .sample(problem.design(), problem.duration(), problem.output_step())?;
+        let metrics = problem.metrics()?;
+        let response = problem.sample()?;
         let samples = spec.report.as_ref().and_then(|r| r.samples).unwrap_or(101);
         let mut trends = Vec::new();
         let mut ranges = Vec::new();
