@@ -7,6 +7,7 @@ mod common;
 
 mod advisor;
 mod cli;
+mod derived_and_repeated_inputs;
 mod compare_models;
 mod error_catalogue;
 mod exact_engine;

@@ -45,7 +45,9 @@ pub fn compare(args: &CompareArgs, verbosity: Verbosity) -> anyhow::Result<Strin
         }
         models
     } else {
-        args.models.iter().map(|&m| m.into()).collect()
+        let models: Vec<FrictionModel> = args.models.iter().map(|&m| m.into()).collect();
+        stickslip::query::compare::refuse_repeated(&models, "--models").map_err(stickslip::error::Error::from)?;
+        models
     };
     let results = stickslip::query::compare::compare(&spec, &models)?;
     Ok(match args.problem.format.unwrap_or(Format::Table) {

@@ -54,6 +54,12 @@ pub fn safe_region(
     let (design, duration) = scenario.validate()?;
     let target = required_margin(spec)?;
     let section = spec.safe_region.clone().unwrap_or_default();
+    // An axis from the file is named as the file writes it, not as the flag that was not given.
+    let flags = names;
+    let names = (
+        if x.is_some() { names.0 } else { "safe_region.x" },
+        if y.is_some() { names.1 } else { "safe_region.y" },
+    );
     let x = x.map(str::to_string).or(section.x);
     let y = y.map(str::to_string).or(section.y);
     let current = |field: crate::problem::fields::Field| field.value_in(&design, duration.unwrap_or(0.0));
@@ -71,8 +77,16 @@ pub fn safe_region(
         (Some(x), Some(y)) => {
             let x_axis = safe_region::axis_range(spec, &x, names.0)?;
             let y_axis = safe_region::axis_range(spec, &y, names.1)?;
-            if x_axis.field == y_axis.field {
-                let other = format!("a parameter other than {}", names.0);
+            // Setting one field of an either-or pair clears the other: a map over
+            // both would move along one line (as a `[[figure]]` fixed value would).
+            if x_axis.field.same_quantity(y_axis.field) {
+                let other = match x_axis.field.partner() {
+                    Some(partner) if partner == y_axis.field => format!(
+                        "a parameter other than {} = {x} and its either-or partner {partner} (either sets the same quantity)",
+                        names.0
+                    ),
+                    _ => format!("a parameter other than {}", names.0),
+                };
                 return Err(InputError::new(names.1, y, other).into());
             }
             let region = safe_region::boundary_2d(&scenario, x_axis, y_axis, target);
@@ -84,8 +98,8 @@ pub fn safe_region(
         }
         (None, Some(_)) => Err(InputError::new(
             names.1,
-            format!("given without {}", names.0),
-            format!("{} PATH first", names.0),
+            format!("given without {}", flags.0),
+            format!("{} PATH first", flags.0),
         )
         .into()),
         (None, None) => {

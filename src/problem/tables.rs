@@ -38,6 +38,34 @@ pub fn number(value: &toml::Value, field: &str, allowed: &str) -> Result<f64, In
     }
 }
 
+/// The first value that `values` holds twice, if any (`-0` and `0` are one
+/// value). An axis's repeated value adds only copies: rows twice over, a
+/// figure axis of zero width, a table's row twice.
+pub(crate) fn repeated(values: &[f64]) -> Option<f64> {
+    let twice = |sorted: &[f64]| sorted.windows(2).find(|w| w[0] == w[1]).map(|w| w[0]);
+    // Ranges come sorted (up to 10^7 values): no copy to sort then.
+    if values.windows(2).all(|w| w[0] <= w[1]) || values.windows(2).all(|w| w[0] >= w[1]) {
+        return twice(values);
+    }
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    twice(&sorted)
+}
+
+/// A list of numbers `name = [ … ]` read as an axis: each a finite number
+/// (else an error saying `allowed`), none twice ([`repeated`]).
+pub(crate) fn distinct_numbers(items: &[toml::Value], name: &str, allowed: &str) -> Result<Vec<f64>, InputError> {
+    let values: Vec<f64> = items.iter().map(|v| number(v, name, allowed)).collect::<Result<_, _>>()?;
+    match repeated(&values) {
+        Some(v) => Err(InputError::new(
+            name,
+            format!("{} listed twice", crate::numerics::format::format_shortest(v)),
+            "a list of distinct numbers (a repeated value adds only a copy)",
+        )),
+        None => Ok(values),
+    }
+}
+
 /// Check the keys of a range table `name = { ... }` and read its numbers.
 pub struct RangeTable<'a> {
     table: &'a toml::Table,

@@ -205,6 +205,22 @@ pub fn compare(spec: &ProblemSpec, models: &[FrictionModel]) -> Result<Vec<(Fric
         .collect()
 }
 
+/// Refuse a model named twice in the list `name` (`--models`, `models`): its
+/// column would only repeat, and against itself as the reference.
+pub fn refuse_repeated(models: &[FrictionModel], name: &str) -> Result<(), InputError> {
+    for (i, model) in models.iter().enumerate() {
+        if models[..i].contains(model) {
+            let names: Vec<&str> = models.iter().map(|m| m.name()).collect();
+            return Err(InputError::new(
+                name,
+                names.join(","),
+                format!("each friction model once ({} is named twice)", model.name()),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// A model left out of the default comparison, and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LeftOut {

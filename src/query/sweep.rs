@@ -28,7 +28,7 @@ use crate::numerics::spacing::{spaced, Ends};
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
 use crate::problem::spec::ProblemSpec;
-use crate::problem::tables::{dotted_leaves, number, RangeTable};
+use crate::problem::tables::{distinct_numbers, dotted_leaves, repeated, RangeTable};
 
 /// How an axis's values were spaced (figures use it for their sampling).
 pub use crate::numerics::spacing::Scale;
@@ -67,10 +67,7 @@ fn parse_axis(path: &str, value: &toml::Value) -> Result<Axis, InputError> {
     match value {
         toml::Value::Array(items) if !items.is_empty() => Ok(Axis {
             field,
-            values: items
-                .iter()
-                .map(|v| number(v, &name, AXIS_FORM))
-                .collect::<Result<_, _>>()?,
+            values: distinct_numbers(items, &name, AXIS_FORM)?,
             scale: Scale::Linear,
         }),
         toml::Value::Table(range) => {
@@ -107,7 +104,17 @@ fn parse_axis(path: &str, value: &toml::Value) -> Result<Axis, InputError> {
                 ));
             }
             let steps = steps as usize;
-            let values = spaced(from, to, steps, scale, Ends::AsGiven).collect();
+            let values: Vec<f64> = spaced(from, to, steps, scale, Ends::AsGiven).collect();
+            if let Some(v) = repeated(&values) {
+                return Err(InputError::new(
+                    format!("{name}.steps"),
+                    steps,
+                    format!(
+                        "1 or as few steps as give distinct values from {from} to {to} (these repeat {})",
+                        crate::numerics::format::format_shortest(v)
+                    ),
+                ));
+            }
             Ok(Axis { field, values, scale })
         }
         other => Err(InputError::new(name, other, AXIS_FORM)),
