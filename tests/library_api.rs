@@ -27,7 +27,8 @@ fn cli_metrics(name: &str) -> serde_json::Value {
 fn defect_simulate_runs_the_designs_own_engine() {
     // It ran the stiction engine for every design: on lugre-1995 a period of
     // 7.61 s and a margin of −2.67, where the design's numerical engine gives
-    // 6.36 s and −1.13.
+    // 6.36 s and −0.80 (−1.13 while the margin's viscous term σ2|v| pushed a
+    // reversed block on instead of damping it).
     let problem = shipped("lugre-1995.toml");
     let cli = cli_metrics("lugre-1995.toml");
     let library = stickslip::simulate_for(problem.design(), problem.duration()).unwrap();
@@ -35,7 +36,7 @@ fn defect_simulate_runs_the_designs_own_engine() {
     assert!((period - cli["period"].as_f64().unwrap()).abs() < 1e-9 * period);
     assert!((library.velocity_margin - cli["velocity_margin"].as_f64().unwrap()).abs() < 1e-9);
     assert!((period - 6.3627).abs() < 1e-3, "period {period}");
-    assert!((library.velocity_margin + 1.1345).abs() < 1e-3);
+    assert!((library.velocity_margin + 0.8024).abs() < 1e-3);
     // Its default duration reaches the same steady cycle.
     let default = stickslip::simulate(problem.design()).unwrap();
     assert!((default.period.unwrap() - period).abs() < 1e-6 * period);

@@ -7,8 +7,8 @@ mod common;
 
 mod advisor;
 mod cli;
-mod derived_and_repeated_inputs;
 mod compare_models;
+mod derived_and_repeated_inputs;
 mod error_catalogue;
 mod exact_engine;
 mod figures_legible;

@@ -602,5 +602,8 @@ fn resolved_takes_dot_dot_past_a_missing_level_by_name() {
     );
     std::fs::create_dir(root.path().join("d")).unwrap();
     std::os::unix::fs::symlink(root.path().join("d"), root.path().join("link")).unwrap();
-    assert_eq!(output::resolved(&root.path().join("link").join("x")), real.join("d").join("x"));
+    assert_eq!(
+        output::resolved(&root.path().join("link").join("x")),
+        real.join("d").join("x")
+    );
 }

@@ -416,7 +416,7 @@ pub fn threads_of(threads: Option<Bound<'_, PyAny>>) -> PyResult<Option<usize>> 
         Some(n) if n >= 1 => Ok(Some(n)),
         _ => {
             // The workers' own message for a bad count, with the value as given.
-            let value = threads.repr().map(|r| r.to_string()).unwrap_or_default();
+            let value = crate::shown(&threads);
             Err(match Workers::new(Some(0)) {
                 Err(Error::Input(e)) => ProblemError::new_err(InputError { value, ..e }.to_string()),
                 _ => ProblemError::new_err(format!("threads = {value}: a whole number ≥ 1")),

@@ -15,9 +15,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
 use pyo3::create_exception;
-use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyUnicodeEncodeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyList, PyString};
 
 use stickslip_core::commands::{self, advice, advice::Query, guideline, safe_region as regions};
 use stickslip_core::error::Error;
@@ -63,6 +63,12 @@ impl Problem {
         self.spec().and_then(|spec| work(&spec)).map_err(|e| self.error(e))
     }
 
+    /// What makes two problems the same problem: text, origin, base and overrides as written.
+    fn identity(&self) -> (&str, &str, &Path, Vec<&str>) {
+        let set = self.overrides.iter().map(Override::written).collect();
+        (&self.text, &self.origin, &self.base, set)
+    }
+
     /// The problem with `overrides` appended (checked by parsing).
     fn overridden(&self, overrides: Vec<Override>) -> PyResult<Problem> {
         let mut problem = self.clone();
@@ -80,7 +86,8 @@ impl Problem {
     /// A problem from the text of a problem file (TOML); relative paths in it
     /// (a measurement's `file`) are taken from the current directory.
     #[staticmethod]
-    fn from_toml(text: String) -> PyResult<Problem> {
+    fn from_toml(text: &Bound<'_, PyAny>) -> PyResult<Problem> {
+        let text = text_of(text, "text")?;
         if text.len() as u64 > MAX_PROBLEM_FILE {
             return Err(ProblemError::new_err(format!(
                 "problem text of {} bytes: at most {MAX_PROBLEM_FILE} bytes, as for a problem file",
@@ -143,6 +150,20 @@ impl Problem {
         })
     }
 
+    /// Problems are equal when they hold the same text, origin, base directory
+    /// and overrides, in order: two `load`s of one file are equal.
+    fn __eq__(&self, other: &Self) -> bool {
+        self.identity() == other.identity()
+    }
+
+    /// The hash of what [`Problem::__eq__`] compares (a `Problem` is immutable).
+    fn __hash__(&self) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut hasher = std::collections::hash_map::DefaultHasher::new();
+        self.identity().hash(&mut hasher);
+        hasher.finish()
+    }
+
     fn __repr__(&self) -> String {
         let set: Vec<&str> = self.overrides.iter().map(Override::written).collect();
         if set.is_empty() {
@@ -195,10 +216,81 @@ fn overrides_of(fields: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<Override>> {
     fields
         .iter()
         .map(|(path, value)| {
-            let path: String = path.extract()?;
-            override_of(&path, to_toml(&value)?)
+            let path = text_of(&path, "a parameter path")?;
+            override_of(&path, to_toml(&value, &path)?)
         })
         .collect()
+}
+
+/// The error of a str argument `name` that no UTF-8 text can hold (a lone
+/// surrogate such as "\ud800"): a `ProblemError` naming where, in place of
+/// Python's `UnicodeEncodeError`; any other error as it is.
+fn not_unicode(error: PyErr, value: &Bound<'_, PyAny>, name: &str) -> PyErr {
+    let py = value.py();
+    if !error.is_instance_of::<PyUnicodeEncodeError>(py) {
+        return error;
+    }
+    let at = error
+        .value(py)
+        .getattr("start")
+        .and_then(|s| s.extract::<usize>())
+        .map(|i| format!(" at character {i}"))
+        .unwrap_or_default();
+    ProblemError::new_err(format!(
+        "{name}: not Unicode text (a lone surrogate{at}, which no UTF-8 text or file holds)"
+    ))
+}
+
+/// The str `value` (the argument `name`) as Rust text: a `TypeError` for
+/// another type, a `ProblemError` for a str that is not Unicode text.
+fn text_of(value: &Bound<'_, PyAny>, name: &str) -> PyResult<String> {
+    if !value.is_instance_of::<PyString>() {
+        return Err(PyTypeError::new_err(format!(
+            "{name}: a str, not {}",
+            shown(&value.get_type().into_any())
+        )));
+    }
+    value.extract::<String>().map_err(|e| not_unicode(e, value, name))
+}
+
+/// A path argument `name` (a str or an `os.PathLike`), as `open()` takes it;
+/// a str that is not Unicode text is a `ProblemError`.
+fn path_of(value: &Bound<'_, PyAny>, name: &str) -> PyResult<PathBuf> {
+    value.extract::<PathBuf>().map_err(|e| not_unicode(e, value, name))
+}
+
+/// Longest text of a Python value in a message: a repr beyond it is cut.
+const LONGEST_SHOWN: usize = 60;
+
+/// A Python value as a message shows it: its repr, an integer too long for
+/// one in the shortest exponent form (`1e400`, not 401 digits), anything
+/// else cut at [`LONGEST_SHOWN`] characters.
+fn shown(value: &Bound<'_, PyAny>) -> String {
+    let Ok(repr) = value.repr().map(|r| r.to_string()) else {
+        // Python refuses to write an integer of more than 4300 digits.
+        let bits = value.call_method0("bit_length").and_then(|b| b.extract::<f64>());
+        return match bits {
+            Ok(bits) => format!(
+                "an integer of about {} digits",
+                (bits * std::f64::consts::LOG10_2).ceil()
+            ),
+            Err(_) => "a value without a repr".to_string(),
+        };
+    };
+    if repr.chars().count() <= LONGEST_SHOWN {
+        return repr;
+    }
+    if value.is_instance_of::<pyo3::types::PyInt>() {
+        let (sign, digits) = match repr.strip_prefix('-') {
+            Some(digits) => ("-", digits),
+            None => ("", repr.as_str()),
+        };
+        let kept = digits[1..4].trim_end_matches('0');
+        let point = if kept.is_empty() { "" } else { "." };
+        return format!("{sign}{}{point}{kept}e{}", &digits[..1], digits.len() - 1);
+    }
+    let cut: String = repr.chars().take(LONGEST_SHOWN).collect();
+    format!("{cut}…")
 }
 
 /// The override `path=value`, as `--set` would write it.
@@ -214,8 +306,9 @@ fn override_of(path: &str, value: toml::Value) -> PyResult<Override> {
         .map_err(|message| ProblemError::new_err(format!("--set {written}: {message}")))
 }
 
-/// A Python value as a TOML value: numbers, booleans, strings and lists of them.
-fn to_toml(value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+/// A Python value as a TOML value: numbers, booleans, strings and lists of
+/// them; `path` names the parameter it is for in messages.
+fn to_toml(value: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
     if let Ok(b) = value.extract::<bool>() {
         if value.is_instance_of::<pyo3::types::PyBool>() {
             return Ok(toml::Value::Boolean(b));
@@ -229,24 +322,36 @@ fn to_toml(value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     if let Ok(x) = value.extract::<f64>() {
         return Ok(toml::Value::Float(x));
     }
-    if let Ok(s) = value.extract::<String>() {
-        return Ok(toml::Value::String(s));
+    if value.is_instance_of::<pyo3::types::PyInt>() {
+        // Beyond a double (10**400): refused here, not read as an infinity the user did not write.
+        return Err(ProblemError::new_err(format!(
+            "{path} = {}: must be a number within a double's range (at most about 1.8e308 in size)",
+            shown(value)
+        )));
+    }
+    if value.is_instance_of::<PyString>() {
+        return Ok(toml::Value::String(text_of(value, path)?));
     }
     if let Ok(table) = value.cast::<PyDict>() {
         let mut out = toml::Table::new();
         for (k, v) in table.iter() {
-            out.insert(k.extract::<String>()?, to_toml(&v)?);
+            let key = text_of(&k, path)?;
+            let inner = format!("{path}.{key}");
+            out.insert(key, to_toml(&v, &inner)?);
         }
         return Ok(toml::Value::Table(out));
     }
     if let Ok(list) = value.cast::<PyList>() {
         return Ok(toml::Value::Array(
-            list.iter().map(|v| to_toml(&v)).collect::<PyResult<_>>()?,
+            list.iter()
+                .enumerate()
+                .map(|(i, v)| to_toml(&v, &format!("{path}[{i}]")))
+                .collect::<PyResult<_>>()?,
         ));
     }
     Err(ProblemError::new_err(format!(
-        "{}: not a number, a boolean, a string, or a list or dict of them",
-        value.repr().map(|r| r.to_string()).unwrap_or_default()
+        "{path} = {}: not a number, a boolean, a string, or a list or dict of them",
+        shown(value)
     )))
 }
 
@@ -258,7 +363,8 @@ fn from_json<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
 /// Read a problem file, with `set` applied as `--set` overrides in order.
 #[pyfunction]
 #[pyo3(signature = (path, set = None))]
-fn load(py: Python<'_>, path: PathBuf, set: Option<&Bound<'_, PyDict>>) -> PyResult<Problem> {
+fn load(py: Python<'_>, path: &Bound<'_, PyAny>, set: Option<&Bound<'_, PyDict>>) -> PyResult<Problem> {
+    let path = path_of(path, "path")?;
     guarded(|| {
         let origin = path.display().to_string();
         // Without the GIL: a path that blocks (a FIFO) holds up no other thread.
@@ -300,7 +406,7 @@ fn series<'py>(py: Python<'py>, problem: &Problem, step: Option<f64>) -> PyResul
             problem.with_spec(|spec| {
                 let p = spec.validate()?;
                 p.check_series_size()?;
-                p.method().sample(p.design(), p.duration(), p.output_step())
+                p.sample()
             })
         })?;
         arrays::series(py, &samples)
@@ -374,9 +480,11 @@ fn design<'py>(py: Python<'py>, problem: &Problem, margin: Option<f64>) -> PyRes
 fn safe_region<'py>(
     py: Python<'py>,
     problem: &Problem,
-    x: Option<String>,
-    y: Option<String>,
+    x: Option<Bound<'py, PyAny>>,
+    y: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let x = x.map(|x| text_of(&x, "x")).transpose()?;
+    let y = y.map(|y| text_of(&y, "y")).transpose()?;
     guarded(|| {
         let json = py.detach(|| {
             problem.with_spec(|spec| Ok(regions::safe_region(spec, x.as_deref(), y.as_deref(), ("x", "y"))?.json()))
@@ -390,15 +498,16 @@ fn safe_region<'py>(
 /// other it has the keys for.
 #[pyfunction]
 #[pyo3(signature = (problem, models = None))]
-fn compare<'py>(py: Python<'py>, problem: &Problem, models: Option<Vec<String>>) -> PyResult<Bound<'py, PyAny>> {
+fn compare<'py>(py: Python<'py>, problem: &Problem, models: Option<Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyAny>> {
     guarded(|| {
-        let models: Option<Vec<FrictionModel>> = models
-            .map(|names| names.iter().map(|n| model_named(n)).collect::<PyResult<_>>())
-            .transpose()?;
+        let models: Option<Vec<FrictionModel>> = models.map(|m| models_of(&m)).transpose()?;
         if models.as_ref().is_some_and(Vec::is_empty) {
             return Err(ProblemError::new_err(
                 "models = []: at least one friction model (stiction, stribeck, lugre); None for the file's own and every other it has the keys for",
             ));
+        }
+        if let Some(models) = &models {
+            query::compare::refuse_repeated(models, "models").map_err(|e| raised(e.into()))?;
         }
         let json = py.detach(|| {
             problem.with_spec(|spec| {
@@ -408,6 +517,40 @@ fn compare<'py>(py: Python<'py>, problem: &Problem, models: Option<Vec<String>>)
         })?;
         from_json(py, &json)
     })
+}
+
+/// The `models=` argument: a list (or tuple) of model names. A str alone is
+/// refused rather than read as a sequence of letters.
+fn models_of(models: &Bound<'_, PyAny>) -> PyResult<Vec<FrictionModel>> {
+    let names: Vec<&str> = FrictionModel::ALL.iter().map(|m| m.name()).collect();
+    let not_a_list = || {
+        ProblemError::new_err(format!(
+            "models = {}: a list of friction model names ({}), e.g. [\"stiction\"]",
+            shown(models),
+            names.join(", ")
+        ))
+    };
+    if models.is_instance_of::<PyString>() {
+        return Err(not_a_list());
+    }
+    let items: Vec<Bound<'_, PyAny>> = match (models.cast::<PyList>(), models.cast::<pyo3::types::PyTuple>()) {
+        (Ok(list), _) => list.iter().collect(),
+        (_, Ok(tuple)) => tuple.iter().collect(),
+        _ => return Err(not_a_list()),
+    };
+    items
+        .iter()
+        .map(|item| {
+            if !item.is_instance_of::<PyString>() {
+                return Err(ProblemError::new_err(format!(
+                    "models: {} is not a friction model ({})",
+                    shown(item),
+                    names.join(", ")
+                )));
+            }
+            model_named(&text_of(item, "models")?)
+        })
+        .collect()
 }
 
 fn model_named(name: &str) -> PyResult<FrictionModel> {
@@ -428,8 +571,12 @@ fn model_named(name: &str) -> PyResult<FrictionModel> {
 /// the directory `out`, as `stickslip report FILE --out OUT` does; returns the
 /// paths written.
 #[pyfunction]
-#[pyo3(signature = (problem, out = PathBuf::from("report")))]
-fn report(py: Python<'_>, problem: &Problem, out: PathBuf) -> PyResult<Vec<String>> {
+#[pyo3(signature = (problem, out = None))]
+fn report(py: Python<'_>, problem: &Problem, out: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
+    let out = match out {
+        Some(out) => path_of(out, "out")?,
+        None => PathBuf::from("report"),
+    };
     guarded(|| {
         files::refuse_empty(&out).map_err(raised)?;
         let command = guideline::command_line(&problem.origin, &problem.overrides, &out);
@@ -452,9 +599,11 @@ fn report(py: Python<'_>, problem: &Problem, out: PathBuf) -> PyResult<Vec<Strin
 fn identify<'py>(
     py: Python<'py>,
     problem: &Problem,
-    then: Option<String>,
-    out: Option<PathBuf>,
+    then: Option<Bound<'py, PyAny>>,
+    out: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let then = then.map(|t| text_of(&t, "then")).transpose()?;
+    let out = out.map(|o| path_of(&o, "out")).transpose()?;
     guarded(|| {
         let query = match then.as_deref() {
             None => None,
@@ -501,7 +650,7 @@ fn identify<'py>(
 #[pyfunction]
 #[pyo3(signature = (*, mass = None, stiffness = None, damping_ratio = None, damping = None,
     drive_velocity = None, kinetic_force = None, mu = None, gravity = None, static_ratio = None,
-    static_force = None, damper = "drive".to_string(), threads = None))]
+    static_force = None, damper = None, threads = None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate_many<'py>(
     py: Python<'py>,
@@ -515,9 +664,13 @@ fn simulate_many<'py>(
     gravity: Option<Bound<'py, PyAny>>,
     static_ratio: Option<Bound<'py, PyAny>>,
     static_force: Option<Bound<'py, PyAny>>,
-    damper: String,
+    damper: Option<Bound<'py, PyAny>>,
     threads: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let damper = match damper {
+        Some(d) => text_of(&d, "damper")?,
+        None => "drive".to_string(),
+    };
     guarded(|| {
         let threads = arrays::threads_of(threads)?;
         let given = [

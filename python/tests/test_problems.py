@@ -133,3 +133,66 @@ def test_concurrent_reports_into_one_directory(tmp_path):
     assert all(w == written[0] for w in written)
     assert sorted(x.name for x in (tmp_path / "report").iterdir()) == sorted(
         x.rsplit("/", 1)[1] for x in written[0])
+
+
+def test_text_that_is_not_unicode_is_a_problem_error():
+    lone = "\ud800"
+    with pytest.raises(ss.ProblemError, match="not Unicode text"):
+        ss.Problem.from_toml(f'title = "{lone}"')
+    p = ss.load("problems/seed-sample.toml")
+    with pytest.raises(ss.ProblemError, match="not Unicode text"):
+        p.with_(**{f"system.{lone}": 1.0})
+    with pytest.raises(ss.ProblemError, match="not Unicode text"):
+        p.with_(title=lone)
+    with pytest.raises(ss.ProblemError, match="not Unicode text"):
+        ss.load(f"problems/{lone}.toml")
+    with pytest.raises(ss.ProblemError, match="not Unicode text"):
+        ss.safe_region(p, x=lone)
+    with pytest.raises(ss.ProblemError, match="not Unicode text"):
+        ss.compare(p, models=[lone])
+    with pytest.raises(ss.ProblemError, match="not Unicode text"):
+        ss.report(ss.load("problems/guideline-report.toml"), out=lone)
+    with pytest.raises(ss.ProblemError, match="not Unicode text"):
+        ss.identify(ss.load("problems/identify-summary.toml"), then=lone)
+    with pytest.raises(ss.ProblemError, match="not Unicode text"):
+        ss.simulate_many(mass=1.0, stiffness=2.0, damping_ratio=0.1, drive_velocity=0.1, mu=0.1,
+                         static_ratio=1.5, damper=lone)
+
+
+def test_models_must_be_a_list_of_distinct_model_names():
+    p = ss.load("problems/compare-models.toml")
+    with pytest.raises(ss.ProblemError, match=r'models = \'stiction\': a list of friction model names'):
+        ss.compare(p, models="stiction")
+    with pytest.raises(ss.ProblemError, match="models: 1 is not a friction model"):
+        ss.compare(p, models=[1])
+    with pytest.raises(ss.ProblemError, match="stiction is named twice"):
+        ss.compare(p, models=["stiction", "stiction"])
+    assert ss.compare(p, models=("stiction",)) == ss.compare(p, models=["stiction"])
+
+
+def test_problems_with_the_same_text_and_overrides_are_equal():
+    a, b = ss.load("problems/seed-sample.toml"), ss.load("problems/seed-sample.toml")
+    assert a == b and hash(a) == hash(b)
+    assert len({a, b}) == 1
+    assert a.with_(**{"system.mass": 2.0}) == b.with_(**{"system.mass": 2.0})
+    assert a != a.with_(**{"system.mass": 2.0})
+    assert a != ss.load("problems/min-damping.toml")
+    assert a != "problems/seed-sample.toml"
+
+
+def test_a_number_beyond_a_double_is_refused_in_short_form():
+    p = ss.load("problems/seed-sample.toml")
+    with pytest.raises(ss.ProblemError) as raised:
+        p.with_(**{"system.mass": 10**400})
+    message = str(raised.value)
+    assert message.startswith("system.mass = 1e400: must be a number within a double's range"), message
+    assert len(message) < 200, message
+    with pytest.raises(ss.ProblemError, match=r"system.mass = -1.234e400"):
+        p.with_(**{"system.mass": -1234 * 10**397})
+    with pytest.raises(ss.ProblemError, match=r"sweep.system.mass\[1\] = 1e400"):
+        p.with_(**{"sweep.system.mass": [1.0, 10**400]})
+    # Python 3.11 on refuses to write it out (more than 4300 digits); earlier ones write it.
+    with pytest.raises(ss.ProblemError, match="system.mass = (an integer of about 5001 digits|1e5000):"):
+        p.with_(**{"system.mass": 10**5000})
+    with pytest.raises(ss.ProblemError, match="threads = 1e400"):
+        ss.sweep(ss.load("problems/seed-sweep.toml"), threads=10**400)

@@ -30,7 +30,10 @@
 //! The velocity margin carries the forward-slip dynamics on past `v = 0`, as
 //! the closed form does: a slip from a break-away at `F_s`, integrated with
 //! forward friction until the velocity minimum after its first peak
-//! (definition in [`crate::engine::metrics`]).
+//! (definition in [`crate::engine::metrics`]); the viscous friction term stays
+//! a damper there, and the integration starts again where the block enters the
+//! friction curve's peak at `v = 0` (a few Stribeck velocities wide), which
+//! the solver's steps would otherwise cross by a tolerance-dependent amount.
 //!
 //! **Limits.** Results carry the integration error of the tolerances
 //! ([`Tolerances`], default `1e-8`), so they agree with the exact engine to
@@ -949,24 +952,59 @@ pub fn velocity_margin(design: &Design, tol: Tolerances) -> Result<f64, Error> {
     // The acceleration's second sign change is the velocity minimum after the first peak.
     let mut extrema = 0;
     let mut previous = acceleration(start.0, start.1, start.2);
-    integrate_slip(&p, 1.0, start, tol, |dense, t_before, t_now| {
-        let [x, v] = dense(t_now)?;
-        let now = acceleration(t_now, x, v);
-        let accel = |t: f64| {
-            let [x, v] = dense(t)?;
-            Ok(acceleration(t, x, v))
-        };
-        if (previous > 0.0) != (now > 0.0) && previous != 0.0 {
-            if let Some(t) = locate(accel, t_before, t_now)? {
-                extrema += 1;
-                if extrema == 2 {
-                    return Ok(Some(dense(t)?[1] / u));
+    /// How one integration ended: with the margin, or at the edge of the peak (t, x, v) to go on from.
+    enum End {
+        Margin(f64),
+        Reversed(f64, f64, f64),
+    }
+    let mut start = start;
+    let mut reversed = false;
+    // The friction curve's peak at v = 0 spans a few Stribeck velocities.
+    let peak_width = match p.friction.law() {
+        FrictionLaw::Stiction => 0.0,
+        FrictionLaw::Stribeck { velocity, .. } => 4.0 * velocity,
+        FrictionLaw::Lugre { stribeck_velocity, .. } => 4.0 * stribeck_velocity,
+    };
+    loop {
+        let end = integrate_slip(&p, 1.0, start, tol, |dense, t_before, t_now| {
+            let v = dense(t_now)?[1];
+            // The block reverses through the friction curve's peak at v = 0, a
+            // few Stribeck velocities wide: the integration starts again at its
+            // edge, so that its first small steps resolve the peak instead of
+            // stepping over part of it by an amount that depends on the tolerances.
+            let reversal = match reversed || dense(t_before)?[1] <= peak_width || v > peak_width {
+                true => None,
+                false => locate(|t| Ok(dense(t)?[1] - peak_width), t_before, t_now)?,
+            };
+            let until = reversal.unwrap_or(t_now);
+            let [x_end, v_end] = dense(until)?;
+            let now = acceleration(until, x_end, v_end);
+            let accel = |t: f64| {
+                let [x, v] = dense(t)?;
+                Ok(acceleration(t, x, v))
+            };
+            if (previous > 0.0) != (now > 0.0) && previous != 0.0 {
+                if let Some(t) = locate(accel, t_before, until)? {
+                    extrema += 1;
+                    if extrema == 2 {
+                        return Ok(Some(End::Margin(dense(t)?[1] / u)));
+                    }
                 }
             }
+            previous = now;
+            if let Some(t) = reversal {
+                return Ok(Some(End::Reversed(t, x_end, v_end)));
+            }
+            Ok((t_now >= horizon).then_some(End::Margin(1.0)))
+        })?;
+        match end {
+            End::Margin(margin) => return Ok(margin),
+            End::Reversed(t, x, v) => {
+                reversed = true;
+                start = (t, x, v);
+            }
         }
-        previous = now;
-        Ok((t_now >= horizon).then_some(1.0))
-    })
+    }
 }
 
 /// The simulated time a numerical run needs by default: that of the

@@ -701,7 +701,11 @@ impl DesignSpec {
                     c,
                     c.is_finite(),
                     (l(2.0 * ratio) + 0.5 * (l(k) + l(m)), None),
-                    &[("system.damping_ratio", ratio), ("system.stiffness", k), ("system.mass", m)],
+                    &[
+                        ("system.damping_ratio", ratio),
+                        ("system.stiffness", k),
+                        ("system.mass", m),
+                    ],
                     "damping c = 2ζ √(k m)",
                     " N·s/m",
                 ))

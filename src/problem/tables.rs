@@ -55,7 +55,10 @@ pub(crate) fn repeated(values: &[f64]) -> Option<f64> {
 /// A list of numbers `name = [ … ]` read as an axis: each a finite number
 /// (else an error saying `allowed`), none twice ([`repeated`]).
 pub(crate) fn distinct_numbers(items: &[toml::Value], name: &str, allowed: &str) -> Result<Vec<f64>, InputError> {
-    let values: Vec<f64> = items.iter().map(|v| number(v, name, allowed)).collect::<Result<_, _>>()?;
+    let values: Vec<f64> = items
+        .iter()
+        .map(|v| number(v, name, allowed))
+        .collect::<Result<_, _>>()?;
     match repeated(&values) {
         Some(v) => Err(InputError::new(
             name,
