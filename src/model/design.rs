@@ -126,7 +126,8 @@ pub struct FrictionSpec {
     /// Stribeck exponent `δ` (–), > 0, default 2: `stribeck`.
     #[schemars(extend("exclusiveMinimum" = 0))]
     pub stribeck_exponent: Option<f64>,
-    /// Viscous friction `σ_v` (N·s/m), ≥ 0, default 0: `stribeck`.
+    /// Viscous friction `σ_v` (N·s/m), ≥ 0, default 0: `stribeck`. With
+    /// `system.damping` at most 1e4 · 2 √(k m) for the numerical engine.
     #[schemars(range(min = 0))]
     pub viscous: Option<f64>,
     /// Bristle stiffness `σ0` (N/m), > 0: `lugre`.
@@ -135,7 +136,8 @@ pub struct FrictionSpec {
     /// Bristle damping `σ1` (N·s/m), ≥ 0: `lugre`.
     #[schemars(range(min = 0))]
     pub sigma1: Option<f64>,
-    /// Viscous friction `σ2` (N·s/m), ≥ 0: `lugre`.
+    /// Viscous friction `σ2` (N·s/m), ≥ 0: `lugre`. With `system.damping` at
+    /// most 1e4 · 2 √(k m) for the numerical engine.
     #[schemars(range(min = 0))]
     pub sigma2: Option<f64>,
     /// Below this `|v|` (m/s) a LuGre block counts as stuck, > 0, default 1e-4: `lugre`.

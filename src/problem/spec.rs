@@ -71,7 +71,7 @@ pub struct ProblemSpec {
     #[schemars(
         schema_with = "sweep_schema",
         description = "`[sweep]`: the parameters of a grid of designs, as dotted keys (`friction.mu = [0.1, 0.2]`), \
-             each a non-empty list of values or a range. The grid is every combination of them; at each \
+             each a non-empty list of distinct values or a range of distinct steps. The grid is every combination of them; at each \
              point a value replaces the fixed one of its parameter and of its either-or partner. Every \
              point must be a valid design (a rule the schema does not check)."
     )]
