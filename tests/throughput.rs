@@ -55,9 +55,14 @@ fn random_problem(rng: &mut ChaCha8Rng, models: &[&str]) -> String {
     let mut axes = Vec::new();
     for _ in 0..rng.gen_range(2..=4) {
         let field = fields.remove(rng.gen_range(0..fields.len()));
-        let values: Vec<String> = (0..rng.gen_range(2..=4))
-            .map(|_| format!("{:e}", value(field, rng)))
-            .collect();
+        let mut values: Vec<String> = Vec::new();
+        for _ in 0..rng.gen_range(2..=4) {
+            // An axis holds each value once (a repeat is refused).
+            let v = format!("{:e}", value(field, rng));
+            if !values.contains(&v) {
+                values.push(v);
+            }
+        }
         axes.push(format!("{field} = [{}]", values.join(", ")));
     }
     let static_line = if static_as_force {
