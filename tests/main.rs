@@ -9,6 +9,7 @@ mod advisor;
 mod cancel;
 mod cli;
 mod compare_models;
+mod derived_and_repeated_inputs;
 mod error_catalogue;
 mod exact_engine;
 mod figures_legible;

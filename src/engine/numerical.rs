@@ -30,7 +30,10 @@
 //! The velocity margin carries the forward-slip dynamics on past `v = 0`, as
 //! the closed form does: a slip from a break-away at `F_s`, integrated with
 //! forward friction until the velocity minimum after its first peak
-//! (definition in [`crate::engine::metrics`]).
+//! (definition in [`crate::engine::metrics`]); the viscous friction term stays
+//! a damper there, and the integration starts again where the block enters the
+//! friction curve's peak at `v = 0` (a few Stribeck velocities wide), which
+//! the solver's steps would otherwise cross by a tolerance-dependent amount.
 //!
 //! **Limits.** Results carry the integration error of the tolerances
 //! ([`Tolerances`], default `1e-8`), so they agree with the exact engine to
@@ -260,8 +263,16 @@ impl Plant {
     /// The mode fixes the direction of friction for the whole phase (Modelica's
     /// Forward/Backward): with sgn(v) the right-hand side would jump at v = 0 and
     /// the error control would never step across the root that ends the phase.
+    /// The viscous term `σ v` stays a damper past `v = 0` (the velocity margin
+    /// carries a slip on there): as `sign · σ |v|` it would drive a reversed block
+    /// away at the rate σ/m, and the solver failed for σ ≳ 1e4 m/s.
     fn slip_acceleration(self, sign: f64) -> impl Fn(f64, f64, f64) -> f64 + Copy {
-        move |t, x, v| (self.applied(t, x, v) - sign * self.friction.sliding_magnitude(v.abs())) / self.m
+        let viscous = self.friction.viscous();
+        move |t, x, v| {
+            let speed = v.abs();
+            let friction = sign * (self.friction.sliding_magnitude(speed) - viscous * speed) + viscous * v;
+            (self.applied(t, x, v) - friction) / self.m
+        }
     }
 
     /// The time at which the block at rest at `x` feels `F_e = force`.
@@ -824,19 +835,42 @@ pub const MAX_PERIODS_PER_FREEZE: f64 = 1e10;
 pub fn check_resolution(design: &Design) -> Result<(), InputError> {
     let (m, k, u) = (design.mass(), design.stiffness(), design.drive_velocity());
     let fs = design.friction().static_force();
-    let periods = fs / (k * u) / (2.0 * std::f64::consts::PI * (m / k).sqrt());
+    // Divided in turn: `k u` can overflow where F_s/(k u) fits (check_time_scales bounds that).
+    let periods = fs / k / u / (2.0 * std::f64::consts::PI * (m / k).sqrt());
     if periods > MAX_PERIODS_PER_FREEZE {
         return Err(resolution_error(m, k, u, fs, periods));
     }
     let zeta = design.damping_ratio();
-    if !matches!(design.friction().law(), FrictionLaw::Lugre { .. }) && zeta > MAX_EXPLICIT_DAMPING_RATIO {
-        // The explicit solver takes about 4πζ steps per natural period when the damper is stiff.
+    // Every model's velocity margin, and the slips of the models with true
+    // sticking, are integrated explicitly: about 4πζ steps per natural period
+    // when the damping is stiff (LuGre's run is implicit, its margin is not).
+    if zeta > MAX_EXPLICIT_DAMPING_RATIO {
         return Err(InputError::new(
             "system.damping_ratio",
             format_significant(zeta, 12),
             format!(
                 "at most {MAX_EXPLICIT_DAMPING_RATIO:e} for the numerical engine (its explicit solver needs about \
                  4πζ steps per natural period); the exact engine takes any ζ for the stiction model"
+            ),
+        ));
+    }
+    // The viscous friction damps a slip as a damper to ground does, so the
+    // same bound holds for the two together: (c + σ)/(2 √(k m)) ≤ 1e4.
+    let viscous = design.friction().viscous();
+    let critical = crate::model::design::critical_damping(k, m);
+    if (design.damping() + viscous) / critical > MAX_EXPLICIT_DAMPING_RATIO {
+        let key = match design.friction().law() {
+            FrictionLaw::Lugre { .. } => "friction.sigma2",
+            _ => "friction.viscous",
+        };
+        return Err(InputError::new(
+            key,
+            crate::numerics::format::format_shortest(viscous),
+            format!(
+                "at most {} N·s/m for this design: viscous friction damps a slip as the damper does, and the \
+                 numerical engine's explicit solver needs about 4πζ steps per natural period, so \
+                 (system.damping + {key})/(2 √(k m)) must be at most {MAX_EXPLICIT_DAMPING_RATIO:e}",
+                format_significant((MAX_EXPLICIT_DAMPING_RATIO * critical - design.damping()).max(0.0), 12)
             ),
         ));
     }
@@ -932,24 +966,59 @@ pub fn velocity_margin(design: &Design, tol: Tolerances) -> Result<f64, Error> {
     // The acceleration's second sign change is the velocity minimum after the first peak.
     let mut extrema = 0;
     let mut previous = acceleration(start.0, start.1, start.2);
-    integrate_slip(&p, 1.0, start, tol, |dense, t_before, t_now| {
-        let [x, v] = dense(t_now)?;
-        let now = acceleration(t_now, x, v);
-        let accel = |t: f64| {
-            let [x, v] = dense(t)?;
-            Ok(acceleration(t, x, v))
-        };
-        if (previous > 0.0) != (now > 0.0) && previous != 0.0 {
-            if let Some(t) = locate(accel, t_before, t_now)? {
-                extrema += 1;
-                if extrema == 2 {
-                    return Ok(Some(dense(t)?[1] / u));
+    /// How one integration ended: with the margin, or at the edge of the peak (t, x, v) to go on from.
+    enum End {
+        Margin(f64),
+        Reversed(f64, f64, f64),
+    }
+    let mut start = start;
+    let mut reversed = false;
+    // The friction curve's peak at v = 0 spans a few Stribeck velocities.
+    let peak_width = match p.friction.law() {
+        FrictionLaw::Stiction => 0.0,
+        FrictionLaw::Stribeck { velocity, .. } => 4.0 * velocity,
+        FrictionLaw::Lugre { stribeck_velocity, .. } => 4.0 * stribeck_velocity,
+    };
+    loop {
+        let end = integrate_slip(&p, 1.0, start, tol, |dense, t_before, t_now| {
+            let v = dense(t_now)?[1];
+            // The block reverses through the friction curve's peak at v = 0, a
+            // few Stribeck velocities wide: the integration starts again at its
+            // edge, so that its first small steps resolve the peak instead of
+            // stepping over part of it by an amount that depends on the tolerances.
+            let reversal = match reversed || dense(t_before)?[1] <= peak_width || v > peak_width {
+                true => None,
+                false => locate(|t| Ok(dense(t)?[1] - peak_width), t_before, t_now)?,
+            };
+            let until = reversal.unwrap_or(t_now);
+            let [x_end, v_end] = dense(until)?;
+            let now = acceleration(until, x_end, v_end);
+            let accel = |t: f64| {
+                let [x, v] = dense(t)?;
+                Ok(acceleration(t, x, v))
+            };
+            if (previous > 0.0) != (now > 0.0) && previous != 0.0 {
+                if let Some(t) = locate(accel, t_before, until)? {
+                    extrema += 1;
+                    if extrema == 2 {
+                        return Ok(Some(End::Margin(dense(t)?[1] / u)));
+                    }
                 }
             }
+            previous = now;
+            if let Some(t) = reversal {
+                return Ok(Some(End::Reversed(t, x_end, v_end)));
+            }
+            Ok((t_now >= horizon).then_some(End::Margin(1.0)))
+        })?;
+        match end {
+            End::Margin(margin) => return Ok(margin),
+            End::Reversed(t, x, v) => {
+                reversed = true;
+                start = (t, x, v);
+            }
         }
-        previous = now;
-        Ok((t_now >= horizon).then_some(1.0))
-    })
+    }
 }
 
 /// The simulated time a numerical run needs by default: that of the
