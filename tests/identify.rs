@@ -591,7 +591,7 @@ fn a_position_record_from_mid_run_is_not_identifiable_naming_what_is_missing() {
         .replace("spring_force = \"F\"\n", "")
         .replace("drive_position = \"y\"\n", "");
     let spec = ProblemSpec::parse(&text, "identify-rig.toml", &[]).unwrap();
-    let answer = identify(&spec, &common::problem("identify-rig.toml").parent().unwrap()).unwrap();
+    let answer = identify(&spec, common::problem("identify-rig.toml").parent().unwrap()).unwrap();
     assert_eq!(answer.status, Status::NotIdentifiable, "{answer:?}");
 }
 
@@ -620,4 +620,111 @@ fn the_identified_problem_writes_only_what_is_set_and_takes_appended_tables() {
     );
     std::fs::write(&identified, appended).unwrap();
     stickslip().arg("check").arg(&identified).assert().success();
+}
+
+/// A cell far outside its column's own magnitude (a `1e300` among forces of 1 N once
+/// started the fit at F_c = 1e299) and a column that holds one value throughout (a
+/// constant position once ended in exit 1, "numerical failure") are bad records:
+/// exit 2, naming the file, the row and the column.
+#[test]
+fn a_cell_far_outside_its_column_and_a_constant_column_are_refused() {
+    let good = rig_run();
+    let mut lines: Vec<String> = good.lines().map(str::to_string).collect();
+    let mut cells: Vec<String> = lines[101].split(',').map(str::to_string).collect();
+    cells[2] = "1e300".into();
+    lines[101] = cells.join(",");
+    let (code, stderr) = identify_csv(&lines.join("\n"), "time = \"t\"\nspring_force = \"F\"");
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("rec.csv: row 102, column \"F\" = `1e300`: must be within the column's own range"),
+        "{stderr}"
+    );
+    let constant: String = good
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            let mut c: Vec<&str> = l.split(',').collect();
+            if i > 0 {
+                c[1] = "0.5";
+            }
+            c.join(",")
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let (code, stderr) = identify_csv(&constant, "time = \"t\"\nposition = \"x\"");
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("rec.csv: column \"x\" holds 0.5 in every one of its"),
+        "{stderr}"
+    );
+    // Values spread over decades are a column's own range, not outliers.
+    let decades: String = std::iter::once("v,F".to_string())
+        .chain((0..40).map(|i| {
+            let v = 1e-6 * 10f64.powf(i as f64 * 7.0 / 39.0);
+            format!("{v:?},{:?}", 1.0 + 0.5 * v)
+        }))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let (code, stderr) = identify_csv(&decades, "velocity = \"v\"\nfriction_force = \"F\"");
+    assert!(!stderr.contains("own range"), "{code}: {stderr}");
+}
+
+/// Records are CSV as RFC 4180 has it: a quoted header cell may hold a comma, and a
+/// header naming a column twice is ambiguous and refused.
+#[test]
+fn quoted_cells_are_read_as_csv_and_a_column_named_twice_is_refused() {
+    let good = rig_run();
+    let body: Vec<&str> = good.lines().skip(1).collect();
+    let quoted = format!("\"t\",\"x, m\",\"F\",\"y\"\n{}", body.join("\n"));
+    let (code, stderr) = identify_csv(&quoted, "time = \"t\"\nposition = \"x, m\"\ndrive_position = \"y\"");
+    assert_eq!(code, 0, "{stderr}");
+    let twice = format!("t,x,F,x\n{}", body.join("\n"));
+    let (code, stderr) = identify_csv(&twice, "time = \"t\"\nspring_force = \"F\"");
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("rec.csv: the header names \"x\" twice (columns 2 and 4)"),
+        "{stderr}"
+    );
+}
+
+/// `cycles_used` is a count of whole cycles of the fitted model: a record whose
+/// times are in the wrong unit (scaled by 1e-300) holds none, never "6.2e-300".
+#[test]
+fn cycles_used_counts_whole_cycles_of_the_fitted_model() {
+    let truth_toml = truth(TRUE_DAMPING, 1.4715, 0.981);
+    let answer = identify_from(
+        &rig(&truth_toml, 0.01),
+        &thirty_percent_off(),
+        "spring_force = \"F\"",
+        OFF,
+    );
+    let period = answer.metrics.as_ref().unwrap().period.unwrap();
+    assert_eq!(
+        answer.cycles_used,
+        Some((30.0f64 / period).floor() as u64),
+        "{answer:?}"
+    );
+    let scaled: String = rig_run()
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 0 {
+                return l.to_string();
+            }
+            let mut c: Vec<String> = l.split(',').map(str::to_string).collect();
+            c[0] = format!("{:?}", c[0].parse::<f64>().unwrap() * 1e-300);
+            c.join(",")
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let dir = common::tempdir().unwrap();
+    std::fs::write(dir.path().join("rec.csv"), scaled).unwrap();
+    let text = format!(
+        "{}\n[measurement]\nfile = \"rec.csv\"\ntime = \"t\"\nspring_force = \"F\"\n",
+        thirty_percent_off()
+    );
+    let spec = ProblemSpec::parse(&text, "test", &[]).unwrap();
+    let answer = identify(&spec, dir.path()).unwrap();
+    assert_ne!(answer.status, Status::Converged, "{answer:?}");
+    assert!(answer.cycles_used.is_some_and(|c| c <= 4), "{answer:?}");
 }

@@ -367,7 +367,7 @@ impl RandomObjective {
             rng.gen_range(0.1..0.4),
             rng.gen_range(1.2..1.8),
         ];
-        let mut which = vec![0, 1, 2];
+        let mut which = [0, 1, 2];
         which.shuffle(rng);
         let count = rng.gen_range(1..=3);
         let vary = which[..count]

@@ -261,6 +261,9 @@ impl Measurement {
                 ));
             }
         }
+        for (&(_, column), values) in wanted[1..].iter().zip(&columns) {
+            table.refuse_uninformative(column, values)?;
+        }
         let signals = given
             .iter()
             .zip(columns)
@@ -309,6 +312,9 @@ impl Measurement {
     }
 }
 
+/// How many times a column's own magnitude a cell may be (see `Table::refuse_far_outside`).
+const FAR_OUTSIDE: f64 = 1e6;
+
 /// One data row of a CSV file: its line number and its cells.
 struct Row {
     line: usize,
@@ -322,42 +328,62 @@ struct Table {
     rows: Vec<Row>,
 }
 
-fn cells(line: &str) -> Vec<String> {
-    line.split(',')
-        .map(|c| c.trim().trim_matches('"').trim().to_string())
-        .collect()
-}
-
 impl Table {
+    /// The file as CSV (RFC 4180, by the `csv` crate: a quoted cell may hold commas,
+    /// quotes and line breaks), cells trimmed, lines starting with `#` and blank lines
+    /// skipped, a UTF-8 byte-order mark ignored; a header with a name twice is refused.
     fn read(path: &Path) -> Result<Table, Error> {
         let text = read_capped(path, MAX_MEASUREMENT_FILE)?;
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .map(|(i, l)| (i + 1, l.trim_start_matches('\u{feff}')))
-            .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
-        let Some((_, header)) = lines.next() else {
-            return Err(Error::Syntax {
-                origin: path.display().to_string(),
-                message: "no header row: a measurement file is CSV with the column names on its first line".into(),
-            });
+        let syntax = |message: String| Error::Syntax {
+            origin: path.display().to_string(),
+            message,
         };
-        let header = cells(header);
-        let mut rows = Vec::new();
-        for (line, text) in lines {
-            let cells = cells(text);
-            if cells.len() != header.len() {
-                return Err(Error::Syntax {
-                    origin: path.display().to_string(),
-                    message: format!(
-                        "row {line} has {} cells but the header has {} columns ({})",
-                        cells.len(),
-                        header.len(),
-                        header.join(", ")
-                    ),
-                });
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .comment(Some(b'#'))
+            .trim(csv::Trim::All)
+            .flexible(true)
+            .from_reader(text.trim_start_matches('\u{feff}').as_bytes());
+        let mut records = reader.records().filter(|r| {
+            // A line of blanks is no row (the reader skips only empty lines).
+            r.as_ref().map_or(true, |r| r.iter().any(|c| !c.is_empty()))
+        });
+        let line_of = |r: &csv::StringRecord| r.position().map_or(0, |p| p.line() as usize);
+        let bad = |e: csv::Error| {
+            let line = e.position().map_or(0, |p| p.line());
+            syntax(format!("line {line} is not CSV: {e}"))
+        };
+        let Some(header) = records.next().transpose().map_err(bad)? else {
+            return Err(syntax(
+                "no header row: a measurement file is CSV with the column names on its first line".into(),
+            ));
+        };
+        let header: Vec<String> = header.iter().map(str::to_string).collect();
+        for (i, name) in header.iter().enumerate() {
+            if let Some(j) = header[..i].iter().position(|h| h == name) {
+                return Err(syntax(format!(
+                    "the header names \"{name}\" twice (columns {} and {}): every column needs a name of its own",
+                    j + 1,
+                    i + 1
+                )));
             }
-            rows.push(Row { line, cells });
+        }
+        let mut rows = Vec::new();
+        for record in records {
+            let record = record.map_err(bad)?;
+            let line = line_of(&record);
+            if record.len() != header.len() {
+                return Err(syntax(format!(
+                    "row {line} has {} cells but the header has {} columns ({})",
+                    record.len(),
+                    header.len(),
+                    header.join(", ")
+                )));
+            }
+            rows.push(Row {
+                line,
+                cells: record.iter().map(str::to_string).collect(),
+            });
         }
         Ok(Table {
             path: path.to_path_buf(),
@@ -411,19 +437,68 @@ impl Table {
                 ),
             });
         }
-        indices
+        let columns: Vec<Vec<f64>> = indices
             .iter()
             .map(|&i| self.rows.iter().map(|r| self.number(r, i)).collect())
-            .collect()
+            .collect::<Result<_, _>>()?;
+        let rows: Vec<&Row> = self.rows.iter().collect();
+        for (&i, values) in indices.iter().zip(&columns) {
+            self.refuse_far_outside(i, values, &rows)?;
+        }
+        Ok(columns)
+    }
+
+    /// A signal of a time record whose every value is the same carries nothing to
+    /// fit (a friction curve's constant force is Coulomb friction, and is kept).
+    fn refuse_uninformative(&self, column: &str, values: &[f64]) -> Result<(), Error> {
+        if values.windows(2).all(|w| w[0] == w[1]) {
+            return Err(Error::Syntax {
+                origin: self.path.display().to_string(),
+                message: format!(
+                    "column \"{column}\" holds {} in every one of its {} rows: a constant signal carries nothing to \
+                     fit (is it the right column?)",
+                    crate::numerics::format::format_shortest(values[0]),
+                    values.len()
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// A cell whose magnitude is more than [`FAR_OUTSIDE`] times the column's own
+    /// (its 99th-percentile magnitude, at least its second largest) is a unit or a
+    /// sensor fault, not a sample: a `1e300` among forces of 1 N started the fit at
+    /// F_c = 1e299. The rows are those the values came from.
+    fn refuse_far_outside(&self, index: usize, values: &[f64], rows: &[&Row]) -> Result<(), Error> {
+        let mut magnitudes: Vec<f64> = values.iter().map(|v| v.abs()).collect();
+        let k = (values.len() / 100).max(2).min(values.len());
+        let reference = *magnitudes.select_nth_unstable_by(values.len() - k, f64::total_cmp).1;
+        if reference == 0.0 {
+            return Ok(());
+        }
+        match values.iter().position(|v| v.abs() > FAR_OUTSIDE * reference) {
+            Some(at) => Err(self.bad_cell(
+                rows[at].line,
+                &self.header[index],
+                &rows[at].cells[index],
+                &format!(
+                    "within the column's own range (its values are at most about {} in size; this one is more than \
+                     {FAR_OUTSIDE:e} times that)",
+                    crate::numerics::format::format_significant(reference, 3)
+                ),
+            )),
+            None => Ok(()),
+        }
     }
 
     /// A column whose empty cells are skipped.
     fn optional_column(&self, key: &str, column: &str) -> Result<Vec<f64>, Error> {
         let i = self.index(key, column)?;
-        self.rows
-            .iter()
-            .filter(|r| !r.cells[i].is_empty())
-            .map(|r| self.number(r, i))
-            .collect()
+        let rows: Vec<&Row> = self.rows.iter().filter(|r| !r.cells[i].is_empty()).collect();
+        let values: Vec<f64> = rows.iter().map(|r| self.number(r, i)).collect::<Result<_, _>>()?;
+        if !values.is_empty() {
+            self.refuse_far_outside(i, &values, &rows)?;
+        }
+        Ok(values)
     }
 }

@@ -124,7 +124,7 @@ pub fn identification_table(answer: &Identification) -> String {
         ));
     }
     if let Some(c) = answer.cycles_used {
-        facts.push(format!("{} stick-slip cycles used", format_significant(c, 3)));
+        facts.push(format!("{c} whole stick-slip cycles used"));
     }
     if answer.iterations > 0 {
         facts.push(format!("{} iterations", answer.iterations));

@@ -461,7 +461,7 @@ impl Advisor {
         for (i, v) in vary.iter().enumerate() {
             let per_weight = v.cost_of(v.min).max(v.cost_of(v.max)) / v.cost;
             let most = f64::MAX / count / per_weight.max(1.0);
-            if !(v.cost <= most) {
+            if v.cost > most || most.is_nan() {
                 return Err(InputError::new(
                     format!("design.vary[{}].cost", i + 1),
                     v.cost,

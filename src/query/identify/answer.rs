@@ -81,8 +81,9 @@ pub struct Identification {
     pub rms_residual: Vec<SignalResidual>,
     /// Record time (s) of a break-away of the fitted steady cycle (record only).
     pub time_offset: Option<f64>,
-    /// Number of stick-slip cycles of the record inside the fit (record only).
-    pub cycles_used: Option<f64>,
+    /// Whole stick-slip cycles of the record inside the fit (record only): the
+    /// window's span over the fitted period, rounded down.
+    pub cycles_used: Option<u64>,
     /// Iterations of the fit (or of the root finder).
     pub iterations: u64,
     /// The identified friction curve's slope term at the drive velocity

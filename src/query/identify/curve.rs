@@ -195,7 +195,7 @@ fn undetermined_drop(
         let unknown: Vec<String> = shape
             .iter()
             .filter_map(|p| at(p))
-            .filter(|&i| !(whole.standard_errors[i].1 < whole.params[i].abs()))
+            .filter(|&i| whole.standard_errors[i].1 >= whole.params[i].abs() || whole.standard_errors[i].1.is_nan())
             .map(|i| {
                 format!(
                     "{} = {} ± {}",

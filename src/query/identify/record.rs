@@ -760,7 +760,7 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
             correlation: Vec::new(),
             rms_residual: Vec::new(),
             time_offset: None,
-            cycles_used: Some(features.peaks.len().saturating_sub(1) as f64),
+            cycles_used: Some(features.peaks.len().saturating_sub(1) as u64),
             iterations: 0,
             sliding_stability_margin: None,
             sides: Vec::new(),
@@ -968,6 +968,24 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
             }
         }
     }
+    let period = evaluation.period;
+    let first = window.time[0];
+    let duration = window.time[window.time.len() - 1] - first;
+    // A count of whole cycles: a window shorter than the fitted model's period holds
+    // none of them, whatever its features looked like (times scaled by 1e-300 gave
+    // "6.2e-300 cycles").
+    let cycles = (duration / period).floor();
+    let cycles_used = if cycles.is_finite() { cycles as u64 } else { 0 };
+    if cycles_used == 0 && status != Status::NotIdentifiable {
+        status = Status::NotIdentifiable;
+        reason = Some(format!(
+            "the record's window spans {} s, less than one period of the fitted model ({} s): no whole \
+             stick-slip cycle of it is in the record (check the time column's unit)",
+            crate::numerics::format::format_significant(duration, 3),
+            crate::numerics::format::format_significant(period, 3),
+        ));
+        (standard_errors, correlation) = (Vec::new(), Vec::new());
+    }
     let values = &q[..n];
     let identified = parameters.problem_with(values)?;
     let (metrics, velocity_margin) = match status {
@@ -977,9 +995,6 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
             (Some(m), Some(v))
         }
     };
-    let period = evaluation.period;
-    let first = window.time[0];
-    let duration = window.time[window.time.len() - 1] - first;
     Ok(Identification {
         kind: "record",
         status,
@@ -998,7 +1013,7 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
             })
             .collect(),
         time_offset: (!from_rest).then(|| first + (evaluation.theta - first).rem_euclid(period)),
-        cycles_used: Some(duration / period),
+        cycles_used: Some(cycles_used),
         iterations,
         sliding_stability_margin: None,
         sides: Vec::new(),
