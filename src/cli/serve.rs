@@ -42,22 +42,15 @@ pub struct ServeArgs {
 /// Serves the page and the API until Ctrl-C (or SIGTERM), then cancels the computations
 /// running and finishes the answers in flight, within a second.
 pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
-    if !(0.01..=3600.0).contains(&args.timeout) {
-        return Err(Error::from(InputError::new(
-            "--timeout",
-            args.timeout,
-            "a number of seconds from 0.01 to 3600",
-        ))
-        .into());
-    }
-    if !(0.1..=600.0).contains(&args.read_timeout) {
-        return Err(Error::from(InputError::new(
-            "--read-timeout",
-            args.read_timeout,
-            "a number of seconds from 0.1 to 600",
-        ))
-        .into());
-    }
+    let seconds = |flag: &str, value: f64, range: std::ops::RangeInclusive<f64>| -> anyhow::Result<()> {
+        if range.contains(&value) {
+            return Ok(());
+        }
+        let allowed = format!("a number of seconds from {} to {}", range.start(), range.end());
+        Err(Error::from(InputError::new(flag, value, allowed)).into())
+    };
+    seconds("--timeout", args.timeout, 0.01..=3600.0)?;
+    seconds("--read-timeout", args.read_timeout, 0.1..=600.0)?;
     let workers = args.workers.unwrap_or_else(serve::default_workers);
     if !(1..=1024).contains(&workers) {
         return Err(Error::from(InputError::new("--workers", workers, "a whole number from 1 to 1024")).into());
