@@ -615,7 +615,7 @@ fn start_from_features(parameters: &Parameters, design: &Design, features: &Feat
         let value = match (path.as_str(), kinetic) {
             ("friction.static_force", _) => Some(peak),
             ("friction.kinetic_force", Some(fc)) => Some(fc),
-            ("friction.mu", Some(fc)) => Some(fc / (design.mass() * design.gravity())),
+            ("friction.mu", Some(fc)) => Some(fc / design.mass() / design.gravity()),
             ("friction.static_ratio", Some(fc)) => Some(peak / fc),
             _ => None,
         };
