@@ -60,12 +60,12 @@ fn min_damping_criterion(answer: &MinDamping) -> &'static str {
     }
 }
 
-/// "(required ≥ 0.1)", or "(required > 0)" where any margin above 0 will do.
-fn required_text(target: f64) -> String {
+/// "required ≥ 0.1" to `digits` digits, or "required > 0" where any margin above 0 will do.
+fn required_text(target: f64, digits: usize) -> String {
     if target == 0.0 {
-        "(required > 0)".to_string()
+        "required > 0".to_string()
     } else {
-        format!("(required ≥ {})", format_significant(target, 6))
+        format!("required ≥ {}", format_significant(target, digits))
     }
 }
 
@@ -83,11 +83,11 @@ fn requirement_text(answer: &DesignAnswer, asked_margin: f64) -> String {
                     n(asked_margin)
                 )
             } else {
-                format!(" {}", required_text(target))
+                format!(" ({})", required_text(target, 6))
             };
             format!("worst-case sticking time 0 s, {margin}{note}")
         }
-        (Some(target), _) => format!("{margin} {}", required_text(target)),
+        (Some(target), _) => format!("{margin} ({})", required_text(target, 6)),
         (None, Some(s)) => match s.limit {
             Some(limit) => format!(
                 "worst-case sticking time {} s (required ≤ {} s, or no stick-slip), {margin}",
@@ -257,12 +257,11 @@ fn worst_point_text(worst: &WorstPoint) -> String {
 fn infeasible_hint(answer: &MinDamping, target: f64) -> String {
     let n = |x: f64| format_significant(x, 7);
     let mut out = format!(
-        "what would help: at design.max_damping_ratio = {} the worst-case margin is {} (required {}{}{}),\n  \
+        "what would help: at design.max_damping_ratio = {} the worst-case margin is {} ({}{}),\n  \
          lowest at {}\n",
         n(answer.max_damping_ratio),
         n(answer.margin),
-        if target == 0.0 { "> " } else { "≥ " },
-        n(target),
+        required_text(target, 7),
         if answer.criterion == Criterion::SteadySliding {
             ", with stable steady sliding"
         } else {

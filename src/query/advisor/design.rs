@@ -108,6 +108,14 @@ impl Advisor {
         s
     }
 
+    /// The search coordinates of the design's current values, held to the bounds.
+    pub(super) fn search_start(&self) -> Vec<f64> {
+        self.vary
+            .iter()
+            .map(|v| v.coordinate(v.initial.clamp(v.min, v.max)))
+            .collect()
+    }
+
     pub(super) fn cost_of(&self, y: &[f64]) -> f64 {
         self.vary
             .iter()
@@ -501,11 +509,7 @@ impl Advisor {
                 .cmp(&(b.status != Status::Optimal))
                 .then(a.cost.total_cmp(&b.cost))
         });
-        let start: Vec<f64> = self
-            .vary
-            .iter()
-            .map(|v| v.coordinate(v.initial.clamp(v.min, v.max)))
-            .collect();
+        let start = self.search_start();
         let best_alternative = alternatives.iter().find(|a| a.status == Status::Optimal);
         // The start with the best one-parameter change made.
         let with_best = |alternative: &Alternative| -> Vec<f64> {

@@ -230,12 +230,8 @@ impl Advisor {
             .map(|i| crate::numerics::spacing::linspace(lo[i], hi[i], per).collect())
             .collect();
         let mut grid = crate::numerics::spacing::cartesian_product(&axes);
-        grid.push(
-            self.vary
-                .iter()
-                .map(|v| v.coordinate(v.initial.clamp(v.min, v.max)))
-                .collect(),
-        );
+        let start = self.search_start();
+        grid.push(start.clone());
         let better = |a: &(f64, f64), b: &(f64, f64)| a.0 < b.0 || (a.0 == b.0 && a.1 < b.1);
         let evaluated: Vec<(Vec<f64>, f64, f64)> = grid
             .into_par_iter()
@@ -297,11 +293,6 @@ impl Advisor {
         // [`NEEDLESS_CHANGE`] is not worth its cost: it goes back to its start and what
         // it cost is spent on the other changes (the compass stops at a kink of the
         // budget's boundary with a trace of every parameter changed). Smallest share first.
-        let start: Vec<f64> = self
-            .vary
-            .iter()
-            .map(|v| v.coordinate(v.initial.clamp(v.min, v.max)))
-            .collect();
         let share = |y: &[f64], i: usize| self.vary[i].weight() * (y[i] - start[i]).abs();
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by(|&a, &b| share(&y, a).total_cmp(&share(&y, b)));

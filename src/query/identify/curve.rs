@@ -161,6 +161,23 @@ fn fit(problem: &CurveResiduals, setup: &Setup, paths: &[String]) -> Result<Curv
     })
 }
 
+/// The fit of Coulomb plus viscous friction over `paths` (its kinetic force, its
+/// viscous term or both): from `kinetic` and no viscous friction, neither below 0, on
+/// the scales of `kinetic` and of `kinetic` over the fastest speed.
+fn coulomb_setup(paths: &[String], kinetic: f64, max_speed: f64, max_iterations: u64) -> Setup {
+    let each = |p: &String| match p.as_str() {
+        "friction.kinetic_force" => (kinetic, 0.0, kinetic),
+        _ => (0.0, 0.0, kinetic / max_speed),
+    };
+    Setup {
+        start: paths.iter().map(|p| each(p).0).collect(),
+        lower: paths.iter().map(|p| each(p).1).collect(),
+        upper: vec![f64::INFINITY; paths.len()],
+        scale: paths.iter().map(|p| each(p).2).collect(),
+        max_iterations,
+    }
+}
+
 /// Standard errors of the Stribeck drop `F_s − F_c` below which the drop counts as shown.
 const SIGNIFICANT_DROP: f64 = 2.0;
 
@@ -227,13 +244,7 @@ fn undetermined_drop(
     };
     let max_speed = speed.iter().fold(0.0f64, |m, v| m.max(*v)).max(f64::MIN_POSITIVE);
     let level = whole.params[c].abs().max(f64::MIN_POSITIVE);
-    let setup = Setup {
-        start: vec![level, 0.0],
-        lower: vec![0.0, 0.0],
-        upper: vec![f64::INFINITY; 2],
-        scale: vec![level, level / max_speed],
-        max_iterations,
-    };
+    let setup = coulomb_setup(&coulomb_paths, level, max_speed, max_iterations);
     let simpler = fit(&coulomb, &setup, &coulomb_paths)?;
     let value = |i: usize| match simpler.standard_errors.get(i) {
         Some((_, e)) => format!("{} ± {}", n(simpler.params[i]), n(*e)),
@@ -407,17 +418,7 @@ pub(crate) fn identify_curve(spec: &ProblemSpec, curve: &FrictionCurve) -> Resul
         Law::Design(&parameters)
     };
     let setup = if model == FrictionModel::Stiction {
-        let each = |p: &String| match p.as_str() {
-            "friction.kinetic_force" => (file_fc, 0.0, file_fc),
-            _ => (0.0, 0.0, file_fc / max_speed),
-        };
-        Setup {
-            start: curve_paths.iter().map(|p| each(p).0).collect(),
-            lower: curve_paths.iter().map(|p| each(p).1).collect(),
-            upper: vec![f64::INFINITY; curve_paths.len()],
-            scale: curve_paths.iter().map(|p| each(p).2).collect(),
-            max_iterations,
-        }
+        coulomb_setup(&curve_paths, file_fc, max_speed, max_iterations)
     } else {
         Setup {
             start: parameters.start().to_vec(),
