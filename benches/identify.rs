@@ -3,7 +3,7 @@
 //! the stiction rig record (exact engine) and the Stribeck one (numerical).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use stickslip::query::identify::identify;
+use stickslip::identify::identify;
 use stickslip::ProblemSpec;
 
 fn identification(c: &mut Criterion) {

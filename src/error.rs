@@ -60,6 +60,15 @@ pub enum Error {
         /// The parser's message, with line and column.
         message: String,
     },
+    /// A measured record or curve that holds nothing to identify from (too few
+    /// samples, a constant signal, no stick-slip in it): bad input, named by its file.
+    #[error("{origin}: {message}")]
+    Measurement {
+        /// The measurement's file.
+        origin: String,
+        /// What the data lack.
+        message: String,
+    },
     /// A `--set path=value` override that cannot be applied.
     #[error("--set {assignment}: {message}")]
     Override {
@@ -99,6 +108,10 @@ pub enum Error {
     /// A numerical method failed where it should not have.
     #[error("numerical failure: {0}")]
     Numerical(String),
+    /// An invariant of the library itself failed (a bug, not bad input): a value of
+    /// its own that does not serialise, a caller passing mismatched arguments.
+    #[error("internal error: {0}")]
+    Internal(String),
     /// A question that has no answer for this input (a query on a model that could not be identified).
     #[error("{0}")]
     NoAnswer(String),
@@ -169,7 +182,12 @@ impl Error {
     /// environment failures such as I/O (exit code 1).
     pub fn is_input_error(&self) -> bool {
         match self {
-            Error::Io { .. } | Error::Numerical(_) | Error::Figure(_) | Error::NoAnswer(_) | Error::Cancelled => false,
+            Error::Io { .. }
+            | Error::Numerical(_)
+            | Error::Internal(_)
+            | Error::Figure(_)
+            | Error::NoAnswer(_)
+            | Error::Cancelled => false,
             Error::SweepPoint { reason, .. } => reason.is_input_error(),
             Error::Several(errors) | Error::SweepPoints { first: errors, .. } => {
                 errors.iter().all(Error::is_input_error)

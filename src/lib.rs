@@ -20,6 +20,7 @@
 //! | [`model`] | a validated [`Design`] and its [`Friction`] law |
 //! | [`engine`] | the exact engine ([`Motion`]), the numerical one, series, [`Metrics`], the [`Method`] chosen per design |
 //! | [`problem`] | the problem-file schema ([`ProblemSpec`]), `--set` overrides, parameter paths, scenarios |
+//! | [`identify`] | a model fitted to a measured record, friction curve or cycle summary, with standard errors |
 //! | [`query`] | margins, envelopes, sweeps, the design advisor, safe regions, comparisons, the guideline's numbers, checks |
 //! | [`report`] | pure renderers: tables, CSV, JSON, Markdown/HTML, SVG |
 //! | [`commands`] | each command's answer and its renderings, shared by the CLI, the Python package and the server |
@@ -117,7 +118,7 @@
 //! ## The least damping that removes stick-slip
 //!
 //! ```
-//! use stickslip::query::advisor::{Advisor, Status};
+//! use stickslip::query::advisor::{Advisor, AdviceStatus};
 //!
 //! let spec = stickslip::ProblemSpec::parse(
 //!     r#"
@@ -136,7 +137,7 @@
 //!     &[],
 //! )?;
 //! let answer = Advisor::from_spec(&spec)?.min_damping()?;
-//! assert_eq!(answer.status, Status::Optimal);
+//! assert_eq!(answer.status, AdviceStatus::Optimal);
 //! assert!((answer.damping_ratio - 0.247204).abs() < 1e-6);
 //! assert!((answer.damping - 0.699198).abs() < 1e-6); // N·s/m
 //! # Ok::<(), stickslip::Error>(())
@@ -145,7 +146,7 @@
 //! ## The cheapest change within bounds, over an operating envelope
 //!
 //! ```
-//! use stickslip::query::advisor::{Advisor, Status};
+//! use stickslip::query::advisor::{Advisor, AdviceStatus};
 //!
 //! let spec = stickslip::ProblemSpec::parse(
 //!     r#"
@@ -175,7 +176,7 @@
 //!     &[],
 //! )?;
 //! let answer = Advisor::from_spec(&spec)?.design()?;
-//! assert_eq!(answer.status, Status::Optimal);
+//! assert_eq!(answer.status, AdviceStatus::Optimal);
 //! // Verified over the envelope before it is returned.
 //! assert!(answer.margin >= 0.1 - 1e-9);
 //! assert!(answer.checked.points > 1);
@@ -187,6 +188,7 @@
 pub mod commands;
 pub mod engine;
 pub mod error;
+pub mod identify;
 #[cfg(feature = "cli")]
 pub mod io;
 pub mod model;
@@ -209,7 +211,7 @@ pub use problem::scenario::Scenario;
 pub use problem::spec::{Criterion, Problem, ProblemSpec};
 pub use query::advisor::design::DesignAnswer;
 pub use query::advisor::min_damping::MinDamping;
-pub use query::advisor::{Advisor, Status};
+pub use query::advisor::{AdviceStatus, Advisor};
 pub use query::sweep::{Sweep, Workers};
 pub use report::rows::RowFormat;
 

@@ -10,7 +10,7 @@ use common::Command;
 use common::{motion, simulate};
 use stickslip::problem::fields::Field;
 use stickslip::problem::scenario::Scenario;
-use stickslip::query::advisor::{Advisor, Status};
+use stickslip::query::advisor::{AdviceStatus, Advisor};
 use stickslip::query::envelope::Envelope;
 use stickslip::query::margin::margin;
 use stickslip::query::safe_region::{axis_range, boundary_2d, critical_damping_ratio, safe_intervals};
@@ -49,7 +49,7 @@ fn min_damping_agrees_with_a_brute_force_bisection_and_sits_on_the_boundary() {
              [friction]\nmu = {mu}\nstatic_ratio = {ratio}\n"
         );
         let answer = Advisor::from_spec(&spec(&text)).unwrap().min_damping().unwrap();
-        assert_eq!(answer.status, Status::Optimal);
+        assert_eq!(answer.status, AdviceStatus::Optimal);
         let zeta = answer.damping_ratio;
         // Exact to 1e-9: the engine's verdict flips within ±1e-7.
         let at = |z: f64| simulate(&common::design(1.0, 2.0, z, u, mu, ratio, DamperPlacement::Drive));
@@ -100,13 +100,13 @@ fn min_damping_with_a_margin_reaches_it_exactly() {
 fn min_damping_says_infeasible_as_a_result() {
     let text = format!("{SEED}[design]\nmax_damping_ratio = 0.2\n");
     let answer = Advisor::from_spec(&spec(&text)).unwrap().min_damping().unwrap();
-    assert_eq!(answer.status, Status::Infeasible);
+    assert_eq!(answer.status, AdviceStatus::Infeasible);
     assert_eq!(answer.damping_ratio, 0.2);
     assert!(answer.margin < 0.0);
     // Equal static and kinetic friction needs no damping at all.
     let none_needed = SEED.replace("static_ratio = 1.5", "static_ratio = 1.0");
     let answer = Advisor::from_spec(&spec(&none_needed)).unwrap().min_damping().unwrap();
-    assert_eq!((answer.status, answer.damping_ratio), (Status::Optimal, 0.0));
+    assert_eq!((answer.status, answer.damping_ratio), (AdviceStatus::Optimal, 0.0));
 }
 
 /// The lowest margin over a dense grid of an envelope of intervals.
@@ -205,7 +205,7 @@ fn design_with_one_parameter_is_its_exact_root() {
     let advisor = Advisor::from_spec(&spec(&text)).unwrap();
     let answer = advisor.design().unwrap();
     let reference = Advisor::from_spec(&spec(&text)).unwrap().min_damping().unwrap();
-    assert_eq!(answer.status, Status::Optimal);
+    assert_eq!(answer.status, AdviceStatus::Optimal);
     let new = answer.changes[0].new;
     assert!(
         (new - reference.damping_ratio).abs() < 1e-9,
@@ -253,7 +253,7 @@ fn design_with_two_parameters_matches_the_optimum_known_in_beta_and_zeta() {
         );
         let advisor = Advisor::from_spec(&spec(&text)).unwrap();
         let answer = advisor.design().unwrap();
-        assert_eq!(answer.status, Status::Optimal, "w = ({w_zeta}, {w_u})");
+        assert_eq!(answer.status, AdviceStatus::Optimal, "w = ({w_zeta}, {w_u})");
         let beta0 = common::seed_design().friction_drop();
         let reference = two_parameter_reference(beta0, 0.141, w_zeta, w_u, 10.0);
         assert!(
@@ -264,7 +264,7 @@ fn design_with_two_parameters_matches_the_optimum_known_in_beta_and_zeta() {
         let best_alternative = answer
             .alternatives
             .iter()
-            .filter(|a| a.status == Status::Optimal)
+            .filter(|a| a.status == AdviceStatus::Optimal)
             .map(|a| a.cost)
             .fold(f64::INFINITY, f64::min);
         assert!(answer.cost <= best_alternative + 1e-12);
@@ -278,11 +278,11 @@ fn design_with_two_parameters_matches_the_optimum_known_in_beta_and_zeta() {
 fn infeasible_bounds_are_a_result_with_the_best_margin_reachable() {
     let text = format!("{SEED}[[design.vary]]\nparam = \"system.mass\"\nmin = 0.9\nmax = 1.1\n");
     let answer = Advisor::from_spec(&spec(&text)).unwrap().design().unwrap();
-    assert_eq!(answer.status, Status::Infeasible);
+    assert_eq!(answer.status, AdviceStatus::Infeasible);
     // β ∝ √m: the lightest allowed mass has the best margin.
     let lightest = common::design(0.9, 2.0, 0.141, 0.1, 0.1, 1.5, DamperPlacement::Drive);
     assert!((answer.margin - simulate(&lightest).velocity_margin).abs() < 1e-12);
-    assert_eq!(answer.alternatives[0].status, Status::Infeasible);
+    assert_eq!(answer.alternatives[0].status, AdviceStatus::Infeasible);
 }
 
 #[test]
@@ -290,7 +290,7 @@ fn the_slideway_design_is_safe_over_its_whole_envelope() {
     let s = spec(&problem_file("design-slideway.toml"));
     let advisor = Advisor::from_spec(&s).unwrap();
     let answer = advisor.design().unwrap();
-    assert_eq!(answer.status, Status::Optimal);
+    assert_eq!(answer.status, AdviceStatus::Optimal);
     assert!(answer.cost <= answer.alternatives[0].cost + 1e-12);
     // Independent check: a dense grid over the envelope at the new design.
     let mut scenario = s.scenario();

@@ -4,8 +4,8 @@
 
 use crate::common;
 use crate::common::records::{record_csv, Rig};
+use stickslip::identify::{identify, FitStatus, Identification};
 use stickslip::problem::spec::ProblemSpec;
-use stickslip::query::identify::{identify, Identification, Status};
 
 /// The reference paper's sample design in forces: F_s = 1.4715 N, F_c = 0.981 N,
 /// c = 0.141 · 2 √(k m) N·s/m.
@@ -60,7 +60,7 @@ fn thirty_percent_off() -> String {
 /// The fitted forces within 1 %, the damping within 3 %, each within 3 standard
 /// errors of the truth.
 fn assert_recovered(answer: &Identification, truth: &[(&str, f64)]) {
-    assert_eq!(answer.status, Status::Converged, "{answer:?}");
+    assert_eq!(answer.status, FitStatus::Converged, "{answer:?}");
     for &(path, want) in truth {
         let (got, sigma) = (value(answer, path), error(answer, path));
         let tolerance = if path.contains("damping") || path.contains("sigma2") {
@@ -89,7 +89,7 @@ fn a_clean_record_from_mid_cycle_gives_back_the_truth_to_1e_6() {
         "spring_force = \"F\"",
         OFF,
     );
-    assert_eq!(answer.status, Status::Converged, "{answer:?}");
+    assert_eq!(answer.status, FitStatus::Converged, "{answer:?}");
     for (path, want) in SAMPLE_TRUTH {
         let got = value(&answer, path);
         assert!((got / want - 1.0).abs() < 1e-6, "{path}: {got} vs {want}");
@@ -212,7 +212,7 @@ fn a_stribeck_record_gives_back_its_forces_and_damping() {
         ("system.damping", 0.4),
     ];
     let clean = identify_from(&rig(&truth_toml, 0.0), &start, "spring_force = \"F\"", OFF);
-    assert_eq!(clean.status, Status::Converged, "{clean:?}");
+    assert_eq!(clean.status, FitStatus::Converged, "{clean:?}");
     for (path, v) in want {
         assert!(
             (value(&clean, path) / v - 1.0).abs() < 1e-6,
@@ -246,7 +246,7 @@ fn a_lugre_fit_is_verified_against_the_records_own_noise() {
     // (Its standard errors, about 1e-5 relative, are below what the numerical engine
     // reproduces between two runs of different lengths, so they are not a bound here.)
     let near = identify_from(&rig(&truth_toml, 0.01), &truth_toml, "spring_force = \"F\"", fit);
-    assert_eq!(near.status, Status::Converged, "{near:?}");
+    assert_eq!(near.status, FitStatus::Converged, "{near:?}");
     for (path, v) in want {
         let tolerance = if path.ends_with("sigma2") { 0.03 } else { 0.01 };
         assert!(
@@ -265,9 +265,9 @@ fn a_lugre_fit_is_verified_against_the_records_own_noise() {
         fit,
     );
     match far.status {
-        Status::Converged => assert_recovered(&far, &want),
+        FitStatus::Converged => assert_recovered(&far, &want),
         status => {
-            assert_eq!(status, Status::PoorFit);
+            assert_eq!(status, FitStatus::PoorFit);
             assert!(
                 far.reason.as_ref().unwrap().contains("times the record's own noise"),
                 "{far:?}"
@@ -304,14 +304,14 @@ fn mu_and_gravity_together_and_a_record_shorter_than_a_cycle_are_not_identifiabl
                  [friction]\nmu = 0.12\nstatic_force = 1.3\n";
     let both = "fit = [\"friction.static_force\", \"friction.mu\", \"system.gravity\", \"system.damping\"]";
     let answer = identify_from(&rig(&truth_toml, 0.01), start, "spring_force = \"F\"", both);
-    assert_eq!(answer.status, Status::NotIdentifiable);
+    assert_eq!(answer.status, FitStatus::NotIdentifiable);
     let reason = answer.reason.unwrap();
     assert!(reason.contains("friction.mu and system.gravity"), "{reason}");
     assert!(answer.standard_errors.is_empty() && answer.metrics.is_none());
     // Either one alone is determined.
     let one = "fit = [\"friction.static_force\", \"friction.mu\", \"system.damping\"]";
     let answer = identify_from(&rig(&truth_toml, 0.01), start, "spring_force = \"F\"", one);
-    assert_eq!(answer.status, Status::Converged);
+    assert_eq!(answer.status, FitStatus::Converged);
     assert!((value(&answer, "friction.mu") * 9.81 / 0.981 - 1.0).abs() < 0.01);
     // 8 s of a 6.39 s cycle hold a single break-away.
     let short = identify_from(
@@ -320,7 +320,7 @@ fn mu_and_gravity_together_and_a_record_shorter_than_a_cycle_are_not_identifiabl
         "spring_force = \"F\"",
         "window = { from = 0, to = 8 }",
     );
-    assert_eq!(short.status, Status::NotIdentifiable);
+    assert_eq!(short.status, FitStatus::NotIdentifiable);
     assert!(short.reason.unwrap().contains("1 break-away"));
 }
 
@@ -577,7 +577,7 @@ fn a_position_record_from_mid_run_is_not_identifiable_naming_what_is_missing() {
             ..rig(&truth_toml, 0.01)
         };
         let answer = identify_from(&mid_run, &thirty_percent_off(), "position = \"x\"", OFF);
-        assert_eq!(answer.status, Status::NotIdentifiable, "skip {skip}: {answer:?}");
+        assert_eq!(answer.status, FitStatus::NotIdentifiable, "skip {skip}: {answer:?}");
         let reason = answer.reason.as_deref().unwrap();
         assert!(
             reason.contains("starting from rest with the spring relaxed"),
@@ -592,7 +592,7 @@ fn a_position_record_from_mid_run_is_not_identifiable_naming_what_is_missing() {
         .replace("drive_position = \"y\"\n", "");
     let spec = ProblemSpec::parse(&text, "identify-rig.toml", &[]).unwrap();
     let answer = identify(&spec, common::problem("identify-rig.toml").parent().unwrap()).unwrap();
-    assert_eq!(answer.status, Status::NotIdentifiable, "{answer:?}");
+    assert_eq!(answer.status, FitStatus::NotIdentifiable, "{answer:?}");
 }
 
 #[test]
@@ -725,6 +725,6 @@ fn cycles_used_counts_whole_cycles_of_the_fitted_model() {
     );
     let spec = ProblemSpec::parse(&text, "test", &[]).unwrap();
     let answer = identify(&spec, dir.path()).unwrap();
-    assert_ne!(answer.status, Status::Converged, "{answer:?}");
+    assert_ne!(answer.status, FitStatus::Converged, "{answer:?}");
     assert!(answer.cycles_used.is_some_and(|c| c <= 4), "{answer:?}");
 }

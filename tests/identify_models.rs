@@ -8,7 +8,7 @@ use rand::{Rng, SeedableRng};
 
 use crate::common;
 use crate::common::brute_force;
-use stickslip::query::identify::{identify, Identification, Status};
+use stickslip::identify::{identify, FitStatus, Identification};
 use stickslip::{Error, ProblemSpec};
 
 fn spec(text: &str) -> ProblemSpec {
@@ -95,7 +95,7 @@ fn summary_round_trip_recovers_the_static_force_and_the_damping() {
         let text = summary_problem(period, sticking, fs * 1.3, 0.3, "").replace("\"drive\"", &format!("\"{damper}\""));
         let id = run(&text, Path::new(".")).unwrap();
         assert_eq!(id.kind, "summary");
-        assert_eq!(id.status, Status::Converged, "F_s {fs}, c {c}: {:?}", id.reason);
+        assert_eq!(id.status, FitStatus::Converged, "F_s {fs}, c {c}: {:?}", id.reason);
         let (got_fs, got_c) = (value(&id, "friction.static_force"), value(&id, "system.damping"));
         assert!((got_fs - fs).abs() <= 1e-9 * fs, "F_s {got_fs} vs {fs}");
         assert!((got_c - c).abs() <= 1e-9 * c.max(1.0), "c {got_c} vs {c}");
@@ -213,7 +213,7 @@ fn summary_solves_two_other_unknowns_named_in_identify_fit() {
     let text = summary_problem(period, sticking, fs, 0.3, "").replace("stiffness = 2.0", "stiffness = 2.5")
         + "[identify]\nfit = [\"system.stiffness\", \"system.damping\"]\n";
     let id = run(&text, Path::new(".")).unwrap();
-    assert_eq!(id.status, Status::Converged, "{:?}", id.reason);
+    assert_eq!(id.status, FitStatus::Converged, "{:?}", id.reason);
     assert!(
         (value(&id, "system.stiffness") - 2.0).abs() < 1e-8,
         "{:?}",
@@ -230,7 +230,7 @@ fn summary_of_the_kinetic_and_static_forces_is_not_identifiable() {
         + "[identify]\nfit = [\"friction.static_force\", \"friction.kinetic_force\"]\n";
     match run(&text, Path::new(".")) {
         Ok(id) => {
-            assert_eq!(id.status, Status::NotIdentifiable, "{:?}", id.parameters);
+            assert_eq!(id.status, FitStatus::NotIdentifiable, "{:?}", id.parameters);
             assert!(id.metrics.is_none());
         }
         Err(e) => {
@@ -244,7 +244,7 @@ fn shipped_summary_problem_gives_the_sample_design() {
     let path = common::problem("identify-summary.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     let id = run(&text, path.parent().unwrap()).unwrap();
-    assert_eq!(id.status, Status::Converged);
+    assert_eq!(id.status, FitStatus::Converged);
     assert!((value(&id, "friction.static_force") - 1.4715).abs() < 1e-4);
     assert!((value(&id, "system.damping") - 0.3988).abs() < 1e-3);
 }
@@ -339,7 +339,7 @@ fn stribeck_curve_without_noise_is_recovered_from_starts_30_percent_off() {
     let start = (t.0 * 1.3, t.1 * 0.7 + 0.3, t.2 * 0.7, t.3 * 1.3, t.4 * 0.7);
     let id = run(&stribeck_problem(start, "c.csv", ""), dir.path()).unwrap();
     assert_eq!(id.kind, "curve");
-    assert_eq!(id.status, Status::Converged, "{:?}", id.reason);
+    assert_eq!(id.status, FitStatus::Converged, "{:?}", id.reason);
     for (i, path) in STRIBECK_PATHS.iter().enumerate() {
         let got = value(&id, path);
         assert!(
@@ -362,7 +362,7 @@ fn stribeck_curve_with_one_percent_noise_lies_within_three_standard_errors() {
     let t = STRIBECK_TRUTH;
     let start = (t.0 * 0.7, t.1 * 1.3, t.2 * 1.3, t.3 * 0.7, t.4 * 1.3);
     let id = run(&stribeck_problem(start, "c.csv", ""), dir.path()).unwrap();
-    assert_eq!(id.status, Status::Converged, "{:?}", id.reason);
+    assert_eq!(id.status, FitStatus::Converged, "{:?}", id.reason);
     for (i, path) in STRIBECK_PATHS.iter().enumerate() {
         let (got, se) = (value(&id, path), error_of(&id, path));
         assert!(se > 0.0 && se < 0.2 * truth(i), "{path}: σ {se}");
@@ -462,7 +462,7 @@ fn curve_far_above_the_stribeck_velocity_does_not_determine_it() {
         None,
     );
     let id = run(&stribeck_problem(STRIBECK_TRUTH, "c.csv", ""), dir.path()).unwrap();
-    assert_eq!(id.status, Status::NotIdentifiable);
+    assert_eq!(id.status, FitStatus::NotIdentifiable);
     let reason = id.reason.unwrap_or_default();
     assert!(
         reason.contains("stribeck_velocity") || reason.contains("stribeck_exponent"),
@@ -473,7 +473,7 @@ fn curve_far_above_the_stribeck_velocity_does_not_determine_it() {
     let subset = stribeck_problem(STRIBECK_TRUTH, "c.csv", "")
         + "[identify]\nfit = [\"friction.kinetic_force\", \"friction.viscous\"]\n";
     let id = run(&subset, dir.path()).unwrap();
-    assert_eq!(id.status, Status::Converged, "{:?}", id.reason);
+    assert_eq!(id.status, FitStatus::Converged, "{:?}", id.reason);
     assert!((value(&id, "friction.kinetic_force") - 1.0).abs() < 1e-9);
     assert!((value(&id, "friction.viscous") - 0.5).abs() < 1e-9);
 }
@@ -489,7 +489,7 @@ fn stiction_curve_is_coulomb_plus_viscous_with_the_static_force_from_break_away(
                    [friction]\nkinetic_force = 1.0\nstatic_force = 1.5\n\
                    [measurement]\nfile = \"c.csv\"\nvelocity = \"v\"\nfriction_force = \"F\"\nbreakaway_force = \"Fb\"\n";
     let id = run(problem, dir.path()).unwrap();
-    assert_eq!(id.status, Status::Converged, "{:?}", id.reason);
+    assert_eq!(id.status, FitStatus::Converged, "{:?}", id.reason);
     assert!((value(&id, "friction.kinetic_force") - 2.0).abs() < 1e-9);
     assert!((value(&id, "friction.viscous") - 0.3).abs() < 1e-9);
     assert!((value(&id, "friction.static_force") - 3.0).abs() < 1e-12);
@@ -532,7 +532,7 @@ fn lugre_curve_is_its_steady_friction() {
                    sigma0 = 1e5\nsigma1 = 316.0\nsigma2 = 0.3\n\
                    [measurement]\nfile = \"c.csv\"\nvelocity = \"v\"\nfriction_force = \"F\"\n";
     let id = run(problem, dir.path()).unwrap();
-    assert_eq!(id.status, Status::Converged, "{:?}", id.reason);
+    assert_eq!(id.status, FitStatus::Converged, "{:?}", id.reason);
     for (path, want) in [
         ("friction.kinetic_force", 1.0),
         ("friction.static_force", 1.5),
@@ -629,7 +629,7 @@ fn shipped_curve_problem_predicts_stick_slip_from_the_falling_curve() {
     let path = common::problem("identify-curve.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     let id = run(&text, path.parent().unwrap()).unwrap();
-    assert_eq!(id.status, Status::Converged, "{:?}", id.reason);
+    assert_eq!(id.status, FitStatus::Converged, "{:?}", id.reason);
     for (i, p) in STRIBECK_PATHS.iter().enumerate() {
         let (got, se) = (value(&id, p), error_of(&id, p));
         assert!((got - truth(i)).abs() <= 3.0 * se, "{p}: {got} ± {se}");
@@ -677,7 +677,7 @@ fn a_curve_without_a_stribeck_drop_does_not_determine_its_shape() {
             dir.path(),
         )
         .unwrap();
-        assert_eq!(id.status, Status::NotIdentifiable, "{count} {noise} {seed}: {id:?}");
+        assert_eq!(id.status, FitStatus::NotIdentifiable, "{count} {noise} {seed}: {id:?}");
         let reason = id.reason.unwrap();
         if reason.contains("no Stribeck drop") {
             named_coulomb += 1;
@@ -694,7 +694,7 @@ fn a_curve_without_a_stribeck_drop_does_not_determine_its_shape() {
 fn a_summary_no_design_reproduces_is_a_poor_fit() {
     let text = std::fs::read_to_string(common::problem("identify-summary.toml")).unwrap();
     let id = run(&format!("{text}\npeak_velocity = 5.0\n"), Path::new(".")).unwrap();
-    assert_eq!(id.status, Status::PoorFit, "{id:?}");
+    assert_eq!(id.status, FitStatus::PoorFit, "{id:?}");
     assert!(id.reason.as_deref().unwrap().contains("peak_velocity = 5 m/s"));
     assert!(residual(&id, "peak_velocity") > 4.0);
     common::stickslip()

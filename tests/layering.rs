@@ -20,11 +20,12 @@ const RANKS: &[(&str, u32)] = &[
     ("model", 2),
     ("engine", 3),
     ("problem", 4),
-    ("query", 5),
-    ("report", 6),
-    ("commands", 7),
-    ("io", 8),
-    ("serve", 9),
+    ("identify", 5),
+    ("query", 6),
+    ("report", 7),
+    ("commands", 8),
+    ("io", 9),
+    ("serve", 10),
 ];
 
 /// The binary's module tree below `src/main.rs`; it is not in the library.

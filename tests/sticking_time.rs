@@ -8,7 +8,7 @@ use crate::common;
 
 use common::{problem, stickslip};
 use stickslip::query::advisor::sticking::Branch;
-use stickslip::query::advisor::{Advisor, Status};
+use stickslip::query::advisor::{AdviceStatus, Advisor};
 use stickslip::{DamperPlacement, ProblemSpec};
 
 const G: f64 = 9.81;
@@ -96,7 +96,7 @@ fn min_damping_with_a_limit_is_the_root_of_the_sticking_time_or_the_boundary() {
     let at = |zeta: f64| stick(1.0, 2.0, zeta, 0.1, 0.1, 1.5, DamperPlacement::Drive);
     // Above the floor: the least ζ whose stick is at most 2.5 s.
     let answer = seed(2.5);
-    assert_eq!(answer.status, Status::Optimal);
+    assert_eq!(answer.status, AdviceStatus::Optimal);
     let z = answer.damping_ratio;
     assert!(at(z) <= 2.5 + 1e-12 && at(z * (1.0 - 1e-9)) > 2.5, "{z}: {}", at(z));
     let sticking = answer.sticking.as_ref().unwrap();
@@ -109,7 +109,7 @@ fn min_damping_with_a_limit_is_the_root_of_the_sticking_time_or_the_boundary() {
         .unwrap()
         .min_damping()
         .unwrap();
-    assert_eq!(below.status, Status::Optimal);
+    assert_eq!(below.status, AdviceStatus::Optimal);
     assert!((below.damping_ratio - plain.damping_ratio).abs() < 1e-12);
     assert!((below.damping_ratio - boundary(1.0, 2.0, 0.1, 0.1, 1.5, DamperPlacement::Drive)).abs() < 1e-9);
     let s = below.sticking.as_ref().unwrap();
@@ -148,7 +148,7 @@ fn min_damping_with_a_limit_is_re_simulated_over_the_envelope() {
         .unwrap()
         .min_damping()
         .unwrap();
-    assert_eq!(answer.status, Status::Optimal);
+    assert_eq!(answer.status, AdviceStatus::Optimal);
     let z = answer.damping_ratio;
     assert!(slideway_worst(z, 5e6) <= 0.05 + 1e-12, "{}", slideway_worst(z, 5e6));
     assert!(slideway_worst(z * (1.0 - 1e-7), 5e6) > 0.05);
@@ -168,7 +168,7 @@ fn design_with_a_limit_is_re_simulated_and_no_costlier_than_a_dense_grid() {
         .unwrap()
         .design()
         .unwrap();
-    assert_eq!(answer.status, Status::Optimal);
+    assert_eq!(answer.status, AdviceStatus::Optimal);
     let (zeta, k) = (
         parameter(&answer, "system.damping_ratio"),
         parameter(&answer, "system.stiffness"),
@@ -207,7 +207,7 @@ fn objective_sticking_time_equals_a_dense_grid_search() {
     section.objective = Some("sticking_time".into());
     section.budget = Some(2.0);
     let answer = Advisor::from_spec(&s).unwrap().design().unwrap();
-    assert_eq!(answer.status, Status::Optimal);
+    assert_eq!(answer.status, AdviceStatus::Optimal);
     let (zeta, k) = (
         parameter(&answer, "system.damping_ratio"),
         parameter(&answer, "system.stiffness"),
@@ -259,7 +259,7 @@ fn objective_sticking_time_removes_stick_slip_when_the_bounds_allow() {
     let mut s = spec("design-slideway.toml");
     s.design.as_mut().unwrap().objective = Some("sticking_time".into());
     let answer = Advisor::from_spec(&s).unwrap().design().unwrap();
-    assert_eq!(answer.status, Status::Optimal);
+    assert_eq!(answer.status, AdviceStatus::Optimal);
     let sticking = answer.sticking.as_ref().unwrap();
     assert_eq!((sticking.sticking_time, sticking.branch), (0.0, Branch::NoStickSlip));
     assert_eq!(answer.cost, plain.cost);
@@ -275,9 +275,9 @@ fn an_infeasible_design_reports_the_least_bad_design() {
     let mut s = spec("tolerable-stick.toml");
     s.design.as_mut().unwrap().max_sticking_time = Some(0.02);
     let answer = Advisor::from_spec(&s).unwrap().design().unwrap();
-    assert_eq!(answer.status, Status::Infeasible);
+    assert_eq!(answer.status, AdviceStatus::Infeasible);
     let least = answer.least_bad.as_ref().expect("the least-bad design");
-    assert_eq!(least.status, Status::LeastBad);
+    assert_eq!(least.status, AdviceStatus::LeastBad);
     let (zeta, k) = (
         parameter(least, "system.damping_ratio"),
         parameter(least, "system.stiffness"),
@@ -500,7 +500,7 @@ fn the_sticking_time_objective_is_never_worse_than_a_dense_grid_within_the_budge
         let text = problem.toml();
         let spec = ProblemSpec::parse(&text, "random", &[]).unwrap();
         let answer = Advisor::from_spec(&spec).unwrap().design().unwrap();
-        assert_eq!(answer.status, Status::Optimal, "case {case}:\n{text}");
+        assert_eq!(answer.status, AdviceStatus::Optimal, "case {case}:\n{text}");
         let design = [
             parameter(&answer, "system.mass"),
             parameter(&answer, "system.stiffness"),
@@ -534,7 +534,7 @@ fn a_stick_free_design_within_the_budget_wins_over_the_files_margin() {
     section.objective = Some("sticking_time".into());
     section.budget = Some(2.0);
     let answer = Advisor::from_spec(&s).unwrap().design().unwrap();
-    assert_eq!(answer.status, Status::Optimal);
+    assert_eq!(answer.status, AdviceStatus::Optimal);
     let sticking = answer.sticking.as_ref().unwrap();
     assert_eq!((sticking.sticking_time, sticking.branch), (0.0, Branch::NoStickSlip));
     assert!(

@@ -14,7 +14,7 @@ use rand::{Rng, SeedableRng};
 use stickslip::problem::fields::Field;
 use stickslip::problem::scenario::Scenario;
 use stickslip::problem::spec::Criterion;
-use stickslip::query::advisor::{Advisor, Status};
+use stickslip::query::advisor::{AdviceStatus, Advisor};
 use stickslip::query::margin::sliding_mode_damping;
 use stickslip::ProblemSpec;
 
@@ -171,8 +171,8 @@ fn defect_01_property_every_optimal_answer_is_free_of_stick_slip_over_its_envelo
         );
         let advisor = Advisor::from_spec(&spec(&text)).unwrap();
         let answer = advisor.min_damping().unwrap();
-        assert_ne!(answer.status, Status::Unverified, "seed {seed}:\n{text}");
-        if answer.status != Status::Optimal {
+        assert_ne!(answer.status, AdviceStatus::Unverified, "seed {seed}:\n{text}");
+        if answer.status != AdviceStatus::Optimal {
             continue;
         }
         optimal += 1;
@@ -435,8 +435,8 @@ fn defect_01_property_every_optimal_design_is_free_of_stick_slip_over_its_envelo
              [[design.vary]]\nparam = \"system.stiffness\"\nmin = 0.5\nmax = 50\ncost = 0.5\n"
         );
         let answer = Advisor::from_spec(&spec(&text)).unwrap().design().unwrap();
-        assert_ne!(answer.status, Status::Unverified, "{text}");
-        if answer.status != Status::Optimal {
+        assert_ne!(answer.status, AdviceStatus::Unverified, "{text}");
+        if answer.status != AdviceStatus::Optimal {
             continue;
         }
         optimal += 1;

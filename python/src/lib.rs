@@ -106,7 +106,9 @@ impl Problem {
 
     /// The problem as TOML text, with every override applied.
     fn to_toml(&self) -> PyResult<String> {
-        self.with_spec(|spec| toml::to_string(spec).map_err(|e| Error::Numerical(format!("the problem as TOML: {e}"))))
+        self.with_spec(|spec| {
+            toml::to_string(spec).map_err(|e| Error::Internal(format!("the problem does not serialise as TOML: {e}")))
+        })
     }
 
     /// A copy with fields changed: `p.with_(**{"system.mass": 2.0})`.
@@ -620,7 +622,7 @@ fn identify<'py>(
         }
         let json = py.detach(|| {
             problem.with_spec(|spec| {
-                let answer = query::identify::identify(spec, &problem.base)?;
+                let answer = stickslip_core::identify::identify(spec, &problem.base)?;
                 let follow_up = match query {
                     Some(q) => Some((
                         q,

@@ -3,7 +3,7 @@
 use clap::Args;
 
 use stickslip::commands::advice::{self, Query};
-use stickslip::query::advisor::Status;
+use stickslip::query::advisor::AdviceStatus;
 
 use super::shared::{Format, ProblemArgs};
 
@@ -27,8 +27,8 @@ pub struct DesignArgs {
 
 /// An answer that failed its check is printed (with the point where it
 /// fails), but the run exits 1: there is no answer to trust.
-pub fn refuse_unverified(status: Status) -> anyhow::Result<()> {
-    if status == Status::Unverified {
+pub fn refuse_unverified(status: AdviceStatus) -> anyhow::Result<()> {
+    if status == AdviceStatus::Unverified {
         anyhow::bail!(
             "the answer failed its check over the envelope at the worst point printed; no answer can be trusted"
         );
@@ -37,7 +37,7 @@ pub fn refuse_unverified(status: Status) -> anyhow::Result<()> {
 }
 
 /// The answer of `query` as text in the chosen format, and whether it passed its check.
-fn advise(problem: &ProblemArgs, query: Query, margin: Option<f64>) -> anyhow::Result<(String, Status)> {
+fn advise(problem: &ProblemArgs, query: Query, margin: Option<f64>) -> anyhow::Result<(String, AdviceStatus)> {
     let spec = problem.load_spec()?;
     spec.refuse_overrides_of_axes(&problem.overrides, &["envelope"])?;
     let answer = advice::advise(&spec, query, margin, "--margin")?;
@@ -50,11 +50,11 @@ fn advise(problem: &ProblemArgs, query: Query, margin: Option<f64>) -> anyhow::R
 }
 
 /// The least damping as text in the chosen format, and whether it passed its check.
-pub fn min_damping(args: &MinDampingArgs) -> anyhow::Result<(String, Status)> {
+pub fn min_damping(args: &MinDampingArgs) -> anyhow::Result<(String, AdviceStatus)> {
     advise(&args.problem, Query::MinDamping, args.margin)
 }
 
 /// The cheapest change as text in the chosen format, and whether it passed its check.
-pub fn design(args: &DesignArgs) -> anyhow::Result<(String, Status)> {
+pub fn design(args: &DesignArgs) -> anyhow::Result<(String, AdviceStatus)> {
     advise(&args.problem, Query::Design, args.margin)
 }

@@ -11,8 +11,7 @@ use anyhow::Context;
 use stickslip::commands::advice::Query;
 use stickslip::commands::identify;
 use stickslip::io::files;
-use stickslip::query;
-use stickslip::query::advisor::Status;
+use stickslip::query::advisor::AdviceStatus;
 use stickslip::report;
 
 use super::shared::{ProblemArgs, Verbosity};
@@ -55,13 +54,13 @@ impl From<Then> for Query {
 
 /// The identification (and the follow-up query's answer) as text, with the
 /// follow-up's status when there is one; writes `--out`.
-pub fn identify(args: &IdentifyArgs, verbosity: Verbosity) -> anyhow::Result<(String, Option<Status>)> {
+pub fn identify(args: &IdentifyArgs, verbosity: Verbosity) -> anyhow::Result<(String, Option<AdviceStatus>)> {
     let spec = args.problem.load_spec()?;
     let base = args.problem.file.parent().unwrap_or(Path::new(""));
     if let Some(file) = spec.measurement.as_ref().and_then(|m| m.file.as_ref()) {
         files::protect_input(&base.join(file));
     }
-    let answer = query::identify::identify(&spec, base)?;
+    let answer = stickslip::identify::identify(&spec, base)?;
     let follow_up = match args.then {
         Some(then) => {
             let query = Query::from(then);

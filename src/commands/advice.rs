@@ -6,7 +6,7 @@ use crate::error::{Error, InputError};
 use crate::problem::spec::ProblemSpec;
 use crate::query::advisor::design::DesignAnswer;
 use crate::query::advisor::min_damping::MinDamping;
-use crate::query::advisor::{Advisor, Status};
+use crate::query::advisor::{AdviceStatus, Advisor};
 use crate::report::advice;
 
 /// An advisor query.
@@ -39,7 +39,7 @@ pub enum Advice {
 
 impl Advice {
     /// Whether the answer passed its check over the envelope.
-    pub fn status(&self) -> Status {
+    pub fn status(&self) -> AdviceStatus {
         match self {
             Advice::MinDamping(a, _) => a.status,
             Advice::Design(a, _) => a.status,

@@ -1,4 +1,4 @@
-//! `identify`: the fit (in [`crate::query::identify`]), a query run on the
+//! `identify`: the fit (in [`crate::identify`]), a query run on the
 //! identified model in the same call, their JSON together, and the fit's files.
 
 use std::path::Path;
@@ -7,15 +7,15 @@ use serde_json::Value;
 
 use crate::commands::advice::{self, Advice, Query};
 use crate::error::Error;
+use crate::identify::{record, FitStatus, Identification};
 use crate::problem::measurement::Measurement;
 use crate::problem::spec::ProblemSpec;
 use crate::query::advisor::Advisor;
-use crate::query::identify::{record, Identification, Status};
 use crate::report;
 
 /// `query` on the identified model of `answer`, which must have converged.
 pub fn then(answer: &Identification, query: Query) -> Result<Advice, Error> {
-    if answer.status != Status::Converged {
+    if answer.status != FitStatus::Converged {
         return Err(Error::NoAnswer(format!(
             "the identification is {}{}, so there is no identified model to run it on",
             answer.status.name(),
@@ -52,7 +52,7 @@ pub fn files(
     answer: &Identification,
     source: &str,
 ) -> Result<Vec<(String, Vec<u8>)>, Error> {
-    if answer.status == Status::NotIdentifiable {
+    if answer.status == FitStatus::NotIdentifiable {
         return Ok(Vec::new());
     }
     let mut files = vec![(

@@ -697,7 +697,7 @@ fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>)
         Some((derivatives, friction_of)),
     ) = (p.friction.law(), lugre_system(design))
     else {
-        return Err(Error::Numerical("run_lugre needs the LuGre law".into()));
+        return Err(Error::Internal("run_lugre needs the LuGre law".into()));
     };
     let fs = p.friction.static_force();
     let scales = [fs / p.k, p.u, fs / sigma0];

@@ -429,7 +429,7 @@ impl Table {
             .map(|(key, column)| self.index(key, column))
             .collect::<Result<Vec<_>, _>>()?;
         if self.rows.len() < MIN_SAMPLES {
-            return Err(Error::Syntax {
+            return Err(Error::Measurement {
                 origin: self.path.display().to_string(),
                 message: format!(
                     "{} data rows: must have at least {MIN_SAMPLES} samples to identify from",
@@ -452,7 +452,7 @@ impl Table {
     /// fit (a friction curve's constant force is Coulomb friction, and is kept).
     fn refuse_uninformative(&self, column: &str, values: &[f64]) -> Result<(), Error> {
         if values.windows(2).all(|w| w[0] == w[1]) {
-            return Err(Error::Syntax {
+            return Err(Error::Measurement {
                 origin: self.path.display().to_string(),
                 message: format!(
                     "column \"{column}\" holds {} in every one of its {} rows: a constant signal carries nothing to \

@@ -161,7 +161,7 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
     }
     if (spec.measurement.is_some() || spec.identify.is_some()) && design.is_some() {
         // What identify fits, and within which bounds (the record itself is read by identify).
-        match crate::query::identify::Parameters::of(spec, &crate::query::identify::parameters::DEFAULT_FIT) {
+        match crate::identify::Parameters::of(spec, &crate::identify::parameters::DEFAULT_FIT) {
             Ok(p) => summary.push(format!(
                 "{} to identify",
                 count(p.paths().len(), "parameter", "parameters")

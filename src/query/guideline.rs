@@ -29,7 +29,7 @@ use crate::problem::spec::{AdvisorSpec, CostModel, VarySpec};
 use crate::problem::tables::{distinct_numbers, dotted_leaves, interval_for};
 use crate::query::advisor::design::DesignAnswer;
 use crate::query::advisor::min_damping::MinDamping;
-use crate::query::advisor::{Advisor, Status};
+use crate::query::advisor::{AdviceStatus, Advisor};
 use crate::query::safe_region::{
     boundary_2d, chart_friction_drop, critical_damping_ratio, universal_chart, AxisRange, Boundary2d,
 };
@@ -671,7 +671,7 @@ impl Guideline {
         claims.push(Claim {
             claim: "Damping alone can remove stick-slip when nothing else may change.",
             shows: match min_damping.status {
-                Status::Optimal => format!(
+                AdviceStatus::Optimal => format!(
                     "a damping ratio above {} (c = {} N·s/m) removes stick-slip{}{}",
                     n(min_damping.damping_ratio),
                     n(min_damping.damping),
@@ -689,7 +689,7 @@ impl Guideline {
                         )
                     }
                 ),
-                Status::Unverified => format!(
+                AdviceStatus::Unverified => format!(
                     "the least damping found (ζ = {}) failed its check over the envelope",
                     n(min_damping.damping_ratio)
                 ),
@@ -702,7 +702,7 @@ impl Guideline {
                     n(advisor.max_damping_ratio)
                 ),
             },
-            verdict: if min_damping.status == Status::Optimal {
+            verdict: if min_damping.status == AdviceStatus::Optimal {
                 Verdict::Holds
             } else {
                 Verdict::DoesNotHold

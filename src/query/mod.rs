@@ -9,7 +9,6 @@ pub mod compare;
 pub mod envelope;
 pub mod figures;
 pub mod guideline;
-pub mod identify;
 pub mod margin;
 pub mod safe_region;
 pub mod shard;

@@ -301,7 +301,7 @@ impl Workers {
         }
         let pool = builder
             .build()
-            .map_err(|e| Error::Numerical(format!("no thread pool: {e}")))?;
+            .map_err(|e| Error::Internal(format!("no thread pool: {e}")))?;
         Ok(Workers { pool })
     }
 

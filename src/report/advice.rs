@@ -7,7 +7,7 @@ use crate::problem::spec::Criterion;
 use crate::query::advisor::design::{Change, DesignAnswer};
 use crate::query::advisor::min_damping::MinDamping;
 use crate::query::advisor::sticking::{Branch, Sticking};
-use crate::query::advisor::{Checked, DesignObjective, Status};
+use crate::query::advisor::{AdviceStatus, Checked, DesignObjective};
 use crate::query::envelope::WorstPoint;
 use crate::query::safe_region::AxisRange;
 use crate::report::{format_significant, metrics_json_value, table::metrics_lines, CSV_DIGITS};
@@ -30,13 +30,13 @@ fn unchanged_text(unchanged: &[&Change]) -> String {
     format!("  (unchanged: {})\n", list.join(", "))
 }
 
-fn status_name(status: Status) -> &'static str {
+fn status_name(status: AdviceStatus) -> &'static str {
     match status {
-        Status::Optimal => "optimal",
-        Status::Infeasible => "infeasible",
-        Status::MaxIterations => "max_iterations",
-        Status::Unverified => "unverified",
-        Status::LeastBad => "least_bad",
+        AdviceStatus::Optimal => "optimal",
+        AdviceStatus::Infeasible => "infeasible",
+        AdviceStatus::MaxIterations => "max_iterations",
+        AdviceStatus::Unverified => "unverified",
+        AdviceStatus::LeastBad => "least_bad",
     }
 }
 
@@ -322,33 +322,33 @@ pub fn min_damping_table(answer: &MinDamping, target: f64) -> String {
         .as_ref()
         .and_then(|s| s.limit.map(|l| (l, s.branch, s.below_floor)));
     let verdict = match answer.status {
-        Status::Optimal if limit.is_some_and(|(_, b, _)| b == Branch::Tolerable) => format!(
+        AdviceStatus::Optimal if limit.is_some_and(|(_, b, _)| b == Branch::Tolerable) => format!(
             "least damping with every steady stick at most {} s (tolerable stick-slip)",
             format_significant(limit.map_or(f64::NAN, |l| l.0), 6)
         ),
-        Status::Optimal if limit.is_some_and(|(_, _, below)| below) => format!(
+        AdviceStatus::Optimal if limit.is_some_and(|(_, _, below)| below) => format!(
             "the sticking-time limit {} s is below the floor ΔF/(k u), so only removal meets it;\n\
              stick-slip vanishes for any damping above",
             format_significant(limit.map_or(f64::NAN, |l| l.0), 6)
         ),
-        Status::Optimal if limit.is_some() => format!(
+        AdviceStatus::Optimal if limit.is_some() => format!(
             "least damping meeting the sticking-time limit {} s: stick-slip vanishes for any damping above",
             format_significant(limit.map_or(f64::NAN, |l| l.0), 6)
         ),
-        Status::Optimal if target == 0.0 && steady => {
+        AdviceStatus::Optimal if target == 0.0 && steady => {
             "stick-slip vanishes and steady sliding is stable for any damping above".to_string()
         }
-        Status::Optimal if target == 0.0 => "stick-slip vanishes for any damping above".to_string(),
-        Status::Optimal => format!(
+        AdviceStatus::Optimal if target == 0.0 => "stick-slip vanishes for any damping above".to_string(),
+        AdviceStatus::Optimal => format!(
             "least damping with a velocity margin ≥ {}{}",
             format_significant(target, 6),
             if steady { " and stable steady sliding" } else { "" }
         ),
-        Status::Infeasible | Status::LeastBad => {
+        AdviceStatus::Infeasible | AdviceStatus::LeastBad => {
             "no damping within the bound meets the requirement; at the bound".to_string()
         }
-        Status::MaxIterations => "search stopped at its iteration limit at".to_string(),
-        Status::Unverified => {
+        AdviceStatus::MaxIterations => "search stopped at its iteration limit at".to_string(),
+        AdviceStatus::Unverified => {
             "UNVERIFIED: the search's answer misses the requirement at the worst point below".to_string()
         }
     };
@@ -371,7 +371,7 @@ pub fn min_damping_table(answer: &MinDamping, target: f64) -> String {
         mode_text(&answer.worst_point, answer.criterion),
         min_damping_criterion(answer),
         checked_text(&answer.checked),
-        if answer.status == Status::Infeasible {
+        if answer.status == AdviceStatus::Infeasible {
             infeasible_hint(answer, target)
         } else {
             String::new()

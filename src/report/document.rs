@@ -14,7 +14,7 @@ use crate::model::friction::FrictionModel;
 use crate::numerics::format::format_significant;
 use crate::problem::fields::Field;
 use crate::problem::spec::CostModel;
-use crate::query::advisor::Status;
+use crate::query::advisor::AdviceStatus;
 use crate::query::guideline::{Guideline, Verdict};
 use crate::report::plot;
 use crate::report::{metric_text, MetricStyle};
@@ -234,7 +234,7 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
     });
     let md = &g.min_damping;
     b.push(Block::Paragraph(match md.status {
-        Status::Optimal => format!(
+        AdviceStatus::Optimal => format!(
             "Stick-slip vanishes{} for a damping ratio above ζ = {} (c = {} N·s/m){}, with a velocity margin of at least {}.",
             if md.criterion == crate::problem::spec::Criterion::SteadySliding {
                 " and steady sliding is stable"
@@ -250,7 +250,7 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
             },
             n(g.margin_target)
         ),
-        Status::Unverified => format!(
+        AdviceStatus::Unverified => format!(
             "The least damping found, ζ = {}, failed its check over the envelope: at {} the velocity margin is {}.",
             format_significant(md.damping_ratio, 7),
             md.worst_point
@@ -299,7 +299,7 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
                 .map(|(r, cells)| {
                     let mut row = vec![n(*r)];
                     row.extend(cells.iter().map(|c| match c.status {
-                        Status::Optimal => format_significant(c.damping_ratio, 5),
+                        AdviceStatus::Optimal => format_significant(c.damping_ratio, 5),
                         _ => format!("> {}", n(c.damping_ratio)),
                     }));
                     row
@@ -385,7 +385,7 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
         },
     )));
     let mut rows = Vec::new();
-    if r.status == Status::Optimal {
+    if r.status == AdviceStatus::Optimal {
         let changed: Vec<String> = r
             .changes
             .iter()
@@ -403,10 +403,10 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
         rows.push(vec![
             format!("{} alone", a.param),
             match a.status {
-                Status::Optimal => format!("to {}", n(a.new)),
+                AdviceStatus::Optimal => format!("to {}", n(a.new)),
                 _ => format!("not enough within bounds (best {})", n(a.new)),
             },
-            if a.status == Status::Optimal {
+            if a.status == AdviceStatus::Optimal {
                 n(a.cost)
             } else {
                 "—".into()

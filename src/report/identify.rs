@@ -4,8 +4,8 @@
 use serde_json::{json, Map, Value};
 
 use crate::error::Error;
-use crate::query::identify::record::FittedRecord;
-use crate::query::identify::{Identification, SideFit};
+use crate::identify::record::FittedRecord;
+use crate::identify::{Identification, SideFit};
 use crate::report::{format_significant, metrics_json_value, table::metrics_lines, CSV_DIGITS};
 
 fn path_map(pairs: &[(String, f64)]) -> Value {
@@ -177,7 +177,8 @@ fn kind_text(kind: &str) -> &str {
 
 /// The identified problem as a TOML file, with a header saying where it came from.
 pub fn identified_toml(answer: &Identification, source: &str) -> Result<String, Error> {
-    let body = toml::to_string(&answer.identified).map_err(|e| Error::Numerical(format!("identified problem: {e}")))?;
+    let body = toml::to_string(&answer.identified)
+        .map_err(|e| Error::Internal(format!("the identified problem does not serialise as TOML: {e}")))?;
     let fitted: Vec<String> = answer
         .parameters
         .iter()

@@ -312,7 +312,7 @@ impl ParquetRows<'_> {
     pub fn push(&mut self, values: &[f64], metrics: &Metrics) -> Result<(), Error> {
         let b = &mut self.buffers;
         if values.len() != b.parameters.len() {
-            return Err(Error::Numerical(format!(
+            return Err(Error::Internal(format!(
                 "a row of {} parameter values for the {} parameter columns of {}",
                 values.len(),
                 b.parameters.len(),

@@ -966,10 +966,7 @@ pub(crate) fn trend_svg(trend: &Trend, current: f64) -> Result<String, String> {
 
 /// Measured and fitted signals of an identified record against time, each in
 /// its panel with its residual (measured − fitted) in a narrower panel below.
-pub fn identification_svg(
-    title: &str,
-    record: &crate::query::identify::record::FittedRecord,
-) -> Result<String, String> {
+pub fn identification_svg(title: &str, record: &crate::identify::record::FittedRecord) -> Result<String, String> {
     const MOST_POINTS: usize = 4000;
     let n = record.signals.len().max(1);
     let mut svg = String::new();

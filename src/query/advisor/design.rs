@@ -15,7 +15,7 @@ use crate::query::envelope::WorstPoint;
 use crate::query::margin::central_differences;
 
 use crate::query::advisor::sticking::{Branch, Sticking};
-use crate::query::advisor::{Advisor, Checkable, Checked, DesignObjective, Status};
+use crate::query::advisor::{AdviceStatus, Advisor, Checkable, Checked, DesignObjective};
 
 checkable!(DesignAnswer);
 
@@ -40,7 +40,7 @@ pub struct Alternative {
     /// The parameter's path.
     pub param: &'static str,
     /// Whether changing it alone reaches the margin within its bounds.
-    pub status: Status,
+    pub status: AdviceStatus,
     /// The value that reaches the margin (or the bound with the best margin when infeasible).
     pub new: f64,
     /// The cost of the change (as [`Variable::cost_of`](crate::query::advisor::Variable::cost_of)).
@@ -53,7 +53,7 @@ pub struct Alternative {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DesignAnswer {
     /// Whether a change was found and passed its check.
-    pub status: Status,
+    pub status: AdviceStatus,
     /// What the design had to achieve.
     pub criterion: Criterion,
     /// How the answer was checked.
@@ -368,8 +368,8 @@ impl Advisor {
             }
         }
         let (status, p) = match best {
-            Some((p, _)) => (Status::Optimal, p),
-            None => (Status::Infeasible, best_infeasible.0),
+            Some((p, _)) => (AdviceStatus::Optimal, p),
+            None => (AdviceStatus::Infeasible, best_infeasible.0),
         };
         Ok(Alternative {
             param: v.field.path(),
@@ -401,11 +401,11 @@ impl Advisor {
         // search's optimum is never costlier than removal's; removal is the
         // fallback where that search fails (a limit below the floor, where
         // the constraint jumps at the stick-slip boundary).
-        if self.max_sticking_time.is_some() && answer.status != Status::Optimal {
+        if self.max_sticking_time.is_some() && answer.status != AdviceStatus::Optimal {
             let mut removal = self.clone();
             removal.max_sticking_time = None;
             let by_removal = removal.verified(Advisor::design_once, |answer| answer.scenario)?;
-            let found = |a: &DesignAnswer| matches!(a.status, Status::Optimal | Status::MaxIterations);
+            let found = |a: &DesignAnswer| matches!(a.status, AdviceStatus::Optimal | AdviceStatus::MaxIterations);
             if found(&by_removal) && (!found(&answer) || by_removal.cost < answer.cost) {
                 answer = by_removal;
             }
@@ -414,16 +414,16 @@ impl Advisor {
             answer.sticking = self.sticking_of(&answer.scenario)?;
             if answer.sticking.as_ref().is_some_and(|s| s.branch == Branch::TooLong) {
                 // The re-simulation found a stick the check did not: nothing to trust.
-                answer.status = Status::Unverified;
+                answer.status = AdviceStatus::Unverified;
             }
             return Ok(answer);
         }
-        if matches!(answer.status, Status::Optimal | Status::MaxIterations) {
+        if matches!(answer.status, AdviceStatus::Optimal | AdviceStatus::MaxIterations) {
             // Found, but over the budget.
-            answer.status = Status::Infeasible;
+            answer.status = AdviceStatus::Infeasible;
         }
         answer.sticking = self.sticking_of(&answer.scenario)?;
-        if answer.status == Status::Infeasible {
+        if answer.status == AdviceStatus::Infeasible {
             answer.least_bad = self.least_bad()?.map(Box::new);
         }
         Ok(answer)
@@ -440,7 +440,7 @@ impl Advisor {
         let Some((y, searched)) = self.least_sticking()? else {
             return Ok(None);
         };
-        let mut answer = self.answer_at(&y, Status::LeastBad, Vec::new(), 0)?;
+        let mut answer = self.answer_at(&y, AdviceStatus::LeastBad, Vec::new(), 0)?;
         answer.required_margin = None;
         let sticking = self.sticking_of(&answer.scenario)?.expect("a stiction design");
         answer.checked = Checked {
@@ -448,7 +448,7 @@ impl Advisor {
             rounds: 1,
         };
         if sticking.sticking_time > searched * (1.0 + 1e-9) + 1e-15 {
-            answer.status = Status::Unverified;
+            answer.status = AdviceStatus::Unverified;
         }
         answer.objective = DesignObjective::StickingTime;
         answer.sticking = Some(sticking);
@@ -471,7 +471,7 @@ impl Advisor {
             if found_within(&answer, self) {
                 answer.sticking = self.sticking_of(&answer.scenario)?;
                 if answer.sticking.as_ref().is_some_and(|s| s.sticking_time > 0.0) {
-                    answer.status = Status::Unverified;
+                    answer.status = AdviceStatus::Unverified;
                 }
                 return Ok(answer);
             }
@@ -482,15 +482,15 @@ impl Advisor {
         match self.least_bad()? {
             Some(mut answer) => {
                 // The objective's answer is the least worst-case sticking time itself.
-                if answer.status == Status::LeastBad {
-                    answer.status = Status::Optimal;
+                if answer.status == AdviceStatus::LeastBad {
+                    answer.status = AdviceStatus::Optimal;
                 }
                 answer.alternatives = removal.alternatives;
                 answer.iterations = removal.iterations;
                 Ok(answer)
             }
             None => {
-                removal.status = Status::Infeasible;
+                removal.status = AdviceStatus::Infeasible;
                 removal.sticking = self.sticking_of(&removal.scenario)?;
                 Ok(removal)
             }
@@ -505,12 +505,12 @@ impl Advisor {
             .map(|i| self.alternative(i))
             .collect::<Result<_, _>>()?;
         alternatives.sort_by(|a, b| {
-            (a.status != Status::Optimal)
-                .cmp(&(b.status != Status::Optimal))
+            (a.status != AdviceStatus::Optimal)
+                .cmp(&(b.status != AdviceStatus::Optimal))
                 .then(a.cost.total_cmp(&b.cost))
         });
         let start = self.search_start();
-        let best_alternative = alternatives.iter().find(|a| a.status == Status::Optimal);
+        let best_alternative = alternatives.iter().find(|a| a.status == AdviceStatus::Optimal);
         // The start with the best one-parameter change made.
         let with_best = |alternative: &Alternative| -> Vec<f64> {
             let mut y = start.clone();
@@ -549,12 +549,12 @@ impl Advisor {
             Some((y, _, _, converged)) => (
                 y,
                 if converged {
-                    Status::Optimal
+                    AdviceStatus::Optimal
                 } else {
-                    Status::MaxIterations
+                    AdviceStatus::MaxIterations
                 },
             ),
-            None => (self.most_margin(&start)?, Status::Infeasible),
+            None => (self.most_margin(&start)?, AdviceStatus::Infeasible),
         };
         self.answer_at(&y, status, alternatives, iterations)
     }
@@ -563,7 +563,7 @@ impl Advisor {
     fn answer_at(
         &self,
         y: &[f64],
-        status: Status,
+        status: AdviceStatus,
         alternatives: Vec<Alternative>,
         iterations: u32,
     ) -> Result<DesignAnswer, Error> {
@@ -642,5 +642,5 @@ impl Advisor {
 
 /// Whether an answer was found (and checked) within the budget.
 fn found_within(answer: &DesignAnswer, advisor: &Advisor) -> bool {
-    matches!(answer.status, Status::Optimal | Status::MaxIterations) && advisor.affordable(answer.cost)
+    matches!(answer.status, AdviceStatus::Optimal | AdviceStatus::MaxIterations) && advisor.affordable(answer.cost)
 }

@@ -11,7 +11,7 @@ use crate::problem::spec::Criterion;
 use crate::query::envelope::{Verification, WorstPoint};
 
 use crate::query::advisor::sticking::Sticking;
-use crate::query::advisor::{Advisor, Checkable, Checked, Status, CHECK_ROUNDS};
+use crate::query::advisor::{AdviceStatus, Advisor, Checkable, Checked, CHECK_ROUNDS};
 
 checkable!(MinDamping);
 
@@ -19,7 +19,7 @@ checkable!(MinDamping);
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MinDamping {
     /// Whether the least damping was found and passed its check.
-    pub status: Status,
+    pub status: AdviceStatus,
     /// The form of the damping held over the envelope: [`Field::DampingRatio`]
     /// or [`Field::Damping`], as the problem gives it. Where the envelope varies
     /// the mass or stiffness, only this form is valid over all of it.
@@ -69,14 +69,14 @@ impl Advisor {
     pub fn min_damping(&self) -> Result<MinDamping, Error> {
         let mut answer = self.min_damping_checked()?;
         answer.sticking = self.sticking_of(&self.with_damping(answer.searched_value()))?;
-        if answer.status == Status::Optimal
+        if answer.status == AdviceStatus::Optimal
             && answer
                 .sticking
                 .as_ref()
                 .is_some_and(|s| s.branch == crate::query::advisor::sticking::Branch::TooLong)
         {
             // The re-simulation found a stick the check did not: nothing to trust.
-            answer.status = Status::Unverified;
+            answer.status = AdviceStatus::Unverified;
         }
         Ok(answer)
     }
@@ -97,11 +97,11 @@ impl Advisor {
         let answer = self.verified(Advisor::min_damping_once, |answer| {
             self.with_damping(answer.searched_value())
         })?;
-        if answer.status == Status::Unverified {
+        if answer.status == AdviceStatus::Unverified {
             return self.min_damping_by_checks(answer);
         }
         let mut answer = answer;
-        if answer.status == Status::Infeasible
+        if answer.status == AdviceStatus::Infeasible
             && self.base.design.friction.model.unwrap_or_default() == FrictionModel::Stiction
         {
             let (per_ratio, _) = self.damping_scales()?;
@@ -133,7 +133,7 @@ impl Advisor {
     }
 
     /// A min-damping answer at `v` (in the searched field's unit).
-    fn damping_answer(&self, status: Status, v: f64, worst: WorstPoint) -> Result<MinDamping, Error> {
+    fn damping_answer(&self, status: AdviceStatus, v: f64, worst: WorstPoint) -> Result<MinDamping, Error> {
         let (per_ratio, coefficient_per_ratio) = self.damping_scales()?;
         let ratio = v / per_ratio;
         let field = self.damping_field();
@@ -170,14 +170,14 @@ impl Advisor {
         let at = |v: f64| self.worst(&self.with_damping(v));
         let at_zero = at(0.0)?;
         if self.accepts(&at_zero) {
-            return self.damping_answer(Status::Optimal, 0.0, at_zero);
+            return self.damping_answer(AdviceStatus::Optimal, 0.0, at_zero);
         }
         let at_hi = at(hi)?;
         if !self.meets(at_hi.value - self.target) {
-            return self.damping_answer(Status::Infeasible, hi, at_hi);
+            return self.damping_answer(AdviceStatus::Infeasible, hi, at_hi);
         }
         let v = least_meeting::<Error>(|v| Ok(self.meets(at(v)?.value - self.target)), 0.0, hi)?;
-        self.damping_answer(Status::Optimal, v, at(v)?)
+        self.damping_answer(AdviceStatus::Optimal, v, at(v)?)
     }
 
     /// The least damping ratio above the bound `hi` (in the searched field's
@@ -212,7 +212,7 @@ impl Advisor {
         let at_hi = check(hi)?;
         count(&at_hi);
         let (status, v, worst) = if !self.accepts(&at_hi.worst) {
-            (Status::Infeasible, hi, at_hi.worst)
+            (AdviceStatus::Infeasible, hi, at_hi.worst)
         } else {
             let v = least_meeting::<Error>(
                 |v| {
@@ -225,7 +225,7 @@ impl Advisor {
             )?;
             let last = check(v)?;
             count(&last);
-            (Status::Optimal, v, last.worst)
+            (AdviceStatus::Optimal, v, last.worst)
         };
         let mut answer = self.damping_answer(status, v, worst)?;
         answer.checked = Checked {

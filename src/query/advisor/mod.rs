@@ -52,7 +52,7 @@ use crate::query::envelope::{Envelope, Objective, WorstPoint};
 /// A result's status: outcomes, not errors.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
-pub enum Status {
+pub enum AdviceStatus {
     /// The margin is reached; for `design`, at a KKT point of least cost.
     Optimal,
     /// No change within the bounds reaches the margin.
@@ -522,7 +522,7 @@ impl Advisor {
         for round in 1..=CHECK_ROUNDS {
             crate::numerics::cancel::check()?;
             let mut answer = query(&advisor)?;
-            if !matches!(answer.status(), Status::Optimal | Status::MaxIterations) {
+            if !matches!(answer.status(), AdviceStatus::Optimal | AdviceStatus::MaxIterations) {
                 answer.record(
                     Checked {
                         points: 0,
@@ -587,7 +587,7 @@ impl Advisor {
 /// What [`Advisor::verified`] needs of an answer: its status, and where to
 /// record how it was checked.
 trait Checkable {
-    fn status(&self) -> Status;
+    fn status(&self) -> AdviceStatus;
     /// Record the check; one that failed makes the answer `unverified`, with
     /// the point where it failed as its worst point.
     fn record(&mut self, checked: Checked, failed: Option<WorstPoint>);
@@ -596,13 +596,13 @@ trait Checkable {
 macro_rules! checkable {
     ($answer:ty) => {
         impl Checkable for $answer {
-            fn status(&self) -> Status {
+            fn status(&self) -> AdviceStatus {
                 self.status
             }
             fn record(&mut self, checked: Checked, failed: Option<WorstPoint>) {
                 self.checked = checked;
                 if let Some(worst) = failed {
-                    self.status = Status::Unverified;
+                    self.status = AdviceStatus::Unverified;
                     self.margin = worst.margin;
                     self.worst_point = worst;
                 }

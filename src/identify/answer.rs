@@ -10,7 +10,7 @@ use crate::problem::spec::ProblemSpec;
 /// How an identification ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
-pub enum Status {
+pub enum FitStatus {
     /// The fit reached a minimum (or the equations were solved) and every
     /// fitted parameter is determined by the data.
     Converged,
@@ -24,14 +24,14 @@ pub enum Status {
     PoorFit,
 }
 
-impl Status {
+impl FitStatus {
     /// Its name in output.
     pub fn name(self) -> &'static str {
         match self {
-            Status::Converged => "converged",
-            Status::MaxIterations => "max_iterations",
-            Status::NotIdentifiable => "not_identifiable",
-            Status::PoorFit => "poor_fit",
+            FitStatus::Converged => "converged",
+            FitStatus::MaxIterations => "max_iterations",
+            FitStatus::NotIdentifiable => "not_identifiable",
+            FitStatus::PoorFit => "poor_fit",
         }
     }
 }
@@ -66,7 +66,7 @@ pub struct Identification {
     /// `record`, `curve` or `summary`: which measurement was identified.
     pub kind: &'static str,
     /// How it ended.
-    pub status: Status,
+    pub status: FitStatus,
     /// Why the parameters are not identifiable, or another note on the status.
     pub reason: Option<String>,
     /// Each fitted path with its value, in the order of `identify.fit`.

@@ -35,14 +35,14 @@ use std::cell::Cell;
 
 use crate::engine::exact::Motion;
 use crate::error::{Error, InputError};
+use crate::identify::answer::{metrics_of, FitStatus, Identification, SignalResidual};
+use crate::identify::parameters::Parameters;
 use crate::model::friction::FrictionModel;
 use crate::numerics::format::format_significant;
 use crate::numerics::least_squares::{conditioning, jacobian, Residuals, Setup};
 use crate::numerics::roots::{brent_root, least_meeting, Failure};
 use crate::problem::measurement::CycleSummary;
 use crate::problem::spec::ProblemSpec;
-use crate::query::identify::answer::{metrics_of, Identification, SignalResidual, Status};
-use crate::query::identify::parameters::Parameters;
 
 /// What a summary solves for when `identify.fit` is absent.
 pub const SUMMARY_FIT: [&str; 2] = ["friction.static_force", "system.damping"];
@@ -287,12 +287,12 @@ pub(crate) fn identify_summary(spec: &ProblemSpec, summary: &CycleSummary) -> Re
         .map(|j| conditioning(&j).condition)
         .unwrap_or(f64::INFINITY);
     let mut notes = Vec::new();
-    let mut status = Status::Converged;
+    let mut status = FitStatus::Converged;
     // On a bound (a damping of 0) the cycle's first derivatives may vanish
     // while the solution is still unique: the scans found it, the check holds.
     let on_bound = (0..2).any(|i| solution[i] <= parameters.lower()[i] || solution[i] >= parameters.upper()[i]);
     if (condition.is_nan() || condition > CONDITION_LIMIT) && !on_bound {
-        status = Status::NotIdentifiable;
+        status = FitStatus::NotIdentifiable;
         notes.push(format!(
             "the period and the sticking time do not determine {} and {} separately (condition number {}); \
              only a combination of them is fixed",
@@ -330,8 +330,8 @@ pub(crate) fn identify_summary(spec: &ProblemSpec, summary: &CycleSummary) -> Re
         let off = (predicted - measured).abs();
         if off.is_nan() || off > PEAK_VELOCITY_TOLERANCE * measured {
             // Two numbers fix the design; a third that it does not have is not reproduced.
-            if status == Status::Converged {
-                status = Status::PoorFit;
+            if status == FitStatus::Converged {
+                status = FitStatus::PoorFit;
             }
             notes.push(format!(
                 "measurement.peak_velocity = {} m/s, but the design with this period and sticking time peaks at {} m/s: \
@@ -342,7 +342,7 @@ pub(crate) fn identify_summary(spec: &ProblemSpec, summary: &CycleSummary) -> Re
             ));
         }
     }
-    let not_identifiable = status == Status::NotIdentifiable;
+    let not_identifiable = status == FitStatus::NotIdentifiable;
     Ok(Identification {
         kind: "summary",
         status,

@@ -24,7 +24,7 @@ use crate::error::{Error, InputError};
 use crate::problem::measurement::Measurement;
 use crate::problem::spec::ProblemSpec;
 
-pub use answer::{Identification, SideFit, SignalResidual, Status};
+pub use answer::{FitStatus, Identification, SideFit, SignalResidual};
 pub use parameters::Parameters;
 
 /// Identify the model of `spec` from its `[measurement]`; a measurement file is

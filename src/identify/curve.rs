@@ -26,13 +26,13 @@
 //! to look at the sides, not a test of asymmetry).
 
 use crate::error::{Error, InputError};
+use crate::identify::answer::{metrics_of, statistics, FitStatus, Identification, SideFit, SignalResidual};
+use crate::identify::parameters::Parameters;
 use crate::model::friction::FrictionModel;
 use crate::numerics::format::format_significant;
 use crate::numerics::least_squares::{conditioning, covariance, jacobian, levenberg_marquardt, Residuals, Setup};
 use crate::problem::measurement::FrictionCurve;
 use crate::problem::spec::{IdentifySpec, ProblemSpec};
-use crate::query::identify::answer::{metrics_of, statistics, Identification, SideFit, SignalResidual, Status};
-use crate::query::identify::parameters::Parameters;
 
 /// Above this condition number of the Jacobian (unit columns) a fitted
 /// parameter counts as not determined by the curve.
@@ -567,13 +567,13 @@ pub(crate) fn identify_curve(spec: &ProblemSpec, curve: &FrictionCurve) -> Resul
 
     let status = if let Some(why) = &whole.undetermined {
         notes.insert(0, why.clone());
-        Status::NotIdentifiable
+        FitStatus::NotIdentifiable
     } else if whole.converged {
-        Status::Converged
+        FitStatus::Converged
     } else {
-        Status::MaxIterations
+        FitStatus::MaxIterations
     };
-    let (metrics, velocity_margin) = if status == Status::NotIdentifiable {
+    let (metrics, velocity_margin) = if status == FitStatus::NotIdentifiable {
         (None, None)
     } else {
         let (m, v) = metrics_of(&identified)?;

@@ -39,12 +39,12 @@ use crate::engine::method::{Engine, Method, SimulationSpec};
 use crate::engine::numerical::{self, EventKind};
 use crate::engine::trajectory::{Mode, Phase};
 use crate::error::{Error, InputError};
+use crate::identify::answer::{metrics_of, statistics, FitStatus, Identification, SignalResidual};
+use crate::identify::parameters::{Parameters, DEFAULT_FIT};
 use crate::model::design::Design;
 use crate::numerics::least_squares::{self, Residuals, Setup};
 use crate::problem::measurement::{SignalKind, TimeRecord, MIN_SAMPLES};
 use crate::problem::spec::ProblemSpec;
-use crate::query::identify::answer::{metrics_of, statistics, Identification, SignalResidual, Status};
-use crate::query::identify::parameters::{Parameters, DEFAULT_FIT};
 
 /// Largest condition number of the unit-column Jacobian at which every fitted
 /// parameter counts as determined by the data.
@@ -728,7 +728,7 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
     let force_noise = noise_level(&force);
     let origin = record.file.display().to_string();
     if features.range <= 10.0 * force_noise {
-        return Err(Error::Syntax {
+        return Err(Error::Measurement {
             origin,
             message: format!(
                 "no stick-slip in the record{}: its spring force varies by {} N, about its noise of {} N, as \
@@ -748,7 +748,7 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
         let identified = parameters.problem_with(parameters.start())?;
         Ok(Identification {
             kind: "record",
-            status: Status::NotIdentifiable,
+            status: FitStatus::NotIdentifiable,
             reason: Some(reason),
             parameters: parameters
                 .paths()
@@ -887,9 +887,9 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
     let jacobian = least_squares::jacobian(&fit, &q, &residuals, &setup, true)?;
     let n = parameters.paths().len();
     let mut status = if converged {
-        Status::Converged
+        FitStatus::Converged
     } else {
-        Status::MaxIterations
+        FitStatus::MaxIterations
     };
     let mut reason = None;
     let (mut standard_errors, mut correlation) = (Vec::new(), Vec::new());
@@ -897,7 +897,7 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
         Some(j) => {
             let conditioning = least_squares::conditioning(j);
             if conditioning.condition > MAX_CONDITION {
-                status = Status::NotIdentifiable;
+                status = FitStatus::NotIdentifiable;
                 let mut names: Vec<String> = conditioning
                     .weakest
                     .iter()
@@ -934,7 +934,7 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
             }
         }
         None => {
-            status = Status::NotIdentifiable;
+            status = FitStatus::NotIdentifiable;
             reason = Some(
                 "the fitted model has no derivative at the fitted values (it sits on the stick-slip boundary)".into(),
             );
@@ -943,7 +943,7 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
     // The check by a second route: a model that fits leaves the record's own noise,
     // which its second differences show without any model. A residual well above it
     // is a local minimum or the wrong friction model: a poor fit, not an identification.
-    if status != Status::NotIdentifiable {
+    if status != FitStatus::NotIdentifiable {
         let rms = fit.rms(&evaluation.fitted);
         for ((signal, raw), rms) in fit.signals.iter().zip(&window.signals).zip(&rms) {
             let (lo, hi) = raw
@@ -952,7 +952,7 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
             let allowed = (RESIDUAL_TO_NOISE * noise_level(&raw.values)).max(RESIDUAL_FLOOR * (hi - lo));
             if *rms > allowed {
-                status = Status::PoorFit;
+                status = FitStatus::PoorFit;
                 reason = Some(format!(
                     "the best fit found leaves an rms residual of {} {} in {}, above {} {} ({RESIDUAL_TO_NOISE} times \
                      the record's own noise): the record is not this model's motion at any parameters the fit \
@@ -976,8 +976,8 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
     // "6.2e-300 cycles").
     let cycles = (duration / period).floor();
     let cycles_used = if cycles.is_finite() { cycles as u64 } else { 0 };
-    if cycles_used == 0 && status != Status::NotIdentifiable {
-        status = Status::NotIdentifiable;
+    if cycles_used == 0 && status != FitStatus::NotIdentifiable {
+        status = FitStatus::NotIdentifiable;
         reason = Some(format!(
             "the record's window spans {} s, less than one period of the fitted model ({} s): no whole \
              stick-slip cycle of it is in the record (check the time column's unit)",
@@ -989,7 +989,7 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
     let values = &q[..n];
     let identified = parameters.problem_with(values)?;
     let (metrics, velocity_margin) = match status {
-        Status::NotIdentifiable => (None, None),
+        FitStatus::NotIdentifiable => (None, None),
         _ => {
             let (m, v) = metrics_of(&identified)?;
             (Some(m), Some(v))
