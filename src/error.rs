@@ -5,10 +5,16 @@
 use std::fmt;
 use std::path::PathBuf;
 
-/// A value that is not allowed, named by its path in the problem file.
+/// A value that is not allowed: where it came from, its name there, the value
+/// and what is allowed.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct InputError {
-    /// Problem-file path of the offending field, e.g. `system.mass`.
+    /// Where the value came from; a front end prefixes a problem field's error
+    /// with the file or the override that wrote it (`commands::message`).
+    pub place: Place,
+    /// The value's name where it came from: a problem-file path (`system.mass`,
+    /// `design.vary[1].min`, a derived quantity naming its fields), an option
+    /// (`--margin`, `threads`), an environment variable or a file's path.
     pub field: String,
     /// The value as given (or a short description such as `both given`).
     pub value: String,
@@ -16,14 +22,48 @@ pub struct InputError {
     pub allowed: String,
 }
 
+/// Where a bad value came from, set where it is read (never guessed from its name).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Place {
+    /// A field of the problem, or a quantity derived from the fields it names:
+    /// written by its file or by an override (`--set`, Python's `set=`), which
+    /// the front end tells from its list of overrides.
+    #[default]
+    Problem,
+    /// An option a front end takes beside the problem (`--margin`, `--out`,
+    /// Python's `threads=`), named as that front end spells it.
+    Option,
+    /// An environment variable (`SLURM_ARRAY_TASK_ID`).
+    Environment,
+    /// A file or directory named by the user, as the field (an output refused
+    /// for what it is, a shard's directory).
+    Path,
+}
+
 impl InputError {
-    /// The error for `field` holding `value`, with what is `allowed` there.
+    /// The error for the problem field `field` holding `value`, with what is `allowed` there.
     pub fn new(field: impl Into<String>, value: impl fmt::Display, allowed: impl Into<String>) -> Self {
+        InputError::at(Place::Problem, field, value, allowed)
+    }
+
+    /// The error for `field` of `place` holding `value`, with what is `allowed` there.
+    pub fn at(place: Place, field: impl Into<String>, value: impl fmt::Display, allowed: impl Into<String>) -> Self {
         InputError {
+            place,
             field: field.into(),
             value: readable_number(value.to_string()),
             allowed: allowed.into(),
         }
+    }
+
+    /// The error for the option `name` of a front end.
+    pub fn option(name: impl Into<String>, value: impl fmt::Display, allowed: impl Into<String>) -> Self {
+        InputError::at(Place::Option, name, value, allowed)
+    }
+
+    /// The error for a file or directory `path` named by the user.
+    pub fn path(path: impl Into<String>, value: impl fmt::Display, allowed: impl Into<String>) -> Self {
+        InputError::at(Place::Path, path, value, allowed)
     }
 }
 

@@ -19,7 +19,7 @@ static TEMPORARY: AtomicU64 = AtomicU64::new(0);
 /// Refuse an empty output path (it would mean the current directory).
 pub fn refuse_empty(dir: &Path) -> Result<(), Error> {
     if dir.as_os_str().is_empty() {
-        return Err(InputError::new("out", "\"\"", "a directory path (\".\" for the current directory)").into());
+        return Err(InputError::option("out", "\"\"", "a directory path (\".\" for the current directory)").into());
     }
     Ok(())
 }
@@ -30,7 +30,7 @@ pub fn write_into(dir: &Path, files: Vec<(String, Vec<u8>)>) -> Result<Vec<Strin
     match fs::symlink_metadata(dir) {
         Ok(m) if m.is_dir() => {}
         Ok(_) => {
-            return Err(InputError::new(
+            return Err(InputError::option(
                 "out",
                 dir.display(),
                 "a directory, new or existing (this is another kind of file)",
@@ -49,7 +49,7 @@ pub fn write_into(dir: &Path, files: Vec<(String, Vec<u8>)>) -> Result<Vec<Strin
                     "a link or a special file"
                 };
                 let allowed = format!("a new file or a regular file to replace ({} is {what})", path.display());
-                return Err(InputError::new("out", path.display(), allowed).into());
+                return Err(InputError::option("out", path.display(), allowed).into());
             }
         }
     }

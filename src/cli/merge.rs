@@ -45,7 +45,7 @@ pub fn merge(args: &MergeArgs, verbosity: Verbosity) -> anyhow::Result<()> {
     for dir in &args.shards {
         let shard = files::resolved(dir);
         if out.starts_with(&shard) || shard.starts_with(&out) {
-            return Err(Error::from(InputError::new(
+            return Err(Error::from(InputError::option(
                 "--out",
                 args.out.display(),
                 format!(

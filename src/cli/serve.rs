@@ -47,13 +47,18 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
             return Ok(());
         }
         let allowed = format!("a number of seconds from {} to {}", range.start(), range.end());
-        Err(Error::from(InputError::new(flag, value, allowed)).into())
+        Err(Error::from(InputError::option(flag, value, allowed)).into())
     };
     seconds("--timeout", args.timeout, 0.01..=3600.0)?;
     seconds("--read-timeout", args.read_timeout, 0.1..=600.0)?;
     let workers = args.workers.unwrap_or_else(serve::default_workers);
     if !(1..=1024).contains(&workers) {
-        return Err(Error::from(InputError::new("--workers", workers, "a whole number from 1 to 1024")).into());
+        return Err(Error::from(InputError::option(
+            "--workers",
+            workers,
+            "a whole number from 1 to 1024",
+        ))
+        .into());
     }
     let (problem, origin) = match &args.file {
         Some(path) => (read_problem(path)?, path.display().to_string()),
@@ -77,7 +82,7 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         let listener = tokio::net::TcpListener::bind((args.host, args.port))
             .await
             .map_err(|e| {
-                Error::from(InputError::new(
+                Error::from(InputError::option(
                     "--port",
                     args.port,
                     format!("a port free on {} ({e})", args.host),

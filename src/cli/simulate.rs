@@ -30,7 +30,7 @@ pub struct SimulateArgs {
 /// refused rather than filled with SVG bytes.
 fn refuse_other_than_svg(path: &Path) -> Result<(), Error> {
     match path.extension() {
-        Some(ext) if !ext.eq_ignore_ascii_case("svg") => Err(InputError::new(
+        Some(ext) if !ext.eq_ignore_ascii_case("svg") => Err(InputError::option(
             "--plot",
             path.display(),
             "a name ending in .svg, or one without an extension (the plot is written as SVG only)",

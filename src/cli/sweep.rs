@@ -71,7 +71,7 @@ impl Output {
 
 /// The error for `--format parquet` without `--out`.
 fn parquet_needs_out() -> Error {
-    Error::from(InputError::new(
+    Error::from(InputError::option(
         "--out",
         "missing",
         "a directory for --format parquet: it writes DIR/sweep.parquet (binary columns, not for standard output)",
@@ -89,7 +89,7 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
         SweepFormat::Json => Output::Rows(RowFormat::Json),
         SweepFormat::Parquet => Output::Parquet,
         SweepFormat::Table => {
-            return Err(Error::from(InputError::new(
+            return Err(Error::from(InputError::option(
                 "--format",
                 "table",
                 "csv, json or parquet (a sweep writes rows)",
@@ -106,7 +106,7 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
     };
     if let (None, Some(n)) = (shard, args.shards) {
         // Outside a job array no variable picks the part: running all of them is not what was asked.
-        return Err(Error::from(InputError::new(
+        return Err(Error::from(InputError::option(
             "--shards",
             n,
             "given inside a job array only (JOB_COMPLETION_INDEX or SLURM_ARRAY_TASK_ID set); use --shard K/N to run one part by hand",
@@ -132,10 +132,10 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
                 )
             }
         };
-        return Err(Error::from(InputError::new("--out", "missing", allowed)).into());
+        return Err(Error::from(InputError::option("--out", "missing", allowed)).into());
     }
     if args.plot && args.out.is_none() {
-        return Err(Error::from(InputError::new(
+        return Err(Error::from(InputError::option(
             "--out",
             "missing",
             "a directory for the figures of --plot",
@@ -143,13 +143,7 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
         .into());
     }
     // The library checks the count; the user wrote it as --threads.
-    let workers = Workers::new(args.threads).map_err(|e| match e {
-        Error::Input(e) if e.field == "threads" => Error::from(InputError {
-            field: "--threads".into(),
-            ..e
-        }),
-        e => e,
-    })?;
+    let workers = Workers::for_option(args.threads, "--threads")?;
     let total = sweep.grid().len();
     let range = shard.map_or(0..total, |s| s.range(total));
     {

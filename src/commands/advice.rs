@@ -2,7 +2,7 @@
 //! with a required margin given beside the problem (the CLI's `--margin`,
 //! Python's `margin=`) in place of the file's `design.margin`.
 
-use crate::error::{Error, InputError};
+use crate::error::Error;
 use crate::problem::spec::ProblemSpec;
 use crate::query::advisor::design::DesignAnswer;
 use crate::query::advisor::min_damping::MinDamping;
@@ -74,21 +74,7 @@ impl Advice {
 /// The advisor of `spec`, with `margin` (named `margin_name` in errors) in
 /// place of `design.margin` when given.
 pub fn advisor(spec: &ProblemSpec, margin: Option<f64>, margin_name: &str) -> Result<Advisor, Error> {
-    let mut spec = spec.clone();
-    if let Some(m) = margin {
-        spec.design.get_or_insert_with(Default::default).margin = Some(m);
-    }
-    Advisor::from_spec(&spec).map_err(|e| match margin {
-        // The value came from the caller, not the file: name the argument, and
-        // the number in the shortest form that reads back as it (`-1e-9`).
-        Some(m) if e.field == "design.margin" => InputError {
-            field: margin_name.into(),
-            value: format!("{m:?}"),
-            ..e
-        }
-        .into(),
-        _ => e.into(),
-    })
+    Ok(Advisor::with_margin(spec, margin.map(|m| (m, margin_name)))?)
 }
 
 /// The answer of `query` for `spec` ([`advisor`] with its margin).

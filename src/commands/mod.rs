@@ -19,11 +19,8 @@ pub mod guideline;
 pub mod identify;
 pub mod safe_region;
 
-use std::path::Path;
-
-use crate::error::Error;
+use crate::error::{Error, Place};
 use crate::problem::overrides::Override;
-use crate::problem::spec::SECTIONS;
 
 /// Where the bad value of `error` came from, as the prefix of its message: the
 /// problem file `file`, or the override that wrote the value
@@ -33,8 +30,8 @@ use crate::problem::spec::SECTIONS;
 pub fn origin(error: &Error, file: &str, overrides: &[Override]) -> Option<String> {
     let written = |path: &str| overrides.iter().rev().find(|o| o.path() == path);
     match error {
-        // Not a value of the problem (a flag, an environment variable, an output path).
-        Error::Input(e) if !is_problem_field(&e.field) => None,
+        // Not a value of the problem: an option, an environment variable, a path name themselves.
+        Error::Input(e) if e.place != Place::Problem => None,
         // Each field of the error (a derived quantity names several:
         // `system.damping_ratio, system.stiffness, system.mass`) from the
         // override that wrote it last, or from the file.
@@ -85,17 +82,4 @@ pub fn message(error: &Error, file: &str, overrides: &[Override]) -> String {
         cause = c.source();
     }
     text
-}
-
-/// Whether an error's field is a place in the problem file (`system.mass`,
-/// `design.vary[1].min`, `envelope corner`), not a flag (`--out`), an
-/// environment variable (`SLURM_ARRAY_TASK_ID`) or an output path.
-fn is_problem_field(field: &str) -> bool {
-    let first = field.split(|c: char| !(c.is_ascii_lowercase() || c == '_')).next();
-    // An output refused for what it is (read-only, the input file) exists; a pair reads `a / b`.
-    let a_path = field.contains('/') || Path::new(field).exists();
-    (first.is_some_and(|section| SECTIONS.contains(&section)) && !a_path)
-        || field.contains(" / ")
-        // A derived quantity: `the friction drop β = … (F_s − F_c = …, system.mass = …)`.
-        || field.starts_with("the ")
 }

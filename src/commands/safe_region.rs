@@ -2,7 +2,7 @@
 //! stick-slip boundary over them, with none the universal ζ*(β) chart and the
 //! design's place on it; each with its text, CSV and figure.
 
-use crate::error::{Error, InputError};
+use crate::error::{Error, InputError, Place};
 use crate::problem::spec::ProblemSpec;
 use crate::query::advisor::required_margin;
 use crate::query::safe_region::{self, AxisRange, Boundary2d, SafeIntervals};
@@ -56,6 +56,8 @@ pub fn safe_region(
     let section = spec.safe_region.clone().unwrap_or_default();
     // An axis from the file is named as the file writes it, not as the flag that was not given.
     let flags = names;
+    let place = |given: bool| if given { Place::Option } else { Place::Problem };
+    let places = (place(x.is_some()), place(y.is_some()));
     let names = (
         if x.is_some() { names.0 } else { "safe_region.x" },
         if y.is_some() { names.1 } else { "safe_region.y" },
@@ -65,7 +67,7 @@ pub fn safe_region(
     let current = |field: crate::problem::fields::Field| field.value_in(&design, duration.unwrap_or(0.0));
     match (x, y) {
         (Some(x), None) => {
-            let axis = safe_region::axis_range(spec, &x, names.0)?;
+            let axis = safe_region::axis_range(spec, &x, names.0, places.0)?;
             let sampled = safe_region::safe_intervals_sampled(&scenario, &axis, target)?;
             Ok(SafeRegion::Intervals {
                 axis,
@@ -75,8 +77,8 @@ pub fn safe_region(
             })
         }
         (Some(x), Some(y)) => {
-            let x_axis = safe_region::axis_range(spec, &x, names.0)?;
-            let y_axis = safe_region::axis_range(spec, &y, names.1)?;
+            let x_axis = safe_region::axis_range(spec, &x, names.0, places.0)?;
+            let y_axis = safe_region::axis_range(spec, &y, names.1, places.1)?;
             // Setting one field of an either-or pair clears the other: a map over
             // both would move along one line (as a `[[figure]]` fixed value would).
             if x_axis.field.same_quantity(y_axis.field) {
@@ -87,7 +89,7 @@ pub fn safe_region(
                     ),
                     _ => format!("a parameter other than {}", names.0),
                 };
-                return Err(InputError::new(names.1, y, other).into());
+                return Err(InputError::at(places.1, names.1, y, other).into());
             }
             let region = safe_region::boundary_2d(&scenario, x_axis, y_axis, target);
             Ok(SafeRegion::Boundary {
@@ -96,7 +98,8 @@ pub fn safe_region(
                 target,
             })
         }
-        (None, Some(_)) => Err(InputError::new(
+        (None, Some(_)) => Err(InputError::at(
+            places.1,
             names.1,
             format!("given without {}", flags.0),
             format!("{} PATH first", flags.0),

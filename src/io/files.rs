@@ -86,7 +86,7 @@ enum Plan {
 
 fn plan(path: &Path) -> Result<Plan, Error> {
     let directory = || {
-        Error::from(InputError::new(
+        Error::from(InputError::path(
             path.display().to_string(),
             "a directory",
             "a file to write (a new or regular file, a symbolic link to one, or a device)",
@@ -122,7 +122,7 @@ fn plan(path: &Path) -> Result<Plan, Error> {
             Ok(_) => return Ok(Plan::InPlace),
         }
     }
-    Err(InputError::new(
+    Err(InputError::path(
         path.display().to_string(),
         format!("a chain of more than {MAX_LINKS} symbolic links"),
         "a file to write",
@@ -141,7 +141,7 @@ fn refuse_to_replace(path: &Path, target: &Path, m: &fs::Metadata) -> Result<(),
         } else {
             format!(" (through symbolic links: {})", target.display())
         };
-        return Err(InputError::new(
+        return Err(InputError::path(
             path.display().to_string(),
             format!("the input file {}{through}", input.display()),
             format!(
@@ -153,7 +153,7 @@ fn refuse_to_replace(path: &Path, target: &Path, m: &fs::Metadata) -> Result<(),
     }
     let mode = m.permissions().mode() & 0o7777;
     if mode & 0o222 == 0 {
-        return Err(InputError::new(
+        return Err(InputError::path(
             path.display().to_string(),
             format!("a read-only file (mode {mode:04o})"),
             "a new path or a file with write permission (remove it or make it writable first)",
@@ -185,7 +185,7 @@ fn refuse_twice<'a>(
     mut earlier: impl Iterator<Item = (&'a Path, &'a Path)>,
 ) -> Result<(), Error> {
     match earlier.find(|(t, _)| *t == target) {
-        Some((_, other)) => Err(InputError::new(
+        Some((_, other)) => Err(InputError::path(
             path.display().to_string(),
             format!("also given as {}", other.display()),
             "a different file for every output",
@@ -485,7 +485,7 @@ fn not_a_directory(flag: &str, path: &Path) -> Option<Error> {
         Err(_) => return None,
     };
     Some(
-        InputError::new(
+        InputError::option(
             flag,
             path.display(),
             format!("a directory, new or existing ({} is {what})", path.display()),
@@ -516,7 +516,7 @@ fn not_creatable(flag: &str, path: &Path, level: &Path, source: &std::io::Error)
     } else {
         format!("creating {} failed: {source}", level.display())
     };
-    InputError::new(
+    InputError::option(
         flag,
         path.display(),
         format!("a directory this run can create or write into ({reason})"),

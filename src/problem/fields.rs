@@ -5,7 +5,7 @@
 
 use std::fmt;
 
-use crate::error::InputError;
+use crate::error::{InputError, Place};
 use crate::model::design::{Design, EXCLUSIVE_PAIRS};
 use crate::problem::scenario::Scenario;
 
@@ -137,7 +137,12 @@ impl Field {
 
     /// The field named by the value of `key` (e.g. `figure.x = "friction.mu"`, `--x`).
     pub fn from_value(path: &str, key: &str) -> Result<Field, InputError> {
-        Self::lookup(path).ok_or_else(|| InputError::new(key, path, Self::allowed()))
+        Self::from_value_at(path, key, Place::Problem)
+    }
+
+    /// [`Field::from_value`] for a value named `key` of `place` (a front end's option `--x`).
+    pub fn from_value_at(path: &str, key: &str, place: Place) -> Result<Field, InputError> {
+        Self::lookup(path).ok_or_else(|| InputError::at(place, key, path, Self::allowed()))
     }
 
     fn lookup(path: &str) -> Option<Field> {

@@ -4,7 +4,7 @@
 
 use crate::engine::method::{Engine, Method};
 use crate::engine::metrics::METRIC_NAMES;
-use crate::error::{count, Error, InputError};
+use crate::error::{count, Error, InputError, Place};
 use crate::problem::fields::Field;
 use crate::problem::spec::ProblemSpec;
 use crate::problem::tables::dotted_leaves;
@@ -203,7 +203,7 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
                 let flag = format!("safe_region.{key}");
                 // With a valid design, the same check as safe-region (axis and its range).
                 let checked = if design.is_some() {
-                    crate::query::safe_region::axis_range(spec, path, &flag).map(|_| ())
+                    crate::query::safe_region::axis_range(spec, path, &flag, Place::Problem).map(|_| ())
                 } else {
                     Field::from_value(path, &flag).map(|_| ())
                 };
@@ -226,7 +226,9 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
         for (path, _) in leaves.into_iter().filter(|(p, _)| !axes.contains(&Some(p.as_str()))) {
             let name = format!("safe_region.range.{path}");
             let checked = match Field::from_path(&path, "safe_region.range") {
-                Ok(_) if design.is_some() => crate::query::safe_region::axis_range(spec, &path, &name).map(|_| ()),
+                Ok(_) if design.is_some() => {
+                    crate::query::safe_region::axis_range(spec, &path, &name, Place::Problem).map(|_| ())
+                }
                 other => other.map(|_| ()),
             };
             if let Err(e) = checked {

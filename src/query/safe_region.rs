@@ -8,7 +8,7 @@
 //!   root of `M(ζ; β) = 0` — separates stick-slip (below) from smooth
 //!   sliding (above) for every design.
 
-use crate::error::{Error, InputError};
+use crate::error::{Error, InputError, Place};
 use crate::model::design::{Design, DesignSpec, FrictionSpec, SystemSpec};
 use crate::numerics::format::format_significant;
 use crate::numerics::roots::{brent_root, scan_for_roots, Scan};
@@ -42,11 +42,13 @@ impl AxisRange {
     }
 }
 
-/// The axis range for `path`: from `[safe_region] range`, else around the design's value.
-pub fn axis_range(spec: &ProblemSpec, path: &str, flag: &str) -> Result<AxisRange, InputError> {
-    let field = Field::from_value(path, flag)?;
+/// The axis range for `path`, named `name` of `place` in errors (the file's
+/// `safe_region.x`, a front end's `--x`): from `[safe_region] range`, else
+/// around the design's value.
+pub fn axis_range(spec: &ProblemSpec, path: &str, name: &str, place: Place) -> Result<AxisRange, InputError> {
+    let field = Field::from_value_at(path, name, place)?;
     if field == Field::Duration {
-        return Err(InputError::new(flag, path, "a design parameter"));
+        return Err(InputError::at(place, name, path, "a design parameter"));
     }
     let given = interval_for(
         spec.safe_region.as_ref().and_then(|s| s.range.as_ref()),

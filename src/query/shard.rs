@@ -17,7 +17,7 @@
 use std::ops::Range;
 use std::path::Path;
 
-use crate::error::{Error, InputError};
+use crate::error::{Error, InputError, Place};
 use crate::problem::spec::ProblemSpec;
 
 /// The offset basis of the 64-bit FNV-1a hash.
@@ -114,14 +114,14 @@ impl Shard {
         var: impl Fn(&str) -> Option<String>,
     ) -> Result<Option<Shard>, InputError> {
         if shards == Some(0) {
-            return Err(InputError::new("--shards", 0, "a whole number ≥ 1"));
+            return Err(InputError::option("--shards", 0, "a whole number ≥ 1"));
         }
         let read = |name: &str| -> Result<Option<u64>, InputError> {
             var(name)
                 .map(|v| {
                     v.trim()
                         .parse::<u64>()
-                        .map_err(|_| InputError::new(name, &v, "a whole number ≥ 0"))
+                        .map_err(|_| InputError::at(Place::Environment, name, &v, "a whole number ≥ 0"))
                 })
                 .transpose()
         };
@@ -131,7 +131,8 @@ impl Shard {
                 let min = read("SLURM_ARRAY_TASK_MIN")?;
                 let first = min.unwrap_or(0);
                 let position = id.checked_sub(first).ok_or_else(|| {
-                    InputError::new(
+                    InputError::at(
+                        Place::Environment,
                         "SLURM_ARRAY_TASK_ID",
                         id,
                         format!("a task id ≥ SLURM_ARRAY_TASK_MIN = {first}"),
@@ -149,7 +150,8 @@ impl Shard {
             read("JOB_COMPLETION_INDEX")?.map(|index| ("JOB_COMPLETION_INDEX", index, "0-based".to_string(), 0, index));
         let (name, value, base, first, position) = match (slurm, kubernetes) {
             (Some(s), Some(k)) if s.4 != k.4 => {
-                return Err(InputError::new(
+                return Err(InputError::at(
+                    Place::Environment,
                     format!("{}, {}", s.0, k.0),
                     format!("{}, {} (shard {}, shard {})", s.1, k.1, s.4 + 1, k.4 + 1),
                     "the same shard from both (or only one of them set)",
@@ -167,10 +169,17 @@ impl Shard {
         };
         let (count, counted_by) = match (shards, slurm_count) {
             (Some(n), _) => (n, "--shards"),
-            (None, Some(0)) => return Err(InputError::new("SLURM_ARRAY_TASK_COUNT", 0, "a whole number ≥ 1")),
+            (None, Some(0)) => {
+                return Err(InputError::at(
+                    Place::Environment,
+                    "SLURM_ARRAY_TASK_COUNT",
+                    0,
+                    "a whole number ≥ 1",
+                ))
+            }
             (None, Some(n)) => (n, "SLURM_ARRAY_TASK_COUNT"),
             (None, None) => {
-                return Err(InputError::new(
+                return Err(InputError::option(
                     "--shards",
                     "missing",
                     "the number of shards of the job array (--shards N)",
@@ -178,7 +187,8 @@ impl Shard {
             }
         };
         if position >= count {
-            return Err(InputError::new(
+            return Err(InputError::at(
+                Place::Environment,
                 name,
                 format!("{value} ({base}), which gives shard {}", position + 1),
                 format!(
@@ -235,12 +245,12 @@ pub struct ShardManifest {
 
 /// An error about the shard directory `dir`: what is wrong with it, and what is allowed.
 fn bad_shard(dir: &Path, what: impl std::fmt::Display, allowed: impl Into<String>) -> InputError {
-    InputError::new("merge", format!("{}: {what}", dir.display()), allowed)
+    InputError::option("merge", format!("{}: {what}", dir.display()), allowed)
 }
 
 /// The error for a directory given to a join that holds no [`MANIFEST_FILE`].
 pub fn not_a_shard(dir: &Path) -> InputError {
-    InputError::new(
+    InputError::option(
         "merge",
         dir.display(),
         "an output directory of `sweep --shard K/N --out DIR` (it holds shard.json)",
@@ -332,7 +342,7 @@ pub fn order_parts<D: AsRef<Path>>(parts: &mut [(ShardManifest, D)]) -> Result<(
     let (first, first_dir) = (&parts[0].0, parts[0].1.as_ref());
     // Said apart: the most likely mix-up, and the one a user can see in the directories.
     if let Some((m, dir)) = parts.iter().find(|(m, _)| m.format != first.format) {
-        return Err(InputError::new(
+        return Err(InputError::option(
             "merge",
             format!(
                 "{} holds {} rows, {} holds {} rows",
@@ -348,7 +358,7 @@ pub fn order_parts<D: AsRef<Path>>(parts: &mut [(ShardManifest, D)]) -> Result<(
         if (m.shards, m.points, &m.format, &m.problem_hash)
             != (first.shards, first.points, &first.format, &first.problem_hash)
         {
-            return Err(InputError::new(
+            return Err(InputError::option(
                 "merge",
                 dir.as_ref().display(),
                 "shards of the same sweep (same problem, --set, format and shard count)",
@@ -358,7 +368,7 @@ pub fn order_parts<D: AsRef<Path>>(parts: &mut [(ShardManifest, D)]) -> Result<(
     // Compared without building 1..=N: N comes from a file and may be 2^64 - 1.
     let indices: Vec<u64> = parts.iter().map(|(m, _)| m.shard).collect();
     if !indices.iter().copied().eq(1..=first.shards) {
-        return Err(InputError::new(
+        return Err(InputError::option(
             "merge",
             format!("shards {indices:?}"),
             format!("each of the shards 1 to {} exactly once", first.shards),

@@ -287,9 +287,14 @@ impl Workers {
 
     /// `threads` workers, or one per core when `None`.
     pub fn new(threads: Option<usize>) -> Result<Workers, Error> {
+        Workers::for_option(threads, "threads")
+    }
+
+    /// [`Workers::new`] for the count a front end's option `name` gave (`--threads`).
+    pub fn for_option(threads: Option<usize>, name: &str) -> Result<Workers, Error> {
         if let Some(n) = threads.filter(|&n| n == 0 || n > Workers::most()) {
-            return Err(InputError::new(
-                "threads",
+            return Err(InputError::option(
+                name,
                 n,
                 format!("a whole number from 1 to {} (4 per core, at least 64)", Workers::most()),
             )

@@ -792,6 +792,7 @@ fn vanishing_number(body: &[u8]) -> Option<InputError> {
                     }
                     // As written: `InputError::new` would show the number read, 0.
                     return Some(InputError {
+                        place: crate::error::Place::Problem,
                         field: path,
                         value: text,
                         allowed: "a number that a 64-bit float holds, 0 or at least 4.9e-324 in size \

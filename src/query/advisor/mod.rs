@@ -42,7 +42,7 @@
 
 use serde::Serialize;
 
-use crate::error::{Error, InputError};
+use crate::error::{Error, InputError, Place};
 use crate::model::friction::FrictionModel;
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
@@ -280,15 +280,51 @@ pub struct Checked {
 /// The required velocity margin `v_min/u` of a problem: `[design] margin`,
 /// 0 (the boundary itself) when not given, refused outside [0, 1].
 pub fn required_margin(spec: &ProblemSpec) -> Result<f64, InputError> {
-    let target = spec.design.as_ref().and_then(|d| d.margin).unwrap_or(0.0);
-    if !(target.is_finite() && (0.0..=1.0).contains(&target)) {
-        return Err(InputError::new(
-            "design.margin",
-            target,
-            "a number from 0 to 1 (the velocity margin v_min/u)",
-        ));
+    Ok(RequiredMargin::of(spec, None)?.value)
+}
+
+/// The required margin and where it came from: the file's `design.margin`, or
+/// an option a front end takes in its place (`--margin`, Python's `margin=`),
+/// so that an error about it names the one the user wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RequiredMargin {
+    /// The margin, checked to be in [0, 1].
+    pub value: f64,
+    place: Place,
+    name: String,
+}
+
+impl RequiredMargin {
+    /// The margin of `spec`, or `option` = (value, the option's name) in its place.
+    pub fn of(spec: &ProblemSpec, option: Option<(f64, &str)>) -> Result<RequiredMargin, InputError> {
+        let (value, place, name) = match option {
+            Some((value, name)) => (value, Place::Option, name.to_string()),
+            None => (
+                spec.design.as_ref().and_then(|d| d.margin).unwrap_or(0.0),
+                Place::Problem,
+                "design.margin".to_string(),
+            ),
+        };
+        let margin = RequiredMargin { value, place, name };
+        if !(value.is_finite() && (0.0..=1.0).contains(&value)) {
+            return Err(margin.error("a number from 0 to 1 (the velocity margin v_min/u)"));
+        }
+        Ok(margin)
     }
-    Ok(target)
+
+    /// The error for this margin, with what is `allowed`. An option's value is
+    /// shown in the shortest form that reads back as it (`-1e-9`, `2.0`).
+    fn error(&self, allowed: &str) -> InputError {
+        match self.place {
+            Place::Problem => InputError::new(&self.name, self.value, allowed),
+            place => InputError {
+                place,
+                field: self.name.clone(),
+                value: format!("{:?}", self.value),
+                allowed: allowed.into(),
+            },
+        }
+    }
 }
 
 /// `design.max_sticking_time`, `design.objective` and `design.budget`, checked:
@@ -296,7 +332,7 @@ pub fn required_margin(spec: &ProblemSpec) -> Result<f64, InputError> {
 /// margin requirement (`target`, which must then be 0).
 fn sticking_settings(
     section: &AdvisorSpec,
-    target: f64,
+    target: &RequiredMargin,
     model: FrictionModel,
 ) -> Result<(Option<f64>, DesignObjective, Option<f64>), InputError> {
     let stiction_only = "absent unless friction.model = \"stiction\" (whose exact engine gives the sticking time)";
@@ -312,12 +348,10 @@ fn sticking_settings(
         if model != FrictionModel::Stiction {
             return Err(InputError::new("design.max_sticking_time", l, stiction_only));
         }
-        if target != 0.0 {
-            return Err(InputError::new(
-                "design.margin",
-                target,
-                "0 or absent with design.max_sticking_time (the limit on the stick is the requirement)",
-            ));
+        if target.value != 0.0 {
+            return Err(
+                target.error("0 or absent with design.max_sticking_time (the limit on the stick is the requirement)")
+            );
         }
     }
     let goal = match section.objective.as_deref() {
@@ -349,6 +383,12 @@ fn sticking_settings(
 impl Advisor {
     /// The query of a problem: its design, envelope and `[design]` section.
     pub fn from_spec(spec: &ProblemSpec) -> Result<Advisor, InputError> {
+        Advisor::with_margin(spec, None)
+    }
+
+    /// The query of a problem with `margin` = (value, the option's name) given
+    /// beside it in place of `design.margin`.
+    pub fn with_margin(spec: &ProblemSpec, margin: Option<(f64, &str)>) -> Result<Advisor, InputError> {
         let base = spec.scenario();
         let (design, duration) = base.validate()?;
         let envelope = match &spec.envelope {
@@ -357,7 +397,8 @@ impl Advisor {
         };
         envelope.validate(&base)?;
         let section = spec.design.clone().unwrap_or_default();
-        let target = required_margin(spec)?;
+        let required = RequiredMargin::of(spec, margin)?;
+        let target = required.value;
         let max_damping_ratio = section.max_damping_ratio.unwrap_or(1.0);
         if !(max_damping_ratio.is_finite() && max_damping_ratio > 0.0) {
             return Err(InputError::new(
@@ -370,7 +411,7 @@ impl Advisor {
             crate::model::friction::FrictionModel::Stiction => Criterion::NoSticking,
             _ => Criterion::SteadySliding,
         });
-        let (max_sticking_time, goal, budget) = sticking_settings(&section, target, design.friction().model())?;
+        let (max_sticking_time, goal, budget) = sticking_settings(&section, &required, design.friction().model())?;
         let max_iterations = section.max_iterations.unwrap_or(100);
         if max_iterations == 0 {
             return Err(InputError::new("design.max_iterations", 0, "a whole number ≥ 1"));
