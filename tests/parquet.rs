@@ -12,10 +12,10 @@ use parquet::basic::{LogicalType, Repetition, Type as PhysicalType};
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use parquet::record::Field;
 use rand::{Rng, SeedableRng};
-use stickslip::query::shard::hex_fnv1a;
 use stickslip::query::sweep::Sweep;
 use stickslip::report::format_significant;
 use stickslip::report::parquet::{ParquetSweep, PROBLEM_KEY, ROW_GROUP, SET_KEY, VERSION_KEY};
+use stickslip::report::shard::hex_fnv1a;
 use stickslip::Error;
 use stickslip::ProblemSpec;
 

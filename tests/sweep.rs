@@ -12,8 +12,8 @@ use common::{motion, simulate};
 use stickslip::problem::fields::Field;
 use stickslip::query::figures::FigureData;
 use stickslip::query::margin::margin;
-use stickslip::query::shard::Shard;
 use stickslip::query::sweep::{Grid, Sweep};
+use stickslip::report::shard::Shard;
 use stickslip::{DamperPlacement, ProblemSpec};
 
 fn stickslip() -> Command {

@@ -30,7 +30,7 @@ pub fn check(args: &CheckArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
         &args.overrides,
     )?;
     spec.refuse_overrides_of_axes(&args.overrides, &["sweep", "envelope"])?;
-    let summary = stickslip::query::check::check(&spec).map_err(Error::Several)?;
+    let summary = stickslip::commands::check::check(&spec).map_err(Error::Several)?;
     writeln!(stdout, "{}: valid ({summary})", args.file.display()).map_err(stdout_error)?;
     Ok(())
 }

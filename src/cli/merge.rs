@@ -1,6 +1,6 @@
 //! `stickslip merge`: the outputs of a sharded sweep joined into one. The
 //! checks (each manifest, the set of parts, every line of every rows file)
-//! are the library's ([`stickslip::query::shard`]); this file reads the
+//! are the library's ([`stickslip::report::shard`]); this file reads the
 //! shards and writes the joined rows atomically.
 
 use std::io::{BufRead, Write};
@@ -10,9 +10,9 @@ use clap::Args;
 
 use stickslip::error::{Error, InputError};
 use stickslip::io::files::{self, AtomicFile};
-use stickslip::query::shard::{self, Join, ShardManifest, MANIFEST_FILE, MAX_MANIFEST, MAX_ROW};
 use stickslip::report::parquet::{write_parquet, ParquetSweep};
 use stickslip::report::rows::json_frame;
+use stickslip::report::shard::{self, Join, ShardManifest, MANIFEST_FILE, MAX_MANIFEST, MAX_ROW};
 
 use super::shared::Verbosity;
 

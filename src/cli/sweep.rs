@@ -10,11 +10,11 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use stickslip::error::{Error, InputError};
 use stickslip::io::files::{self, AtomicFile};
 use stickslip::query::figures::{default_figures, validate_figures};
-use stickslip::query::shard::{Checksummed, Shard, ShardManifest, MANIFEST_FILE};
 use stickslip::query::sweep::{EvaluatedPoints, Sweep, Workers};
 use stickslip::report;
 use stickslip::report::parquet::{parameter_names, sweep_metadata, write_parquet};
 use stickslip::report::rows::RowFormat;
+use stickslip::report::shard::{Checksummed, Shard, ShardManifest, MANIFEST_FILE};
 
 use super::shared::{stdout_error, ProblemArgs, SweepFormat, Verbosity};
 

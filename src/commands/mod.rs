@@ -15,6 +15,7 @@
 //! - [`origin`]: where a bad value came from, the prefix of every error message.
 
 pub mod advice;
+pub mod check;
 pub mod guideline;
 pub mod identify;
 pub mod safe_region;

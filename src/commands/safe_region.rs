@@ -67,7 +67,7 @@ pub fn safe_region(
     let current = |field: crate::problem::fields::Field| field.value_in(&design, duration.unwrap_or(0.0));
     match (x, y) {
         (Some(x), None) => {
-            let axis = safe_region::axis_range(spec, &x, names.0, places.0)?;
+            let axis = safe_region::axis_range_at(spec, &x, names.0, places.0)?;
             let sampled = safe_region::safe_intervals_sampled(&scenario, &axis, target)?;
             Ok(SafeRegion::Intervals {
                 axis,
@@ -77,20 +77,9 @@ pub fn safe_region(
             })
         }
         (Some(x), Some(y)) => {
-            let x_axis = safe_region::axis_range(spec, &x, names.0, places.0)?;
-            let y_axis = safe_region::axis_range(spec, &y, names.1, places.1)?;
-            // Setting one field of an either-or pair clears the other: a map over
-            // both would move along one line (as a `[[figure]]` fixed value would).
-            if x_axis.field.same_quantity(y_axis.field) {
-                let other = match x_axis.field.partner() {
-                    Some(partner) if partner == y_axis.field => format!(
-                        "a parameter other than {} = {x} and its either-or partner {partner} (either sets the same quantity)",
-                        names.0
-                    ),
-                    _ => format!("a parameter other than {}", names.0),
-                };
-                return Err(InputError::at(places.1, names.1, y, other).into());
-            }
+            let x_axis = safe_region::axis_range_at(spec, &x, names.0, places.0)?;
+            let y_axis = safe_region::axis_range_at(spec, &y, names.1, places.1)?;
+            safe_region::distinct_axes((x_axis.field, y_axis.field), (&x, &y), names, places.1)?;
             let region = safe_region::boundary_2d(&scenario, x_axis, y_axis, target);
             Ok(SafeRegion::Boundary {
                 region,

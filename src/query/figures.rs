@@ -113,6 +113,18 @@ fn figure_axis(sweep: &Sweep, path: &str, field_name: &str) -> Result<FigureAxis
     })
 }
 
+/// The metric a figure maps (`sticking_time` when not given), checked.
+fn figure_metric(spec: &FigureSpec, number_in_file: usize) -> Result<&'static str, InputError> {
+    let name = spec.metric.as_deref().unwrap_or("sticking_time");
+    METRIC_NAMES.into_iter().find(|m| *m == name).ok_or_else(|| {
+        InputError::new(
+            format!("figure[{number_in_file}].metric"),
+            name,
+            format!("one of {}", METRIC_NAMES.join(", ")),
+        )
+    })
+}
+
 /// Most points of a figure's surface (the sweep's values of its two axes).
 pub const MAX_SURFACE_POINTS: usize = 1_000_000;
 
@@ -130,6 +142,18 @@ pub struct Figure {
 }
 
 impl Figure {
+    /// The problems of figure `number_in_file` that no sweep is needed to see:
+    /// its axes' parameter paths and its metric (what `check` lists for a file
+    /// whose sweep is bad or absent).
+    pub fn field_errors(spec: &FigureSpec, number_in_file: usize) -> Vec<InputError> {
+        let at = |key: &str| format!("figure[{number_in_file}].{key}");
+        [("x", &spec.x), ("y", &spec.y)]
+            .into_iter()
+            .filter_map(|(key, path)| Field::from_value(path, &at(key)).err())
+            .chain(figure_metric(spec, number_in_file).err())
+            .collect()
+    }
+
     /// Check figure `number_in_file` (from 1, for messages) of `sweep`.
     pub fn validate(sweep: &Sweep, spec: &FigureSpec, number_in_file: usize) -> Result<Figure, InputError> {
         let at = |key: &str| format!("figure[{number_in_file}].{key}");
@@ -152,11 +176,7 @@ impl Figure {
                 format!("axes whose swept values make at most {MAX_SURFACE_POINTS} surface points"),
             ));
         }
-        let metric_name = spec.metric.as_deref().unwrap_or("sticking_time");
-        let metric = METRIC_NAMES
-            .into_iter()
-            .find(|m| *m == metric_name)
-            .ok_or_else(|| InputError::new(at("metric"), metric_name, format!("one of {}", METRIC_NAMES.join(", "))))?;
+        let metric = figure_metric(spec, number_in_file)?;
         let mut base: Scenario = sweep.base;
         let mut fixed: Vec<(Field, f64)> = Vec::new();
         // Other swept parameters: their first value unless the figure fixes them.

@@ -25,7 +25,7 @@ use crate::numerics::roots::{brent_root, scan_for_roots, Scan};
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
 use crate::problem::spec::ProblemSpec;
-use crate::problem::spec::{AdvisorSpec, CostModel, VarySpec};
+use crate::problem::spec::{AdvisorSpec, CostModel, ReportSpec, VarySpec};
 use crate::problem::tables::{distinct_numbers, dotted_leaves, interval_for};
 use crate::query::advisor::design::DesignAnswer;
 use crate::query::advisor::min_damping::MinDamping;
@@ -525,58 +525,96 @@ fn trend_base(spec: &ProblemSpec, design: &Design) -> Scenario {
     base
 }
 
-/// Everything of `[report]` that can go wrong before any computation: the
-/// samples, the trend ranges and the damping table. `report` and `check`
-/// both call it.
-pub(crate) fn validate_report(spec: &ProblemSpec) -> Result<(), InputError> {
-    let (design, _) = spec.scenario().validate()?;
-    let samples = spec.report.as_ref().and_then(|r| r.samples).unwrap_or(101);
-    if !(11..=1001).contains(&samples) {
-        return Err(InputError::new(
-            "report.samples",
-            samples,
-            "a whole number from 11 to 1001",
-        ));
-    }
-    if let Some(table) = spec.report.as_ref().and_then(|r| r.range.as_ref()) {
-        let mut leaves = Vec::new();
-        dotted_leaves(table, "", &mut leaves);
-        for (path, _) in leaves {
-            // A range of a parameter without a trend would be ignored.
-            let field = Field::from_path(&path, "report.range")?;
-            if !TREND_FIELDS.contains(&field) {
-                let trends: Vec<&str> = TREND_FIELDS.iter().map(|f| f.path()).collect();
-                return Err(InputError::new(
-                    format!("report.range.{path}"),
-                    "not a trend parameter",
-                    format!("one of {}", trends.join(", ")),
+/// Points per trend when `report.samples` is not given.
+const DEFAULT_SAMPLES: u32 = 101;
+
+/// The `[report]` section, checked: what the guideline report computes. Built
+/// once by [`ReportPlan::resolve`] (which `report` and `check` both call), so
+/// that nothing is validated twice.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportPlan {
+    /// Points per trend.
+    pub samples: usize,
+    /// Each parameter of [`TREND_FIELDS`] with the ends of its trend, in that order.
+    pub ranges: [(Field, f64, f64); 4],
+    /// The damping table's two parameters and their values.
+    damping_table: Option<[TableAxis; 2]>,
+}
+
+impl ReportPlan {
+    /// The problems of `section` that no design is needed to see: the samples
+    /// and the parameters its ranges and table name (`check` lists them for a
+    /// file whose design is bad).
+    pub fn section_errors(section: &ReportSpec) -> Vec<InputError> {
+        let mut errors = Vec::new();
+        if let Some(samples) = section.samples {
+            if !(11..=1001).contains(&samples) {
+                errors.push(InputError::new(
+                    "report.samples",
+                    samples,
+                    "a whole number from 11 to 1001",
                 ));
             }
         }
-    }
-    let base = trend_base(spec, &design);
-    for field in TREND_FIELDS {
-        let (lo, hi) = report_range(spec, &design, field)?;
-        // A trend's ends must be designs (the constraints are bounds, so its inside is then too).
-        for (key, value) in [("from", lo), ("to", hi)] {
-            let mut point = base;
-            field.set(&mut point, value);
-            point.validate().map_err(|e| InputError {
-                field: if e.field == field.path() {
-                    format!("report.range.{field}.{key}")
-                } else {
-                    format!("report.range.{field}.{key}: {}", e.field)
-                },
-                ..e
-            })?;
+        let mut leaves = Vec::new();
+        if let Some(table) = &section.range {
+            dotted_leaves(table, "", &mut leaves);
         }
+        for (path, _) in leaves {
+            // A range of a parameter without a trend would be ignored.
+            match Field::from_path(&path, "report.range") {
+                Ok(field) if !TREND_FIELDS.contains(&field) => {
+                    let trends: Vec<&str> = TREND_FIELDS.iter().map(|f| f.path()).collect();
+                    errors.push(InputError::new(
+                        format!("report.range.{path}"),
+                        "not a trend parameter",
+                        format!("one of {}", trends.join(", ")),
+                    ));
+                }
+                Ok(_) => {}
+                Err(e) => errors.push(e),
+            }
+        }
+        errors
     }
-    damping_table_axes(spec)?;
-    Ok(())
+
+    /// The plan of `spec`'s `[report]` for its validated `design`, or the first
+    /// problem: [`ReportPlan::section_errors`], then each trend's ends and the
+    /// damping table's cells as designs.
+    pub fn resolve(spec: &ProblemSpec, design: &Design) -> Result<ReportPlan, InputError> {
+        let section = spec.report.clone().unwrap_or_default();
+        if let Some(first) = ReportPlan::section_errors(&section).into_iter().next() {
+            return Err(first);
+        }
+        let base = trend_base(spec, design);
+        let mut ranges = TREND_FIELDS.map(|field| (field, 0.0, 0.0));
+        for (range, field) in ranges.iter_mut().zip(TREND_FIELDS) {
+            let (lo, hi) = report_range(spec, design, field)?;
+            // A trend's ends must be designs (the constraints are bounds, so its inside is then too).
+            for (key, value) in [("from", lo), ("to", hi)] {
+                let mut point = base;
+                field.set(&mut point, value);
+                point.validate().map_err(|e| InputError {
+                    field: if e.field == field.path() {
+                        format!("report.range.{field}.{key}")
+                    } else {
+                        format!("report.range.{field}.{key}: {}", e.field)
+                    },
+                    ..e
+                })?;
+            }
+            *range = (field, lo, hi);
+        }
+        Ok(ReportPlan {
+            samples: section.samples.unwrap_or(DEFAULT_SAMPLES) as usize,
+            ranges,
+            damping_table: damping_table_axes(spec)?,
+        })
+    }
 }
 
-fn damping_table(spec: &ProblemSpec, advisor: &Advisor) -> Result<Option<DampingTable>, Error> {
-    let Some([rows, columns]) = damping_table_axes(spec)? else {
+fn damping_table(axes: Option<[TableAxis; 2]>, advisor: &Advisor) -> Result<Option<DampingTable>, Error> {
+    let Some([rows, columns]) = axes else {
         return Ok(None);
     };
     let worst_case_over = advisor
@@ -613,7 +651,7 @@ impl Guideline {
     /// Everything the guideline report of `spec` states (the problem validated first).
     pub fn compute(spec: &ProblemSpec) -> Result<Guideline, Error> {
         let (design, _) = spec.scenario().validate()?;
-        validate_report(spec)?;
+        let plan = ReportPlan::resolve(spec, &design)?;
         let base = trend_base(spec, &design);
         // The design's own engine (numerical for Stribeck and LuGre), and a
         // time response of a size the series guard allows.
@@ -621,13 +659,10 @@ impl Guideline {
         problem.check_series_size()?;
         let metrics = problem.metrics()?;
         let response = problem.sample()?;
-        let samples = spec.report.as_ref().and_then(|r| r.samples).unwrap_or(101);
+        let ranges = plan.ranges;
         let mut trends = Vec::new();
-        let mut ranges = Vec::new();
-        for field in TREND_FIELDS {
-            let (lo, hi) = report_range(spec, &design, field)?;
-            ranges.push((field, lo, hi));
-            trends.push(Trend::compute(&base, field, lo, hi, samples as usize)?);
+        for (field, lo, hi) in ranges {
+            trends.push(Trend::compute(&base, field, lo, hi, plan.samples)?);
         }
         let [zeta, ratio, velocity, mu] = [0, 1, 2, 3].map(|i| &trends[i]);
         let advisor = Advisor::from_spec(spec)?;
@@ -711,7 +746,7 @@ impl Guideline {
             r_squared: None,
             stops_at: Some(min_damping.damping_ratio),
         });
-        let damping_table = damping_table(spec, &advisor)?;
+        let damping_table = damping_table(plan.damping_table, &advisor)?;
         let axis = |field: Field| {
             let (_, lo, hi) = *ranges.iter().find(|(f, _, _)| *f == field).expect("a trend field");
             AxisRange {

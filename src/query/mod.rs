@@ -4,12 +4,10 @@
 
 pub mod advisor;
 pub mod boundary;
-pub mod check;
 pub mod compare;
 pub mod envelope;
 pub mod figures;
 pub mod guideline;
 pub mod margin;
 pub mod safe_region;
-pub mod shard;
 pub mod sweep;

@@ -42,10 +42,38 @@ impl AxisRange {
     }
 }
 
-/// The axis range for `path`, named `name` of `place` in errors (the file's
-/// `safe_region.x`, a front end's `--x`): from `[safe_region] range`, else
-/// around the design's value.
-pub fn axis_range(spec: &ProblemSpec, path: &str, name: &str, place: Place) -> Result<AxisRange, InputError> {
+/// Two axes of a map, refused when they set one quantity: the same parameter,
+/// or the two fields of an either-or pair (setting one clears the other, so a
+/// map over both would move along one line). `paths` are the axes as written,
+/// `names` what the caller calls them, `place` where the second came from.
+pub fn distinct_axes(
+    fields: (Field, Field),
+    paths: (&str, &str),
+    names: (&str, &str),
+    place: Place,
+) -> Result<(), InputError> {
+    if !fields.0.same_quantity(fields.1) {
+        return Ok(());
+    }
+    let other = match fields.0.partner() {
+        Some(partner) if partner == fields.1 => format!(
+            "a parameter other than {} = {} and its either-or partner {partner} (either sets the same quantity)",
+            names.0, paths.0
+        ),
+        _ => format!("a parameter other than {}", names.0),
+    };
+    Err(InputError::at(place, names.1, paths.1, other))
+}
+
+/// The axis range for `path`, named `name` in errors: from `[safe_region]
+/// range`, else around the design's value.
+pub fn axis_range(spec: &ProblemSpec, path: &str, name: &str) -> Result<AxisRange, InputError> {
+    axis_range_at(spec, path, name, Place::Problem)
+}
+
+/// [`axis_range`] for an axis named `name` of `place` (the file's
+/// `safe_region.x`, a front end's option `--x`).
+pub fn axis_range_at(spec: &ProblemSpec, path: &str, name: &str, place: Place) -> Result<AxisRange, InputError> {
     let field = Field::from_value_at(path, name, place)?;
     if field == Field::Duration {
         return Err(InputError::at(place, name, path, "a design parameter"));

@@ -10,6 +10,7 @@ pub mod parquet;
 pub mod plot;
 pub mod rows;
 pub mod safe_region;
+pub mod shard;
 pub mod table;
 
 use crate::engine::metrics::{MetricValue, Metrics};

@@ -385,7 +385,7 @@ pub fn order_parts<D: AsRef<Path>>(parts: &mut [(ShardManifest, D)]) -> Result<(
 ///
 /// ```
 /// use std::path::Path;
-/// use stickslip::query::shard::{hex_fnv1a, order_parts, Join, ShardManifest};
+/// use stickslip::report::shard::{hex_fnv1a, order_parts, Join, ShardManifest};
 ///
 /// let rows = ["a,b\n1,2\n", "a,b\n3,4\n5,6\n"];
 /// let manifest = |shard: u64, first_point: u64, end_point: u64| ShardManifest {
