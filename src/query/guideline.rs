@@ -650,12 +650,12 @@ fn damping_table(axes: Option<[TableAxis; 2]>, advisor: &Advisor) -> Result<Opti
 impl Guideline {
     /// Everything the guideline report of `spec` states (the problem validated first).
     pub fn compute(spec: &ProblemSpec) -> Result<Guideline, Error> {
-        let (design, _) = spec.scenario().validate()?;
+        // Validated once: the design's own engine (numerical for Stribeck and
+        // LuGre), and a time response of a size the series guard allows.
+        let problem = spec.validate()?;
+        let design = *problem.design();
         let plan = ReportPlan::resolve(spec, &design)?;
         let base = trend_base(spec, &design);
-        // The design's own engine (numerical for Stribeck and LuGre), and a
-        // time response of a size the series guard allows.
-        let problem = spec.validate()?;
         problem.check_series_size()?;
         let metrics = problem.metrics()?;
         let response = problem.sample()?;
