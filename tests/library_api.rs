@@ -24,7 +24,7 @@ fn cli_metrics(name: &str) -> serde_json::Value {
 }
 
 #[test]
-fn defect_simulate_runs_the_designs_own_engine() {
+fn simulate_runs_the_designs_own_engine() {
     // It ran the stiction engine for every design: on lugre-1995 a period of
     // 7.61 s and a margin of −2.67, where the design's numerical engine gives
     // 6.36 s and −0.80 (−1.13 while the margin's viscous term σ2|v| pushed a
@@ -58,7 +58,7 @@ fn seed_sweep() -> stickslip::Sweep {
 }
 
 #[test]
-fn finding_a_sweep_refuses_point_ranges_outside_its_grid() {
+fn a_sweep_refuses_point_ranges_outside_its_grid() {
     // A reversed range wrapped around to ~2^64 points (a hang); one past the
     // end repeated the first points.
     let sweep = seed_sweep();
@@ -87,7 +87,7 @@ fn finding_a_sweep_refuses_point_ranges_outside_its_grid() {
 }
 
 #[test]
-fn finding_the_library_refuses_durations_and_thread_counts_it_cannot_run() {
+fn the_library_refuses_durations_and_thread_counts_it_cannot_run() {
     let design = *shipped("seed-sample.toml").design();
     for duration in [f64::NAN, -1.0, 0.0, f64::INFINITY] {
         let refused = stickslip::simulate_for(&design, duration).unwrap_err().to_string();

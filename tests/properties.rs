@@ -170,7 +170,7 @@ proptest! {
 // Regression tests for what the long property and fuzz runs found.
 
 #[test]
-fn regression_margin_compared_relatively_at_huge_beta() {
+fn the_margin_is_compared_relatively_at_huge_beta() {
     // m = 9604 kg on k = 1 N/m at u = 2 µm/s: β ≈ 6.5e8 and M ≈ −6e8, so only
     // a relative comparison is meaningful after a change of units.
     let d = common::design(
@@ -187,7 +187,7 @@ fn regression_margin_compared_relatively_at_huge_beta() {
 }
 
 #[test]
-fn regression_stuck_friction_never_exceeds_static_friction() {
+fn stuck_friction_never_exceeds_static_friction() {
     // k = 2.5e8 N/m and a friction drop of 1%: sticks of ~1e-12 s, where the
     // force ramp's rounding used to overshoot F_s.
     let d = common::design(
@@ -209,7 +209,7 @@ fn regression_stuck_friction_never_exceeds_static_friction() {
 }
 
 #[test]
-fn regression_stick_count_saturates_instead_of_wrapping() {
+fn the_stick_count_saturates_instead_of_wrapping() {
     // At a duration of 1e300 s the cycle count passes u64::MAX; wrapping to 0
     // hid 3.7e19 events from the series guard, and a report then sampled for ever.
     let m = common::simulate_for(&common::seed_design(), 1e300);

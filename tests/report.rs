@@ -1,14 +1,16 @@
 //! The guideline report: parsed with a HTML tree reader (tests/common/html.rs), its sections and
 //! figures checked, and the numbers of its claims table recomputed through
-//! the library independently (own sampling, own regression).
+//! the library independently (own sampling, own regression). What its
+//! summaries say of their own conditions is checked against the exact engine,
+//! and "How these numbers were obtained" names the engine, margin and cost
+//! that produced them.
 
 use crate::common;
 
-use std::path::Path;
-
 use common::html::Element;
-use common::simulate;
-use common::Command;
+use common::run::problem_file;
+use common::{design, simulate, stickslip, Command};
+use std::path::{Path, PathBuf};
 use stickslip::DamperPlacement;
 
 fn select<'a>(doc: &'a Element, css: &str) -> Vec<&'a Element> {
@@ -222,7 +224,7 @@ fn the_slideway_report_uses_its_own_envelope_and_variables() {
 }
 
 #[test]
-fn regression_a_report_for_a_numerical_model_given_by_forces() {
+fn a_report_for_a_numerical_model_given_by_forces_keeps_its_trends_and_metrics() {
     // LuGre, with F_c and F_s given as forces: the μ trend must hold F_s/F_c,
     // and events of long BDF steps in steady sliding must not break the trends.
     let (_dir, doc, _) = make_report("lugre-1995.toml", &[]);
@@ -255,4 +257,209 @@ fn regression_a_report_for_a_numerical_model_given_by_forces() {
             stickslip::numerics::format::format_significant(lugre.period.unwrap(), 7)
         )
     );
+}
+
+/// `report.md` of a shipped problem.
+fn report_md(problem: &str) -> String {
+    let dir = common::tempdir().unwrap();
+    common::run_into("report", problem, dir.path());
+    std::fs::read_to_string(dir.path().join("report.md")).unwrap()
+}
+
+/// The rows of the markdown table that follows the paragraph starting with `lead`.
+fn table_after(md: &str, lead: &str) -> Vec<Vec<String>> {
+    let start = md
+        .find(lead)
+        .unwrap_or_else(|| panic!("no paragraph {lead:?} in\n{md}"));
+    md[start..]
+        .lines()
+        .skip_while(|l| !l.starts_with('|'))
+        .take_while(|l| l.starts_with('|'))
+        .skip(2)
+        .map(|l| l.trim_matches('|').split('|').map(|c| c.trim().to_string()).collect())
+        .collect()
+}
+
+/// The slideway's velocity margin (exact engine) at a damping ratio, drive velocity, μ and F_s/F_c.
+fn slideway_margin(zeta: f64, u: f64, mu: f64, ratio: f64) -> f64 {
+    simulate(&design(250.0, 5.0e6, zeta, u, mu, ratio, DamperPlacement::Drive)).velocity_margin
+}
+
+#[test]
+fn the_damping_table_says_it_is_the_worst_case_over_the_rest_of_the_envelope_and_is() {
+    let md = report_md("guideline-slideway.toml");
+    assert!(
+        md.contains(
+            "with a velocity margin of at least 0.1; each cell the worst case over the rest of the envelope \
+             (friction.mu from 0.07 to 0.09), every other parameter at the design's value:"
+        ),
+        "{md}"
+    );
+    let rows = table_after(&md, "Least damping ratio against friction.static_ratio");
+    let row = rows.iter().find(|r| r[0] == "1.4").expect("the row F_s/F_c = 1.4");
+    let zeta: f64 = row[1].parse().unwrap(); // u = 0.0005, the first column
+                                             // The worst μ of the interval is its top (the larger friction drop): the cell's ζ meets
+                                             // the margin there and no less damping does (to the table's 5 digits).
+    assert!(slideway_margin(zeta * (1.0 + 1e-4), 0.0005, 0.09, 1.4) >= 0.1);
+    assert!(slideway_margin(zeta * (1.0 - 1e-4), 0.0005, 0.09, 1.4) < 0.1);
+    // At the design's own μ = 0.08, which is what the maps show, less damping suffices:
+    // the two disagree by their conditions, and the report says which is which.
+    assert!(slideway_margin(zeta * 0.95, 0.0005, 0.08, 1.4) > 0.1);
+    assert!(md.contains(
+        "every other parameter at the design's value — not the envelope's worst case, which the least-damping \
+         figures above take"
+    ));
+}
+
+#[test]
+fn default_recommendations_change_only_what_a_designer_controls_at_a_margin_with_room() {
+    let md = report_md("guideline-report.toml");
+    assert!(
+        md.contains("with a velocity margin of at least 0.1, ranked by cost"),
+        "{md}"
+    );
+    assert!(md.contains("That margin is the report's default, so that a fix has room (design.margin sets it)."));
+    let rows = table_after(&md, "The cheapest changes that remove stick-slip");
+    assert!(rows.len() >= 2, "{rows:?}");
+    let designer = stickslip::query::guideline::DESIGNER_FIELDS.map(|f| f.path());
+    for row in &rows[1..] {
+        let param = row[0].strip_suffix(" alone").unwrap();
+        assert!(designer.contains(&param), "{param} is not a designer's parameter");
+    }
+    // The best change, re-simulated: it clears the stated margin (not merely the boundary).
+    let best = &rows[0];
+    assert_eq!(best[0], "best combined change");
+    let (param, change) = best[1].split_once(": ").unwrap();
+    assert_eq!(param, "system.damping_ratio", "{best:?}");
+    let new: f64 = change.split(" → ").nth(1).unwrap().parse().unwrap();
+    let margin = simulate(&design(
+        1.0,
+        2.0,
+        new * (1.0 + 1e-4),
+        0.1,
+        0.1,
+        1.5,
+        DamperPlacement::Drive,
+    ))
+    .velocity_margin;
+    assert!(margin >= 0.1, "margin {margin} at ζ = {new}");
+    let below = simulate(&design(
+        1.0,
+        2.0,
+        new * (1.0 - 1e-3),
+        0.1,
+        0.1,
+        1.5,
+        DamperPlacement::Drive,
+    ))
+    .velocity_margin;
+    assert!(
+        (0.0..0.1).contains(&below),
+        "the answer is the least: margin {below} just below it"
+    );
+}
+
+#[test]
+fn the_claims_count_agrees_in_number() {
+    let md = report_md("guideline-slideway.toml");
+    let rows = table_after(&md, "| claim |");
+    let holds = rows.iter().filter(|r| r[2] == "holds").count();
+    assert_eq!(holds, 1, "{rows:?}");
+    assert!(md.contains(&format!("Of {} claims, 1 holds, ", rows.len())), "{md}");
+}
+
+fn problem(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("problems").join(name)
+}
+
+/// The Markdown report of `file`, and its section "How these numbers were obtained".
+fn report(file: &Path) -> (String, String) {
+    let dir = common::tempdir().unwrap();
+    Command::cargo_bin("stickslip")
+        .unwrap()
+        .arg("report")
+        .arg(file)
+        .arg("--out")
+        .arg(dir.path())
+        .assert()
+        .success();
+    let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    let method = md
+        .split("## How these numbers were obtained")
+        .nth(1)
+        .expect("the report has its method section")
+        .to_string();
+    (md, method)
+}
+
+const EXACT_ENGINE: &str = "Engine: the exact solution of the stiction model";
+const CLOSED_FORM_MARGIN: &str = "after a break-away at F_s, in closed form";
+const LOG_COST: &str = "cost is the weighted relative change Σ w |ln(new/old)|";
+
+#[test]
+fn the_report_says_how_its_numbers_were_obtained() {
+    // LuGre: the numerical engine with its tolerances, the margin integrated on the steady-state curve.
+    let (_, lugre) = report(&problem("lugre-1995.toml"));
+    assert!(!lugre.contains(EXACT_ENGINE), "{lugre}");
+    assert!(!lugre.contains(CLOSED_FORM_MARGIN), "{lugre}");
+    assert!(lugre.contains("Engine: numerical, for the lugre model"), "{lugre}");
+    assert!(
+        lugre.contains("relative tolerance 1e-8, absolute tolerance 1e-8"),
+        "{lugre}"
+    );
+    assert!(lugre.contains("LuGre's steady-state curve g(v) + σ2 v"), "{lugre}");
+
+    // A linear cost on one varied parameter is named, and the log one only where it applies.
+    let dir = common::tempdir().unwrap();
+    let linear = dir.path().join("linear-cost.toml");
+    let text = std::fs::read_to_string(problem("guideline-report.toml")).unwrap()
+        + "\n[[design.vary]]\nparam = \"system.damping_ratio\"\nmin = 0.01\nmax = 1.0\ncost_model = \"linear\"\n";
+    std::fs::write(&linear, text).unwrap();
+    let (md, _) = report(&linear);
+    assert!(
+        md.contains("cost is the weighted absolute change Σ w |new − old|, in each parameter's unit"),
+        "{md}"
+    );
+    assert!(!md.contains("|ln(new/old)|"), "{md}");
+
+    // Stiction with log costs keeps its engine's wording; its searches are the
+    // same as every model's (bisection on the requirement for least damping).
+    let (md, stiction) = report(&problem("guideline-report.toml"));
+    assert!(stiction.contains(
+        "Engine: the exact solution of the stiction model — each slip a free damped oscillator in closed form, \
+         each stick a linear force ramp; stick instants found by bracketed Newton iteration to machine precision."
+    ));
+    assert!(stiction.contains(
+        "Velocity margin M = v_min/u of the free oscillation after a break-away at F_s, in closed form; \
+         boundaries by Brent's method (argmin) to 1e-13 relative, least damping and one-parameter changes by \
+         bisection on the requirement to 1e-13 relative."
+    ));
+    assert!(md.contains(LOG_COST), "{md}");
+}
+
+#[test]
+fn a_stribeck_report_names_its_criterion_and_keeps_the_stiction_chart_to_stiction() {
+    let dir = common::tempdir().unwrap();
+    let file = dir.path().join("stribeck-report.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "{}\n[report]\nrange.system.damping_ratio = {{ from = 0.0, to = 1.5 }}\nsamples = 11\n",
+            problem_file("stribeck-unstable.toml")
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    stickslip()
+        .arg("-q")
+        .arg("report")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("makes steady sliding stable"), "{md}");
+    assert!(md.contains("holds for the stiction model only"), "{md}");
+    assert!(!md.contains("so the design sticks") && !md.contains("so the design is free"));
 }

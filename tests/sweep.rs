@@ -1,28 +1,19 @@
-//! Sweeps end to end: the reference paper's study against the engine called
-//! directly and against the brute-force reference; determinism across thread
-//! counts and shards; grid parsing and its errors; figures and their boundary.
+//! `sweep` end to end: grids in file order, shards that partition the
+//! points, job-array variables and their refusals, thread counts, figures
+//! whose boundary lies on zero margin, and the paper sweep against the engine
+//! called directly.
 
 use crate::common;
 
-use std::path::{Path, PathBuf};
-
-use common::brute_force;
-use common::Command;
-use common::{motion, simulate};
+use common::run::{path_str, run_with, seed_sweep};
+use common::{brute_force, motion, problem, simulate, stickslip};
+use std::path::Path;
 use stickslip::problem::fields::Field;
 use stickslip::query::figures::FigureData;
 use stickslip::query::margin::margin;
 use stickslip::query::shard::Shard;
 use stickslip::query::sweep::{Grid, Sweep};
 use stickslip::{DamperPlacement, ProblemSpec};
-
-fn stickslip() -> Command {
-    Command::cargo_bin("stickslip").expect("binary built")
-}
-
-fn seed_sweep() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/seed-sweep.toml")
-}
 
 fn run(args: &[&str]) -> Vec<u8> {
     let out = stickslip().args(args).output().unwrap();
@@ -130,46 +121,6 @@ fn thread_counts_and_merged_shards_give_byte_identical_output() {
             }
         }
     }
-}
-
-#[test]
-fn merge_refuses_incomplete_or_foreign_shards() {
-    let file = seed_sweep();
-    let dir = common::tempdir().unwrap();
-    let shard = |k: u64, n: u64, extra: &[&str]| {
-        let out = dir.path().join(format!("s{k}of{n}{}", extra.len()));
-        let mut args = vec![
-            "sweep".to_string(),
-            file.display().to_string(),
-            "--shard".into(),
-            format!("{k}/{n}"),
-        ];
-        args.extend(["--out".to_string(), out.display().to_string()]);
-        args.extend(extra.iter().map(|s| s.to_string()));
-        stickslip().args(&args).assert().success();
-        out
-    };
-    let (a, b) = (shard(1, 3, &[]), shard(3, 3, &[]));
-    stickslip()
-        .arg("merge")
-        .args([&a, &b])
-        .arg("--out")
-        .arg(dir.path().join("m"))
-        .assert()
-        .code(2)
-        .stderr(common::contains(
-            "merge = shards [1, 3]: must be each of the shards 1 to 3 exactly once",
-        ));
-    let foreign = shard(2, 3, &["--set", "system.mass=2"]);
-    stickslip()
-        .arg("merge")
-        .args([&a, &foreign, &b])
-        .arg("--out")
-        .arg(dir.path().join("m"))
-        .assert()
-        .code(2)
-        .stderr(common::contains("must be shards of the same sweep"));
-    assert!(!dir.path().join("m").join("sweep.csv").exists());
 }
 
 #[test]
@@ -380,4 +331,207 @@ fn figures_are_written_and_their_boundary_lies_on_zero_margin() {
         data.y.field.set(&mut point, data.y.values[0]);
         assert_eq!(data.surface[1][0], point.metrics().unwrap().sticking_time.unwrap());
     }
+}
+
+/// Points of a sweep counted from its file: the product of the list lengths.
+fn sweep_points(file: &Path) -> u64 {
+    let table: toml::Table = std::fs::read_to_string(file).unwrap().parse().unwrap();
+    fn leaves(value: &toml::Value) -> u64 {
+        match value {
+            toml::Value::Array(a) => a.len() as u64,
+            toml::Value::Table(t) => t.values().map(leaves).product(),
+            other => panic!("not a list: {other}"),
+        }
+    }
+    leaves(&table["sweep"])
+}
+
+#[test]
+fn a_slurm_task_says_how_to_run_a_shard_and_which_one_it_ran() {
+    let file = problem("seed-sweep.toml");
+    let total = sweep_points(&file);
+    assert_eq!(total, 675);
+    let env = [
+        ("SLURM_ARRAY_TASK_ID", "2"),
+        ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ("SLURM_ARRAY_TASK_MIN", "1"),
+    ];
+    let (code, stdout, stderr) = run_with(&["sweep", path_str(&file)], &env);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stdout.is_empty());
+    assert!(stderr.contains("shard 2/4"), "{stderr}");
+    assert!(stderr.contains("--out results/shard-$SLURM_ARRAY_TASK_ID"), "{stderr}");
+    assert!(
+        stderr.contains("stickslip merge results/shard-* --out results/all"),
+        "{stderr}"
+    );
+    // With --out: task 2 of 1..4 is shard 2/4; its points, as K/N of 675 by integer division.
+    let dir = common::tempdir().unwrap();
+    let out = dir.path().join("shard-2");
+    let (code, _, stderr) = run_with(&["sweep", path_str(&file), "--out", path_str(&out)], &env);
+    assert_eq!(code, 0, "{stderr}");
+    let points = 2 * total / 4 - total / 4;
+    assert!(
+        stderr.contains(&format!("(shard 2/4: {points} of {total} points)")),
+        "{stderr}"
+    );
+    let rows = std::fs::read_to_string(out.join("sweep.csv")).unwrap().lines().count() as u64;
+    assert_eq!(rows, points + 1, "a header and the shard's rows");
+}
+
+/// A sweep of the sample file in a job array given by `env`: exit code and stderr.
+fn job_array(env: &[(&str, &str)], args: &[&str]) -> (Option<i32>, String) {
+    let dir = common::tempdir().unwrap();
+    let out = stickslip()
+        .args(["-q", "sweep"])
+        .arg(problem("seed-sweep.toml"))
+        .args(args)
+        .args(["--out", "o"])
+        .envs(env.iter().copied())
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(!dir.path().join("o").exists(), "an output directory was left");
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn shards_zero_is_refused_as_such() {
+    let expected = (Some(2), "error: --shards = 0: must be a whole number ≥ 1\n".to_string());
+    assert_eq!(job_array(&[("SLURM_ARRAY_TASK_ID", "2")], &["--shards", "0"]), expected);
+    assert_eq!(job_array(&[], &["--shards", "0"]), expected);
+    assert_eq!(
+        job_array(&[("SLURM_ARRAY_TASK_ID", "0"), ("SLURM_ARRAY_TASK_COUNT", "0")], &[]),
+        (
+            Some(2),
+            "error: SLURM_ARRAY_TASK_COUNT = 0: must be a whole number ≥ 1\n".to_string()
+        )
+    );
+}
+
+#[test]
+fn a_task_id_beyond_the_shards_is_named_with_its_variable() {
+    assert_eq!(
+        job_array(&[("SLURM_ARRAY_TASK_ID", "4")], &["--shards", "4"]),
+        (
+            Some(2),
+            "error: SLURM_ARRAY_TASK_ID = 4 (0-based, as SLURM_ARRAY_TASK_MIN is not set), which gives shard 5: must be a value from 0 to 3 (shards 1 to 4, as --shards = 4)\n"
+                .to_string()
+        )
+    );
+    assert_eq!(
+        job_array(
+            &[
+                ("SLURM_ARRAY_TASK_ID", "4"),
+                ("SLURM_ARRAY_TASK_MIN", "1"),
+                ("SLURM_ARRAY_TASK_COUNT", "3")
+            ],
+            &[]
+        ),
+        (
+            Some(2),
+            "error: SLURM_ARRAY_TASK_ID = 4 (counted from SLURM_ARRAY_TASK_MIN = 1), which gives shard 4: must be a value from 1 to 3 (shards 1 to 3, as SLURM_ARRAY_TASK_COUNT = 3)\n"
+                .to_string()
+        )
+    );
+    assert_eq!(
+        job_array(&[("JOB_COMPLETION_INDEX", "7")], &["--shards", "4"]),
+        (
+            Some(2),
+            "error: JOB_COMPLETION_INDEX = 7 (0-based), which gives shard 8: must be a value from 0 to 3 (shards 1 to 4, as --shards = 4)\n"
+                .to_string()
+        )
+    );
+}
+
+#[test]
+fn two_job_array_variables_that_disagree_are_refused() {
+    assert_eq!(
+        job_array(
+            &[("SLURM_ARRAY_TASK_ID", "2"), ("JOB_COMPLETION_INDEX", "3")],
+            &["--shards", "4"]
+        ),
+        (
+            Some(2),
+            "error: SLURM_ARRAY_TASK_ID, JOB_COMPLETION_INDEX = 2, 3 (shard 3, shard 4): must be the same shard from both (or only one of them set)\n"
+                .to_string()
+        )
+    );
+    // Agreeing, they pick that shard.
+    let dir = common::tempdir().unwrap();
+    stickslip()
+        .args(["-q", "sweep"])
+        .arg(problem("seed-sweep.toml"))
+        .args(["--shards", "4", "--out", "o"])
+        .envs([("SLURM_ARRAY_TASK_ID", "2"), ("JOB_COMPLETION_INDEX", "2")])
+        .current_dir(dir.path())
+        .assert()
+        .success();
+    let manifest = std::fs::read_to_string(dir.path().join("o/shard.json")).unwrap();
+    assert!(manifest.contains("\"shard\": 3,"), "{manifest}");
+}
+
+#[test]
+fn threads_errors_give_one_range() {
+    let message = |n: &str| -> String {
+        let out = stickslip()
+            .args(["-q", "sweep"])
+            .arg(problem("seed-sweep.toml"))
+            .args(["--threads", n])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        stderr.split_once(": must be ").unwrap().1.to_string()
+    };
+    let zero = message("0");
+    assert!(zero.starts_with("a whole number from 1 to "), "{zero}");
+    assert_eq!(zero, message("100000"));
+}
+
+#[test]
+fn sweep_threads_are_capped() {
+    let cap = (4 * std::thread::available_parallelism().unwrap().get()).max(64);
+    stickslip()
+        .arg("sweep")
+        .arg(problem("seed-sweep.toml"))
+        .args(["--threads", "100000"])
+        .timeout(std::time::Duration::from_secs(60))
+        .assert()
+        .code(2)
+        .stdout("")
+        .stderr(format!(
+            "error: --threads = 100000: must be a whole number from 1 to {cap} (4 per core, at least 64)\n"
+        ));
+    stickslip()
+        .arg("sweep")
+        .arg(problem("seed-sweep.toml"))
+        .args(["--threads", &cap.to_string()])
+        .assert()
+        .success();
+}
+
+#[test]
+fn shards_outside_a_job_array_is_refused() {
+    let dir = common::tempdir().unwrap();
+    stickslip()
+        .arg("sweep")
+        .arg(problem("seed-sweep.toml"))
+        .args(["--shards", "4", "--out"])
+        .arg(dir.path().join("x"))
+        .assert()
+        .code(2)
+        .stderr(
+            "error: --shards = 4: must be given inside a job array only (JOB_COMPLETION_INDEX or SLURM_ARRAY_TASK_ID set); use --shard K/N to run one part by hand\n",
+        );
+    assert!(!dir.path().join("x").exists());
+    // --shard and --shards together: one of them would be ignored.
+    stickslip()
+        .arg("sweep")
+        .arg(problem("seed-sweep.toml"))
+        .args(["--shard", "1/2", "--shards", "4", "--out"])
+        .arg(dir.path().join("x"))
+        .assert()
+        .code(2)
+        .stderr(common::contains("cannot be used with"));
 }

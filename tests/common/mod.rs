@@ -8,6 +8,7 @@ pub mod cmd;
 pub mod designs;
 pub mod html;
 pub mod records;
+pub mod run;
 
 pub use cmd::{cargo_bin, contains, starts_with, Command};
 pub use designs::*;

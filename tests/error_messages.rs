@@ -1,9 +1,11 @@
-//! The error catalogue: one case per validation rule of the tool — every
-//! field, every either-or pair, every friction model's parameters, the
+//! Error messages. The catalogue: one case per validation rule of the tool —
+//! every field, every either-or pair, every friction model's parameters, the
 //! simulation settings, sweep, figure, envelope, design, safe-region and
 //! report sections, `--set` paths and types, job-array variables, and I/O —
 //! each asserting the exit code (2 for bad input, 1 for I/O failures) and
 //! the exact message, which names the field, the value and the allowed range.
+//! Beside it: a message names the file, the `--set` or the flag the value came
+//! from, shows numbers short and as written, and names the limit that helps.
 //!
 //! Coverage: the cases were written against the list of every place the
 //! source builds an `InputError` (`grep -n "InputError::new" src`), one or
@@ -11,6 +13,9 @@
 //! `UNREACHABLE` below.
 
 use crate::common;
+
+use common::run::{json_of, path_str, problem_file, run, simulate};
+use common::{problem, stickslip};
 
 enum Input {
     Text(&'static str),
@@ -26,14 +31,6 @@ struct Case {
     code: i32,
     stderr: &'static str,
 }
-
-/// Places that build an `InputError` no input can reach, and why.
-#[allow(dead_code)]
-const UNREACHABLE: [&str; 3] = [
-    "sweep.rs and envelope.rs `given twice`: TOML itself rejects a duplicate key first (case `toml: duplicate key`)",
-    "params.rs `design = invalid`: a fallback for an empty error list, which validate_all never returns",
-    "cli.rs merge `N rows`: needs a shard file edited by hand after the run",
-];
 
 #[rustfmt::skip]
 const CASES: &[Case] = &[
@@ -241,4 +238,185 @@ fn every_rule_gives_its_exact_message_and_exit_code() {
         failures.join("\n")
     );
     assert!(CASES.len() >= 145);
+}
+
+/// One case per validation rule: the exact message and exit code 2.
+#[test]
+fn bad_input_names_the_field_the_value_and_the_allowed_range() {
+    let seed = problem("seed-sample.toml");
+    let cases: &[(&[&str], &str)] = &[
+        (&["system.mass=0"], "system.mass = 0: must be a finite number > 0 (kg)"),
+        (&["system.mass=-1"], "system.mass = -1: must be a finite number > 0 (kg)"),
+        (&["system.stiffness=-2"], "system.stiffness = -2: must be a finite number > 0 (N/m)"),
+        (&["system.stiffness=0"], "system.stiffness = 0: must be a finite number > 0 (N/m)"),
+        (&["system.drive_velocity=0"], "system.drive_velocity = 0: must be a finite number > 0 (m/s)"),
+        (&["system.drive_velocity=-0.1"], "system.drive_velocity = -0.1: must be a finite number > 0 (m/s)"),
+        (&["system.damping_ratio=-0.1"], "system.damping_ratio = -0.1: must be a finite number ≥ 0 (dimensionless)"),
+        (&["system.damping=-1"], "system.damping = -1: must be a finite number ≥ 0 (N·s/m)"),
+        (&["system.gravity=0"], "system.gravity = 0: must be a finite number > 0 (m/s²)"),
+        (&["system.mass=nan"], "system.mass = NaN: must be a finite number > 0 (kg)"),
+        (&["system.stiffness=inf"], "system.stiffness = inf: must be a finite number > 0 (N/m)"),
+        (&["system.damping_ratio=inf"], "system.damping_ratio = inf: must be a finite number ≥ 0 (dimensionless)"),
+        (&["friction.mu=0"], "friction.mu = 0: must be a finite number > 0 (dimensionless)"),
+        (&["friction.kinetic_force=-1"], "friction.kinetic_force = -1: must be a finite number > 0 (N)"),
+        (&["friction.static_ratio=0.9"], "friction.static_ratio = 0.9: must be a finite number ≥ 1 (F_s/F_c)"),
+        (
+            &["friction.static_force=0.5"],
+            "friction.static_force = 0.5: must be a finite number ≥ the kinetic friction force 0.981 (N)",
+        ),
+        (&["simulation.duration=0"], "simulation.duration = 0: must be a finite number > 0 (s)"),
+        (&["simulation.output_step=-1"], "simulation.output_step = -1: must be a finite number > 0 (s)"),
+        (&["system.mass=abc"], "--set system.mass=abc: invalid type: string \"abc\", expected f64"),
+        (&["system.masss=1"], "--set system.masss=1: unknown field `masss`, expected one of `mass`, `stiffness`, `damping_ratio`, `damping`, `drive_velocity`, `damper`, `gravity`"),
+        (&["friction.model=coulomb"], "--set friction.model=coulomb: unknown variant `coulomb`, expected one of `stiction`, `stribeck`, `lugre`"),
+        (&["system.damper=wall"], "--set system.damper=wall: unknown variant `wall`, expected `drive` or `ground`"),
+        (&["system.mass.value=1"], "--set system.mass.value=1: `system.mass` is not a section"),
+        (&["nosuch.key=1"], "--set nosuch.key=1: unknown field `nosuch`, expected one of `title`, `system`, `friction`, `simulation`, `sweep`, `envelope`, `design`, `report`, `safe_region`, `figure`, `compare`, `measurement`, `identify`"),
+    ];
+    for (sets, message) in cases {
+        let mut cmd = stickslip();
+        cmd.arg("simulate").arg(&seed);
+        for s in *sets {
+            cmd.args(["--set", s]);
+        }
+        // A value from --set names the --set it came from.
+        let expected = if message.starts_with("--set") {
+            message.to_string()
+        } else {
+            format!("--set {}: {message}", sets[sets.len() - 1])
+        };
+        cmd.assert().code(2).stdout("").stderr(format!("error: {expected}\n"));
+    }
+}
+
+#[test]
+fn a_bad_value_names_the_file_or_the_set_it_came_from() {
+    let dir = common::tempdir().unwrap();
+    let file = dir.path().join("x.toml");
+    let text = std::fs::read_to_string(problem("seed-sample.toml")).unwrap();
+    std::fs::write(&file, text.replace("mass = 1.0", "mass = -1.0")).unwrap();
+    let (code, _, stderr) = run(&["simulate", path_str(&file)]);
+    assert_eq!(code, 2);
+    assert_eq!(
+        stderr,
+        format!(
+            "error: {}: system.mass = -1: must be a finite number > 0 (kg)\n",
+            file.display()
+        )
+    );
+    let (code, _, stderr) = run(&[
+        "simulate",
+        path_str(&problem("seed-sample.toml")),
+        "--set",
+        "system.mass=-1",
+    ]);
+    assert_eq!(code, 2);
+    assert_eq!(
+        stderr,
+        "error: --set system.mass=-1: system.mass = -1: must be a finite number > 0 (kg)\n"
+    );
+}
+
+#[test]
+fn advisor_messages_name_the_values_the_user_wrote() {
+    let dir = common::tempdir().unwrap();
+    let file = dir.path().join("bounds.toml");
+    let vary = |body: &str| format!("{}[[design.vary]]\n{body}", problem_file("min-damping.toml"));
+    std::fs::write(
+        &file,
+        vary("param = \"system.damping_ratio\"\nmin = -1\nmax = 1\ncost_model = \"linear\"\n"),
+    )
+    .unwrap();
+    stickslip().arg("design").arg(&file).assert().code(2).stderr(format!(
+        "error: {}: design.vary[1].min = -1: must be a finite number ≥ 0 (dimensionless)\n",
+        file.display()
+    ));
+    // Valid bounds decades apart, in either cost model: an answer, not an error.
+    for model in ["log", "linear"] {
+        std::fs::write(
+            &file,
+            vary(&format!(
+                "param = \"system.mass\"\nmin = 1e-300\nmax = 1e300\ncost_model = \"{model}\"\n"
+            )),
+        )
+        .unwrap();
+        let answer = json_of(&["design"], &file);
+        assert_ne!(answer["status"], "unverified", "{model}");
+    }
+}
+
+#[test]
+fn margin_errors_name_the_flag_and_the_number_as_written() {
+    for command in ["min-damping", "design"] {
+        stickslip()
+            .arg(command)
+            .arg(problem("min-damping.toml"))
+            .arg("--margin=-1e-9")
+            .assert()
+            .code(2)
+            .stderr("error: --margin = -1e-9: must be a number from 0 to 1 (the velocity margin v_min/u)\n");
+    }
+    // From --set, the --set and the file's field are named.
+    stickslip()
+        .arg("min-damping")
+        .arg(problem("min-damping.toml"))
+        .args(["--set", "design.margin=2"])
+        .assert()
+        .code(2)
+        .stderr(common::starts_with(
+            "error: --set design.margin=2: design.margin = 2: must be a number from 0 to 1",
+        ));
+}
+
+#[test]
+fn a_number_beyond_double_precision_is_called_one() {
+    stickslip()
+        .arg("simulate")
+        .arg(problem("seed-sample.toml"))
+        .args(["--set", "system.mass=1e400"])
+        .assert()
+        .code(2)
+        .stderr(common::contains(
+            "`1e400` is a number out of the range of double precision",
+        ))
+        .stderr(common::contains("string").not());
+    // A string that is meant as one stays one (and is refused by its field).
+    stickslip()
+        .arg("simulate")
+        .arg(problem("seed-sample.toml"))
+        .args(["--set", "friction.model=infinite"])
+        .assert()
+        .code(2)
+        .stderr(common::contains("out of the range").not());
+}
+
+#[test]
+fn messages_show_short_numbers_and_the_limit_that_helps() {
+    let (code, _, err) = simulate("seed-sample.toml", &["--set", "system.mass=-1e300"]);
+    assert_eq!(code, 2);
+    assert_eq!(
+        err,
+        "error: --set system.mass=-1e300: system.mass = -1e300: must be a finite number > 0 (kg)\n"
+    );
+    // The same wherever an input error is raised.
+    let (_, _, err) = simulate("seed-sample.toml", &["--set", "simulation.output_step=-1e-300"]);
+    assert_eq!(
+        err,
+        "error: --set simulation.output_step=-1e-300: simulation.output_step = -1e-300: must be a finite number > 0 (s)\n"
+    );
+    // A stuck threshold above the drive velocity: raising the duration cannot help.
+    let (code, _, err) = simulate("lugre-1995.toml", &["--set", "friction.stuck_velocity=1"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("friction.stuck_velocity = 1") && err.contains("below the drive velocity"),
+        "{err}"
+    );
+    assert!(!err.contains("duration"), "{err}");
+    // Bristles too stiff to integrate: an input error naming sigma0 and its range.
+    let (code, _, err) = simulate("lugre-1995.toml", &["--set", "friction.sigma0=1e12"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("friction.sigma0") && err.contains("at most 1e9 × system.stiffness"),
+        "{err}"
+    );
 }

@@ -1,17 +1,18 @@
 //! Figures an engineer can read: heat maps small enough to mail with their
 //! boundary still an exact vector line, legends that match their lines, the
 //! design's marker inside the plot and on every trend, text that is neither
-//! clipped nor smaller than 9 pt when the figure is printed at A4 text width.
+//! clipped nor smaller than 9 pt when the figure is printed at A4 text width,
+//! and figures that differ only in a fixed value written to distinct files.
 //! The SVGs are read as text by a small parser here, and positions are
 //! checked against the axes' own tick labels (a second route to the
 //! renderer's transform).
 
 use crate::common;
 
+use common::run::{run_on, stderr_of, SEED};
+use common::{problem, stickslip};
 use std::collections::BTreeMap;
 use std::path::Path;
-
-use common::{problem, stickslip};
 use stickslip::{Field, Problem};
 
 /// One SVG element: its tag, attributes and (for `<text>`) its text.
@@ -547,4 +548,23 @@ fn the_printed_report_keeps_figures_and_the_claims_table_whole() {
         print.contains("figure svg{width:100%"),
         "figures at the text width: {print}"
     );
+}
+
+#[test]
+fn figures_differing_only_in_fixed_write_distinct_files() {
+    let text = format!(
+        "{SEED}[sweep]\nfriction.static_ratio = [1.1, 1.8]\nsystem.damping_ratio = [0.0, 0.6]\nfriction.mu = [0.1, 0.3]\n\
+         [[figure]]\nx = \"friction.static_ratio\"\ny = \"system.damping_ratio\"\nfixed.friction.mu = 0.1\n\
+         [[figure]]\nx = \"friction.static_ratio\"\ny = \"system.damping_ratio\"\nfixed.friction.mu = 0.3\n"
+    );
+    let dir = common::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    let out = run_on(&text, &["sweep", "--plot", "--out", out_dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr_of(&out));
+    let read = |name: &str| std::fs::read_to_string(out_dir.join(name)).unwrap();
+    for kind in ["surface", "map"] {
+        let first = read(&format!("sticking_time-static_ratio-damping_ratio-{kind}.svg"));
+        let second = read(&format!("sticking_time-static_ratio-damping_ratio-figure2-{kind}.svg"));
+        assert!(first.contains("friction.mu = 0.1") && second.contains("friction.mu = 0.3"));
+    }
 }

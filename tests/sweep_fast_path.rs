@@ -237,33 +237,3 @@ fn the_paper_sweep_prints_the_rows_it_printed_before_the_fast_path() {
     let printed = String::from_utf8(printed.get_output().stdout.clone()).unwrap();
     crate::common::assert_golden("seed_sweep_csv", &printed);
 }
-
-#[test]
-fn a_file_larger_than_the_sync_step_is_written_whole() {
-    // Past 16 MB the output file is synced in the background while rows are
-    // still written; the file must equal the rows printed to stdout.
-    let dir = crate::common::tempdir().unwrap();
-    let problem = crate::common::problem("seed-sweep.toml");
-    let widen = "sweep.system.drive_velocity={ from = 0.05, to = 0.5, steps = 1200 }";
-    let args = ["sweep", problem.to_str().unwrap(), "--set", widen];
-    let printed = crate::common::stickslip()
-        .args(args)
-        .assert()
-        .success()
-        .get_output()
-        .stdout
-        .clone();
-    assert!(printed.len() > 20 << 20, "{} bytes", printed.len());
-    crate::common::stickslip()
-        .args(args)
-        .args(["--out", dir.path().to_str().unwrap()])
-        .assert()
-        .success();
-    let written = std::fs::read(dir.path().join("sweep.csv")).unwrap();
-    assert!(written == printed, "the file differs from the printed rows");
-    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
-    assert_eq!(leftovers, ["sweep.csv"]);
-}

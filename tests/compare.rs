@@ -1,12 +1,13 @@
 //! `compare` reaches every model from any file: `[compare.MODEL]` sections
 //! (or `--set compare.MODEL.key=…`) carry the other models' friction keys, and
 //! a model left out is named. Each compared column is checked against
-//! `simulate` of the same design written by hand as a file of that model.
+//! `simulate` of the same design written by hand as a file of that model, and
+//! a difference that rounds to zero is printed without a sign.
 
 use crate::common;
 
+use common::run::refused;
 use common::{problem, stickslip};
-
 use std::process::Output;
 
 fn run(args: &[&str]) -> Output {
@@ -400,4 +401,41 @@ fn limits_of_the_converted_design_name_the_compare_key() {
         stderr.contains("seed-sample.toml: compare.lugre.stuck_velocity = 0.0001: must be"),
         "{stderr}"
     );
+}
+
+#[test]
+fn compare_refuses_a_model_named_twice() {
+    let file = problem("compare-models.toml").display().to_string();
+    let stderr = refused(&["compare", &file, "--models", "stiction,stiction"]);
+    assert!(
+        stderr.contains("--models = stiction,stiction: must be each friction model once"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_difference_that_rounds_to_zero_is_printed_without_a_sign() {
+    use stickslip::model::design::DamperPlacement;
+    use stickslip::model::friction::FrictionModel;
+    // Two designs 1e-12 apart: every difference rounds to 0.000%, some of them from below.
+    let a = common::simulate(&common::design(1.0, 2.0, 0.141, 0.1, 0.1, 1.5, DamperPlacement::Drive));
+    let b = common::simulate(&common::design(
+        1.0 + 1e-12,
+        2.0,
+        0.141,
+        0.1,
+        0.1,
+        1.5,
+        DamperPlacement::Drive,
+    ));
+    let results = [(FrictionModel::Stiction, a), (FrictionModel::Stiction, b)];
+    let differences = stickslip::query::compare::relative_differences(&results);
+    assert!(differences[1]
+        .iter()
+        .flatten()
+        .flatten()
+        .any(|d| *d < 0.0 && d.abs() < 5e-6));
+    let table = stickslip::report::table::comparison_table(&results);
+    assert!(!table.contains("-0.000%") && !table.contains("+0.000%"), "{table}");
+    assert!(table.matches("0.000%").count() >= 5, "{table}");
 }
