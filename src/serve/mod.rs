@@ -197,6 +197,7 @@ impl App {
             )
             .route("/api/problem", get(starting_problem))
             .route("/api/schema", get(schema))
+            .route("/api/metrics", get(metric_units))
             .route("/api/simulate", post(simulate))
             .route("/api/min-damping", post(min_damping))
             .route("/api/design", post(design))
@@ -591,7 +592,7 @@ async fn not_found(uri: axum::http::Uri) -> Failure {
         status: StatusCode::NOT_FOUND,
         message: format!(
             "no such page: {} (the page is /, the API /api/simulate, /api/min-damping, /api/design, \
-             /api/safe-region, /api/sweep, /api/report, /api/problem-file, /api/problem and /api/schema)",
+             /api/safe-region, /api/sweep, /api/report, /api/problem-file, /api/problem, /api/schema and /api/metrics)",
             uri.path()
         ),
     }
@@ -604,6 +605,17 @@ async fn starting_problem(State(shared): State<Arc<Shared>>) -> Answer {
 async fn schema() -> Answer {
     // As `stickslip schema` prints it.
     Answer::json(serde_json::to_string_pretty(&json_schema()).expect("a JSON value") + "\n")
+}
+
+/// `GET /api/metrics`: every metric's name and unit in the order `stickslip simulate`
+/// prints them, so that the page lists the metrics of an answer without a copy of its own.
+async fn metric_units() -> Answer {
+    let metrics: Vec<Value> = crate::engine::metrics::METRICS
+        .iter()
+        .chain(&crate::engine::metrics::OSCILLATION_METRICS)
+        .map(|(name, unit)| serde_json::json!({ "name": name, "unit": unit }))
+        .collect();
+    Answer::json(Value::Array(metrics).to_string() + "\n")
 }
 
 // ---------------------------------------------------------------------------------------------
