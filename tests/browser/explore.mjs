@@ -1,8 +1,10 @@
 // The browser test of `stickslip serve`: headless Chromium (the system's, no browser
-// download) driven by playwright-core. It loads the page, moves the damping slider
-// past the least damping and sees "stick-slip" turn to "free", measures the time from a
-// slider input to the redrawn canvas, applies the least damping with its button, runs a
-// design query and applies it, draws the charts, downloads the problem file and the
+// download) driven by playwright-core. It loads the page (its models, parameters and
+// metrics read from the server, the safe region drawn at once), checks that a 1200 px
+// window needs no sideways scrolling, moves the damping slider past the least damping
+// and sees "stick-slip" turn to "free", measures the time from a slider input to the
+// redrawn canvas, applies the least damping at the offered margin with its button, runs
+// a design query and applies it, draws the charts, downloads the problem file and the
 // report, and saves a screenshot.
 //
 //   node tests/browser/explore.mjs http://127.0.0.1:PORT/ docs/serve.png
@@ -61,10 +63,46 @@ await step('the page loads on the seed sample, which sticks', async () => {
   await page.waitForFunction(() => window.stickslip.state.least !== null, null, { timeout: 15000 });
 });
 
+await step("the models, the map's axes and the metrics are the server's", async () => {
+  const schema = await (await fetch(new URL('/api/schema', url))).json();
+  const metrics = await (await fetch(new URL('/api/metrics', url))).json();
+  const models = await page.locator('#model option').evaluateAll((options) => options.map((o) => o.value));
+  check(JSON.stringify(models) === JSON.stringify(schema.$defs.FrictionModel.oneOf.map((m) => m.const)), `models ${models}`);
+  const axes = await page.locator('#map-x option').evaluateAll((options) => options.map((o) => o.value));
+  check(axes.length >= 6 && axes.every((a) => schema.$defs.SafeRegionSpec.properties.x.enum.includes(a)), `map axes ${axes}`);
+  const rows = await page.locator('#metrics tbody tr').evaluateAll((trs) => trs.map((tr) => tr.id));
+  check(JSON.stringify(rows) === JSON.stringify(metrics.map((m) => `metric-${m.name}`)), `metric rows ${rows}`);
+  check(await page.locator('#metric-frequency .unit').textContent() === 'Hz', 'units are the server\'s');
+});
+
+await step('the safe region is drawn on load, over F_s/F_c and ζ', async () => {
+  await page.waitForSelector('#map svg', { timeout: 30000 });
+  check(await page.locator('#map-x').inputValue() === 'friction.static_ratio', 'x is F_s/F_c');
+  check(await page.locator('#map-y').inputValue() === 'system.damping_ratio', 'y is ζ');
+});
+
+await step('a 1200 px window scrolls no sideways and shows the draw button', async () => {
+  await page.setViewportSize({ width: 1200, height: 1000 });
+  const layout = await page.evaluate(() => ({
+    scroll: document.documentElement.scrollWidth,
+    width: document.documentElement.clientWidth,
+    draw: document.getElementById('draw-map').getBoundingClientRect().right,
+  }));
+  await page.setViewportSize({ width: 1400, height: 1000 });
+  check(layout.scroll <= layout.width, `the page is ${layout.scroll} px wide in a ${layout.width} px window`);
+  check(layout.draw <= layout.width, `the draw button ends at ${layout.draw} px`);
+});
+
+await step('without a design.margin the page offers a small margin and says so', async () => {
+  check(Number(await page.locator('#margin').inputValue()) === 0.05, await page.locator('#margin').inputValue());
+  check((await page.locator('#margin-source').textContent()).includes('sets no design.margin'), await page.locator('#margin-source').textContent());
+});
+
 let redraws = [];
 await step('moving the damping slider past the least damping turns "stick-slip" to "free"', async () => {
   const zetaStar = await least();
-  check(Math.abs(zetaStar - 0.247204) < 1e-5, `least damping ${zetaStar}`);
+  // As `stickslip min-damping problems/seed-sample.toml --margin 0.05`.
+  check(Math.abs(zetaStar - 0.2569135) < 1e-6, `least damping ${zetaStar}`);
   // Slider positions are ζ × 1000: 0.141 → 0.300 in steps, each input timed to its redraw.
   redraws = await page.evaluate(async () => {
     const slider = document.getElementById('slider-system-damping_ratio');
@@ -97,11 +135,22 @@ await step('the time from a slider input to the redrawn canvas', async () => {
   check(p50 < 50, `median input → redraw ${p50} ms (target < 50 ms)`);
 });
 
-await step('the button applies the least damping', async () => {
+await step('the button applies the least damping, which leaves the offered margin', async () => {
   const zetaStar = await least();
   await page.locator('#apply-least').click();
   await waitVerdict('free');
   check(Number(await dampingNumber.inputValue()) === zetaStar, 'the damping ratio is the least damping');
+  await page.waitForFunction((z) => window.stickslip.state.problem.system.damping_ratio === z && window.stickslip.state.inputAt === null, zetaStar);
+  const margin = await page.evaluate(() => window.stickslip.state.metrics.velocity_margin);
+  check(Math.abs(margin - 0.05) < 1e-6, `velocity margin ${margin} at the least damping`);
+});
+
+await step('a velocity amplitude below the resolution of v is shown as 0', async () => {
+  // The free oscillation decays for 200 s: the exact amplitude is some 1e-31 m/s.
+  const amplitude = await page.evaluate(() => window.stickslip.state.metrics.velocity_amplitude);
+  check(amplitude > 0 && amplitude < 1e-20, `the engine's amplitude ${amplitude}`);
+  const shown = await page.locator('#metric-velocity_amplitude td').first().textContent();
+  check(shown === '0', `velocity amplitude shown as ${shown}`);
 });
 
 await step('the universal chart shows the design', async () => {
@@ -125,6 +174,10 @@ await step('a design query finds the least damping as the cheapest change, and a
   check(status.includes('optimal'), status);
   const row = await page.locator('#design-changes tbody tr').first().textContent();
   check(row.startsWith('system.damping_ratio'), row);
+  // The relative change as the CLI's design table writes it (+156.91%), not as a fraction.
+  const change = await page.locator('#design-changes tbody tr td').nth(3).textContent();
+  const zetaNew = Number(await page.locator('#design-changes tbody tr td').nth(2).textContent());
+  check(/^\+\d+\.\d\d%$/.test(change) && Math.abs(Number(change.slice(1, -1)) - 100 * (zetaNew / 0.1 - 1)) < 0.05, `relative change ${change}`);
   await page.locator('#apply-design').click();
   await waitVerdict('free');
   const zeta = Number(await dampingNumber.inputValue());
@@ -136,7 +189,7 @@ await step('download problem file: TOML that names the current design', async ()
   const [download] = await Promise.all([page.waitForEvent('download'), page.locator('#download-problem').click()]);
   const text = readFileSync(await download.path(), 'utf8');
   check(download.suggestedFilename() === 'problem.toml', download.suggestedFilename());
-  check(/\[system\][^[]*damping_ratio = 0\.24/.test(text), text);
+  check(/\[system\][^[]*damping_ratio = 0\.25/.test(text), text);
 });
 
 await step('download report: the guideline report as HTML', async () => {
@@ -159,6 +212,15 @@ await step('the LuGre model shows its parameters and is simulated numerically', 
   await page.locator('#model').selectOption('stiction');
   await page.waitForSelector('#slider-friction-sigma0', { state: 'hidden' });
   check(!('sigma0' in (await page.evaluate(() => window.stickslip.state.problem.friction))), 'back to stiction: no LuGre keys sent');
+});
+
+await step('the universal chart of the stiction model marks no Stribeck design', async () => {
+  await page.locator('#model').selectOption('stribeck');
+  await page.waitForSelector('#chart-note', { timeout: 15000 });
+  check(await page.locator('#chart svg').count() === 0, 'no chart with "this design" for a Stribeck design');
+  check((await page.locator('#chart-note').textContent()).includes('does not describe a stribeck design'), await page.locator('#chart-note').textContent());
+  await page.locator('#model').selectOption('stiction');
+  await page.waitForSelector('#chart svg', { timeout: 15000 });
 });
 
 await step('no error on the page', async () => {

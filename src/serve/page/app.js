@@ -6,7 +6,8 @@
 
 const $ = (id) => document.getElementById(id);
 
-// The parameters on sliders: a path in the problem, a scale, and for which models.
+// The parameters on sliders: a path in the problem, a scale, and for the keys of a
+// friction model alone a starting value (which models take which key is the schema's).
 const PARAMS = [
   { path: 'system.mass', label: 'mass m', unit: 'kg', scale: 'log' },
   { path: 'system.stiffness', label: 'stiffness k', unit: 'N/m', scale: 'log' },
@@ -14,37 +15,29 @@ const PARAMS = [
   { path: 'system.drive_velocity', label: 'drive velocity u', unit: 'm/s', scale: 'log' },
   { path: 'friction.mu', label: 'friction coefficient μ', unit: '', scale: 'log' },
   { path: 'friction.static_ratio', label: 'F_s / F_c', unit: '', scale: 'lin', min: 1, max: 3 },
-  { path: 'friction.stribeck_velocity', label: 'Stribeck velocity v_s', unit: 'm/s', scale: 'log', models: ['stribeck', 'lugre'], initial: 0.01 },
-  { path: 'friction.stribeck_exponent', label: 'Stribeck exponent δ', unit: '', scale: 'lin', min: 0.5, max: 4, models: ['stribeck'], initial: 2 },
-  { path: 'friction.viscous', label: 'viscous friction σ_v', unit: 'N·s/m', scale: 'lin', min: 0, max: 2, models: ['stribeck'], initial: 0 },
-  { path: 'friction.sigma0', label: 'bristle stiffness σ0', unit: 'N/m', scale: 'log', models: ['lugre'], initial: 1e5 },
-  { path: 'friction.sigma1', label: 'bristle damping σ1', unit: 'N·s/m', scale: 'log', models: ['lugre'], initial: 316.2 },
-  { path: 'friction.sigma2', label: 'viscous friction σ2', unit: 'N·s/m', scale: 'lin', min: 0, max: 2, models: ['lugre'], initial: 0.4 },
-  { path: 'friction.stuck_velocity', label: 'stuck below |v|', unit: 'm/s', scale: 'log', models: ['lugre'], initial: 1e-4 },
+  { path: 'friction.stribeck_velocity', label: 'Stribeck velocity v_s', unit: 'm/s', scale: 'log', initial: 0.01 },
+  { path: 'friction.stribeck_exponent', label: 'Stribeck exponent δ', unit: '', scale: 'lin', min: 0.5, max: 4, initial: 2 },
+  { path: 'friction.viscous', label: 'viscous friction σ_v', unit: 'N·s/m', scale: 'lin', min: 0, max: 2, initial: 0 },
+  { path: 'friction.sigma0', label: 'bristle stiffness σ0', unit: 'N/m', scale: 'log', initial: 1e5 },
+  { path: 'friction.sigma1', label: 'bristle damping σ1', unit: 'N·s/m', scale: 'log', initial: 316.2 },
+  { path: 'friction.sigma2', label: 'viscous friction σ2', unit: 'N·s/m', scale: 'lin', min: 0, max: 2, initial: 0.4 },
+  { path: 'friction.stuck_velocity', label: 'stuck below |v|', unit: 'm/s', scale: 'log', initial: 1e-4 },
 ];
 
-// Which [friction] keys each model takes beside μ and F_s/F_c.
-const MODEL_KEYS = {
-  stiction: [],
-  stribeck: ['stribeck_velocity', 'stribeck_exponent', 'viscous'],
-  lugre: ['sigma0', 'sigma1', 'sigma2', 'stribeck_velocity', 'stuck_velocity'],
+// The required margin offered when the problem sets no design.margin: a little clear of
+// the stick-slip boundary, where margin 0 would leave the least damping on the edge.
+const OFFERED_MARGIN = 0.05;
+
+// What the page reads from the server at load: the friction models and the keys of each
+// (GET /api/schema), the parameters a map or a design may vary, and the metrics with their
+// units in the order the CLI prints them (GET /api/metrics).
+const server = {
+  models: [], // [{ name, description, exact }]
+  modelKeys: {}, // model → the [friction] keys of that model alone
+  mapAxes: [],
+  varyParams: [],
+  metrics: [], // [{ name, unit }]
 };
-
-const MAP_AXES = ['system.damping_ratio', 'friction.static_ratio', 'system.drive_velocity', 'friction.mu', 'system.mass', 'system.stiffness'];
-
-const METRICS = [
-  ['stick_slip', 'stick-slip', ''],
-  ['velocity_margin', 'velocity margin v_min/u', ''],
-  ['freezing_time', 'freezing time', 's'],
-  ['sticking_time', 'sticking time', 's'],
-  ['slip_time', 'slip time', 's'],
-  ['period', 'period', 's'],
-  ['frequency', 'frequency', 'Hz'],
-  ['peak_velocity', 'peak velocity', 'm/s'],
-  ['velocity_amplitude', 'velocity amplitude', 'm/s'],
-  ['stick_count', 'sticks', ''],
-  ['steady_sliding', 'steady sliding', ''],
-];
 
 const state = {
   problem: null, // the problem as JSON, either-or pairs written as ζ, μ and F_s/F_c
@@ -68,8 +61,45 @@ function set(path, value) {
   state.problem[section][key] = value;
 }
 
+// From the problem file's schema: the friction models, each with the keys it alone takes (a
+// key some model refuses, by the rule "the keys that model = m requires, and those of other
+// models it refuses", belongs to the models that do not refuse it), and the parameters that
+// a map and a design may vary.
+function readSchema(schema) {
+  const at = (value, ...keys) => keys.reduce((v, key) => (v === undefined || v === null ? undefined : v[key]), value);
+  const refused = {};
+  for (const rule of schema.$defs.FrictionSpec.allOf) {
+    const m = at(rule, 'if', 'properties', 'model', 'const');
+    const then = at(rule, 'then', 'properties');
+    if (m === undefined || !then) continue;
+    refused[m] = Object.keys(then).filter((key) => then[key] === false);
+  }
+  const own = [...new Set(Object.values(refused).flat())];
+  // The models that the exact engine solves, from the schema's rule on simulation.engine.
+  const exact = (schema.allOf || [])
+    .filter((rule) => at(rule, 'if', 'properties', 'simulation', 'properties', 'engine', 'const') === 'exact')
+    .map((rule) => at(rule, 'then', 'properties', 'friction', 'properties', 'model', 'const'));
+  server.models = schema.$defs.FrictionModel.oneOf.map((m) => ({ name: m.const, description: m.description, exact: exact.includes(m.const) }));
+  for (const { name } of server.models) server.modelKeys[name] = own.filter((key) => !(refused[name] || []).includes(key));
+  // The page writes each either-or pair as its slider's key (ζ, μ, F_s/F_c).
+  const onSliders = (paths) => paths.filter((path) => PARAMS.some((p) => p.path === path));
+  server.mapAxes = onSliders(schema.$defs.SafeRegionSpec.properties.x.enum);
+  server.varyParams = onSliders(schema.$defs.VarySpec.properties.param.enum);
+}
+
+// Whether a slider's parameter is one the current model takes.
+function used(p) {
+  const [section, key] = p.path.split('.');
+  const own = Object.values(server.modelKeys).flat();
+  return section !== 'friction' || !own.includes(key) || server.modelKeys[model()].includes(key);
+}
+
 function model() {
   return (state.problem.friction && state.problem.friction.model) || 'stiction';
+}
+
+function escapeHtml(text) {
+  return String(text).replace(/[&<>"']/g, (c) => `&#${c.charCodeAt(0)};`);
 }
 
 function fmt(v, digits = 4) {
@@ -180,8 +210,13 @@ const refreshLeast = coalesced(async () => {
     const answer = await api('/api/min-damping', problem);
     state.least = answer;
     const free = answer.status === 'optimal';
+    // Under design.max_sticking_time the requirement is the stick, and the margin informative.
+    const limit = answer.sticking && answer.sticking.max_sticking_time;
+    const meets = limit === null || limit === undefined
+      ? `margin ${fmt(answer.margin)} (required ≥ ${fmt(margin)})`
+      : `every steady stick at most ${fmt(answer.sticking.sticking_time)} s (limit ${fmt(limit)} s; margin ${fmt(answer.margin)}, informative)`;
     $('least').innerHTML = free
-      ? `ζ* = <b id="least-value">${fmt(answer.damping_ratio)}</b> (c = ${fmt(answer.damping)} N·s/m) gives margin ≥ ${fmt(margin)}` +
+      ? `ζ* = <b id="least-value">${fmt(answer.damping_ratio)}</b> (c = ${fmt(answer.damping)} N·s/m) gives ${meets}` +
         ` over ${answer.checked.points} checked point(s); now ζ = ${fmt(get('system.damping_ratio'))}.`
       : `no damping up to ζ = ${fmt(answer.max_damping_ratio)} reaches the margin (${answer.status}).`;
     $('apply-least').disabled = !free;
@@ -193,6 +228,16 @@ const refreshLeast = coalesced(async () => {
 });
 
 const refreshChart = coalesced(async () => {
+  const m = model();
+  if (m !== 'stiction') {
+    // The chart places a design by its friction drop F_s − F_c alone, which is the stiction
+    // model's whole law: it has nothing to say of a friction curve that falls with velocity.
+    $('chart').innerHTML = `<p class="note" id="chart-note">The universal chart ζ*(β) is the stiction model's` +
+      ` (F_s while stuck, F_c while sliding): it does not describe a ${m} design, so none is marked on it.` +
+      ` The least damping and the safe region on this page are those of the ${m} model; choose the stiction` +
+      ' model to see the chart.</p>';
+    return;
+  }
   const problem = body({ svg: true });
   delete problem.safe_region;
   try {
@@ -207,6 +252,7 @@ const refreshMap = coalesced(async () => {
   const y = $('map-y').value;
   const problem = body({ svg: true });
   problem.safe_region = Object.assign({}, problem.safe_region || {}, { x, y });
+  problem.design = Object.assign({}, problem.design || {}, { margin: Number($('margin').value) });
   $('map').classList.add('busy');
   try {
     $('map').innerHTML = await api('/api/safe-region', problem, 'text');
@@ -216,7 +262,6 @@ const refreshMap = coalesced(async () => {
   $('map').classList.remove('busy');
 });
 
-let mapDrawn = false;
 let mapTimer = null;
 function changed() {
   state.inputAt = state.inputAt === null ? performance.now() : state.inputAt;
@@ -227,10 +272,8 @@ function changed() {
     answer.innerHTML = '<p class="note">the design changed since the last query: run design again</p>';
   }
   refreshResponse();
-  if (mapDrawn) {
-    clearTimeout(mapTimer);
-    mapTimer = setTimeout(refreshMap, 400);
-  }
+  clearTimeout(mapTimer);
+  mapTimer = setTimeout(refreshMap, 400);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -298,12 +341,10 @@ function placeSlider(p) {
 }
 
 function showSliders() {
-  const m = model();
   for (const p of PARAMS) {
     const s = state.sliders[p.path];
-    const used = !p.models || p.models.includes(m);
-    s.row.hidden = !used;
-    if (!used) continue;
+    s.row.hidden = !used(p);
+    if (s.row.hidden) continue;
     if (get(p.path) === undefined) set(p.path, p.initial);
     s.range = sliderRange(p, get(p.path));
     placeSlider(p);
@@ -312,8 +353,8 @@ function showSliders() {
 
 function setModel(m) {
   const f = state.problem.friction;
-  for (const key of new Set(Object.values(MODEL_KEYS).flat())) {
-    if (!MODEL_KEYS[m].includes(key)) delete f[key];
+  for (const key of Object.values(server.modelKeys).flat()) {
+    if (!server.modelKeys[m].includes(key)) delete f[key];
   }
   f.model = m;
   if (m === 'lugre' && f.sigma1 === undefined && f.sigma0 === undefined) {
@@ -424,9 +465,18 @@ function showMetrics() {
   const verdict = $('verdict');
   verdict.textContent = m.stick_slip ? 'stick-slip' : 'free';
   verdict.className = 'verdict ' + (m.stick_slip ? 'bad' : 'good');
-  const rows = METRICS.map(([key, label, unit]) => `<tr><th>${label}</th><td>${fmt(m[key], 6)}</td><td class="unit">${unit}</td></tr>`);
+  const rows = server.metrics.map(({ name, unit }) =>
+    `<tr id="metric-${name}"><th>${name.replace(/_/g, ' ')}</th><td>${fmt(resolved(unit, m[name]), 6)}</td><td class="unit">${unit}</td></tr>`);
   $('metrics').querySelector('tbody').innerHTML = rows.join('');
   drawGauge(m.velocity_margin, Number($('margin').value));
+}
+
+// A velocity closer to 0 than u·ε, the spacing of doubles near the drive velocity u in
+// which the engines compute v, is not resolved: a velocity amplitude that small (an
+// oscillation decayed for hundreds of cycles) is a round-off zero, and shown as 0.
+function resolved(unit, value) {
+  const u = get('system.drive_velocity');
+  return unit === 'm/s' && typeof value === 'number' && Math.abs(value) < u * Number.EPSILON ? 0 : value;
 }
 
 // The velocity margin v_min/u on a bar from −1 to 1: below 0 the block stops (sticks).
@@ -454,7 +504,7 @@ function buildVary() {
   const tbody = $('vary').querySelector('tbody');
   const given = ((state.problem.design || {}).vary || []);
   tbody.innerHTML = '';
-  for (const path of MAP_AXES) {
+  for (const path of server.varyParams) {
     const now = get(path);
     const own = given.find((v) => v.param === path);
     const min = own ? own.min : path === 'system.damping_ratio' ? Math.min(0.01, now) : path === 'friction.static_ratio' ? 1 : now / 2;
@@ -471,6 +521,12 @@ function buildVary() {
       `<td><input type="number" step="any" class="cost" value="${cost}"></td>`;
     tbody.appendChild(tr);
   }
+}
+
+// A relative change as the CLI's design table writes it: a signed percentage to 2 decimals.
+function percent(change) {
+  const text = (100 * change).toFixed(2);
+  return `${text.startsWith('-') ? '' : '+'}${text}%`;
 }
 
 async function runDesign() {
@@ -491,7 +547,7 @@ async function runDesign() {
   try {
     const a = await api('/api/design', problem);
     const changes = (a.changes || []).map((c) =>
-      `<tr><td>${c.param}</td><td>${fmt(c.old)}</td><td>${fmt(c.new)}</td><td>${fmt(c.relative_change, 3)}</td><td>${fmt(c.cost, 3)}</td></tr>`);
+      `<tr><td>${c.param}</td><td>${fmt(c.old)}</td><td>${fmt(c.new)}</td><td>${percent(c.relative_change)}</td><td>${fmt(c.cost, 3)}</td></tr>`);
     const alternatives = (a.alternatives || []).map((c) =>
       `<tr><td>${c.param}</td><td>${fmt(c.new)}</td><td>${fmt(c.margin, 3)}</td><td>${fmt(c.cost, 3)}</td><td>${c.status}</td></tr>`);
     out.innerHTML =
@@ -540,36 +596,72 @@ async function downloadAs(path, name, type, note) {
 
 // ---------------------------------------------------------------------------------------------
 
+async function getJson(path) {
+  const response = await fetch(path);
+  if (!response.ok) throw new Error(`${path}: HTTP ${response.status}`);
+  return response.json();
+}
+
+// The required margin: the problem's design.margin, or OFFERED_MARGIN when it sets none
+// (0 where its requirement is a tolerable stick, design.max_sticking_time, which takes none).
+function offerMargin() {
+  const design = state.problem.design || {};
+  const asked = design.margin;
+  const tolerable = design.max_sticking_time;
+  $('margin').value = asked !== undefined ? asked : tolerable !== undefined ? 0 : OFFERED_MARGIN;
+  $('margin-source').textContent = asked !== undefined
+    ? "the problem's design.margin"
+    : tolerable !== undefined
+      ? `the problem's requirement is design.max_sticking_time = ${tolerable} s, which takes margin 0`
+      : `the problem sets no design.margin: ${OFFERED_MARGIN} is offered, a little clear of the stick-slip` +
+        ' boundary (margin 0), where the least damping would leave the design on the edge';
+  $('margin').addEventListener('change', () => {
+    $('margin-source').textContent = asked !== undefined
+      ? `your own (the problem's design.margin is ${asked})`
+      : 'your own (the problem sets no design.margin)';
+  });
+}
+
 async function start() {
-  const response = await fetch('/api/problem');
-  state.problem = normalise(await response.json());
+  const [problem, schema, metrics] = await Promise.all([getJson('/api/problem'), getJson('/api/schema'), getJson('/api/metrics')]);
+  readSchema(schema);
+  server.metrics = metrics;
+  state.problem = normalise(problem);
   $('title').textContent = state.problem.title || '';
+  $('model').innerHTML = server.models.map((m) =>
+    `<option value="${m.name}" title="${escapeHtml(m.description.replace(/`/g, ''))}">${m.name} (${m.exact ? 'exact' : 'numerical'})</option>`).join('');
   $('model').value = model();
   $('damper').value = state.problem.system.damper;
-  $('margin').value = (state.problem.design && state.problem.design.margin) || 0;
+  offerMargin();
   buildSliders();
   buildVary();
   for (const select of [$('map-x'), $('map-y')]) {
-    select.innerHTML = MAP_AXES.map((p) => `<option value="${p}">${p}</option>`).join('');
+    select.innerHTML = server.mapAxes.map((p) => `<option value="${p}">${p}</option>`).join('');
   }
-  $('map-x').value = 'friction.static_ratio';
-  $('map-y').value = 'system.damping_ratio';
+  // The problem's own [safe_region] axes where it names two the page has, else F_s/F_c and ζ,
+  // the universal chart's two.
+  const asked = state.problem.safe_region || {};
+  const axes = [asked.x, asked.y].every((path) => server.mapAxes.includes(path)) && asked.x !== asked.y
+    ? [asked.x, asked.y]
+    : ['friction.static_ratio', 'system.damping_ratio'];
+  [$('map-x').value, $('map-y').value] = axes;
   $('model').addEventListener('change', () => setModel($('model').value));
   $('damper').addEventListener('change', () => { set('system.damper', $('damper').value); changed(); });
   $('view').addEventListener('change', drawResponse);
-  $('margin').addEventListener('change', () => { refreshLeast(); if (state.metrics) showMetrics(); });
+  $('margin').addEventListener('change', () => { refreshLeast(); refreshMap(); if (state.metrics) showMetrics(); });
   $('apply-least').addEventListener('click', () => {
     if (!state.least) return;
     set('system.damping_ratio', state.least.damping_ratio);
     placeSlider(PARAMS.find((p) => p.path === 'system.damping_ratio'));
     changed();
   });
-  $('draw-map').addEventListener('click', () => { mapDrawn = true; refreshMap(); });
+  $('draw-map').addEventListener('click', refreshMap);
   $('run-design').addEventListener('click', runDesign);
   $('download-problem').addEventListener('click', () => downloadAs('/api/problem-file', 'problem.toml', 'application/toml', 'writing…'));
   $('download-report').addEventListener('click', () => downloadAs('/api/report', 'report.html', 'text/html', 'computing the report…'));
   window.addEventListener('resize', drawResponse);
   refreshResponse();
+  refreshMap();
 }
 
 start().catch((e) => showError(e.message));
