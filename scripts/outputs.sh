@@ -78,6 +78,12 @@ run bad-sweep-count sweep problems/seed-sweep.toml --set sweep.x.count=0
 run bad-models compare problems/compare-models.toml --set friction.model=nothing
 run bad-identify identify problems/identify-rig.toml --set measurement.noise=-1
 run bad-merge merge files/no-such-dir --out files/bad-merge
+run bad-huge simulate /dev/zero
+run bad-plot-dir simulate problems/seed-sample.toml --plot files
+run bad-plot-input simulate problems/seed-sample.toml --series problems/seed-sample.toml
+run bad-out-file safe-region problems/safe-region.toml --out files.list
+run bad-x-duration safe-region problems/safe-region.toml --x simulation.duration
+run bad-file-axes check problems/safe-region.toml --set safe_region.x=system.damping_ratio --set safe_region.y=system.damping_ratio
 
 rm problems
 # A file's bytes and its name: the same list for the same outputs.

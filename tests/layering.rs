@@ -1063,10 +1063,10 @@ fn the_downward_rule_fails_for_a_higher_layer_the_binary_and_the_root() {
     let failures = layer_violations(&krate);
     let expected = [
         "src/lib.rs:3: `cli` names the binary's `cli`",
-        "src/engine/mod.rs:3: `crate::query::margin::of` names `query` (rank 5) from `engine` (rank 3)",
-        "src/engine/mod.rs:4: `crate::report::csv` names `report` (rank 6) from `engine` (rank 3)",
+        "src/engine/mod.rs:3: `crate::query::margin::of` names `query` (rank 6) from `engine` (rank 3)",
+        "src/engine/mod.rs:4: `crate::report::csv` names `report` (rank 7) from `engine` (rank 3)",
         "src/engine/mod.rs:4: `crate::Error` names an item of the crate root",
-        "src/engine/exact.rs:1: `super::super::query::Sweep` names `query` (rank 5) from `engine` (rank 3)",
+        "src/engine/exact.rs:1: `super::super::query::Sweep` names `query` (rank 6) from `engine` (rank 3)",
         "src/model.rs:1: `crate::cli::Verbosity` names the binary's `cli`",
     ];
     assert_eq!(failures.len(), expected.len(), "{failures:#?}");

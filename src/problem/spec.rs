@@ -888,7 +888,7 @@ pub fn read_capped(path: &Path, limit: u64) -> Result<String, Error> {
         .read_to_end(&mut bytes)
         .map_err(|source| Error::unreadable(path, source))?;
     if bytes.len() as u64 > limit {
-        return Err(InputError::new(
+        return Err(InputError::path(
             path.display().to_string(),
             format!("more than {} bytes", limit),
             format!("a file of at most {} bytes ({} MiB)", limit, limit >> 20),
