@@ -9,6 +9,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use stickslip::error::{Error, InputError};
 use stickslip::io::files::{self, AtomicFile};
+use stickslip::problem::spec::ProblemSpec;
 use stickslip::query::figures::{default_figures, validate_figures};
 use stickslip::query::sweep::{EvaluatedPoints, Sweep, Workers};
 use stickslip::report;
@@ -78,12 +79,16 @@ fn parquet_needs_out() -> Error {
     ))
 }
 
-/// Writes the rows to `stdout`, or the rows, figures and shard manifest into `--out`.
-pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> anyhow::Result<()> {
-    // The text is read once: it is parsed and, for Parquet, kept in the file's metadata.
-    let (text, spec) = args.problem.load_text_and_spec()?;
-    spec.refuse_overrides_of_axes(&args.problem.overrides, &["sweep"])?;
-    let sweep = Sweep::from_spec(&spec).map_err(Error::from)?;
+/// What the options ask of a sweep, checked before anything is computed.
+struct SweepPlan {
+    output: Output,
+    /// The part to run: `--shard`, or the one a job array's variables pick.
+    shard: Option<Shard>,
+    workers: Workers,
+}
+
+/// The options checked together: the format, the part, what needs `--out`, the threads.
+fn plan(args: &SweepArgs) -> anyhow::Result<SweepPlan> {
     let output = match args.problem.format.unwrap_or(SweepFormat::Csv) {
         SweepFormat::Csv => Output::Rows(RowFormat::Csv),
         SweepFormat::Json => Output::Rows(RowFormat::Json),
@@ -142,28 +147,46 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
         ))
         .into());
     }
-    // The library checks the count; the user wrote it as --threads.
     let workers = Workers::for_option(args.threads, "--threads")?;
+    Ok(SweepPlan { output, shard, workers })
+}
+
+/// The figures of `--plot` (the file's `[[figure]]`s, else the default pair),
+/// as (file name, SVG) pairs.
+fn plot_figures(spec: &ProblemSpec, sweep: &Sweep) -> anyhow::Result<Vec<(String, String)>> {
+    let specs = if spec.figure.is_empty() {
+        default_figures(sweep)
+    } else {
+        spec.figure.clone()
+    };
+    let mut figures = Vec::new();
+    for figure in validate_figures(sweep, &specs).map_err(Error::from)? {
+        let data = figure.data();
+        let surface = report::plot::sweep_surface_svg(&data).map_err(anyhow::Error::msg)?;
+        let map = report::plot::sweep_map_svg(&data).map_err(anyhow::Error::msg)?;
+        figures.push((format!("{}-surface.svg", data.name), surface));
+        figures.push((format!("{}-map.svg", data.name), map));
+    }
+    Ok(figures)
+}
+
+/// Writes the rows to `stdout`, or the rows, figures and shard manifest into `--out`.
+pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> anyhow::Result<()> {
+    // The text is read once: it is parsed and, for Parquet, kept in the file's metadata.
+    let (text, spec) = args.problem.load_text_and_spec()?;
+    spec.refuse_overrides_of_axes(&args.problem.overrides, &["sweep"])?;
+    let sweep = Sweep::from_spec(&spec).map_err(Error::from)?;
+    let SweepPlan { output, shard, workers } = plan(args)?;
     let total = sweep.grid().len();
     let range = shard.map_or(0..total, |s| s.range(total));
     {
         sweep.validate(range.clone(), &workers)?;
         // Figures are computed before any rows, so that a bad figure fails the run early.
-        let mut figures = Vec::new();
-        if args.plot {
-            let specs = if spec.figure.is_empty() {
-                default_figures(&sweep)
-            } else {
-                spec.figure.clone()
-            };
-            for figure in validate_figures(&sweep, &specs).map_err(Error::from)? {
-                let data = figure.data();
-                let surface = report::plot::sweep_surface_svg(&data).map_err(anyhow::Error::msg)?;
-                let map = report::plot::sweep_map_svg(&data).map_err(anyhow::Error::msg)?;
-                figures.push((format!("{}-surface.svg", data.name), surface));
-                figures.push((format!("{}-map.svg", data.name), map));
-            }
-        }
+        let figures = if args.plot {
+            plot_figures(&spec, &sweep)?
+        } else {
+            Vec::new()
+        };
         let bar = progress_bar(range.end - range.start, verbosity);
         let progress = |n: u64| bar.inc(n);
         // `io_error` names the destination in a failed write (a full disk, a closed pipe).
