@@ -29,7 +29,7 @@
 //! - read or write a file: a `[measurement]` section, or any key that names a path
 //!   (`file`, `path`, `dir`, `out`), is refused with 400;
 //! - send more than [`MAX_BODY`] bytes (413), or ask for more than
-//!   [`MAX_SWEEP_POINTS`] sweep points or [`MAX_SERIES_ROWS`] series rows (400);
+//!   [`MAX_SWEEP_POINTS`] sweep points or [`MAX_RESPONSE_SERIES_ROWS`] series rows (400);
 //! - hold a socket: a connection must send its request head within the read
 //!   timeout ([`Settings::read_timeout`]) of opening or of its last answer (else
 //!   it is closed), and its body within the same time again (else 408); a client
@@ -83,8 +83,10 @@ pub const MAX_BODY: usize = 1 << 20;
 pub const MAX_SWEEP_POINTS: u64 = 100_000;
 
 /// Most rows of the time series that one `/api/simulate` request with
-/// `"series": true` returns (the duration over the output step).
-pub const MAX_SERIES_ROWS: f64 = 200_000.0;
+/// `"series": true` returns (the duration over the output step): a response's
+/// limit, below the library's [`crate::problem::spec::MAX_SERIES_ROWS`] for a
+/// series written to a file.
+pub const MAX_RESPONSE_SERIES_ROWS: f64 = 200_000.0;
 
 /// How long the server waits, once stopped, for the answers in flight (its
 /// computations are cancelled at once) before it returns regardless.
@@ -968,14 +970,14 @@ async fn simulate(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRe
         let problem = request.problem()?;
         // The server's bound on the step first: it is above the library's, so that a
         // step raised to meet one message is not refused by the other.
-        if series && problem.duration() / problem.output_step() > MAX_SERIES_ROWS {
+        if series && problem.duration() / problem.output_step() > MAX_RESPONSE_SERIES_ROWS {
             return Err(InputError::new(
                 "simulation.output_step",
                 problem.output_step(),
                 format!(
-                    "a step ≥ {} s, so that the series of {} s has at most {MAX_SERIES_ROWS} rows (the server's limit; \
+                    "a step ≥ {} s, so that the series of {} s has at most {MAX_RESPONSE_SERIES_ROWS} rows (the server's limit; \
                      `stickslip simulate --series` writes longer ones)",
-                    format_significant(problem.duration() / MAX_SERIES_ROWS, 6),
+                    format_significant(problem.duration() / MAX_RESPONSE_SERIES_ROWS, 6),
                     format_significant(problem.duration(), 6),
                 ),
             )
