@@ -548,23 +548,11 @@ fn models_of(models: &Bound<'_, PyAny>) -> PyResult<Vec<FrictionModel>> {
                     names.join(", ")
                 )));
             }
-            model_named(&text_of(item, "models")?)
+            text_of(item, "models")?
+                .parse()
+                .map_err(|message: String| ProblemError::new_err(format!("models: {message}")))
         })
         .collect()
-}
-
-fn model_named(name: &str) -> PyResult<FrictionModel> {
-    FrictionModel::ALL
-        .iter()
-        .copied()
-        .find(|m| m.name() == name)
-        .ok_or_else(|| {
-            let names: Vec<&str> = FrictionModel::ALL.iter().map(|m| m.name()).collect();
-            ProblemError::new_err(format!(
-                "models: {name:?} is not a friction model ({})",
-                names.join(", ")
-            ))
-        })
 }
 
 /// Write the guideline report (report.html, report.md and the figures) into
@@ -605,16 +593,13 @@ fn identify<'py>(
     let then = then.map(|t| text_of(&t, "then")).transpose()?;
     let out = out.map(|o| path_of(&o, "out")).transpose()?;
     guarded(|| {
-        let query = match then.as_deref() {
-            None => None,
-            Some("min-damping") => Some(Query::MinDamping),
-            Some("design") => Some(Query::Design),
-            Some(other) => {
-                return Err(ProblemError::new_err(format!(
-                    "then: {other:?} is not a query to run on the identified model (\"min-damping\" or \"design\")"
-                )))
-            }
-        };
+        let query: Option<Query> = then
+            .as_deref()
+            .map(|name| {
+                name.parse()
+                    .map_err(|message: String| ProblemError::new_err(format!("then: {message}")))
+            })
+            .transpose()?;
         if let Some(dir) = &out {
             files::refuse_empty(dir).map_err(raised)?;
         }

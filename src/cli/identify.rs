@@ -15,20 +15,13 @@ use stickslip::query;
 use stickslip::query::advisor::Status;
 use stickslip::report;
 
-use super::shared::{ProblemArgs, Verbosity};
+use super::shared::{named, ProblemArgs, Verbosity};
 
 /// Output formats of `identify`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum IdentifyFormat {
     Table,
     Json,
-}
-
-/// A query run on the identified model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Then {
-    MinDamping,
-    Design,
 }
 
 #[derive(Debug, Args)]
@@ -40,17 +33,8 @@ pub struct IdentifyArgs {
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Run this query on the identified model and print its answer too.
-    #[arg(long, value_enum, value_name = "QUERY")]
-    pub then: Option<Then>,
-}
-
-impl From<Then> for Query {
-    fn from(then: Then) -> Query {
-        match then {
-            Then::MinDamping => Query::MinDamping,
-            Then::Design => Query::Design,
-        }
-    }
+    #[arg(long, value_name = "QUERY", value_parser = named::<Query>(Query::ALL.map(Query::name)))]
+    pub then: Option<Query>,
 }
 
 /// The identification (and the follow-up query's answer) as text, with the
@@ -63,8 +47,7 @@ pub fn identify(args: &IdentifyArgs, verbosity: Verbosity) -> anyhow::Result<(St
     }
     let answer = query::identify::identify(&spec, base)?;
     let follow_up = match args.then {
-        Some(then) => {
-            let query = Query::from(then);
+        Some(query) => {
             let advice = identify::then(&answer, query).with_context(|| format!("--then {}", query.name()))?;
             Some((query, advice))
         }

@@ -10,6 +10,17 @@ use stickslip::io::files;
 use stickslip::problem::overrides::Override;
 use stickslip::problem::spec::{Problem, ProblemSpec};
 
+/// The value parser of an argument naming one of the library's named values
+/// (`FromStr`): clap lists `names` in `--help` and in its errors, and the
+/// library's own parsing turns the name given into the value.
+pub fn named<T>(names: impl IntoIterator<Item = &'static str>) -> impl clap::builder::TypedValueParser<Value = T>
+where
+    T: std::str::FromStr<Err = String> + Clone + Send + Sync + 'static,
+{
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(names).map(|name| name.parse().expect("every listed name parses"))
+}
+
 /// How much goes to stderr besides errors, as the flags chose it; handed to each command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Verbosity {

@@ -19,12 +19,33 @@ pub enum Query {
 }
 
 impl Query {
+    /// Every query, in the order of their names' lists.
+    pub const ALL: [Query; 2] = [Query::MinDamping, Query::Design];
+
     /// The command's name, `min-damping` or `design`.
     pub fn name(self) -> &'static str {
         match self {
             Query::MinDamping => "min-damping",
             Query::Design => "design",
         }
+    }
+}
+
+impl std::fmt::Display for Query {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A query from its command's name; the error lists every name.
+impl std::str::FromStr for Query {
+    type Err = String;
+
+    fn from_str(name: &str) -> Result<Query, String> {
+        Query::ALL.into_iter().find(|q| q.name() == name).ok_or_else(|| {
+            let names: Vec<&str> = Query::ALL.map(Query::name).to_vec();
+            format!("{name:?} is not an advisor query ({})", names.join(", "))
+        })
     }
 }
 

@@ -42,6 +42,27 @@ impl FrictionModel {
     }
 }
 
+impl std::fmt::Display for FrictionModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A model from its name; the error lists every name.
+impl std::str::FromStr for FrictionModel {
+    type Err = String;
+
+    fn from_str(name: &str) -> Result<FrictionModel, String> {
+        FrictionModel::ALL
+            .into_iter()
+            .find(|m| m.name() == name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = FrictionModel::ALL.map(FrictionModel::name).to_vec();
+                format!("{name:?} is not a friction model ({})", names.join(", "))
+            })
+    }
+}
+
 /// The parameters of a friction law beyond `F_c` and `F_s`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FrictionLaw {
