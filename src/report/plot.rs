@@ -551,6 +551,77 @@ pub fn sweep_surface_svg(figure: &FigureData) -> Result<String, String> {
 /// Radius of a sweep grid point's dot.
 const DOT: i32 = 4;
 
+/// A map's chart on the drawing area of an SVG figure.
+type MapChart<'c, 'b> = ChartContext<'c, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// What a map over two parameters shows: cells coloured over the plane, a
+/// boundary traced across them, and what the figure draws below the boundary
+/// (`under`) and above it (`over`) before its legend.
+struct Map<'a> {
+    /// The axes' ranges and labels.
+    x: (f64, f64),
+    y: (f64, f64),
+    labels: (String, String),
+    /// Tick labels on each axis; light grid lines or none.
+    ticks: usize,
+    grid_lines: bool,
+    /// The cells' centres and the colour of cell `(i, j)`.
+    xs: &'a [f64],
+    ys: &'a [f64],
+    colour: &'a dyn Fn(usize, usize) -> RGBColor,
+    /// The boundary's branches, their style and the legend's name of them.
+    boundary: &'a [Vec<(f64, f64)>],
+    boundary_style: ShapeStyle,
+    boundary_label: &'a str,
+    legend: SeriesLabelPosition,
+}
+
+/// Draw `map` on `area`: axes, the cells' slot, `under`, the boundary,
+/// `over`, the legend. Its cells, for [`finish`].
+fn draw_map<'c, 'b: 'c>(
+    area: &'c DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    map: Map<'_>,
+    under: impl FnOnce(&mut MapChart<'c, 'b>) -> Result<(), String>,
+    over: impl FnOnce(&mut MapChart<'c, 'b>) -> Result<(), String>,
+) -> Result<String, String> {
+    let ((x_lo, x_hi), (y_lo, y_hi)) = (map.x, map.y);
+    let mut chart = ChartBuilder::on(area)
+        .margin(10)
+        .margin_right(RIGHT_MARGIN)
+        .x_label_area_size(56)
+        .y_label_area_size(78)
+        .build_cartesian_2d(x_lo..x_hi, y_lo..y_hi)
+        .map_err(draw_error)?;
+    let mut mesh = chart.configure_mesh();
+    if map.grid_lines {
+        mesh.light_line_style(BLACK.mix(0.05));
+    } else {
+        mesh.disable_mesh();
+    }
+    mesh.x_desc(&map.labels.0)
+        .y_desc(&map.labels.1)
+        .x_labels(map.ticks)
+        .y_labels(map.ticks)
+        .label_style(("sans-serif", SMALL))
+        .axis_desc_style(("sans-serif", MEDIUM))
+        .draw()
+        .map_err(draw_error)?;
+    let cells = cell_paths(map.xs, map.ys, |x, y| chart.backend_coord(&(x, y)), map.colour);
+    cells_slot(&mut chart, (x_lo, y_lo))?;
+    under(&mut chart)?;
+    for (k, branch) in map.boundary.iter().enumerate() {
+        let series = chart
+            .draw_series(LineSeries::new(branch.iter().copied(), map.boundary_style))
+            .map_err(draw_error)?;
+        if k == 0 {
+            series.label(map.boundary_label).legend(sample(map.boundary_style));
+        }
+    }
+    over(&mut chart)?;
+    draw_legend(&mut chart, map.legend)?;
+    Ok(cells)
+}
+
 /// The metric over a fine grid as a heat map with a colour scale, the
 /// sweep's grid points, and the exact stick-slip boundary (`M = 0`).
 pub fn sweep_map_svg(figure: &FigureData) -> Result<String, String> {
@@ -561,59 +632,44 @@ pub fn sweep_map_svg(figure: &FigureData) -> Result<String, String> {
         root.fill(&WHITE).map_err(draw_error)?;
         let root = titled(&root, &figure.title)?;
         let (main, scale_area) = root.split_horizontally(WIDTH - 150);
-        let (x_lo, x_hi) = figure.x.range();
-        let (y_lo, y_hi) = figure.y.range();
         let (v_lo, v_hi) = finite_range(figure.map.iter());
-        let mut chart = ChartBuilder::on(&main)
-            .margin(10)
-            .margin_right(RIGHT_MARGIN)
-            .x_label_area_size(56)
-            .y_label_area_size(78)
-            .build_cartesian_2d(x_lo..x_hi, y_lo..y_hi)
-            .map_err(draw_error)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc(figure.x.field.label())
-            .y_desc(figure.y.field.label())
-            .x_labels(6)
-            .y_labels(6)
-            .label_style(("sans-serif", SMALL))
-            .axis_desc_style(("sans-serif", MEDIUM))
-            .draw()
-            .map_err(draw_error)?;
-        cells = cell_paths(
-            &figure.map_x,
-            &figure.map_y,
-            |x, y| chart.backend_coord(&(x, y)),
-            |i, j| value_color(figure.map[i][j], v_lo, v_hi),
-        );
-        cells_slot(&mut chart, (x_lo, y_lo))?;
-        chart
-            .draw_series(figure.x.values.iter().flat_map(|&xv| {
-                figure.y.values.iter().map(move |&yv| {
-                    EmptyElement::at((xv, yv))
-                        + Circle::new((0, 0), DOT, WHITE.filled())
-                        + Circle::new((0, 0), DOT, BLACK.stroke_width(1))
-                })
-            }))
-            .map_err(draw_error)?
-            .label("sweep grid points")
-            .legend(|(x, y)| {
-                EmptyElement::at((x + SAMPLE / 2, y))
-                    + Circle::new((0, 0), DOT, WHITE.filled())
-                    + Circle::new((0, 0), DOT, BLACK.stroke_width(1))
-            });
-        for (k, branch) in figure.boundary.iter().enumerate() {
-            let style = ShapeStyle::from(&RED).stroke_width(3);
-            let series = chart
-                .draw_series(LineSeries::new(branch.iter().copied(), style))
-                .map_err(draw_error)?;
-            if k == 0 {
-                series.label("stick-slip boundary (margin = 0)").legend(sample(style));
-            }
-        }
-        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        let map = Map {
+            x: figure.x.range(),
+            y: figure.y.range(),
+            labels: (figure.x.field.label(), figure.y.field.label()),
+            ticks: 6,
+            grid_lines: false,
+            xs: &figure.map_x,
+            ys: &figure.map_y,
+            colour: &|i, j| value_color(figure.map[i][j], v_lo, v_hi),
+            boundary: &figure.boundary,
+            boundary_style: ShapeStyle::from(&RED).stroke_width(3),
+            boundary_label: "stick-slip boundary (margin = 0)",
+            legend: SeriesLabelPosition::UpperRight,
+        };
+        cells = draw_map(
+            &main,
+            map,
+            |chart| {
+                chart
+                    .draw_series(figure.x.values.iter().flat_map(|&xv| {
+                        figure.y.values.iter().map(move |&yv| {
+                            EmptyElement::at((xv, yv))
+                                + Circle::new((0, 0), DOT, WHITE.filled())
+                                + Circle::new((0, 0), DOT, BLACK.stroke_width(1))
+                        })
+                    }))
+                    .map_err(draw_error)?
+                    .label("sweep grid points")
+                    .legend(|(x, y)| {
+                        EmptyElement::at((x + SAMPLE / 2, y))
+                            + Circle::new((0, 0), DOT, WHITE.filled())
+                            + Circle::new((0, 0), DOT, BLACK.stroke_width(1))
+                    });
+                Ok(())
+            },
+            |_| Ok(()),
+        )?;
 
         let v_top = if v_hi > v_lo { v_hi } else { v_lo + 1.0 };
         let mut scale = ChartBuilder::on(&scale_area)
@@ -663,62 +719,45 @@ pub fn safe_region_svg(region: &Boundary2d, design: (f64, f64), title: &str) -> 
         root.fill(&WHITE).map_err(draw_error)?;
         let root = titled(&root, title)?;
         let (x, y) = (&region.x, &region.y);
-        let (x_lo, x_hi) = padded(x.lo, x.hi, design.0);
-        let (y_lo, y_hi) = padded(y.lo, y.hi, design.1);
-        let mut chart = ChartBuilder::on(&root)
-            .margin(10)
-            .margin_right(RIGHT_MARGIN)
-            .x_label_area_size(56)
-            .y_label_area_size(78)
-            .build_cartesian_2d(x_lo..x_hi, y_lo..y_hi)
-            .map_err(draw_error)?;
-        chart
-            .configure_mesh()
-            .x_desc(x.field.label())
-            .y_desc(y.field.label())
-            .x_labels(8)
-            .y_labels(8)
-            .label_style(("sans-serif", SMALL))
-            .axis_desc_style(("sans-serif", MEDIUM))
-            .light_line_style(BLACK.mix(0.05))
-            .draw()
-            .map_err(draw_error)?;
-        cells = cell_paths(
-            &region.xs,
-            &region.ys,
-            |a, b| chart.backend_coord(&(a, b)),
-            |i, j| match region.safe[i][j] {
+        let (x_range, y_range) = (padded(x.lo, x.hi, design.0), padded(y.lo, y.hi, design.1));
+        let map = Map {
+            x: x_range,
+            y: y_range,
+            labels: (x.field.label(), y.field.label()),
+            ticks: 8,
+            grid_lines: true,
+            xs: &region.xs,
+            ys: &region.ys,
+            colour: &|i, j| match region.safe[i][j] {
                 Some(true) => SAFE_FILL,
                 Some(false) => STICK_FILL,
                 None => RGBColor(220, 220, 220),
             },
-        );
-        cells_slot(&mut chart, (x_lo, y_lo))?;
-        for (k, branch) in region.branches.iter().enumerate() {
-            let style = BLACK.stroke_width(3);
-            let series = chart
-                .draw_series(LineSeries::new(branch.iter().copied(), style))
-                .map_err(draw_error)?;
-            if k == 0 {
-                series.label("boundary (margin = target)").legend(sample(style));
-            }
-        }
-        chart
-            .draw_series(std::iter::once(Cross::new(design, 9, DESIGN.stroke_width(3))))
-            .map_err(draw_error)?
-            .label("current design")
-            .legend(|(x, y)| Cross::new((x + SAMPLE / 2, y), 6, DESIGN.stroke_width(3)));
-        chart
-            .draw_series([Rectangle::new([(x.lo, y.lo), (x.lo, y.lo)], SAFE_FILL.filled())])
-            .map_err(draw_error)?
-            .label("no stick-slip")
-            .legend(swatch(SAFE_FILL));
-        chart
-            .draw_series([Rectangle::new([(x.lo, y.lo), (x.lo, y.lo)], STICK_FILL.filled())])
-            .map_err(draw_error)?
-            .label("stick-slip")
-            .legend(swatch(STICK_FILL));
-        draw_legend(&mut chart, far_corner((x_lo, x_hi), (y_lo, y_hi), design))?;
+            boundary: &region.branches,
+            boundary_style: BLACK.stroke_width(3),
+            boundary_label: "boundary (margin = target)",
+            legend: far_corner(x_range, y_range, design),
+        };
+        cells = draw_map(
+            &root,
+            map,
+            |_| Ok(()),
+            |chart| {
+                chart
+                    .draw_series(std::iter::once(Cross::new(design, 9, DESIGN.stroke_width(3))))
+                    .map_err(draw_error)?
+                    .label("current design")
+                    .legend(|(x, y)| Cross::new((x + SAMPLE / 2, y), 6, DESIGN.stroke_width(3)));
+                for (fill, name) in [(SAFE_FILL, "no stick-slip"), (STICK_FILL, "stick-slip")] {
+                    chart
+                        .draw_series([Rectangle::new([(x.lo, y.lo), (x.lo, y.lo)], fill.filled())])
+                        .map_err(draw_error)?
+                        .label(name)
+                        .legend(swatch(fill));
+                }
+                Ok(())
+            },
+        )?;
         root.present().map_err(draw_error)?;
     }
     Ok(finish(svg, Some(&cells)))
