@@ -187,7 +187,6 @@
 pub mod commands;
 pub mod engine;
 pub mod error;
-#[cfg(feature = "cli")]
 pub mod io;
 pub mod model;
 pub mod numerics;
