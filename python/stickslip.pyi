@@ -7,7 +7,8 @@ Stribeck and LuGre friction numerically.
 
 Each function answers as the command line does: the dict of a query holds the JSON
 keys and values of ``stickslip COMMAND FILE --format json``, and a bad problem raises
-``ProblemError`` with the CLI's message.
+``ProblemError`` with the CLI's message. Ctrl-C stops a computation at its next check
+(a sweep's chunk, an advisor's round, a batch of designs) with KeyboardInterrupt.
 """
 
 from os import PathLike
@@ -38,14 +39,16 @@ class Problem:
         """The problem as TOML text, every override applied."""
     def with_(self, **fields: Any) -> "Problem":
         """A copy with fields changed, e.g. ``p.with_(**{"system.mass": 2.0})``
-        (the command line's ``--set system.mass=2.0``)."""
+        (the command line's ``--set system.mass=2.0``). A change that makes a valid
+        design invalid raises ProblemError here, not at the first computation."""
     @property
     def origin(self) -> str:
         """The file the problem was read from, or ``<problem text>``."""
 
 def load(path: Union[str, PathLike], set: Optional[Mapping[str, Any]] = None) -> Problem:
     """Read a problem file; ``set`` overrides fields as ``--set PATH=VALUE`` does.
-    A missing or unreadable file raises OSError (FileNotFoundError, ...)."""
+    A missing or unreadable file raises OSError (FileNotFoundError, ...); an override
+    that makes the file's valid design invalid raises ProblemError."""
 
 def simulate(problem: Problem) -> Dict[str, Json]:
     """The metrics of the problem's design (``simulate --format json``)."""

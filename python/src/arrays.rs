@@ -7,16 +7,16 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use rayon::prelude::*;
 
-use stickslip_core::engine::method::Method;
 use stickslip_core::engine::metrics::{MetricValue, Metrics, METRIC_NAMES, OSCILLATION_METRICS};
 use stickslip_core::engine::trajectory::State;
 use stickslip_core::error::{Error, InputError};
 use stickslip_core::model::design::{DamperPlacement, DesignSpec, FrictionSpec, SystemSpec};
-use stickslip_core::model::friction::{FrictionLaw, FrictionModel};
+use stickslip_core::model::friction::FrictionModel;
+use stickslip_core::numerics::cancel;
 use stickslip_core::problem::overrides::Override;
 use stickslip_core::problem::scenario::Scenario;
 use stickslip_core::problem::spec::ProblemSpec;
-use stickslip_core::query::sweep::{Sweep, Workers};
+use stickslip_core::query::sweep::{corners_prove_valid, ProvenValid, Sweep, Workers};
 
 use crate::ProblemError;
 
@@ -28,7 +28,7 @@ const MAX_SWEEP_POINTS: u64 = 10_000_000;
 /// results of 8 bytes each, about 5 GB (call it on chunks for more).
 const MAX_ELEMENTS: usize = 30_000_000;
 
-/// Designs of `simulate_many` computed between two checks for a signal (about 0.1 s of work).
+/// Designs of `simulate_many` computed between two checks of its cancellation (about 0.1 s of work).
 const BATCH: usize = 1 << 18;
 
 /// One column of numbers, counts, flags or names.
@@ -121,12 +121,11 @@ pub fn series<'py>(py: Python<'py>, samples: &[State]) -> PyResult<Bound<'py, Py
 }
 
 /// Every point of the problem's sweep: the names of the CSV's columns and the columns.
-/// `stop` is asked after every chunk of points whether to stop (a signal in Python).
+/// Under a cancellation token ([`crate::interruptible`]) it stops at the next chunk of points.
 pub fn sweep_columns(
     spec: &ProblemSpec,
     overrides: &[Override],
     threads: Option<usize>,
-    stop: &dyn Fn() -> Result<(), Error>,
 ) -> Result<(Vec<String>, Vec<Column>), Error> {
     spec.refuse_overrides_of_axes(overrides, &["sweep"])?;
     let sweep = Sweep::from_spec(spec)?;
@@ -157,7 +156,7 @@ pub fn sweep_columns(
                 .for_each(|(column, &v)| column.push(v));
             push_metrics(&mut metrics, m);
         }
-        stop()
+        Ok(())
     };
     sweep.evaluate_points(0..total, &workers, &mut drain, &|_| {})?;
     let mut columns: Vec<Column> = parameters.into_iter().map(Column::Float).collect();
@@ -313,42 +312,20 @@ fn scenario_at(arguments: &[Argument], damper: DamperPlacement, i: usize) -> Sce
 }
 
 /// What every design of the call shares when the corners of the box its
-/// arguments span are valid: each rule a design must meet bounds a quantity
-/// monotone in each field (a field, F_s − F_c, a product of powers), so every
-/// design inside that box is valid too, as for a sweep's grid. Then each
-/// design is built without checks. `None` (each design checked) for a NaN or
-/// when the box has a bad corner.
-fn proven_valid(arguments: &[Argument], damper: DamperPlacement, count: usize) -> Option<(FrictionLaw, Method)> {
-    let mut extremes: [(Option<f64>, Option<f64>); 10] = [(None, None); 10];
-    for (k, argument) in arguments.iter().enumerate() {
-        if let Some(values) = &argument.values {
-            if values.iter().any(|v| v.is_nan()) {
-                return None;
-            }
-            let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            extremes[k] = (Some(lo), Some(hi));
+/// arguments span are valid ([`corners_prove_valid`], as for a sweep's grid):
+/// then each design is built without checks.
+fn proven_valid(arguments: &[Argument], damper: DamperPlacement, count: usize) -> Option<ProvenValid> {
+    let given: Vec<usize> = (0..arguments.len())
+        .filter(|&k| arguments[k].values.is_some())
+        .collect();
+    let axes: Vec<&[f64]> = given.iter().filter_map(|&k| arguments[k].values.as_deref()).collect();
+    corners_prove_valid(&axes, count as u64, |values| {
+        let mut all = [None; 10];
+        for (&k, &v) in given.iter().zip(values) {
+            all[k] = Some(v);
         }
-    }
-    let varying: Vec<usize> = (0..10).filter(|&k| extremes[k].0 != extremes[k].1).collect();
-    if 1usize << varying.len() >= count {
-        return None;
-    }
-    let corner = |bits: usize| {
-        let mut values: [Option<f64>; 10] = std::array::from_fn(|k| extremes[k].0);
-        for (bit, &k) in varying.iter().enumerate() {
-            if bits >> bit & 1 == 1 {
-                values[k] = extremes[k].1;
-            }
-        }
-        scenario_of(values, damper)
-    };
-    if !(0..1usize << varying.len()).all(|bits| corner(bits).validate_for_simulation().is_ok()) {
-        return None;
-    }
-    // No argument is a key of the friction law or the method: any corner's serve for all.
-    let (design, method, _) = corner(0).resolve().ok()?;
-    Some((design.friction().law(), method))
+        scenario_of(all, damper)
+    })
 }
 
 /// The metrics of element `i`: built without checks where the call is proven
@@ -356,12 +333,12 @@ fn proven_valid(arguments: &[Argument], damper: DamperPlacement, count: usize) -
 fn metrics_at(
     arguments: &[Argument],
     damper: DamperPlacement,
-    proven: Option<(FrictionLaw, Method)>,
+    proven: Option<ProvenValid>,
     i: usize,
 ) -> Result<Metrics, Error> {
     let scenario = scenario_at(arguments, damper, i);
-    match proven.and_then(|(law, method)| Some((scenario.design.derive(law)?, method))) {
-        Some((design, method)) => method.metrics_until(&design, None),
+    match proven.and_then(|p| p.metrics(&scenario)) {
+        Some(metrics) => metrics,
         None => {
             scenario.validate_for_simulation()?;
             scenario.metrics()
@@ -375,14 +352,14 @@ fn evaluate(
     workers: &Workers,
     arguments: &[Argument],
     damper: DamperPlacement,
-    proven: Option<(FrictionLaw, Method)>,
+    proven: Option<ProvenValid>,
     range: std::ops::Range<usize>,
     out: &mut Vec<Result<Metrics, Error>>,
 ) {
     workers.install(|| {
         range
             .into_par_iter()
-            .map(|i| metrics_at(arguments, damper, proven, i))
+            .map(cancel::carried(|i| metrics_at(arguments, damper, proven, i)))
             .collect_into_vec(out)
     });
 }
@@ -445,30 +422,33 @@ pub fn simulate_many<'py>(
     for column in &mut columns {
         column.reserve(count)?;
     }
-    let proven = py.detach(|| proven_valid(&arguments, damper, count));
-    // The designs in batches, without the GIL; between batches Python may
-    // deliver a signal, so Ctrl-C stops a long call within a batch.
-    let mut done = Vec::new();
-    for start in (0..count).step_by(BATCH) {
-        let batch = start..(start + BATCH).min(count);
-        py.detach(|| evaluate(&workers, &arguments, damper, proven, batch, &mut done));
-        let (metrics, oscillation) = columns.split_at_mut(METRIC_NAMES.len());
-        for (k, m) in done.drain(..).enumerate() {
-            let m = m.map_err(|e| {
-                let message = format!("simulate_many: element {}: {e}", index_in(&shape, start + k));
-                match e.is_input_error() {
-                    true => ProblemError::new_err(message),
-                    false => PyRuntimeError::new_err(message),
+    // The designs in batches, without the GIL and under the call's cancellation
+    // token: Ctrl-C stops a long call at the next batch (or numerical run).
+    crate::interruptible(py, || {
+        let proven = proven_valid(&arguments, damper, count);
+        let mut done = Vec::new();
+        for start in (0..count).step_by(BATCH) {
+            cancel::check().map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+            let batch = start..(start + BATCH).min(count);
+            evaluate(&workers, &arguments, damper, proven, batch, &mut done);
+            let (metrics, oscillation) = columns.split_at_mut(METRIC_NAMES.len());
+            for (k, m) in done.drain(..).enumerate() {
+                let m = m.map_err(|e| {
+                    let message = format!("simulate_many: element {}: {e}", index_in(&shape, start + k));
+                    match e.is_input_error() {
+                        true => ProblemError::new_err(message),
+                        false => PyRuntimeError::new_err(message),
+                    }
+                })?;
+                push_metrics(metrics, &m);
+                if let [Column::Float(amplitude), Column::Float(settles)] = oscillation {
+                    amplitude.push(m.velocity_amplitude.unwrap_or(f64::NAN));
+                    settles.push(m.steady_sliding.map_or(f64::NAN, |s| f64::from(u8::from(s))));
                 }
-            })?;
-            push_metrics(metrics, &m);
-            if let [Column::Float(amplitude), Column::Float(settles)] = oscillation {
-                amplitude.push(m.velocity_amplitude.unwrap_or(f64::NAN));
-                settles.push(m.steady_sliding.map_or(f64::NAN, |s| f64::from(u8::from(s))));
             }
         }
-        py.check_signals()?;
-    }
+        Ok(())
+    })?;
     let names: Vec<String> = METRIC_NAMES
         .iter()
         .chain(OSCILLATION_METRICS.iter().map(|(n, _)| n))

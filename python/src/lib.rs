@@ -22,6 +22,7 @@ use pyo3::types::{PyDict, PyList, PyString};
 use stickslip_core::commands::{self, advice, advice::Query, guideline, safe_region as regions};
 use stickslip_core::error::Error;
 use stickslip_core::model::friction::FrictionModel;
+use stickslip_core::numerics::cancel::{self, Cancel};
 use stickslip_core::problem::overrides::Override;
 use stickslip_core::problem::spec::{read_capped, ProblemSpec, MAX_PROBLEM_FILE};
 use stickslip_core::query;
@@ -69,11 +70,19 @@ impl Problem {
         (&self.text, &self.origin, &self.base, set)
     }
 
-    /// The problem with `overrides` appended (checked by parsing).
+    /// The problem with `overrides` appended, checked by parsing and, where
+    /// this problem's design is valid, by validating the new one: an override
+    /// that breaks the design is refused where it is given (`load`, `with_`),
+    /// with the message a computation would raise. A problem whose design is
+    /// not yet complete (completed by a later `with_`) is only parsed.
     fn overridden(&self, overrides: Vec<Override>) -> PyResult<Problem> {
+        let designed = self.spec().is_ok_and(|spec| spec.validate().is_ok());
         let mut problem = self.clone();
         problem.overrides.extend(overrides);
-        problem.with_spec(|_| Ok(()))?;
+        problem.with_spec(|spec| match designed {
+            true => spec.validate().map(drop).map_err(Error::from),
+            false => Ok(()),
+        })?;
         Ok(problem)
     }
 }
@@ -205,6 +214,49 @@ fn guarded<T>(work: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
         Err(PyRuntimeError::new_err(format!(
             "internal error (please report it): {text}"
         )))
+    })
+}
+
+/// How often a computation's caller looks for a signal (Ctrl-C) while it waits.
+const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(20);
+
+/// `work` without the GIL on a thread of its own, under a cancellation token
+/// ([`cancel`], the library's one mechanism, as the server's time limit uses it),
+/// while this thread waits for it and looks for a signal every [`SIGNAL_POLL`]:
+/// on one (Ctrl-C), the token is cancelled, the computation stops at its next
+/// check (a sweep's chunk, an advisor's round, the numerical engine's steps),
+/// and the signal's exception (`KeyboardInterrupt`) is raised. A panic of
+/// `work` goes on here, for [`guarded`].
+fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce() -> PyResult<T> + Send) -> PyResult<T> {
+    let token = Cancel::new();
+    std::thread::scope(|scope| {
+        let (done_tx, done_rx) = std::sync::mpsc::channel();
+        let worker = scope.spawn(|| {
+            let result = catch_unwind(AssertUnwindSafe(|| cancel::scope(Some(&token), work)));
+            let _ = done_tx.send(());
+            result
+        });
+        // A receiver is not Sync: the waits without the GIL take it through a lock.
+        let done_rx = std::sync::Mutex::new(done_rx);
+        let waited = || {
+            done_rx
+                .lock()
+                .map_or(Ok(()), |rx| rx.recv_timeout(SIGNAL_POLL).map_err(drop))
+        };
+        let mut signal = None;
+        while py.detach(waited).is_err() {
+            if signal.is_none() {
+                if let Err(e) = py.check_signals() {
+                    token.cancel();
+                    signal = Some(e);
+                }
+            }
+        }
+        let result = worker
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        signal.map_or(result, Err)
     })
 }
 
@@ -386,7 +438,7 @@ fn load(py: Python<'_>, path: &Bound<'_, PyAny>, set: Option<&Bound<'_, PyDict>>
 #[pyfunction]
 fn simulate<'py>(py: Python<'py>, problem: &Problem) -> PyResult<Bound<'py, PyAny>> {
     guarded(|| {
-        let metrics = py.detach(|| problem.with_spec(|spec| spec.validate()?.metrics()))?;
+        let metrics = interruptible(py, || problem.with_spec(|spec| spec.validate()?.metrics()))?;
         from_json(py, &render::metrics_json(&metrics))
     })
 }
@@ -402,7 +454,7 @@ fn series<'py>(py: Python<'py>, problem: &Problem, step: Option<f64>) -> PyResul
             Some(step) => problem.overridden(vec![override_of("simulation.output_step", toml::Value::Float(step))?])?,
             None => problem.clone(),
         };
-        let samples = py.detach(|| {
+        let samples = interruptible(py, || {
             problem.with_spec(|spec| {
                 let p = spec.validate()?;
                 p.check_series_size()?;
@@ -420,21 +472,9 @@ fn series<'py>(py: Python<'py>, problem: &Problem, step: Option<f64>) -> PyResul
 fn sweep<'py>(py: Python<'py>, problem: &Problem, threads: Option<Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
         let threads = arrays::threads_of(threads)?;
-        // Between chunks the sweep takes the GIL for a moment, so that Ctrl-C stops it.
-        let signal: std::sync::Mutex<Option<PyErr>> = std::sync::Mutex::new(None);
-        let stop = || match Python::attach(|py| py.check_signals()) {
-            Ok(()) => Ok(()),
-            Err(e) => {
-                *signal.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
-                Err(Error::NoAnswer("interrupted".into()))
-            }
-        };
-        let swept =
-            py.detach(|| problem.with_spec(|spec| arrays::sweep_columns(spec, &problem.overrides, threads, &stop)));
-        if let Some(e) = signal.lock().unwrap_or_else(|p| p.into_inner()).take() {
-            return Err(e);
-        }
-        let (names, columns) = swept?;
+        let (names, columns) = interruptible(py, || {
+            problem.with_spec(|spec| arrays::sweep_columns(spec, &problem.overrides, threads))
+        })?;
         arrays::columns_dict(py, &names, columns, &[])
     })
 }
@@ -442,14 +482,14 @@ fn sweep<'py>(py: Python<'py>, problem: &Problem, threads: Option<Bound<'py, PyA
 /// The velocity margin v_min/u of the problem's design (`safe-region` prints it with the chart).
 #[pyfunction]
 fn margin(py: Python<'_>, problem: &Problem) -> PyResult<f64> {
-    guarded(|| py.detach(|| problem.with_spec(|spec| query::margin::margin(&spec.scenario()))))
+    guarded(|| interruptible(py, || problem.with_spec(|spec| query::margin::margin(&spec.scenario()))))
 }
 
 /// An advisor query as `stickslip QUERY --format json`; `margin` in place of
 /// the file's `design.margin` when given.
 fn advise<'py>(py: Python<'py>, problem: &Problem, query: Query, margin: Option<f64>) -> PyResult<Bound<'py, PyAny>> {
     guarded(|| {
-        let json = py.detach(|| {
+        let json = interruptible(py, || {
             problem.with_spec(|spec| {
                 spec.refuse_overrides_of_axes(&problem.overrides, &["envelope"])?;
                 Ok(advice::advise(spec, query, margin, "margin")?.json())
@@ -486,7 +526,7 @@ fn safe_region<'py>(
     let x = x.map(|x| text_of(&x, "x")).transpose()?;
     let y = y.map(|y| text_of(&y, "y")).transpose()?;
     guarded(|| {
-        let json = py.detach(|| {
+        let json = interruptible(py, || {
             problem.with_spec(|spec| Ok(regions::safe_region(spec, x.as_deref(), y.as_deref(), ("x", "y"))?.json()))
         })?;
         from_json(py, &json)
@@ -509,7 +549,7 @@ fn compare<'py>(py: Python<'py>, problem: &Problem, models: Option<Bound<'py, Py
         if let Some(models) = &models {
             query::compare::refuse_repeated(models, "models").map_err(|e| raised(e.into()))?;
         }
-        let json = py.detach(|| {
+        let json = interruptible(py, || {
             problem.with_spec(|spec| {
                 let models = models.unwrap_or_else(|| query::compare::default_models(spec).0);
                 Ok(render::comparison_json(&query::compare::compare(spec, &models)?))
@@ -568,7 +608,7 @@ fn report(py: Python<'_>, problem: &Problem, out: Option<&Bound<'_, PyAny>>) -> 
     guarded(|| {
         files::refuse_empty(&out).map_err(raised)?;
         let command = guideline::command_line(&problem.origin, &problem.overrides, &out);
-        py.detach(|| {
+        interruptible(py, || {
             problem.with_spec(|spec| {
                 spec.refuse_overrides_of_axes(&problem.overrides, &["envelope"])?;
                 let report = guideline::report(spec, &command)?;
@@ -603,7 +643,7 @@ fn identify<'py>(
         if let Some(dir) = &out {
             files::refuse_empty(dir).map_err(raised)?;
         }
-        let json = py.detach(|| {
+        let json = interruptible(py, || {
             problem.with_spec(|spec| {
                 let answer = query::identify::identify(spec, &problem.base)?;
                 let follow_up = match query {

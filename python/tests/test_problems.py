@@ -196,3 +196,14 @@ def test_a_number_beyond_a_double_is_refused_in_short_form():
         p.with_(**{"system.mass": 10**5000})
     with pytest.raises(ss.ProblemError, match="threads = 1e400"):
         ss.sweep(ss.load("problems/seed-sweep.toml"), threads=10**400)
+
+
+def test_a_bad_override_is_refused_at_load_with_the_cli_message(cli):
+    run = cli("simulate", "problems/seed-sample.toml", "--set", "system.mass=-1")
+    assert run.code == 2
+    with pytest.raises(ss.ProblemError) as raised:
+        ss.load("problems/seed-sample.toml", set={"system.mass": -1})
+    assert str(raised.value) == run.message()
+    with pytest.raises(ss.ProblemError) as raised:
+        ss.load("problems/seed-sample.toml").with_(**{"system.mass": -1})
+    assert str(raised.value) == run.message()

@@ -317,11 +317,79 @@ const CHUNK: u64 = 1024;
 /// filled, one being written), so memory stays flat however large the sweep.
 const CHUNKS_IN_FLIGHT: u64 = 32;
 
-/// What [`Sweep::corners_prove_valid`] found, shared by every point.
+/// What [`corners_prove_valid`] found, shared by every point of the box.
 #[derive(Debug, Clone, Copy)]
-struct ProvenValid {
+pub struct ProvenValid {
     law: FrictionLaw,
     method: Method,
+}
+
+impl ProvenValid {
+    /// The metrics of `scenario`, a point of the proven box, built without
+    /// checks; `None` where its design cannot be derived so.
+    pub fn metrics(&self, scenario: &Scenario) -> Option<Result<Metrics, Error>> {
+        let design = scenario.design.derive(self.law)?;
+        Some(self.method.metrics_until(&design, scenario.simulation.duration))
+    }
+}
+
+/// The friction law and method every point of a box shares, when every point
+/// is proven valid from the box's corners; `None` otherwise. The box spans
+/// `axes` (each field's values), `points` is how many points it holds, and
+/// `scenario_of` builds the point whose fields take the values given (one per axis).
+///
+/// Every rule a point must meet ([`Scenario::validate_for_simulation`])
+/// bounds a quantity that, with the other fields fixed, is monotone in
+/// each field: a field itself (> 0, ≥ 1), `F_s − F_c`, or a derived
+/// scale that is a product of powers of the fields (`F_s/(k u)`,
+/// `c/(2√(k m))`, `(F_s − F_c)/(u √(k m))`, …). A monotone quantity takes
+/// its extremes over a box at corners, so rules met at every corner are met
+/// at every point. Only worth it when the corners are far fewer than the
+/// points; a NaN or a failing corner leaves the decision (and the message
+/// naming the first bad point) to the check of every point.
+pub fn corners_prove_valid(
+    axes: &[&[f64]],
+    points: u64,
+    scenario_of: impl Fn(&[f64]) -> Scenario,
+) -> Option<ProvenValid> {
+    if axes.iter().any(|values| values.iter().any(|v| v.is_nan())) {
+        return None;
+    }
+    let extremes: Vec<(f64, f64)> = axes
+        .iter()
+        .map(|values| {
+            values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            })
+        })
+        .collect();
+    let varying: Vec<usize> = (0..extremes.len())
+        .filter(|&i| extremes[i].0 != extremes[i].1)
+        .collect();
+    if varying.len() > MAX_CORNER_AXES || 1u64 << varying.len() >= points {
+        return None;
+    }
+    let mut values: Vec<f64> = extremes.iter().map(|e| e.0).collect();
+    let valid = (0..1u64 << varying.len()).all(|corner| {
+        for (bit, &axis) in varying.iter().enumerate() {
+            values[axis] = if corner >> bit & 1 == 0 {
+                extremes[axis].0
+            } else {
+                extremes[axis].1
+            };
+        }
+        scenario_of(&values).validate_for_simulation().is_ok()
+    });
+    if !valid {
+        return None;
+    }
+    // No field of the box is a key of the friction law or the method, so any
+    // point's serve for all.
+    let (design, method, _) = scenario_of(&values).resolve().ok()?;
+    Some(ProvenValid {
+        law: design.friction().law(),
+        method,
+    })
 }
 
 /// The most axes whose corners [`Sweep::validate`] checks instead of every point.
@@ -443,67 +511,18 @@ impl Sweep {
         self.validate_points(range.end - range.start, |k| start + k, workers)
     }
 
-    /// The friction law and method every point shares, when every point of
-    /// the grid is proven valid from the corners of the box its axes span
-    /// (each axis at its least or its greatest value); `None` otherwise.
-    ///
-    /// Every rule a point must meet ([`Scenario::validate_for_simulation`])
-    /// bounds a quantity that, with the other fields fixed, is monotone in
-    /// each swept field: a field itself (> 0, ≥ 1), `F_s − F_c`, or a derived
-    /// scale that is a product of powers of the fields (`F_s/(k u)`,
-    /// `c/(2√(k m))`, `(F_s − F_c)/(u √(k m))`, …). A monotone quantity takes
-    /// its extremes over a box at corners, so rules met at every corner are met
-    /// at every point. Only worth it when the corners are far fewer than the
-    /// points; a failing corner leaves the decision (and the message naming
-    /// the first bad point) to the check of every point.
+    /// [`corners_prove_valid`] for the grid's box.
     fn corners_prove_valid(&self) -> Option<ProvenValid> {
-        let extremes: Vec<(f64, f64)> = self
-            .grid
-            .axes
-            .iter()
-            .map(|a| {
-                a.values
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-                        (lo.min(v), hi.max(v))
-                    })
-            })
-            .collect();
-        let varying: Vec<usize> = (0..extremes.len())
-            .filter(|&i| extremes[i].0 != extremes[i].1)
-            .collect();
-        if varying.len() > MAX_CORNER_AXES || 1u64 << varying.len() >= self.grid.len() {
-            return None;
-        }
-        let mut values: Vec<f64> = extremes.iter().map(|e| e.0).collect();
-        let valid = (0..1u64 << varying.len()).all(|corner| {
-            for (bit, &axis) in varying.iter().enumerate() {
-                values[axis] = if corner >> bit & 1 == 0 {
-                    extremes[axis].0
-                } else {
-                    extremes[axis].1
-                };
-            }
-            self.scenario_of(&values).validate_for_simulation().is_ok()
-        });
-        if !valid {
-            return None;
-        }
-        // No swept field is a key of the friction law or the method, so any
-        // point's serve for all.
-        let (design, method, _) = self.scenario_of(&values).resolve().ok()?;
-        Some(ProvenValid {
-            law: design.friction().law(),
-            method,
-        })
+        let axes: Vec<&[f64]> = self.grid.axes.iter().map(|a| a.values.as_slice()).collect();
+        corners_prove_valid(&axes, self.grid.len(), |values| self.scenario_of(values))
     }
 
     /// The metrics at the point whose swept fields take `values`: built
     /// without checks where the grid is `proven` valid, checked otherwise.
     fn metrics_of(&self, values: &[f64], proven: Option<&ProvenValid>) -> Result<Metrics, Error> {
         let scenario = self.scenario_of(values);
-        match proven.and_then(|p| Some((scenario.design.derive(p.law)?, p.method))) {
-            Some((design, method)) => method.metrics_until(&design, scenario.simulation.duration),
+        match proven.and_then(|p| p.metrics(&scenario)) {
+            Some(metrics) => metrics,
             None => scenario.metrics(),
         }
     }
