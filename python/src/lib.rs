@@ -229,10 +229,11 @@ const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(20);
 /// `work` goes on here, for [`guarded`].
 fn interruptible<T: Send>(py: Python<'_>, work: impl FnOnce() -> PyResult<T> + Send) -> PyResult<T> {
     let token = Cancel::new();
+    let (done_tx, done_rx) = std::sync::mpsc::channel();
     std::thread::scope(|scope| {
-        let (done_tx, done_rx) = std::sync::mpsc::channel();
-        let worker = scope.spawn(|| {
-            let result = catch_unwind(AssertUnwindSafe(|| cancel::scope(Some(&token), work)));
+        let worker_token = token.clone();
+        let worker = scope.spawn(move || {
+            let result = catch_unwind(AssertUnwindSafe(|| cancel::scope(Some(&worker_token), work)));
             let _ = done_tx.send(());
             result
         });

@@ -60,9 +60,10 @@ def test_io_failures_are_os_errors(tmp_path):
         ss.load(str(tmp_path / "missing.toml"))
     with pytest.raises(OSError):
         ss.load(str(tmp_path))
+    # An output directory that cannot be made is the user's path to change, as for the CLI.
     blocked = tmp_path / "file"
     blocked.write_text("x")
-    with pytest.raises(OSError):
+    with pytest.raises(ss.ProblemError, match="a directory this run can create"):
         ss.report(ss.load("problems/guideline-report.toml"), out=str(blocked / "report"))
 
 
