@@ -189,7 +189,6 @@ pub mod commands;
 pub mod engine;
 pub mod error;
 pub mod identify;
-#[cfg(feature = "cli")]
 pub mod io;
 pub mod model;
 pub mod numerics;

@@ -60,9 +60,10 @@ def test_io_failures_are_os_errors(tmp_path):
         ss.load(str(tmp_path / "missing.toml"))
     with pytest.raises(OSError):
         ss.load(str(tmp_path))
+    # An output directory that cannot be made is the user's path to change, as for the CLI.
     blocked = tmp_path / "file"
     blocked.write_text("x")
-    with pytest.raises(OSError):
+    with pytest.raises(ss.ProblemError, match="a directory this run can create"):
         ss.report(ss.load("problems/guideline-report.toml"), out=str(blocked / "report"))
 
 
@@ -196,3 +197,14 @@ def test_a_number_beyond_a_double_is_refused_in_short_form():
         p.with_(**{"system.mass": 10**5000})
     with pytest.raises(ss.ProblemError, match="threads = 1e400"):
         ss.sweep(ss.load("problems/seed-sweep.toml"), threads=10**400)
+
+
+def test_a_bad_override_is_refused_at_load_with_the_cli_message(cli):
+    run = cli("simulate", "problems/seed-sample.toml", "--set", "system.mass=-1")
+    assert run.code == 2
+    with pytest.raises(ss.ProblemError) as raised:
+        ss.load("problems/seed-sample.toml", set={"system.mass": -1})
+    assert str(raised.value) == run.message()
+    with pytest.raises(ss.ProblemError) as raised:
+        ss.load("problems/seed-sample.toml").with_(**{"system.mass": -1})
+    assert str(raised.value) == run.message()
