@@ -351,28 +351,7 @@ fn check_points(curve: &FrictionCurve, fitted: usize) -> Result<(), InputError> 
 /// Fit the friction curve of `spec`'s model to `curve`.
 pub(crate) fn identify_curve(spec: &ProblemSpec, curve: &FrictionCurve) -> Result<Identification, Error> {
     let model = spec.friction.model.unwrap_or_default();
-    let breakaway = match &curve.breakaway_force {
-        Some(values) if values.is_empty() => {
-            return Err(InputError::new(
-                "measurement.breakaway_force",
-                "an empty column",
-                "a column with at least one break-away force (N)",
-            )
-            .into())
-        }
-        Some(values) => {
-            if let Some(bad) = values.iter().find(|f| **f == 0.0) {
-                return Err(InputError::new(
-                    "measurement.breakaway_force",
-                    format_significant(*bad, 6),
-                    "break-away forces ≠ 0 (N); their magnitudes are averaged",
-                )
-                .into());
-            }
-            Some(values.as_slice())
-        }
-        None => None,
-    };
+    let breakaway = breakaway_forces(curve)?;
     let paths = fitted_paths(spec, model, breakaway.is_some())?;
     let curve_paths: Vec<String> = paths
         .iter()
@@ -381,178 +360,34 @@ pub(crate) fn identify_curve(spec: &ProblemSpec, curve: &FrictionCurve) -> Resul
         .collect();
     check_points(curve, curve_paths.len())?;
 
-    // The parameters set in the identified problem: for stiction, F_c (and F_s
-    // from the break-away forces); otherwise every fitted one.
-    let design_paths: Vec<String> = if model == FrictionModel::Stiction {
-        paths
-            .iter()
-            .filter(|p| p.as_str() != "friction.viscous")
-            .cloned()
-            .collect()
-    } else {
-        paths.clone()
-    };
-    let mut design_spec = spec.clone();
-    let keep_fit = !design_paths.is_empty();
-    design_spec.identify = Some(IdentifySpec {
-        fit: Some(if keep_fit {
-            design_paths.clone()
-        } else {
-            vec!["friction.kinetic_force".into()]
-        }),
-        ..spec.identify.clone().unwrap_or_default()
-    });
-    let parameters = Parameters::of(&design_spec, &[])?;
+    let design_paths = design_paths(model, &paths);
+    let parameters = design_parameters(spec, &design_paths)?;
     let max_iterations = u64::from(spec.identify.as_ref().and_then(|i| i.max_iterations).unwrap_or(100));
-    let start_design = parameters.design_with(parameters.start())?;
-    let file_fc = start_design.friction().kinetic_force();
+    let file_fc = parameters.design_with(parameters.start())?.friction().kinetic_force();
     let max_speed = curve.velocity.iter().fold(0.0f64, |m, v| m.max(v.abs()));
 
-    let law = if model == FrictionModel::Stiction {
-        let index = |name: &str| curve_paths.iter().position(|p| p == name);
-        Law::Coulomb {
-            kinetic: index("friction.kinetic_force").ok_or(file_fc),
-            viscous: index("friction.viscous").ok_or(0.0),
-        }
-    } else {
-        Law::Design(&parameters)
-    };
-    let setup = if model == FrictionModel::Stiction {
-        coulomb_setup(&curve_paths, file_fc, max_speed, max_iterations)
-    } else {
-        Setup {
-            start: parameters.start().to_vec(),
-            lower: parameters.lower().to_vec(),
-            upper: parameters.upper().to_vec(),
-            scale: parameters.scale().to_vec(),
-            max_iterations,
-        }
-    };
-    let problem_of = |keep: &dyn Fn(f64) -> bool| CurveResiduals {
-        speed: curve.velocity.iter().filter(|v| keep(**v)).map(|v| v.abs()).collect(),
-        magnitude: curve
-            .velocity
-            .iter()
-            .zip(&curve.friction_force)
-            .filter(|(v, _)| keep(**v))
-            .map(|(v, f)| f * v.signum())
-            .collect(),
-        law: &law,
-    };
-    let all = problem_of(&|_| true);
+    let (law, setup) = law_and_setup(model, &curve_paths, &parameters, file_fc, max_speed, max_iterations);
+    let all = residuals_over(curve, &law, &|_| true);
     let mut whole = fit(&all, &setup, &curve_paths)?;
     if whole.undetermined.is_none() {
         whole.undetermined = undetermined_drop(&whole, &curve_paths, &all, max_iterations)?;
     }
-
-    // Each side on its own, from the whole fit.
-    let mut sides = Vec::new();
-    let present = |sign: f64| curve.velocity.iter().any(|v| v.signum() == sign);
-    if present(1.0) && present(-1.0) {
-        let side_setup = Setup {
-            start: whole.params.clone(),
-            ..setup.clone()
-        };
-        let mut fits = Vec::new();
-        for (name, sign) in [("positive", 1.0), ("negative", -1.0)] {
-            let problem = problem_of(&move |v: f64| v.signum() == sign);
-            let points = problem.speed.len();
-            fits.push((name, points, fit(&problem, &side_setup, &curve_paths)?));
-        }
-        let differ = (0..curve_paths.len()).any(|i| {
-            let (a, b) = (&fits[0].2, &fits[1].2);
-            let se = |f: &CurveFit| f.standard_errors.get(i).map(|e| e.1).filter(|e| e.is_finite());
-            match (se(a), se(b), a.undetermined.is_none() && b.undetermined.is_none()) {
-                (Some(sa), Some(sb), true) => {
-                    let difference = (a.params[i] - b.params[i]).abs();
-                    difference > (sa * sa + sb * sb).sqrt()
-                        && difference > ROUNDING * a.params[i].abs().max(b.params[i].abs())
-                }
-                _ => false,
-            }
-        });
-        if differ {
-            for (side, points, f) in fits {
-                sides.push(SideFit {
-                    side,
-                    points,
-                    parameters: curve_paths.iter().cloned().zip(f.params.iter().copied()).collect(),
-                    standard_errors: f.standard_errors.clone(),
-                });
-            }
-        }
-    }
+    let sides = differing_sides(curve, &law, &whole, &setup, &curve_paths)?;
 
     // The fitted values, with F_s of a stiction curve from the break-away forces.
-    let mut parameters_out: Vec<(String, f64)> =
-        curve_paths.iter().cloned().zip(whole.params.iter().copied()).collect();
-    let mut standard_errors = whole.standard_errors.clone();
-    let mut correlation = whole.correlation.clone();
-    let mut notes = Vec::new();
-    let value_of = |out: &[(String, f64)], path: &str| out.iter().find(|(p, _)| p == path).map(|(_, v)| *v);
-    let fitted_fc = value_of(&parameters_out, "friction.kinetic_force").unwrap_or(file_fc);
-    if model == FrictionModel::Stiction {
-        if paths.iter().any(|p| p == "friction.static_force") {
-            let forces = breakaway.unwrap_or_default();
-            let n = forces.len() as f64;
-            let mean = forces.iter().map(|f| f.abs()).sum::<f64>() / n;
-            let sd = if forces.len() > 1 {
-                (forces.iter().map(|f| (f.abs() - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() / n.sqrt()
-            } else {
-                f64::NAN
-            };
-            if mean < fitted_fc {
-                return Err(InputError::new(
-                    "measurement.breakaway_force",
-                    format!("a mean of {} N", format_significant(mean, 6)),
-                    format!(
-                        "break-away forces whose mean is ≥ the kinetic force fitted from the curve, {} N",
-                        format_significant(fitted_fc, 6)
-                    ),
-                )
-                .into());
-            }
-            notes.push(format!(
-                "friction.static_force is the mean magnitude of {} break-away forces",
-                forces.len()
-            ));
-            parameters_out.push(("friction.static_force".into(), mean));
-            if !standard_errors.is_empty() {
-                standard_errors.push(("friction.static_force".into(), sd));
-                for row in &mut correlation {
-                    row.push(0.0);
-                }
-                let mut last = vec![0.0; parameters_out.len()];
-                last[parameters_out.len() - 1] = 1.0;
-                correlation.push(last);
-            }
-        } else {
-            notes.push(if spec.friction.static_ratio.is_some() {
-                "friction.static_force: static_ratio left as in the file (no break-away forces measured)".to_string()
-            } else {
-                "friction.static_force: left as in the file (no break-away forces measured)".to_string()
-            });
-        }
+    let mut values = FittedValues {
+        parameters: curve_paths.iter().cloned().zip(whole.params.iter().copied()).collect(),
+        standard_errors: whole.standard_errors.clone(),
+        correlation: whole.correlation.clone(),
+    };
+    let fitted_fc = values.of("friction.kinetic_force").unwrap_or(file_fc);
+    if model == FrictionModel::Stiction && paths.iter().any(|p| p == "friction.static_force") {
+        values.push_static_force(breakaway.unwrap_or_default(), fitted_fc)?;
     }
-    if model != FrictionModel::Stiction && breakaway.is_some() {
-        notes.push(format!(
-            "measurement.breakaway_force is not used for the {} model: its F_s is the curve's limit at v → 0",
-            model.name()
-        ));
-    }
-    let viscous = value_of(&parameters_out, "friction.viscous");
-    if let (FrictionModel::Stiction, Some(sv)) = (model, viscous) {
-        notes.push(format!(
-            "the stiction model has no viscous term: friction.viscous = {} N·s/m is not written into the identified \
-             problem; it damps sliding like a damper to ground and counts in sliding_stability_margin",
-            format_significant(sv, 6)
-        ));
-    }
-    let design_values: Vec<f64> = if keep_fit {
-        design_paths
-            .iter()
-            .map(|p| value_of(&parameters_out, p).unwrap_or(f64::NAN))
-            .collect()
+    let mut notes = friction_notes(spec, model, breakaway, &values);
+    let viscous = values.of("friction.viscous");
+    let design_values: Vec<f64> = if !design_paths.is_empty() {
+        design_paths.iter().map(|p| values.of(p).unwrap_or(f64::NAN)).collect()
     } else {
         vec![file_fc]
     };
@@ -585,9 +420,9 @@ pub(crate) fn identify_curve(spec: &ProblemSpec, curve: &FrictionCurve) -> Resul
         kind: "curve",
         status,
         reason: (!notes.is_empty()).then(|| notes.join("; ")),
-        parameters: parameters_out,
-        standard_errors,
-        correlation,
+        parameters: values.parameters,
+        standard_errors: values.standard_errors,
+        correlation: values.correlation,
         rms_residual: vec![SignalResidual {
             signal: "friction_force".into(),
             rms,
@@ -603,4 +438,229 @@ pub(crate) fn identify_curve(spec: &ProblemSpec, curve: &FrictionCurve) -> Resul
         metrics,
         velocity_margin,
     })
+}
+
+/// How the curve is evaluated and where its fit starts: Coulomb plus viscous
+/// friction for stiction (from the file's F_c), else the design's sliding curve
+/// from the problem's values within their bounds.
+fn law_and_setup<'a>(
+    model: FrictionModel,
+    curve_paths: &[String],
+    parameters: &'a Parameters,
+    file_fc: f64,
+    max_speed: f64,
+    max_iterations: u64,
+) -> (Law<'a>, Setup) {
+    if model == FrictionModel::Stiction {
+        let index = |name: &str| curve_paths.iter().position(|p| p == name);
+        let law = Law::Coulomb {
+            kinetic: index("friction.kinetic_force").ok_or(file_fc),
+            viscous: index("friction.viscous").ok_or(0.0),
+        };
+        return (law, coulomb_setup(curve_paths, file_fc, max_speed, max_iterations));
+    }
+    let setup = Setup {
+        start: parameters.start().to_vec(),
+        lower: parameters.lower().to_vec(),
+        upper: parameters.upper().to_vec(),
+        scale: parameters.scale().to_vec(),
+        max_iterations,
+    };
+    (Law::Design(parameters), setup)
+}
+
+/// The parameters set in the identified problem: for stiction, F_c (and F_s
+/// from the break-away forces); otherwise every fitted one.
+fn design_paths(model: FrictionModel, paths: &[String]) -> Vec<String> {
+    paths
+        .iter()
+        .filter(|p| !(model == FrictionModel::Stiction && p.as_str() == "friction.viscous"))
+        .cloned()
+        .collect()
+}
+
+/// The identified problem's parameters over `design_paths`; over F_c alone (kept
+/// at the file's value) when there are none.
+fn design_parameters(spec: &ProblemSpec, design_paths: &[String]) -> Result<Parameters, Error> {
+    let mut design_spec = spec.clone();
+    design_spec.identify = Some(IdentifySpec {
+        fit: Some(if design_paths.is_empty() {
+            vec!["friction.kinetic_force".into()]
+        } else {
+            design_paths.to_vec()
+        }),
+        ..spec.identify.clone().unwrap_or_default()
+    });
+    Ok(Parameters::of(&design_spec, &[])?)
+}
+
+/// The notes on where the friction's values come from: F_s of a stiction curve (the
+/// break-away forces or the file), break-away forces another model does not use,
+/// and a fitted viscous term the stiction model cannot hold.
+fn friction_notes(
+    spec: &ProblemSpec,
+    model: FrictionModel,
+    breakaway: Option<&[f64]>,
+    values: &FittedValues,
+) -> Vec<String> {
+    let mut notes = Vec::new();
+    if model == FrictionModel::Stiction {
+        notes.push(match breakaway {
+            Some(forces) if values.of("friction.static_force").is_some() => format!(
+                "friction.static_force is the mean magnitude of {} break-away forces",
+                forces.len()
+            ),
+            _ if spec.friction.static_ratio.is_some() => {
+                "friction.static_force: static_ratio left as in the file (no break-away forces measured)".to_string()
+            }
+            _ => "friction.static_force: left as in the file (no break-away forces measured)".to_string(),
+        });
+    }
+    if model != FrictionModel::Stiction && breakaway.is_some() {
+        notes.push(format!(
+            "measurement.breakaway_force is not used for the {} model: its F_s is the curve's limit at v → 0",
+            model.name()
+        ));
+    }
+    if let (FrictionModel::Stiction, Some(sv)) = (model, values.of("friction.viscous")) {
+        notes.push(format!(
+            "the stiction model has no viscous term: friction.viscous = {} N·s/m is not written into the identified \
+             problem; it damps sliding like a damper to ground and counts in sliding_stability_margin",
+            format_significant(sv, 6)
+        ));
+    }
+    notes
+}
+
+/// The curve's break-away forces, if it has a column of them: an error for an empty
+/// column or a force of 0 (whose sign, and so whose side, is unknown).
+fn breakaway_forces(curve: &FrictionCurve) -> Result<Option<&[f64]>, InputError> {
+    match &curve.breakaway_force {
+        Some(values) if values.is_empty() => Err(InputError::new(
+            "measurement.breakaway_force",
+            "an empty column",
+            "a column with at least one break-away force (N)",
+        )),
+        Some(values) => match values.iter().find(|f| **f == 0.0) {
+            Some(bad) => Err(InputError::new(
+                "measurement.breakaway_force",
+                format_significant(*bad, 6),
+                "break-away forces ≠ 0 (N); their magnitudes are averaged",
+            )),
+            None => Ok(Some(values.as_slice())),
+        },
+        None => Ok(None),
+    }
+}
+
+/// The residuals of `law` over the curve's points whose velocity `keep` accepts.
+fn residuals_over<'a>(curve: &FrictionCurve, law: &'a Law<'a>, keep: &dyn Fn(f64) -> bool) -> CurveResiduals<'a> {
+    CurveResiduals {
+        speed: curve.velocity.iter().filter(|v| keep(**v)).map(|v| v.abs()).collect(),
+        magnitude: curve
+            .velocity
+            .iter()
+            .zip(&curve.friction_force)
+            .filter(|(v, _)| keep(**v))
+            .map(|(v, f)| f * v.signum())
+            .collect(),
+        law,
+    }
+}
+
+/// Each side of a curve measured in both directions fitted on its own from the whole
+/// fit; both when some parameter differs between them by more than their combined
+/// standard error (and more than rounding), none otherwise.
+fn differing_sides(
+    curve: &FrictionCurve,
+    law: &Law,
+    whole: &CurveFit,
+    setup: &Setup,
+    paths: &[String],
+) -> Result<Vec<SideFit>, Error> {
+    let present = |sign: f64| curve.velocity.iter().any(|v| v.signum() == sign);
+    if !(present(1.0) && present(-1.0)) {
+        return Ok(Vec::new());
+    }
+    let side_setup = Setup {
+        start: whole.params.clone(),
+        ..setup.clone()
+    };
+    let mut fits = Vec::new();
+    for (name, sign) in [("positive", 1.0), ("negative", -1.0)] {
+        let problem = residuals_over(curve, law, &move |v: f64| v.signum() == sign);
+        let points = problem.speed.len();
+        fits.push((name, points, fit(&problem, &side_setup, paths)?));
+    }
+    let differ = (0..paths.len()).any(|i| {
+        let (a, b) = (&fits[0].2, &fits[1].2);
+        let se = |f: &CurveFit| f.standard_errors.get(i).map(|e| e.1).filter(|e| e.is_finite());
+        match (se(a), se(b), a.undetermined.is_none() && b.undetermined.is_none()) {
+            (Some(sa), Some(sb), true) => {
+                let difference = (a.params[i] - b.params[i]).abs();
+                difference > (sa * sa + sb * sb).sqrt()
+                    && difference > ROUNDING * a.params[i].abs().max(b.params[i].abs())
+            }
+            _ => false,
+        }
+    });
+    if !differ {
+        return Ok(Vec::new());
+    }
+    Ok(fits
+        .into_iter()
+        .map(|(side, points, f)| SideFit {
+            side,
+            points,
+            parameters: paths.iter().cloned().zip(f.params.iter().copied()).collect(),
+            standard_errors: f.standard_errors,
+        })
+        .collect())
+}
+
+/// The identified values with their statistics, in the answer's order.
+struct FittedValues {
+    parameters: Vec<(String, f64)>,
+    standard_errors: Vec<(String, f64)>,
+    correlation: Vec<Vec<f64>>,
+}
+
+impl FittedValues {
+    fn of(&self, path: &str) -> Option<f64> {
+        self.parameters.iter().find(|(p, _)| p == path).map(|(_, v)| *v)
+    }
+
+    /// `friction.static_force` of a stiction curve as the mean magnitude of the
+    /// break-away `forces`, with its standard error and no correlation with the
+    /// curve's parameters; an error when the mean is below the fitted kinetic force.
+    fn push_static_force(&mut self, forces: &[f64], fitted_fc: f64) -> Result<(), InputError> {
+        let n = forces.len() as f64;
+        let mean = forces.iter().map(|f| f.abs()).sum::<f64>() / n;
+        let sd = if forces.len() > 1 {
+            (forces.iter().map(|f| (f.abs() - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() / n.sqrt()
+        } else {
+            f64::NAN
+        };
+        if mean < fitted_fc {
+            return Err(InputError::new(
+                "measurement.breakaway_force",
+                format!("a mean of {} N", format_significant(mean, 6)),
+                format!(
+                    "break-away forces whose mean is ≥ the kinetic force fitted from the curve, {} N",
+                    format_significant(fitted_fc, 6)
+                ),
+            ));
+        }
+        self.parameters.push(("friction.static_force".into(), mean));
+        if !self.standard_errors.is_empty() {
+            self.standard_errors.push(("friction.static_force".into(), sd));
+            for row in &mut self.correlation {
+                row.push(0.0);
+            }
+            let mut last = vec![0.0; self.parameters.len()];
+            last[self.parameters.len() - 1] = 1.0;
+            self.correlation.push(last);
+        }
+        Ok(())
+    }
 }

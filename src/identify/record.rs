@@ -726,51 +726,124 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
     let force = spring_force_estimate(&window, design.stiffness(), design.drive_velocity());
     let features = features(window.time, &force);
     let force_noise = noise_level(&force);
-    let origin = record.file.display().to_string();
-    if features.range <= 10.0 * force_noise {
-        return Err(Error::Measurement {
-            origin,
-            message: format!(
-                "no stick-slip in the record{}: its spring force varies by {} N, about its noise of {} N, as \
-                 in steady sliding. There is nothing to identify from: the system is already free of stick-slip \
-                 as measured.",
-                if spec.identify.as_ref().is_some_and(|i| i.window.is_some()) {
-                    " window"
-                } else {
-                    ""
-                },
-                crate::numerics::format::format_significant(features.range, 3),
-                crate::numerics::format::format_significant(force_noise, 3),
-            ),
-        });
+    require_stick_slip(spec, record, &features, force_noise)?;
+    if let Some(reason) = undetermined_cycle(&force, &features, force_noise, from_rest) {
+        return not_identifiable(&parameters, &features, reason);
     }
-    let not_identifiable = |reason: String| -> Result<Identification, Error> {
-        let identified = parameters.problem_with(parameters.start())?;
-        Ok(Identification {
-            kind: "record",
-            status: FitStatus::NotIdentifiable,
-            reason: Some(reason),
-            parameters: parameters
-                .paths()
-                .iter()
-                .cloned()
-                .zip(parameters.start().iter().copied())
-                .collect(),
-            standard_errors: Vec::new(),
-            correlation: Vec::new(),
-            rms_residual: Vec::new(),
-            time_offset: None,
-            cycles_used: Some(features.peaks.len().saturating_sub(1) as u64),
+    let gaps: Vec<f64> = features.peaks.windows(2).map(|w| w[1].0 - w[0].0).collect();
+    let measured_period = percentile(&gaps, 0.5);
+
+    let mut fit = fit_over(&parameters, spec, &window, window.time.len(), from_rest);
+    let start = best_start(spec, &design, &fit, &features, measured_period)?;
+    // First the opening cycles, where a wrong period has not yet moved the phase far.
+    let two_cycles = window
+        .time
+        .partition_point(|&t| t < features.peaks[0].0 + 2.0 * measured_period);
+    let opening = if two_cycles < window.time.len() && two_cycles >= MIN_SAMPLES && !from_rest {
+        let short = fit_over(&parameters, spec, &window, two_cycles, from_rest);
+        run_fit(&short, start, measured_period, max_iterations)?
+    } else {
+        FitRun {
+            params: start,
             iterations: 0,
-            sliding_stability_margin: None,
-            sides: Vec::new(),
-            identified,
-            metrics: None,
-            velocity_margin: None,
-        })
+            converged: false,
+        }
     };
+    let whole = weighted_fit(&mut fit, opening.params, measured_period, max_iterations)?;
+    let q = whole.params;
+    let evaluation = fit
+        .evaluate(&q)
+        .ok_or_else(|| Error::Numerical("the model cannot be evaluated at the fitted values".into()))?;
+    let mut verdict = verdict_at(&fit, &q, &evaluation, whole.converged, max_iterations)?;
+    if verdict.status != FitStatus::NotIdentifiable {
+        if let Some(reason) = residual_above_noise(&fit, &window, &evaluation) {
+            verdict = Verdict::without_errors(FitStatus::PoorFit, reason);
+        }
+    }
+    let period = evaluation.period;
+    let first = window.time[0];
+    let duration = window.time[window.time.len() - 1] - first;
+    // A count of whole cycles: a window shorter than the fitted model's period holds
+    // none of them, whatever its features looked like (times scaled by 1e-300 gave
+    // "6.2e-300 cycles").
+    let cycles = (duration / period).floor();
+    let cycles_used = if cycles.is_finite() { cycles as u64 } else { 0 };
+    if cycles_used == 0 && verdict.status != FitStatus::NotIdentifiable {
+        verdict = Verdict::without_errors(
+            FitStatus::NotIdentifiable,
+            format!(
+                "the record's window spans {} s, less than one period of the fitted model ({} s): no whole \
+                 stick-slip cycle of it is in the record (check the time column's unit)",
+                crate::numerics::format::format_significant(duration, 3),
+                crate::numerics::format::format_significant(period, 3),
+            ),
+        );
+    }
+    let values = &q[..parameters.paths().len()];
+    let identified = parameters.problem_with(values)?;
+    let (metrics, velocity_margin) = match verdict.status {
+        FitStatus::NotIdentifiable => (None, None),
+        _ => {
+            let (m, v) = metrics_of(&identified)?;
+            (Some(m), Some(v))
+        }
+    };
+    Ok(Identification {
+        kind: "record",
+        status: verdict.status,
+        reason: verdict.reason,
+        parameters: parameters.paths().iter().cloned().zip(values.iter().copied()).collect(),
+        standard_errors: verdict.standard_errors,
+        correlation: verdict.correlation,
+        rms_residual: fit
+            .signals
+            .iter()
+            .zip(fit.rms(&evaluation.fitted))
+            .map(|(s, rms)| SignalResidual {
+                signal: s.kind.key().to_string(),
+                rms,
+                unit: s.kind.unit(),
+            })
+            .collect(),
+        time_offset: (!from_rest).then(|| first + (evaluation.theta - first).rem_euclid(period)),
+        cycles_used: Some(cycles_used),
+        iterations: opening.iterations + whole.iterations,
+        sliding_stability_margin: None,
+        sides: Vec::new(),
+        identified,
+        metrics,
+        velocity_margin,
+    })
+}
+
+/// An error unless the spring force varies well above its noise: a record of steady
+/// sliding has nothing to identify from.
+fn require_stick_slip(spec: &ProblemSpec, record: &TimeRecord, features: &Features, noise: f64) -> Result<(), Error> {
+    if features.range > 10.0 * noise {
+        return Ok(());
+    }
+    Err(Error::Measurement {
+        origin: record.file.display().to_string(),
+        message: format!(
+            "no stick-slip in the record{}: its spring force varies by {} N, about its noise of {} N, as \
+             in steady sliding. There is nothing to identify from: the system is already free of stick-slip \
+             as measured.",
+            if spec.identify.as_ref().is_some_and(|i| i.window.is_some()) {
+                " window"
+            } else {
+                ""
+            },
+            crate::numerics::format::format_significant(features.range, 3),
+            crate::numerics::format::format_significant(noise, 3),
+        ),
+    })
+}
+
+/// Why the record's features cannot determine a cycle (less than one whole cycle,
+/// or a record said to start from rest that does not), if they cannot.
+fn undetermined_cycle(force: &[f64], features: &Features, noise: f64, from_rest: bool) -> Option<String> {
     if features.peaks.len() < 2 {
-        return not_identifiable(format!(
+        return Some(format!(
             "the record holds {} break-away{} followed by a slip, less than one whole stick-slip cycle: \
              its period, and with it the friction drop and the damping, are not determined (record a longer run)",
             features.peaks.len(),
@@ -778,26 +851,55 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
         ));
     }
     if from_rest {
-        if let Some(reason) = unlike_a_start_from_rest(&force, &features, force_noise) {
-            return not_identifiable(reason);
-        }
+        return unlike_a_start_from_rest(force, features, noise);
     }
-    let gaps: Vec<f64> = features.peaks.windows(2).map(|w| w[1].0 - w[0].0).collect();
-    let measured_period = percentile(&gaps, 0.5);
+    None
+}
 
-    // Starting points: the record's features and the problem's own values, each at
-    // its best phase; the better one starts the fit.
-    let full = fit_over(&parameters, spec, &window, window.time.len(), from_rest);
-    let featured = damping_for_period(
-        &full,
-        start_from_features(&parameters, &design, &features),
-        measured_period,
-    );
+/// The answer for a record that determines nothing: the starting values, with `reason`.
+fn not_identifiable(parameters: &Parameters, features: &Features, reason: String) -> Result<Identification, Error> {
+    let identified = parameters.problem_with(parameters.start())?;
+    Ok(Identification {
+        kind: "record",
+        status: FitStatus::NotIdentifiable,
+        reason: Some(reason),
+        parameters: parameters
+            .paths()
+            .iter()
+            .cloned()
+            .zip(parameters.start().iter().copied())
+            .collect(),
+        standard_errors: Vec::new(),
+        correlation: Vec::new(),
+        rms_residual: Vec::new(),
+        time_offset: None,
+        cycles_used: Some(features.peaks.len().saturating_sub(1) as u64),
+        iterations: 0,
+        sliding_stability_margin: None,
+        sides: Vec::new(),
+        identified,
+        metrics: None,
+        velocity_margin: None,
+    })
+}
+
+/// The fit's start: the record's features and the problem's own values (and, for a
+/// numerical model, multiples of its damping-like term), each at its best phase;
+/// the one with the least cost over the whole window `full`.
+fn best_start(
+    spec: &ProblemSpec,
+    design: &Design,
+    full: &RecordFit,
+    features: &Features,
+    measured_period: f64,
+) -> Result<Vec<f64>, Error> {
+    let parameters = full.parameters;
+    let featured = damping_for_period(full, start_from_features(parameters, design, features), measured_period);
     let mut candidates = vec![featured, parameters.start().to_vec()];
     // The numerical models' damping-like terms (the damper, Stribeck's viscous friction,
     // LuGre's σ2) shape the cycle more than the stiction estimate of the period tells:
     // a few multiples of each start are tried too, the fit's basins being wide in them.
-    let numerical = Method::of(&spec.simulation, &design).is_ok_and(|m| m.engine() == Engine::Numerical);
+    let numerical = Method::of(&spec.simulation, design).is_ok_and(|m| m.engine() == Engine::Numerical);
     let damping_like = [
         "system.damping",
         "system.damping_ratio",
@@ -819,7 +921,7 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
     let mut starts = Vec::new();
     for p in candidates {
         let mut q = p.clone();
-        let cost = if from_rest {
+        let cost = if full.from_rest {
             full.evaluate(&q)
                 .map(|e| least_squares::half_sum_of_squares(&full.weighted(&e.fitted)))
         } else {
@@ -832,7 +934,7 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
             starts.push((q, cost));
         }
     }
-    let Some((mut q, _)) = starts.into_iter().min_by(|a, b| a.1.total_cmp(&b.1)) else {
+    let Some((q, _)) = starts.into_iter().min_by(|a, b| a.1.total_cmp(&b.1)) else {
         return Err(InputError::new(
             parameters.paths()[0].clone(),
             parameters.start()[0],
@@ -841,29 +943,42 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
         )
         .into());
     };
+    Ok(q)
+}
 
-    // First the opening cycles, where a wrong period has not yet moved the phase far.
-    let mut iterations = 0;
-    let two_cycles = window
-        .time
-        .partition_point(|&t| t < features.peaks[0].0 + 2.0 * measured_period);
-    let mut fit = full;
-    if two_cycles < window.time.len() && two_cycles >= MIN_SAMPLES && !from_rest {
-        let short = fit_over(&parameters, spec, &window, two_cycles, from_rest);
-        let result =
-            least_squares::levenberg_marquardt(&short, &setup_for(&short, q.clone(), measured_period, max_iterations))?;
-        iterations += result.iterations;
-        q = result.params;
-    }
-    let mut converged = false;
+/// Where a fit ended and what it took.
+struct FitRun {
+    params: Vec<f64>,
+    iterations: u64,
+    converged: bool,
+}
+
+/// One Levenberg–Marquardt fit of `fit` from `start`.
+fn run_fit(fit: &RecordFit, start: Vec<f64>, period: f64, max_iterations: u64) -> Result<FitRun, Error> {
+    let result = least_squares::levenberg_marquardt(fit, &setup_for(fit, start, period, max_iterations))?;
+    Ok(FitRun {
+        params: result.params,
+        iterations: result.iterations,
+        converged: result.converged,
+    })
+}
+
+/// The fit over the whole window, in up to three rounds: after each, every signal's
+/// weight is set from its own residual, and the fit runs again when a weight moved
+/// by more than 20 %.
+fn weighted_fit(fit: &mut RecordFit, start: Vec<f64>, period: f64, max_iterations: u64) -> Result<FitRun, Error> {
+    let mut run = FitRun {
+        params: start,
+        iterations: 0,
+        converged: false,
+    };
     for _round in 0..3 {
-        let result =
-            least_squares::levenberg_marquardt(&fit, &setup_for(&fit, q.clone(), measured_period, max_iterations))?;
-        iterations += result.iterations;
-        converged = result.converged;
-        q = result.params;
-        // Each signal's weight from its own residual; refit when it moved.
-        let Some(e) = fit.evaluate(&q) else { break };
+        let result = run_fit(fit, run.params.clone(), period, max_iterations)?;
+        run = FitRun {
+            iterations: run.iterations + result.iterations,
+            ..result
+        };
+        let Some(e) = fit.evaluate(&run.params) else { break };
         let rms = fit.rms(&e.fitted);
         let moved = fit
             .signals
@@ -879,148 +994,121 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
             break;
         }
     }
-    let evaluation = fit
-        .evaluate(&q)
-        .ok_or_else(|| Error::Numerical("the model cannot be evaluated at the fitted values".into()))?;
+    Ok(run)
+}
+
+/// What a fit's end tells: its status, why when it is not a plain convergence, and
+/// its standard errors and correlations when the data determine every parameter.
+struct Verdict {
+    status: FitStatus,
+    reason: Option<String>,
+    standard_errors: Vec<(String, f64)>,
+    correlation: Vec<Vec<f64>>,
+}
+
+impl Verdict {
+    fn without_errors(status: FitStatus, reason: String) -> Verdict {
+        Verdict {
+            status,
+            reason: Some(reason),
+            standard_errors: Vec::new(),
+            correlation: Vec::new(),
+        }
+    }
+}
+
+/// The verdict of the fit ending at `q`, from its Jacobian there: not identifiable
+/// when ill-conditioned (naming the parameters of the weakest direction) or not
+/// differentiable, otherwise converged or stopped with its covariance.
+fn verdict_at(
+    fit: &RecordFit,
+    q: &[f64],
+    evaluation: &Evaluation,
+    converged: bool,
+    max_iterations: u64,
+) -> Result<Verdict, Error> {
+    let parameters = fit.parameters;
     let residuals = fit.weighted(&evaluation.fitted);
-    let setup = setup_for(&fit, q.clone(), evaluation.period, max_iterations);
-    let jacobian = least_squares::jacobian(&fit, &q, &residuals, &setup, true)?;
-    let n = parameters.paths().len();
-    let mut status = if converged {
-        FitStatus::Converged
-    } else {
-        FitStatus::MaxIterations
-    };
-    let mut reason = None;
-    let (mut standard_errors, mut correlation) = (Vec::new(), Vec::new());
-    match &jacobian {
-        Some(j) => {
-            let conditioning = least_squares::conditioning(j);
-            if conditioning.condition > MAX_CONDITION {
-                status = FitStatus::NotIdentifiable;
-                let mut names: Vec<String> = conditioning
-                    .weakest
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, w)| w.abs() > 0.25)
-                    .map(|(i, _)| {
-                        parameters
-                            .paths()
-                            .get(i)
-                            .cloned()
-                            .unwrap_or_else(|| "the time offset".into())
-                    })
-                    .collect();
-                if names.is_empty() {
-                    names = parameters.paths().to_vec();
-                }
-                let condition = crate::numerics::format::format_significant(conditioning.condition, 3);
-                reason = Some(if names.len() == 1 {
-                    format!(
-                        "the record does not determine {}: the fit hardly changes with it (condition number \
-                         {condition} > {MAX_CONDITION:e}); fix it in the problem file",
-                        names[0]
-                    )
-                } else {
-                    format!(
-                        "the record does not determine {} apart: they change the fit only in one combination \
-                         (condition number {condition} > {MAX_CONDITION:e}); fit fewer of them, or fix one in the \
-                         problem file",
-                        names.join(" and ")
-                    )
-                });
-            } else if let Some(cov) = least_squares::covariance(j, &residuals) {
-                (standard_errors, correlation) = statistics(parameters.paths(), &cov);
-            }
-        }
-        None => {
-            status = FitStatus::NotIdentifiable;
-            reason = Some(
-                "the fitted model has no derivative at the fitted values (it sits on the stick-slip boundary)".into(),
-            );
-        }
-    }
-    // The check by a second route: a model that fits leaves the record's own noise,
-    // which its second differences show without any model. A residual well above it
-    // is a local minimum or the wrong friction model: a poor fit, not an identification.
-    if status != FitStatus::NotIdentifiable {
-        let rms = fit.rms(&evaluation.fitted);
-        for ((signal, raw), rms) in fit.signals.iter().zip(&window.signals).zip(&rms) {
-            let (lo, hi) = raw
-                .values
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-            let allowed = (RESIDUAL_TO_NOISE * noise_level(&raw.values)).max(RESIDUAL_FLOOR * (hi - lo));
-            if *rms > allowed {
-                status = FitStatus::PoorFit;
-                reason = Some(format!(
-                    "the best fit found leaves an rms residual of {} {} in {}, above {} {} ({RESIDUAL_TO_NOISE} times \
-                     the record's own noise): the record is not this model's motion at any parameters the fit \
-                     reached (start it nearer, or try another friction model)",
-                    crate::numerics::format::format_significant(*rms, 3),
-                    signal.kind.unit(),
-                    signal.kind.key(),
-                    crate::numerics::format::format_significant(allowed, 3),
-                    signal.kind.unit(),
-                ));
-                (standard_errors, correlation) = (Vec::new(), Vec::new());
-                break;
-            }
-        }
-    }
-    let period = evaluation.period;
-    let first = window.time[0];
-    let duration = window.time[window.time.len() - 1] - first;
-    // A count of whole cycles: a window shorter than the fitted model's period holds
-    // none of them, whatever its features looked like (times scaled by 1e-300 gave
-    // "6.2e-300 cycles").
-    let cycles = (duration / period).floor();
-    let cycles_used = if cycles.is_finite() { cycles as u64 } else { 0 };
-    if cycles_used == 0 && status != FitStatus::NotIdentifiable {
-        status = FitStatus::NotIdentifiable;
-        reason = Some(format!(
-            "the record's window spans {} s, less than one period of the fitted model ({} s): no whole \
-             stick-slip cycle of it is in the record (check the time column's unit)",
-            crate::numerics::format::format_significant(duration, 3),
-            crate::numerics::format::format_significant(period, 3),
+    let setup = setup_for(fit, q.to_vec(), evaluation.period, max_iterations);
+    let Some(j) = least_squares::jacobian(fit, q, &residuals, &setup, true)? else {
+        return Ok(Verdict::without_errors(
+            FitStatus::NotIdentifiable,
+            "the fitted model has no derivative at the fitted values (it sits on the stick-slip boundary)".into(),
         ));
-        (standard_errors, correlation) = (Vec::new(), Vec::new());
-    }
-    let values = &q[..n];
-    let identified = parameters.problem_with(values)?;
-    let (metrics, velocity_margin) = match status {
-        FitStatus::NotIdentifiable => (None, None),
-        _ => {
-            let (m, v) = metrics_of(&identified)?;
-            (Some(m), Some(v))
-        }
     };
-    Ok(Identification {
-        kind: "record",
-        status,
-        reason,
-        parameters: parameters.paths().iter().cloned().zip(values.iter().copied()).collect(),
+    let conditioning = least_squares::conditioning(&j);
+    if conditioning.condition > MAX_CONDITION {
+        let mut names: Vec<String> = conditioning
+            .weakest
+            .iter()
+            .enumerate()
+            .filter(|(_, w)| w.abs() > 0.25)
+            .map(|(i, _)| {
+                parameters
+                    .paths()
+                    .get(i)
+                    .cloned()
+                    .unwrap_or_else(|| "the time offset".into())
+            })
+            .collect();
+        if names.is_empty() {
+            names = parameters.paths().to_vec();
+        }
+        let condition = crate::numerics::format::format_significant(conditioning.condition, 3);
+        return Ok(Verdict::without_errors(
+            FitStatus::NotIdentifiable,
+            if names.len() == 1 {
+                format!(
+                    "the record does not determine {}: the fit hardly changes with it (condition number                      {condition} > {MAX_CONDITION:e}); fix it in the problem file",
+                    names[0]
+                )
+            } else {
+                format!(
+                    "the record does not determine {} apart: they change the fit only in one combination                      (condition number {condition} > {MAX_CONDITION:e}); fit fewer of them, or fix one in the                      problem file",
+                    names.join(" and ")
+                )
+            },
+        ));
+    }
+    let (standard_errors, correlation) = match least_squares::covariance(&j, &residuals) {
+        Some(cov) => statistics(parameters.paths(), &cov),
+        None => (Vec::new(), Vec::new()),
+    };
+    Ok(Verdict {
+        status: if converged {
+            FitStatus::Converged
+        } else {
+            FitStatus::MaxIterations
+        },
+        reason: None,
         standard_errors,
         correlation,
-        rms_residual: fit
-            .signals
-            .iter()
-            .zip(fit.rms(&evaluation.fitted))
-            .map(|(s, rms)| SignalResidual {
-                signal: s.kind.key().to_string(),
-                rms,
-                unit: s.kind.unit(),
-            })
-            .collect(),
-        time_offset: (!from_rest).then(|| first + (evaluation.theta - first).rem_euclid(period)),
-        cycles_used: Some(cycles_used),
-        iterations,
-        sliding_stability_margin: None,
-        sides: Vec::new(),
-        identified,
-        metrics,
-        velocity_margin,
     })
+}
+
+/// The check by a second route: a model that fits leaves the record's own noise,
+/// which its second differences show without any model. A residual well above it
+/// is a local minimum or the wrong friction model: a poor fit, not an identification.
+fn residual_above_noise(fit: &RecordFit, window: &Window, evaluation: &Evaluation) -> Option<String> {
+    let rms = fit.rms(&evaluation.fitted);
+    for ((signal, raw), rms) in fit.signals.iter().zip(&window.signals).zip(&rms) {
+        let (lo, hi) = raw
+            .values
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        let allowed = (RESIDUAL_TO_NOISE * noise_level(&raw.values)).max(RESIDUAL_FLOOR * (hi - lo));
+        if *rms > allowed {
+            return Some(format!(
+                "the best fit found leaves an rms residual of {} {} in {}, above {} {} ({RESIDUAL_TO_NOISE} times                  the record's own noise): the record is not this model's motion at any parameters the fit                  reached (start it nearer, or try another friction model)",
+                crate::numerics::format::format_significant(*rms, 3),
+                signal.kind.unit(),
+                signal.kind.key(),
+                crate::numerics::format::format_significant(allowed, 3),
+                signal.kind.unit(),
+            ));
+        }
+    }
+    None
 }
 
 /// The fitted signals of an identified record at every sample inside its window,

@@ -105,6 +105,19 @@ pub fn figures(g: &Guideline) -> Result<Vec<Figure>, String> {
 
 /// The document's blocks; figures are referred to by their index in [`figures`].
 pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
+    let mut b = system_blocks(g);
+    b.extend(response_blocks(g));
+    b.extend(trend_blocks(g));
+    b.extend(claim_blocks(g));
+    b.extend(least_damping_blocks(g));
+    b.extend(safe_region_blocks(g));
+    b.extend(recommendation_blocks(g));
+    b.extend(method_blocks(g, command));
+    b
+}
+
+/// "The system": the model in words, its parameters and the operating envelope.
+fn system_blocks(g: &Guideline) -> Vec<Block> {
     let d = &g.design;
     let f = d.friction();
     let mut b = vec![
@@ -137,6 +150,12 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
         ));
         b.push(Block::List(g.envelope_text.clone()));
     }
+    b
+}
+
+/// "Time response and metrics of the design": figure 0 and the metrics table.
+fn response_blocks(g: &Guideline) -> Vec<Block> {
+    let mut b = Vec::new();
     b.push(Block::Heading {
         id: "response",
         text: "Time response and metrics of the design".into(),
@@ -161,6 +180,12 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
             })
             .collect(),
     });
+    b
+}
+
+/// "Trends": one figure per varied parameter (figures 1…) and their slopes and boundaries.
+fn trend_blocks(g: &Guideline) -> Vec<Block> {
+    let mut b = Vec::new();
     b.push(Block::Heading {
         id: "trends",
         text: "Trends".into(),
@@ -200,6 +225,12 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
             })
             .collect(),
     });
+    b
+}
+
+/// The reference paper's claims, each with what this system shows, and their count.
+fn claim_blocks(g: &Guideline) -> Vec<Block> {
+    let mut b = Vec::new();
     b.push(Block::Heading {
         id: "claims",
         text: "The reference paper's conclusions, checked".into(),
@@ -228,6 +259,12 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
         verb(range, "holds", "hold"),
         verb(fails, "does", "do"),
     )));
+    b
+}
+
+/// "Least damping": the answer in words and, if asked for, the table of least damping ratios.
+fn least_damping_blocks(g: &Guideline) -> Vec<Block> {
+    let mut b = Vec::new();
     b.push(Block::Heading {
         id: "least-damping",
         text: "Least damping".into(),
@@ -307,6 +344,12 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
                 .collect(),
         });
     }
+    b
+}
+
+/// "Safe regions": the maps (after the trend figures) and the universal chart (the last figure).
+fn safe_region_blocks(g: &Guideline) -> Vec<Block> {
+    let mut b = Vec::new();
     b.push(Block::Heading {
         id: "safe-region",
         text: "Safe regions".into(),
@@ -350,6 +393,12 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
         )
     }));
     b.push(Block::Figure(maps_start + g.maps.len()));
+    b
+}
+
+/// "Recommendations": the cheapest changes that remove stick-slip and each parameter alone.
+fn recommendation_blocks(g: &Guideline) -> Vec<Block> {
+    let mut b = Vec::new();
     b.push(Block::Heading {
         id: "recommendations",
         text: "Recommendations".into(),
@@ -424,6 +473,14 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
         ],
         rows,
     });
+    b
+}
+
+/// "How these numbers were obtained": the model, engine, margin and optimiser actually used.
+fn method_blocks(g: &Guideline, command: &str) -> Vec<Block> {
+    let d = &g.design;
+    let f = d.friction();
+    let mut b = Vec::new();
     b.push(Block::Heading {
         id: "method",
         text: "How these numbers were obtained".into(),
