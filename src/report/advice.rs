@@ -139,9 +139,16 @@ fn sticking_json(sticking: Option<&Sticking>) -> Value {
     })
 }
 
-/// The sticking time of an answer as lines of a table.
-fn sticking_text(sticking: Option<&Sticking>) -> String {
-    let Some(s) = sticking else { return String::new() };
+/// Whether the floor ΔF/(k u) bears on the answer: a sticking-time limit was asked
+/// for, or stick-slip remains. A design free of it everywhere, asked for no limit,
+/// has no stick for the floor to bound.
+fn floor_informs(s: &Sticking) -> bool {
+    s.limit.is_some() || s.branch != Branch::NoStickSlip
+}
+
+/// The sticking time of an answer as lines of a table, with its floor where the
+/// floor informs the answer, and what the floor means when `explain_floor`.
+fn sticking_text(s: &Sticking, explain_floor: bool) -> String {
     let n = |x: f64| format_significant(x, 6);
     let mut out = match s.branch {
         Branch::NoStickSlip => "sticking time  0 s: no stick-slip anywhere over the envelope".to_string(),
@@ -163,8 +170,12 @@ fn sticking_text(sticking: Option<&Sticking>) -> String {
             worst_point_text(&s.worst_point)
         ),
     };
+    out.push('\n');
+    if !floor_informs(s) {
+        return out;
+    }
     out.push_str(&format!(
-        "\n  floor          ΔF/(k u) = {} s at {}{}:\n                 damping alone cannot shorten a stick below it (only the drive velocity, the\n                 stiffness and the friction drop move it); at the stick-slip boundary the stick\n                 jumps from it to 0\n",
+        "  floor          ΔF/(k u) = {} s at {}{}{}\n",
         n(s.floor),
         if s.branch == Branch::NoStickSlip {
             "the point of lowest margin, "
@@ -172,6 +183,13 @@ fn sticking_text(sticking: Option<&Sticking>) -> String {
             ""
         },
         worst_point_text(&s.worst_point),
+        if explain_floor {
+            ":\n                 damping alone cannot shorten a stick below it (only the drive velocity, the\n                 \
+             stiffness and the friction drop move it); at the stick-slip boundary the stick\n                 \
+             jumps from it to 0"
+        } else {
+            ""
+        },
     ));
     if s.below_floor {
         out.push_str(&format!(
@@ -379,7 +397,7 @@ pub fn min_damping_table(answer: &MinDamping, target: f64) -> String {
     ) + &answer
         .sticking
         .as_ref()
-        .map_or(String::new(), |s| format!("  {}", sticking_text(Some(s))))
+        .map_or(String::new(), |s| format!("  {}", sticking_text(s, true)))
 }
 
 /// A min-damping answer as CSV: a header and one row.
@@ -500,16 +518,25 @@ pub fn design_table(answer: &DesignAnswer, asked_margin: f64) -> String {
     }
     out.push_str("\nthe new design, re-simulated at its nominal operating point:\n");
     out.push_str(&metrics_lines(&answer.metrics));
+    // The floor is explained once, where it first bears on the answer.
+    let mut floor_explained = false;
     if let Some(s) = &answer.sticking {
+        // The sticking time is re-simulated over the grid the margin was checked on
+        // (its local searches differ): the count of points is the check's, said above.
         out.push_str(&format!(
-            "\nobjective: {}{}, the sticking time re-simulated at {} points of the envelope:\n",
+            "\nobjective: {}{}; the sticking time, re-simulated {}:\n",
             answer.objective.name(),
             answer
                 .budget
                 .map_or(String::new(), |b| format!(" (budget {})", format_significant(b, 6))),
-            s.samples
+            if answer.checked.points > 1 {
+                "over the envelope it was checked on"
+            } else {
+                "at the operating point"
+            }
         ));
-        out.push_str(&format!("  {}", sticking_text(Some(s))));
+        out.push_str(&format!("  {}", sticking_text(s, true)));
+        floor_explained = floor_informs(s);
     }
     if let Some(least) = &answer.least_bad {
         out.push_str(&format!(
@@ -520,7 +547,7 @@ pub fn design_table(answer: &DesignAnswer, asked_margin: f64) -> String {
         ));
         out.push_str(&changes_text(least));
         if let Some(s) = &least.sticking {
-            out.push_str(&format!("  {}", sticking_text(Some(s))));
+            out.push_str(&format!("  {}", sticking_text(s, !floor_explained)));
         }
     }
     out
