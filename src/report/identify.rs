@@ -89,7 +89,11 @@ pub fn identification_table(answer: &Identification) -> String {
         .map(|(p, _)| p.chars().count())
         .max()
         .unwrap_or(0);
-    out.push_str("\nparameters (± 1 standard error)\n");
+    out.push_str(if answer.standard_errors.is_empty() {
+        "\nparameters\n"
+    } else {
+        "\nparameters (± 1 standard error)\n"
+    });
     for (path, value) in &answer.parameters {
         let error = answer.standard_errors.iter().find(|(p, _)| p == path).map(|e| e.1);
         let error = match error {
@@ -126,7 +130,13 @@ pub fn identification_table(answer: &Identification) -> String {
     if let Some(c) = answer.cycles_used {
         facts.push(format!("{c} whole stick-slip cycles used"));
     }
-    if answer.iterations > 0 {
+    // A summary is solved, not fitted: its count is of the steady cycles its root finding evaluated.
+    if answer.kind == "summary" {
+        facts.push(format!(
+            "solved exactly by root finding on the exact engine ({} steady cycles evaluated)",
+            answer.iterations
+        ));
+    } else if answer.iterations > 0 {
         facts.push(format!("{} iterations", answer.iterations));
     }
     if !facts.is_empty() {
