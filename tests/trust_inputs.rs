@@ -416,7 +416,7 @@ fn defect_14_safe_region_of_one_parameter_writes_its_out_directory() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", stderr_of(&out));
-    assert!(String::from_utf8_lossy(&out.stdout).contains("written to"));
+    assert!(stderr_of(&out).contains("wrote "));
     let csv = std::fs::read_to_string(out_dir.join("safe-intervals.csv")).unwrap();
     let mut lines = csv.lines();
     assert_eq!(

@@ -162,7 +162,7 @@ fn run_command(cli: &Cli, verbosity: Verbosity, stdout: &mut dyn Write) -> anyho
             }
         }
         Command::SafeRegion(args) => {
-            let text = safe_region::safe_region(args)?;
+            let text = safe_region::safe_region(args, verbosity)?;
             stdout.write_all(text.as_bytes()).map_err(stdout_error)?;
         }
         #[cfg(feature = "serve")]

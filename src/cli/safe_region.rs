@@ -8,7 +8,7 @@ use clap::Args;
 use stickslip::commands::safe_region::safe_region as answer;
 use stickslip::io::files;
 
-use super::shared::{Format, ProblemArgs};
+use super::shared::{Format, ProblemArgs, Verbosity};
 
 #[derive(Debug, Args)]
 pub struct SafeRegionArgs {
@@ -26,21 +26,22 @@ pub struct SafeRegionArgs {
 }
 
 /// The answer as text in the chosen format; writes its CSV and SVG into `--out` when given
-/// (`STEM.csv` and `STEM.svg`, both or neither).
-pub fn safe_region(args: &SafeRegionArgs) -> anyhow::Result<String> {
+/// (`STEM.csv` and `STEM.svg`, both or neither) and names them on stderr.
+pub fn safe_region(args: &SafeRegionArgs, verbosity: Verbosity) -> anyhow::Result<String> {
     let spec = args.problem.load_spec()?;
     let region = answer(&spec, args.x.as_deref(), args.y.as_deref(), ("--x", "--y"))?;
-    let out = args.out.as_deref();
-    if let Some(dir) = out {
+    if let Some(dir) = args.out.as_deref() {
         let (csv, svg) = (region.file_csv(), region.svg()?);
+        let (csv_path, svg_path) = (
+            dir.join(format!("{}.csv", region.stem())),
+            dir.join(format!("{}.svg", region.stem())),
+        );
         files::create_dir("--out", dir)?;
-        files::write_all(&[
-            (&dir.join(format!("{}.csv", region.stem())), csv.into_bytes()),
-            (&dir.join(format!("{}.svg", region.stem())), svg.into_bytes()),
-        ])?;
+        files::write_all(&[(&csv_path, csv.into_bytes()), (&svg_path, svg.into_bytes())])?;
+        verbosity.note(format!("wrote {} and {}", csv_path.display(), svg_path.display()));
     }
     Ok(match args.problem.format.unwrap_or(Format::Table) {
-        Format::Table => region.table(out),
+        Format::Table => region.table(),
         Format::Json => region.json(),
         Format::Csv => region.csv(),
     })

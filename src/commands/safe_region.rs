@@ -140,12 +140,12 @@ impl SafeRegion {
     }
 
     /// The answer as `--format table` prints it; `out` is the directory its files went to.
-    pub fn table(&self, out: Option<&std::path::Path>) -> String {
+    pub fn table(&self) -> String {
         match self {
             SafeRegion::Intervals {
                 axis, sampled, current, ..
-            } => render::intervals_table(axis, &sampled.intervals, *current, out),
-            SafeRegion::Boundary { region, .. } => render::boundary_table(region, out),
+            } => render::intervals_table(axis, &sampled.intervals, *current),
+            SafeRegion::Boundary { region, .. } => render::boundary_table(region),
             SafeRegion::Chart { point, .. } => render::chart_point_table(point),
         }
     }

@@ -4,17 +4,11 @@
 //! [`CSV_DIGITS`] significant digits; JSON numbers are in their shortest
 //! round-trip form. The figures are in [`crate::report::plot`].
 
-use std::path::Path;
-
 use crate::numerics::format::format_significant;
 use crate::query::safe_region::{AxisRange, Boundary2d};
 use crate::report::CSV_DIGITS;
 
 /// `, written to DIR` (or the empty text) for a table that says where its files went.
-fn written_to(dir: Option<&Path>, lead: &str) -> String {
-    dir.map_or(String::new(), |d| format!("{lead}written to {}", d.display()))
-}
-
 /// The safe intervals of `axis` as CSV: one `from,to` row per interval.
 pub fn intervals_csv(axis: &AxisRange, intervals: &[(f64, f64)]) -> String {
     let mut csv = format!("{0}.safe_from,{0}.safe_to\n", axis.field.path());
@@ -46,15 +40,9 @@ pub fn intervals_json(axis: &AxisRange, intervals: &[(f64, f64)], current: f64, 
     serde_json::to_string_pretty(&value).expect("plain values") + "\n"
 }
 
-/// The safe intervals of `axis` as text for a terminal, with the
-/// directory `out` their files were written to, if any.
-pub fn intervals_table(axis: &AxisRange, intervals: &[(f64, f64)], current: f64, out: Option<&Path>) -> String {
-    let mut text = crate::report::advice::intervals_text(axis, intervals, current);
-    if out.is_some() {
-        text.push_str(&written_to(out, ""));
-        text.push('\n');
-    }
-    text
+/// The safe intervals of `axis` as text for a terminal.
+pub fn intervals_table(axis: &AxisRange, intervals: &[(f64, f64)], current: f64) -> String {
+    crate::report::advice::intervals_text(axis, intervals, current)
 }
 
 /// The title of the safe intervals' figure.
@@ -90,17 +78,15 @@ pub fn boundary_json(region: &Boundary2d, target: f64) -> String {
         + "\n"
 }
 
-/// One line on the boundary for a terminal: its points and branches, and
-/// the directory `out` its files were written to, if any.
-pub fn boundary_table(region: &Boundary2d, out: Option<&Path>) -> String {
+/// One line on the boundary for a terminal: its points and branches.
+pub fn boundary_table(region: &Boundary2d) -> String {
     let points: usize = region.branches.iter().map(Vec::len).sum();
     format!(
-        "boundary of the safe region over {} and {}: {} points on {} branch(es){}\n",
+        "boundary of the safe region over {} and {}: {} points on {} branch(es)\n",
         region.x.field.path(),
         region.y.field.path(),
         points,
         region.branches.len(),
-        written_to(out, ", ")
     )
 }
 
