@@ -45,6 +45,8 @@ pub const DASH_PATTERN: &str = "8 5";
 const CELLS_SLOT: RGBColor = RGBColor(1, 2, 3);
 /// Colour levels of a heat map's scale.
 const LEVELS: usize = 64;
+/// The measured signals of `fit.svg`, light enough to show the fitted line on them.
+const MEASURED: RGBColor = RGBColor(150, 190, 235);
 /// Marker of the current design on the maps and the universal chart.
 const DESIGN: RGBColor = BLUE;
 
@@ -997,7 +999,7 @@ pub fn identification_svg(title: &str, record: &crate::identify::record::FittedR
                     format!("{} [{}]", signal.key.replace('_', " "), signal.unit),
                     y_range,
                     vec![
-                        ("measured", RGBColor(150, 150, 150), &signal.measured),
+                        ("measured", MEASURED, &signal.measured),
                         ("fitted", RED, &signal.fitted),
                     ],
                 ),
@@ -1012,7 +1014,9 @@ pub fn identification_svg(title: &str, record: &crate::identify::record::FittedR
                     .into_iter()
                     .map(|(name, color, values)| {
                         let points = keep.iter().map(|&i| (record.time[i], values[i])).collect();
-                        let width = if name == "measured" { 1 } else { 2 };
+                        // The measured record as a wide light band under the thin fitted line,
+                        // so that a close fit shows both (a line over a line of its width hid it).
+                        let width = if name == "measured" { 6 } else { 1 };
                         (name, ShapeStyle::from(color).stroke_width(width), points)
                     })
                     .collect();
