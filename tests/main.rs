@@ -6,6 +6,7 @@
 mod common;
 
 mod advisor;
+mod answers_text;
 mod cancel;
 mod cli;
 mod compare_models;
