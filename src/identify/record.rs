@@ -1059,12 +1059,15 @@ fn verdict_at(
             FitStatus::NotIdentifiable,
             if names.len() == 1 {
                 format!(
-                    "the record does not determine {}: the fit hardly changes with it (condition number                      {condition} > {MAX_CONDITION:e}); fix it in the problem file",
+                    "the record does not determine {}: the fit hardly changes with it (condition number \
+                     {condition} > {MAX_CONDITION:e}); fix it in the problem file",
                     names[0]
                 )
             } else {
                 format!(
-                    "the record does not determine {} apart: they change the fit only in one combination                      (condition number {condition} > {MAX_CONDITION:e}); fit fewer of them, or fix one in the                      problem file",
+                    "the record does not determine {} apart: they change the fit only in one combination \
+                     (condition number {condition} > {MAX_CONDITION:e}); fit fewer of them, or fix one in the \
+                     problem file",
                     names.join(" and ")
                 )
             },
@@ -1099,7 +1102,9 @@ fn residual_above_noise(fit: &RecordFit, window: &Window, evaluation: &Evaluatio
         let allowed = (RESIDUAL_TO_NOISE * noise_level(&raw.values)).max(RESIDUAL_FLOOR * (hi - lo));
         if *rms > allowed {
             return Some(format!(
-                "the best fit found leaves an rms residual of {} {} in {}, above {} {} ({RESIDUAL_TO_NOISE} times                  the record's own noise): the record is not this model's motion at any parameters the fit                  reached (start it nearer, or try another friction model)",
+                "the best fit found leaves an rms residual of {} {} in {}, above {} {} ({RESIDUAL_TO_NOISE} times \
+                 the record's own noise): the record is not this model's motion at any parameters the fit \
+                 reached (start it nearer, or try another friction model)",
                 crate::numerics::format::format_significant(*rms, 3),
                 signal.kind.unit(),
                 signal.kind.key(),
