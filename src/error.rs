@@ -109,10 +109,11 @@ pub enum Error {
         /// What the data lack.
         message: String,
     },
-    /// A `--set path=value` override that cannot be applied.
-    #[error("--set {assignment}: {message}")]
+    /// An override of a problem's field that cannot be applied.
+    #[error("{assignment}: {message}")]
     Override {
-        /// The override as written, `path=value`.
+        /// The override as its front end names it ([`Override::shown`](crate::problem::overrides::Override::shown)):
+        /// `--set path=value`, Python's `set={"path": value}`.
         assignment: String,
         /// Why it cannot be applied.
         message: String,

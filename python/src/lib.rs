@@ -149,8 +149,9 @@ impl Problem {
         let overrides = set
             .iter()
             .map(|s| {
-                s.parse()
-                    .map_err(|message: String| ProblemError::new_err(format!("--set {s}: {message}")))
+                s.parse::<Override>()
+                    .map(shown_in_python)
+                    .map_err(|message: String| ProblemError::new_err(format!("{s}: {message}")))
             })
             .collect::<PyResult<_>>()?;
         Ok(Problem {
@@ -348,17 +349,29 @@ fn shown(value: &Bound<'_, PyAny>) -> String {
     format!("{cut}…")
 }
 
-/// The override `path=value`, as `--set` would write it.
+/// The override `path=value`, named in messages as a Python caller wrote it.
 fn override_of(path: &str, value: toml::Value) -> PyResult<Override> {
     if path.contains('=') || path.chars().any(char::is_whitespace) {
         return Err(ProblemError::new_err(format!(
             "{path:?}: not a parameter path such as system.mass (no `=`, no spaces)"
         )));
     }
-    let written = format!("{path}={value}");
-    written
+    format!("{path}={value}")
         .parse::<Override>()
-        .map_err(|message| ProblemError::new_err(format!("--set {written}: {message}")))
+        .map(shown_in_python)
+        .map_err(|message| ProblemError::new_err(format!("{}: {message}", python_entry(path, &value.to_string()))))
+}
+
+/// An override named as the dict entry a caller gives `set=` or `with_`:
+/// `set={"system.mass": -1}`.
+fn python_entry(path: &str, value: &str) -> String {
+    format!("set={{{path:?}: {value}}}")
+}
+
+/// `o` named in messages as Python writes it.
+fn shown_in_python(o: Override) -> Override {
+    let shown = python_entry(o.path(), &o.value().to_string());
+    o.shown_as(shown)
 }
 
 /// A Python value as a TOML value: numbers, booleans, strings and lists of
@@ -454,7 +467,9 @@ fn simulate<'py>(py: Python<'py>, problem: &Problem) -> PyResult<Bound<'py, PyAn
 fn series<'py>(py: Python<'py>, problem: &Problem, step: Option<f64>) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
         let problem = match step {
-            Some(step) => problem.overridden(vec![override_of("simulation.output_step", toml::Value::Float(step))?])?,
+            // Named as the argument the caller gave, not as a field of the problem.
+            Some(step) => problem.overridden(vec![override_of("simulation.output_step", toml::Value::Float(step))?
+                .shown_as(format!("step={}", toml::Value::Float(step)))])?,
             None => problem.clone(),
         };
         let samples = interruptible(py, || {

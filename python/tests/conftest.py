@@ -2,6 +2,7 @@
 how to run it."""
 
 import json
+import re
 import os
 import subprocess
 from pathlib import Path
@@ -33,6 +34,15 @@ class Cli:
         """The error message as printed after `error: `."""
         assert self.stderr.startswith("error: "), self.stderr
         return self.stderr[len("error: "):].rstrip("\n")
+
+    def python_message(self):
+        """The message as the package words it: an override named as the
+        `set={"path": value}` entry a caller writes, not as `--set path=value`."""
+        # Only where the message names a value's source (its start, or a list of sources),
+        # not a suggested command line in its text.
+        return re.sub(
+            r'(^|, )--set ([^=\s]+)=(\S+?)(?=: |, |$)', lambda m: f'{m[1]}set={{"{m[2]}": {m[3]}}}', self.message()
+        )
 
 
 @pytest.fixture(scope="session")

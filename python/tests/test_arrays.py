@@ -125,7 +125,7 @@ def test_sweep_refuses_an_override_of_an_axis_as_the_cli_does(cli):
     assert run.code == 2
     with pytest.raises(ss.ProblemError) as raised:
         ss.sweep(ss.load("problems/seed-sweep.toml", set={"system.damping_ratio": 0.3}))
-    assert str(raised.value) == run.message()
+    assert str(raised.value) == run.python_message()
 
 
 def test_ctrl_c_stops_a_long_call():

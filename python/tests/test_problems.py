@@ -40,7 +40,7 @@ def test_errors_are_the_command_lines(cli, tmp_path):
         assert run.code == 2, run.stderr
         with pytest.raises(ss.ProblemError) as raised:
             ss.simulate(ss.load("problems/seed-sample.toml", set=fields))
-        assert str(raised.value) == run.message(), fields
+        assert str(raised.value) == run.python_message(), fields
         assert isinstance(raised.value, ValueError)
 
 
@@ -118,7 +118,7 @@ def test_hostile_arguments_are_refused_clearly(cli, tmp_path):
     run = cli("simulate", "problems/seed-sample.toml", "--set", "simulation.output_step=nan", "--series", tmp_path / "s.csv")
     with pytest.raises(ss.ProblemError) as raised:
         ss.series(p, step=float("nan"))
-    assert str(raised.value) == run.message()
+    assert str(raised.value) == run.message().replace("--set simulation.output_step=nan", "step=nan")
     for threads in (True, 0, -1, 10**30, 2.5):
         with pytest.raises(ss.ProblemError, match="threads = .*: must be a whole number from 1 to"):
             ss.sweep(ss.load("problems/seed-sweep.toml"), threads=threads)
@@ -199,12 +199,14 @@ def test_a_number_beyond_a_double_is_refused_in_short_form():
         ss.sweep(ss.load("problems/seed-sweep.toml"), threads=10**400)
 
 
-def test_a_bad_override_is_refused_at_load_with_the_cli_message(cli):
+def test_a_bad_override_is_refused_at_load_with_the_cli_message_in_python_words(cli):
     run = cli("simulate", "problems/seed-sample.toml", "--set", "system.mass=-1")
     assert run.code == 2
     with pytest.raises(ss.ProblemError) as raised:
         ss.load("problems/seed-sample.toml", set={"system.mass": -1})
-    assert str(raised.value) == run.message()
+    assert str(raised.value) == run.python_message()
+    assert str(raised.value).startswith('set={"system.mass": -1}: system.mass = -1: must be')
+    assert "--set" not in str(raised.value)
     with pytest.raises(ss.ProblemError) as raised:
         ss.load("problems/seed-sample.toml").with_(**{"system.mass": -1})
-    assert str(raised.value) == run.message()
+    assert str(raised.value) == run.python_message()

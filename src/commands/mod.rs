@@ -46,7 +46,7 @@ pub fn origin(error: &Error, file: &str, overrides: &[Override]) -> Option<Strin
                 };
                 match overrides.iter().rev().find(wrote) {
                     Some(o) => {
-                        let source = format!("--set {}", o.written());
+                        let source = o.shown().to_string();
                         if !sources.contains(&source) {
                             sources.push(source);
                         }
@@ -62,7 +62,7 @@ pub fn origin(error: &Error, file: &str, overrides: &[Override]) -> Option<Strin
         // A bad point of an axis that a --set wrote (`--set sweep.friction.mu=[…]`).
         Error::SweepPoint { reason, .. } => Some(match reason.as_ref() {
             Error::Input(e) => match written(&format!("sweep.{}", e.field)) {
-                Some(o) => format!("--set {}", o.written()),
+                Some(o) => o.shown().to_string(),
                 None => file.to_string(),
             },
             _ => file.to_string(),

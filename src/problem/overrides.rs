@@ -11,6 +11,7 @@ pub struct Override {
     path: String,
     value: toml::Value,
     written: String,
+    shown: String,
 }
 
 impl Override {
@@ -22,9 +23,19 @@ impl Override {
     pub fn value(&self) -> &toml::Value {
         &self.value
     }
-    /// The override as the user wrote it, for messages.
+    /// The override as `path=value`, the form it is parsed from.
     pub fn written(&self) -> &str {
         &self.written
+    }
+    /// The override as its front end names it in messages: `--set path=value`
+    /// on the command line, or what [`Override::shown_as`] gave.
+    pub fn shown(&self) -> &str {
+        &self.shown
+    }
+    /// The same override, named `shown` in messages (a front end that does not
+    /// take `--set`, such as Python's `set={"friction.mu": 0.2}`).
+    pub fn shown_as(self, shown: String) -> Override {
+        Override { shown, ..self }
     }
 }
 
@@ -51,6 +62,7 @@ impl std::str::FromStr for Override {
             path: path.to_string(),
             value,
             written: s.to_string(),
+            shown: format!("--set {s}"),
         })
     }
 }

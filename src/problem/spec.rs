@@ -734,7 +734,7 @@ impl ProblemSpec {
                     )
                 };
                 return Err(Error::Override {
-                    assignment: o.written().to_string(),
+                    assignment: o.shown().to_string(),
                     message: format!(
                         "[{section}] {path} varies this parameter at every point, so the value would be ignored; {hint}"
                     ),
@@ -783,7 +783,7 @@ impl ProblemSpec {
         let mut table: toml::Table = toml::from_str(text).map_err(|e| syntax(origin, e))?;
         for o in overrides {
             let fail = |message: String| Error::Override {
-                assignment: o.written().to_string(),
+                assignment: o.shown().to_string(),
                 message,
             };
             set_path(&mut table, o.path(), o.value().clone()).map_err(fail)?;
