@@ -3,13 +3,13 @@
 //! reported at once (a field that depends on a bad one is not judged again).
 //!
 //! A section's resolver turns the parsed section into checked settings or an
-//! [`InputError`]: `Design::validate_all` for `[system]` and `[friction]`,
+//! [`InputError`](crate::error::InputError): `Design::validate_all` for `[system]` and `[friction]`,
 //! [`Sweep::from_spec`], [`validate_figures`] (and [`Figure::field_errors`]
 //! without a sweep), [`Advisor::from_spec`] for `[envelope]` and `[design]`,
 //! `identify::Parameters::of`, [`ReportPlan::resolve`] (and
 //! [`ReportPlan::section_errors`] without a design), and
 //! [`safe_region::axis_range`] with [`safe_region::distinct_axes`]. `check` is
-//! the loop over them, [`SECTIONS`] in the order of the summary.
+//! the loop over them, `SECTIONS` in the order of the summary.
 
 use crate::engine::method::{Engine, Method};
 use crate::error::{count, Error, Place};
