@@ -97,7 +97,7 @@ impl Verdict {
 type Resolver = fn(&ProblemSpec, Option<&Design>, &mut Verdict);
 
 /// The sections after the design, in the order of the summary.
-const SECTIONS: [Resolver; 7] = [compare, sweep, figures, advisor, identify, report, safe_region];
+const SECTIONS: [Resolver; 6] = [compare, sweep, advisor, identify, report, safe_region];
 
 /// A summary of a valid problem, or every problem found.
 pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
@@ -145,14 +145,23 @@ fn compare(spec: &ProblemSpec, _: Option<&Design>, verdict: &mut Verdict) {
     }
 }
 
-/// `[sweep]`: its grid, and its points (an even sample of a large grid).
+/// `[sweep]`: its grid, and its points (an even sample of a large grid); then
+/// `[[figure]]` as `sweep --plot` checks them, or without a sweep that resolves
+/// what can be checked without it.
 fn sweep(spec: &ProblemSpec, _: Option<&Design>, verdict: &mut Verdict) {
-    if spec.sweep.is_none() {
-        return;
-    }
-    let sweep = match Sweep::from_spec(spec) {
-        Ok(sweep) => sweep,
-        Err(e) => return verdict.refuses(e),
+    let sweep = match spec.sweep.as_ref().map(|_| Sweep::from_spec(spec)) {
+        Some(Ok(sweep)) => sweep,
+        unresolved => {
+            if let Some(Err(e)) = unresolved {
+                verdict.refuses(e);
+            }
+            for (i, figure) in spec.figure.iter().enumerate() {
+                verdict
+                    .errors
+                    .extend(Figure::field_errors(figure, i + 1).into_iter().map(Error::from));
+            }
+            return;
+        }
     };
     let total = sweep.grid.len();
     verdict.says(format!("a sweep of {total} points"));
@@ -172,25 +181,8 @@ fn sweep(spec: &ProblemSpec, _: Option<&Design>, verdict: &mut Verdict) {
         }
         Err(e) => verdict.refuses(e),
     }
-}
-
-/// `[[figure]]`: as `sweep --plot` checks them when the sweep resolves, else
-/// what can be checked without it.
-fn figures(spec: &ProblemSpec, _: Option<&Design>, verdict: &mut Verdict) {
-    match spec.sweep.as_ref().map(|_| Sweep::from_spec(spec)) {
-        Some(Ok(sweep)) => {
-            if let Err(e) = validate_figures(&sweep, &spec.figure) {
-                verdict.refuses(e);
-            }
-        }
-        // The sweep's own error is reported by its section.
-        _ => {
-            for (i, figure) in spec.figure.iter().enumerate() {
-                verdict
-                    .errors
-                    .extend(Figure::field_errors(figure, i + 1).into_iter().map(Error::from));
-            }
-        }
+    if let Err(e) = validate_figures(&sweep, &spec.figure) {
+        verdict.refuses(e);
     }
 }
 

@@ -26,24 +26,6 @@ use crate::problem::tables::dotted_leaves;
 /// Most rows a time series (`--series`, `--plot`) may have.
 pub const MAX_SERIES_ROWS: f64 = 1e7;
 
-/// The top-level keys of a problem file, as [`ProblemSpec`] names them (a test holds
-/// the two together): a place in the file starts with one of them.
-pub const SECTIONS: [&str; 13] = [
-    "title",
-    "system",
-    "friction",
-    "simulation",
-    "sweep",
-    "envelope",
-    "design",
-    "report",
-    "safe_region",
-    "figure",
-    "compare",
-    "measurement",
-    "identify",
-];
-
 /// A whole problem file as written.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -902,22 +884,4 @@ pub fn read_capped(path: &Path, limit: u64) -> Result<String, Error> {
             e.utf8_error().valid_up_to()
         ),
     })
-}
-
-#[cfg(test)]
-mod sections_tests {
-    #[test]
-    fn sections_are_the_problem_files_top_level_keys() {
-        let schema = super::json_schema();
-        let mut keys: Vec<&str> = schema["properties"]
-            .as_object()
-            .unwrap()
-            .keys()
-            .map(String::as_str)
-            .collect();
-        let mut sections = super::SECTIONS.to_vec();
-        keys.sort_unstable();
-        sections.sort_unstable();
-        assert_eq!(keys, sections);
-    }
 }
