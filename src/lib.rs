@@ -51,6 +51,7 @@
 //!         static_ratio: Some(1.5),
 //!         ..Default::default()
 //!     },
+//!     ..Default::default()
 //! }
 //! .validate()?;
 //! let metrics = stickslip::simulate(&design)?;
@@ -203,6 +204,7 @@ pub use engine::method::{Engine, Method, SimulationSpec};
 pub use engine::metrics::Metrics;
 pub use error::{Error, InputError};
 pub use model::design::{DamperPlacement, Design, DesignSpec, FrictionSpec, SystemSpec};
+pub use model::drive::{Drive, DriveModel, DriveSpec, Motor};
 pub use model::friction::{Friction, FrictionModel};
 pub use problem::fields::Field;
 pub use problem::overrides::Override;

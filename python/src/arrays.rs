@@ -301,6 +301,7 @@ fn scenario_of(values: [Option<f64>; 10], damper: DamperPlacement) -> Scenario {
                 static_force,
                 ..Default::default()
             },
+            ..Default::default()
         },
         simulation: Default::default(),
     }

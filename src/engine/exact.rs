@@ -489,6 +489,7 @@ impl Motion {
             velocity_amplitude: amplitude,
             // The free oscillation after the last break-away decays exactly when ζ > 0.
             steady_sliding: Some(!stick_slip && zeta > 0.0),
+            drive: None,
             undetermined: amplitude.is_none().then_some(Undetermined {
                 duration,
                 missing: Missing::VelocitySwing,

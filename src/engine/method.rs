@@ -2,6 +2,7 @@
 //! numerical engine for Stribeck and LuGre (and for stiction on request).
 //! Every command gets metrics, series and margins through here.
 
+use crate::engine::drive_train;
 use crate::engine::exact::{Motion, StictionModel};
 use crate::engine::metrics::Metrics;
 use crate::engine::numerical::{self, Tolerances};
@@ -71,12 +72,20 @@ impl Method {
 
     /// The method the `[simulation]` section asks for, checked against the model.
     pub fn of(simulation: &SimulationSpec, design: &Design) -> Result<Method, InputError> {
-        let exact_possible = design.friction().law() == FrictionLaw::Stiction;
+        // The closed form is the ideal drive's; a motor drive is integrated.
+        let exact_possible = design.friction().law() == FrictionLaw::Stiction && design.drive().is_ideal();
         let engine = simulation.engine.unwrap_or(if exact_possible {
             Engine::Exact
         } else {
             Engine::Numerical
         });
+        if engine == Engine::Exact && !design.drive().is_ideal() {
+            return Err(InputError::new(
+                "simulation.engine",
+                "exact",
+                "\"numerical\" for a motor drive (drive.model = \"motor\"): the exact engine solves the ideal drive",
+            ));
+        }
         if engine == Engine::Exact && !exact_possible {
             return Err(InputError::new(
                 "simulation.engine",
@@ -110,6 +119,7 @@ impl Method {
     pub fn default_duration(&self, design: &Design) -> f64 {
         match self.engine {
             Engine::Exact => Motion::of_stiction_forces(design).default_duration(),
+            Engine::Numerical if !design.drive().is_ideal() => drive_train::default_duration(design),
             Engine::Numerical => numerical::default_duration(design),
         }
     }
@@ -143,6 +153,15 @@ impl Method {
                 positive(duration, "simulation.duration")?;
                 Ok(motion.metrics(duration))
             }
+            Engine::Numerical if !design.drive().is_ideal() => {
+                let duration = duration.unwrap_or_else(|| drive_train::default_duration(design));
+                positive(duration, "simulation.duration")?;
+                let mut metrics = drive_train::metrics(design, duration, self.tolerances)?;
+                if let FrictionLaw::Stribeck { .. } = design.friction().law() {
+                    metrics.sliding_stability_margin = Some(design.sliding_stability_margin());
+                }
+                Ok(metrics)
+            }
             Engine::Numerical => {
                 let duration = duration.unwrap_or_else(|| numerical::default_duration(design));
                 positive(duration, "simulation.duration")?;
@@ -169,6 +188,11 @@ impl Method {
         positive(step, "simulation.output_step")?;
         match self.engine {
             Engine::Exact => Ok(Motion::of_stiction_forces(design).sample(duration, step)),
+            Engine::Numerical if !design.drive().is_ideal() => {
+                Ok(drive_train::run(design, duration, self.tolerances, Some(step))?
+                    .run
+                    .samples)
+            }
             Engine::Numerical => Ok(numerical::run(design, duration, self.tolerances, Some(step))?.samples),
         }
     }
@@ -184,9 +208,16 @@ impl Method {
         if self.margin(design)? <= 0.0 {
             return Ok(false);
         }
-        if let FrictionLaw::Stribeck { .. } = design.friction().law() {
-            if design.sliding_stability_margin() <= 0.0 {
-                return Ok(false);
+        match drive_train::mode_damping(design) {
+            // The motor's loop adds its own damping: the coupled system's mode decides.
+            Some(damping) if damping <= 0.0 => return Ok(false),
+            Some(_) => {}
+            None => {
+                if let FrictionLaw::Stribeck { .. } = design.friction().law() {
+                    if design.sliding_stability_margin() <= 0.0 {
+                        return Ok(false);
+                    }
+                }
             }
         }
         let metrics = self.metrics(design, self.default_duration(design))?;
@@ -200,6 +231,7 @@ impl Method {
                 let model = StictionModel::new(design);
                 Ok(model.slip(model.static_force()).velocity_margin)
             }
+            Engine::Numerical if !design.drive().is_ideal() => drive_train::velocity_margin(design, self.tolerances),
             Engine::Numerical => numerical::velocity_margin(design, self.tolerances),
         }
     }

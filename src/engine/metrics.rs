@@ -86,9 +86,58 @@ pub struct Metrics {
     /// Whether the motion settles to steady sliding at `v = u`: no stick-slip
     /// and an oscillation that decays. `None` when the run was too short to tell.
     pub steady_sliding: Option<bool>,
+    /// The drive train's metrics, for a motor drive; `None` for the ideal drive.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub drive: Option<DriveMetrics>,
     /// Why some metrics are `None` although they exist for the design.
     #[serde(skip)]
     pub undetermined: Option<Undetermined>,
+}
+
+/// The metrics of a motor drive ([`crate::model::drive`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DriveMetrics {
+    /// The load's stick-slip severity `(max v − min v) / (2 u)` (–), as drilling
+    /// engineers report it: `velocity_amplitude / u`, over the same extrema;
+    /// `None` where the amplitude is.
+    pub severity: Option<f64>,
+    /// Half the swing of the motor speed between the run's last two motor-speed
+    /// extrema (m/s); 0 for a motion that settles without one; `None` when the run was too short.
+    pub motor_speed_amplitude: Option<f64>,
+    /// The largest motor torque `|τ|` after the first break-away (N): what the
+    /// actuator must deliver in the stick-slip cycle (the start-up, whose
+    /// set-point step the controller meets with a kick `k_p u`, is left out);
+    /// `None` when the run ended before a break-away.
+    pub peak_motor_torque: Option<f64>,
+    /// The damping ratio of the least-damped mode of the drive train's steady
+    /// sliding (–), from its linearisation: ≤ 0 means steady sliding is unstable.
+    pub sliding_mode_damping: f64,
+}
+
+/// The drive train's metrics, shown by `simulate` after [`OSCILLATION_METRICS`] for a motor drive.
+pub const DRIVE_METRICS: [(&str, &str); 4] = [
+    ("severity", ""),
+    ("motor_speed_amplitude", "m/s"),
+    ("peak_motor_torque", "N"),
+    ("sliding_mode_damping", ""),
+];
+
+impl DriveMetrics {
+    /// The values in [`DRIVE_METRICS`] order.
+    pub fn values(&self) -> [MetricValue; 4] {
+        [
+            MetricValue::Number(self.severity),
+            MetricValue::Number(self.motor_speed_amplitude),
+            MetricValue::Number(self.peak_motor_torque),
+            MetricValue::Number(Some(self.sliding_mode_damping)),
+        ]
+    }
+
+    /// `(name, unit, value)` of each drive-train metric.
+    pub fn entries(&self) -> [(&'static str, &'static str, MetricValue); 4] {
+        let values = self.values();
+        std::array::from_fn(|i| (DRIVE_METRICS[i].0, DRIVE_METRICS[i].1, values[i]))
+    }
 }
 
 /// What a run ended before seeing, for the metrics it leaves undetermined.

@@ -2,6 +2,7 @@
 //! model, the numerical integration of every model, the time series they
 //! sample, the metrics they measure, and the method chosen per design.
 
+pub mod drive_train;
 pub mod exact;
 pub mod method;
 pub mod metrics;

@@ -92,6 +92,10 @@ pub enum EventKind {
     Peak,
     /// A velocity minimum.
     Trough,
+    /// A motor-speed maximum (drive trains; `v` is the motor speed).
+    MotorPeak,
+    /// A motor-speed minimum (drive trains; `v` is the motor speed).
+    MotorTrough,
 }
 
 /// One located event of a numerical run.
@@ -155,7 +159,7 @@ pub const MAX_RUN_STEPS: u64 = 20_000_000;
 impl Run {
     /// Drop the events between the opening (up to the first slip peak above
     /// `u`) and the latest [`KEPT_EVENTS`], counting the slips among them.
-    fn drop_old_events(&mut self, u: f64) {
+    pub(crate) fn drop_old_events(&mut self, u: f64) {
         // Checked again only when the list has doubled: amortised O(1) per event.
         if self.events.len() < (4 * KEPT_EVENTS).max(self.dropped.next_check) {
             return;
@@ -203,7 +207,7 @@ impl Run {
     /// One more solver step at time `t` of a run until `duration`; an error
     /// naming the duration once the budget is spent, or as soon as the pace so
     /// far (checked at every power of two from 2²⁰ steps) says it will be.
-    fn count_step(&mut self, t: f64, duration: f64) -> Result<(), Error> {
+    pub(crate) fn count_step(&mut self, t: f64, duration: f64) -> Result<(), Error> {
         self.steps += 1;
         if self.steps % cancel::CHECK_EVERY == 0 {
             cancel::check()?;
@@ -296,6 +300,7 @@ impl Plant {
             v: self.u,
             friction_force,
             mode: Mode::Slip,
+            motor: None,
         }
     }
 }
@@ -457,6 +462,7 @@ fn slip(
         v: 0.0,
         friction_force: sign * p.friction.sliding_magnitude(0.0),
         mode: Mode::Slip,
+        motor: None,
     };
     let mut sample = sample;
     if t_start >= until {
@@ -549,6 +555,7 @@ fn slip(
                     v,
                     friction_force,
                     mode: Mode::Slip,
+                    motor: None,
                 });
             }
         }
@@ -583,6 +590,7 @@ fn run_sticking(design: &Design, duration: f64, tol: Tolerances, step: Option<f6
                 v: 0.0,
                 friction_force: plant.applied(t, x, 0.0),
                 mode: Mode::Stick,
+                motor: None,
             };
             if first || t > 0.0 {
                 run.samples.push(start);
@@ -595,6 +603,7 @@ fn run_sticking(design: &Design, duration: f64, tol: Tolerances, step: Option<f6
                         v: 0.0,
                         friction_force: plant.applied(ts, x, 0.0),
                         mode: Mode::Stick,
+                        motor: None,
                     });
                 }
             }
@@ -615,6 +624,7 @@ fn run_sticking(design: &Design, duration: f64, tol: Tolerances, step: Option<f6
                 v: 0.0,
                 friction_force: plant.friction.sliding_magnitude(0.0),
                 mode: Mode::Slip,
+                motor: None,
             });
         }
         let sample = step.map(|s| (s, &mut next_grid));
@@ -811,6 +821,7 @@ fn run_lugre(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>)
                     v: y[1],
                     friction_force: friction_of(&[y[0], y[1], y[2]]),
                     mode,
+                    motor: None,
                 });
             }
         }
@@ -1119,6 +1130,7 @@ pub fn metrics_of(run: &Run, duration: f64, drive_velocity: f64, margin: f64) ->
         sliding_stability_margin: None,
         velocity_amplitude: None,
         steady_sliding: None,
+        drive: None,
         undetermined: None,
     };
     if stick_slip {

@@ -55,6 +55,18 @@ pub struct State {
     pub friction_force: f64,
     /// Stuck or sliding at this instant.
     pub mode: Mode,
+    /// The motor at this instant, for a motor drive ([`crate::model::drive`]); `None` for the ideal drive.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motor: Option<MotorState>,
+}
+
+/// The motor of a drive train at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MotorState {
+    /// Motor speed `ω_m` (m/s; rad/s in rotary units).
+    pub speed: f64,
+    /// Motor torque `τ` (N; N·m in rotary units), after its limit.
+    pub torque: f64,
 }
 
 impl Motion {
@@ -121,6 +133,7 @@ impl Motion {
                 // the min only removes rounding of `t − start` over very short sticks.
                 friction_force: (phase.start_force + model.force_rate() * (t - phase.start)).min(model.static_force()),
                 mode: Mode::Stick,
+                motor: None,
             },
             Mode::Slip => {
                 let (e, e_rate) = model.slip_state(phase.start_force, t - phase.start);
@@ -130,6 +143,7 @@ impl Motion {
                     v: u + e,
                     friction_force: model.kinetic_force(),
                     mode: Mode::Slip,
+                    motor: None,
                 }
             }
         }

@@ -5,6 +5,7 @@ use serde::Deserialize;
 
 use crate::error::InputError;
 use crate::model::design::{critical_damping, Design, DesignSpec, FrictionSpec, SystemSpec};
+use crate::model::drive::DriveSpec;
 use crate::problem::fields::Field;
 use crate::problem::overrides::set_path;
 use crate::problem::spec::ProblemSpec;
@@ -240,6 +241,7 @@ fn sections_of(problem: &ProblemSpec) -> Result<toml::Table, InputError> {
     for (name, value) in [
         ("system", toml::Value::try_from(problem.system)),
         ("friction", toml::Value::try_from(problem.friction)),
+        ("drive", toml::Value::try_from(problem.drive)),
     ] {
         let value = value.map_err(|e| InputError::new(name, "not representable", e.to_string()))?;
         table.insert(name.to_string(), value);
@@ -258,5 +260,10 @@ fn design_spec_of(sections: &toml::Table) -> Result<DesignSpec, InputError> {
         SystemSpec::deserialize(part("system")).map_err(|e| InputError::new("system", "set", e.to_string()))?;
     let friction =
         FrictionSpec::deserialize(part("friction")).map_err(|e| InputError::new("friction", "set", e.to_string()))?;
-    Ok(DesignSpec { system, friction })
+    let drive = DriveSpec::deserialize(part("drive")).map_err(|e| InputError::new("drive", "set", e.to_string()))?;
+    Ok(DesignSpec {
+        system,
+        friction,
+        drive,
+    })
 }

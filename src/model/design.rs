@@ -32,6 +32,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
+use crate::model::drive::{Drive, DriveSpec};
 use crate::model::friction::{Friction, FrictionLaw, FrictionModel};
 use crate::numerics::format::{format_shortest, format_significant};
 
@@ -253,6 +254,8 @@ pub struct DesignSpec {
     pub system: SystemSpec,
     /// The `[friction]` section.
     pub friction: FrictionSpec,
+    /// The `[drive]` section (default: the ideal drive).
+    pub drive: DriveSpec,
 }
 
 /// The critical damping `2 √(k m)` (N·s/m) of stiffness `k` (N/m) and mass
@@ -286,6 +289,7 @@ pub struct Design {
     damper: DamperPlacement,
     gravity: f64,
     friction: Friction,
+    drive: Drive,
 }
 
 impl Design {
@@ -324,6 +328,14 @@ impl Design {
     /// The friction law and its forces.
     pub fn friction(&self) -> Friction {
         self.friction
+    }
+    /// What drives the spring: the ideal velocity source or a motor ([`crate::model::drive`]).
+    pub fn drive(&self) -> Drive {
+        self.drive
+    }
+    /// This design driven by `drive` instead.
+    pub fn with_drive(self, drive: Drive) -> Design {
+        Design { drive, ..self }
     }
     /// Check that the design's derived scales (natural period, freezing time
     /// `F_s/(k u)`, stretch `F_s/k`, damping ratio and rate, friction drop β)
@@ -657,6 +669,7 @@ impl DesignSpec {
                 kinetic_force,
                 static_force_of(either(f.static_ratio, f.static_force)?, kinetic_force),
             ),
+            drive: self.drive.derive()?,
         })
     }
 
@@ -782,6 +795,7 @@ impl DesignSpec {
         };
         let model = f.model.unwrap_or_default();
         let law = friction_law(f, model).map_err(|e| errors.push(e)).ok();
+        let drive = self.drive.validate(static_force, &mut errors);
         let (
             Some(mass),
             Some(stiffness),
@@ -791,6 +805,7 @@ impl DesignSpec {
             Some(kinetic_force),
             Some(static_force),
             Some(law),
+            Some(drive),
         ) = (
             mass,
             stiffness,
@@ -800,6 +815,7 @@ impl DesignSpec {
             kinetic_force,
             static_force,
             law,
+            drive,
         )
         else {
             return Err(errors);
@@ -812,6 +828,7 @@ impl DesignSpec {
             damper: s.damper.unwrap_or_default(),
             gravity,
             friction: Friction::new(model, law, kinetic_force, static_force),
+            drive,
         };
         Ok(design)
     }

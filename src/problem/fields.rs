@@ -34,10 +34,18 @@ pub enum Field {
     StaticForce,
     /// `simulation.duration`, the simulated time (s).
     Duration,
+    /// `drive.inertia`, the motor inertia `J` (kg).
+    DriveInertia,
+    /// `drive.kp`, the speed loop's proportional gain `k_p` (N·s/m).
+    DriveKp,
+    /// `drive.ki`, the speed loop's integral gain `k_i` (N/m).
+    DriveKi,
+    /// `drive.torque_limit`, the motor's torque limit `τ_max` (N).
+    DriveTorqueLimit,
 }
 
 /// Every field with its path and unit, in a fixed order.
-pub const FIELDS: [(Field, &str, &str); 11] = [
+pub const FIELDS: [(Field, &str, &str); 15] = [
     (Field::Mass, "system.mass", "kg"),
     (Field::Stiffness, "system.stiffness", "N/m"),
     (Field::DampingRatio, "system.damping_ratio", "–"),
@@ -49,6 +57,10 @@ pub const FIELDS: [(Field, &str, &str); 11] = [
     (Field::StaticRatio, "friction.static_ratio", "–"),
     (Field::StaticForce, "friction.static_force", "N"),
     (Field::Duration, "simulation.duration", "s"),
+    (Field::DriveInertia, "drive.inertia", "kg"),
+    (Field::DriveKp, "drive.kp", "N·s/m"),
+    (Field::DriveKi, "drive.ki", "N/m"),
+    (Field::DriveTorqueLimit, "drive.torque_limit", "N"),
 ];
 
 /// Each field's either-or partner, at the field's position in [`FIELDS`]
@@ -189,7 +201,11 @@ impl Field {
 
     /// Where this field is written in a scenario.
     fn slot(self, scenario: &mut Scenario) -> &mut Option<f64> {
-        let (s, f) = (&mut scenario.design.system, &mut scenario.design.friction);
+        let (s, f, d) = (
+            &mut scenario.design.system,
+            &mut scenario.design.friction,
+            &mut scenario.design.drive,
+        );
         match self {
             Field::Mass => &mut s.mass,
             Field::Stiffness => &mut s.stiffness,
@@ -202,6 +218,10 @@ impl Field {
             Field::StaticRatio => &mut f.static_ratio,
             Field::StaticForce => &mut f.static_force,
             Field::Duration => &mut scenario.simulation.duration,
+            Field::DriveInertia => &mut d.inertia,
+            Field::DriveKp => &mut d.kp,
+            Field::DriveKi => &mut d.ki,
+            Field::DriveTorqueLimit => &mut d.torque_limit,
         }
     }
 }
@@ -220,7 +240,8 @@ impl Field {
     }
 
     /// The value of this field in a validated design (and its simulated
-    /// `duration` for [`Field::Duration`]).
+    /// `duration` for [`Field::Duration`]); a motor's field of a design
+    /// without a motor (or a torque limit it does not have) is NaN.
     pub fn value_in(self, design: &Design, duration: f64) -> f64 {
         let f = design.friction();
         match self {
@@ -236,6 +257,14 @@ impl Field {
             Field::StaticRatio => f.static_force() / f.kinetic_force(),
             Field::StaticForce => f.static_force(),
             Field::Duration => duration,
+            Field::DriveInertia | Field::DriveKp | Field::DriveKi | Field::DriveTorqueLimit => {
+                design.drive().motor().map_or(f64::NAN, |motor| match self {
+                    Field::DriveInertia => motor.inertia,
+                    Field::DriveKp => motor.kp,
+                    Field::DriveKi => motor.ki,
+                    _ => motor.torque_limit.unwrap_or(f64::NAN),
+                })
+            }
         }
     }
 }

@@ -17,6 +17,7 @@ use crate::engine::metrics::METRIC_NAMES;
 use crate::error::{Error, InputError};
 use crate::model::design::EXCLUSIVE_PAIRS;
 use crate::model::design::{Design, DesignSpec, FrictionSpec, SystemSpec};
+use crate::model::drive::DriveSpec;
 use crate::model::friction::FrictionModel;
 use crate::problem::fields::{Field, FIELDS};
 use crate::problem::overrides::{set_path, Override};
@@ -46,6 +47,9 @@ pub struct ProblemSpec {
     /// `[friction]`: the friction model and its forces.
     #[serde(default, skip_serializing_if = "is_default")]
     pub friction: FrictionSpec,
+    /// `[drive]`: what drives the spring, an ideal velocity source (the default) or a motor under PI speed control.
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub drive: DriveSpec,
     /// `[simulation]`: duration, output step, engine and tolerances.
     #[serde(default, skip_serializing_if = "is_default")]
     pub simulation: SimulationSpec,
@@ -781,6 +785,7 @@ impl ProblemSpec {
             design: DesignSpec {
                 system: self.system,
                 friction: self.friction,
+                drive: self.drive,
             },
             simulation: self.simulation,
         }

@@ -224,6 +224,7 @@ pub fn critical_damping_ratio(beta: f64) -> Result<f64, Error> {
                 static_force: Some(1.0 + beta),
                 ..Default::default()
             },
+            ..Default::default()
         },
         simulation: Default::default(),
     };

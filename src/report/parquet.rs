@@ -559,6 +559,7 @@ impl Decoded {
             sliding_stability_margin: None,
             velocity_amplitude: None,
             steady_sliding: None,
+            drive: None,
             undetermined: None,
         }
     }
@@ -870,6 +871,7 @@ mod tests {
             sliding_stability_margin: None,
             velocity_amplitude: None,
             steady_sliding: None,
+            drive: None,
             undetermined: None,
         }
     }
