@@ -576,6 +576,8 @@ impl Advisor {
             .iter()
             .filter(|(f, _, _)| *f != Field::Duration)
             .map(|(f, path, _)| (*path, f.value_in(&design, duration)))
+            // A motor's fields where the design has no motor (or no torque limit).
+            .filter(|(_, value)| !value.is_nan())
             .collect();
         let changes = self
             .vary
