@@ -94,6 +94,17 @@ pub fn safe_region(
             format!("{} PATH first", flags.0),
         )
         .into()),
+        (None, None) if !design.drive().is_ideal() => Err(InputError::at(
+            places.0,
+            names.0,
+            "missing",
+            format!(
+                "a parameter to map ({} PATH): the universal chart ζ*(β) holds for the ideal drive only; map a motor \
+                 drive over its parameters, e.g. {} drive.kp {} drive.ki",
+                flags.0, flags.0, flags.1
+            ),
+        )
+        .into()),
         (None, None) => {
             let beta = safe_region::chart_friction_drop(&design)?;
             let point = ChartPoint {

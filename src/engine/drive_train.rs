@@ -25,8 +25,10 @@
 //! **Velocity margin** of a drive train ([`velocity_margin`]): the motion from
 //! rest until its first break-away, then continued with forward friction as
 //! if the load could not stick again (LuGre on its steady-state curve), for
-//! the design's default duration: `M = v_min / u`, `v_min` the least load
-//! velocity after its first velocity peak. `M > 0` exactly when the load
+//! the design's default duration or until its oscillation has decayed (a
+//! swing between consecutive velocity extrema below [`SETTLED_SWING`] of the
+//! deepest dip so far): `M = v_min / u`, `v_min` the least load velocity
+//! after its first velocity peak. `M > 0` exactly when the load
 //! never stops again after its first break-away within that time, the same
 //! definition as the ideal drive's, whose free oscillation has its least
 //! velocity at the first trough. A drive train whose start-up transient
@@ -461,6 +463,7 @@ fn simulate(
     let mut grid = Grid { step, next: 0 };
     let mut broken_away = false;
     let mut peak_seen = false;
+    let mut last_extremum = None;
     // Each phase is one smooth system; a switch starts the next.
     while phase.t < duration {
         let end = integrate_phase(
@@ -473,6 +476,8 @@ fn simulate(
             &mut PhaseFlags {
                 broken_away: &mut broken_away,
                 peak_seen: &mut peak_seen,
+                last_extremum: &mut last_extremum,
+                steady_speed: train.steady_speed(),
                 sticking,
             },
         )?;
@@ -514,8 +519,18 @@ impl Grid {
 struct PhaseFlags<'a> {
     broken_away: &'a mut bool,
     peak_seen: &'a mut bool,
+    /// The load's latest velocity extremum after the first peak (m/s).
+    last_extremum: &'a mut Option<f64>,
+    /// The load's speed of steady sliding (m/s).
+    steady_speed: f64,
     sticking: Sticking,
 }
+
+/// The margin's continuation ends once a swing of the load's velocity (between
+/// consecutive extrema after the first peak) is below this fraction of the
+/// deepest dip `w − v_min` so far: a decaying oscillation cannot dip that
+/// low again.
+pub const SETTLED_SWING: f64 = 1e-3;
 
 /// The sample of state `y` at time `t` in modes `modes`.
 fn sample_of(train: &Train, modes: (Load, Torque), t: f64, y: &[f64]) -> State {
@@ -682,6 +697,7 @@ fn step_phase(
         let until = switch.map_or(if finished { duration } else { t_now }, |(t, _)| t);
         found.retain(|(t, _, _)| *t <= until);
         found.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut settled = false;
         for &(t, w, before) in &found {
             let y = state(t)?;
             let rising = before < 0.0;
@@ -692,6 +708,15 @@ fn step_phase(
                     out.run.events.push(Event { t, kind, v: y[4] });
                     if kind == EventKind::Peak && *flags.broken_away {
                         *flags.peak_seen = true;
+                    }
+                    if *flags.peak_seen {
+                        if let (Some(last), Some(least)) = (*flags.last_extremum, out.least_velocity_after_peak) {
+                            let dip = flags.steady_speed - least.min(y[4]);
+                            if flags.sticking == Sticking::Never && (y[4] - last).abs() < SETTLED_SWING * dip {
+                                settled = true;
+                            }
+                        }
+                        *flags.last_extremum = Some(y[4]);
                     }
                 }
                 Watch::MotorExtremum => {
@@ -739,7 +764,7 @@ fn step_phase(
             }
             out.run.samples.push(sample_of(train, modes, ts, &state(ts)?));
         }
-        if finished {
+        if finished || settled {
             out.run.end_velocity = y_end[4];
             return Ok(None);
         }

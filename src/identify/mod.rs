@@ -38,7 +38,19 @@ pub fn identify(spec: &ProblemSpec, base: &Path) -> Result<Identification, Error
         )
         .into());
     };
-    match Measurement::read(measurement, base)? {
+    let measurement = Measurement::read(measurement, base)?;
+    let motor = spec.drive.model.unwrap_or_default() == crate::model::drive::DriveModel::Motor;
+    if motor && !matches!(measurement, Measurement::Curve(_)) {
+        // The record and summary fits simulate the ideal drive; a friction curve has no drive.
+        return Err(InputError::new(
+            "drive.model",
+            "\"motor\"",
+            "\"ideal\" (or no [drive]) for a time record or a cycle summary, which identify fits with the ideal \
+             drive; a friction curve is fitted whatever the drive",
+        )
+        .into());
+    }
+    match measurement {
         Measurement::Record(record) => record::identify_record(spec, &record),
         Measurement::Curve(curve) => curve::identify_curve(spec, &curve),
         Measurement::Summary(summary) => summary::identify_summary(spec, &summary),

@@ -350,6 +350,14 @@ impl Design {
         self.damping + self.friction.sliding_slope(self.drive_velocity)
     }
 
+    /// Whether the design is the stiction model driven by the ideal drive:
+    /// the system whose motion has the closed form of [`crate::engine::exact`],
+    /// and on which the shortcuts proven for it (the universal chart ζ*(β), the
+    /// monotone envelope, the exact sticking time) may be used.
+    pub fn is_ideal_stiction(&self) -> bool {
+        self.friction.model() == FrictionModel::Stiction && self.drive.is_ideal()
+    }
+
     /// The dimensionless friction drop `β = (F_s − F_c) / (u √(k m))`.
     pub fn friction_drop(&self) -> f64 {
         (self.friction.static_force() - self.friction.kinetic_force())
@@ -647,6 +655,14 @@ fn friction_law(f: &FrictionSpec, model: FrictionModel) -> Result<FrictionLaw, I
 }
 
 impl DesignSpec {
+    /// [`Design::is_ideal_stiction`] as written: the stiction model (the
+    /// default) and no motor. Read from the spec, for a sweep's base design that
+    /// may lack the swept values.
+    pub fn is_ideal_stiction(&self) -> bool {
+        self.friction.model.unwrap_or_default() == FrictionModel::Stiction
+            && self.drive.model.unwrap_or_default() == crate::model::drive::DriveModel::Ideal
+    }
+
     /// The [`Design`] of a spec known to be valid, with its friction `law`:
     /// the values [`DesignSpec::validate_all`] derives, without its checks
     /// (a sweep whose every point is proven valid builds millions of them).

@@ -63,7 +63,8 @@ impl DriveModel {
     description = "`[drive]`: what drives the far end of the spring. Without it, or with `model = \"ideal\"`, an \
                    ideal velocity source at `system.drive_velocity`; with `model = \"motor\"` a motor of inertia \
                    `inertia` under PI speed control (`kp`, `ki`, optional `torque_limit`), whose set-point is \
-                   `system.drive_velocity`."
+                   `system.drive_velocity`.",
+    transform = drive_schema
 )]
 pub struct DriveSpec {
     /// Drive model, default `ideal`.
@@ -82,6 +83,23 @@ pub struct DriveSpec {
     /// the torque is at the limit.
     #[schemars(extend("exclusiveMinimum" = 0))]
     pub torque_limit: Option<f64>,
+}
+
+/// The schema's rules for `[drive]`: the keys the motor requires, and no motor key without it.
+fn drive_schema(schema: &mut schemars::Schema) {
+    let refused: serde_json::Map<String, serde_json::Value> = MOTOR_KEYS
+        .iter()
+        .map(|(key, _)| (key.to_string(), serde_json::Value::Bool(false)))
+        .collect();
+    schema.insert(
+        "allOf".into(),
+        serde_json::json!([{
+            "description": "model = \"motor\" requires inertia, kp and ki; the ideal drive (the default) takes none of the motor's keys.",
+            "if": { "properties": { "model": { "const": DriveModel::Motor.name() } }, "required": ["model"] },
+            "then": { "required": ["inertia", "kp", "ki"] },
+            "else": { "properties": refused }
+        }]),
+    );
 }
 
 /// A motor under PI speed control, validated: every value finite and in range.

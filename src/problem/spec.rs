@@ -499,16 +499,21 @@ fn problem_schema(schema: &mut schemars::Schema) {
     schema.insert(
         "allOf".into(),
         serde_json::json!([{
-            "description": "The exact engine solves the stiction model only.",
+            "description": "The exact engine solves the stiction model on the ideal drive only.",
             "if": {
                 "properties": { "simulation": { "properties": { "engine": { "const": exact } }, "required": ["engine"] } },
                 "required": ["simulation"]
             },
-            "then": { "properties": { "friction": { "properties": { "model": { "const": FrictionModel::Stiction } } } } }
+            "then": {
+                "properties": {
+                    "friction": { "properties": { "model": { "const": FrictionModel::Stiction } } },
+                    "drive": { "properties": { "model": { "const": crate::model::drive::DriveModel::Ideal } } }
+                }
+            }
         }]),
     );
     if let Some(serde_json::Value::Object(properties)) = schema.get_mut("properties") {
-        for section in ["system", "friction", "simulation"] {
+        for section in ["system", "friction", "drive", "simulation"] {
             if let Some(serde_json::Value::Object(property)) = properties.get_mut(section) {
                 property.remove("default");
             }

@@ -10,7 +10,6 @@
 //! corners change side.
 
 use crate::engine::method::Engine;
-use crate::model::friction::FrictionModel;
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
 use crate::query::margin::{margin, parameter_root};
@@ -24,8 +23,7 @@ pub type Branches = Vec<Vec<(f64, f64)>>;
 /// from the file's model and engine alone, since a sweep's base design may
 /// lack the swept values.
 pub fn costly(scenario: &Scenario) -> bool {
-    let model = scenario.design.friction.model.unwrap_or_default();
-    scenario.simulation.engine == Some(Engine::Numerical) || model != FrictionModel::Stiction
+    scenario.simulation.engine == Some(Engine::Numerical) || !scenario.design.is_ideal_stiction()
 }
 
 /// The margin minus the level at every node, and the curves where it is zero.
@@ -53,14 +51,14 @@ pub fn trace(scenario: &Scenario, (x, xs): (Field, &[f64]), (y, ys): (Field, &[f
         y.set(&mut point, yv);
         point
     };
-    let excess: Vec<Vec<Option<f64>>> = xs
-        .iter()
-        .map(|&xv| {
-            ys.iter()
-                .map(|&yv| margin(&at(xv, yv)).ok().map(|m| m - level))
-                .collect()
-        })
-        .collect();
+    // The nodes are independent: columns on rayon's workers, each under the caller's token.
+    use rayon::prelude::*;
+    let column = |xv: &f64| -> Vec<Option<f64>> {
+        ys.iter()
+            .map(|&yv| margin(&at(*xv, yv)).ok().map(|m| m - level))
+            .collect()
+    };
+    let excess: Vec<Vec<Option<f64>>> = xs.par_iter().map(crate::numerics::cancel::carried(column)).collect();
     // The safe side is `M > level`, as the maps colour it.
     let side = |i: usize, j: usize| excess[i][j].map(|g| g > 0.0);
     let changes = |a: (usize, usize), b: (usize, usize)| match (side(a.0, a.1), side(b.0, b.1)) {

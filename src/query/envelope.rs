@@ -22,7 +22,6 @@
 //! smallest; an axis that moves `ω` is searched.
 
 use crate::error::{Error, InputError};
-use crate::model::friction::FrictionModel;
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
 use crate::problem::tables::{dotted_leaves, interval, number, Ends};
@@ -243,8 +242,8 @@ impl Envelope {
         Ok(WorstPoint {
             values: self.axes.iter().map(|a| a.field).zip(values).collect(),
             margin: velocity_margin,
-            mode_damping: match (objective, design.friction().model()) {
-                (Objective::Margin | Objective::StickingTime { .. }, FrictionModel::Stiction) => None,
+            mode_damping: match objective {
+                Objective::Margin | Objective::StickingTime { .. } if design.is_ideal_stiction() => None,
                 _ => Some(sliding_mode_damping(&design)),
             },
             value: objective.of(velocity_margin, &design),
@@ -302,9 +301,7 @@ impl Envelope {
         crate::numerics::cancel::check()?;
         let at = |p: &Vec<f64>| Ok((objective.value(&self.point(scenario, p))?, p.clone()));
         // A few exact (stiction) evaluations cost less than waking the thread pool.
-        if points.len() < PARALLEL_POINTS
-            && scenario.design.friction.model.unwrap_or_default() == FrictionModel::Stiction
-        {
+        if points.len() < PARALLEL_POINTS && scenario.design.is_ideal_stiction() {
             return points.iter().map(at).collect();
         }
         // Rayon's workers run it under the caller's cancellation token.
@@ -490,7 +487,7 @@ impl Objective {
     /// rises with ζ like the margin.
     fn ordering_known(self, scenario: &Scenario) -> Result<bool, InputError> {
         let (design, _) = scenario.validate()?;
-        Ok(design.friction().model() == FrictionModel::Stiction)
+        Ok(design.is_ideal_stiction())
     }
 }
 

@@ -302,7 +302,7 @@ fn trend_claim(claim: &'static str, trend: &Trend, want: Direction, linear: bool
 /// is within `√(ζ* − ζ)` of the floor, not of 0.
 fn floor_and_jump(base: &Scenario, trend: &Trend) -> Result<Option<String>, Error> {
     let (design, _) = base.validate()?;
-    if design.friction().model() != crate::model::friction::FrictionModel::Stiction {
+    if !design.is_ideal_stiction() {
         return Ok(None);
     }
     let Some(&boundary) = trend.boundary.first() else {

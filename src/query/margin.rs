@@ -114,8 +114,14 @@ pub fn log_gradient(scenario: &Scenario, fields: &[Field]) -> Result<(f64, Vec<f
 ///   `C = c + σ1 b + σ2`.
 ///
 /// The damper's placement does not matter: at `v = u` both give `−c δv`.
+///
+/// A motor drive couples the motor to this: its mode is the coupled
+/// system's, [`crate::engine::drive_train::mode_damping`].
 pub fn sliding_mode_damping(design: &crate::model::design::Design) -> f64 {
     use crate::model::friction::FrictionLaw;
+    if let Some(coupled) = crate::engine::drive_train::mode_damping(design) {
+        return coupled;
+    }
     let (m, k, c, u) = (
         design.mass(),
         design.stiffness(),

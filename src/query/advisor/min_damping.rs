@@ -3,7 +3,6 @@
 use serde::Serialize;
 
 use crate::error::{Error, InputError};
-use crate::model::friction::FrictionModel;
 use crate::numerics::roots::least_meeting;
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
@@ -101,9 +100,7 @@ impl Advisor {
             return self.min_damping_by_checks(answer);
         }
         let mut answer = answer;
-        if answer.status == AdviceStatus::Infeasible
-            && self.base.design.friction.model.unwrap_or_default() == FrictionModel::Stiction
-        {
+        if answer.status == AdviceStatus::Infeasible && self.base.design.is_ideal_stiction() {
             let (per_ratio, _) = self.damping_scales()?;
             answer.would_meet_at = self.would_meet_at(self.max_damping_ratio * per_ratio, per_ratio);
             answer.would_meet_searched = true;

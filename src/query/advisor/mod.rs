@@ -43,7 +43,6 @@
 use serde::Serialize;
 
 use crate::error::{Error, InputError, Place};
-use crate::model::friction::FrictionModel;
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
 use crate::problem::spec::{AdvisorSpec, CostModel, Criterion, ProblemSpec};
@@ -333,9 +332,14 @@ impl RequiredMargin {
 fn sticking_settings(
     section: &AdvisorSpec,
     target: &RequiredMargin,
-    model: FrictionModel,
+    design: &crate::model::design::Design,
 ) -> Result<(Option<f64>, DesignObjective, Option<f64>), InputError> {
-    let stiction_only = "absent unless friction.model = \"stiction\" (whose exact engine gives the sticking time)";
+    let stiction_only = if design.drive().is_ideal() {
+        "absent unless friction.model = \"stiction\" (whose exact engine gives the sticking time)"
+    } else {
+        "absent with a motor drive: the sticking time is exact for the stiction model on the ideal drive only"
+    };
+    let exact = design.is_ideal_stiction();
     let limit = section.max_sticking_time;
     if let Some(l) = limit {
         if !(l.is_finite() && l >= 0.0) {
@@ -345,7 +349,7 @@ fn sticking_settings(
                 "a finite number ≥ 0 (s)",
             ));
         }
-        if model != FrictionModel::Stiction {
+        if !exact {
             return Err(InputError::new("design.max_sticking_time", l, stiction_only));
         }
         if target.value != 0.0 {
@@ -365,7 +369,7 @@ fn sticking_settings(
             ))
         }
     };
-    if goal == DesignObjective::StickingTime && model != FrictionModel::Stiction {
+    if goal == DesignObjective::StickingTime && !exact {
         return Err(InputError::new("design.objective", "\"sticking_time\"", stiction_only));
     }
     if let Some(b) = section.budget {
@@ -411,7 +415,7 @@ impl Advisor {
             crate::model::friction::FrictionModel::Stiction => Criterion::NoSticking,
             _ => Criterion::SteadySliding,
         });
-        let (max_sticking_time, goal, budget) = sticking_settings(&section, &required, design.friction().model())?;
+        let (max_sticking_time, goal, budget) = sticking_settings(&section, &required, &design)?;
         let max_iterations = section.max_iterations.unwrap_or(100);
         if max_iterations == 0 {
             return Err(InputError::new("design.max_iterations", 0, "a whole number ≥ 1"));

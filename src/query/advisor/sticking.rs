@@ -46,7 +46,6 @@
 use serde::Serialize;
 
 use crate::error::Error;
-use crate::model::friction::FrictionModel;
 use crate::problem::scenario::Scenario;
 use crate::query::envelope::{sticking_floor, Objective, WorstPoint};
 
@@ -117,9 +116,9 @@ pub(crate) fn at_point(scenario: &Scenario, worst: &WorstPoint) -> Scenario {
 }
 
 impl Advisor {
-    /// Whether the design's friction model is stiction (the sticking time is exact).
+    /// Whether the design is the stiction model on the ideal drive (the sticking time is exact).
     pub(crate) fn stiction(&self) -> bool {
-        self.base.design.friction.model.unwrap_or_default() == FrictionModel::Stiction
+        self.base.design.is_ideal_stiction()
     }
 
     /// The sticking time of `scenario` over the envelope, re-simulated on the
