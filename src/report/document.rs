@@ -120,10 +120,43 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
 fn system_blocks(g: &Guideline) -> Vec<Block> {
     let d = &g.design;
     let f = d.friction();
+    let driver = match d.drive().motor() {
+        None => "a driver moving at u".to_string(),
+        Some(motor) => format!(
+            "a motor of inertia J under PI speed control (gains k_p, k_i{}) whose speed set-point is u",
+            if motor.torque_limit.is_some() {
+                ", torque limit τ_max with the integrator held at the limit"
+            } else {
+                ""
+            }
+        ),
+    };
+    let mut rows = vec![
+        vec!["mass m".into(), n(d.mass()), "kg".into()],
+        vec!["stiffness k".into(), n(d.stiffness()), "N/m".into()],
+        vec!["damping c".into(), n(d.damping()), "N·s/m".into()],
+        vec!["damping ratio ζ".into(), n(d.damping_ratio()), "–".into()],
+        vec!["drive velocity u".into(), n(d.drive_velocity()), "m/s".into()],
+        vec!["kinetic friction F_c".into(), n(f.kinetic_force()), "N".into()],
+        vec!["static friction F_s".into(), n(f.static_force()), "N".into()],
+        vec!["F_s/F_c".into(), n(f.static_force() / f.kinetic_force()), "–".into()],
+        vec!["friction drop β = (F_s − F_c)/(u√(km))".into(), n(g.beta), "–".into()],
+    ];
+    if let Some(motor) = d.drive().motor() {
+        rows.push(vec!["motor inertia J".into(), n(motor.inertia), "kg".into()]);
+        rows.push(vec!["speed loop gain k_p".into(), n(motor.kp), "N·s/m".into()]);
+        rows.push(vec!["speed loop gain k_i".into(), n(motor.ki), "N/m".into()]);
+        if let Some(limit) = motor.torque_limit {
+            rows.push(vec!["torque limit τ_max".into(), n(limit), "N".into()]);
+        }
+    }
     let mut b = vec![
-        Block::Heading { id: "system", text: "The system".into() },
+        Block::Heading {
+            id: "system",
+            text: "The system".into(),
+        },
         Block::Paragraph(format!(
-            "A block of mass m is dragged through a spring k and a viscous damper c (damper {}) by a driver moving at u, \
+            "A block of mass m is dragged through a spring k and a viscous damper c (damper {}) by {driver}, \
              over a surface with {} friction: static friction F_s while stuck, kinetic friction F_c while sliding.",
             d.damper().name(),
             f.model().name()
@@ -131,17 +164,7 @@ fn system_blocks(g: &Guideline) -> Vec<Block> {
         Block::Table {
             class: "parameters",
             header: vec!["parameter".into(), "value".into(), "unit".into()],
-            rows: vec![
-                vec!["mass m".into(), n(d.mass()), "kg".into()],
-                vec!["stiffness k".into(), n(d.stiffness()), "N/m".into()],
-                vec!["damping c".into(), n(d.damping()), "N·s/m".into()],
-                vec!["damping ratio ζ".into(), n(d.damping_ratio()), "–".into()],
-                vec!["drive velocity u".into(), n(d.drive_velocity()), "m/s".into()],
-                vec!["kinetic friction F_c".into(), n(f.kinetic_force()), "N".into()],
-                vec!["static friction F_s".into(), n(f.static_force()), "N".into()],
-                vec!["F_s/F_c".into(), n(f.static_force() / f.kinetic_force()), "–".into()],
-                vec!["friction drop β = (F_s − F_c)/(u√(km))".into(), n(g.beta), "–".into()],
-            ],
+            rows,
         },
     ];
     if !g.envelope_text.is_empty() {
@@ -168,6 +191,7 @@ fn response_blocks(g: &Guideline) -> Vec<Block> {
             .metrics
             .entries()
             .into_iter()
+            .chain(g.metrics.drive.iter().flat_map(|drive| drive.entries()))
             .map(|(name, unit, value)| {
                 let style = MetricStyle {
                     digits: 7,
@@ -370,7 +394,14 @@ fn safe_region_blocks(g: &Guideline) -> Vec<Block> {
         b.push(Block::Figure(maps_start + i));
     }
     let model = g.design.friction().model();
-    b.push(Block::Paragraph(if model == crate::model::friction::FrictionModel::Stiction {
+    b.push(Block::Paragraph(if !g.design.drive().is_ideal() {
+        format!(
+            "The universal chart holds for the stiction model on the ideal drive only: this design, driven by a motor, \
+             is drawn at β = {}, ζ = {} for orientation, but its own boundary is the one in the maps above, not ζ*(β).",
+            n(g.beta),
+            n(g.design.damping_ratio()),
+        )
+    } else if model == crate::model::friction::FrictionModel::Stiction {
         format!(
             "On the universal chart this design sits at β = {}, ζ = {}; the critical damping ratio there is ζ*(β) = {}, \
              so the design {}.",
@@ -487,8 +518,8 @@ fn method_blocks(g: &Guideline, command: &str) -> Vec<Block> {
     });
     b.push(Block::List(vec![
         format!("Friction model: {}; damper: {}.", f.model().name(), d.damper().name()),
-        engine_text(&g.method, f.model()),
-        margin_text(&g.method, f.model()),
+        engine_text(&g.method, d),
+        margin_text(&g.method, d),
         "Cheapest changes by sequential quadratic programming, each step solved by clarabel, with the cost split exactly."
             .into(),
         format!("Produced by stickslip {} with: {command}", env!("CARGO_PKG_VERSION")),
@@ -498,7 +529,23 @@ fn method_blocks(g: &Guideline, command: &str) -> Vec<Block> {
 
 /// How the report's metrics, trends and maps were simulated: the engine of
 /// `method`, with its tolerances when it integrates.
-fn engine_text(method: &Method, model: FrictionModel) -> String {
+fn engine_text(method: &Method, design: &crate::model::design::Design) -> String {
+    let model = design.friction().model();
+    let tolerances = format!(
+        "relative tolerance {}, absolute tolerance {} times each state's scale",
+        format_significant(method.tolerances().rtol, 4),
+        format_significant(method.tolerances().atol, 4),
+    );
+    if !design.drive().is_ideal() {
+        return format!(
+            "Engine: numerical, for the {} model driven by a motor — the drive train (motor angle and speed, the \
+             speed loop's integrator, block position and velocity{}) integrated phase by phase with error control \
+             ({}, diffsol); break-away, stick and the torque limit are events located on the dense output; {tolerances}.",
+            model.name(),
+            if model == FrictionModel::Lugre { ", LuGre's bristle" } else { "" },
+            if model == FrictionModel::Lugre { "BDF" } else { "explicit Runge–Kutta, tsit45" },
+        );
+    }
     match method.engine() {
         Engine::Exact => {
             "Engine: the exact solution of the stiction model — each slip a free damped oscillator in closed \
@@ -515,22 +562,32 @@ fn engine_text(method: &Method, model: FrictionModel) -> String {
                  with an exact break-away instant"
             };
             format!(
-                "Engine: numerical, for the {} model — {integration}; events located on the dense output; relative \
-                 tolerance {}, absolute tolerance {} times each state's scale.",
+                "Engine: numerical, for the {} model — {integration}; events located on the dense output; {tolerances}.",
                 model.name(),
-                format_significant(method.tolerances().rtol, 4),
-                format_significant(method.tolerances().atol, 4),
             )
         }
     }
 }
 
 /// How the velocity margin (and what is searched on it) was computed.
-fn margin_text(method: &Method, model: FrictionModel) -> String {
+fn margin_text(method: &Method, design: &crate::model::design::Design) -> String {
+    let model = design.friction().model();
     // The same searches for every engine: roots of the margin for boundaries,
     // bisection on the requirement itself (robust where the margin jumps) for answers.
     let searches = "boundaries by Brent's method (argmin) to 1e-13 relative, least damping and one-parameter \
                     changes by bisection on the requirement to 1e-13 relative";
+    if !design.drive().is_ideal() {
+        return format!(
+            "Velocity margin M = v_min/u of the drive train's motion from rest, carried on after its first break-away \
+             with forward friction{} as if the block could not stick again, until its oscillation has decayed or for \
+             the default duration, v_min the least block velocity after its first peak; {searches}.",
+            if model == FrictionModel::Lugre {
+                " on LuGre's steady-state curve g(v) + σ2 v"
+            } else {
+                ""
+            }
+        );
+    }
     match method.engine() {
         Engine::Exact => {
             format!("Velocity margin M = v_min/u of the free oscillation after a break-away at F_s, in closed form; {searches}.")
