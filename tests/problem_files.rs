@@ -623,7 +623,7 @@ fn the_envelope_offers_only_parameters_it_accepts() {
         assert_eq!(
             stderr,
             format!(
-                "error: {}: envelope.{entry} = {value}: must be a parameter of the design, one of system.mass, system.stiffness, system.damping_ratio, system.damping, system.drive_velocity, system.gravity, friction.mu, friction.kinetic_force, friction.static_ratio, friction.static_force\n",
+                "error: {}: envelope.{entry} = {value}: must be a parameter of the design, one of system.mass, system.stiffness, system.damping_ratio, system.damping, system.drive_velocity, system.gravity, friction.mu, friction.kinetic_force, friction.static_ratio, friction.static_force, drive.inertia, drive.kp, drive.ki, drive.torque_limit\n",
                 path.display()
             )
         );

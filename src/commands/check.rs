@@ -110,7 +110,10 @@ pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
         }
     };
     if let Some(d) = &design {
-        verdict.says(format!("{} design", d.friction().model().name()));
+        verdict.says(match d.drive().motor() {
+            None => format!("{} design", d.friction().model().name()),
+            Some(_) => format!("{} design driven by a motor", d.friction().model().name()),
+        });
         match spec.scenario().validate().and_then(|_| Method::of(&spec.simulation, d)) {
             Ok(method) => verdict.says(match method.engine() {
                 Engine::Exact => "exact engine",

@@ -454,10 +454,15 @@ fn simulate(
     } else {
         Load::Stuck
     };
+    // The set-point step meets a motor at rest with the demand k_p u: at its limit from the start if that exceeds it.
+    let start_torque = match train.motor.torque_limit {
+        Some(limit) if train.motor.kp * train.u > limit => Torque::Limited(1.0),
+        _ => Torque::Free,
+    };
     let mut phase = Phase {
         t: 0.0,
         y: [0.0; STATES],
-        modes: (initial_load, Torque::Free),
+        modes: (initial_load, start_torque),
     };
     let mut out = TrainRun::default();
     let mut grid = Grid { step, next: 0 };
@@ -842,8 +847,9 @@ fn locate(g: impl Fn(f64) -> Result<f64, Error>, lo: f64, hi: f64) -> Result<Opt
 /// sliding (–), `min −Re λ / |λ|` over the eigenvalues of the motion
 /// linearised about it; `None` for the ideal drive.
 ///
-/// With `s = θ_m − x` the shaft's twist, `w` the steady speed
-/// ([`Train::steady_speed`]: `u` with an integral gain) and `δF = g′(w) δv`
+/// With `s = θ_m − x` the shaft's twist, `w` the steady speed (`u` with an
+/// integral gain; with a proportional loop alone the motor droops until
+/// `k_p (u − w) = F(w) + c_g w`) and `δF = g′(w) δv`
 /// the friction's slope, the state `(s, ω_m, ξ, v)` obeys
 ///
 /// ```text

@@ -18,6 +18,19 @@
 //! | `velocity_amplitude` | m/s | half the swing between the run's last two velocity extrema |
 //! | `steady_sliding` | – | whether the motion settles to sliding at `v = u` |
 //!
+//! A motor drive ([`crate::model::drive`]) adds four, after these:
+//!
+//! | metric | unit | definition |
+//! |---|---|---|
+//! | `severity` | – | the stick-slip severity `(max v − min v)/(2u)` over the last swing: `velocity_amplitude / u` |
+//! | `motor_speed_amplitude` | m/s | half the swing of the motor speed between the run's last two motor-speed extrema |
+//! | `peak_motor_torque` | N | the largest motor torque `|τ|` after the first break-away |
+//! | `sliding_mode_damping` | – | the damping ratio of the least-damped mode of the linearised steady slide |
+//!
+//! A drive train's velocity margin is the same `v_min/u` of a motion carried
+//! on with forward friction after the first break-away, defined in
+//! [`crate::engine::drive_train`].
+//!
 //! **Velocity margin.** `v_min` is the lowest block velocity after the first
 //! velocity peak of a slip that starts from rest at `F_e = F_s`, with the
 //! forward-sliding dynamics carried on past `v = 0` as if the block could not

@@ -32,8 +32,6 @@ pub enum Field {
     StaticRatio,
     /// `friction.static_force`, `F_s` (N); pair of [`Field::StaticRatio`].
     StaticForce,
-    /// `simulation.duration`, the simulated time (s).
-    Duration,
     /// `drive.inertia`, the motor inertia `J` (kg).
     DriveInertia,
     /// `drive.kp`, the speed loop's proportional gain `k_p` (N·s/m).
@@ -42,6 +40,8 @@ pub enum Field {
     DriveKi,
     /// `drive.torque_limit`, the motor's torque limit `τ_max` (N).
     DriveTorqueLimit,
+    /// `simulation.duration`, the simulated time (s).
+    Duration,
 }
 
 /// Every field with its path and unit, in a fixed order.
@@ -56,11 +56,11 @@ pub const FIELDS: [(Field, &str, &str); 15] = [
     (Field::KineticForce, "friction.kinetic_force", "N"),
     (Field::StaticRatio, "friction.static_ratio", "–"),
     (Field::StaticForce, "friction.static_force", "N"),
-    (Field::Duration, "simulation.duration", "s"),
     (Field::DriveInertia, "drive.inertia", "kg"),
     (Field::DriveKp, "drive.kp", "N·s/m"),
     (Field::DriveKi, "drive.ki", "N/m"),
     (Field::DriveTorqueLimit, "drive.torque_limit", "N"),
+    (Field::Duration, "simulation.duration", "s"),
 ];
 
 /// Each field's either-or partner, at the field's position in [`FIELDS`]

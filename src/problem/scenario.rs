@@ -46,6 +46,7 @@ impl Scenario {
         design.check_time_scales()?;
         if method.engine() == Engine::Numerical {
             crate::engine::numerical::check_resolution(&design)?;
+            crate::engine::drive_train::check_motor_resolution(&design)?;
         }
         Ok(())
     }
