@@ -16,10 +16,12 @@ use super::shared::{Format, ProblemArgs, Verbosity};
 pub struct SimulateArgs {
     #[command(flatten)]
     pub problem: ProblemArgs,
-    /// Write the time series (t, x, v, friction force, mode) as CSV.
+    /// Write the time series (t, x, v, friction force, mode; with a motor drive also
+    /// the motor's speed and torque) as CSV.
     #[arg(long, value_name = "PATH.csv")]
     pub series: Option<PathBuf>,
-    /// Write displacement, velocity and friction force against time as SVG: a name
+    /// Write displacement, velocity and friction force against time (with a motor
+    /// drive also the motor's speed and its torque) as SVG: a name
     /// ending in .svg (any case), or one without an extension such as /dev/stdout; any
     /// other extension (.png, .pdf, …) is refused.
     #[arg(long, value_name = "PATH.svg")]
@@ -60,6 +62,9 @@ pub fn simulate(args: &SimulateArgs, verbosity: Verbosity) -> anyhow::Result<Str
         problem.design().friction().model().name(),
         format_significant(problem.duration(), 7)
     ));
+    if let Some(drive) = report::table::drive_text(problem.design().drive()) {
+        verbosity.detail(drive);
+    }
     let metrics = problem.metrics()?;
     metrics
         .undetermined_reason()

@@ -6,23 +6,40 @@ use crate::numerics::format::push_significant;
 use crate::report::{format_significant, metric_cell, CSV_DIGITS};
 
 /// Header and one row of metrics.
-/// The steady-oscillation metrics follow the others (sweep rows leave them out).
+/// The steady-oscillation metrics follow the others (sweep rows leave them out),
+/// then a motor drive's.
 pub fn metrics_csv(metrics: &Metrics) -> String {
-    let entries = metrics.entries().into_iter().chain(metrics.oscillation_entries());
+    let entries = metrics
+        .entries()
+        .into_iter()
+        .chain(metrics.oscillation_entries())
+        .chain(metrics.drive.iter().flat_map(|d| d.entries()));
     let (names, row): (Vec<&str>, Vec<String>) = entries.map(|(name, _, v)| (name, metric_cell(v))).unzip();
     format!("{}\n{}\n", names.join(","), row.join(","))
 }
 
-/// A time series: `t,x,v,friction_force,mode`, one row per sample.
+/// A time series: `t,x,v,friction_force,mode`, one row per sample, then
+/// `motor_speed,motor_torque` where the samples carry a motor.
 pub fn series_csv(samples: &[State]) -> String {
-    let mut out = Vec::with_capacity(64 * samples.len() + 32);
-    out.extend_from_slice(b"t,x,v,friction_force,mode\n");
+    let motor = samples.first().is_some_and(|s| s.motor.is_some());
+    let mut out = Vec::with_capacity(if motor { 104 } else { 64 } * samples.len() + 48);
+    out.extend_from_slice(b"t,x,v,friction_force,mode");
+    if motor {
+        out.extend_from_slice(b",motor_speed,motor_torque");
+    }
+    out.push(b'\n');
     for s in samples {
         for value in [s.t, s.x, s.v, s.friction_force] {
             push_significant(value, CSV_DIGITS, &mut out);
             out.push(b',');
         }
         out.extend_from_slice(s.mode.name().as_bytes());
+        if let Some(m) = s.motor {
+            for value in [m.speed, m.torque] {
+                out.push(b',');
+                push_significant(value, CSV_DIGITS, &mut out);
+            }
+        }
         out.push(b'\n');
     }
     String::from_utf8(out).expect("numbers and mode names are ASCII")

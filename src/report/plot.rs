@@ -17,7 +17,7 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::coord::CoordTranslate;
 use plotters::prelude::*;
 
-use crate::engine::trajectory::State;
+use crate::engine::trajectory::{MotorState, State};
 use crate::query::figures::FigureData;
 use crate::query::guideline::Trend;
 use crate::query::safe_region::{AxisRange, Boundary2d, SafeIntervals};
@@ -189,42 +189,60 @@ fn range_of(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     (lo - pad)..(hi + pad)
 }
 
+/// Height of one panel of the time response (px).
+const RESPONSE_PANEL: u32 = 320;
+
 /// Displacement, velocity and friction force against time, one panel each,
 /// like the reference paper's Fig. 3; the driver's position and velocity are
-/// drawn dashed for comparison.
+/// drawn dashed for comparison. Where the samples carry a motor, its speed is
+/// drawn beside the block's, the dashed lines are the motor's set-point (the
+/// motor itself does not follow `u t` exactly), and a fourth panel shows the
+/// motor's torque.
 pub fn time_response_svg(title: &str, samples: &[State], drive_velocity: f64) -> Result<String, String> {
+    let motor = samples.first().is_some_and(|s| s.motor.is_some());
+    type Curve<'a> = (&'a str, RGBColor, Box<dyn Fn(&State) -> f64 + 'a>);
+    let motor_value = |value: fn(&MotorState) -> f64| move |s: &State| s.motor.as_ref().map_or(f64::NAN, value);
+    let (position, speed) = match motor {
+        true => ("set-point u t", "set-point u"),
+        false => ("driver y = u t", "driver u"),
+    };
+    let mut velocities: Vec<Curve> = vec![("block v", RED, Box::new(|s: &State| s.v))];
+    if motor {
+        velocities.push(("motor speed", BLUE, Box::new(motor_value(|m| m.speed))));
+    }
+    velocities.push((speed, DASHED_BLACK, Box::new(move |_: &State| drive_velocity)));
+    let mut specs: Vec<(&str, Vec<Curve>)> = vec![
+        (
+            "displacement [m]",
+            vec![
+                ("block x", BLUE, Box::new(|s: &State| s.x)),
+                (position, DASHED_BLACK, Box::new(move |s: &State| drive_velocity * s.t)),
+            ],
+        ),
+        ("velocity [m/s]", velocities),
+        (
+            "friction force [N]",
+            vec![("friction", RGBColor(0, 140, 0), Box::new(|s: &State| s.friction_force))],
+        ),
+    ];
+    if motor {
+        specs.push((
+            "motor torque [N]",
+            vec![(
+                "motor torque",
+                RGBColor(150, 60, 0),
+                Box::new(motor_value(|m| m.torque)),
+            )],
+        ));
+    }
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (WIDTH, 960)).into_drawing_area();
+        let height = RESPONSE_PANEL * specs.len() as u32;
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, height)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_error)?;
         let root = titled(&root, title)?;
-        let panels = root.split_evenly((3, 1));
+        let panels = root.split_evenly((specs.len(), 1));
         let t_end = samples.last().map_or(1.0, |s| s.t).max(f64::MIN_POSITIVE);
-        type Curve<'a> = (&'a str, RGBColor, Box<dyn Fn(&State) -> f64 + 'a>);
-        let specs: [(&str, Vec<Curve>); 3] = [
-            (
-                "displacement [m]",
-                vec![
-                    ("block x", BLUE, Box::new(|s: &State| s.x)),
-                    (
-                        "driver y = u t",
-                        DASHED_BLACK,
-                        Box::new(move |s: &State| drive_velocity * s.t),
-                    ),
-                ],
-            ),
-            (
-                "velocity [m/s]",
-                vec![
-                    ("block v", RED, Box::new(|s: &State| s.v)),
-                    ("driver u", DASHED_BLACK, Box::new(move |_: &State| drive_velocity)),
-                ],
-            ),
-            (
-                "friction force [N]",
-                vec![("friction", RGBColor(0, 140, 0), Box::new(|s: &State| s.friction_force))],
-            ),
-        ];
         for (panel, (y_label, curves)) in panels.iter().zip(specs) {
             let y_range = range_of(curves.iter().flat_map(|(_, _, f)| samples.iter().map(f)));
             // Head room for the legend above the curves.

@@ -2,6 +2,7 @@
 
 use crate::engine::metrics::Metrics;
 use crate::model::design::Design;
+use crate::model::drive::Drive;
 use crate::report::{format_significant, metric_text, MetricStyle};
 
 /// Numbers at 7 significant digits, flags as yes/no, `missing` for an undefined number.
@@ -22,7 +23,7 @@ pub fn simulation_table(title: Option<&str>, design: &Design, metrics: &Metrics)
         out.push('\n');
     }
     out.push_str(&format!(
-        "design: m = {} kg, k = {} N/m, c = {} N·s/m (ζ = {}), u = {} m/s, F_c = {} N, F_s = {} N, {} friction, damper {}\n\n",
+        "design: m = {} kg, k = {} N/m, c = {} N·s/m (ζ = {}), u = {} m/s, F_c = {} N, F_s = {} N, {} friction, damper {}\n",
         format_significant(design.mass(), 6),
         format_significant(design.stiffness(), 6),
         format_significant(design.damping(), 6),
@@ -33,17 +34,40 @@ pub fn simulation_table(title: Option<&str>, design: &Design, metrics: &Metrics)
         friction.model().name(),
         design.damper().name(),
     ));
+    if let Some(drive) = drive_text(design.drive()) {
+        out.push_str(&drive);
+        out.push('\n');
+    }
+    out.push('\n');
     out.push_str(&metrics_lines(metrics));
     out
 }
 
-/// One line per metric: name, value and unit, the names in a column as wide as the longest.
+/// The motor of a motor drive in one line (its inertia, gains and torque
+/// limit); `None` for the ideal drive, which the design line already describes.
+pub fn drive_text(drive: Drive) -> Option<String> {
+    let motor = drive.motor()?;
+    let limit = match motor.torque_limit {
+        Some(limit) => format!("torque limit {} N", format_significant(limit, 6)),
+        None => "no torque limit".to_string(),
+    };
+    Some(format!(
+        "drive: motor under PI speed control, J = {} kg, k_p = {} N·s/m, k_i = {} N/m, {limit}",
+        format_significant(motor.inertia, 6),
+        format_significant(motor.kp, 6),
+        format_significant(motor.ki, 6),
+    ))
+}
+
+/// One line per metric: name, value and unit, the names in a column as wide as the longest;
+/// a motor drive's metrics after the oscillation's.
 pub(crate) fn metrics_lines(metrics: &Metrics) -> String {
     const STABILITY: &str = "sliding_stability_margin";
     let entries: Vec<_> = metrics
         .entries()
         .into_iter()
         .chain(metrics.oscillation_entries())
+        .chain(metrics.drive.iter().flat_map(|d| d.entries()))
         .collect();
     let width = entries
         .iter()
