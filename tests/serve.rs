@@ -344,34 +344,54 @@ fn a_problem_given_on_the_command_line_is_the_starting_problem() {
     assert!(server.stop(15).success(), "SIGTERM: a graceful shutdown, exit 0");
 }
 
-#[test]
-fn the_series_is_the_cli_series() {
-    let server = Server::start(&[]);
-    let mut body = problem_json("seed-sample.toml");
+/// The seed sample driven by a stiff motor under PI speed control.
+const SEED_MOTOR: &str = "[system]\nmass = 1.0\nstiffness = 2.0\ndamping_ratio = 0.141\ndrive_velocity = 0.1\n\
+                          [friction]\nmu = 0.1\nstatic_ratio = 1.5\n\
+                          [drive]\nmodel = \"motor\"\ninertia = 0.5\nkp = 60\nki = 900\n";
+
+/// `/api/simulate` with the series of the problem `text`, against `simulate --series` of
+/// it and its metrics: every column of the CSV is the answer's (the CSV's `friction_force`
+/// is the answer's `friction`). The CSV's header.
+fn assert_series_is_the_cli_series(server: &Server, text: &str) -> String {
+    let mut body = serde_json::to_value(toml::from_str::<toml::Table>(text).unwrap()).unwrap();
     body["series"] = Value::Bool(true);
     let (status, answer) = server.post("/api/simulate", &body.to_string());
     assert_eq!(status, 200, "{answer}");
     let answer: Value = serde_json::from_str(&answer).unwrap();
-    let metrics: Value = serde_json::from_str(&cli_json("simulate", "seed-sample.toml", &[])).unwrap();
-    assert_eq!(answer["metrics"], metrics);
     let dir = common::tempdir().unwrap();
+    let file = dir.path().join("p.toml");
+    std::fs::write(&file, text).unwrap();
     let csv_path = dir.path().join("series.csv");
-    common::stickslip()
-        .args([
-            "simulate",
-            common::problem("seed-sample.toml").to_str().unwrap(),
-            "--series",
-        ])
+    let run = common::stickslip()
+        .arg("simulate")
+        .arg(&file)
+        .args(["--format", "json", "--series"])
         .arg(&csv_path)
         .assert()
         .success();
+    let metrics: Value = serde_json::from_slice(&run.get_output().stdout).unwrap();
+    assert_eq!(answer["metrics"], metrics);
     let csv = std::fs::read_to_string(&csv_path).unwrap();
-    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let (header, rows) = csv.split_once('\n').unwrap();
+    let keys: Vec<&str> = header
+        .split(',')
+        .map(|name| if name == "friction_force" { "friction" } else { name })
+        .collect();
     let series = &answer["series"];
+    let mut answered: Vec<&str> = series.as_object().unwrap().keys().map(String::as_str).collect();
+    let mut expected = keys.clone();
+    answered.sort();
+    expected.sort();
+    assert_eq!(answered, expected, "the answer's columns are the CSV's");
+    let rows: Vec<Vec<&str>> = rows.lines().map(|l| l.split(',').collect()).collect();
     assert_eq!(series["t"].as_array().unwrap().len(), rows.len());
     assert!(rows.len() > 1000);
     for (i, row) in rows.iter().enumerate() {
-        for (column, key) in ["t", "x", "v", "friction"].iter().enumerate() {
+        for (column, key) in keys.iter().enumerate() {
+            if *key == "mode" {
+                assert_eq!(series["mode"][i], row[column]);
+                continue;
+            }
             let csv_value: f64 = row[column].parse().unwrap();
             let json_value = series[key][i].as_f64().unwrap();
             // The CSV has 12 significant digits.
@@ -380,8 +400,22 @@ fn the_series_is_the_cli_series() {
                 "row {i} {key}: {csv_value} vs {json_value}"
             );
         }
-        assert_eq!(series["mode"][i], row[4]);
     }
+    header.to_string()
+}
+
+#[test]
+fn the_series_is_the_cli_series() {
+    let server = Server::start(&[]);
+    let seed = std::fs::read_to_string(common::problem("seed-sample.toml")).unwrap();
+    assert_eq!(
+        assert_series_is_the_cli_series(&server, &seed),
+        "t,x,v,friction_force,mode"
+    );
+    assert_eq!(
+        assert_series_is_the_cli_series(&server, SEED_MOTOR),
+        "t,x,v,friction_force,mode,motor_speed,motor_torque"
+    );
 }
 
 #[test]

@@ -610,11 +610,13 @@ async fn schema() -> Answer {
 }
 
 /// `GET /api/metrics`: every metric's name and unit in the order `stickslip simulate`
-/// prints them, so that the page lists the metrics of an answer without a copy of its own.
+/// prints them, so that the page lists the metrics of an answer without a copy of its own
+/// (a motor drive's last: an answer without a motor has none of them).
 async fn metric_units() -> Answer {
     let metrics: Vec<Value> = crate::engine::metrics::METRICS
         .iter()
         .chain(&crate::engine::metrics::OSCILLATION_METRICS)
+        .chain(&crate::engine::metrics::DRIVE_METRICS)
         .map(|(name, unit)| serde_json::json!({ "name": name, "unit": unit }))
         .collect();
     Answer::json(Value::Array(metrics).to_string() + "\n")
@@ -975,7 +977,8 @@ fn flag(request: &Request, name: &str) -> Result<bool, Failure> {
 }
 
 /// `POST /api/simulate`: the metrics as `stickslip simulate --format json`; with
-/// `"series": true`, `{"metrics": …, "series": {"t": […], "x", "v", "friction", "mode"}}`.
+/// `"series": true`, `{"metrics": …, "series": {"t": […], "x", "v", "friction", "mode"}}`,
+/// and `"motor_speed"`, `"motor_torque"` in the series of a motor drive.
 async fn simulate(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
     let request = body_problem(body, &["series"])?;
     let series = flag(&request, "series")?;
@@ -1005,15 +1008,21 @@ async fn simulate(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRe
             .method()
             .sample(problem.design(), problem.duration(), problem.output_step())?;
         let column = |f: fn(&crate::engine::trajectory::State) -> Value| samples.iter().map(f).collect::<Vec<_>>();
+        let mut series = serde_json::json!({
+            "t": column(|s| s.t.into()),
+            "x": column(|s| s.x.into()),
+            "v": column(|s| s.v.into()),
+            "friction": column(|s| s.friction_force.into()),
+            "mode": column(|s| s.mode.name().into()),
+        });
+        if samples.first().is_some_and(|s| s.motor.is_some()) {
+            // As `--series` names them; a motor drive's every sample carries its motor.
+            series["motor_speed"] = column(|s| s.motor.map_or(Value::Null, |m| m.speed.into())).into();
+            series["motor_torque"] = column(|s| s.motor.map_or(Value::Null, |m| m.torque.into())).into();
+        }
         let answer = serde_json::json!({
             "metrics": serde_json::from_str::<Value>(&report::metrics_json(&metrics)).expect("metrics are JSON"),
-            "series": {
-                "t": column(|s| s.t.into()),
-                "x": column(|s| s.x.into()),
-                "v": column(|s| s.v.into()),
-                "friction": column(|s| s.friction_force.into()),
-                "mode": column(|s| s.mode.name().into()),
-            }
+            "series": series,
         });
         Ok(Answer::json(answer.to_string() + "\n"))
     })

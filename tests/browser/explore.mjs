@@ -5,18 +5,20 @@
 // and sees "stick-slip" turn to "free", measures the time from a slider input to the
 // redrawn canvas, applies the least damping at the offered margin with its button, runs
 // a design query and applies it, draws the charts, downloads the problem file and the
-// report, and saves a screenshot.
+// report, and saves a screenshot. Given a second server's address, one serving a problem
+// driven by a motor, it checks the motor's page too: its sliders, both speeds and the
+// motor torque in the time response, the drive-train metrics.
 //
-//   node tests/browser/explore.mjs http://127.0.0.1:PORT/ docs/serve.png
+//   node tests/browser/explore.mjs http://127.0.0.1:PORT/ docs/serve.png [http://127.0.0.1:MOTOR_PORT/]
 
 import { chromium } from 'playwright-core';
 import { mkdtempSync, rmSync, readFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 
-const [url, screenshot] = process.argv.slice(2);
+const [url, screenshot, motorUrl] = process.argv.slice(2);
 if (!url || !screenshot) {
-  console.error('usage: node explore.mjs URL SCREENSHOT.png');
+  console.error('usage: node explore.mjs URL SCREENSHOT.png [MOTOR_URL]');
   process.exit(2);
 }
 
@@ -70,8 +72,15 @@ await step("the models, the map's axes and the metrics are the server's", async 
   check(JSON.stringify(models) === JSON.stringify(schema.$defs.FrictionModel.oneOf.map((m) => m.const)), `models ${models}`);
   const axes = await page.locator('#map-x option').evaluateAll((options) => options.map((o) => o.value));
   check(axes.length >= 6 && axes.every((a) => schema.$defs.SafeRegionSpec.properties.x.enum.includes(a)), `map axes ${axes}`);
+  // The ideal drive's page offers no motor: no motor slider, map axis or design row.
+  check(axes.every((a) => !a.startsWith('drive.')), `map axes ${axes}`);
+  check(await page.locator('#vary tbody tr[data-path^="drive."]').count() === 0, 'no motor parameter in the design table');
+  check(await page.locator('#slider-drive-kp').isHidden(), 'no motor gain slider');
+  // Every metric of the answer, in the server's order; the drive train's are not in it.
+  const answered = await page.evaluate(() => Object.keys(window.stickslip.state.metrics));
+  const expected = metrics.filter((m) => answered.includes(m.name)).map((m) => `metric-${m.name}`);
   const rows = await page.locator('#metrics tbody tr').evaluateAll((trs) => trs.map((tr) => tr.id));
-  check(JSON.stringify(rows) === JSON.stringify(metrics.map((m) => `metric-${m.name}`)), `metric rows ${rows}`);
+  check(JSON.stringify(rows) === JSON.stringify(expected) && !rows.includes('metric-severity'), `metric rows ${rows}`);
   check(await page.locator('#metric-frequency .unit').textContent() === 'Hz', 'units are the server\'s');
 });
 
@@ -250,6 +259,52 @@ await page.waitForTimeout(600);
 await page.evaluate(() => window.scrollTo(0, 0));
 await page.screenshot({ path: screenshot, fullPage: true });
 console.log(`screenshot: ${screenshot}`);
+
+if (motorUrl) {
+  const motor = await context.newPage();
+  motor.on('pageerror', (e) => pageErrors.push(String(e)));
+  motor.on('console', (m) => { if (m.type() === 'error') pageErrors.push(m.text()); });
+  const series = () => motor.evaluate(() => window.stickslip.state.series);
+  await step('a motor drive shows its gains and inertia as sliders, both speeds and its torque', async () => {
+    await motor.goto(motorUrl);
+    await motor.waitForFunction(() => window.stickslip.state.series !== null, null, { timeout: 15000 });
+    for (const key of ['inertia', 'kp', 'ki']) {
+      check(await motor.locator(`#slider-drive-${key}`).isVisible(), `a slider for drive.${key}`);
+    }
+    const problem = await motor.evaluate(() => window.stickslip.state.problem.drive);
+    check(Number(await motor.locator('#number-drive-kp').inputValue()) === problem.kp, 'the k_p box shows the problem\'s');
+    const s = await series();
+    check(Array.isArray(s.motor_speed) && s.motor_speed.length === s.t.length, 'the series has the motor speed');
+    check(Array.isArray(s.motor_torque) && s.motor_torque.length === s.t.length, 'the series has the motor torque');
+    check(await motor.locator('#view option[value=spring]').count() === 0, 'no spring view: the far end is the motor');
+    check(await motor.locator('#model option[value=stiction]').textContent() === 'stiction (numerical)', 'a motor is simulated numerically');
+    for (const name of ['severity', 'motor_speed_amplitude', 'peak_motor_torque', 'sliding_mode_damping']) {
+      check(await motor.locator(`#metric-${name}`).count() === 1, `the ${name} row`);
+    }
+    const axes = await motor.locator('#map-x option').evaluateAll((options) => options.map((o) => o.value));
+    check(['drive.kp', 'drive.ki', 'drive.inertia'].every((a) => axes.includes(a)), `map axes ${axes}`);
+    check(await motor.locator('#vary tbody tr[data-path="drive.kp"]').count() === 1, 'k_p in the design table');
+    await motor.waitForSelector('#chart-note', { timeout: 15000 });
+    check((await motor.locator('#chart-note').textContent()).includes('motor'), 'the chart says it is the ideal drive\'s');
+  });
+  await step('moving the k_p slider simulates the motor with the new gain', async () => {
+    const before = await series();
+    const slider = motor.locator('#slider-drive-kp');
+    const drawn = motor.evaluate(() => new Promise((resolve) => window.addEventListener('stickslip:redrawn', resolve, { once: true })));
+    await slider.fill('200');
+    await drawn;
+    await motor.waitForFunction(() => window.stickslip.state.inputAt === null, null, { timeout: 15000 });
+    const kp = await motor.evaluate(() => window.stickslip.state.problem.drive.kp);
+    check(kp !== 60 && Number(await motor.locator('#number-drive-kp').inputValue()) === kp, `k_p ${kp}`);
+    const after = await series();
+    check(JSON.stringify(after.motor_torque) !== JSON.stringify(before.motor_torque), 'a new motor torque');
+    check(await motor.locator('#error').textContent() === '', await motor.locator('#error').textContent());
+  });
+  if (process.env.MOTOR_SCREENSHOT) await motor.screenshot({ path: process.env.MOTOR_SCREENSHOT, fullPage: true });
+  await step('no error on the motor page', async () => {
+    check(pageErrors.length === 0, pageErrors.join('\n'));
+  });
+}
 await context.close();
 rmSync(profile, { recursive: true, force: true });
 console.log(`browser: ${passed} passed, ${failed} failed`);

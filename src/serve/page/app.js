@@ -7,7 +7,8 @@
 const $ = (id) => document.getElementById(id);
 
 // The parameters on sliders: a path in the problem, a scale, and for the keys of a
-// friction model alone a starting value (which models take which key is the schema's).
+// friction model alone a starting value (which models take which key is the schema's);
+// the motor's are shown where the problem's drive is a motor.
 const PARAMS = [
   { path: 'system.mass', label: 'mass m', unit: 'kg', scale: 'log' },
   { path: 'system.stiffness', label: 'stiffness k', unit: 'N/m', scale: 'log' },
@@ -22,6 +23,9 @@ const PARAMS = [
   { path: 'friction.sigma1', label: 'bristle damping σ1', unit: 'N·s/m', scale: 'log', initial: 316.2 },
   { path: 'friction.sigma2', label: 'viscous friction σ2', unit: 'N·s/m', scale: 'lin', min: 0, max: 2, initial: 0.4 },
   { path: 'friction.stuck_velocity', label: 'stuck below |v|', unit: 'm/s', scale: 'log', initial: 1e-4 },
+  { path: 'drive.inertia', label: 'motor inertia J', unit: 'kg', scale: 'log', motor: true },
+  { path: 'drive.kp', label: 'speed-loop gain k_p', unit: 'N·s/m', scale: 'log', motor: true },
+  { path: 'drive.ki', label: 'integral gain k_i', unit: 'N/m', scale: 'log', motor: true },
 ];
 
 // The required margin offered when the problem sets no design.margin: a little clear of
@@ -87,15 +91,26 @@ function readSchema(schema) {
   server.varyParams = onSliders(schema.$defs.VarySpec.properties.param.enum);
 }
 
-// Whether a slider's parameter is one the current model takes.
+// Whether a slider's parameter is one the current model (and drive) takes.
 function used(p) {
+  if (p.motor) return hasMotor();
   const [section, key] = p.path.split('.');
   const own = Object.values(server.modelKeys).flat();
   return section !== 'friction' || !own.includes(key) || server.modelKeys[model()].includes(key);
 }
 
+// Whether a map or a design may offer the parameter at `path`: one on a slider now shown.
+function offered(path) {
+  return used(PARAMS.find((p) => p.path === path));
+}
+
 function model() {
   return (state.problem.friction && state.problem.friction.model) || 'stiction';
+}
+
+// Whether the problem's drive is a motor under speed control (else the ideal drive).
+function hasMotor() {
+  return Boolean(state.problem.drive && state.problem.drive.model === 'motor');
 }
 
 function escapeHtml(text) {
@@ -229,6 +244,15 @@ const refreshLeast = coalesced(async () => {
 
 const refreshChart = coalesced(async () => {
   const m = model();
+  if (hasMotor()) {
+    // The chart's ζ*(β) is that of a block driven at exactly u; a motor under speed control
+    // adds its own dynamics, which the chart's two numbers do not hold.
+    $('chart').innerHTML = '<p class="note" id="chart-note">The universal chart ζ*(β) is that of the ideal drive' +
+      ' (the spring\'s far end moved at exactly u): it does not describe a design driven by a motor under speed' +
+      ' control, so none is marked on it. The least damping and the safe region on this page are those of the' +
+      ' motor drive.</p>';
+    return;
+  }
   if (m !== 'stiction') {
     // The chart places a design by its friction drop F_s − F_c alone, which is the stiction
     // model's whole law: it has nothing to say of a friction curve that falls with velocity.
@@ -392,10 +416,16 @@ function drawResponse() {
   if (!s || s.t.length < 2) return;
   const k = get('system.stiffness');
   const u = get('system.drive_velocity');
+  const colours = ['#1f5fa8', '#2a8a4a', '#b3541e', '#7a3fb0'];
   const first = $('view').value === 'spring'
-    ? { label: 'spring force (N)', data: s.t.map((t, i) => k * (u * t - s.x[i])) }
-    : { label: 'position x (m)', data: s.x };
-  const panels = [first, { label: 'velocity v (m/s)', data: s.v }, { label: 'friction force (N)', data: s.friction }];
+    ? { label: 'spring force (N)', lines: [s.t.map((t, i) => k * (u * t - s.x[i]))] }
+    : { label: 'position x (m)', lines: [s.x] };
+  const panels = s.motor_speed
+    ? [first,
+      { label: 'velocity (m/s):', lines: [s.v, s.motor_speed], colours: [colours[1], colours[3]], names: ['load v', 'motor ω_m'] },
+      { label: 'friction force (N)', lines: [s.friction] },
+      { label: 'motor torque τ (N)', lines: [s.motor_torque] }]
+    : [first, { label: 'velocity v (m/s)', lines: [s.v] }, { label: 'friction force (N)', lines: [s.friction] }];
   const left = 70, right = 12, top = 8, bottom = 28, gap = 14;
   const plotW = width - left - right;
   const plotH = (height - top - bottom - gap * (panels.length - 1)) / panels.length;
@@ -405,7 +435,7 @@ function drawResponse() {
   panels.forEach((panel, n) => {
     const y0 = top + n * (plotH + gap);
     let lo = Infinity, hi = -Infinity;
-    for (const v of panel.data) { if (v < lo) lo = v; if (v > hi) hi = v; }
+    for (const data of panel.lines) for (const v of data) { if (v < lo) lo = v; if (v > hi) hi = v; }
     if (lo === hi) { lo -= 1e-9 + Math.abs(lo) * 0.1; hi += 1e-9 + Math.abs(hi) * 0.1; }
     const pad = (hi - lo) * 0.06;
     lo -= pad; hi += pad;
@@ -435,20 +465,30 @@ function drawResponse() {
     ctx.textAlign = 'left';
     ctx.textBaseline = 'top';
     ctx.fillText(panel.label, left + 6, y0 + 4);
-    ctx.strokeStyle = ['#1f5fa8', '#2a8a4a', '#b3541e'][n];
-    ctx.lineWidth = 1.4;
-    ctx.beginPath();
-    // At most two points per pixel column: the extremes, so that no peak is lost.
-    const step = Math.max(1, Math.floor(s.t.length / (plotW * 2)));
-    for (let i = 0; i < s.t.length; i += step) {
-      let a = panel.data[i], b = a;
-      for (let j = i + 1; j < Math.min(i + step, s.t.length); j++) { a = Math.min(a, panel.data[j]); b = Math.max(b, panel.data[j]); }
-      const x = X(s.t[i]);
-      if (i === 0) ctx.moveTo(x, Y(panel.data[0]));
-      ctx.lineTo(x, Y(a));
-      if (b !== a) ctx.lineTo(x, Y(b));
+    // A panel of several lines names each in its colour after the label.
+    let at = left + 6 + ctx.measureText(panel.label).width;
+    for (const [line, name] of (panel.names || []).entries()) {
+      ctx.fillStyle = panel.colours[line];
+      ctx.fillText(` ${name}`, at, y0 + 4);
+      at += ctx.measureText(` ${name}`).width;
     }
-    ctx.stroke();
+    ctx.fillStyle = '#444';
+    panel.lines.forEach((data, line) => {
+      ctx.strokeStyle = panel.colours ? panel.colours[line] : colours[n];
+      ctx.lineWidth = 1.4;
+      ctx.beginPath();
+      // At most two points per pixel column: the extremes, so that no peak is lost.
+      const step = Math.max(1, Math.floor(s.t.length / (plotW * 2)));
+      for (let i = 0; i < s.t.length; i += step) {
+        let a = data[i], b = a;
+        for (let j = i + 1; j < Math.min(i + step, s.t.length); j++) { a = Math.min(a, data[j]); b = Math.max(b, data[j]); }
+        const x = X(s.t[i]);
+        if (i === 0) ctx.moveTo(x, Y(data[0]));
+        ctx.lineTo(x, Y(a));
+        if (b !== a) ctx.lineTo(x, Y(b));
+      }
+      ctx.stroke();
+    });
   });
   ctx.fillStyle = '#444';
   ctx.textAlign = 'center';
@@ -465,7 +505,8 @@ function showMetrics() {
   const verdict = $('verdict');
   verdict.textContent = m.stick_slip ? 'stick-slip' : 'free';
   verdict.className = 'verdict ' + (m.stick_slip ? 'bad' : 'good');
-  const rows = server.metrics.map(({ name, unit }) =>
+  // A motor drive's metrics are in the answers that have a motor alone.
+  const rows = server.metrics.filter(({ name }) => name in m).map(({ name, unit }) =>
     `<tr id="metric-${name}"><th>${name.replace(/_/g, ' ')}</th><td>${fmt(resolved(unit, m[name]), 6)}</td><td class="unit">${unit}</td></tr>`);
   $('metrics').querySelector('tbody').innerHTML = rows.join('');
   drawGauge(m.velocity_margin, Number($('margin').value));
@@ -504,7 +545,7 @@ function buildVary() {
   const tbody = $('vary').querySelector('tbody');
   const given = ((state.problem.design || {}).vary || []);
   tbody.innerHTML = '';
-  for (const path of server.varyParams) {
+  for (const path of server.varyParams.filter(offered)) {
     const now = get(path);
     const own = given.find((v) => v.param === path);
     const min = own ? own.min : path === 'system.damping_ratio' ? Math.min(0.01, now) : path === 'friction.static_ratio' ? 1 : now / 2;
@@ -628,20 +669,27 @@ async function start() {
   server.metrics = metrics;
   state.problem = normalise(problem);
   $('title').textContent = state.problem.title || '';
+  // A motor drive is simulated numerically under every friction model.
   $('model').innerHTML = server.models.map((m) =>
-    `<option value="${m.name}" title="${escapeHtml(m.description.replace(/`/g, ''))}">${m.name} (${m.exact ? 'exact' : 'numerical'})</option>`).join('');
+    `<option value="${m.name}" title="${escapeHtml(m.description.replace(/`/g, ''))}">${m.name} (${m.exact && !hasMotor() ? 'exact' : 'numerical'})</option>`).join('');
   $('model').value = model();
   $('damper').value = state.problem.system.damper;
+  if (hasMotor()) {
+    // The spring's far end is the motor's angle, which the series does not carry: no
+    // spring-force view. A fourth panel, the motor's torque, takes the room of one more.
+    $('view').querySelector('option[value=spring]').remove();
+    $('response').style.height = '540px';
+  }
   offerMargin();
   buildSliders();
   buildVary();
   for (const select of [$('map-x'), $('map-y')]) {
-    select.innerHTML = server.mapAxes.map((p) => `<option value="${p}">${p}</option>`).join('');
+    select.innerHTML = server.mapAxes.filter(offered).map((p) => `<option value="${p}">${p}</option>`).join('');
   }
   // The problem's own [safe_region] axes where it names two the page has, else F_s/F_c and ζ,
   // the universal chart's two.
   const asked = state.problem.safe_region || {};
-  const axes = [asked.x, asked.y].every((path) => server.mapAxes.includes(path)) && asked.x !== asked.y
+  const axes = [asked.x, asked.y].every((path) => server.mapAxes.includes(path) && offered(path)) && asked.x !== asked.y
     ? [asked.x, asked.y]
     : ['friction.static_ratio', 'system.damping_ratio'];
   [$('map-x').value, $('map-y').value] = axes;
