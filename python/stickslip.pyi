@@ -55,9 +55,10 @@ def simulate(problem: Problem) -> Dict[str, Json]:
 
 def series(problem: Problem, step: Optional[float] = None) -> Dict[str, np.ndarray]:
     """The time series of ``simulate --series``: float arrays ``t`` (s), ``x`` (m),
-    ``v`` (m/s), ``friction`` (N) and the string array ``mode`` (``stick``/``slip``);
-    a sample every ``step`` seconds (default ``simulation.output_step``) and at every
-    stick and break-away."""
+    ``v`` (m/s), ``friction`` (N) and the string array ``mode`` (``stick``/``slip``),
+    and for a motor drive ``motor_speed`` (m/s) and ``motor_torque`` (N); a sample
+    every ``step`` seconds (default ``simulation.output_step``) and at every stick and
+    break-away."""
 
 def sweep(problem: Problem, threads: Optional[int] = None) -> Dict[str, np.ndarray]:
     """Every point of the problem's ``[sweep]`` grid: one 1-D array per column of
@@ -77,15 +78,24 @@ def simulate_many(
     gravity: Optional[ArrayLike] = None,
     static_ratio: Optional[ArrayLike] = None,
     static_force: Optional[ArrayLike] = None,
+    drive_inertia: Optional[ArrayLike] = None,
+    drive_kp: Optional[ArrayLike] = None,
+    drive_ki: Optional[ArrayLike] = None,
+    drive_torque_limit: Optional[ArrayLike] = None,
     damper: Literal["drive", "ground"] = "drive",
     threads: Optional[int] = None,
 ) -> Dict[str, np.ndarray]:
     """The metrics of many stiction designs at once. The arguments are numbers or
     arrays, broadcast together as numpy does; give exactly one of each pair
     (``damping_ratio``/``damping``, ``mu``/``kinetic_force``,
-    ``static_ratio``/``static_force``), as in problem files. Returns one array of the
-    broadcast shape per metric: floats (NaN where undetermined), ``stick_count``
-    int64, ``stick_slip`` bool, ``steady_sliding`` 1.0/0.0/NaN. Runs on ``threads``
+    ``static_ratio``/``static_force``), as in problem files. ``drive_inertia``,
+    ``drive_kp`` and ``drive_ki`` (with ``drive_torque_limit`` or not) drive the
+    spring by a motor under PI speed control (``[drive] model = "motor"`` with
+    ``inertia``, ``kp``, ``ki``, ``torque_limit``); some of them without the others
+    raise ProblemError. Returns one array of the broadcast shape per metric: floats
+    (NaN where undetermined), ``stick_count`` int64, ``stick_slip`` bool,
+    ``steady_sliding`` 1.0/0.0/NaN, and with a motor ``severity``,
+    ``motor_speed_amplitude``, ``peak_motor_torque``, ``sliding_mode_damping``. Runs on ``threads``
     worker threads (default all cores) without the GIL; the result is the same for
     any thread count. A bad element raises ProblemError naming its index; Ctrl-C
     stops it between batches; at most 3e7 designs per call."""

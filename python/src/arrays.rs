@@ -7,10 +7,11 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use rayon::prelude::*;
 
-use stickslip_core::engine::metrics::{MetricValue, Metrics, METRIC_NAMES, OSCILLATION_METRICS};
+use stickslip_core::engine::metrics::{MetricValue, Metrics, DRIVE_METRICS, METRIC_NAMES, OSCILLATION_METRICS};
 use stickslip_core::engine::trajectory::State;
 use stickslip_core::error::{Error, InputError};
 use stickslip_core::model::design::{DamperPlacement, DesignSpec, FrictionSpec, SystemSpec};
+use stickslip_core::model::drive::{DriveModel, DriveSpec};
 use stickslip_core::model::friction::FrictionModel;
 use stickslip_core::numerics::cancel;
 use stickslip_core::problem::overrides::Override;
@@ -24,8 +25,8 @@ use crate::ProblemError;
 /// beyond it, `simulate_many` in chunks or `stickslip sweep --format parquet`.
 const MAX_SWEEP_POINTS: u64 = 10_000_000;
 
-/// The most designs of one `simulate_many` call: at most 10 inputs and 11
-/// results of 8 bytes each, about 5 GB (call it on chunks for more).
+/// The most designs of one `simulate_many` call: at most 14 inputs and 15
+/// results of 8 bytes each, about 7 GB (call it on chunks for more).
 const MAX_ELEMENTS: usize = 30_000_000;
 
 /// Designs of `simulate_many` computed between two checks of its cancellation (about 0.1 s of work).
@@ -107,16 +108,29 @@ pub fn columns_dict<'py>(
     Ok(dict)
 }
 
-/// A time series as arrays t, x, v, friction, mode.
+/// A time series as arrays t, x, v, friction, mode, and motor_speed, motor_torque
+/// where the samples carry a motor (`--series` names them so).
 pub fn series<'py>(py: Python<'py>, samples: &[State]) -> PyResult<Bound<'py, PyDict>> {
-    let names: Vec<String> = ["t", "x", "v", "friction", "mode"].map(String::from).to_vec();
-    let columns = vec![
+    let mut names: Vec<String> = ["t", "x", "v", "friction", "mode"].map(String::from).to_vec();
+    let mut columns = vec![
         Column::Float(samples.iter().map(|s| s.t).collect()),
         Column::Float(samples.iter().map(|s| s.x).collect()),
         Column::Float(samples.iter().map(|s| s.v).collect()),
         Column::Float(samples.iter().map(|s| s.friction_force).collect()),
         Column::Text(samples.iter().map(|s| s.mode.name()).collect()),
     ];
+    if samples.first().is_some_and(|s| s.motor.is_some()) {
+        let motor = |value: fn(&stickslip_core::engine::trajectory::MotorState) -> f64| {
+            Column::Float(
+                samples
+                    .iter()
+                    .map(|s| s.motor.as_ref().map_or(f64::NAN, value))
+                    .collect(),
+            )
+        };
+        names.extend(["motor_speed", "motor_torque"].map(String::from));
+        columns.extend([motor(|m| m.speed), motor(|m| m.torque)]);
+    }
     columns_dict(py, &names, columns, &[])
 }
 
@@ -164,8 +178,10 @@ pub fn sweep_columns(
     Ok((names, columns))
 }
 
-/// The design parameters `simulate_many` takes, in the order its callers give them.
-pub const ARGUMENTS: [&str; 10] = [
+/// The design parameters `simulate_many` takes, in the order its callers give them:
+/// each named as its key in the problem file, the motor's with its section
+/// (`drive_inertia` for `drive.inertia`), as `inertia` alone would not say whose.
+pub const ARGUMENTS: [&str; 14] = [
     "mass",
     "stiffness",
     "damping_ratio",
@@ -176,7 +192,36 @@ pub const ARGUMENTS: [&str; 10] = [
     "gravity",
     "static_ratio",
     "static_force",
+    "drive_inertia",
+    "drive_kp",
+    "drive_ki",
+    "drive_torque_limit",
 ];
+
+/// The [`ARGUMENTS`] of a motor drive that it cannot go without, and the optional one.
+const MOTOR_REQUIRED: [&str; 3] = ["drive_inertia", "drive_kp", "drive_ki"];
+const MOTOR_OPTIONAL: &str = "drive_torque_limit";
+
+/// Whether the arguments given (by name) build a motor drive: all of
+/// [`MOTOR_REQUIRED`] (with [`MOTOR_OPTIONAL`] or not), or none of the four.
+fn motor_given(given: &[&str]) -> PyResult<bool> {
+    let required: Vec<&str> = MOTOR_REQUIRED.iter().copied().filter(|n| given.contains(n)).collect();
+    let limit = given.contains(&MOTOR_OPTIONAL);
+    if required.len() == MOTOR_REQUIRED.len() {
+        return Ok(true);
+    }
+    if required.is_empty() && !limit {
+        return Ok(false);
+    }
+    let missing: Vec<&str> = MOTOR_REQUIRED.iter().copied().filter(|n| !given.contains(n)).collect();
+    let present: Vec<&str> = required.into_iter().chain(limit.then_some(MOTOR_OPTIONAL)).collect();
+    Err(ProblemError::new_err(format!(
+        "simulate_many: {} without {}: a motor drive takes drive_inertia, drive_kp and drive_ki together \
+         (drive_torque_limit optional); give none of them for the ideal drive",
+        present.join(", "),
+        missing.join(", ")
+    )))
+}
 
 /// A design parameter of `simulate_many`: its values, one per element after
 /// broadcasting, or absent.
@@ -278,10 +323,11 @@ fn broadcast<'py>(
     Ok((arguments, shape))
 }
 
-/// The design whose [`ARGUMENTS`] take `values`.
-fn scenario_of(values: [Option<f64>; 10], damper: DamperPlacement) -> Scenario {
-    let [mass, stiffness, damping_ratio, damping, drive_velocity, kinetic_force, mu, gravity, static_ratio, static_force] =
+/// The design whose [`ARGUMENTS`] take `values`: a motor drive where its gains are given.
+fn scenario_of(values: [Option<f64>; 14], damper: DamperPlacement) -> Scenario {
+    let [mass, stiffness, damping_ratio, damping, drive_velocity, kinetic_force, mu, gravity, static_ratio, static_force, inertia, kp, ki, torque_limit] =
         values;
+    let motor = inertia.is_some() || kp.is_some() || ki.is_some();
     Scenario {
         design: DesignSpec {
             system: SystemSpec {
@@ -301,7 +347,13 @@ fn scenario_of(values: [Option<f64>; 10], damper: DamperPlacement) -> Scenario {
                 static_force,
                 ..Default::default()
             },
-            ..Default::default()
+            drive: DriveSpec {
+                model: motor.then_some(DriveModel::Motor),
+                inertia,
+                kp,
+                ki,
+                torque_limit,
+            },
         },
         simulation: Default::default(),
     }
@@ -321,7 +373,7 @@ fn proven_valid(arguments: &[Argument], damper: DamperPlacement, count: usize) -
         .collect();
     let axes: Vec<&[f64]> = given.iter().filter_map(|&k| arguments[k].values.as_deref()).collect();
     corners_prove_valid(&axes, count as u64, |values| {
-        let mut all = [None; 10];
+        let mut all = [None; 14];
         for (&k, &v) in given.iter().zip(values) {
             all[k] = Some(v);
         }
@@ -413,13 +465,22 @@ pub fn simulate_many<'py>(
     let damper: DamperPlacement = serde_json::from_value(serde_json::Value::String(damper.to_string()))
         .map_err(|_| ProblemError::new_err(format!("simulate_many: damper = {damper:?}: drive or ground")))?;
     debug_assert!(given.iter().map(|(n, _)| *n).eq(ARGUMENTS));
+    let motor = motor_given(
+        &given
+            .iter()
+            .filter(|(_, v)| v.is_some())
+            .map(|(n, _)| *n)
+            .collect::<Vec<_>>(),
+    )?;
     let (arguments, shape) = broadcast(py, given)?;
     let count: usize = shape.iter().product();
     let workers = Workers::new(threads).map_err(|e| ProblemError::new_err(e.to_string()))?;
     // Every metric, then the steady oscillation's as `simulate` gives them:
-    // whether the motion settles to sliding is 1.0 or 0.0, NaN where undetermined.
+    // whether the motion settles to sliding is 1.0 or 0.0, NaN where undetermined;
+    // then a motor drive's.
     let mut columns = metric_columns(0);
-    columns.extend([Column::Float(Vec::new()), Column::Float(Vec::new())]);
+    let extra = OSCILLATION_METRICS.len() + if motor { DRIVE_METRICS.len() } else { 0 };
+    columns.extend((0..extra).map(|_| Column::Float(Vec::new())));
     for column in &mut columns {
         column.reserve(count)?;
     }
@@ -432,7 +493,8 @@ pub fn simulate_many<'py>(
             cancel::check().map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
             let batch = start..(start + BATCH).min(count);
             evaluate(&workers, &arguments, damper, proven, batch, &mut done);
-            let (metrics, oscillation) = columns.split_at_mut(METRIC_NAMES.len());
+            let (metrics, further) = columns.split_at_mut(METRIC_NAMES.len());
+            let (oscillation, drive) = further.split_at_mut(OSCILLATION_METRICS.len());
             for (k, m) in done.drain(..).enumerate() {
                 let m = m.map_err(|e| {
                     let message = format!("simulate_many: element {}: {e}", index_in(&shape, start + k));
@@ -446,13 +508,21 @@ pub fn simulate_many<'py>(
                     amplitude.push(m.velocity_amplitude.unwrap_or(f64::NAN));
                     settles.push(m.steady_sliding.map_or(f64::NAN, |s| f64::from(u8::from(s))));
                 }
+                if let Some(d) = m.drive {
+                    for (column, value) in drive.iter_mut().zip(d.values()) {
+                        if let (Column::Float(c), MetricValue::Number(x)) = (column, value) {
+                            c.push(x.unwrap_or(f64::NAN));
+                        }
+                    }
+                }
             }
         }
         Ok(())
     })?;
+    let drive_names = DRIVE_METRICS.iter().take(if motor { DRIVE_METRICS.len() } else { 0 });
     let names: Vec<String> = METRIC_NAMES
         .iter()
-        .chain(OSCILLATION_METRICS.iter().map(|(n, _)| n))
+        .chain(OSCILLATION_METRICS.iter().chain(drive_names).map(|(n, _)| n))
         .map(|n| n.to_string())
         .collect();
     columns_dict(py, &names, columns, &shape)

@@ -460,8 +460,9 @@ fn simulate<'py>(py: Python<'py>, problem: &Problem) -> PyResult<Bound<'py, PyAn
 }
 
 /// The time series of `simulate --series`: arrays t, x, v, friction, mode
-/// (`"stuck"` or `"sliding"`), one sample every `step` seconds (default the
-/// file's `simulation.output_step`) plus every stick and break-away.
+/// (`"stick"` or `"slip"`), and motor_speed, motor_torque for a motor drive,
+/// one sample every `step` seconds (default the file's `simulation.output_step`)
+/// plus every stick and break-away.
 #[pyfunction]
 #[pyo3(signature = (problem, step = None))]
 fn series<'py>(py: Python<'py>, problem: &Problem, step: Option<f64>) -> PyResult<Bound<'py, PyDict>> {
@@ -689,11 +690,13 @@ fn identify<'py>(
 }
 
 /// The metrics of many stiction designs at once, from numpy arrays (or
-/// scalars) of the design parameters broadcast together; see `stickslip.pyi`.
+/// scalars) of the design parameters broadcast together, driven by a motor
+/// where its parameters are given; see `stickslip.pyi`.
 #[pyfunction]
 #[pyo3(signature = (*, mass = None, stiffness = None, damping_ratio = None, damping = None,
     drive_velocity = None, kinetic_force = None, mu = None, gravity = None, static_ratio = None,
-    static_force = None, damper = None, threads = None))]
+    static_force = None, drive_inertia = None, drive_kp = None, drive_ki = None, drive_torque_limit = None,
+    damper = None, threads = None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate_many<'py>(
     py: Python<'py>,
@@ -707,6 +710,10 @@ fn simulate_many<'py>(
     gravity: Option<Bound<'py, PyAny>>,
     static_ratio: Option<Bound<'py, PyAny>>,
     static_force: Option<Bound<'py, PyAny>>,
+    drive_inertia: Option<Bound<'py, PyAny>>,
+    drive_kp: Option<Bound<'py, PyAny>>,
+    drive_ki: Option<Bound<'py, PyAny>>,
+    drive_torque_limit: Option<Bound<'py, PyAny>>,
     damper: Option<Bound<'py, PyAny>>,
     threads: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -727,6 +734,10 @@ fn simulate_many<'py>(
             ("gravity", gravity),
             ("static_ratio", static_ratio),
             ("static_force", static_force),
+            ("drive_inertia", drive_inertia),
+            ("drive_kp", drive_kp),
+            ("drive_ki", drive_ki),
+            ("drive_torque_limit", drive_torque_limit),
         ];
         arrays::simulate_many(py, &given, &damper, threads)
     })

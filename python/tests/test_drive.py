@@ -1,0 +1,91 @@
+"""A motor drive through the package: `load` of a file with [drive], its `simulate`
+and `series` against the command line, and `simulate_many` with the drive's keys
+against `simulate` design by design."""
+
+import math
+
+import numpy as np
+import pytest
+
+import stickslip as ss
+from conftest import ROOT
+
+MOTOR = ROOT / "tests" / "browser" / "seed-motor.toml"
+DRIVE_METRICS = ["severity", "motor_speed_amplitude", "peak_motor_torque", "sliding_mode_damping"]
+
+
+def test_simulate_of_a_motor_file_is_the_command_lines(cli):
+    run = cli("simulate", MOTOR, "--format", "json")
+    assert run.code == 0, run.stderr
+    got = ss.simulate(ss.load(MOTOR))
+    assert got == run.json()
+    assert set(DRIVE_METRICS) <= set(got)
+    assert set(DRIVE_METRICS).isdisjoint(ss.simulate(ss.load(ROOT / "problems" / "seed-sample.toml")))
+
+
+def test_series_of_a_motor_file_has_the_motor_columns_of_the_csv(cli, tmp_path):
+    csv = tmp_path / "series.csv"
+    assert cli("simulate", MOTOR, "--series", csv).code == 0
+    lines = csv.read_text().splitlines()
+    assert lines[0] == "t,x,v,friction_force,mode,motor_speed,motor_torque"
+    rows = [line.split(",") for line in lines[1:]]
+    s = ss.series(ss.load(MOTOR))
+    assert list(s) == ["t", "x", "v", "friction", "mode", "motor_speed", "motor_torque"]
+    for k, name in [(0, "t"), (1, "x"), (2, "v"), (3, "friction"), (5, "motor_speed"), (6, "motor_torque")]:
+        np.testing.assert_allclose(s[name], [float(r[k]) for r in rows], rtol=1e-11, atol=1e-300, err_msg=name)
+    assert list(s["mode"]) == [r[4] for r in rows]
+
+
+def test_simulate_many_with_a_motor_equals_simulate_design_by_design():
+    problem = ss.load(MOTOR)
+    kp = np.array([20.0, 60.0])
+    ki = np.array([0.0, 300.0, 900.0])
+    many = ss.simulate_many(mass=1.0, stiffness=2.0, damping_ratio=0.141, drive_velocity=0.1, mu=0.1,
+                            static_ratio=1.5, drive_inertia=0.5, drive_kp=kp[:, None], drive_ki=ki[None, :])
+    assert all(many[name].shape == (2, 3) for name in many)
+    for i, p in enumerate(kp):
+        for j, q in enumerate(ki):
+            one = ss.simulate(problem.with_(**{"drive.kp": float(p), "drive.ki": float(q)}))
+            assert set(one) == set(many), (p, q)
+            for name, expected in one.items():
+                got = many[name][i, j]
+                if expected is None:
+                    assert math.isnan(got), (name, p, q)
+                elif isinstance(expected, bool):
+                    assert bool(got) == expected, (name, p, q)
+                else:
+                    # The same engine on the same numbers: the same bits.
+                    assert got == expected, (name, p, q)
+
+
+def test_simulate_many_takes_a_torque_limit_and_leaves_the_ideal_drive_as_it_was():
+    ideal = ss.simulate_many(mass=1.0, stiffness=2.0, damping_ratio=0.141, drive_velocity=0.1, mu=0.1,
+                             static_ratio=1.5)
+    assert set(DRIVE_METRICS).isdisjoint(ideal)
+    # The free motor's peak in the cycle is 1.4728 N: a limit of 1.4725 N holds it.
+    limited = ss.simulate_many(mass=1.0, stiffness=2.0, damping_ratio=0.141, drive_velocity=0.1, mu=0.1,
+                               static_ratio=1.5, drive_inertia=0.5, drive_kp=60.0, drive_ki=900.0,
+                               drive_torque_limit=[1.4725, 8.0])
+    for k, limit in enumerate([1.4725, 8.0]):
+        one = ss.simulate(ss.load(MOTOR, set={"drive.torque_limit": limit}))
+        assert float(limited["peak_motor_torque"][k]) == one["peak_motor_torque"]
+    assert float(limited["peak_motor_torque"][0]) <= 1.4725 < float(limited["peak_motor_torque"][1])
+
+
+@pytest.mark.parametrize("given,named", [
+    ({"drive_kp": 60.0}, "drive_kp without drive_inertia, drive_ki"),
+    ({"drive_inertia": 0.5, "drive_kp": 60.0}, "drive_inertia, drive_kp without drive_ki"),
+    ({"drive_torque_limit": 3.0}, "drive_torque_limit without drive_inertia, drive_kp, drive_ki"),
+])
+def test_a_partial_motor_is_refused(given, named):
+    with pytest.raises(ss.ProblemError) as raised:
+        ss.simulate_many(mass=1.0, stiffness=2.0, damping_ratio=0.141, drive_velocity=0.1, mu=0.1,
+                         static_ratio=1.5, **given)
+    assert str(raised.value).startswith(f"simulate_many: {named}: a motor drive takes"), str(raised.value)
+
+
+def test_a_bad_motor_element_is_named_as_the_problem_file_names_it():
+    with pytest.raises(ss.ProblemError) as raised:
+        ss.simulate_many(mass=1.0, stiffness=2.0, damping_ratio=0.141, drive_velocity=0.1, mu=0.1,
+                         static_ratio=1.5, drive_inertia=[0.5, -1.0], drive_kp=60.0, drive_ki=900.0)
+    assert str(raised.value).startswith("simulate_many: element 1: drive.inertia = -1"), str(raised.value)
