@@ -198,8 +198,9 @@ pub const ARGUMENTS: [&str; 14] = [
     "drive_torque_limit",
 ];
 
-/// The [`ARGUMENTS`] of a motor drive that it cannot go without, and the optional one.
+/// The [`ARGUMENTS`] a motor drive cannot go without.
 const MOTOR_REQUIRED: [&str; 3] = ["drive_inertia", "drive_kp", "drive_ki"];
+/// The [`ARGUMENTS`] a motor drive may go without (no torque limit).
 const MOTOR_OPTIONAL: &str = "drive_torque_limit";
 
 /// Whether the arguments given (by name) build a motor drive: all of
