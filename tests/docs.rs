@@ -68,6 +68,7 @@ pages! {
     readme_commands_run => "README.md",
     guide_index_commands_run => "docs/README.md",
     guide_simulate_commands_run => "docs/simulate.md",
+    guide_drive_trains_commands_run => "docs/drive-trains.md",
     guide_compare_commands_run => "docs/compare.md",
     guide_sweep_commands_run => "docs/sweep.md",
     guide_design_commands_run => "docs/design.md",

@@ -554,7 +554,24 @@ impl Advisor {
                     AdviceStatus::MaxIterations
                 },
             ),
-            None => (self.most_margin(&start)?, AdviceStatus::Infeasible),
+            None => {
+                // Neither start reached the requirement (the margin can be flat far from the
+                // boundary, as a stiff speed loop's is in its gains): the corner of most
+                // margin, and where it meets, a search that starts there, inside the feasible set.
+                let corner = self.most_margin(&start)?;
+                if self.meets(self.slack(&corner)?) {
+                    let end = self.sqp(corner.clone())?;
+                    iterations += end.iterations;
+                    let y = self.polish(end.y)?;
+                    match (self.meets(self.slack(&y)?), end.converged) {
+                        (true, true) => (y, AdviceStatus::Optimal),
+                        (true, false) => (y, AdviceStatus::MaxIterations),
+                        (false, _) => (corner, AdviceStatus::MaxIterations),
+                    }
+                } else {
+                    (corner, AdviceStatus::Infeasible)
+                }
+            }
         };
         self.answer_at(&y, status, alternatives, iterations)
     }
