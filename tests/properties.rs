@@ -97,6 +97,7 @@ proptest! {
                 static_force: Some(d.friction().static_force() * a * length / (s * s)),
                 ..Default::default()
             },
+            drive: Default::default(),
         }
         .validate()
         .unwrap();

@@ -35,6 +35,7 @@ pub fn design(mass: f64, stiffness: f64, zeta: f64, u: f64, mu: f64, ratio: f64,
             static_ratio: Some(ratio),
             ..Default::default()
         },
+        drive: Default::default(),
     }
     .validate()
     .expect("valid test design")
