@@ -11,6 +11,7 @@ mod cancel;
 mod cli;
 mod compare;
 mod docs;
+mod drive_train;
 mod error_messages;
 mod exact_engine;
 mod figures;

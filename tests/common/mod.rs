@@ -6,6 +6,7 @@
 pub mod brute_force;
 pub mod cmd;
 pub mod designs;
+pub mod drive_train_reference;
 pub mod html;
 pub mod records;
 pub mod run;
