@@ -10,6 +10,7 @@ use rand::Rng;
 use std::collections::HashMap;
 use stickslip::engine::drive_train;
 use stickslip::engine::numerical::Tolerances;
+use stickslip::engine::trajectory::State;
 use stickslip::{DamperPlacement, Design, DesignSpec, DriveModel, DriveSpec, FrictionModel, FrictionSpec, SystemSpec};
 
 /// The engine's tolerances in the comparisons: tight, so that the difference is the reference's.
@@ -269,4 +270,175 @@ fn lugre_drive_trains_agree_with_a_fixed_step_reference() {
     };
     let stick_slip = compare_random_trains(FrictionModel::Lugre, 3, 3, 30.0, 2e-5, tolerance);
     assert!(stick_slip >= 2, "only {stick_slip} of the trains stick and slip");
+}
+
+/// The metrics of a design by the engine its file would get, for its default duration.
+fn default_metrics(design: &Design) -> stickslip::Metrics {
+    stickslip::Method::of(&stickslip::SimulationSpec::default(), design)
+        .unwrap()
+        .metrics_until(design, None)
+        .unwrap()
+}
+
+#[test]
+fn a_stiff_speed_loop_tends_to_the_ideal_drive() {
+    let ideal = common::seed_design();
+    let exact = common::simulate(&ideal);
+    let (period, sticking) = (exact.period.unwrap(), exact.sticking_time.unwrap());
+    assert!((period - 6.387456).abs() < 1e-6, "{period}");
+    let mut errors = Vec::new();
+    for scale in [1.0, 4.0, 16.0] {
+        let motor = stickslip::Motor {
+            inertia: 0.5,
+            kp: 60.0 * scale,
+            ki: 900.0 * scale,
+            torque_limit: None,
+        };
+        let train = default_metrics(&ideal.with_drive(stickslip::Drive::Motor(motor)));
+        let period_error = (train.period.unwrap() / period - 1.0).abs();
+        let sticking_error = (train.sticking_time.unwrap() / sticking - 1.0).abs();
+        eprintln!(
+            "kp {}, ki {}: period {} ({period_error:.2e}), sticking {} ({sticking_error:.2e})",
+            motor.kp,
+            motor.ki,
+            train.period.unwrap(),
+            train.sticking_time.unwrap()
+        );
+        errors.push((period_error, sticking_error));
+    }
+    // The figure: within 0.3 % at kp = 60, ki = 900 (measured 0.205 %, sticking 0.33 %);
+    // each ×4 of the gains divides both errors by about 4 (measured 4.0).
+    assert!(errors[0].0 < 3e-3 && errors[0].1 < 5e-3, "{errors:?}");
+    for pair in errors.windows(2) {
+        assert!(
+            pair[1].0 < pair[0].0 / 3.0 && pair[1].1 < pair[0].1 / 3.0,
+            "a stiffer loop must come closer: {errors:?}"
+        );
+    }
+}
+
+/// `∫ f dt` over samples `(t, f)` of a smooth function: on each interval the
+/// cubic through its four nearest samples, integrated exactly (3-point Gauss).
+fn integral(points: &[(f64, f64)]) -> f64 {
+    let n = points.len();
+    if n < 2 {
+        return 0.0;
+    }
+    let order = n.min(4);
+    let nodes = [
+        (-(0.6f64).sqrt(), 5.0 / 9.0),
+        (0.0, 8.0 / 9.0),
+        ((0.6f64).sqrt(), 5.0 / 9.0),
+    ];
+    (0..n - 1)
+        .map(|i| {
+            let first = i.saturating_sub(1).min(n - order);
+            let window = &points[first..first + order];
+            let lagrange = |t: f64| -> f64 {
+                window
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &(tj, fj))| {
+                        let basis: f64 = window
+                            .iter()
+                            .enumerate()
+                            .filter(|&(l, _)| l != j)
+                            .map(|(_, &(tl, _))| (t - tl) / (tj - tl))
+                            .product();
+                        fj * basis
+                    })
+                    .sum()
+            };
+            let (a, b) = (points[i].0, points[i + 1].0);
+            let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+            nodes
+                .iter()
+                .map(|&(x, w)| w * half * lagrange(mid + half * x))
+                .sum::<f64>()
+        })
+        .sum()
+}
+
+/// The energy balance of a drive-train run from its samples: (motor work,
+/// friction and damper dissipation plus the stored energy at the end), each
+/// integral taken piecewise between the events, where the rates jump.
+fn energy_balance(design: &Design, duration: f64, step: f64) -> (f64, f64) {
+    let tol = Tolerances {
+        rtol: 1e-11,
+        atol: 1e-11,
+    };
+    let run = drive_train::run(design, duration, tol, Some(step)).unwrap();
+    let samples = &run.run.samples;
+    let motor = design.drive().motor().unwrap();
+    let (c_drive, c_ground) = match design.damper() {
+        DamperPlacement::Drive => (design.damping(), 0.0),
+        DamperPlacement::Ground => (0.0, design.damping()),
+    };
+    // Each segment runs from one phase start (an event instant off the grid) to the next.
+    let on_grid = |t: f64| (t / step).round() * step == t;
+    let mut segments: Vec<&[State]> = Vec::new();
+    let mut start = 0;
+    for i in 1..samples.len() {
+        if !on_grid(samples[i].t) || i == samples.len() - 1 {
+            segments.push(&samples[start..=i]);
+            start = i;
+        }
+    }
+    let total = |f: &dyn Fn(&State) -> f64| -> f64 {
+        segments
+            .iter()
+            .map(|segment| integral(&segment.iter().map(|s| (s.t, f(s))).collect::<Vec<_>>()))
+            .sum()
+    };
+    let speed = |s: &State| s.motor.unwrap().speed;
+    let work = total(&|s| s.motor.unwrap().torque * speed(s));
+    let friction = total(&|s| s.friction_force * s.v);
+    let damper = total(&|s| c_drive * (speed(s) - s.v).powi(2) + c_ground * s.v * s.v);
+    // The shaft's twist θ_m − x, θ_m the integral of the motor speed.
+    let twist = total(&|s| speed(s) - s.v);
+    let end = samples.last().unwrap();
+    assert_eq!(end.t, duration);
+    let stored = 0.5 * motor.inertia * speed(end).powi(2)
+        + 0.5 * design.mass() * end.v * end.v
+        + 0.5 * design.stiffness() * twist * twist;
+    (work, friction + damper + stored)
+}
+
+/// Measured at a 0.5 ms output step: 9e-10 (the stiff loop, whose fast start-up
+/// the quadrature resolves as h^3.5: 6e-8 at 2 ms, 1e-8 at 1 ms) and 2e-12.
+#[test]
+fn motor_work_is_dissipated_or_stored() {
+    let sample = common::seed_design();
+    let stribeck = design(
+        system(1.0, 2.0, 0.05, 0.1, DamperPlacement::Ground),
+        FrictionSpec {
+            model: Some(FrictionModel::Stribeck),
+            kinetic_force: Some(1.0),
+            static_force: Some(1.5),
+            stribeck_velocity: Some(0.05),
+            viscous: Some(0.1),
+            ..Default::default()
+        },
+        motor(0.5, 10.0, 100.0, Some(1.8)),
+    );
+    for (name, train) in [
+        (
+            "seed, stiff loop",
+            sample.with_drive(stickslip::Drive::Motor(stickslip::Motor {
+                inertia: 0.5,
+                kp: 60.0,
+                ki: 900.0,
+                torque_limit: None,
+            })),
+        ),
+        ("stribeck, torque limit, ground damper", stribeck),
+    ] {
+        let (work, accounted) = energy_balance(&train, 40.0, 5e-4);
+        let residual = (work - accounted).abs() / work;
+        eprintln!("{name}: motor work {work} J, accounted {accounted} J, relative residual {residual:.1e}");
+        assert!(
+            residual < 1e-8,
+            "{name}: {work} J of motor work, {accounted} J accounted for"
+        );
+    }
 }
