@@ -442,3 +442,59 @@ fn motor_work_is_dissipated_or_stored() {
         );
     }
 }
+
+/// The damping ratio of the late oscillation of `speed − u` in `samples`:
+/// from its last peaks (each refined by a parabola through three samples), the
+/// decay rate `σ` per second and the angular frequency `ω`, `ζ = σ / √(σ² + ω²)`.
+fn decay_damping_ratio(samples: &[(f64, f64)], u: f64) -> f64 {
+    let h = samples[1].0 - samples[0].0;
+    let peaks: Vec<(f64, f64)> = samples
+        .windows(3)
+        .filter(|w| w[1].1 > w[0].1 && w[1].1 >= w[2].1)
+        .map(|w| {
+            let (a, b, c) = (w[0].1 - u, w[1].1 - u, w[2].1 - u);
+            let offset = 0.5 * (a - c) / (a - 2.0 * b + c);
+            (w[1].0 + offset * h, b - 0.25 * (a - c) * offset)
+        })
+        .filter(|p| p.1 > 0.0)
+        .collect();
+    assert!(peaks.len() >= 4, "too few peaks: {peaks:?}");
+    let (first, last) = (peaks[peaks.len() - 4], peaks[peaks.len() - 1]);
+    let period = (last.0 - first.0) / 3.0;
+    let sigma = (first.1 / last.1).ln() / (last.0 - first.0);
+    let omega = 2.0 * std::f64::consts::PI / period;
+    sigma / sigma.hypot(omega)
+}
+
+/// A stable and an unstable slide (Stribeck friction whose falling curve the
+/// viscous term outweighs, or not): the engine's linearised mode damping is the
+/// damping ratio of the reference's simulated decay (or growth) of a small
+/// disturbance of steady sliding.
+#[test]
+fn the_linearised_mode_damping_is_the_decay_of_a_disturbed_slide() {
+    let stribeck = |viscous: f64| FrictionSpec {
+        model: Some(FrictionModel::Stribeck),
+        kinetic_force: Some(1.0),
+        static_force: Some(1.5),
+        stribeck_velocity: Some(0.1),
+        viscous: Some(viscous),
+        ..Default::default()
+    };
+    let cases = [("stable", 4.0, 1e-3, 40.0), ("unstable", 3.2, 1e-9, 30.0)];
+    for (name, viscous, disturbance, duration) in cases {
+        let train = design(
+            system(1.0, 2.0, 0.141, 0.1, DamperPlacement::Drive),
+            stribeck(viscous),
+            motor(0.5, 5.0, 20.0, None),
+        );
+        let predicted = drive_train::mode_damping(&train).unwrap();
+        let slide = reference::disturbed_slide(&train, disturbance, 1e-3, duration, 1e-2);
+        let measured = decay_damping_ratio(&slide, 0.1);
+        eprintln!("{name}: mode damping {predicted}, simulated decay {measured}");
+        assert_eq!(predicted > 0.0, name == "stable");
+        assert!(
+            (predicted - measured).abs() < 1e-3,
+            "{name}: linearised {predicted}, simulated {measured}"
+        );
+    }
+}

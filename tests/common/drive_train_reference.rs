@@ -411,3 +411,27 @@ fn next_modes(
         Switch::Release(_) => (load, Torque::Free),
     }
 }
+
+/// The load's speed, every `sample_step` until `duration`, after a disturbance
+/// of steady sliding at `u` (stiction or Stribeck, an integral gain): the load
+/// starts at `u (1 + disturbance)`, everything else at its steady value, and
+/// slides forward throughout.
+pub fn disturbed_slide(design: &Design, disturbance: f64, h: f64, duration: f64, sample_step: f64) -> Vec<(f64, f64)> {
+    let plant = Plant::of(design);
+    assert!(plant.ki > 0.0 && !matches!(plant.law, Law::Lugre { .. }));
+    let u = plant.u;
+    // At steady sliding the shaft carries the friction and the ground damper, and so does the motor.
+    let load = plant.sliding(1.0, u) + plant.c_ground * u;
+    let mut y: Y = [load / plant.k, u, load / plant.ki, 0.0, u * (1.0 + disturbance), 0.0];
+    let modes = (Load::Slip(1.0), Torque::Free);
+    let per_sample = (sample_step / h).round() as u64;
+    let mut out = vec![(0.0, y[4])];
+    for n in 1..=(duration / h).round() as u64 {
+        y = plant.rk4(modes, &y, h);
+        assert!(y[4] > 0.0, "the disturbance grew until the load stopped");
+        if n % per_sample == 0 {
+            out.push((n as f64 * h, y[4]));
+        }
+    }
+    out
+}
