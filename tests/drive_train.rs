@@ -498,3 +498,30 @@ fn the_linearised_mode_damping_is_the_decay_of_a_disturbed_slide() {
         );
     }
 }
+
+#[test]
+fn the_drill_string_sticks_under_a_stiff_speed_loop_and_slides_under_a_soft_one() {
+    let stiff = common::run::load("drill-string.toml", &[]);
+    let m = default_metrics(stiff.design());
+    assert!(m.stick_slip, "{m:?}");
+    // About 19.5 s and 108 rpm at the bit, as the file says.
+    assert!((m.period.unwrap() - 19.54).abs() < 0.05, "{m:?}");
+    assert!(
+        (m.peak_velocity.unwrap() * 60.0 / std::f64::consts::TAU - 108.0).abs() < 1.0,
+        "{m:?}"
+    );
+    let soft = common::run::load("drill-string.toml", &["drive.kp=1000", "drive.ki=100"]);
+    let m = default_metrics(soft.design());
+    assert!(!m.stick_slip && m.velocity_margin > 0.5, "{m:?}");
+}
+
+#[test]
+fn the_feed_drive_sticks_at_a_slow_feed_and_slides_at_a_fast_one() {
+    let slow = default_metrics(common::run::load("feed-drive.toml", &[]).design());
+    assert!(
+        slow.stick_slip && (slow.frequency.unwrap() - 11.4).abs() < 0.1,
+        "{slow:?}"
+    );
+    let fast = default_metrics(common::run::load("feed-drive.toml", &["system.drive_velocity=0.005"]).design());
+    assert!(!fast.stick_slip, "{fast:?}");
+}
