@@ -202,7 +202,8 @@ fn error_of(body: &str) -> String {
 
 #[test]
 fn every_endpoint_answers_the_cli_json_for_the_shipped_problems() {
-    let server = Server::start(&[]);
+    // The answers are compared, not the limits: a drive train's design takes seconds.
+    let server = Server::start(&["--timeout", "120"]);
     let problems = shipped_problems();
     assert!(problems.len() >= 10, "{problems:?}");
     for name in &problems {

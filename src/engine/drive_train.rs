@@ -732,11 +732,9 @@ fn step_phase(
                     };
                     out.run.events.push(Event { t, kind, v: y[1] });
                 }
-                Watch::TorqueExtremum => {
-                    if *flags.broken_away {
-                        let torque = train.torque(modes.1, &y).abs();
-                        out.peak_torque = Some(out.peak_torque.map_or(torque, |p| p.max(torque)));
-                    }
+                Watch::TorqueExtremum if *flags.broken_away => {
+                    let torque = train.torque(modes.1, &y).abs();
+                    out.peak_torque = Some(out.peak_torque.map_or(torque, |p| p.max(torque)));
                 }
                 Watch::Threshold(_) => {
                     let kind = if rising { EventKind::BreakAway } else { EventKind::Stick };

@@ -156,8 +156,11 @@ impl Drive {
     }
 }
 
+/// How a key's value reads from a spec.
+type Read = fn(&DriveSpec) -> Option<f64>;
+
 /// The keys of the motor model, and how each reads from a spec.
-const MOTOR_KEYS: [(&str, fn(&DriveSpec) -> Option<f64>); 4] = [
+const MOTOR_KEYS: [(&str, Read); 4] = [
     ("inertia", |d| d.inertia),
     ("kp", |d| d.kp),
     ("ki", |d| d.ki),

@@ -297,7 +297,12 @@ fn bisect(f: impl Fn(f64) -> f64, h: f64) -> f64 {
 pub fn simulate(design: &Design, h: f64, duration: f64, sample_step: Option<f64>) -> Reference {
     let plant = Plant::of(design);
     let lugre = matches!(plant.law, Law::Lugre { .. });
-    let mut modes = (if lugre { Load::Smooth } else { Load::Stuck }, Torque::Free);
+    // At rest the demand is k_p u: a torque limit below it holds from the first instant.
+    let start_torque = match plant.limit {
+        Some(limit) if plant.demand(&[0.0; 6]) > limit => Torque::Held(1.0),
+        _ => Torque::Free,
+    };
+    let mut modes = (if lugre { Load::Smooth } else { Load::Stuck }, start_torque);
     let mut out = Reference::default();
     let mut y: Y = [0.0; 6];
     // Time is the phase's start plus whole steps: summing h millions of times drifts.
