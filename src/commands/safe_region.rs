@@ -98,11 +98,8 @@ pub fn safe_region(
             places.0,
             names.0,
             "missing",
-            format!(
-                "a parameter to map ({} PATH): the universal chart ζ*(β) holds for the ideal drive only; map a motor \
-                 drive over its parameters, e.g. {} drive.kp {} drive.ki",
-                flags.0, flags.0, flags.1
-            ),
+            "a parameter to map: the universal chart ζ*(β) holds for the ideal drive only; map a motor drive over \
+             its parameters, e.g. drive.kp and drive.ki",
         )
         .into()),
         (None, None) => {
