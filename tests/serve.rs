@@ -821,6 +821,7 @@ fn a_request_beyond_the_workers_is_busy_at_once() {
     let server = Server::start(&["--workers", "1", "--timeout", "2"]);
     let port = server.port;
     let (endpoint, slow) = slow_requests().remove(0);
+    let started = Instant::now();
     let slow_request = std::thread::spawn(move || http(port, "POST", endpoint, slow.as_bytes()));
     let fast = problem_json("seed-sample.toml").to_string();
     // Once the slow request holds the worker (the server computes), every other
@@ -839,7 +840,16 @@ fn a_request_beyond_the_workers_is_busy_at_once() {
             busy += 1;
         } else {
             assert_eq!(status, 200, "{answer}");
-            assert_eq!(busy, 0, "answered after a busy answer while the slow request ran");
+            if busy > 0 {
+                // The worker is free only once the slow computation's 2 s limit has stopped it;
+                // its own reply may still be on its way (a loaded machine delays it).
+                assert!(
+                    started.elapsed() >= Duration::from_secs(2),
+                    "answered after a busy answer {:?} into the slow request's 2 s",
+                    started.elapsed()
+                );
+                break;
+            }
         }
         // What needs no worker is answered.
         assert_eq!(server.get("/api/problem").0, 200);
