@@ -43,7 +43,7 @@
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod};
 
 use crate::engine::metrics::{DriveMetrics, Metrics};
-use crate::engine::numerical::{self, Event, EventKind, Run, Tolerances};
+use crate::engine::numerical::{self, locate, solver_error, Event, EventKind, Run, Tolerances};
 use crate::engine::trajectory::{Mode, MotorState, State};
 use crate::error::{Error, InputError};
 use crate::model::design::{DamperPlacement, Design};
@@ -329,10 +329,6 @@ enum Sticking {
     Never,
 }
 
-fn solver_error(e: impl std::fmt::Display) -> Error {
-    Error::Numerical(format!("the ODE solver failed: {e}"))
-}
-
 /// A drive train's run until `duration`, sampled every `step` if given.
 pub fn run(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -> Result<TrainRun, Error> {
     let train = Train::of(design).ok_or_else(|| Error::Internal("a drive-train run needs a motor".into()))?;
@@ -504,19 +500,10 @@ struct Grid {
 impl Grid {
     /// The grid times in `(…, to]` (or `(…, to)` unless `inclusive`) not yet taken.
     fn take(&mut self, to: f64, inclusive: bool) -> Vec<f64> {
-        let Some(step) = self.step else {
-            return Vec::new();
-        };
-        let mut out = Vec::new();
-        loop {
-            let t = self.next as f64 * step;
-            if t > to || (!inclusive && t == to) {
-                break;
-            }
-            out.push(t);
-            self.next += 1;
+        match self.step {
+            Some(step) => numerical::grid_times(&mut self.next, step, to, inclusive),
+            None => Vec::new(),
         }
-        out
     }
 }
 
@@ -823,22 +810,6 @@ fn next_phase(
         _ => (load, torque),
     };
     Phase { t, y, modes }
-}
-
-/// The root of `g` on `[lo, hi]` where `g(lo)` and `g(hi)` differ in sign
-/// (judged again on the dense output), by Brent's method.
-fn locate(g: impl Fn(f64) -> Result<f64, Error>, lo: f64, hi: f64) -> Result<Option<f64>, Error> {
-    let (a, b) = (g(lo)?, g(hi)?);
-    if b == 0.0 {
-        return Ok(Some(hi));
-    }
-    if a == 0.0 {
-        return Ok(Some(lo));
-    }
-    if (a > 0.0) == (b > 0.0) {
-        return Ok(None);
-    }
-    crate::numerics::roots::brent_root(g, lo, hi).map(Some)
 }
 
 /// The damping ratio of the least-damped mode of a drive train's steady

@@ -334,7 +334,7 @@ impl Plant {
     }
 }
 
-fn solver_error(e: impl std::fmt::Display) -> Error {
+pub(crate) fn solver_error(e: impl std::fmt::Display) -> Error {
     Error::Numerical(format!("the ODE solver failed: {e}"))
 }
 
@@ -343,7 +343,7 @@ fn solver_error(e: impl std::fmt::Display) -> Error {
 /// are found here rather than by the solver's own root finding, which can
 /// panic at extreme parameters (an unwrap on an interpolation outside the
 /// step, seen at a drive velocity of 920 m/s).
-fn locate(g: impl Fn(f64) -> Result<f64, Error>, lo: f64, hi: f64) -> Result<Option<f64>, Error> {
+pub(crate) fn locate(g: impl Fn(f64) -> Result<f64, Error>, lo: f64, hi: f64) -> Result<Option<f64>, Error> {
     // The step's ends were judged on the solver's states; judge them again on
     // the dense output, which can differ by rounding where g is ~0 (steady
     // sliding over a long BDF step): no sign change there is no event.
@@ -371,7 +371,7 @@ fn min_timestep(mass_over_stiffness: f64) -> f64 {
 }
 
 /// Samples every `step` on `(from, to]`, advancing `next` (a grid index).
-fn grid_times(next: &mut u64, step: f64, to: f64, inclusive: bool) -> Vec<f64> {
+pub(crate) fn grid_times(next: &mut u64, step: f64, to: f64, inclusive: bool) -> Vec<f64> {
     let mut out = Vec::new();
     loop {
         let t = *next as f64 * step;
