@@ -525,3 +525,49 @@ fn the_feed_drive_sticks_at_a_slow_feed_and_slides_at_a_fast_one() {
     let fast = default_metrics(common::run::load("feed-drive.toml", &["system.drive_velocity=0.005"]).design());
     assert!(!fast.stick_slip, "{fast:?}");
 }
+
+/// Half the motor speed's swing over the reference's last stick-slip cycle,
+/// from its samples every `sample_step` (the sampled maximum and minimum fall
+/// short of the true ones by at most `|ω̈_m| h²/8`).
+fn reference_motor_swing(design: &Design, h: f64, duration: f64, sample_step: f64) -> f64 {
+    let run = reference::simulate(design, h, duration, Some(sample_step));
+    let (sticking, slip) = run.last_cycle(design.drive_velocity()).expect("a steady cycle");
+    let end = *run.sticks.last().expect("a stick");
+    let cycle = run
+        .samples
+        .iter()
+        .filter(|s| s.t >= end - sticking - slip && s.t <= end);
+    let (low, high) = cycle.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
+        (lo.min(s.y[1]), hi.max(s.y[1]))
+    });
+    0.5 * (high - low)
+}
+
+#[test]
+fn the_motor_speed_amplitude_is_the_half_swing_over_the_steady_cycle() {
+    // The drill string's top drive swings slowly with a ripple on it: the last
+    // two extrema alone (a ripple's) once gave 3e-8 rad/s for a 0.016 rad/s swing.
+    let drill = common::run::load("drill-string.toml", &[]);
+    let sample = design(
+        system(1.0, 2.0, 0.141, 0.1, DamperPlacement::Drive),
+        FrictionSpec {
+            model: Some(FrictionModel::Stiction),
+            kinetic_force: Some(0.981),
+            static_force: Some(1.4715),
+            ..Default::default()
+        },
+        motor(0.5, 6.0, 20.0, None),
+    );
+    for (name, design, h, duration) in [
+        ("drill string", drill.design(), 2e-3, 166.0),
+        ("soft loop", &sample, 1e-3, 80.0),
+    ] {
+        let m = default_metrics(design);
+        let engine = m.drive.unwrap().motor_speed_amplitude.unwrap();
+        let reference = reference_motor_swing(design, h, duration, h);
+        assert!(
+            (engine - reference).abs() < 1e-5 * engine.max(design.drive_velocity() * 1e-3),
+            "{name}: engine {engine}, reference {reference}"
+        );
+    }
+}

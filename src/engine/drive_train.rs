@@ -193,12 +193,10 @@ impl Train {
     }
 
     /// The rate of the motor torque `τ̇` (0 at the limit).
-    fn torque_rate(&self, modes: (Load, Torque), y: &[f64]) -> f64 {
+    fn torque_rate(&self, modes: (Load, Torque), y: &[f64], dy: &[f64]) -> f64 {
         if modes.1 != Torque::Free {
             return 0.0;
         }
-        let mut dy = [0.0; STATES];
-        self.rates(modes, y, &mut dy);
         -self.motor.kp * dy[1] + self.motor.ki * (self.u - y[1])
     }
 
@@ -263,8 +261,12 @@ impl Watch {
 }
 
 /// The events of modes `(load, torque)`.
+/// Most watches of one phase: a stuck load's two break-aways, the motor's
+/// extremum and a free torque's two limits and its extremum.
+const MAX_WATCHES: usize = 6;
+
 fn watches(train: &Train, (load, torque): (Load, Torque)) -> Vec<Watch> {
-    let mut list = Vec::with_capacity(8);
+    let mut list = Vec::with_capacity(MAX_WATCHES);
     match load {
         Load::Stuck => list.extend([Watch::BreakAway(1.0), Watch::BreakAway(-1.0)]),
         Load::Slip(sign) => list.extend([Watch::Stick(sign), Watch::LoadExtremum]),
@@ -289,20 +291,20 @@ impl Train {
     /// through 0 from below; an extremum wherever it changes sign.
     fn watch(&self, watch: Watch, modes: (Load, Torque), y: &[f64]) -> f64 {
         let mut dy = [0.0; STATES];
+        self.rates(modes, y, &mut dy);
+        self.watch_with_rates(watch, modes, y, &dy)
+    }
+
+    /// [`Train::watch`] with the rates `dy` at `y` given (one evaluation for every watch of a state).
+    fn watch_with_rates(&self, watch: Watch, modes: (Load, Torque), y: &[f64], dy: &[f64]) -> f64 {
         match watch {
             Watch::BreakAway(sign) => sign * self.shaft(y) - self.friction.static_force(),
             Watch::Stick(sign) => -sign * y[4],
             Watch::Saturate(sign) => sign * self.demand(y) - self.motor.torque_limit.unwrap_or(f64::INFINITY),
             Watch::Release(sign) => self.motor.torque_limit.unwrap_or(f64::INFINITY) - sign * self.demand(y),
-            Watch::LoadExtremum => {
-                self.rates(modes, y, &mut dy);
-                dy[4]
-            }
-            Watch::MotorExtremum => {
-                self.rates(modes, y, &mut dy);
-                dy[1]
-            }
-            Watch::TorqueExtremum => self.torque_rate(modes, y),
+            Watch::LoadExtremum => dy[4],
+            Watch::MotorExtremum => dy[1],
+            Watch::TorqueExtremum => self.torque_rate(modes, y, dy),
             Watch::Threshold(threshold) => y[4].abs() - threshold,
         }
     }
@@ -318,6 +320,9 @@ pub struct TrainRun {
     pub peak_torque: Option<f64>,
     /// The least load velocity after its first velocity peak (m/s), for the margin.
     pub least_velocity_after_peak: Option<f64>,
+    /// The phase the first break-away from a stuck load starts: the margin's
+    /// continuation shares the run until then.
+    first_slip: Option<Phase>,
 }
 
 /// How a run treats the load after its first break-away.
@@ -335,7 +340,7 @@ pub fn run(design: &Design, duration: f64, tol: Tolerances, step: Option<f64>) -
     cancel::check()?;
     numerical::check_resolution(design)?;
     check_motor_resolution(design)?;
-    simulate(&train, duration, tol, step, Sticking::True)
+    simulate(&train, duration, tol, step, Sticking::True, None)
 }
 
 /// The velocity margin of a drive train (defined in the module docs).
@@ -344,8 +349,13 @@ pub fn velocity_margin(design: &Design, tol: Tolerances) -> Result<f64, Error> {
     cancel::check()?;
     numerical::check_resolution(design)?;
     check_motor_resolution(design)?;
-    let horizon = default_duration(design);
-    let forward = simulate(&train, horizon, tol, None, Sticking::Never)?;
+    forward_margin(&train, design, tol, None)
+}
+
+/// The margin's continuation from rest, or from the first break-away `from`
+/// of the run with true sticking (the same motion until then).
+fn forward_margin(train: &Train, design: &Design, tol: Tolerances, from: Option<Phase>) -> Result<f64, Error> {
+    let forward = simulate(train, default_duration(design), tol, None, Sticking::Never, from)?;
     Ok(forward.least_velocity_after_peak.map_or(1.0, |v| v / train.u))
 }
 
@@ -402,24 +412,41 @@ pub fn check_motor_resolution(design: &Design) -> Result<(), InputError> {
 pub fn metrics(design: &Design, duration: f64, tol: Tolerances) -> Result<Metrics, Error> {
     let train = Train::of(design).ok_or_else(|| Error::Internal("drive-train metrics need a motor".into()))?;
     let traced = run(design, duration, tol, None)?;
-    let margin = velocity_margin(design, tol)?;
+    // A run that breaks away from a stuck load shares its opening with the margin's.
+    let margin = match traced.first_slip {
+        Some(first_slip) => forward_margin(&train, design, tol, Some(first_slip))?,
+        None => velocity_margin(design, tol)?,
+    };
     let mut metrics = numerical::metrics_of(&traced.run, duration, train.u, margin)?;
     let mode_damping = train_mode_damping(&train);
     if mode_damping <= 0.0 && metrics.steady_sliding == Some(true) {
         // A linearly unstable slide is not where the motion settles.
         metrics.steady_sliding = Some(false);
     }
-    let motor_extrema: Vec<f64> = traced
-        .run
-        .events
-        .iter()
-        .filter(|e| matches!(e.kind, EventKind::MotorPeak | EventKind::MotorTrough))
-        .map(|e| e.v)
-        .collect();
-    let motor_speed_amplitude = match motor_extrema.as_slice() {
-        [.., a, b] => Some(0.5 * (a - b).abs()),
-        _ if metrics.steady_sliding == Some(true) => Some(0.0),
-        _ => None,
+    let events = &traced.run.events;
+    let motor_extrema = |from: f64, to: f64| {
+        events
+            .iter()
+            .filter(move |e| e.t > from && e.t <= to && matches!(e.kind, EventKind::MotorPeak | EventKind::MotorTrough))
+            .map(|e| e.v)
+    };
+    // Over the steady cycle the motor speed swings through several extrema of
+    // different sizes (a fast ripple on the slow swing): take them all.
+    let last_stick = events.iter().rev().find(|e| e.kind == EventKind::Stick).map(|e| e.t);
+    let motor_speed_amplitude = match (metrics.period, last_stick) {
+        (Some(period), Some(stick)) => {
+            let (low, high) = motor_extrema(stick - period, stick)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+            (high >= low).then(|| 0.5 * (high - low))
+        }
+        _ => match motor_extrema(f64::NEG_INFINITY, f64::INFINITY)
+            .collect::<Vec<f64>>()
+            .as_slice()
+        {
+            [.., a, b] => Some(0.5 * (a - b).abs()),
+            _ if metrics.steady_sliding == Some(true) => Some(0.0),
+            _ => None,
+        },
     };
     metrics.drive = Some(DriveMetrics {
         severity: metrics.velocity_amplitude.map(|a| a / train.u),
@@ -431,18 +458,22 @@ pub fn metrics(design: &Design, duration: f64, tol: Tolerances) -> Result<Metric
 }
 
 /// The state of the run at the start of a phase.
+#[derive(Debug, Clone, Copy)]
 struct Phase {
     t: f64,
     y: [f64; STATES],
     modes: (Load, Torque),
 }
 
+/// Simulate from rest, or (`from`) from the first break-away of a run with
+/// true sticking, whose opening a run that never sticks again shares.
 fn simulate(
     train: &Train,
     duration: f64,
     tol: Tolerances,
     step: Option<f64>,
     sticking: Sticking,
+    from: Option<Phase>,
 ) -> Result<TrainRun, Error> {
     let lugre = matches!(train.friction.law(), FrictionLaw::Lugre { .. });
     let initial_load = if lugre && sticking == Sticking::True {
@@ -455,14 +486,31 @@ fn simulate(
         Some(limit) if train.motor.kp * train.u > limit => Torque::Limited(1.0),
         _ => Torque::Free,
     };
-    let mut phase = Phase {
-        t: 0.0,
-        y: [0.0; STATES],
-        modes: (initial_load, start_torque),
-    };
     let mut out = TrainRun::default();
+    let mut phase = match from {
+        Some(first_slip) => {
+            let moving = match sticking {
+                Sticking::True => first_slip.modes.0,
+                Sticking::Never => Load::Forward,
+            };
+            out.run.events.push(Event {
+                t: first_slip.t,
+                kind: EventKind::BreakAway,
+                v: 0.0,
+            });
+            Phase {
+                modes: (moving, first_slip.modes.1),
+                ..first_slip
+            }
+        }
+        None => Phase {
+            t: 0.0,
+            y: [0.0; STATES],
+            modes: (initial_load, start_torque),
+        },
+    };
     let mut grid = Grid { step, next: 0 };
-    let mut broken_away = false;
+    let mut broken_away = from.is_some();
     let mut peak_seen = false;
     let mut last_extremum = None;
     // Each phase is one smooth system; a switch starts the next.
@@ -562,13 +610,17 @@ fn integrate_phase(
     macro_rules! with_solver {
         ($solver:expr) => {{
             let solver = std::cell::RefCell::new($solver);
-            let mut advance = || -> Result<f64, Error> {
+            // The dense output is read into one buffer: a run reads it several times a step.
+            let buffer = std::cell::RefCell::new(solver.borrow().state().y.clone());
+            let mut advance = || -> Result<(f64, [f64; STATES]), Error> {
                 let mut s = solver.borrow_mut();
                 s.step().map_err(solver_error)?;
-                Ok(s.state().t)
+                let state = s.state();
+                Ok((state.t, std::array::from_fn(|i| state.y[i])))
             };
             let at = |t: f64| -> Result<[f64; STATES], Error> {
-                let y = solver.borrow().interpolate(t).map_err(solver_error)?;
+                let mut y = buffer.borrow_mut();
+                solver.borrow().interpolate_inplace(t, &mut y).map_err(solver_error)?;
                 Ok(std::array::from_fn(|i| y[i]))
             };
             step_phase(&mut advance, &at, train, phase, duration, out, grid, flags)
@@ -618,10 +670,10 @@ fn integrate_phase(
 }
 
 /// Step through one phase (see [`integrate_phase`]): `advance` takes a
-/// solver step and returns its time, `state` reads the dense output.
+/// solver step and returns its time and state, `state` reads the dense output.
 #[allow(clippy::too_many_arguments)]
 fn step_phase(
-    advance: &mut dyn FnMut() -> Result<f64, Error>,
+    advance: &mut dyn FnMut() -> Result<(f64, [f64; STATES]), Error>,
     state: &dyn Fn(f64) -> Result<[f64; STATES], Error>,
     train: &Train,
     phase: &Phase,
@@ -633,17 +685,25 @@ fn step_phase(
     let modes = phase.modes;
     let list = watches(train, modes);
     let value = |w: Watch, y: &[f64]| train.watch(w, modes, y);
-    let mut previous: Vec<f64> = list.iter().map(|&w| value(w, &phase.y)).collect();
+    let values = |y: &[f64]| -> [f64; MAX_WATCHES] {
+        let mut dy = [0.0; STATES];
+        train.rates(modes, y, &mut dy);
+        let mut out = [0.0; MAX_WATCHES];
+        out.iter_mut()
+            .zip(&list)
+            .for_each(|(o, &w)| *o = train.watch_with_rates(w, modes, y, &dy));
+        out
+    };
+    let mut previous = values(&phase.y);
     let mut t_before = phase.t;
     // Every phase starts at an event instant (or t = 0), which is a sample.
     if grid.step.is_some() {
         out.run.samples.push(sample_of(train, modes, phase.t, &phase.y));
     }
     loop {
-        let t_now = advance()?;
+        let (t_now, y_now) = advance()?;
         out.run.count_step(t_now, duration)?;
-        let y_now = state(t_now)?;
-        let now: Vec<f64> = list.iter().map(|&w| value(w, &y_now)).collect();
+        let now = values(&y_now);
         // The earliest switch in the step.
         let mut switch: Option<(f64, Watch)> = None;
         let mut found: Vec<(f64, Watch, f64)> = Vec::new();
@@ -738,7 +798,7 @@ fn step_phase(
         }
         // The state at the step's end (or the switch, or the run's end) counts for
         // the largest velocity, the least velocity after the peak and the torque.
-        let y_end = state(until)?;
+        let y_end = if until == t_now { y_now } else { state(until)? };
         out.run.max_velocity = out.run.max_velocity.max(y_end[4]);
         if *flags.peak_seen {
             out.least_velocity_after_peak = Some(out.least_velocity_after_peak.map_or(y_end[4], |v| v.min(y_end[4])));
@@ -778,6 +838,13 @@ fn next_phase(
 ) -> Phase {
     let modes = match w {
         Watch::BreakAway(sign) => {
+            if !*flags.broken_away {
+                out.first_slip = Some(Phase {
+                    t,
+                    y,
+                    modes: (Load::Slip(sign), torque),
+                });
+            }
             *flags.broken_away = true;
             out.run.events.push(Event {
                 t,

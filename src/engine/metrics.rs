@@ -23,7 +23,7 @@
 //! | metric | unit | definition |
 //! |---|---|---|
 //! | `severity` | – | the stick-slip severity `(max v − min v)/(2u)` over the last swing: `velocity_amplitude / u` |
-//! | `motor_speed_amplitude` | m/s | half the swing of the motor speed between the run's last two motor-speed extrema |
+//! | `motor_speed_amplitude` | m/s | half the motor speed's swing `(max ω_m − min ω_m)/2` over the steady cycle; without stick-slip, between the run's last two motor-speed extrema |
 //! | `peak_motor_torque` | N | the largest motor torque `|τ|` after the first break-away |
 //! | `sliding_mode_damping` | – | the damping ratio of the least-damped mode of the linearised steady slide |
 //!
@@ -114,8 +114,10 @@ pub struct DriveMetrics {
     /// engineers report it: `velocity_amplitude / u`, over the same extrema;
     /// `None` where the amplitude is.
     pub severity: Option<f64>,
-    /// Half the swing of the motor speed between the run's last two motor-speed
-    /// extrema (m/s); 0 for a motion that settles without one; `None` when the run was too short.
+    /// Half the motor speed's swing `(max ω_m − min ω_m)/2` over the steady
+    /// stick-slip cycle (m/s), or without stick-slip between the run's last two
+    /// motor-speed extrema; 0 for a motion that settles without one; `None`
+    /// when the run was too short.
     pub motor_speed_amplitude: Option<f64>,
     /// The largest motor torque `|τ|` after the first break-away (N): what the
     /// actuator must deliver in the stick-slip cycle (the start-up, whose

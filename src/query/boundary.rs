@@ -86,21 +86,26 @@ pub fn trace(scenario: &Scenario, (x, xs): (Field, &[f64]), (y, ys): (Field, &[f
     };
     let (nx, ny) = (xs.len(), ys.len());
     // Index of each crossing point, per edge.
-    let mut points: Vec<(f64, f64)> = Vec::new();
+    let mut edges: Vec<Edge> = Vec::new();
     let mut along_x = vec![vec![None; ny]; nx];
     let mut along_y = vec![vec![None; ny]; nx];
     for i in 0..nx {
         for j in 0..ny {
             if i + 1 < nx && changes((i, j), (i + 1, j)) {
-                along_x[i][j] = Some(points.len());
-                points.push(crossing(Edge::AlongX(i, j)));
+                along_x[i][j] = Some(edges.len());
+                edges.push(Edge::AlongX(i, j));
             }
             if j + 1 < ny && changes((i, j), (i, j + 1)) {
-                along_y[i][j] = Some(points.len());
-                points.push(crossing(Edge::AlongY(i, j)));
+                along_y[i][j] = Some(edges.len());
+                edges.push(Edge::AlongY(i, j));
             }
         }
     }
+    // Each crossing is a root search of its own: on rayon's workers too.
+    let points: Vec<(f64, f64)> = edges
+        .par_iter()
+        .map(crate::numerics::cancel::carried(|e: &Edge| crossing(*e)))
+        .collect();
     // Join the crossings within each cell (at most two segments a cell).
     let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); points.len()];
     let mut join = |a: usize, b: usize| {
