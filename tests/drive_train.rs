@@ -571,3 +571,48 @@ fn the_motor_speed_amplitude_is_the_half_swing_over_the_steady_cycle() {
         );
     }
 }
+
+#[test]
+fn a_slip_that_rises_above_the_drive_speed_twice_is_one_slip() {
+    // A soft speed loop's swing rides on the table's slip: two velocity peaks
+    // above u in one slip once paired into a "cycle" of no length (period 0,
+    // sticking time −0.098 s).
+    let problem = common::run::load("feed-drive.toml", &["drive.kp=1e4", "drive.ki=1e6"]);
+    let design = problem.design();
+    let m = default_metrics(design);
+    let duration = drive_train::default_duration(design);
+    let run = reference::simulate(design, 1e-5, duration, None);
+    let (sticking, slip) = run.last_cycle(design.drive_velocity()).expect("a steady cycle");
+    let peaks_in_a_slip = run.peaks.iter().filter(|p| p.1 > design.drive_velocity()).count() > run.breakaways.len();
+    assert!(
+        peaks_in_a_slip,
+        "the case has a slip with two peaks above u: {:?}",
+        run.peaks
+    );
+    assert!(sticking > 0.0 && slip > 0.0, "reference: {sticking}, {slip}");
+    let (engine_sticking, engine_slip) = (m.sticking_time.unwrap(), m.slip_time.unwrap());
+    assert!(
+        (engine_sticking - sticking).abs() < 1e-6 && (engine_slip - slip).abs() < 1e-6,
+        "engine {engine_sticking} + {engine_slip}, reference {sticking} + {slip}"
+    );
+}
+
+#[test]
+fn the_margin_of_a_slide_that_is_not_stable_ends_on_its_limit_cycle_as_the_whole_horizon_says() {
+    // The feed drive at a slow feed: its steady slide is unstable (negative mode
+    // damping), the forward continuation settles into a limit cycle, and the
+    // margin's run stops there; the reference runs the whole horizon.
+    for sets in [&[][..], &["drive.kp=1e5"][..], &["system.damping_ratio=0.3"][..]] {
+        let problem = common::run::load("feed-drive.toml", sets);
+        let design = problem.design();
+        assert!(drive_train::mode_damping(design).unwrap() < 0.0, "{sets:?}");
+        let margin = drive_train::velocity_margin(design, TIGHT).unwrap();
+        let u = design.drive_velocity();
+        let least = reference::forward_least_velocity(design, 1e-5, drive_train::default_duration(design));
+        assert!(
+            (margin - least / u).abs() < 1e-6 * (1.0 - margin),
+            "{sets:?}: engine {margin}, reference {}",
+            least / u
+        );
+    }
+}

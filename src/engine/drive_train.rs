@@ -25,9 +25,11 @@
 //! **Velocity margin** of a drive train ([`velocity_margin`]): the motion from
 //! rest until its first break-away, then continued with forward friction as
 //! if the load could not stick again (LuGre on its steady-state curve), for
-//! the design's default duration or until its oscillation has decayed (a
+//! the design's default duration or until its oscillation has settled: a
 //! swing between consecutive velocity extrema below [`SETTLED_SWING`] of the
-//! deepest dip so far): `M = v_min / u`, `v_min` the least load velocity
+//! deepest dip so far (a decaying oscillation), or troughs whose differences
+//! shrink geometrically with a tail below [`LIMIT_CYCLE_TAIL`] of it (a slide
+//! that is not stable settling into a limit cycle): `M = v_min / u`, `v_min` the least load velocity
 //! after its first velocity peak. `M > 0` exactly when the load
 //! never stops again after its first break-away within that time, the same
 //! definition as the ideal drive's, whose free oscillation has its least
@@ -513,6 +515,7 @@ fn simulate(
     let mut broken_away = from.is_some();
     let mut peak_seen = false;
     let mut last_extremum = None;
+    let mut troughs = [None; 2];
     // Each phase is one smooth system; a switch starts the next.
     while phase.t < duration {
         let end = integrate_phase(
@@ -526,6 +529,7 @@ fn simulate(
                 broken_away: &mut broken_away,
                 peak_seen: &mut peak_seen,
                 last_extremum: &mut last_extremum,
+                troughs: &mut troughs,
                 steady_speed: train.steady_speed(),
                 sticking,
             },
@@ -561,6 +565,8 @@ struct PhaseFlags<'a> {
     peak_seen: &'a mut bool,
     /// The load's latest velocity extremum after the first peak (m/s).
     last_extremum: &'a mut Option<f64>,
+    /// The load's last two velocity troughs after the first peak, older first (m/s).
+    troughs: &'a mut [Option<f64>; 2],
     /// The load's speed of steady sliding (m/s).
     steady_speed: f64,
     sticking: Sticking,
@@ -571,6 +577,25 @@ struct PhaseFlags<'a> {
 /// deepest dip `w − v_min` so far: a decaying oscillation cannot dip that
 /// low again.
 pub const SETTLED_SWING: f64 = 1e-3;
+
+/// The margin's continuation also ends once its troughs converge (to a limit
+/// cycle) so that no later trough can lie deeper than this fraction of the
+/// dip below the last: the margin's own error then, so far below
+/// [`SETTLED_SWING`], whose decaying swing has passed its deepest trough.
+pub const LIMIT_CYCLE_TAIL: f64 = 1e-7;
+
+/// Whether the troughs `older`, `last`, `newest` of the margin's continuation
+/// have converged so that no later trough lies deeper than
+/// `LIMIT_CYCLE_TAIL · dip` below the newest: their differences shrink by a
+/// ratio `r < 1` and the geometric tail `|Δ| r/(1 − r)` is that small.
+fn troughs_settled(older: f64, last: f64, newest: f64, dip: f64) -> bool {
+    let (earlier, latest) = ((last - older).abs(), (newest - last).abs());
+    if latest == 0.0 {
+        return true;
+    }
+    let ratio = latest / earlier;
+    ratio < 1.0 && latest * ratio / (1.0 - ratio) < LIMIT_CYCLE_TAIL * dip
+}
 
 /// The sample of state `y` at time `t` in modes `modes`.
 fn sample_of(train: &Train, modes: (Load, Torque), t: f64, y: &[f64]) -> State {
@@ -764,11 +789,22 @@ fn step_phase(
                     if *flags.peak_seen {
                         if let (Some(last), Some(least)) = (*flags.last_extremum, out.least_velocity_after_peak) {
                             let dip = flags.steady_speed - least.min(y[4]);
-                            if flags.sticking == Sticking::Never && (y[4] - last).abs() < SETTLED_SWING * dip {
+                            let swing_gone = (y[4] - last).abs() < SETTLED_SWING * dip;
+                            // A slide that is not stable settles into a limit cycle instead: its troughs repeat.
+                            let troughs_repeat = match (kind, *flags.troughs) {
+                                (EventKind::Trough, [Some(older), Some(last)]) => {
+                                    troughs_settled(older, last, y[4], dip)
+                                }
+                                _ => false,
+                            };
+                            if flags.sticking == Sticking::Never && (swing_gone || troughs_repeat) {
                                 settled = true;
                             }
                         }
                         *flags.last_extremum = Some(y[4]);
+                        if kind == EventKind::Trough {
+                            *flags.troughs = [flags.troughs[1], Some(y[4])];
+                        }
                     }
                 }
                 Watch::MotorExtremum => {
@@ -956,4 +992,23 @@ fn train_mode_damping(train: &Train) -> f64 {
             }
         })
         .fold(1.0, f64::min)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::troughs_settled;
+
+    #[test]
+    fn troughs_settle_when_their_geometric_tail_is_below_the_limit() {
+        // Converging by halves towards −1 with a dip of 2: the tail equals the last difference.
+        assert!(!troughs_settled(-1.5, -1.25, -1.125, 2.0));
+        assert!(troughs_settled(-1.0 - 2e-7, -1.0 - 1e-7, -1.0 - 5e-8, 2.0));
+        assert!(!troughs_settled(-1.0 - 2e-6, -1.0 - 1e-6, -1.0 - 5e-7, 2.0));
+        // Growing towards a limit cycle: not yet.
+        assert!(!troughs_settled(-0.1, -0.2, -0.4, 0.4));
+        // Differences that shrink slowly leave a long tail.
+        assert!(!troughs_settled(-1.0, -1.0 - 1e-7, -1.0 - 1.99e-7, 2.0));
+        // A cycle that repeats exactly.
+        assert!(troughs_settled(-1.0, -1.0, -1.0, 2.0));
+    }
 }

@@ -1083,13 +1083,16 @@ pub fn metrics_of(run: &Run, duration: f64, drive_velocity: f64, margin: f64) ->
         ))
     };
     // (break-away, stick) of each slip; the stick is None past the end of the run.
-    let slips: Vec<(f64, Option<f64>)> = slip_peaks
+    let mut slips: Vec<(f64, Option<f64>)> = slip_peaks
         .iter()
         .filter_map(|&p| {
             let b = breaks.iter().copied().rfind(|&b| b < p)?;
             Some((b, sticks.iter().copied().find(|&s| s > p)))
         })
         .collect();
+    // A slip whose velocity rises above u more than once (a soft speed loop's
+    // swing on the slip's) is one slip, not a cycle of no length.
+    slips.dedup();
     let freezing_time = match slips.first() {
         Some(&(b, _)) => b,
         None => *breaks.first().ok_or_else(never)?,

@@ -92,7 +92,13 @@ impl Reference {
                 let b = self.breakaways.iter().copied().rfind(|&b| b < p)?;
                 Some((b, self.sticks.iter().copied().find(|&s| s > p)))
             })
-            .collect()
+            .fold(Vec::new(), |mut slips, slip| {
+                // Several peaks above u in one slip make one slip.
+                if slips.last() != Some(&slip) {
+                    slips.push(slip);
+                }
+                slips
+            })
     }
 
     /// The first break-away of a slip (s).
@@ -439,4 +445,53 @@ pub fn disturbed_slide(design: &Design, disturbance: f64, h: f64, duration: f64,
         }
     }
     out
+}
+
+/// The velocity margin's continuation (stiction or Stribeck, no torque limit):
+/// from rest until the first break-away, then sliding forward for ever as if
+/// the load could not stick; the least load velocity after its first velocity
+/// peak, within `duration`. Fixed steps `h`, the break-away and the extrema
+/// bisected.
+pub fn forward_least_velocity(design: &Design, h: f64, duration: f64) -> f64 {
+    let plant = Plant::of(design);
+    assert!(plant.limit.is_none() && !matches!(plant.law, Law::Lugre { .. }));
+    let mut modes = (Load::Stuck, Torque::Free);
+    let (mut y, mut t): (Y, f64) = ([0.0; 6], 0.0);
+    let (mut epoch, mut steps) = (0.0f64, 0u64);
+    let mut out = Reference::default();
+    let mut least = f64::INFINITY;
+    while t < duration {
+        let end = (epoch + (steps + 1) as f64 * h).min(duration);
+        let step = end - t;
+        let y_end = plant.rk4(modes, &y, step);
+        if modes.0 == Load::Stuck {
+            let value = |s: Switch, y: &Y| plant.switch_value(s, y);
+            let away = [Switch::BreakAway(1.0), Switch::BreakAway(-1.0)]
+                .into_iter()
+                .find(|&s| value(s, &y) < 0.0 && value(s, &y_end) >= 0.0);
+            if let Some(s) = away {
+                let length = bisect(|d| value(s, &plant.rk4(modes, &y, d)), step);
+                y = plant.rk4(modes, &y, length);
+                t += length;
+                (epoch, steps) = (t, 0);
+                modes = (Load::Slip(1.0), Torque::Free);
+                continue;
+            }
+        } else {
+            // The troughs between the steps, and the steps' own velocities.
+            observe(&plant, modes, &y, step, t, &mut out);
+            if !out.peaks.is_empty() {
+                let acceleration = |state: &Y| plant.rates(modes, state)[4];
+                if acceleration(&y) < 0.0 && acceleration(&y_end) >= 0.0 {
+                    let d = bisect(|d| acceleration(&plant.rk4(modes, &y, d)), step);
+                    least = least.min(plant.rk4(modes, &y, d)[4]);
+                }
+                least = least.min(y_end[4]);
+            }
+        }
+        y = y_end;
+        t = end;
+        steps += 1;
+    }
+    least
 }
