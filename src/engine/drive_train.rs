@@ -541,6 +541,7 @@ fn sample_of(train: &Train, modes: (Load, Torque), t: f64, y: &[f64]) -> State {
         friction_force: train.friction_force(modes.0, y),
         mode,
         motor: Some(MotorState {
+            angle: y[0],
             speed: y[1],
             torque: train.torque(modes.1, y),
         }),

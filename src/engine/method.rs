@@ -5,7 +5,7 @@
 use crate::engine::drive_train;
 use crate::engine::exact::{Motion, StictionModel};
 use crate::engine::metrics::Metrics;
-use crate::engine::numerical::{self, Tolerances};
+use crate::engine::numerical::{self, Run, Tolerances};
 use crate::engine::trajectory::State;
 use crate::error::{Error, InputError};
 use crate::model::design::Design;
@@ -188,12 +188,19 @@ impl Method {
         positive(step, "simulation.output_step")?;
         match self.engine {
             Engine::Exact => Ok(Motion::of_stiction_forces(design).sample(duration, step)),
-            Engine::Numerical if !design.drive().is_ideal() => {
-                Ok(drive_train::run(design, duration, self.tolerances, Some(step))?
-                    .run
-                    .samples)
-            }
-            Engine::Numerical => Ok(numerical::run(design, duration, self.tolerances, Some(step))?.samples),
+            Engine::Numerical => Ok(self.numerical_run(design, duration, Some(step))?.samples),
+        }
+    }
+
+    /// The numerical run of `design` until `duration`, its events and its samples
+    /// (every `step` if given, with every event instant): the drive-train engine's
+    /// for a motor drive, the numerical engine's for the ideal one, whichever
+    /// engine this method names.
+    pub fn numerical_run(&self, design: &Design, duration: f64, step: Option<f64>) -> Result<Run, Error> {
+        if design.drive().is_ideal() {
+            numerical::run(design, duration, self.tolerances, step)
+        } else {
+            Ok(drive_train::run(design, duration, self.tolerances, step)?.run)
         }
     }
 

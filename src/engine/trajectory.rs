@@ -63,6 +63,8 @@ pub struct State {
 /// The motor of a drive train at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct MotorState {
+    /// Motor angle `θ_m` (m; rad in rotary units): the far end of the spring.
+    pub angle: f64,
     /// Motor speed `ω_m` (m/s; rad/s in rotary units).
     pub speed: f64,
     /// Motor torque `τ` (N; N·m in rotary units), after its limit.

@@ -3,7 +3,8 @@
 //! Three kinds of measurement (`problem::measurement`) are identified three ways:
 //! - a **time record** (`record`): least squares of the simulated signals against
 //!   the measured ones over the steady stick-slip cycle, whose phase in the record
-//!   is a fitted nuisance parameter (the time offset);
+//!   is a fitted nuisance parameter (the time offset), with the ideal drive or a
+//!   motor under speed control, whose gains and inertia may be fitted too;
 //! - a **friction curve** (`curve`): least squares of the model's steady friction
 //!   curve against the measured friction force at constant velocities;
 //! - a **summary** of the cycle (`summary`): two unknowns solved exactly from the
@@ -40,13 +41,13 @@ pub fn identify(spec: &ProblemSpec, base: &Path) -> Result<Identification, Error
     };
     let measurement = Measurement::read(measurement, base)?;
     let motor = spec.drive.model.unwrap_or_default() == crate::model::drive::DriveModel::Motor;
-    if motor && !matches!(measurement, Measurement::Curve(_)) {
-        // The record and summary fits simulate the ideal drive; a friction curve has no drive.
+    if motor && matches!(measurement, Measurement::Summary(_)) {
+        // The summary is solved on the exact engine, whose closed form is the ideal drive's.
         return Err(InputError::new(
             "drive.model",
             "\"motor\"",
-            "\"ideal\" (or no [drive]) for a time record or a cycle summary, which identify fits with the ideal \
-             drive; a friction curve is fitted whatever the drive",
+            "\"ideal\" (or no [drive]) for a cycle summary, which identify solves on the exact engine of the ideal \
+             drive; a time record is fitted with the motor, and a friction curve whatever the drive",
         )
         .into());
     }

@@ -32,7 +32,7 @@ pub struct Parameters {
     lower: Vec<f64>,
     upper: Vec<f64>,
     scale: Vec<f64>,
-    /// `[system]` and `[friction]` as a TOML table, where values are set.
+    /// `[system]`, `[friction]` and `[drive]` as a TOML table, where values are set.
     sections: toml::Table,
     /// The problem without `[measurement]` and `[identify]`.
     problem: ProblemSpec,
@@ -46,7 +46,7 @@ fn allowed_paths() -> String {
         .collect();
     paths.extend(FRICTION_KEYS.iter().map(|k| format!("friction.{k}")));
     format!(
-        "a numeric parameter of [system] or [friction]: one of {}",
+        "a numeric parameter of [system], [friction] or a motor's [drive]: one of {}",
         paths.join(", ")
     )
 }
@@ -96,10 +96,16 @@ impl Parameters {
                             format!("not fitted together with {partner}: they are one either-or pair"),
                         ));
                     }
-                    (
-                        f.value_in(&design, 0.0),
-                        if f == Field::StaticRatio { 1.0 } else { 0.0 },
-                    )
+                    let value = f.value_in(&design, 0.0);
+                    // Only a motor's fields are NaN: the ideal drive, or a limit not given.
+                    if value.is_nan() {
+                        return Err(InputError::new(
+                            path.clone(),
+                            "missing",
+                            "a starting value in [drive] with drive.model = \"motor\" (identify.fit lists it)",
+                        ));
+                    }
+                    (value, if f == Field::StaticRatio { 1.0 } else { 0.0 })
                 }
                 None => {
                     let key = path.strip_prefix("friction.").filter(|k| FRICTION_KEYS.contains(k));
@@ -231,11 +237,12 @@ impl Parameters {
         let mut problem = self.problem.clone();
         problem.system = design.system;
         problem.friction = design.friction;
+        problem.drive = design.drive;
         Ok(problem)
     }
 }
 
-/// `[system]` and `[friction]` of a problem as one TOML table.
+/// `[system]`, `[friction]` and `[drive]` of a problem as one TOML table.
 fn sections_of(problem: &ProblemSpec) -> Result<toml::Table, InputError> {
     let mut table = toml::Table::new();
     for (name, value) in [

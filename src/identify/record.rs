@@ -9,6 +9,12 @@
 //! - position `x = c + u t − s`, and drive position `y = c + u t`, with one
 //!   offset `c` (the sensors' common zero) solved in closed form at every
 //!   evaluation (variable projection);
+//! - with a motor drive the far end of the spring is the motor's angle `θ_m`:
+//!   `s = θ_m − x`, and the drive position is `c + u t + d` with the motor's lead
+//!   `d = θ_m − u t` (and the position that less `s`), carried in the template
+//!   beside `s`. The lead repeats each steady cycle, or drifts by the loop's steady
+//!   error without an integral term; a motor whose speed (and integrator) differ
+//!   between the cycle's two ends has not settled, and no record is matched there;
 //! - the model's time at a record time `t` is `t_b + ((t − θ) mod T)`, where
 //!   `t_b` is the model's first steady break-away and `T` its period: the time
 //!   offset `θ` (the record time of a break-away) is fitted with the parameters.
@@ -18,7 +24,8 @@
 //! their time, opening included, and there is no `θ`.
 //!
 //! The stretch over a cycle is sampled from the engine (the exact closed form for
-//! stiction, the numerical engine for Stribeck and LuGre) with every event
+//! stiction, the numerical engine for Stribeck and LuGre, the drive-train engine
+//! for a motor, through `engine::method::Method`) with every event
 //! instant as a node, and interpolated by cubic Hermite polynomials in `(s, ṡ)`,
 //! so no segment straddles a stick or a break-away.
 //!
@@ -36,7 +43,7 @@
 
 use crate::engine::exact::Motion;
 use crate::engine::method::{Engine, Method, SimulationSpec};
-use crate::engine::numerical::{self, EventKind};
+use crate::engine::numerical::EventKind;
 use crate::engine::trajectory::{Mode, Phase};
 use crate::error::{Error, InputError};
 use crate::identify::answer::{metrics_of, statistics, FitStatus, Identification, SignalResidual};
@@ -78,27 +85,50 @@ pub const MAX_SAMPLES: usize = 600_000;
 /// Most samples the time-offset scan evaluates.
 const SCAN_SAMPLES: usize = 1000;
 
-/// The stretch `s = y − x` of a simulated motion, sampled with every event as a node.
+/// Multiples of the engine's tolerance (`rtol` of the value, `atol` of its scale)
+/// by which a motor's speed and lead may differ between the two ends of the steady
+/// cycle: the error a run accumulates over its cycles, with the transient gone.
+const SETTLED_TOLERANCE: f64 = 1e3;
+
+/// The stretch `s = y − x` of a simulated motion and the motor's lead `d = y − u t`
+/// (zero for the ideal drive), sampled with every event as a node.
 #[derive(Debug, Clone)]
 struct Template {
     t: Vec<f64>,
     s: Vec<f64>,
     rate: Vec<f64>,
+    lead: Vec<f64>,
+    lead_rate: Vec<f64>,
+    /// How far the lead moves in one steady cycle: zero but for a motor without an
+    /// integral term, whose mean speed falls short of `u` by its steady error.
+    drift: f64,
     /// Model time of the first steady break-away (s).
     cycle_start: f64,
     /// Period of the steady cycle (s).
     period: f64,
 }
 
+/// The stretch, its rate and the lead at one model time.
+#[derive(Debug, Clone, Copy)]
+struct Point {
+    s: f64,
+    rate: f64,
+    lead: f64,
+}
+
 impl Template {
     /// The template of `design`, from rest (`from_rest`) or over the steady cycle
-    /// only; `None` when the motion has no steady stick-slip cycle.
+    /// only; `None` when the motion has no steady stick-slip cycle. A motor whose own
+    /// transient has not settled by the end of its run is an error that says so.
     fn of(design: &Design, method: &Method, from_rest: bool) -> Result<Option<Template>, Error> {
         let u = design.drive_velocity();
         let mut template = Template {
             t: Vec::new(),
             s: Vec::new(),
             rate: Vec::new(),
+            lead: Vec::new(),
+            lead_rate: Vec::new(),
+            drift: 0.0,
             cycle_start: 0.0,
             period: 0.0,
         };
@@ -142,10 +172,10 @@ impl Template {
                 if estimate.steady_cycle().is_none() {
                     return Ok(None);
                 }
-                let duration = numerical::default_duration(design);
-                let step = (std::f64::consts::TAU / design.natural_frequency() / NODES_PER_OSCILLATION)
-                    .max(duration / MAX_NODES);
-                let run = numerical::run(design, duration, method.tolerances(), Some(step))?;
+                let duration = method.default_duration(design);
+                let step =
+                    (std::f64::consts::TAU / fastest_rate(design) / NODES_PER_OSCILLATION).max(duration / MAX_NODES);
+                let run = method.numerical_run(design, duration, Some(step))?;
                 let breakaways: Vec<f64> = run
                     .events
                     .iter()
@@ -160,10 +190,23 @@ impl Template {
                 let (start, end) = (breakaways[breakaways.len() - 2], breakaways[breakaways.len() - 1]);
                 let from = if from_rest { 0.0 } else { start };
                 for state in run.samples.iter().filter(|s| s.t >= from && s.t <= end) {
-                    template.push(state.t, u * state.t - state.x, u - state.v);
+                    // The far end of the spring: the motor's angle, or the ideal drive's u t.
+                    let (far, far_speed) = state.motor.map_or((u * state.t, u), |m| (m.angle, m.speed));
+                    template.push(
+                        state.t,
+                        Point {
+                            s: far - state.x,
+                            rate: far_speed - state.v,
+                            lead: far - u * state.t,
+                        },
+                        far_speed - u,
+                    );
                 }
                 template.cycle_start = start;
                 template.period = end - start;
+                if let Some(motor) = design.drive().motor() {
+                    template.drift = template.settled_drift(design, motor.ki, method)?;
+                }
             }
         }
         Ok((template.t.len() >= 2 && template.period > 0.0).then_some(template))
@@ -171,32 +214,76 @@ impl Template {
 
     fn push_state(&mut self, motion: &Motion, phase: &Phase, t: f64, u: f64) {
         let state = motion.state_in(phase, t);
-        self.push(t, u * t - state.x, u - state.v);
+        self.push(
+            t,
+            Point {
+                s: u * t - state.x,
+                rate: u - state.v,
+                lead: 0.0,
+            },
+            0.0,
+        );
     }
 
-    fn push(&mut self, t: f64, s: f64, rate: f64) {
+    fn push(&mut self, t: f64, point: Point, lead_rate: f64) {
         if self.t.last().is_some_and(|&last| t <= last) {
             return;
         }
         self.t.push(t);
-        self.s.push(s);
-        self.rate.push(rate);
+        self.s.push(point.s);
+        self.rate.push(point.rate);
+        self.lead.push(point.lead);
+        self.lead_rate.push(lead_rate);
     }
 
-    /// The model time of record time `t` for a break-away at record time `theta`.
-    fn model_time(&self, t: f64, theta: f64) -> f64 {
-        self.cycle_start + (t - theta).rem_euclid(self.period)
+    /// The lead's drift over the steady cycle, once the motor's transient has settled:
+    /// its speed, and with an integral term its lead (the integrator's state), the
+    /// same at both ends of the cycle to the engine's tolerance. An error otherwise:
+    /// the run's last cycle is not yet the steady one a record would show.
+    fn settled_drift(&self, design: &Design, ki: f64, method: &Method) -> Result<f64, Error> {
+        let (first, last) = (self.t.partition_point(|&t| t < self.cycle_start), self.t.len() - 1);
+        let tol = method.tolerances();
+        let agree = |a: f64, b: f64, scale: f64| {
+            (a - b).abs() <= SETTLED_TOLERANCE * (tol.rtol * a.abs().max(b.abs()) + tol.atol * scale)
+        };
+        let speed_scale = design.drive_velocity();
+        let lead_scale = design.friction().static_force() / design.stiffness();
+        let drift = self.lead[last] - self.lead[first];
+        let speed_settled = agree(self.lead_rate[first], self.lead_rate[last], speed_scale);
+        let lead_settled = ki == 0.0 || agree(self.lead[first], self.lead[last], lead_scale);
+        if speed_settled && lead_settled {
+            return Ok(drift);
+        }
+        Err(Error::Numerical(format!(
+            "the motor's own transient has not settled by the end of its run ({} s): its lead over u t moved by {} \
+             and its speed by {} over the last cycle, so that cycle is not the steady one a record shows and the \
+             record cannot be matched at these parameters",
+            crate::numerics::format::format_significant(self.t[last], 3),
+            crate::numerics::format::format_significant(drift, 3),
+            crate::numerics::format::format_significant(self.lead_rate[last] - self.lead_rate[first], 3),
+        )))
     }
 
-    /// The stretch and its rate at model time `t` ≥ 0, folded into the steady
-    /// cycle beyond the template's end. `hint` is the node index of the last call,
-    /// which makes a sorted sweep of the record linear.
-    fn at(&self, t: f64, hint: &mut usize) -> (f64, f64) {
+    /// The model time of record time `t` for a break-away at record time `theta`,
+    /// and how many whole cycles from the one at `theta` it was folded by.
+    fn model_time(&self, t: f64, theta: f64) -> (f64, f64) {
+        let within = (t - theta).rem_euclid(self.period);
+        (self.cycle_start + within, ((t - theta - within) / self.period).round())
+    }
+
+    /// The stretch, its rate and the lead at model time `t` ≥ 0, folded into the
+    /// steady cycle beyond the template's end. `hint` is the node index of the last
+    /// call, which makes a sorted sweep of the record linear.
+    fn at(&self, t: f64, hint: &mut usize) -> Point {
         let end = self.cycle_start + self.period;
-        let t = if t > end {
-            self.cycle_start + (t - self.cycle_start).rem_euclid(self.period)
+        let (t, cycles) = if t > end {
+            let within = (t - self.cycle_start).rem_euclid(self.period);
+            (
+                self.cycle_start + within,
+                ((t - self.cycle_start - within) / self.period).round(),
+            )
         } else {
-            t
+            (t, 0.0)
         };
         let t = t.clamp(self.t[0], *self.t.last().unwrap_or(&t));
         let n = self.t.len();
@@ -215,10 +302,22 @@ impl Template {
             }
         }
         *hint = i;
+        let (s, rate) = self.hermite(i, t, &self.s, &self.rate);
+        let (lead, _) = self.hermite(i, t, &self.lead, &self.lead_rate);
+        Point {
+            s,
+            rate,
+            lead: lead + cycles * self.drift,
+        }
+    }
+
+    /// The cubic Hermite interpolant of `values` with derivatives `rates` on node
+    /// interval `i` at `t`, and its derivative.
+    fn hermite(&self, i: usize, t: f64, values: &[f64], rates: &[f64]) -> (f64, f64) {
         let (t0, t1) = (self.t[i], self.t[i + 1]);
         let h = t1 - t0;
         let x = (t - t0) / h;
-        let (s0, s1, d0, d1) = (self.s[i], self.s[i + 1], self.rate[i] * h, self.rate[i + 1] * h);
+        let (s0, s1, d0, d1) = (values[i], values[i + 1], rates[i] * h, rates[i + 1] * h);
         let x2 = x * x;
         let x3 = x2 * x;
         let s =
@@ -230,6 +329,17 @@ impl Template {
             / h;
         (s, ds)
     }
+}
+
+/// The fastest rate (1/s) the template must resolve: the load's natural frequency,
+/// and a motor's speed loop `k_p/J` and its oscillation on the spring and the
+/// integrator `√((k + k_i)/J)`.
+fn fastest_rate(design: &Design) -> f64 {
+    let load = design.natural_frequency();
+    design.drive().motor().map_or(load, |motor| {
+        let spring = ((design.stiffness() + motor.ki) / motor.inertia).sqrt();
+        load.max(motor.kp / motor.inertia).max(spring)
+    })
 }
 
 /// One measured signal inside the window, with its noise level.
@@ -281,18 +391,23 @@ impl RecordFit<'_> {
     fn evaluate_with(&self, design: &Design, template: &Template, theta: f64) -> Evaluation {
         let (k, u) = (design.stiffness(), design.drive_velocity());
         let mut hint = 0;
-        let stretch: Vec<f64> = self
+        let points: Vec<Point> = self
             .time
             .iter()
             .map(|&t| {
-                let tm = if self.from_rest {
-                    t
-                } else {
-                    template.model_time(t, theta)
-                };
-                template.at(tm, &mut hint).0
+                if self.from_rest {
+                    return template.at(t, &mut hint);
+                }
+                let (tm, cycles) = template.model_time(t, theta);
+                let point = template.at(tm, &mut hint);
+                Point {
+                    lead: point.lead + cycles * template.drift,
+                    ..point
+                }
             })
             .collect();
+        // The drive's position is `c + u t + d`, the block's that less the stretch.
+        let drive = |i: usize| u * self.time[i] + points[i].lead;
         // The sensors' common offset c, weighted by each signal's noise.
         let (mut sum, mut weight) = (0.0, 0.0);
         for signal in &self.signals {
@@ -300,8 +415,8 @@ impl RecordFit<'_> {
             for (i, &value) in signal.values.iter().enumerate() {
                 let without_offset = match signal.kind {
                     SignalKind::SpringForce => continue,
-                    SignalKind::Position => u * self.time[i] - stretch[i],
-                    SignalKind::DrivePosition => u * self.time[i],
+                    SignalKind::Position => drive(i) - points[i].s,
+                    SignalKind::DrivePosition => drive(i),
                 };
                 sum += w * (value - without_offset);
                 weight += w;
@@ -314,9 +429,9 @@ impl RecordFit<'_> {
             .map(|signal| {
                 (0..self.time.len())
                     .map(|i| match signal.kind {
-                        SignalKind::SpringForce => k * stretch[i],
-                        SignalKind::Position => offset + u * self.time[i] - stretch[i],
-                        SignalKind::DrivePosition => offset + u * self.time[i],
+                        SignalKind::SpringForce => k * points[i].s,
+                        SignalKind::Position => offset + drive(i) - points[i].s,
+                        SignalKind::DrivePosition => offset + drive(i),
                     })
                     .collect()
             })
@@ -935,6 +1050,12 @@ fn best_start(
         }
     }
     let Some((q, _)) = starts.into_iter().min_by(|a, b| a.1.total_cmp(&b.1)) else {
+        // A motor whose transient outlasts its run says so rather than "no stick-slip".
+        if design.drive().motor().is_some() {
+            if let Some((design, method)) = full.design(parameters.start()) {
+                Template::of(&design, &method, full.from_rest)?;
+            }
+        }
         return Err(InputError::new(
             parameters.paths()[0].clone(),
             parameters.start()[0],
@@ -1077,6 +1198,24 @@ fn verdict_at(
         Some(cov) => statistics(parameters.paths(), &cov),
         None => (Vec::new(), Vec::new()),
     };
+    // A parameter the record barely feels can leave a well-conditioned Jacobian (its
+    // column is not a mix of the others'): its standard error, above its value, tells.
+    if let Some(((path, sigma), value)) = standard_errors
+        .iter()
+        .zip(q)
+        .find(|((_, sigma), value)| *sigma > value.abs())
+    {
+        let n = |x: f64| crate::numerics::format::format_significant(x, 3);
+        return Ok(Verdict::without_errors(
+            FitStatus::NotIdentifiable,
+            format!(
+                "the record does not determine {path}: its standard error {} exceeds its value {} (the fit hardly \
+                 changes with it); fix it in the problem file",
+                n(*sigma),
+                n(*value),
+            ),
+        ));
+    }
     Ok(Verdict {
         status: if converged {
             FitStatus::Converged
