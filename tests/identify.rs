@@ -21,8 +21,14 @@ pub fn truth(damping: f64, static_force: f64, kinetic_force: f64) -> String {
 /// Identify `start` (a problem's system and friction) from a record taken by `rig`,
 /// with the given `[measurement]` columns and extra `[identify]` lines.
 pub fn identify_from(rig: &Rig, start: &str, columns: &str, identify_lines: &str) -> Identification {
+    identify_record_text(&record_csv(rig), start, columns, identify_lines)
+}
+
+/// Identify `start` from the record `csv`, with the given `[measurement]` columns
+/// and extra `[identify]` lines.
+pub fn identify_record_text(csv: &str, start: &str, columns: &str, identify_lines: &str) -> Identification {
     let dir = common::tempdir().unwrap();
-    std::fs::write(dir.path().join("record.csv"), record_csv(rig)).unwrap();
+    std::fs::write(dir.path().join("record.csv"), csv).unwrap();
     let text = format!(
         "{start}\n[measurement]\nfile = \"record.csv\"\ntime = \"t\"\n{columns}\n\n[identify]\n{identify_lines}\n"
     );
@@ -30,11 +36,11 @@ pub fn identify_from(rig: &Rig, start: &str, columns: &str, identify_lines: &str
     identify(&spec, dir.path()).unwrap()
 }
 
-fn value(answer: &Identification, path: &str) -> f64 {
+pub fn value(answer: &Identification, path: &str) -> f64 {
     answer.parameters.iter().find(|p| p.0 == path).unwrap().1
 }
 
-fn error(answer: &Identification, path: &str) -> f64 {
+pub fn error(answer: &Identification, path: &str) -> f64 {
     answer.standard_errors.iter().find(|p| p.0 == path).unwrap().1
 }
 
@@ -345,16 +351,21 @@ fn the_shipped_rig_record_is_reproducible() {
         ..rig(&stribeck(0.4, 1.5, 1.0), 0.01)
     });
     for (name, made) in [("data/rig-run.csv", rig_run()), ("data/stribeck-run.csv", stribeck_run)] {
-        let path = common::problem(name);
-        if std::env::var_os("UPDATE_GOLDEN").is_some() {
-            std::fs::write(&path, &made).unwrap();
-        }
-        let shipped = std::fs::read_to_string(&path).unwrap_or_default();
-        assert!(
-            shipped == made,
-            "problems/{name} differs from its generator (UPDATE_GOLDEN=1 rewrites it)"
-        );
+        assert_shipped(name, &made);
     }
+}
+
+/// The shipped file `problems/{name}` is `made` by its generator (rewritten with `UPDATE_GOLDEN=1`).
+pub fn assert_shipped(name: &str, made: &str) {
+    let path = common::problem(name);
+    if std::env::var_os("UPDATE_GOLDEN").is_some() {
+        std::fs::write(&path, made).unwrap();
+    }
+    let shipped = std::fs::read_to_string(&path).unwrap_or_default();
+    assert!(
+        shipped == made,
+        "problems/{name} differs from its generator (UPDATE_GOLDEN=1 rewrites it)"
+    );
 }
 
 // The command: its outputs and what it refuses.

@@ -16,6 +16,7 @@ mod error_messages;
 mod exact_engine;
 mod figures;
 mod identify;
+mod identify_drive;
 mod identify_models;
 mod layering;
 mod library_api;

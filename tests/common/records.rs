@@ -2,8 +2,10 @@
 //! sensors (spring force, block and drive positions), starting anywhere in the
 //! run, with Gaussian noise from a fixed seed and, on request, jittered sample
 //! times. The stiction model's motion is the exact engine's at every sample
-//! time; the other models' is the numerical engine's on a uniform grid.
+//! time; the other models' is the numerical engine's on a uniform grid; a
+//! motor drive's is the independent reference's (`drive_train_reference`).
 
+use crate::common::drive_train_reference;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use stickslip::engine::exact::Motion;
@@ -77,9 +79,37 @@ fn normal(rng: &mut ChaCha8Rng) -> f64 {
     (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
 }
 
+/// A motor drive's record, from the independent RK4 reference
+/// (`drive_train_reference`, step 10⁻⁴ s): the drive position is the motor's
+/// angle θ_m and the spring force `k (θ_m − x)`. Uniform times only.
+fn clean_motor(rig: &Rig) -> Vec<[f64; 4]> {
+    assert!(!rig.jitter, "the reference samples a uniform grid");
+    let problem = Problem::from_toml_str(rig.problem, "rig", &[]).unwrap();
+    let design = problem.design();
+    let k = design.stiffness();
+    let step = 1.0 / rig.rate;
+    let count = (rig.duration * rig.rate).round() as usize;
+    let first = (rig.skip * rig.rate).round() as usize;
+    let end = (first + count) as f64 * step;
+    let run = drive_train_reference::simulate(design, 1e-4, end, Some(step));
+    run.samples[first..first + count]
+        .iter()
+        .map(|s| [s.t - first as f64 * step, s.y[3], k * (s.y[0] - s.y[3]), s.y[0]])
+        .collect()
+}
+
 /// The record as CSV with columns `t,x,F,y`.
 pub fn record_csv(rig: &Rig) -> String {
-    let rows = clean(rig);
+    noisy_csv(&clean(rig), rig)
+}
+
+/// A motor drive's record (the reference's motion) as CSV with columns `t,x,F,y`.
+pub fn motor_record_csv(rig: &Rig) -> String {
+    noisy_csv(&clean_motor(rig), rig)
+}
+
+/// Clean `rows` with the rig's noise, as CSV.
+fn noisy_csv(rows: &[[f64; 4]], rig: &Rig) -> String {
     let swing = |f: &dyn Fn(&[f64; 4]) -> f64| {
         let (lo, hi) = rows
             .iter()
