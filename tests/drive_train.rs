@@ -616,3 +616,62 @@ fn the_margin_of_a_slide_that_is_not_stable_ends_on_its_limit_cycle_as_the_whole
         );
     }
 }
+
+/// The feed drive's `design` answer as `(path, new value)` of each change, with its cost.
+fn feed_drive_design() -> (Vec<(String, f64)>, f64, String) {
+    let path = common::problem("feed-drive.toml");
+    let (code, stdout, stderr) = common::run::run(&["design", common::run::path_str(&path), "--format", "json"]);
+    assert_eq!(code, 0, "{stderr}");
+    let answer: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let changes = answer["changes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| (c["param"].as_str().unwrap().to_string(), c["new"].as_f64().unwrap()))
+        .collect();
+    (changes, answer["cost"].as_f64().unwrap(), answer["status"].as_str().unwrap().to_string())
+}
+
+#[test]
+fn the_feed_drives_design_slides_in_the_reference_and_no_grid_point_is_cheaper() {
+    let (changes, cost, status) = feed_drive_design();
+    assert_eq!(status, "optimal");
+    let sets: Vec<String> = changes.iter().map(|(p, v)| format!("{p}={v}")).collect();
+    let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+    let answer = common::run::load("feed-drive.toml", &sets);
+    let design = answer.design();
+    // The reference: no stick after the first break-away, and the forward
+    // continuation never below half the feed.
+    let duration = drive_train::default_duration(design);
+    let run = reference::simulate(design, 1e-5, duration, None);
+    assert!(run.sticks.is_empty(), "the table sticks at {:?}", run.sticks);
+    let least = reference::forward_least_velocity(design, 1e-5, duration) / design.drive_velocity();
+    assert!(least >= 0.5 - 1e-6, "margin {least}");
+    // A grid over the four bounds (log-spaced, as the costs are): every point
+    // that keeps the margin costs at least the answer.
+    let axes = [
+        ("drive.kp", 1e5, 3e6, 3e5),
+        ("drive.ki", 1e7, 3.7e8, 3.7e7),
+        ("system.damping_ratio", 0.05, 1.5, 0.05),
+        ("system.stiffness", 5e6, 5e7, 5e6),
+    ];
+    let nodes = 5;
+    let value = |(_, lo, hi, _): (&str, f64, f64, f64), i: usize| lo * (hi / lo).powf(i as f64 / (nodes - 1) as f64);
+    let mut cheapest = f64::INFINITY;
+    for index in 0..nodes.pow(4) {
+        let digits: Vec<usize> = (0..4).map(|a| index / nodes.pow(a) % nodes).collect();
+        let point: Vec<f64> = (0..4).map(|a| value(axes[a], digits[a])).collect();
+        let grid_cost: f64 = (0..4).map(|a| (point[a] / axes[a].3).ln().abs()).sum();
+        if grid_cost >= cheapest {
+            continue;
+        }
+        let sets: Vec<String> = (0..4).map(|a| format!("{}={}", axes[a].0, point[a])).collect();
+        let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+        let problem = common::run::load("feed-drive.toml", &sets);
+        if drive_train::velocity_margin(problem.design(), Default::default()).unwrap() >= 0.5 {
+            cheapest = grid_cost;
+        }
+    }
+    assert!(cheapest.is_finite(), "no grid point meets the margin");
+    assert!(cost <= cheapest * (1.0 + 1e-9), "design cost {cost}, a grid point {cheapest}");
+}
