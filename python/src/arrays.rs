@@ -339,6 +339,7 @@ fn scenario_of(values: [Option<f64>; 14], damper: DamperPlacement) -> Scenario {
                 drive_velocity,
                 damper: Some(damper),
                 gravity,
+                units: None,
             },
             friction: FrictionSpec {
                 model: Some(FrictionModel::Stiction),

@@ -23,7 +23,9 @@ use std::path::Path;
 use clap::{Parser, Subcommand};
 
 use stickslip::error::Error;
+use stickslip::model::units::Units;
 use stickslip::problem::overrides::Override;
+use stickslip::problem::spec::ProblemSpec;
 
 use shared::{stdout_error, Verbosity};
 
@@ -203,12 +205,26 @@ impl Command {
 }
 
 /// A bad value says where it came from: the problem file, or the `--set`
-/// that wrote it ([`stickslip::commands::origin`]).
+/// that wrote it ([`stickslip::commands::origin`]), named as the file's units
+/// name it ([`stickslip::model::units::Units::speak_error`]).
 fn located(error: anyhow::Error, problem: Option<(&Path, &[Override])>) -> anyhow::Error {
-    let origin = match (problem, error.downcast_ref::<Error>()) {
-        (Some((file, overrides)), Some(e)) => stickslip::commands::origin(e, &file.display().to_string(), overrides),
-        _ => None,
+    let Some((file, overrides)) = problem else {
+        return error;
     };
+    // The file is read again only to name its units; a file that cannot be read is linear.
+    let units = shared::read_problem(file).map_or(Units::Linear, |text| ProblemSpec::units_of(&text, overrides));
+    // Only an error of the library's own at the top: a context around one is kept as it is.
+    let is_own = error.chain().next().is_some_and(|e| e.is::<Error>());
+    let error = match units {
+        Units::Rotary if is_own => match error.downcast::<Error>() {
+            Ok(e) => anyhow::Error::from(units.speak_error(e)),
+            Err(error) => error,
+        },
+        _ => error,
+    };
+    let origin = error
+        .downcast_ref::<Error>()
+        .and_then(|e| stickslip::commands::origin(e, &file.display().to_string(), overrides));
     match origin {
         Some(origin) => error.context(origin),
         None => error,

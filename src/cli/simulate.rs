@@ -62,7 +62,7 @@ pub fn simulate(args: &SimulateArgs, verbosity: Verbosity) -> anyhow::Result<Str
         problem.design().friction().model().name(),
         format_significant(problem.duration(), 7)
     ));
-    if let Some(drive) = report::table::drive_text(problem.design().drive()) {
+    if let Some(drive) = report::table::drive_text(problem.design().drive(), problem.design().units()) {
         verbosity.detail(drive);
     }
     let metrics = problem.metrics()?;
@@ -75,12 +75,14 @@ pub fn simulate(args: &SimulateArgs, verbosity: Verbosity) -> anyhow::Result<Str
         problem.check_series_size().map_err(Error::from)?;
         let samples = problem.sample()?;
         if let Some(path) = &args.series {
-            files.push((path, report::csv::series_csv(&samples).into_bytes()));
+            files.push((
+                path,
+                report::csv::series_csv(&samples, problem.design().units()).into_bytes(),
+            ));
         }
         if let Some(path) = &args.plot {
             let title = problem.title().unwrap_or("time response");
-            let svg = report::plot::time_response_svg(title, &samples, problem.design().drive_velocity())
-                .map_err(anyhow::Error::msg)?;
+            let svg = report::plot::time_response_svg(title, &samples, problem.design()).map_err(anyhow::Error::msg)?;
             files.push((path, svg.into_bytes()));
         }
     }

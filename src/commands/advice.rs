@@ -3,6 +3,7 @@
 //! Python's `margin=`) in place of the file's `design.margin`.
 
 use crate::error::Error;
+use crate::model::units::Units;
 use crate::problem::spec::ProblemSpec;
 use crate::query::advisor::design::DesignAnswer;
 use crate::query::advisor::min_damping::MinDamping;
@@ -49,46 +50,55 @@ impl std::str::FromStr for Query {
     }
 }
 
-/// An advisor's answer, with the margin it was asked for.
+/// An advisor's answer, with the margin it was asked for and the units its
+/// problem names the parameters in.
 #[derive(Debug, Clone)]
 pub enum Advice {
     /// The answer of `min-damping`.
-    MinDamping(Box<MinDamping>, f64),
+    MinDamping(Box<MinDamping>, f64, Units),
     /// The answer of `design`.
-    Design(Box<DesignAnswer>, f64),
+    Design(Box<DesignAnswer>, f64, Units),
 }
 
 impl Advice {
     /// Whether the answer passed its check over the envelope.
     pub fn status(&self) -> AdviceStatus {
         match self {
-            Advice::MinDamping(a, _) => a.status,
-            Advice::Design(a, _) => a.status,
+            Advice::MinDamping(a, ..) => a.status,
+            Advice::Design(a, ..) => a.status,
         }
     }
 
-    /// The answer as `--format json` prints it.
-    pub fn json(&self) -> String {
+    /// The units the answer names its parameters in.
+    pub fn units(&self) -> Units {
         match self {
-            Advice::MinDamping(a, _) => advice::min_damping_json(a),
-            Advice::Design(a, _) => advice::design_json(a),
+            Advice::MinDamping(.., units) | Advice::Design(.., units) => *units,
         }
+    }
+
+    /// The answer as `--format json` prints it (with `"units"` in rotary units).
+    pub fn json(&self) -> String {
+        let units = self.units();
+        units.speak_text(&match self {
+            Advice::MinDamping(a, ..) => advice::min_damping_json(a, units),
+            Advice::Design(a, ..) => advice::design_json(a, units),
+        })
     }
 
     /// The answer as `--format table` prints it.
     pub fn table(&self) -> String {
-        match self {
-            Advice::MinDamping(a, target) => advice::min_damping_table(a, *target),
-            Advice::Design(a, target) => advice::design_table(a, *target),
-        }
+        self.units().speak_text(&match self {
+            Advice::MinDamping(a, target, _) => advice::min_damping_table(a, *target),
+            Advice::Design(a, target, _) => advice::design_table(a, *target),
+        })
     }
 
     /// The answer as `--format csv` prints it.
     pub fn csv(&self) -> String {
-        match self {
-            Advice::MinDamping(a, _) => advice::min_damping_csv(a),
-            Advice::Design(a, _) => advice::design_csv(a),
-        }
+        self.units().speak_text(&match self {
+            Advice::MinDamping(a, ..) => advice::min_damping_csv(a),
+            Advice::Design(a, ..) => advice::design_csv(a),
+        })
     }
 }
 
@@ -105,8 +115,9 @@ pub fn advise(spec: &ProblemSpec, query: Query, margin: Option<f64>, margin_name
 
 /// The answer of `query` from a built advisor.
 pub fn answer(advisor: &Advisor, query: Query) -> Result<Advice, Error> {
+    let units = advisor.base().design.system.units.unwrap_or_default();
     Ok(match query {
-        Query::MinDamping => Advice::MinDamping(Box::new(advisor.min_damping()?), advisor.target()),
-        Query::Design => Advice::Design(Box::new(advisor.design()?), advisor.target()),
+        Query::MinDamping => Advice::MinDamping(Box::new(advisor.min_damping()?), advisor.target(), units),
+        Query::Design => Advice::Design(Box::new(advisor.design()?), advisor.target(), units),
     })
 }

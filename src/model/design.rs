@@ -34,6 +34,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::InputError;
 use crate::model::drive::{Drive, DriveSpec};
 use crate::model::friction::{Friction, FrictionLaw, FrictionModel};
+use crate::model::units::Units;
 use crate::numerics::format::{format_shortest, format_significant};
 
 /// Standard gravity (m/s²), the default of `system.gravity`.
@@ -90,6 +91,10 @@ pub struct SystemSpec {
     /// Gravitational acceleration `g` (m/s²), > 0, default 9.81; used by `friction.mu`.
     #[schemars(extend("exclusiveMinimum" = 0))]
     pub gravity: Option<f64>,
+    /// The units the file names its quantities in, default `linear`; `rotary`
+    /// names them as a rotating system ([`crate::model::units`]). Read before
+    /// the other keys: in a rotary file they have their rotary names.
+    pub units: Option<Units>,
 }
 
 /// The `[friction]` section as written.
@@ -290,6 +295,7 @@ pub struct Design {
     gravity: f64,
     friction: Friction,
     drive: Drive,
+    units: Units,
 }
 
 impl Design {
@@ -332,6 +338,11 @@ impl Design {
     /// What drives the spring: the ideal velocity source or a motor ([`crate::model::drive`]).
     pub fn drive(&self) -> Drive {
         self.drive
+    }
+    /// The units its file names the quantities in: the numbers are SI-linear
+    /// whatever they are ([`crate::model::units`]).
+    pub fn units(&self) -> Units {
+        self.units
     }
     /// This design driven by `drive` instead.
     pub fn with_drive(self, drive: Drive) -> Design {
@@ -686,6 +697,7 @@ impl DesignSpec {
                 static_force_of(either(f.static_ratio, f.static_force)?, kinetic_force),
             ),
             drive: self.drive.derive()?,
+            units: s.units.unwrap_or_default(),
         })
     }
 
@@ -845,6 +857,7 @@ impl DesignSpec {
             gravity,
             friction: Friction::new(model, law, kinetic_force, static_force),
             drive,
+            units: s.units.unwrap_or_default(),
         };
         Ok(design)
     }

@@ -3,3 +3,4 @@
 pub mod design;
 pub mod drive;
 pub mod friction;
+pub mod units;

@@ -1,6 +1,7 @@
 //! `--set path=value` overrides of a problem file.
 
 use crate::model::design::EXCLUSIVE_PAIRS;
+use crate::model::units::{Units, DRIVE_SPEED_RPM};
 
 /// One `--set path=value` override. The value is read as a TOML value
 /// (`0.2`, `"ground"`, `true`); text that is not TOML is taken as a string.
@@ -78,6 +79,12 @@ fn parse_value(text: &str) -> toml::Value {
 /// Set `path` (dotted, e.g. `friction.mu`) to `value` in a TOML table, making
 /// the tables on the way. Setting one field of an either-or pair removes the other.
 pub(crate) fn set_path(table: &mut toml::Table, path: &str, value: toml::Value) -> Result<(), String> {
+    set_path_in(table, path, value, Units::Linear)
+}
+
+/// [`set_path`] in a table written in `units`, whose either-or pairs have
+/// that units' names (and rotary units the pair `drive_speed`, `drive_speed_rpm`).
+pub(crate) fn set_path_in(table: &mut toml::Table, path: &str, value: toml::Value, units: Units) -> Result<(), String> {
     let parts: Vec<&str> = path.split('.').map(str::trim).collect();
     let (last, parents) = parts.split_last().ok_or("empty path")?;
     let mut current = table;
@@ -89,7 +96,12 @@ pub(crate) fn set_path(table: &mut toml::Table, path: &str, value: toml::Value) 
             .as_table_mut()
             .ok_or_else(|| format!("`{}` is not a section", parts[..=depth].join(".")))?;
     }
-    for (first, second) in EXCLUSIVE_PAIRS {
+    let rpm = (units == Units::Rotary).then_some(("system.drive_speed", DRIVE_SPEED_RPM));
+    let pairs = EXCLUSIVE_PAIRS
+        .iter()
+        .map(|&(first, second)| (units.path(first), units.path(second)))
+        .chain(rpm);
+    for (first, second) in pairs {
         let other = if path == first {
             second
         } else if path == second {

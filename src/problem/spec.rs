@@ -19,8 +19,9 @@ use crate::model::design::EXCLUSIVE_PAIRS;
 use crate::model::design::{Design, DesignSpec, FrictionSpec, SystemSpec};
 use crate::model::drive::DriveSpec;
 use crate::model::friction::FrictionModel;
+use crate::model::units::Units;
 use crate::problem::fields::{Field, FIELDS};
-use crate::problem::overrides::{set_path, Override};
+use crate::problem::overrides::{set_path, set_path_in, Override};
 use crate::problem::scenario::Scenario;
 use crate::problem::tables::dotted_leaves;
 
@@ -736,6 +737,23 @@ impl ProblemSpec {
     }
 }
 
+/// A problem table renamed to the linear names the format reads ([`Units::translate`]), and its units.
+fn in_linear_names(table: &toml::Table) -> Result<(Units, toml::Table), InputError> {
+    let mut linear = table.clone();
+    let units = Units::translate(&mut linear)?;
+    Ok((units, linear))
+}
+
+/// The problem of a table in linear names; the message of a bad one names
+/// the keys as a file of `units` writes them.
+fn read_table(table: toml::Table, units: Units) -> Result<ProblemSpec, String> {
+    ProblemSpec::deserialize(toml::Value::Table(table)).map_err(|e| match units {
+        Units::Linear => e.message().trim_end().to_string(),
+        // The key renamed from the file's, named as the file wrote it.
+        Units::Rotary => units.speak_text(e.to_string().trim_end()),
+    })
+}
+
 fn syntax(origin: &str, error: toml::de::Error) -> Error {
     Error::Syntax {
         origin: origin.to_string(),
@@ -767,21 +785,48 @@ impl ProblemSpec {
     /// [`ProblemSpec::parse`] without the check of `[compare]`'s values, for
     /// `stickslip check`, which reports them beside every other problem.
     pub fn parse_unchecked(text: &str, origin: &str, overrides: &[Override]) -> Result<Self, Error> {
-        let mut spec: ProblemSpec = toml::from_str(text).map_err(|e| syntax(origin, e))?;
-        if overrides.is_empty() {
-            return Ok(spec);
-        }
-        let mut table: toml::Table = toml::from_str(text).map_err(|e| syntax(origin, e))?;
+        let Ok(mut table) = toml::from_str::<toml::Table>(text) else {
+            // Not TOML: the typed reading names the line and column.
+            return toml::from_str::<ProblemSpec>(text).map_err(|e| syntax(origin, e));
+        };
+        let written = |message: String| Error::Syntax {
+            origin: origin.to_string(),
+            message,
+        };
+        let mut spec = match in_linear_names(&table).map_err(|e| written(e.to_string()))? {
+            // Read from the text, so that an error names its line and column.
+            (Units::Linear, _) => toml::from_str(text).map_err(|e| syntax(origin, e))?,
+            (units, linear) => read_table(linear, units).map_err(written)?,
+        };
         for o in overrides {
             let fail = |message: String| Error::Override {
                 assignment: o.shown().to_string(),
                 message,
             };
-            set_path(&mut table, o.path(), o.value().clone()).map_err(fail)?;
-            spec = ProblemSpec::deserialize(toml::Value::Table(table.clone()))
-                .map_err(|e| fail(e.message().trim_end().to_string()))?;
+            let units = Units::of_table(&table);
+            set_path_in(&mut table, o.path(), o.value().clone(), units).map_err(fail)?;
+            let (units, linear) = in_linear_names(&table).map_err(|e| fail(e.to_string()))?;
+            spec = read_table(linear, units).map_err(fail)?;
         }
         Ok(spec)
+    }
+
+    /// The units the problem names its quantities in (`system.units`).
+    pub fn units(&self) -> Units {
+        self.system.units.unwrap_or_default()
+    }
+
+    /// The units of problem text with its overrides, as far as they can be
+    /// read: linear for text that is no TOML. For a front end that names a
+    /// bad value as its file wrote it ([`Units::speak_error`]).
+    pub fn units_of(text: &str, overrides: &[Override]) -> Units {
+        let Ok(mut table) = toml::from_str::<toml::Table>(text) else {
+            return Units::Linear;
+        };
+        for o in overrides.iter().filter(|o| o.path() == "system.units") {
+            let _ = set_path(&mut table, o.path(), o.value().clone());
+        }
+        Units::of_table(&table)
     }
 
     /// The numeric part of the problem: what sweeps and design queries vary.

@@ -2,6 +2,7 @@
 
 use serde_json::{json, Map, Value};
 
+use crate::model::units::Units;
 use crate::problem::fields::Field;
 use crate::problem::spec::Criterion;
 use crate::query::advisor::design::{Change, DesignAnswer};
@@ -312,9 +313,9 @@ fn infeasible_hint(answer: &MinDamping, target: f64) -> String {
     out
 }
 
-/// A min-damping answer as pretty JSON.
-pub fn min_damping_json(answer: &MinDamping) -> String {
-    let value = json!({
+/// A min-damping answer as pretty JSON, with `"units"` for a problem in rotary `units`.
+pub fn min_damping_json(answer: &MinDamping, units: Units) -> String {
+    let mut value = json!({
         "status": status_name(answer.status),
         "criterion": min_damping_criterion(answer),
         "checked": checked_json(&answer.checked),
@@ -329,6 +330,7 @@ pub fn min_damping_json(answer: &MinDamping) -> String {
         "would_meet_searched": answer.would_meet_searched,
         "sticking": sticking_json(answer.sticking.as_ref()),
     });
+    crate::report::name_units(&mut value, units);
     serde_json::to_string_pretty(&value).expect("plain values") + "\n"
 }
 
@@ -427,9 +429,9 @@ pub fn min_damping_csv(answer: &MinDamping) -> String {
     format!("{}\n{}\n", header.join(","), row.join(","))
 }
 
-/// A design answer as pretty JSON.
-pub fn design_json(answer: &DesignAnswer) -> String {
-    let value = json!({
+/// A design answer as pretty JSON, with `"units"` for a problem in rotary `units`.
+pub fn design_json(answer: &DesignAnswer, units: Units) -> String {
+    let mut value = json!({
         "status": status_name(answer.status),
         "criterion": requirement_name(answer),
         "required_margin": answer.required_margin,
@@ -454,6 +456,7 @@ pub fn design_json(answer: &DesignAnswer) -> String {
         "sticking": sticking_json(answer.sticking.as_ref()),
         "least_bad": answer.least_bad.as_deref().map_or(Value::Null, least_bad_json),
     });
+    crate::report::name_units(&mut value, units);
     serde_json::to_string_pretty(&value).expect("plain values") + "\n"
 }
 
@@ -517,7 +520,7 @@ pub fn design_table(answer: &DesignAnswer, asked_margin: f64) -> String {
         ));
     }
     out.push_str("\nthe new design, re-simulated at its nominal operating point:\n");
-    out.push_str(&metrics_lines(&answer.metrics));
+    out.push_str(&metrics_lines(&answer.metrics, Units::Linear));
     // The floor is explained once, where it first bears on the answer.
     let mut floor_explained = false;
     if let Some(s) = &answer.sticking {

@@ -2,6 +2,7 @@
 
 use crate::engine::metrics::{Metrics, METRIC_NAMES};
 use crate::engine::trajectory::State;
+use crate::model::units::Units;
 use crate::numerics::format::push_significant;
 use crate::report::{format_significant, metric_cell, CSV_DIGITS};
 
@@ -19,11 +20,15 @@ pub fn metrics_csv(metrics: &Metrics) -> String {
 }
 
 /// A time series: `t,x,v,friction_force,mode`, one row per sample, then
-/// `motor_speed,motor_torque` where the samples carry a motor.
-pub fn series_csv(samples: &[State]) -> String {
+/// `motor_speed,motor_torque` where the samples carry a motor; in rotary
+/// `units` the load's columns are `t,angle,speed,friction_torque,mode`.
+pub fn series_csv(samples: &[State], units: Units) -> String {
     let motor = samples.first().is_some_and(|s| s.motor.is_some());
     let mut out = Vec::with_capacity(if motor { 104 } else { 64 } * samples.len() + 48);
-    out.extend_from_slice(b"t,x,v,friction_force,mode");
+    out.extend_from_slice(match units {
+        Units::Linear => b"t,x,v,friction_force,mode",
+        Units::Rotary => b"t,angle,speed,friction_torque,mode".as_slice(),
+    });
     if motor {
         out.extend_from_slice(b",motor_speed,motor_torque");
     }

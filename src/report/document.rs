@@ -65,7 +65,7 @@ pub fn figures(g: &Guideline) -> Result<Vec<Figure>, String> {
     let mut out = vec![Figure {
         file: "response.svg".into(),
         caption: "Time response of the design: displacement, velocity and friction force.".into(),
-        svg: plot::time_response_svg(&g.title, &g.response, g.design.drive_velocity())?,
+        svg: plot::time_response_svg(&g.title, &g.response, &g.design)?,
     }];
     for trend in &g.trends {
         let short = trend.field.path().rsplit('.').next().unwrap_or("").to_string();

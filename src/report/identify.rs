@@ -6,6 +6,7 @@ use serde_json::{json, Map, Value};
 use crate::error::Error;
 use crate::identify::record::FittedRecord;
 use crate::identify::{Identification, SideFit};
+use crate::model::units::Units;
 use crate::report::{format_significant, metrics_json_value, table::metrics_lines, CSV_DIGITS};
 
 fn path_map(pairs: &[(String, f64)]) -> Value {
@@ -171,7 +172,7 @@ pub fn identification_table(answer: &Identification) -> String {
             "\nthe identified design (velocity margin {}):\n",
             format_significant(margin, 6)
         ));
-        out.push_str(&metrics_lines(metrics));
+        out.push_str(&metrics_lines(metrics, Units::Linear));
     }
     out
 }

@@ -104,3 +104,11 @@ pub fn comparison_json(results: &[(crate::model::friction::FrictionModel, Metric
     .expect("plain values")
         + "\n"
 }
+
+/// Name the units of an answer's parameters in its JSON object: `"units":
+/// "rotary"` for a rotary problem; a linear problem's JSON is as it always was.
+pub(crate) fn name_units(value: &mut serde_json::Value, units: crate::model::units::Units) {
+    if let (crate::model::units::Units::Rotary, Some(object)) = (units, value.as_object_mut()) {
+        object.insert("units".to_string(), units.name().into());
+    }
+}

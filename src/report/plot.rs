@@ -18,6 +18,8 @@ use plotters::coord::CoordTranslate;
 use plotters::prelude::*;
 
 use crate::engine::trajectory::{MotorState, State};
+use crate::model::design::Design;
+use crate::model::units::Units;
 use crate::query::figures::FigureData;
 use crate::query::guideline::Trend;
 use crate::query::safe_region::{AxisRange, Boundary2d, SafeIntervals};
@@ -189,6 +191,20 @@ fn range_of(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     (lo - pad)..(hi + pad)
 }
 
+/// The axis and curve labels of a time response, in a design's units.
+struct ResponseLabels {
+    displacement: &'static str,
+    velocity: &'static str,
+    friction: &'static str,
+    torque: &'static str,
+    load_position: &'static str,
+    load_velocity: &'static str,
+    /// The dashed lines' names with a motor: its set-point's position and speed.
+    set_point: (&'static str, &'static str),
+    /// The dashed lines' names for the ideal drive.
+    driver: (&'static str, &'static str),
+}
+
 /// Height of one panel of the time response (px).
 const RESPONSE_PANEL: u32 = 320;
 
@@ -198,36 +214,61 @@ const RESPONSE_PANEL: u32 = 320;
 /// drawn beside the block's, the dashed lines are the motor's set-point (the
 /// motor itself does not follow `u t` exactly), and a fourth panel shows the
 /// motor's torque.
-pub fn time_response_svg(title: &str, samples: &[State], drive_velocity: f64) -> Result<String, String> {
+/// The labels are the design's units' ([`Units`]): a rotary load's angle,
+/// speed and friction torque.
+pub fn time_response_svg(title: &str, samples: &[State], design: &Design) -> Result<String, String> {
+    let drive_velocity = design.drive_velocity();
     let motor = samples.first().is_some_and(|s| s.motor.is_some());
     type Curve<'a> = (&'a str, RGBColor, Box<dyn Fn(&State) -> f64 + 'a>);
     let motor_value = |value: fn(&MotorState) -> f64| move |s: &State| s.motor.as_ref().map_or(f64::NAN, value);
-    let (position, speed) = match motor {
-        true => ("set-point u t", "set-point u"),
-        false => ("driver y = u t", "driver u"),
+    let labels = match design.units() {
+        Units::Linear => ResponseLabels {
+            displacement: "displacement [m]",
+            velocity: "velocity [m/s]",
+            friction: "friction force [N]",
+            torque: "motor torque [N]",
+            load_position: "block x",
+            load_velocity: "block v",
+            set_point: ("set-point u t", "set-point u"),
+            driver: ("driver y = u t", "driver u"),
+        },
+        Units::Rotary => ResponseLabels {
+            displacement: "angle [rad]",
+            velocity: "speed [rad/s]",
+            friction: "friction torque [N·m]",
+            torque: "motor torque [N·m]",
+            load_position: "load θ",
+            load_velocity: "load ω",
+            set_point: ("set-point Ω t", "set-point Ω"),
+            driver: ("driver angle Ω t", "driver Ω"),
+        },
     };
-    let mut velocities: Vec<Curve> = vec![("block v", RED, Box::new(|s: &State| s.v))];
+    let (position, speed) = match motor {
+        true => labels.set_point,
+        false => labels.driver,
+    };
+    let mut velocities: Vec<Curve> = vec![(labels.load_velocity, RED, Box::new(|s: &State| s.v))];
     if motor {
         velocities.push(("motor speed", BLUE, Box::new(motor_value(|m| m.speed))));
     }
     velocities.push((speed, DASHED_BLACK, Box::new(move |_: &State| drive_velocity)));
     let mut specs: Vec<(&str, Vec<Curve>)> = vec![
         (
-            "displacement [m]",
+            labels.displacement,
             vec![
-                ("block x", BLUE, Box::new(|s: &State| s.x)),
+                (labels.load_position, BLUE, Box::new(|s: &State| s.x)),
                 (position, DASHED_BLACK, Box::new(move |s: &State| drive_velocity * s.t)),
             ],
         ),
-        ("velocity [m/s]", velocities),
+        (labels.velocity, velocities),
         (
-            "friction force [N]",
+            labels.friction,
             vec![("friction", RGBColor(0, 140, 0), Box::new(|s: &State| s.friction_force))],
         ),
     ];
     if motor {
         specs.push((
-            "motor torque [N]",
+            labels.torque,
             vec![(
                 "motor torque",
                 RGBColor(150, 60, 0),

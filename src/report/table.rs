@@ -3,6 +3,7 @@
 use crate::engine::metrics::Metrics;
 use crate::model::design::Design;
 use crate::model::drive::Drive;
+use crate::model::units::Units;
 use crate::report::{format_significant, metric_text, MetricStyle};
 
 /// Numbers at 7 significant digits, flags as yes/no, `missing` for an undefined number.
@@ -22,46 +23,68 @@ pub fn simulation_table(title: Option<&str>, design: &Design, metrics: &Metrics)
         out.push_str(title);
         out.push('\n');
     }
+    let units = design.units();
+    let u = |unit| units.unit(unit);
+    // The load's symbols: a block's mass and forces, or a rotor's inertia and torques.
+    let [mass, speed, kinetic, static_] = match units {
+        Units::Linear => ["m", "u", "F_c", "F_s"],
+        Units::Rotary => ["J", "Ω", "T_c", "T_s"],
+    };
     out.push_str(&format!(
-        "design: m = {} kg, k = {} N/m, c = {} N·s/m (ζ = {}), u = {} m/s, F_c = {} N, F_s = {} N, {} friction, damper {}\n",
+        "design: {mass} = {} {}, k = {} {}, c = {} {} (ζ = {}), {speed} = {} {}, {kinetic} = {} {}, {static_} = {} {}, {} friction, damper {}\n",
         format_significant(design.mass(), 6),
+        u("kg"),
         format_significant(design.stiffness(), 6),
+        u("N/m"),
         format_significant(design.damping(), 6),
+        u("N·s/m"),
         format_significant(design.damping_ratio(), 6),
         format_significant(design.drive_velocity(), 6),
+        u("m/s"),
         format_significant(friction.kinetic_force(), 6),
+        u("N"),
         format_significant(friction.static_force(), 6),
+        u("N"),
         friction.model().name(),
         design.damper().name(),
     ));
-    if let Some(drive) = drive_text(design.drive()) {
+    if let Some(drive) = drive_text(design.drive(), units) {
         out.push_str(&drive);
         out.push('\n');
     }
     out.push('\n');
-    out.push_str(&metrics_lines(metrics));
+    out.push_str(&metrics_lines(metrics, units));
     out
 }
 
 /// The motor of a motor drive in one line (its inertia, gains and torque
-/// limit); `None` for the ideal drive, which the design line already describes.
-pub fn drive_text(drive: Drive) -> Option<String> {
+/// limit) in `units`; `None` for the ideal drive, which the design line already describes.
+pub fn drive_text(drive: Drive, units: Units) -> Option<String> {
     let motor = drive.motor()?;
+    let u = |unit| units.unit(unit);
     let limit = match motor.torque_limit {
-        Some(limit) => format!("torque limit {} N", format_significant(limit, 6)),
+        Some(limit) => format!("torque limit {} {}", format_significant(limit, 6), u("N")),
         None => "no torque limit".to_string(),
     };
+    // A rotary load's inertia is `J` already.
+    let inertia = match units {
+        Units::Linear => "J",
+        Units::Rotary => "J_m",
+    };
     Some(format!(
-        "drive: motor under PI speed control, J = {} kg, k_p = {} N·s/m, k_i = {} N/m, {limit}",
+        "drive: motor under PI speed control, {inertia} = {} {}, k_p = {} {}, k_i = {} {}, {limit}",
         format_significant(motor.inertia, 6),
+        u("kg"),
         format_significant(motor.kp, 6),
+        u("N·s/m"),
         format_significant(motor.ki, 6),
+        u("N/m"),
     ))
 }
 
 /// One line per metric: name, value and unit, the names in a column as wide as the longest;
 /// a motor drive's metrics after the oscillation's.
-pub(crate) fn metrics_lines(metrics: &Metrics) -> String {
+pub(crate) fn metrics_lines(metrics: &Metrics, units: Units) -> String {
     const STABILITY: &str = "sliding_stability_margin";
     let entries: Vec<_> = metrics
         .entries()
@@ -82,7 +105,7 @@ pub(crate) fn metrics_lines(metrics: &Metrics) -> String {
         } else {
             "—"
         };
-        let text = metric_text(value, unit, readable(missing));
+        let text = metric_text(value, units.unit(unit), readable(missing));
         out.push_str(&format!("  {name:<width$} {}\n", text.trim_end()));
     }
     if let Some(m) = metrics.sliding_stability_margin {
@@ -92,8 +115,9 @@ pub(crate) fn metrics_lines(metrics: &Metrics) -> String {
             "steady sliding stable"
         };
         out.push_str(&format!(
-            "  {STABILITY:<width$} {} N·s/m ({verdict})\n",
-            format_significant(m, 7)
+            "  {STABILITY:<width$} {} {} ({verdict})\n",
+            format_significant(m, 7),
+            units.unit("N·s/m")
         ));
     }
     out
