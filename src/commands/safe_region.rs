@@ -3,6 +3,7 @@
 //! design's place on it; each with its text, CSV and figure.
 
 use crate::error::{Error, InputError, Place};
+use crate::model::units::Units;
 use crate::problem::spec::ProblemSpec;
 use crate::query::advisor::required_margin;
 use crate::query::safe_region::{self, AxisRange, Boundary2d, SafeIntervals};
@@ -22,6 +23,8 @@ pub enum SafeRegion {
         current: f64,
         /// The required margin.
         target: f64,
+        /// The units the problem names its parameters in.
+        units: Units,
     },
     /// Two parameters: the boundary between stick-slip and steady sliding.
     Boundary {
@@ -31,6 +34,8 @@ pub enum SafeRegion {
         current: (f64, f64),
         /// The required margin.
         target: f64,
+        /// The units the problem names its parameters in.
+        units: Units,
     },
     /// No parameter: the universal chart ζ*(β) and the design on it.
     Chart {
@@ -62,8 +67,20 @@ pub fn safe_region(
         if x.is_some() { names.0 } else { "safe_region.x" },
         if y.is_some() { names.1 } else { "safe_region.y" },
     );
-    let x = x.map(str::to_string).or(section.x);
-    let y = y.map(str::to_string).or(section.y);
+    // An option names its axis in the file's units; the file's own axes are read in linear names already.
+    let units = spec.units();
+    let linear = |given: Option<&str>, name: &str| {
+        given
+            .map(|path| {
+                units.linear_path(path, name).map_err(|e| InputError {
+                    place: Place::Option,
+                    ..e
+                })
+            })
+            .transpose()
+    };
+    let x = linear(x, flags.0)?.or(section.x);
+    let y = linear(y, flags.1)?.or(section.y);
     let current = |field: crate::problem::fields::Field| field.value_in(&design, duration.unwrap_or(0.0));
     match (x, y) {
         (Some(x), None) => {
@@ -74,6 +91,7 @@ pub fn safe_region(
                 sampled,
                 current: current(axis.field),
                 target,
+                units,
             })
         }
         (Some(x), Some(y)) => {
@@ -85,6 +103,7 @@ pub fn safe_region(
                 region,
                 current: (current(x_axis.field), current(y_axis.field)),
                 target,
+                units,
             })
         }
         (None, Some(_)) => Err(InputError::at(
@@ -117,18 +136,27 @@ pub fn safe_region(
 }
 
 impl SafeRegion {
+    /// The units the answer names its parameters in (the chart's are dimensionless).
+    pub fn units(&self) -> Units {
+        match self {
+            SafeRegion::Intervals { units, .. } | SafeRegion::Boundary { units, .. } => *units,
+            SafeRegion::Chart { .. } => Units::Linear,
+        }
+    }
+
     /// The answer as `--format json` prints it.
     pub fn json(&self) -> String {
-        match self {
+        self.units().speak_text(&match self {
             SafeRegion::Intervals {
                 axis,
                 sampled,
                 current,
                 target,
+                ..
             } => render::intervals_json(axis, &sampled.intervals, *current, *target),
             SafeRegion::Boundary { region, target, .. } => render::boundary_json(region, *target),
             SafeRegion::Chart { point, .. } => render::chart_point_json(point),
-        }
+        })
     }
 
     /// The answer as `--format csv` prints it.
@@ -141,13 +169,13 @@ impl SafeRegion {
 
     /// The answer as `--format table` prints it; `out` is the directory its files went to.
     pub fn table(&self) -> String {
-        match self {
+        self.units().speak_text(&match self {
             SafeRegion::Intervals {
                 axis, sampled, current, ..
             } => render::intervals_table(axis, &sampled.intervals, *current),
             SafeRegion::Boundary { region, .. } => render::boundary_table(region),
             SafeRegion::Chart { point, .. } => render::chart_point_table(point),
-        }
+        })
     }
 
     /// The stem of its files: `safe-intervals`, `safe-region` or `universal-chart`.
@@ -161,21 +189,22 @@ impl SafeRegion {
 
     /// The CSV file of the answer: the intervals, the boundary, or the chart's curve.
     pub fn file_csv(&self) -> String {
-        match self {
+        self.units().speak_text(&match self {
             SafeRegion::Intervals { axis, sampled, .. } => render::intervals_csv(axis, &sampled.intervals),
             SafeRegion::Boundary { region, .. } => render::boundary_csv(region),
             SafeRegion::Chart { curve, .. } => render::chart_csv(curve),
-        }
+        })
     }
 
     /// The figure of the answer as SVG, with the design marked on it.
     pub fn svg(&self) -> Result<String, Error> {
-        match self {
+        let svg = match self {
             SafeRegion::Intervals {
                 axis,
                 sampled,
                 current,
                 target,
+                ..
             } => plot::safe_intervals_svg(
                 sampled,
                 axis,
@@ -187,11 +216,13 @@ impl SafeRegion {
                 region,
                 current,
                 target,
+                ..
             } => plot::safe_region_svg(region, *current, &render::boundary_title(region, *target)),
             SafeRegion::Chart { curve, point } => {
                 plot::universal_chart_svg(curve, (point.beta, point.damping_ratio), render::CHART_TITLE)
             }
         }
-        .map_err(Error::Figure)
+        .map_err(Error::Figure)?;
+        Ok(self.units().speak_text(&svg))
     }
 }

@@ -34,7 +34,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::InputError;
 use crate::model::drive::{Drive, DriveSpec};
 use crate::model::friction::{Friction, FrictionLaw, FrictionModel};
-use crate::model::units::Units;
+use crate::model::units::{Units, QUANTITIES};
 use crate::numerics::format::{format_shortest, format_significant};
 
 /// Standard gravity (m/s²), the default of `system.gravity`.
@@ -91,9 +91,10 @@ pub struct SystemSpec {
     /// Gravitational acceleration `g` (m/s²), > 0, default 9.81; used by `friction.mu`.
     #[schemars(extend("exclusiveMinimum" = 0))]
     pub gravity: Option<f64>,
-    /// The units the file names its quantities in, default `linear`; `rotary`
-    /// names them as a rotating system ([`crate::model::units`]). Read before
-    /// the other keys: in a rotary file they have their rotary names.
+    /// The units the file names its quantities in, default `linear` (kg, N/m,
+    /// N·s/m, m/s, N); `rotary` names them as a rotating system (`inertia` in
+    /// kg·m², N·m/rad, N·m·s/rad, `drive_speed` in rad/s or `drive_speed_rpm`,
+    /// `kinetic_torque` and `static_torque` in N·m). A key of the other units is refused.
     pub units: Option<Units>,
 }
 
@@ -152,19 +153,64 @@ pub struct FrictionSpec {
 }
 
 /// The schema's rule for the either-or pairs of `section` (`system`,
-/// `friction`): exactly one field of each pair.
+/// `friction`): exactly one field of each pair, a field's rotary name
+/// standing for it.
 fn one_of_each_pair(schema: &mut schemars::Schema, section: &str) {
     let field = |path: &'static str| path.strip_prefix(section).and_then(|p| p.strip_prefix('.'));
     let rules = EXCLUSIVE_PAIRS.iter().filter_map(|&(a, b)| {
         let (a, b) = (field(a)?, field(b)?);
+        let names: Vec<&str> = [a, b].into_iter().flat_map(|key| key_names(section, key)).collect();
+        let required: Vec<serde_json::Value> = names.iter().map(|n| serde_json::json!({ "required": [n] })).collect();
         Some(serde_json::json!({
-            "description": format!("Exactly one of `{a}` and `{b}` (a [sweep] or [envelope] axis of either replaces this value at each point, but the fixed design must be valid on its own)."),
-            "oneOf": [{ "required": [a] }, { "required": [b] }]
+            "description": format!("Exactly one of `{}` (a [sweep] or [envelope] axis of either replaces this value at each point, but the fixed design must be valid on its own).", names.join("` and `")),
+            "oneOf": required
         }))
     });
     all_of(schema, rules);
 }
 
+/// A key of `section` and its rotary name where it has another.
+fn key_names(section: &str, key: &'static str) -> Vec<&'static str> {
+    let rotary = QUANTITIES
+        .iter()
+        .find(|q| q.0.strip_prefix(section).and_then(|p| p.strip_prefix('.')) == Some(key))
+        .and_then(|q| q.1)
+        .and_then(|r| r.strip_prefix(section)?.strip_prefix('.'))
+        .filter(|r| *r != key);
+    std::iter::once(key).chain(rotary).collect()
+}
+
+/// Add the rotary names of `section`'s keys to its schema's properties: each
+/// a copy of its linear key's, its description in rotary units. Returns the
+/// keys each units refuses (the other's names).
+fn rotary_properties(schema: &mut schemars::Schema, section: &str) -> (Vec<&'static str>, Vec<&'static str>) {
+    let (mut linear_only, mut rotary_only) = (Vec::new(), Vec::new());
+    let Some(serde_json::Value::Object(properties)) = schema.get_mut("properties") else {
+        return (linear_only, rotary_only);
+    };
+    for (linear, rotary, _, _) in QUANTITIES {
+        let Some(key) = linear.strip_prefix(section).and_then(|p| p.strip_prefix('.')) else {
+            continue;
+        };
+        let rotary = rotary.and_then(|r| r.strip_prefix(section)?.strip_prefix('.'));
+        if rotary == Some(key) {
+            continue;
+        }
+        linear_only.push(key);
+        let (Some(rotary), Some(mut property)) = (rotary, properties.get(key).cloned()) else {
+            continue;
+        };
+        if let Some(serde_json::Value::String(text)) = property.get_mut("description") {
+            *text = format!(
+                "{} In rotary units (`system.units = \"rotary\"`) for `{key}`.",
+                Units::Rotary.speak_text(text)
+            );
+        }
+        rotary_only.push(rotary);
+        properties.insert(rotary.to_string(), property);
+    }
+    (linear_only, rotary_only)
+}
 /// Append `rules` to the `allOf` of `schema`.
 fn all_of(schema: &mut schemars::Schema, rules: impl IntoIterator<Item = serde_json::Value>) {
     let list = schema
@@ -176,8 +222,47 @@ fn all_of(schema: &mut schemars::Schema, rules: impl IntoIterator<Item = serde_j
     }
 }
 
+/// The schema of `[system]`: the either-or pairs, the rotary names and which
+/// units require and refuse which keys.
 fn system_schema(schema: &mut schemars::Schema) {
     one_of_each_pair(schema, "system");
+    let (linear_only, mut rotary_only) = rotary_properties(schema, "system");
+    let rpm = crate::model::units::DRIVE_SPEED_RPM.trim_start_matches("system.");
+    if let Some(serde_json::Value::Object(properties)) = schema.get_mut("properties") {
+        properties.insert(
+            rpm.to_string(),
+            serde_json::json!({
+                "description": "Drive speed in rpm (rotary units), > 0: `drive_speed = drive_speed_rpm · 2π/60`. Exclusive with `drive_speed`.",
+                "type": "number",
+                "exclusiveMinimum": 0
+            }),
+        );
+    }
+    rotary_only.push(rpm);
+    let refuse = |keys: &[&str]| -> serde_json::Map<String, serde_json::Value> {
+        keys.iter()
+            .map(|k| (k.to_string(), serde_json::Value::Bool(false)))
+            .collect()
+    };
+    // The keys every design needs, in the units' names.
+    let linear_required = schema.remove("required").unwrap_or_else(|| serde_json::json!([]));
+    let rotary_required: Vec<&str> = ["system.mass", "system.stiffness"]
+        .iter()
+        .map(|p| Units::Rotary.path(p).trim_start_matches("system."))
+        .collect();
+    all_of(
+        schema,
+        [serde_json::json!({
+            "description": "Rotary units name the load's inertia, the drive speed (in rad/s or rpm, exactly one) and the torques; linear units the mass, drive velocity and forces. Each refuses the other's keys.",
+            "if": { "properties": { "units": { "const": Units::Rotary.name() } }, "required": ["units"] },
+            "then": {
+                "properties": refuse(&linear_only),
+                "required": rotary_required,
+                "oneOf": [{ "required": ["drive_speed"] }, { "required": [rpm] }]
+            },
+            "else": { "properties": refuse(&rotary_only), "required": linear_required }
+        })],
+    );
 }
 
 /// The schema's rules for `[friction]`: the either-or pairs, and for each
@@ -185,16 +270,26 @@ fn system_schema(schema: &mut schemars::Schema) {
 /// ([`MODEL_KEYS`]).
 fn friction_schema(schema: &mut schemars::Schema) {
     one_of_each_pair(schema, "friction");
+    // Which units a friction key belongs to is `system.units`'s, checked by the reader.
+    rotary_properties(schema, "friction");
     let rules = FRICTION_MODELS.iter().map(|&model| {
-        let required: Vec<&str> = MODEL_KEYS
+        // A required key in either units' name.
+        let required: Vec<serde_json::Value> = MODEL_KEYS
             .iter()
             .filter(|(_, _, _, needs)| needs.contains(&model))
-            .map(|(key, _, _, _)| *key)
+            .map(|(key, _, _, _)| {
+                let names: Vec<serde_json::Value> = key_names("friction", key)
+                    .into_iter()
+                    .map(|n| serde_json::json!({ "required": [n] }))
+                    .collect();
+                serde_json::json!({ "anyOf": names })
+            })
             .collect();
         let refused: serde_json::Map<String, serde_json::Value> = MODEL_KEYS
             .iter()
             .filter(|(_, _, takes, _)| !takes.contains(&model))
-            .map(|(key, _, _, _)| (key.to_string(), serde_json::Value::Bool(false)))
+            .flat_map(|(key, _, _, _)| key_names("friction", key))
+            .map(|key| (key.to_string(), serde_json::Value::Bool(false)))
             .collect();
         // Without `model` the default model applies.
         let condition = if model == FrictionModel::default() {
@@ -204,7 +299,7 @@ fn friction_schema(schema: &mut schemars::Schema) {
         };
         let mut then = serde_json::json!({ "properties": refused });
         if !required.is_empty() {
-            then["required"] = required.into();
+            then["allOf"] = required.into();
         }
         serde_json::json!({
             "description": format!("The keys that model = \"{}\" requires, and those of other models it refuses.", model.name()),

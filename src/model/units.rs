@@ -75,6 +75,10 @@ pub const QUANTITIES: [Quantity; 21] = [
 /// alternative form, read as `drive_speed = drive_speed_rpm · 2π/60`.
 pub const DRIVE_SPEED_RPM: &str = "system.drive_speed_rpm";
 
+/// How a refused path's message begins: it names what was written, so it is
+/// never spoken again ([`Units::speak`]).
+const PATH_OF_UNITS: &str = "a parameter path of ";
+
 /// rad/s per rpm.
 pub const RAD_PER_S_PER_RPM: f64 = 2.0 * std::f64::consts::PI / 60.0;
 
@@ -145,13 +149,8 @@ impl Units {
     /// renamed, a path of the other units refused with its counterpart, any
     /// other path returned as it is for its reader to judge.
     pub fn linear_path(self, written: &str, key: &str) -> Result<String, InputError> {
-        self.linear_of(written).map_err(|why| {
-            InputError::new(
-                key,
-                written,
-                format!("a parameter path of {} units: {why}", self.name()),
-            )
-        })
+        self.linear_of(written)
+            .map_err(|why| InputError::new(key, written, format!("{PATH_OF_UNITS}{} units: {why}", self.name())))
     }
 
     /// [`Units::linear_path`] without the key: the path, or why these units refuse it.
@@ -330,6 +329,7 @@ impl Units {
     pub fn speak(self, error: InputError) -> InputError {
         match self {
             Units::Linear => error,
+            Units::Rotary if error.allowed.starts_with(PATH_OF_UNITS) => error,
             Units::Rotary => InputError {
                 field: self.speak_text(&error.field),
                 value: self.speak_text(&error.value),

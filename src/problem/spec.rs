@@ -523,8 +523,16 @@ fn problem_schema(schema: &mut schemars::Schema) {
 }
 
 /// A parameter path among `fields`, for a key such as `figure.x`.
+/// A path in either units' name: which units a file is in is its `system.units`'s, checked by the reader.
 fn parameter_among(fields: impl Iterator<Item = Field>) -> schemars::Schema {
-    let paths: Vec<&str> = fields.map(Field::path).collect();
+    let mut paths: Vec<&str> = Vec::new();
+    for field in fields {
+        paths.push(field.path());
+        let rotary = Units::Rotary.path(field.path());
+        if rotary != field.path() {
+            paths.push(rotary);
+        }
+    }
     schemars::json_schema!({ "type": "string", "enum": paths })
 }
 
@@ -627,6 +635,14 @@ fn dotted_schema(fields: impl Iterator<Item = Field>, range: serde_json::Value) 
             table
         });
         table["properties"][key] = leaf.clone();
+        // Its rotary name too ([`parameter_among`]).
+        if let Some(rotary) = Units::Rotary
+            .path(field.path())
+            .strip_prefix(section)
+            .and_then(|k| k.strip_prefix('.'))
+        {
+            table["properties"][rotary] = leaf.clone();
+        }
     }
     schemars::json_schema!({ "type": "object", "properties": sections, "additionalProperties": false })
 }
