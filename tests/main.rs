@@ -34,3 +34,4 @@ mod steady_sliding;
 mod sticking_time;
 mod sweep;
 mod sweep_fast_path;
+mod units;
