@@ -629,7 +629,11 @@ fn feed_drive_design() -> (Vec<(String, f64)>, f64, String) {
         .iter()
         .map(|c| (c["param"].as_str().unwrap().to_string(), c["new"].as_f64().unwrap()))
         .collect();
-    (changes, answer["cost"].as_f64().unwrap(), answer["status"].as_str().unwrap().to_string())
+    (
+        changes,
+        answer["cost"].as_f64().unwrap(),
+        answer["status"].as_str().unwrap().to_string(),
+    )
 }
 
 #[test]
@@ -655,11 +659,11 @@ fn the_feed_drives_design_slides_in_the_reference_and_no_grid_point_is_cheaper()
         ("system.damping_ratio", 0.05, 1.5, 0.05),
         ("system.stiffness", 5e6, 5e7, 5e6),
     ];
-    let nodes = 5;
+    let nodes: usize = 5;
     let value = |(_, lo, hi, _): (&str, f64, f64, f64), i: usize| lo * (hi / lo).powf(i as f64 / (nodes - 1) as f64);
     let mut cheapest = f64::INFINITY;
     for index in 0..nodes.pow(4) {
-        let digits: Vec<usize> = (0..4).map(|a| index / nodes.pow(a) % nodes).collect();
+        let digits: Vec<usize> = (0..4).map(|a| index / nodes.pow(a as u32) % nodes).collect();
         let point: Vec<f64> = (0..4).map(|a| value(axes[a], digits[a])).collect();
         let grid_cost: f64 = (0..4).map(|a| (point[a] / axes[a].3).ln().abs()).sum();
         if grid_cost >= cheapest {
@@ -673,5 +677,8 @@ fn the_feed_drives_design_slides_in_the_reference_and_no_grid_point_is_cheaper()
         }
     }
     assert!(cheapest.is_finite(), "no grid point meets the margin");
-    assert!(cost <= cheapest * (1.0 + 1e-9), "design cost {cost}, a grid point {cheapest}");
+    assert!(
+        cost <= cheapest * (1.0 + 1e-9),
+        "design cost {cost}, a grid point {cheapest}"
+    );
 }

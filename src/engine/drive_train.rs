@@ -439,7 +439,7 @@ pub fn metrics(design: &Design, duration: f64, tol: Tolerances) -> Result<Metric
         (Some(period), Some(stick)) => {
             let (low, high) = motor_extrema(stick - period, stick)
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
-            (high >= low).then(|| 0.5 * (high - low))
+            (high >= low).then_some(0.5 * (high - low))
         }
         _ => match motor_extrema(f64::NEG_INFINITY, f64::INFINITY)
             .collect::<Vec<f64>>()

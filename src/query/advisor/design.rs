@@ -526,6 +526,9 @@ impl Advisor {
         if let Some(best) = best_alternative {
             candidates.push(self.sqp(with_best(best))?);
         }
+        if let Some(cheapest) = self.cheapest_on_a_grid()? {
+            candidates.push(self.sqp(cheapest)?);
+        }
         let mut chosen: Option<(Vec<f64>, f64, u32, bool)> = None;
         let mut iterations = 0;
         for end in candidates {
@@ -632,6 +635,38 @@ impl Advisor {
         })
     }
 
+    /// For a model whose margin is not proven to have one valley in the varied
+    /// parameters (anything but the ideal drive's stiction model: a drive
+    /// train's feed drive has two, damping alone and damping with a softer
+    /// integral gain), the cheapest point meeting the requirement on a grid of
+    /// [`GRID_NODES`] per variable over the bounds (search coordinates, ends
+    /// included), as a further start; `None` for the stiction model, for more
+    /// than [`GRID_VARIABLES`] variables, or where no grid point meets.
+    fn cheapest_on_a_grid(&self) -> Result<Option<Vec<f64>>, Error> {
+        let n = self.vary.len();
+        if self.stiction() || n > GRID_VARIABLES {
+            return Ok(None);
+        }
+        let (lo, hi) = self.bounds();
+        let mut cheapest: Option<(f64, Vec<f64>)> = None;
+        for index in 0..GRID_NODES.pow(n as u32) {
+            let y: Vec<f64> = (0..n)
+                .map(|i| {
+                    let node = index / GRID_NODES.pow(i as u32) % GRID_NODES;
+                    lo[i] + (hi[i] - lo[i]) * node as f64 / (GRID_NODES - 1) as f64
+                })
+                .collect();
+            let cost = self.cost_of(&y);
+            if cheapest.as_ref().is_some_and(|(c, _)| cost >= *c) {
+                continue;
+            }
+            if self.meets(self.slack(&y)?) {
+                cheapest = Some((cost, y));
+            }
+        }
+        Ok(cheapest.map(|(_, y)| y))
+    }
+
     /// The largest worst-case margin within the bounds: the corners of the
     /// bounds box (at most 2^10 of them) and the start.
     fn most_margin(&self, start: &[f64]) -> Result<Vec<f64>, Error> {
@@ -658,6 +693,12 @@ impl Advisor {
         Ok(best.1)
     }
 }
+
+/// Nodes per variable of [`Advisor::cheapest_on_a_grid`].
+const GRID_NODES: usize = 5;
+
+/// Most varied parameters for which [`Advisor::cheapest_on_a_grid`] runs (5⁴ = 625 points).
+const GRID_VARIABLES: usize = 4;
 
 /// Whether an answer was found (and checked) within the budget.
 fn found_within(answer: &DesignAnswer, advisor: &Advisor) -> bool {
