@@ -53,8 +53,9 @@ impl Problem {
         ProblemSpec::parse(&self.text, &self.origin, &self.overrides)
     }
 
-    /// The Python exception for `error`, with the CLI's message.
+    /// The Python exception for `error`, with the CLI's message (in the file's units).
     fn error(&self, error: Error) -> PyErr {
+        let error = ProblemSpec::units_of(&self.text, &self.overrides).speak_error(error);
         let message = commands::message(&error, &self.origin, &self.overrides);
         to_python(error, message)
     }

@@ -89,3 +89,17 @@ def test_a_bad_motor_element_is_named_as_the_problem_file_names_it():
         ss.simulate_many(mass=1.0, stiffness=2.0, damping_ratio=0.141, drive_velocity=0.1, mu=0.1,
                          static_ratio=1.5, drive_inertia=[0.5, -1.0], drive_kp=60.0, drive_ki=900.0)
     assert str(raised.value).startswith("simulate_many: element 1: drive.inertia = -1"), str(raised.value)
+
+
+def test_a_rotary_file_loads_and_its_errors_name_the_rotary_keys_as_the_command_line_does(cli):
+    drill = ROOT / "problems" / "drill-string.toml"
+    run = cli("simulate", drill, "--format", "json")
+    assert run.code == 0, run.stderr
+    assert ss.simulate(ss.load(drill)) == run.json()
+    for fields in [{"system.inertia": -1.0}, {"system.mass": 1.0}, {"system.drive_speed_rpm": -40.0}]:
+        ((path, value),) = fields.items()
+        run = cli("simulate", drill, "--set", f"{path}={value!r}")
+        assert run.code == 2, run.stderr
+        with pytest.raises(ss.ProblemError) as raised:
+            ss.simulate(ss.load(drill, set=fields))
+        assert str(raised.value) == run.python_message(), fields
