@@ -650,12 +650,7 @@ impl Advisor {
         let (lo, hi) = self.bounds();
         let mut cheapest: Option<(f64, Vec<f64>)> = None;
         for index in 0..GRID_NODES.pow(n as u32) {
-            let y: Vec<f64> = (0..n)
-                .map(|i| {
-                    let node = index / GRID_NODES.pow(i as u32) % GRID_NODES;
-                    lo[i] + (hi[i] - lo[i]) * node as f64 / (GRID_NODES - 1) as f64
-                })
-                .collect();
+            let y = grid_point(&lo, &hi, GRID_NODES, index, &lo);
             let cost = self.cost_of(&y);
             if cheapest.as_ref().is_some_and(|(c, _)| cost >= *c) {
                 continue;
@@ -673,18 +668,8 @@ impl Advisor {
         let (lo, hi) = self.bounds();
         let mut best = (self.slack(start)?, start.to_vec());
         let n = self.vary.len().min(10);
-        for mask in 0u32..(1 << n) {
-            let y: Vec<f64> = (0..self.vary.len())
-                .map(|i| {
-                    if i < n && mask & (1 << i) != 0 {
-                        hi[i]
-                    } else if i < n {
-                        lo[i]
-                    } else {
-                        start[i]
-                    }
-                })
-                .collect();
+        for mask in 0usize..(1 << n) {
+            let y = grid_point(&lo[..n], &hi[..n], 2, mask, start);
             let g = self.slack(&y)?;
             if g > best.0 {
                 best = (g, y);
@@ -692,6 +677,22 @@ impl Advisor {
         }
         Ok(best.1)
     }
+}
+
+/// Point `index` of the grid of `nodes` per variable (ends included) over the
+/// box `lo..hi` of the first `lo.len()` variables, the first varying fastest;
+/// the rest of the variables as in `fill`.
+fn grid_point(lo: &[f64], hi: &[f64], nodes: usize, index: usize, fill: &[f64]) -> Vec<f64> {
+    let mut y = fill.to_vec();
+    for (i, yi) in y.iter_mut().enumerate().take(lo.len()) {
+        let node = index / nodes.pow(i as u32) % nodes;
+        *yi = match node {
+            0 => lo[i],
+            _ if node == nodes - 1 => hi[i],
+            _ => lo[i] + (hi[i] - lo[i]) * node as f64 / (nodes - 1) as f64,
+        };
+    }
+    y
 }
 
 /// Nodes per variable of [`Advisor::cheapest_on_a_grid`].
