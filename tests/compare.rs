@@ -435,7 +435,7 @@ fn a_difference_that_rounds_to_zero_is_printed_without_a_sign() {
         .flatten()
         .flatten()
         .any(|d| *d < 0.0 && d.abs() < 5e-6));
-    let table = stickslip::report::table::comparison_table(&results);
+    let table = stickslip::report::table::comparison_table(&results, stickslip::model::units::Units::Linear);
     assert!(!table.contains("-0.000%") && !table.contains("+0.000%"), "{table}");
     assert!(table.matches("0.000%").count() >= 5, "{table}");
 }

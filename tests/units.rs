@@ -91,6 +91,20 @@ fn in_linear_names(value: &serde_json::Value) -> serde_json::Value {
     serde_json::from_str(&text).unwrap()
 }
 
+/// `value` without the quantities rotary units lack (`friction.mu`,
+/// `system.gravity`), which a linear answer carries among its parameters.
+fn without_linear_only(value: &serde_json::Value) -> serde_json::Value {
+    match value {
+        serde_json::Value::Object(object) => object
+            .iter()
+            .filter(|(k, _)| !matches!(k.as_str(), "friction.mu" | "system.gravity"))
+            .map(|(k, v)| (k.clone(), without_linear_only(v)))
+            .collect(),
+        serde_json::Value::Array(items) => items.iter().map(without_linear_only).collect(),
+        other => other.clone(),
+    }
+}
+
 #[test]
 fn a_rotary_file_and_its_linear_twin_give_the_same_numbers() {
     let rotary = rotary();
@@ -98,14 +112,20 @@ fn a_rotary_file_and_its_linear_twin_give_the_same_numbers() {
         &["simulate", "--format", "json"][..],
         &["min-damping", "--format", "json"],
         &["design", "--format", "json"],
+        &["compare", "--format", "json"],
     ] {
         let (linear, turned) = (json(LINEAR, args), json(&rotary, args));
         let turned = match args[0] {
             "simulate" => turned,
             _ => in_linear_names(&turned),
         };
-        assert_eq!(linear, turned, "{args:?}");
+        assert_eq!(without_linear_only(&linear), turned, "{args:?}");
     }
+    let design = json(&rotary, &["design", "--format", "json"]).to_string();
+    assert!(
+        !design.contains("friction.mu") && !design.contains("system.gravity"),
+        "{design}"
+    );
     let (linear, _, _) = run(
         LINEAR,
         &["safe-region", "--x", "system.drive_velocity", "--format", "json"],
@@ -270,4 +290,214 @@ fn a_key_of_the_other_units_is_refused_with_its_counterpart() {
         err.contains("system.drive_speed_rpm = -5") && err.contains("(rpm)"),
         "{err}"
     );
+}
+
+#[test]
+fn compare_names_rotary_units_and_shows_a_drive_trains_metrics() {
+    let (table, err, code) = run(&rotary(), &["compare"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        table.contains("peak_velocity [rad/s]") && !table.contains("m/s"),
+        "{table}"
+    );
+    // A motor drive's metrics, as simulate gives them, in the table, CSV and JSON.
+    let text = std::fs::read_to_string(problem("drill-string.toml")).unwrap();
+    let simulated = json(&text, &["simulate", "--format", "json"]);
+    let compared = json(&text, &["compare", "--format", "json"]);
+    assert_eq!(compared["units"], "rotary");
+    let metrics = &compared["models"][0]["metrics"];
+    for name in [
+        "severity",
+        "motor_speed_amplitude",
+        "peak_motor_torque",
+        "sliding_mode_damping",
+    ] {
+        assert_eq!(metrics[name], simulated[name], "{name}");
+        assert_eq!(compared["models"][0]["relative_difference"][name], 0.0, "{name}");
+    }
+    let (table, _, _) = run(&text, &["compare"]);
+    let line = table
+        .lines()
+        .find(|l| l.starts_with("peak_motor_torque [N·m]"))
+        .unwrap();
+    assert!(line.ends_with("14003"), "{table}");
+    // Every value ends in one column.
+    let ends: std::collections::BTreeSet<usize> = table.lines().map(|l| l.chars().count()).collect();
+    assert_eq!(ends.len(), 1, "{table}");
+    let (csv, _, _) = run(&text, &["compare", "--format", "csv"]);
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .ends_with(",severity,motor_speed_amplitude,peak_motor_torque,sliding_mode_damping"),
+        "{csv}"
+    );
+}
+
+#[test]
+fn a_bad_value_of_a_rotary_file_is_shown_at_its_line_and_column() {
+    let text = rotary().replace("inertia = 2.0", "inertia = \"heavy\"");
+    let (_, err, code) = run(&text, &["simulate"]);
+    assert_eq!(code, 2, "{err}");
+    let line = text.lines().position(|l| l.starts_with("inertia")).unwrap() + 1;
+    assert!(
+        err.contains(&format!("TOML parse error at line {line}, column 11"))
+            && err.contains(&format!("{line} | inertia = \"heavy\""))
+            && err.contains("^^^^^^^")
+            && err.contains("invalid type: string \"heavy\", expected f64")
+            && !err.contains("mass"),
+        "{err}"
+    );
+    let text = rotary().replace("drive_speed = 0.1", "drive_speed_rpm = \"fast\"");
+    let (_, err, code) = run(&text, &["simulate"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("system.drive_speed_rpm = fast") && err.contains("(rpm)"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_quoted_parameter_path_of_a_rotary_sweep_is_renamed() {
+    let quoted = rotary().replace("system.inertia = [1.0, 2.0]", "\"system.inertia\" = [1.0, 2.0]");
+    assert_ne!(quoted, rotary());
+    let (dotted, _, _) = run(&rotary(), &["sweep", "--format", "json"]);
+    let (turned, err, code) = run(&quoted, &["sweep", "--format", "json"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(dotted, turned);
+    let linear_name = rotary().replace("system.inertia = [1.0, 2.0]", "\"system.mass\" = [1.0, 2.0]");
+    let (_, err, code) = run(&linear_name, &["sweep"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("sweep.\"system.mass\"") && err.contains("system.inertia"),
+        "{err}"
+    );
+    // The list of paths a rotary file may sweep names none it lacks.
+    let unknown = rotary().replace("system.inertia = [1.0, 2.0]", "system.heft = [1.0, 2.0]");
+    let (_, err, code) = run(&unknown, &["sweep"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("system.inertia") && !err.contains("friction.mu") && !err.contains("system.gravity"),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_report_of_a_rotary_file_speaks_rotary_names_and_its_twins_numbers() {
+    let report = |text: &str| {
+        let dir = tempdir().unwrap();
+        std::fs::write(dir.path().join("p.toml"), text).unwrap();
+        let out = stickslip()
+            .current_dir(dir.path())
+            .args(["report", "p.toml", "--out", "r", "-q"])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        dir
+    };
+    let (linear, turned) = (report(LINEAR), report(&rotary()));
+    let markdown = std::fs::read_to_string(turned.path().join("r/report.md")).unwrap();
+    for said in [
+        "inertia J | 2 | kg·m²",
+        "drive speed Ω | 0.1 | rad/s",
+        "kinetic friction torque T_c | 0.981 | N·m",
+        "system.drive_speed",
+        "friction.kinetic_torque",
+    ] {
+        assert!(markdown.contains(said), "{said} in\n{markdown}");
+    }
+    for unsaid in ["friction.mu", "system.mass", "m/s", "| kg |", "| N |", "the block"] {
+        assert!(!markdown.contains(unsaid), "{unsaid} in\n{markdown}");
+    }
+    let trend = std::fs::read_to_string(turned.path().join("r/trend-kinetic_torque.svg")).unwrap();
+    assert!(trend.contains("kinetic_torque [N·m]"), "the trend's axis");
+    // The friction torque's trend is the twin's μ trend: the same friction levels
+    // (F_c = μ m g over μ/3 … 3μ), so the same R² and sticking times.
+    let row = |dir: &crate::common::TempDir, name: &str| {
+        let text = std::fs::read_to_string(dir.path().join("r/report.md")).unwrap();
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(&format!("| {name} |")))
+            .unwrap()
+            .to_string();
+        line.split(" | ").map(str::to_string).collect::<Vec<_>>()
+    };
+    let (mu, torque) = (row(&linear, "friction.mu"), row(&turned, "friction.kinetic_torque"));
+    assert_eq!(mu[3], torque[3], "R²: {mu:?} {torque:?}");
+    let slope = |cells: &[String]| cells[2].trim_end_matches(" s per unit").parse::<f64>().unwrap();
+    // dt/dμ = m g · dt/dF_c (the twin's g is the default 9.81).
+    let weight = 2.0 * 9.81;
+    assert!(
+        (slope(&mu) / slope(&torque) / weight - 1.0).abs() < 2e-3,
+        "{mu:?} {torque:?}"
+    );
+}
+
+#[test]
+fn identify_of_a_rotary_record_names_rotary_keys_and_writes_a_rotary_file() {
+    let dir = tempdir().unwrap();
+    let out = stickslip()
+        .args([
+            "identify",
+            problem("identify-drill-string.toml").to_str().unwrap(),
+            "--out",
+        ])
+        .arg(dir.path().join("fit"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let table = String::from_utf8(out.stdout).unwrap();
+    for said in ["friction.static_torque", "spring_torque", "drive_angle", "N·m", "rad/s"] {
+        assert!(table.contains(said), "{said} in\n{table}");
+    }
+    assert!(!table.contains("static_force") && !table.contains("m/s"), "{table}");
+    let csv = std::fs::read_to_string(dir.path().join("fit/fit.csv")).unwrap();
+    assert!(csv.starts_with("t,spring_torque_measured,"), "{}", &csv[..80]);
+    // identified.toml is a rotary file with the fitted values: it simulates as
+    // the shipped file with those values set.
+    let identified = dir.path().join("fit/identified.toml");
+    let written = std::fs::read_to_string(&identified).unwrap();
+    assert!(
+        written.contains("units = \"rotary\"") && written.contains("static_torque = "),
+        "{written}"
+    );
+    let fitted: serde_json::Value = serde_json::from_slice(
+        &stickslip()
+            .args([
+                "identify",
+                problem("identify-drill-string.toml").to_str().unwrap(),
+                "--format",
+                "json",
+            ])
+            .output()
+            .unwrap()
+            .stdout,
+    )
+    .unwrap();
+    assert_eq!(fitted["units"], "rotary");
+    assert_eq!(fitted["rms_residual_units"]["spring_torque"], "N·m");
+    let set = |path: &str| format!("{path}={}", fitted["parameters"][path].as_f64().unwrap());
+    let simulate = |file: &std::path::Path, extra: &[String]| {
+        let out = stickslip()
+            .arg("simulate")
+            .arg(file)
+            .args(["--format", "json"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let by_set = simulate(
+        &problem("identify-drill-string.toml"),
+        &[
+            "--set".into(),
+            set("friction.static_torque"),
+            "--set".into(),
+            set("friction.kinetic_torque"),
+            "--set".into(),
+            set("drive.ki"),
+        ],
+    );
+    assert_eq!(simulate(&identified, &[]), by_set);
 }

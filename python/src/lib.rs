@@ -572,7 +572,10 @@ fn compare<'py>(py: Python<'py>, problem: &Problem, models: Option<Bound<'py, Py
         let json = interruptible(py, || {
             problem.with_spec(|spec| {
                 let models = models.unwrap_or_else(|| query::compare::default_models(spec).0);
-                Ok(render::comparison_json(&query::compare::compare(spec, &models)?))
+                Ok(render::comparison_json(
+                    &query::compare::compare(spec, &models)?,
+                    spec.units(),
+                ))
             })
         })?;
         from_json(py, &json)

@@ -31,9 +31,10 @@ pub fn compare(args: &CompareArgs, verbosity: Verbosity) -> anyhow::Result<Strin
         args.models.clone()
     };
     let results = stickslip::query::compare::compare(&spec, &models)?;
-    Ok(match args.problem.format.unwrap_or(Format::Table) {
-        Format::Table => report::table::comparison_table(&results),
-        Format::Json => report::comparison_json(&results),
+    let units = spec.units();
+    Ok(units.speak_text(&match args.problem.format.unwrap_or(Format::Table) {
+        Format::Table => report::table::comparison_table(&results, units),
+        Format::Json => report::comparison_json(&results, units),
         Format::Csv => report::csv::comparison_csv(&results),
-    })
+    }))
 }

@@ -237,9 +237,11 @@ fn report(spec: &ProblemSpec, design: Option<&Design>, verdict: &mut Verdict) {
         }
         return;
     }
-    verdict
-        .errors
-        .extend(ReportPlan::section_errors(section).into_iter().map(Error::from));
+    verdict.errors.extend(
+        ReportPlan::section_errors(section, spec.units())
+            .into_iter()
+            .map(Error::from),
+    );
     let mut leaves = Vec::new();
     if let Some(t) = &section.damping_table {
         dotted_leaves(t, "", &mut leaves);

@@ -47,10 +47,20 @@ pub fn command_line(file: &str, overrides: &[Override], out: &Path) -> String {
 
 /// The guideline report of `spec`; `command` is how it was asked for, quoted in the report
 /// so that a reader can make it again.
+/// A rotary problem's report names every path, unit and quantity as its
+/// file does ([`crate::model::units::Units::speak_text`]).
 pub fn report(spec: &ProblemSpec, command: &str) -> Result<Report, Error> {
     let guideline = Guideline::compute(spec)?;
-    let figures = document::figures(&guideline).map_err(Error::Figure)?;
-    let blocks = document::blocks(&guideline, command);
+    let units = spec.units();
+    let mut figures = document::figures(&guideline).map_err(Error::Figure)?;
+    for figure in &mut figures {
+        figure.caption = units.speak_text(&figure.caption);
+        figure.svg = units.speak_text(&figure.svg);
+    }
+    let blocks = document::blocks(&guideline, command)
+        .into_iter()
+        .map(|b| b.spoken(units))
+        .collect::<Vec<_>>();
     Ok(Report {
         html: document::html(&guideline, &figures, &blocks),
         markdown: document::markdown(&guideline, &figures, &blocks),

@@ -64,13 +64,13 @@ pub fn files(
             let fitted = record::fitted_signals(spec, &rec, answer)?;
             files.push((
                 "fit.csv".into(),
-                report::identify::fitted_record_csv(&fitted).into_bytes(),
+                report::identify::fitted_record_csv(&fitted, spec.units()).into_bytes(),
             ));
             let title = format!(
                 "{} — measured and fitted",
                 spec.title.as_deref().unwrap_or("identification")
             );
-            let svg = report::plot::identification_svg(&title, &fitted).map_err(Error::Figure)?;
+            let svg = report::plot::identification_svg(&title, &fitted, spec.units()).map_err(Error::Figure)?;
             files.push(("fit.svg".into(), svg.into_bytes()));
         }
     }

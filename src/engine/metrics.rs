@@ -307,6 +307,13 @@ impl Metrics {
         std::array::from_fn(|i| (METRICS[i].0, METRICS[i].1, values[i]))
     }
 
+    /// `(name, unit, value)` of [`METRICS`], then of [`DRIVE_METRICS`] for a
+    /// motor drive: the metrics set side by side (`compare`).
+    pub fn entries_with_drive(&self) -> Vec<(&'static str, &'static str, MetricValue)> {
+        let drive = self.drive.iter().flat_map(|d| d.entries());
+        self.entries().into_iter().chain(drive).collect()
+    }
+
     /// A metric as a number (counts as themselves, flags as 0 or 1); `None`
     /// where it is undefined or the name is unknown.
     pub fn value(&self, name: &str) -> Option<f64> {

@@ -183,7 +183,10 @@ fn key_names(section: &str, key: &'static str) -> Vec<&'static str> {
 /// Add the rotary names of `section`'s keys to its schema's properties: each
 /// a copy of its linear key's, its description in rotary units. Returns the
 /// keys each units refuses (the other's names).
-fn rotary_properties(schema: &mut schemars::Schema, section: &str) -> (Vec<&'static str>, Vec<&'static str>) {
+pub(crate) fn rotary_properties(
+    schema: &mut schemars::Schema,
+    section: &str,
+) -> (Vec<&'static str>, Vec<&'static str>) {
     let (mut linear_only, mut rotary_only) = (Vec::new(), Vec::new());
     let Some(serde_json::Value::Object(properties)) = schema.get_mut("properties") else {
         return (linear_only, rotary_only);

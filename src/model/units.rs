@@ -35,9 +35,10 @@ pub enum Units {
 /// where rotary units have no such key), and its unit in each.
 pub type Quantity = (&'static str, Option<&'static str>, &'static str, &'static str);
 
-/// Every numeric key of `[system]`, `[friction]` and `[drive]` ([`Quantity`]).
-/// A key whose two paths are equal takes the same name in both units.
-pub const QUANTITIES: [Quantity; 21] = [
+/// Every numeric key of `[system]`, `[friction]` and `[drive]`, and every
+/// column of `[measurement]` that holds a quantity ([`Quantity`]). A key whose
+/// two paths are equal takes the same name in both units.
+pub const QUANTITIES: [Quantity; 28] = [
     ("system.mass", Some("system.inertia"), "kg", "kg·m²"),
     ("system.stiffness", Some("system.stiffness"), "N/m", "N·m/rad"),
     ("system.damping_ratio", Some("system.damping_ratio"), "–", "–"),
@@ -69,6 +70,38 @@ pub const QUANTITIES: [Quantity; 21] = [
     ("drive.kp", Some("drive.kp"), "N·s/m", "N·m·s/rad"),
     ("drive.ki", Some("drive.ki"), "N/m", "N·m/rad"),
     ("drive.torque_limit", Some("drive.torque_limit"), "N", "N·m"),
+    ("measurement.position", Some("measurement.angle"), "m", "rad"),
+    (
+        "measurement.spring_force",
+        Some("measurement.spring_torque"),
+        "N",
+        "N·m",
+    ),
+    (
+        "measurement.drive_position",
+        Some("measurement.drive_angle"),
+        "m",
+        "rad",
+    ),
+    ("measurement.velocity", Some("measurement.speed"), "m/s", "rad/s"),
+    (
+        "measurement.friction_force",
+        Some("measurement.friction_torque"),
+        "N",
+        "N·m",
+    ),
+    (
+        "measurement.breakaway_force",
+        Some("measurement.breakaway_torque"),
+        "N",
+        "N·m",
+    ),
+    (
+        "measurement.peak_velocity",
+        Some("measurement.peak_speed"),
+        "m/s",
+        "rad/s",
+    ),
 ];
 
 /// The rotary drive speed in revolutions per minute: `system.drive_speed`'s
@@ -84,23 +117,36 @@ pub const RAD_PER_S_PER_RPM: f64 = 2.0 * std::f64::consts::PI / 60.0;
 
 /// Each linear unit's rotary unit: a radian for the metre, a torque for the
 /// force. Longer units first, so that no unit is found inside another.
-const UNIT_NAMES: [(&str, &str); 5] = [
+const UNIT_NAMES: [(&str, &str); 6] = [
     ("N·s/m", "N·m·s/rad"),
     ("N/m", "N·m/rad"),
     ("m/s", "rad/s"),
     ("kg", "kg·m²"),
     ("N", "N·m"),
+    ("m", "rad"),
 ];
 
 /// Phrases of messages that name a linear quantity, and their rotary names.
-const PHRASES: [(&str, &str); 3] = [
+const PHRASES: [(&str, &str); 7] = [
     ("friction force", "friction torque"),
+    ("spring force", "spring torque"),
     ("driver velocity", "drive speed"),
     ("drive velocity", "drive speed"),
+    ("block position and velocity", "load angle and speed"),
+    ("block velocity", "load speed"),
+    ("the block", "the load"),
 ];
 
+/// Which way [`Units::rename_table`] renames: from a file's names to the
+/// linear ones the format reads, or back.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Way {
+    ToLinear,
+    ToUnits,
+}
+
 /// The sections whose keys are quantities of [`QUANTITIES`].
-const SECTIONS: [&str; 3] = ["system", "friction", "drive"];
+const SECTIONS: [&str; 4] = ["system", "friction", "drive", "measurement"];
 
 impl Units {
     /// Its name in problem files and output (`linear`, `rotary`).
@@ -197,9 +243,24 @@ impl Units {
             ));
         }
         let units = Units::of_table(table);
+        units.rename_table(table, Way::ToLinear)?;
+        Ok(units)
+    }
+
+    /// Rename the keys and parameter paths of a problem table in linear names
+    /// to these units' names: [`Units::translate`]'s inverse, for a problem
+    /// written back (identify's `identified.toml`). A quantity these units
+    /// lack keeps its linear name.
+    pub fn name_table(self, table: &mut toml::Table) {
+        self.rename_table(table, Way::ToUnits)
+            .expect("every linear name has a name in these units or keeps its own");
+    }
+
+    /// Rename every key and parameter path of `table` the `way` given.
+    fn rename_table(self, table: &mut toml::Table, way: Way) -> Result<(), InputError> {
         for section in SECTIONS {
             if let Some(toml::Value::Table(keys)) = table.get_mut(section) {
-                units.translate_keys(keys, section, section)?;
+                self.translate_keys(keys, section, section, way)?;
             }
         }
         // Parameter paths as dotted keys of a section.
@@ -219,42 +280,54 @@ impl Units {
                 ),
             };
             if let Some(toml::Value::Table(paths)) = holder {
-                units.translate_paths(paths, &prefix)?;
+                self.translate_paths(paths, &prefix, way)?;
             }
         }
         // Parameter paths as values.
         let design = table.get_mut("design").and_then(|d| d.get_mut("vary"));
         if let Some(toml::Value::Array(entries)) = design {
             for (i, entry) in entries.iter_mut().enumerate() {
-                units.translate_value(entry.get_mut("param"), &format!("design.vary[{i}].param"))?;
+                self.translate_value(entry.get_mut("param"), &format!("design.vary[{i}].param"), way)?;
             }
         }
         if let Some(toml::Value::Table(region)) = table.get_mut("safe_region") {
             for key in ["x", "y"] {
-                units.translate_value(region.get_mut(key), &format!("safe_region.{key}"))?;
+                self.translate_value(region.get_mut(key), &format!("safe_region.{key}"), way)?;
             }
         }
         if let Some(toml::Value::Array(figures)) = table.get_mut("figure") {
             for (i, figure) in figures.iter_mut().enumerate() {
                 for key in ["x", "y"] {
-                    units.translate_value(figure.get_mut(key), &format!("figure[{i}].{key}"))?;
+                    self.translate_value(figure.get_mut(key), &format!("figure[{i}].{key}"), way)?;
                 }
                 if let Some(toml::Value::Table(fixed)) = figure.get_mut("fixed") {
-                    units.translate_paths(fixed, &format!("figure[{i}].fixed"))?;
+                    self.translate_paths(fixed, &format!("figure[{i}].fixed"), way)?;
                 }
             }
         }
         let fit = table.get_mut("identify").and_then(|i| i.get_mut("fit"));
         if let Some(toml::Value::Array(paths)) = fit {
             for (i, path) in paths.iter_mut().enumerate() {
-                units.translate_value(Some(path), &format!("identify.fit[{i}]"))?;
+                self.translate_value(Some(path), &format!("identify.fit[{i}]"), way)?;
             }
         }
-        Ok(units)
+        Ok(())
     }
 
     /// Rename the keys of `[section]` (`keys`), named `prefix.key` in messages.
-    fn translate_keys(self, keys: &mut toml::Table, section: &str, prefix: &str) -> Result<(), InputError> {
+    fn translate_keys(self, keys: &mut toml::Table, section: &str, prefix: &str, way: Way) -> Result<(), InputError> {
+        if way == Way::ToUnits {
+            let named = |key: &String| {
+                self.path(&format!("{section}.{key}"))
+                    .strip_prefix(&format!("{section}."))
+                    .map(str::to_string)
+            };
+            *keys = std::mem::take(keys)
+                .into_iter()
+                .map(|(k, v)| (named(&k).unwrap_or(k), v))
+                .collect();
+            return Ok(());
+        }
         // rpm in `[system]` only: a parameter path's values are in rad/s.
         let rpm = DRIVE_SPEED_RPM.strip_prefix("system.").filter(|_| prefix == "system");
         if let (Units::Rotary, Some(rpm)) = (self, rpm) {
@@ -272,20 +345,18 @@ impl Units {
                     _ => None,
                 };
                 // Judged as written: its value in rad/s is no number the user gave.
-                if let Some(x) = number.filter(|x| !(x.is_finite() && *x > 0.0)) {
-                    return Err(InputError::new(
-                        format!("{prefix}.{rpm}"),
-                        format_shortest(x),
-                        "a finite number > 0 (rpm)",
-                    ));
-                }
-                let speed = number.map_or(value, |x| toml::Value::Float(x * RAD_PER_S_PER_RPM));
-                keys.insert("drive_speed".to_string(), speed);
+                let rpm_value = number.filter(|x| x.is_finite() && *x > 0.0).ok_or_else(|| {
+                    InputError::new(format!("{prefix}.{rpm}"), shown(&value), "a finite number > 0 (rpm)")
+                })?;
+                keys.insert(
+                    "drive_speed".to_string(),
+                    toml::Value::Float(rpm_value * RAD_PER_S_PER_RPM),
+                );
             }
         }
         // Every key judged before any is renamed, so that a renamed key never
         // replaces one of the other units' written beside it.
-        let mut renames = Vec::new();
+        let mut linear_keys = Vec::with_capacity(keys.len());
         for (key, value) in keys.iter() {
             let linear = self.linear_of(&format!("{section}.{key}")).map_err(|why| {
                 let absent = match self {
@@ -294,34 +365,56 @@ impl Units {
                 };
                 InputError::new(format!("{prefix}.{key}"), shown(value), format!("{absent}: {why}"))
             })?;
-            if let Some(linear_key) = linear.strip_prefix(&format!("{section}.")).filter(|k| k != key) {
-                renames.push((key.clone(), linear_key.to_string()));
-            }
+            linear_keys.push(
+                linear
+                    .strip_prefix(&format!("{section}."))
+                    .map_or(key.clone(), str::to_string),
+            );
         }
-        for (key, linear_key) in renames {
-            let value = keys.remove(&key).expect("a key of the table");
-            keys.insert(linear_key, value);
-        }
+        *keys = linear_keys
+            .into_iter()
+            .zip(std::mem::take(keys).into_iter().map(|(_, v)| v))
+            .collect();
         Ok(())
     }
 
     /// Rename the parameter paths that are dotted keys of `paths` (`[sweep]`'s
     /// `system.inertia = [...]`), named `prefix.path` in messages.
-    fn translate_paths(self, paths: &mut toml::Table, prefix: &str) -> Result<(), InputError> {
+    /// A path may also be one quoted key (`"system.inertia" = [...]`).
+    fn translate_paths(self, paths: &mut toml::Table, prefix: &str, way: Way) -> Result<(), InputError> {
         for section in SECTIONS {
             if let Some(toml::Value::Table(keys)) = paths.get_mut(section) {
-                self.translate_keys(keys, section, &format!("{prefix}.{section}"))?;
+                self.translate_keys(keys, section, &format!("{prefix}.{section}"), way)?;
             }
         }
+        let mut renamed = Vec::with_capacity(paths.len());
+        for key in paths.keys() {
+            renamed.push(match key.contains('.') {
+                true => self.renamed_path(key, &format!("{prefix}.\"{key}\""), way)?,
+                false => key.clone(),
+            });
+        }
+        *paths = renamed
+            .into_iter()
+            .zip(std::mem::take(paths).into_iter().map(|(_, v)| v))
+            .collect();
         Ok(())
     }
 
     /// Rename a parameter path given as a string value (`param = "system.inertia"`).
-    fn translate_value(self, value: Option<&mut toml::Value>, key: &str) -> Result<(), InputError> {
+    fn translate_value(self, value: Option<&mut toml::Value>, key: &str, way: Way) -> Result<(), InputError> {
         if let Some(toml::Value::String(path)) = value {
-            *path = self.linear_path(path, key)?;
+            *path = self.renamed_path(path, key, way)?;
         }
         Ok(())
+    }
+
+    /// A parameter path renamed the `way` given (`key` holds it, for a refusal).
+    fn renamed_path(self, path: &str, key: &str, way: Way) -> Result<String, InputError> {
+        match way {
+            Way::ToLinear => self.linear_path(path, key),
+            Way::ToUnits => Ok(self.path(path).to_string()),
+        }
     }
 
     /// `error` as the file's units name it: every linear path with a rotary
@@ -376,12 +469,24 @@ impl Units {
         }
     }
 
-    /// `text` with every linear path, unit and phrase named as these units name it.
+    /// Whether these units have the quantity at the linear path `linear`
+    /// (rotary units have no `friction.mu` or `system.gravity`); any other path is had.
+    pub fn has(self, linear: &str) -> bool {
+        self == Units::Linear || !QUANTITIES.iter().any(|q| q.0 == linear && q.1.is_none())
+    }
+
+    /// `text` with every linear path, unit and phrase named as these units
+    /// name it, and a path these units lack left out of a comma-separated list.
     pub fn speak_text(self, text: &str) -> String {
         if self == Units::Linear {
             return text.to_string();
         }
         let mut out = text.to_string();
+        for q in QUANTITIES.iter().filter(|q| q.1.is_none()) {
+            out = out
+                .replace(&format!(", {}", q.0), "")
+                .replace(&format!("{}, ", q.0), "");
+        }
         for q in &QUANTITIES {
             if let Some(rotary) = q.1.filter(|r| *r != q.0) {
                 out = replace_bounded(&out, q.0, rotary, |before, after| {

@@ -111,6 +111,7 @@ fn is_default<T: Default + PartialEq>(value: &T) -> bool {
 ///   `peak_velocity`), no file.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(transform = measurement_schema)]
 pub struct MeasurementSpec {
     /// CSV file with a header row, relative to the problem file.
     pub file: Option<String>,
@@ -137,6 +138,12 @@ pub struct MeasurementSpec {
     /// Measured peak sliding velocity (m/s), > 0, for a summary (optional).
     #[schemars(extend("exclusiveMinimum" = 0))]
     pub peak_velocity: Option<f64>,
+}
+
+/// The schema of `[measurement]`: its columns' rotary names beside the linear
+/// ones (which units a key belongs to is `system.units`'s, checked by the reader).
+fn measurement_schema(schema: &mut schemars::Schema) {
+    crate::model::design::rotary_properties(schema, "measurement");
 }
 
 /// The `[identify]` section as written.
@@ -761,13 +768,53 @@ fn in_linear_names(table: &toml::Table) -> Result<(Units, toml::Table), InputErr
 }
 
 /// The problem of a table in linear names; the message of a bad one names
-/// the keys as a file of `units` writes them.
-fn read_table(table: toml::Table, units: Units) -> Result<ProblemSpec, String> {
+/// the keys as a file of `units` writes them, and where the file's `text`
+/// (none for an override) has the value.
+fn read_table(table: toml::Table, units: Units, text: Option<&str>) -> Result<ProblemSpec, String> {
     ProblemSpec::deserialize(toml::Value::Table(table)).map_err(|e| match units {
         Units::Linear => e.message().trim_end().to_string(),
         // The key renamed from the file's, named as the file wrote it.
-        Units::Rotary => units.speak_text(e.to_string().trim_end()),
+        Units::Rotary => {
+            let spoken = units.speak_text(e.to_string().trim_end());
+            let path = spoken.rsplit_once("\nin `").and_then(|(_, p)| p.strip_suffix('`'));
+            match (text, path) {
+                (Some(text), Some(path)) => located(text, path, &units.speak_text(e.message().trim_end())),
+                _ => None,
+            }
+            .unwrap_or(spoken)
+        }
     })
+}
+
+/// `message` at the value of the dotted `path` in `text`, as TOML's own
+/// errors show a position (line, column, the line, carets under the value):
+/// the typed reading of a renamed table has no positions. `None` where the
+/// text has no such value (a drive speed given in rpm).
+fn located(text: &str, path: &str, message: &str) -> Option<String> {
+    let document = toml_edit::ImDocument::parse(text).ok()?;
+    let span = path
+        .split('.')
+        .try_fold(document.as_item(), |item, key| item.get(key))?
+        .span()?;
+    let line_start = text[..span.start].rfind('\n').map_or(0, |n| n + 1);
+    let line_number = text[..line_start].matches('\n').count() + 1;
+    let line = text[line_start..]
+        .split('\n')
+        .next()
+        .unwrap_or_default()
+        .trim_end_matches('\r');
+    let column = text[line_start..span.start].chars().count();
+    let carets = text[span.clone()]
+        .chars()
+        .count()
+        .clamp(1, line.chars().count().saturating_sub(column).max(1));
+    let gutter = " ".repeat(line_number.to_string().len());
+    Some(format!(
+        "TOML parse error at line {line_number}, column {}\n{gutter} |\n{line_number} | {line}\n{gutter} | {}{}\n{message}",
+        column + 1,
+        " ".repeat(column),
+        "^".repeat(carets),
+    ))
 }
 
 fn syntax(origin: &str, error: toml::de::Error) -> Error {
@@ -812,7 +859,7 @@ impl ProblemSpec {
         let mut spec = match in_linear_names(&table).map_err(|e| written(e.to_string()))? {
             // Read from the text, so that an error names its line and column.
             (Units::Linear, _) => toml::from_str(text).map_err(|e| syntax(origin, e))?,
-            (units, linear) => read_table(linear, units).map_err(written)?,
+            (units, linear) => read_table(linear, units, Some(text)).map_err(written)?,
         };
         for o in overrides {
             let fail = |message: String| Error::Override {
@@ -822,7 +869,7 @@ impl ProblemSpec {
             let units = Units::of_table(&table);
             set_path_in(&mut table, o.path(), o.value().clone(), units).map_err(fail)?;
             let (units, linear) = in_linear_names(&table).map_err(|e| fail(e.to_string()))?;
-            spec = read_table(linear, units).map_err(fail)?;
+            spec = read_table(linear, units, None).map_err(fail)?;
         }
         Ok(spec)
     }

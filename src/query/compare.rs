@@ -266,7 +266,7 @@ pub fn relative_difference(value: Option<f64>, first: Option<f64>) -> Option<f64
 
 /// Each model's metrics relative to the first model's, computed once for
 /// every renderer: `differences[i][k]` belongs to model `i` and metric `k`
-/// (in the order of `crate::engine::metrics::METRICS`). It is `None` for a
+/// (in the order of [`Metrics::entries_with_drive`]). It is `None` for a
 /// metric that is not a number (a count or a flag), else
 /// [`relative_difference`] of the two (itself `None` where undefined).
 pub fn relative_differences(results: &[(FrictionModel, Metrics)]) -> Vec<Vec<Option<Option<f64>>>> {
@@ -277,11 +277,11 @@ pub fn relative_differences(results: &[(FrictionModel, Metrics)]) -> Vec<Vec<Opt
     results
         .iter()
         .map(|(_, m)| {
-            m.values()
+            m.entries_with_drive()
                 .into_iter()
-                .zip(first.values())
+                .zip(first.entries_with_drive())
                 .map(|pair| match pair {
-                    (MetricValue::Number(v), MetricValue::Number(f)) => Some(relative_difference(v, f)),
+                    ((_, _, MetricValue::Number(v)), (_, _, MetricValue::Number(f))) => Some(relative_difference(v, f)),
                     _ => None,
                 })
                 .collect()

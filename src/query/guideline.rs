@@ -21,6 +21,7 @@ use crate::engine::metrics::Metrics;
 use crate::engine::trajectory::State;
 use crate::error::{Error, InputError};
 use crate::model::design::Design;
+use crate::model::units::Units;
 use crate::numerics::roots::{brent_root, scan_for_roots, Scan};
 use crate::problem::fields::Field;
 use crate::problem::scenario::Scenario;
@@ -34,8 +35,23 @@ use crate::query::safe_region::{
     boundary_2d, chart_friction_drop, critical_damping_ratio, universal_chart, AxisRange, Boundary2d,
 };
 
-/// The four parameters whose trends the reference paper discusses.
-pub const TREND_FIELDS: [Field; 4] = [Field::DampingRatio, Field::StaticRatio, Field::DriveVelocity, Field::Mu];
+/// The four parameters whose trends the reference paper discusses, in a
+/// file's `units`. The paper's friction coefficient μ is a rotary file's
+/// kinetic friction torque: rotary units have no normal force to make μ a
+/// torque, and either trend, at a fixed F_s/F_c, scales the friction level
+/// alike.
+pub fn trend_fields(units: Units) -> [Field; 4] {
+    let friction_level = match units {
+        Units::Linear => Field::Mu,
+        Units::Rotary => Field::KineticForce,
+    };
+    [
+        Field::DampingRatio,
+        Field::StaticRatio,
+        Field::DriveVelocity,
+        friction_level,
+    ]
+}
 
 /// What the report's recommendations may change when the file's `[[design.vary]]` says
 /// nothing: the parameters a designer controls (the damping, the drive's stiffness, the
@@ -389,7 +405,7 @@ pub struct Guideline {
     pub metrics: Metrics,
     /// Its time response.
     pub response: Vec<State>,
-    /// One trend per parameter of [`TREND_FIELDS`].
+    /// One trend per parameter of [`trend_fields`].
     pub trends: Vec<Trend>,
     /// The reference paper's claims, checked.
     pub claims: Vec<Claim>,
@@ -535,7 +551,7 @@ const DEFAULT_SAMPLES: u32 = 101;
 pub struct ReportPlan {
     /// Points per trend.
     pub samples: usize,
-    /// Each parameter of [`TREND_FIELDS`] with the ends of its trend, in that order.
+    /// Each parameter of [`trend_fields`] with the ends of its trend, in that order.
     pub ranges: [(Field, f64, f64); 4],
     /// The damping table's two parameters and their values.
     damping_table: Option<[TableAxis; 2]>,
@@ -545,7 +561,7 @@ impl ReportPlan {
     /// The problems of `section` that no design is needed to see: the samples
     /// and the parameters its ranges and table name (`check` lists them for a
     /// file whose design is bad).
-    pub fn section_errors(section: &ReportSpec) -> Vec<InputError> {
+    pub fn section_errors(section: &ReportSpec, units: Units) -> Vec<InputError> {
         let mut errors = Vec::new();
         if let Some(samples) = section.samples {
             if !(11..=1001).contains(&samples) {
@@ -563,8 +579,8 @@ impl ReportPlan {
         for (path, _) in leaves {
             // A range of a parameter without a trend would be ignored.
             match Field::from_path(&path, "report.range") {
-                Ok(field) if !TREND_FIELDS.contains(&field) => {
-                    let trends: Vec<&str> = TREND_FIELDS.iter().map(|f| f.path()).collect();
+                Ok(field) if !trend_fields(units).contains(&field) => {
+                    let trends: Vec<&str> = trend_fields(units).iter().map(|f| f.path()).collect();
                     errors.push(InputError::new(
                         format!("report.range.{path}"),
                         "not a trend parameter",
@@ -583,12 +599,13 @@ impl ReportPlan {
     /// damping table's cells as designs.
     pub fn resolve(spec: &ProblemSpec, design: &Design) -> Result<ReportPlan, InputError> {
         let section = spec.report.clone().unwrap_or_default();
-        if let Some(first) = ReportPlan::section_errors(&section).into_iter().next() {
+        let fields = trend_fields(spec.units());
+        if let Some(first) = ReportPlan::section_errors(&section, spec.units()).into_iter().next() {
             return Err(first);
         }
         let base = trend_base(spec, design);
-        let mut ranges = TREND_FIELDS.map(|field| (field, 0.0, 0.0));
-        for (range, field) in ranges.iter_mut().zip(TREND_FIELDS) {
+        let mut ranges = fields.map(|field| (field, 0.0, 0.0));
+        for (range, field) in ranges.iter_mut().zip(fields) {
             let (lo, hi) = report_range(spec, design, field)?;
             // A trend's ends must be designs (the constraints are bounds, so its inside is then too).
             for (key, value) in [("from", lo), ("to", hi)] {
@@ -694,7 +711,14 @@ impl Guideline {
                 false,
             ),
             trend_claim(
-                "Sticking time increases with the friction coefficient.",
+                match spec.units() {
+                    Units::Linear => "Sticking time increases with the friction coefficient.",
+                    // The trend is of the friction torque (`trend_fields`): say how it stands for μ.
+                    Units::Rotary => {
+                        "Sticking time increases with the friction coefficient (in rotary units its friction \
+                         torque, at a fixed static to kinetic ratio)."
+                    }
+                },
                 mu,
                 Direction::Rising,
                 false,
@@ -756,7 +780,7 @@ impl Guideline {
                 log: false,
             }
         };
-        let maps = [Field::StaticRatio, Field::DriveVelocity, Field::Mu]
+        let maps = [Field::StaticRatio, Field::DriveVelocity, trend_fields(spec.units())[3]]
             .map(|f| boundary_2d(&base, axis(f), axis(Field::DampingRatio), advisor.target))
             .into_iter()
             .collect();

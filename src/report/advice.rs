@@ -436,7 +436,7 @@ pub fn design_json(answer: &DesignAnswer, units: Units) -> String {
         "criterion": requirement_name(answer),
         "required_margin": answer.required_margin,
         "checked": checked_json(&answer.checked),
-        "parameters": Value::Object(answer.parameters.iter().map(|(p, v)| (p.to_string(), json!(v))).collect()),
+        "parameters": parameters_json(answer, units),
         "changes": split_changes(answer).0,
         "unchanged": split_changes(answer).1.iter().map(|c| c.param).collect::<Vec<_>>(),
         "cost": answer.cost,
@@ -454,18 +454,25 @@ pub fn design_json(answer: &DesignAnswer, units: Units) -> String {
         "objective": answer.objective.name(),
         "budget": answer.budget,
         "sticking": sticking_json(answer.sticking.as_ref()),
-        "least_bad": answer.least_bad.as_deref().map_or(Value::Null, least_bad_json),
+        "least_bad": answer.least_bad.as_deref().map_or(Value::Null, |a| least_bad_json(a, units)),
     });
     crate::report::name_units(&mut value, units);
     serde_json::to_string_pretty(&value).expect("plain values") + "\n"
 }
 
+/// A design's parameters by path, those its `units` have (a rotary design
+/// has no `friction.mu`, though its linear form carries one).
+fn parameters_json(answer: &DesignAnswer, units: Units) -> Value {
+    let had = answer.parameters.iter().filter(|(p, _)| units.has(p));
+    Value::Object(had.map(|(p, v)| (p.to_string(), json!(v))).collect())
+}
+
 /// The least-bad design of an infeasible answer as JSON.
-fn least_bad_json(answer: &DesignAnswer) -> Value {
+fn least_bad_json(answer: &DesignAnswer, units: Units) -> Value {
     json!({
         "status": status_name(answer.status),
         "checked": checked_json(&answer.checked),
-        "parameters": Value::Object(answer.parameters.iter().map(|(p, v)| (p.to_string(), json!(v))).collect()),
+        "parameters": parameters_json(answer, units),
         "changes": split_changes(answer).0,
         "cost": answer.cost,
         "margin": answer.margin,

@@ -52,9 +52,16 @@ pub fn series_csv(samples: &[State], units: Units) -> String {
 
 /// One row of metrics per model, then one row of relative differences to the first model per model.
 pub fn comparison_csv(results: &[(crate::model::friction::FrictionModel, Metrics)]) -> String {
-    let mut out = format!("model,row,{}\n", METRIC_NAMES.join(","));
+    let names: Vec<&str> = results.first().map_or(METRIC_NAMES.to_vec(), |(_, m)| {
+        m.entries_with_drive().iter().map(|e| e.0).collect()
+    });
+    let mut out = format!("model,row,{}\n", names.join(","));
     for (model, m) in results {
-        let cells: Vec<String> = m.entries().into_iter().map(|(_, _, v)| metric_cell(v)).collect();
+        let cells: Vec<String> = m
+            .entries_with_drive()
+            .into_iter()
+            .map(|(_, _, v)| metric_cell(v))
+            .collect();
         out.push_str(&format!("{},value,{}\n", model.name(), cells.join(",")));
     }
     let differences = crate::query::compare::relative_differences(results);

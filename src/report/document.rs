@@ -11,6 +11,7 @@
 
 use crate::engine::method::{Engine, Method};
 use crate::model::friction::FrictionModel;
+use crate::model::units::Units;
 use crate::numerics::format::format_significant;
 use crate::problem::fields::Field;
 use crate::problem::spec::CostModel;
@@ -56,19 +57,50 @@ pub enum Block {
     List(Vec<String>),
 }
 
+impl Block {
+    /// The block with every text named as `units` name it ([`Units::speak_text`]).
+    pub fn spoken(self, units: Units) -> Block {
+        let speak = |text: String| units.speak_text(&text);
+        match self {
+            Block::Heading { id, text } => Block::Heading { id, text: speak(text) },
+            Block::Paragraph(text) => Block::Paragraph(speak(text)),
+            Block::Table { class, header, rows } => Block::Table {
+                class,
+                header: header.into_iter().map(speak).collect(),
+                rows: rows
+                    .into_iter()
+                    .map(|row| row.into_iter().map(speak).collect())
+                    .collect(),
+            },
+            Block::Figure(i) => Block::Figure(i),
+            Block::List(items) => Block::List(items.into_iter().map(speak).collect()),
+        }
+    }
+}
+
+/// A parameter's last name, as the design's units name it, for a figure's file name.
+fn short_name(g: &Guideline, field: Field) -> String {
+    let path = g.design.units().path(field.path());
+    path.rsplit('.').next().unwrap_or("").to_string()
+}
+
 fn n(x: f64) -> String {
     format_significant(x, 4)
 }
 
 /// All figures of the report, in the order the document shows them.
 pub fn figures(g: &Guideline) -> Result<Vec<Figure>, String> {
+    let caption = match g.design.units() {
+        Units::Linear => "Time response of the design: displacement, velocity and friction force.",
+        Units::Rotary => "Time response of the design: angle, speed and friction torque.",
+    };
     let mut out = vec![Figure {
         file: "response.svg".into(),
-        caption: "Time response of the design: displacement, velocity and friction force.".into(),
+        caption: caption.into(),
         svg: plot::time_response_svg(&g.title, &g.response, &g.design)?,
     }];
     for trend in &g.trends {
-        let short = trend.field.path().rsplit('.').next().unwrap_or("").to_string();
+        let short = short_name(g, trend.field);
         out.push(Figure {
             file: format!("trend-{short}.svg"),
             caption: format!(
@@ -79,7 +111,7 @@ pub fn figures(g: &Guideline) -> Result<Vec<Figure>, String> {
         });
     }
     for map in &g.maps {
-        let short = map.x.field.path().rsplit('.').next().unwrap_or("").to_string();
+        let short = short_name(g, map.x.field);
         let title = format!("safe region over {} and {}", map.x.field.path(), map.y.field.path());
         let here = (
             map.x.field.value_in(&g.design, 0.0),
@@ -120,10 +152,21 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
 fn system_blocks(g: &Guideline) -> Vec<Block> {
     let d = &g.design;
     let f = d.friction();
+    let units = d.units();
+    let rotary = units == Units::Rotary;
+    let [mass, speed, kinetic, static_, motor_inertia] = match units {
+        Units::Linear => ["m", "u", "F_c", "F_s", "J"],
+        Units::Rotary => ["J", "Ω", "T_c", "T_s", "J_m"],
+    };
+    let [mass_name, stiffness_name, speed_name, friction_name] = match units {
+        Units::Linear => ["mass", "stiffness", "drive velocity", "friction"],
+        Units::Rotary => ["inertia", "torsional stiffness", "drive speed", "friction torque"],
+    };
     let driver = match d.drive().motor() {
+        None if rotary => "a drive turning at Ω".to_string(),
         None => "a driver moving at u".to_string(),
         Some(motor) => format!(
-            "a motor of inertia J under PI speed control (gains k_p, k_i{}) whose speed set-point is u",
+            "a motor of inertia {motor_inertia} under PI speed control (gains k_p, k_i{}) whose speed set-point is {speed}",
             if motor.torque_limit.is_some() {
                 ", torque limit τ_max with the integrator held at the limit"
             } else {
@@ -131,36 +174,59 @@ fn system_blocks(g: &Guideline) -> Vec<Block> {
             }
         ),
     };
-    let mut rows = vec![
-        vec!["mass m".into(), n(d.mass()), "kg".into()],
-        vec!["stiffness k".into(), n(d.stiffness()), "N/m".into()],
-        vec!["damping c".into(), n(d.damping()), "N·s/m".into()],
-        vec!["damping ratio ζ".into(), n(d.damping_ratio()), "–".into()],
-        vec!["drive velocity u".into(), n(d.drive_velocity()), "m/s".into()],
-        vec!["kinetic friction F_c".into(), n(f.kinetic_force()), "N".into()],
-        vec!["static friction F_s".into(), n(f.static_force()), "N".into()],
-        vec!["F_s/F_c".into(), n(f.static_force() / f.kinetic_force()), "–".into()],
-        vec!["friction drop β = (F_s − F_c)/(u√(km))".into(), n(g.beta), "–".into()],
+    // (name, value, linear unit): the unit as the file's units name it.
+    let mut named = vec![
+        (format!("{mass_name} {mass}"), d.mass(), "kg"),
+        (format!("{stiffness_name} k"), d.stiffness(), "N/m"),
+        ("damping c".to_string(), d.damping(), "N·s/m"),
+        ("damping ratio ζ".to_string(), d.damping_ratio(), "–"),
+        (format!("{speed_name} {speed}"), d.drive_velocity(), "m/s"),
+        (format!("kinetic {friction_name} {kinetic}"), f.kinetic_force(), "N"),
+        (format!("static {friction_name} {static_}"), f.static_force(), "N"),
+        (
+            format!("{static_}/{kinetic}"),
+            f.static_force() / f.kinetic_force(),
+            "–",
+        ),
+        (
+            format!("friction drop β = ({static_} − {kinetic})/({speed}√(k{mass}))"),
+            g.beta,
+            "–",
+        ),
     ];
     if let Some(motor) = d.drive().motor() {
-        rows.push(vec!["motor inertia J".into(), n(motor.inertia), "kg".into()]);
-        rows.push(vec!["speed loop gain k_p".into(), n(motor.kp), "N·s/m".into()]);
-        rows.push(vec!["speed loop gain k_i".into(), n(motor.ki), "N/m".into()]);
+        named.push((format!("motor inertia {motor_inertia}"), motor.inertia, "kg"));
+        named.push(("speed loop gain k_p".to_string(), motor.kp, "N·s/m"));
+        named.push(("speed loop gain k_i".to_string(), motor.ki, "N/m"));
         if let Some(limit) = motor.torque_limit {
-            rows.push(vec!["torque limit τ_max".into(), n(limit), "N".into()]);
+            named.push(("torque limit τ_max".to_string(), limit, "N"));
         }
     }
+    let rows = named
+        .into_iter()
+        .map(|(name, value, unit)| vec![name, n(value), units.unit(unit).to_string()])
+        .collect();
+    let model = match units {
+        Units::Linear => format!(
+            "A block of mass m is dragged through a spring k and a viscous damper c (damper {}) by {driver}, \
+             over a surface with {} friction: static friction F_s while stuck, kinetic friction F_c while sliding.",
+            d.damper().name(),
+            f.model().name()
+        ),
+        Units::Rotary => format!(
+            "An inertia J is turned through a torsional spring k and a damper c (damper {}) by {driver}, \
+             against {} friction: a static friction torque T_s while stuck, a kinetic friction torque T_c while \
+             turning.",
+            d.damper().name(),
+            f.model().name()
+        ),
+    };
     let mut b = vec![
         Block::Heading {
             id: "system",
             text: "The system".into(),
         },
-        Block::Paragraph(format!(
-            "A block of mass m is dragged through a spring k and a viscous damper c (damper {}) by {driver}, \
-             over a surface with {} friction: static friction F_s while stuck, kinetic friction F_c while sliding.",
-            d.damper().name(),
-            f.model().name()
-        )),
+        Block::Paragraph(model),
         Block::Table {
             class: "parameters",
             header: vec!["parameter".into(), "value".into(), "unit".into()],
@@ -199,7 +265,7 @@ fn response_blocks(g: &Guideline) -> Vec<Block> {
                     flag: ["yes", "no"],
                 };
                 // A dimensionless metric's "–" is a table cell of its own elsewhere, not a unit to append.
-                let unit = if unit == "–" { "" } else { unit };
+                let unit = if unit == "–" { "" } else { g.design.units().unit(unit) };
                 vec![name.to_string(), metric_text(value, unit, style)]
             })
             .collect(),

@@ -22,8 +22,28 @@ fn side_json(side: &SideFit) -> Value {
     })
 }
 
-/// The identification as a JSON value (the keys of `identify --format json`).
+/// A measured signal's key (`spring_force`) as its file's units name it (`spring_torque`).
+pub fn signal_name(units: Units, signal: &str) -> String {
+    let path = format!("measurement.{signal}");
+    units
+        .path(&path)
+        .strip_prefix("measurement.")
+        .unwrap_or(signal)
+        .to_string()
+}
+
+/// The identification as a JSON value (the keys of `identify --format json`),
+/// named as the problem's units name its quantities (with `"units"` for rotary ones).
 pub fn identification_json_value(answer: &Identification) -> Value {
+    let units = answer.identified.units();
+    let mut value = identification_json_linear(answer);
+    crate::report::name_units(&mut value, units);
+    let text = serde_json::to_string(&value).expect("plain values");
+    serde_json::from_str(&units.speak_text(&text)).expect("renamed paths keep the JSON")
+}
+
+fn identification_json_linear(answer: &Identification) -> Value {
+    let units = answer.identified.units();
     let mut out = Map::new();
     out.insert("status".into(), json!(answer.status.name()));
     if let Some(reason) = &answer.reason {
@@ -40,15 +60,15 @@ pub fn identification_json_value(answer: &Identification) -> Value {
     let rms: Map<String, Value> = answer
         .rms_residual
         .iter()
-        .map(|r| (r.signal.clone(), json!(r.rms)))
+        .map(|r| (signal_name(units, &r.signal), json!(r.rms)))
         .collect();
     out.insert("rms_residual".into(), Value::Object(rms));
-    let units: Map<String, Value> = answer
+    let signal_units: Map<String, Value> = answer
         .rms_residual
         .iter()
-        .map(|r| (r.signal.clone(), json!(r.unit)))
+        .map(|r| (signal_name(units, &r.signal), json!(units.unit(r.unit))))
         .collect();
-    out.insert("rms_residual_units".into(), Value::Object(units));
+    out.insert("rms_residual_units".into(), Value::Object(signal_units));
     out.insert("time_offset".into(), json!(answer.time_offset));
     out.insert("cycles_used".into(), json!(answer.cycles_used));
     out.insert("iterations".into(), json!(answer.iterations));
@@ -74,8 +94,14 @@ pub fn identification_json(answer: &Identification) -> String {
     serde_json::to_string_pretty(&identification_json_value(answer)).expect("plain values") + "\n"
 }
 
-/// The identification as a table for the terminal.
+/// The identification as a table for the terminal, named as the problem's
+/// units name its quantities.
 pub fn identification_table(answer: &Identification) -> String {
+    let units = answer.identified.units();
+    units.speak_text(&identification_table_linear(answer, units))
+}
+
+fn identification_table_linear(answer: &Identification, units: Units) -> String {
     let mut out = format!(
         "identification from a {}: {}\n",
         kind_text(answer.kind),
@@ -87,7 +113,7 @@ pub fn identification_table(answer: &Identification) -> String {
     let width = answer
         .parameters
         .iter()
-        .map(|(p, _)| p.chars().count())
+        .map(|(p, _)| units.path(p).chars().count())
         .max()
         .unwrap_or(0);
     out.push_str(if answer.standard_errors.is_empty() {
@@ -115,9 +141,9 @@ pub fn identification_table(answer: &Identification) -> String {
         for r in &answer.rms_residual {
             out.push_str(&format!(
                 "  {:<width$} {} {}\n",
-                r.signal,
+                signal_name(units, &r.signal),
                 format_significant(r.rms, 4),
-                r.unit
+                units.unit(r.unit)
             ));
         }
     }
@@ -172,7 +198,7 @@ pub fn identification_table(answer: &Identification) -> String {
             "\nthe identified design (velocity margin {}):\n",
             format_significant(margin, 6)
         ));
-        out.push_str(&metrics_lines(metrics, Units::Linear));
+        out.push_str(&metrics_lines(metrics, units));
     }
     out
 }
@@ -186,10 +212,15 @@ fn kind_text(kind: &str) -> &str {
     }
 }
 
-/// The identified problem as a TOML file, with a header saying where it came from.
+/// The identified problem as a TOML file in the units of the problem it came
+/// from, with a header saying where it came from.
 pub fn identified_toml(answer: &Identification, source: &str) -> Result<String, Error> {
-    let body = toml::to_string(&answer.identified)
-        .map_err(|e| Error::Internal(format!("the identified problem does not serialise as TOML: {e}")))?;
+    let unwritable =
+        |e: &dyn std::fmt::Display| Error::Internal(format!("the identified problem does not serialise as TOML: {e}"));
+    let units = answer.identified.units();
+    let mut table = toml::Table::try_from(&answer.identified).map_err(|e| unwritable(&e))?;
+    units.name_table(&mut table);
+    let body = toml::to_string(&table).map_err(|e| unwritable(&e))?;
     let fitted: Vec<String> = answer
         .parameters
         .iter()
@@ -197,11 +228,12 @@ pub fn identified_toml(answer: &Identification, source: &str) -> Result<String, 
             let error = answer.standard_errors.iter().find(|(q, _)| q == p);
             match error {
                 Some((_, e)) => format!(
-                    "#   {p} = {} ± {}",
+                    "#   {} = {} ± {}",
+                    units.path(p),
                     format_significant(*v, CSV_DIGITS),
                     format_significant(*e, 3)
                 ),
-                None => format!("#   {p} = {}", format_significant(*v, CSV_DIGITS)),
+                None => format!("#   {} = {}", units.path(p), format_significant(*v, CSV_DIGITS)),
             }
         })
         .collect();
@@ -214,10 +246,14 @@ pub fn identified_toml(answer: &Identification, source: &str) -> Result<String, 
 
 /// The record beside the fitted signals: `t`, then per signal measured, fitted
 /// and residual columns.
-pub fn fitted_record_csv(record: &FittedRecord) -> String {
+/// The signals are named as the problem's `units` name them.
+pub fn fitted_record_csv(record: &FittedRecord, units: Units) -> String {
     let mut out = String::from("t");
     for s in &record.signals {
-        out.push_str(&format!(",{0}_measured,{0}_fitted,{0}_residual", s.key));
+        out.push_str(&format!(
+            ",{0}_measured,{0}_fitted,{0}_residual",
+            signal_name(units, s.key)
+        ));
     }
     out.push('\n');
     for (i, &t) in record.time.iter().enumerate() {

@@ -83,26 +83,29 @@ pub fn metrics_json(metrics: &Metrics) -> String {
     serde_json::to_string_pretty(metrics).expect("metrics are plain numbers") + "\n"
 }
 
-/// Metrics of several models, and each one's relative differences to the first.
-pub fn comparison_json(results: &[(crate::model::friction::FrictionModel, Metrics)]) -> String {
+/// Metrics of several models, and each one's relative differences to the
+/// first, with `"units"` for a problem in rotary `units`.
+pub fn comparison_json(
+    results: &[(crate::model::friction::FrictionModel, Metrics)],
+    units: crate::model::units::Units,
+) -> String {
     let differences = crate::query::compare::relative_differences(results);
     let models: Vec<serde_json::Value> = results
         .iter()
         .zip(&differences)
         .map(|((model, m), differences)| {
-            let diffs: serde_json::Map<String, serde_json::Value> = crate::engine::metrics::METRIC_NAMES
-                .iter()
+            let diffs: serde_json::Map<String, serde_json::Value> = m
+                .entries_with_drive()
+                .into_iter()
                 .zip(differences)
-                .filter_map(|(name, d)| d.map(|d| (name.to_string(), serde_json::json!(d))))
+                .filter_map(|((name, ..), d)| d.map(|d| (name.to_string(), serde_json::json!(d))))
                 .collect();
             serde_json::json!({ "model": model.name(), "metrics": metrics_json_value(m), "relative_difference": diffs })
         })
         .collect();
-    serde_json::to_string_pretty(
-        &serde_json::json!({ "reference": results.first().map(|r| r.0.name()), "models": models }),
-    )
-    .expect("plain values")
-        + "\n"
+    let mut value = serde_json::json!({ "reference": results.first().map(|r| r.0.name()), "models": models });
+    name_units(&mut value, units);
+    serde_json::to_string_pretty(&value).expect("plain values") + "\n"
 }
 
 /// Name the units of an answer's parameters in its JSON object: `"units":

@@ -1066,7 +1066,11 @@ pub(crate) fn trend_svg(trend: &Trend, current: f64) -> Result<String, String> {
 
 /// Measured and fitted signals of an identified record against time, each in
 /// its panel with its residual (measured − fitted) in a narrower panel below.
-pub fn identification_svg(title: &str, record: &crate::identify::record::FittedRecord) -> Result<String, String> {
+pub fn identification_svg(
+    title: &str,
+    record: &crate::identify::record::FittedRecord,
+    units: Units,
+) -> Result<String, String> {
     const MOST_POINTS: usize = 4000;
     let n = record.signals.len().max(1);
     let mut svg = String::new();
@@ -1094,7 +1098,11 @@ pub fn identification_svg(title: &str, record: &crate::identify::record::FittedR
             for (panel, y_label, range, curves) in [
                 (
                     &upper,
-                    format!("{} [{}]", signal.key.replace('_', " "), signal.unit),
+                    format!(
+                        "{} [{}]",
+                        crate::report::identify::signal_name(units, signal.key).replace('_', " "),
+                        units.unit(signal.unit)
+                    ),
                     y_range,
                     vec![
                         ("measured", MEASURED, &signal.measured),
@@ -1103,7 +1111,7 @@ pub fn identification_svg(title: &str, record: &crate::identify::record::FittedR
                 ),
                 (
                     &lower,
-                    format!("residual [{}]", signal.unit),
+                    format!("residual [{}]", units.unit(signal.unit)),
                     range_of(residual.iter().copied()),
                     vec![("measured − fitted", BLUE, &residual)],
                 ),

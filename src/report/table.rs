@@ -134,10 +134,25 @@ fn percent_text(difference: f64) -> String {
 }
 
 /// Metrics of several models side by side, with the relative difference of
-/// each to the first model.
-pub fn comparison_table(results: &[(crate::model::friction::FrictionModel, Metrics)]) -> String {
+/// each to the first model, their units named as `units` name them.
+pub fn comparison_table(results: &[(crate::model::friction::FrictionModel, Metrics)], units: Units) -> String {
     let differences = crate::query::compare::relative_differences(results);
-    let mut out = format!("{:<18}", "metric");
+    let rows = results.first().map_or(Vec::new(), |(_, m)| m.entries_with_drive());
+    let label = |name: &str, unit: &str| match unit {
+        "" => name.to_string(),
+        unit => format!("{name} [{}]", units.unit(unit)),
+    };
+    // The nine metrics' column as it always was; a drive's longer names get
+    // room for the longest.
+    let width = match results.first().and_then(|(_, m)| m.drive) {
+        None => 18,
+        Some(_) => rows
+            .iter()
+            .map(|(n, u, _)| label(n, u).chars().count() + 1)
+            .max()
+            .unwrap_or(18),
+    };
+    let mut out = format!("{:<width$}", "metric");
     for (i, (model, _)) in results.iter().enumerate() {
         out.push_str(&format!("{:>16}", model.name()));
         if i > 0 {
@@ -145,24 +160,10 @@ pub fn comparison_table(results: &[(crate::model::friction::FrictionModel, Metri
         }
     }
     out.push('\n');
-    for (k, (name, unit, _)) in crate::engine::metrics::METRICS
-        .iter()
-        .map(|(n, u)| (n, u, ()))
-        .enumerate()
-    {
-        out.push_str(&format!(
-            "{:<18}",
-            format!(
-                "{name}{}",
-                if unit.is_empty() {
-                    String::new()
-                } else {
-                    format!(" [{unit}]")
-                }
-            )
-        ));
+    for (k, (name, unit, _)) in rows.into_iter().enumerate() {
+        out.push_str(&format!("{:<width$}", label(name, unit)));
         for (i, (_, m)) in results.iter().enumerate() {
-            let value = m.values()[k];
+            let value = m.entries_with_drive()[k].2;
             out.push_str(&format!("{:>16}", metric_text(value, "", readable("—"))));
             if i > 0 {
                 let diff = differences[i][k].flatten();
