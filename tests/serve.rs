@@ -1060,3 +1060,155 @@ fn messages_name_the_json_keys_and_numbers_that_were_sent() {
     let (status, answer) = server.post("/api/simulate", &body.to_string());
     assert_eq!(status, 200, "{bound}: {answer}");
 }
+
+/// The drill string (a rotary file) as the page holds it, and its linear twin: the same
+/// problem with the linear keys, renamed here by hand.
+fn drill_string_and_its_linear_twin(server: &Server) -> (Value, Value) {
+    let (status, problem) = server.get("/api/problem");
+    assert_eq!(status, 200, "{problem}");
+    let rotary: Value = serde_json::from_str(&problem).unwrap();
+    let mut linear = rotary.clone();
+    let rename = |section: &mut Value, from: &str, to: &str| {
+        let object = section.as_object_mut().unwrap();
+        let value = object.remove(from).unwrap_or_else(|| panic!("{from} in {object:?}"));
+        object.insert(to.to_string(), value);
+    };
+    let system = &mut linear["system"];
+    system.as_object_mut().unwrap().remove("units");
+    rename(system, "inertia", "mass");
+    rename(system, "drive_speed", "drive_velocity");
+    let friction = &mut linear["friction"];
+    rename(friction, "kinetic_torque", "kinetic_force");
+    rename(friction, "static_torque", "static_force");
+    rename(friction, "stribeck_speed", "stribeck_velocity");
+    (rotary, linear)
+}
+
+#[test]
+fn a_rotary_problem_is_answered_in_its_units() {
+    let server = Server::start(&[common::problem("drill-string.toml").to_str().unwrap()]);
+    let (rotary, linear) = drill_string_and_its_linear_twin(&server);
+    // The starting problem is the file's, its set-point in rad/s (the key the page's slider edits).
+    let mut file = problem_json("drill-string.toml");
+    let rpm = file["system"]
+        .as_object_mut()
+        .unwrap()
+        .remove("drive_speed_rpm")
+        .unwrap();
+    assert_eq!(rpm, serde_json::json!(40));
+    file["system"]["drive_speed"] = serde_json::json!(40.0 * std::f64::consts::TAU / 60.0);
+    assert_eq!(rotary, file);
+    // The same numbers as the linear twin: the metrics, every sample, the least damping.
+    for (endpoint, extra) in [("/api/simulate", Some("series")), ("/api/min-damping", None)] {
+        let answer = |problem: &Value| {
+            let mut body = problem.clone();
+            if let Some(flag) = extra {
+                body[flag] = Value::Bool(true);
+            }
+            let (status, answer) = server.post(endpoint, &body.to_string());
+            assert_eq!(status, 200, "{endpoint}: {answer}");
+            serde_json::from_str::<Value>(&answer).unwrap()
+        };
+        let (mut turned, straight) = (answer(&rotary), answer(&linear));
+        if endpoint == "/api/min-damping" {
+            assert_eq!(turned.as_object_mut().unwrap().remove("units"), Some("rotary".into()));
+        }
+        assert_eq!(turned, straight, "{endpoint}");
+    }
+    // How the page names the problem's quantities and units.
+    let (status, names) = server.get("/api/units");
+    assert_eq!(status, 200, "{names}");
+    let names: Value = serde_json::from_str(&names).unwrap();
+    for (linear_path, rotary_path) in [
+        ("system.mass", "system.inertia"),
+        ("system.drive_velocity", "system.drive_speed"),
+        ("friction.kinetic_force", "friction.kinetic_torque"),
+        ("drive.kp", "drive.kp"),
+    ] {
+        assert_eq!(names["rotary"]["paths"][linear_path], rotary_path);
+        assert_eq!(names["linear"]["paths"][linear_path], linear_path);
+    }
+    assert!(
+        names["rotary"]["paths"].get("friction.mu").is_none(),
+        "no coefficient in rotary units"
+    );
+    for (linear_unit, rotary_unit) in [
+        ("kg", "kg·m²"),
+        ("N/m", "N·m/rad"),
+        ("N·s/m", "N·m·s/rad"),
+        ("m/s", "rad/s"),
+        ("N", "N·m"),
+        ("m", "rad"),
+        ("s", "s"),
+    ] {
+        assert_eq!(names["rotary"]["units"][linear_unit], rotary_unit);
+        assert_eq!(names["linear"]["units"][linear_unit], linear_unit);
+    }
+}
+
+#[test]
+fn a_rotary_problem_is_refused_in_its_units() {
+    let server = Server::start(&[common::problem("drill-string.toml").to_str().unwrap()]);
+    let (rotary, linear) = drill_string_and_its_linear_twin(&server);
+    let refused = |endpoint: &str, body: &Value| {
+        let (status, answer) = server.post(endpoint, &body.to_string());
+        assert_eq!(status, 400, "{endpoint}: {answer}");
+        error_of(&answer)
+    };
+    // A bad inertia, by the key and unit the file and the page give it, as the command line says.
+    let cli = common::stickslip()
+        .arg("simulate")
+        .arg(common::problem("drill-string.toml"))
+        .args(["--set", "system.inertia=-1"])
+        .assert()
+        .code(2);
+    let stderr = String::from_utf8(cli.get_output().stderr.clone()).unwrap();
+    let cli_message = stderr
+        .trim()
+        .strip_prefix("error: --set system.inertia=-1: ")
+        .unwrap_or_else(|| panic!("{stderr}"));
+    let mut body = rotary.clone();
+    body["system"]["inertia"] = serde_json::json!(-1.0);
+    for endpoint in [
+        "/api/simulate",
+        "/api/min-damping",
+        "/api/problem-file",
+        "/api/safe-region",
+    ] {
+        let message = refused(endpoint, &body);
+        assert_eq!(message, cli_message, "{endpoint}");
+        assert!(
+            message.starts_with("system.inertia = -1") && message.contains("(kg·m²)") && !message.contains("mass"),
+            "{endpoint}: {message}"
+        );
+    }
+    // Its linear twin is named as before.
+    let mut body = linear.clone();
+    body["system"]["mass"] = serde_json::json!(-1.0);
+    assert!(refused("/api/simulate", &body).starts_with("system.mass = -1: must be a finite number > 0 (kg)"));
+    // A friction torque, and a value of the wrong kind at its rotary path.
+    let mut body = rotary.clone();
+    body["friction"]["static_torque"] = serde_json::json!(100.0);
+    let message = refused("/api/simulate", &body);
+    assert!(
+        message.starts_with("friction.static_torque = 100")
+            && message.contains("friction torque")
+            && message.contains("(N·m)"),
+        "{message}"
+    );
+    let mut body = rotary.clone();
+    body["system"]["inertia"] = serde_json::json!("heavy");
+    let message = refused("/api/simulate", &body);
+    assert!(
+        message.contains("system.inertia: invalid type: string \"heavy\""),
+        "{message}"
+    );
+    // A key of the other units, with its counterpart.
+    let mut body = rotary.clone();
+    body["system"]["mass"] = serde_json::json!(1.0);
+    let message = refused("/api/simulate", &body);
+    assert!(
+        message.contains("its rotary counterpart is system.inertia"),
+        "{message}"
+    );
+}

@@ -65,6 +65,7 @@ use serde_json::{Map, Value};
 use crate::commands;
 use crate::commands::advice::Query;
 use crate::error::{Error, InputError};
+use crate::model::units::{Units, DRIVE_SPEED_RPM, QUANTITIES, RAD_PER_S_PER_RPM};
 use crate::numerics::cancel::{self, Cancel};
 use crate::numerics::format::format_significant;
 use crate::problem::spec::{json_schema, Problem, ProblemSpec};
@@ -164,7 +165,26 @@ pub fn app(settings: Settings) -> Result<App, Error> {
         sections.remove("measurement");
         sections.remove("identify");
     }
+    speed_in_rad_per_s(&mut problem);
     Ok(App { settings, problem })
+}
+
+/// A rotary problem's set-point given in rpm (`system.drive_speed_rpm`) as
+/// `system.drive_speed` in rad/s, its value as the problem reader computes it:
+/// the key the page's drive-speed slider edits.
+fn speed_in_rad_per_s(problem: &mut Value) {
+    let Some(rpm_key) = DRIVE_SPEED_RPM.strip_prefix("system.") else {
+        return;
+    };
+    let Some(system) = problem.get_mut("system").and_then(Value::as_object_mut) else {
+        return;
+    };
+    if let Some(rpm) = system.get(rpm_key).and_then(Value::as_f64) {
+        system.remove(rpm_key);
+        let speed = Units::Rotary.path("system.drive_velocity");
+        let key = speed.strip_prefix("system.").unwrap_or(speed);
+        system.insert(key.to_string(), (rpm * RAD_PER_S_PER_RPM).into());
+    }
 }
 
 impl App {
@@ -200,6 +220,7 @@ impl App {
             .route("/api/problem", get(starting_problem))
             .route("/api/schema", get(schema))
             .route("/api/metrics", get(metric_units))
+            .route("/api/units", get(unit_names))
             .route("/api/simulate", post(simulate))
             .route("/api/min-damping", post(min_damping))
             .route("/api/design", post(design))
@@ -594,7 +615,7 @@ async fn not_found(uri: axum::http::Uri) -> Failure {
         status: StatusCode::NOT_FOUND,
         message: format!(
             "no such page: {} (the page is /, the API /api/simulate, /api/min-damping, /api/design, \
-             /api/safe-region, /api/sweep, /api/report, /api/problem-file, /api/problem, /api/schema and /api/metrics)",
+             /api/safe-region, /api/sweep, /api/report, /api/problem-file, /api/problem, /api/schema, /api/metrics and /api/units)",
             uri.path()
         ),
     }
@@ -622,6 +643,53 @@ async fn metric_units() -> Answer {
     Answer::json(Value::Array(metrics).to_string() + "\n")
 }
 
+/// `GET /api/units`: how each units system (`linear`, `rotary`) names the problem's
+/// quantities, so that the page labels its sliders, metrics and plots in the
+/// problem's units without a copy of the table: `{"rotary": {"paths": {linear path:
+/// path}, "units": {linear unit: unit}}, …}`, the paths of every quantity that
+/// has a key in those units, the units of every quantity and metric.
+async fn unit_names() -> Answer {
+    let mut answer = Map::new();
+    for units in [Units::Linear, Units::Rotary] {
+        let paths: Map<String, Value> = QUANTITIES
+            .iter()
+            .filter(|q| units == Units::Linear || q.1.is_some())
+            .map(|q| (q.0.to_string(), units.path(q.0).into()))
+            .collect();
+        let metric_units = crate::engine::metrics::METRICS
+            .iter()
+            .chain(&crate::engine::metrics::OSCILLATION_METRICS)
+            .chain(&crate::engine::metrics::DRIVE_METRICS)
+            .map(|m| m.1);
+        let named: Map<String, Value> = QUANTITIES
+            .iter()
+            .map(|q| q.2)
+            .chain(metric_units)
+            .chain([POSITION_UNIT])
+            .filter(|unit| !unit.is_empty())
+            .map(|unit| (unit.to_string(), unit_in(units, unit).into()))
+            .collect();
+        answer.insert(
+            units.name().to_string(),
+            serde_json::json!({ "paths": paths, "units": named }),
+        );
+    }
+    Answer::json(Value::Object(answer).to_string() + "\n")
+}
+
+/// The unit of the load's position in linear units (the series' `x`).
+const POSITION_UNIT: &str = "m";
+
+/// `linear` in `units`: as [`Units::unit`] names it, but for the load's position,
+/// which that table (of the problem's quantities) does not hold: a rotary load's is
+/// its angle (rad), as the time-response plot and series name it.
+fn unit_in(units: Units, linear: &str) -> &str {
+    match (units, linear) {
+        (Units::Rotary, POSITION_UNIT) => "rad",
+        _ => units.unit(linear),
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Requests: the body as a problem, the computation under the time limit.
 
@@ -635,6 +703,8 @@ pub struct Request {
     pub options: Map<String, Value>,
     /// The problem as JSON (dotted keys expanded), for messages that name its keys.
     json: Value,
+    /// The units its problem is written in, in which its messages name its keys.
+    units: Units,
 }
 
 /// The body of a request as a problem: a JSON object with the sections and keys
@@ -685,6 +755,7 @@ pub fn request(body: &[u8], options: &[&str]) -> Result<Request, InputError> {
         )
     })?;
     Ok(Request {
+        units: ProblemSpec::units_of(&text, &[]),
         text,
         options: taken,
         json,
@@ -694,24 +765,30 @@ pub fn request(body: &[u8], options: &[&str]) -> Result<Request, InputError> {
 impl Request {
     /// The request's problem, parsed as the command line parses a file. A value
     /// of the wrong kind or an unknown key is named by its path in the JSON.
-    fn spec(&self) -> Result<ProblemSpec, Failure> {
+    fn spec(&self) -> Result<ProblemSpec, Error> {
         ProblemSpec::parse(&self.text, ORIGIN, &[]).map_err(|error| match error {
             // The parser's message quotes a line of the TOML text the server made: the
             // same problem read from the JSON itself names the key instead.
-            Error::Syntax { .. } => Failure::from(self.syntax_error()),
-            error => Failure::from(error),
+            Error::Syntax { message, .. } => self.syntax_error().unwrap_or(Error::Syntax {
+                origin: "the request body".into(),
+                message,
+            }),
+            error => error,
         })
     }
 
     /// The request's problem, validated.
-    fn problem(&self) -> Result<Problem, Failure> {
+    fn problem(&self) -> Result<Problem, Error> {
         Ok(self.spec()?.validate()?)
     }
 
-    fn syntax_error(&self) -> Error {
-        let message = match serde_path_to_error::deserialize::<_, ProblemSpec>(&self.json) {
+    /// `None` where a rotary problem's key is refused by its name (the parser's
+    /// message names it as sent already).
+    fn syntax_error(&self) -> Option<Error> {
+        let (json, text) = self.linear()?;
+        let message = match serde_path_to_error::deserialize::<_, ProblemSpec>(json.as_ref()) {
             Err(e) => {
-                let path = json_path(e.path());
+                let path = self.units.speak_text(&json_path(e.path()));
                 let inner = e.into_inner().to_string();
                 if path.is_empty() {
                     inner
@@ -720,13 +797,32 @@ impl Request {
                 }
             }
             // Read from JSON but not from TOML (no such problem is known): TOML's message without its place.
-            Ok(_) => toml::from_str::<ProblemSpec>(&self.text)
+            Ok(_) => toml::from_str::<ProblemSpec>(&text)
                 .err()
                 .map_or_else(|| "not a problem".to_string(), |e| e.message().trim_end().to_string()),
         };
-        Error::Syntax {
+        Some(Error::Syntax {
             origin: "the request body".into(),
             message,
+        })
+    }
+
+    /// The problem as JSON and as TOML text with the linear keys that the typed
+    /// reading takes: a rotary problem's renamed as the parser renames them
+    /// ([`Units::translate`]), any other as sent; `None` where the renaming refuses a key.
+    fn linear(&self) -> Option<(std::borrow::Cow<'_, Value>, std::borrow::Cow<'_, str>)> {
+        use std::borrow::Cow;
+        let sent = Some((Cow::Borrowed(&self.json), Cow::Borrowed(self.text.as_str())));
+        if self.units == Units::Linear {
+            return sent;
+        }
+        let Ok(mut table) = toml::from_str::<toml::Table>(&self.text) else {
+            return sent;
+        };
+        Units::translate(&mut table).ok()?;
+        match (serde_json::to_value(&table), toml::to_string(&table)) {
+            (Ok(json), Ok(text)) => Some((Cow::Owned(json), Cow::Owned(text))),
+            _ => sent,
         }
     }
 }
@@ -908,9 +1004,11 @@ impl Drop for CancelOnDrop {
 /// Run `work` on the blocking pool under a cancellation token, if a worker is
 /// free (else a 503 at once). At the time limit the token is cancelled and the
 /// answer is a 503; the worker is free again when the computation has stopped.
+/// Its error is named in `units`, the request's problem's, as the command line names it.
 async fn compute(
     shared: &Shared,
-    work: impl FnOnce() -> Result<Answer, Failure> + Send + 'static,
+    units: Units,
+    work: impl FnOnce() -> Result<Answer, Error> + Send + 'static,
 ) -> Result<Answer, Failure> {
     let unavailable = |message: String| Failure {
         status: StatusCode::SERVICE_UNAVAILABLE,
@@ -951,7 +1049,7 @@ async fn compute(
         }),
         // Cancelled, whatever error that made on the way out.
         Ok(Ok(Err(_))) if token.is_cancelled() => Err(stopped()),
-        Ok(Ok(answer)) => answer,
+        Ok(Ok(answer)) => answer.map_err(|error| Failure::from(units.speak_error(error))),
     }
 }
 
@@ -982,7 +1080,7 @@ fn flag(request: &Request, name: &str) -> Result<bool, Failure> {
 async fn simulate(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
     let request = body_problem(body, &["series"])?;
     let series = flag(&request, "series")?;
-    compute(&shared, move || {
+    compute(&shared, request.units, move || {
         let problem = request.problem()?;
         // The server's bound on the step first: it is above the library's, so that a
         // step raised to meet one message is not refused by the other.
@@ -1033,7 +1131,9 @@ async fn simulate(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRe
 /// reads (checked: a problem that is not valid is a 400), for "download problem file".
 async fn problem_file(body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
     let request = body_problem(body, &[])?;
-    request.problem()?;
+    request
+        .problem()
+        .map_err(|error| Failure::from(request.units.speak_error(error)))?;
     Ok(Answer {
         media_type: "application/toml",
         text: format!(
@@ -1059,7 +1159,7 @@ fn margin_option(request: &Request) -> Result<Option<f64>, Failure> {
 async fn advise(shared: &Shared, body: Result<Bytes, BytesRejection>, query: Query) -> Result<Answer, Failure> {
     let request = body_problem(body, &["margin"])?;
     let margin = margin_option(&request)?;
-    compute(shared, move || {
+    compute(shared, request.units, move || {
         let spec = request.spec()?;
         Ok(Answer::json(
             commands::advice::advise(&spec, query, margin, "margin")?.json(),
@@ -1087,7 +1187,7 @@ async fn safe_region(
 ) -> Result<Answer, Failure> {
     let request = body_problem(body, &["svg"])?;
     let svg = flag(&request, "svg")?;
-    compute(&shared, move || {
+    compute(&shared, request.units, move || {
         let spec = request.spec()?;
         let answer = commands::safe_region::safe_region(&spec, None, None, ("safe_region.x", "safe_region.y"))?;
         Ok(if svg {
@@ -1109,7 +1209,7 @@ async fn guideline_report(
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Answer, Failure> {
     let request = body_problem(body, &[])?;
-    compute(&shared, move || {
+    compute(&shared, request.units, move || {
         let spec = request.spec()?;
         let report = commands::guideline::report(&spec, REPORT_COMMAND)?;
         Ok(Answer {
@@ -1127,7 +1227,7 @@ pub const REPORT_COMMAND: &str = "stickslip serve, POST /api/report";
 /// [`MAX_SWEEP_POINTS`] of them, computed on one thread.
 async fn sweep(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
     let request = body_problem(body, &[])?;
-    compute(&shared, move || {
+    compute(&shared, request.units, move || {
         let spec = request.spec()?;
         let sweep = Sweep::from_spec(&spec)?;
         let total = sweep.grid().len();
