@@ -7,18 +7,20 @@
 // a design query and applies it, draws the charts, downloads the problem file and the
 // report, and saves a screenshot. Given a second server's address, one serving a problem
 // driven by a motor, it checks the motor's page too: its sliders, both speeds and the
-// motor torque in the time response, the drive-train metrics.
+// motor torque in the time response, the drive-train metrics. Given a third, one serving a
+// problem in rotary units (the drill string), it checks that the page speaks them: its
+// labels, metric units and plot panels, the keys it posts and the server's messages.
 //
-//   node tests/browser/explore.mjs http://127.0.0.1:PORT/ docs/serve.png [http://127.0.0.1:MOTOR_PORT/]
+//   node tests/browser/explore.mjs http://127.0.0.1:PORT/ docs/serve.png [http://127.0.0.1:MOTOR_PORT/ [http://127.0.0.1:ROTARY_PORT/]]
 
 import { chromium } from 'playwright-core';
 import { mkdtempSync, rmSync, readFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 
-const [url, screenshot, motorUrl] = process.argv.slice(2);
+const [url, screenshot, motorUrl, rotaryUrl] = process.argv.slice(2);
 if (!url || !screenshot) {
-  console.error('usage: node explore.mjs URL SCREENSHOT.png [MOTOR_URL]');
+  console.error('usage: node explore.mjs URL SCREENSHOT.png [MOTOR_URL [ROTARY_URL]]');
   process.exit(2);
 }
 
@@ -303,6 +305,102 @@ if (motorUrl) {
   if (process.env.MOTOR_SCREENSHOT) await motor.screenshot({ path: process.env.MOTOR_SCREENSHOT, fullPage: true });
   await step('no error on the motor page', async () => {
     check(pageErrors.length === 0, pageErrors.join('\n'));
+  });
+}
+if (rotaryUrl) {
+  const rotary = await context.newPage();
+  const rotaryErrors = [];
+  // While a bad value is sent on purpose, the browser's report of its 400 is expected.
+  let refusing = false;
+  rotary.on('pageerror', (e) => rotaryErrors.push(String(e)));
+  rotary.on('console', (m) => {
+    if (m.type() === 'error' && !(refusing && m.text().includes('status of 400'))) rotaryErrors.push(m.text());
+  });
+  const labels = () => rotary.locator('#sliders .slider-row:not([hidden]) label').allTextContents();
+  const answered = () => rotary.waitForFunction(() => window.stickslip.state.inputAt === null, null, { timeout: 15000 });
+  await step('a rotary problem (the drill string) is labelled in its units', async () => {
+    await rotary.goto(rotaryUrl);
+    await rotary.waitForFunction(() => window.stickslip.state.metrics !== null, null, { timeout: 15000 });
+    const shown = await labels();
+    for (const label of ['inertia J (kg·m²)', 'torsional stiffness k (N·m/rad)', 'drive speed Ω (rad/s)',
+      'kinetic friction torque T_c (N·m)', 'Stribeck speed ω_s (rad/s)', 'viscous friction σ_v (N·m·s/rad)',
+      'motor inertia J_m (kg·m²)', 'speed-loop gain k_p (N·m·s/rad)', 'integral gain k_i (N·m/rad)']) {
+      check(shown.includes(label), `a slider "${label}" in ${shown.join(' | ')}`);
+    }
+    check(shown.every((l) => !/\((kg|N|m\/s|N\/m|N·s\/m)\)|mass|coefficient/.test(l)), `no linear label: ${shown.join(' | ')}`);
+    // 40 rpm, the file's set-point, on the drive-speed slider in rad/s.
+    const speed = Number(await rotary.locator('#number-system-drive_velocity').inputValue());
+    check(Math.abs(speed - 40 * 2 * Math.PI / 60) < 1e-12, `drive speed ${speed} rad/s`);
+    for (const [metric, unit] of [['peak_velocity', 'rad/s'], ['motor_speed_amplitude', 'rad/s'], ['peak_motor_torque', 'N·m'], ['period', 's']]) {
+      const text = await rotary.locator(`#metric-${metric} .unit`).textContent();
+      check(text === unit, `${metric} in ${text}`);
+    }
+    const panels = await rotary.evaluate(() => window.stickslip.panels.map((p) => [p.label, ...p.names].join(' ')));
+    check(JSON.stringify(panels) === JSON.stringify(['angle θ (rad)', 'speed (rad/s): load ω motor ω_m', 'friction torque (N·m)', 'motor torque τ (N·m)']),
+      `panels ${panels}`);
+    await rotary.waitForFunction(() => document.getElementById('least').textContent.includes('gives'), null, { timeout: 15000 });
+    const least = await rotary.locator('#least').textContent();
+    check(least.includes('N·m·s/rad') && !least.includes('N·s/m'), least);
+    const axes = await rotary.locator('#map-x option').allTextContents();
+    check(axes.includes('system.inertia') && axes.includes('drive.kp') && !axes.includes('system.mass'), `map axes ${axes}`);
+    const rows = await rotary.locator('#vary tbody label').allTextContents();
+    check(rows.includes('system.inertia') && rows.includes('system.drive_speed') && !rows.includes('system.mass'), `design rows ${rows}`);
+    const system = await rotary.evaluate(() => window.stickslip.state.problem.system);
+    check('inertia' in system && !('mass' in system) && system.units === 'rotary', `the page holds ${JSON.stringify(system)}`);
+  });
+  await step('the drill string\'s controller map is drawn in its units', async () => {
+    // The map over k_p and k_i takes the command line some 14 s: the server is given time for it.
+    await rotary.waitForSelector('#map svg', { timeout: 120000 });
+    const map = await rotary.locator('#map svg').textContent();
+    check(map.includes('N·m·s/rad') && map.includes('N·m/rad') && !map.includes('N·s/m'), map.slice(0, 300));
+  });
+  await step('the drill string\'s motor speed curve is drawn', async () => {
+    // Pixels of the motor speed's colour in the speed panel (the second) of the canvas.
+    const drawn = await rotary.evaluate(() => {
+      const panel = window.stickslip.panels[1];
+      const canvas = document.getElementById('response');
+      const scale = canvas.height / canvas.clientHeight;
+      const top = Math.round(panel.top * scale);
+      const rows = Math.round(panel.height * scale);
+      const pixels = canvas.getContext('2d').getImageData(0, top, canvas.width, rows).data;
+      const hex = panel.colours[panel.names.indexOf('motor ω_m')];
+      const [r, g, b] = [1, 3, 5].map((i) => parseInt(hex.slice(i, i + 2), 16));
+      let count = 0;
+      for (let i = 0; i < pixels.length; i += 4) {
+        if (Math.abs(pixels[i] - r) + Math.abs(pixels[i + 1] - g) + Math.abs(pixels[i + 2] - b) < 30 && pixels[i + 3] > 200) count += 1;
+      }
+      return count;
+    });
+    check(drawn > 200, `${drawn} pixels of the motor speed in the speed panel`);
+  });
+  await step('moving the k_p slider on the drill string changes the answer', async () => {
+    const before = await rotary.evaluate(() => JSON.stringify(window.stickslip.state.metrics));
+    await rotary.locator('#slider-drive-kp').fill('200');
+    await rotary.waitForFunction((b) => JSON.stringify(window.stickslip.state.metrics) !== b, before, { timeout: 15000 });
+    await answered();
+    const kp = await rotary.evaluate(() => window.stickslip.state.problem.drive.kp);
+    check(kp !== 38000 && Number(await rotary.locator('#number-drive-kp').inputValue()) === kp, `k_p ${kp}`);
+    check(await rotary.locator('#error').textContent() === '', await rotary.locator('#error').textContent());
+  });
+  await step('a bad inertia is refused by its rotary key and unit', async () => {
+    const inertia = rotary.locator('#number-system-mass');
+    const was = await inertia.inputValue();
+    refusing = true;
+    await inertia.fill('-1');
+    await inertia.dispatchEvent('change');
+    await rotary.waitForFunction(() => document.getElementById('error').textContent !== '', null, { timeout: 15000 });
+    const message = await rotary.locator('#error').textContent();
+    check(message.startsWith('system.inertia = -1') && message.includes('(kg·m²)') && !message.includes('mass'), message);
+    await inertia.fill(was);
+    await inertia.dispatchEvent('change');
+    await rotary.waitForFunction(() => document.getElementById('error').textContent === '', null, { timeout: 15000 });
+    // The least damping, asked for once the value rests, is the restored design's again.
+    await rotary.waitForFunction(() => document.getElementById('least').textContent.includes('gives'), null, { timeout: 15000 });
+    refusing = false;
+  });
+  if (process.env.ROTARY_SCREENSHOT) await rotary.screenshot({ path: process.env.ROTARY_SCREENSHOT, fullPage: true });
+  await step('no error on the rotary page', async () => {
+    check(rotaryErrors.length === 0, rotaryErrors.join('\n'));
   });
 }
 await context.close();

@@ -6,27 +6,43 @@
 
 const $ = (id) => document.getElementById(id);
 
-// The parameters on sliders: a path in the problem, a scale, and for the keys of a
-// friction model alone a starting value (which models take which key is the schema's);
-// the motor's are shown where the problem's drive is a motor.
+// The parameters on sliders: a path in the problem (its linear path: the page names it
+// and writes it as the problem's units do), its label (and a rotary problem's, where it
+// differs), its unit in linear units, a scale, and for the keys of a friction model alone
+// a starting value (which models take which key is the schema's); the motor's are shown
+// where the problem's drive is a motor, those with `only` in those units alone.
 const PARAMS = [
-  { path: 'system.mass', label: 'mass m', unit: 'kg', scale: 'log' },
-  { path: 'system.stiffness', label: 'stiffness k', unit: 'N/m', scale: 'log' },
+  { path: 'system.mass', label: 'mass m', rotary: 'inertia J', unit: 'kg', scale: 'log' },
+  { path: 'system.stiffness', label: 'stiffness k', rotary: 'torsional stiffness k', unit: 'N/m', scale: 'log' },
   { path: 'system.damping_ratio', label: 'damping ratio ζ', unit: '', scale: 'lin', min: 0, max: 1 },
-  { path: 'system.drive_velocity', label: 'drive velocity u', unit: 'm/s', scale: 'log' },
-  { path: 'friction.mu', label: 'friction coefficient μ', unit: '', scale: 'log' },
-  { path: 'friction.static_ratio', label: 'F_s / F_c', unit: '', scale: 'lin', min: 1, max: 3 },
-  { path: 'friction.stribeck_velocity', label: 'Stribeck velocity v_s', unit: 'm/s', scale: 'log', initial: 0.01 },
+  { path: 'system.drive_velocity', label: 'drive velocity u', rotary: 'drive speed Ω', unit: 'm/s', scale: 'log' },
+  // A rotary load's friction is given as torques: no coefficient without a normal force and a radius.
+  { path: 'friction.mu', label: 'friction coefficient μ', unit: '', scale: 'log', only: 'linear' },
+  { path: 'friction.kinetic_force', label: 'kinetic friction force F_c', rotary: 'kinetic friction torque T_c', unit: 'N', scale: 'log', only: 'rotary' },
+  { path: 'friction.static_ratio', label: 'F_s / F_c', rotary: 'T_s / T_c', unit: '', scale: 'lin', min: 1, max: 3 },
+  { path: 'friction.stribeck_velocity', label: 'Stribeck velocity v_s', rotary: 'Stribeck speed ω_s', unit: 'm/s', scale: 'log', initial: 0.01 },
   { path: 'friction.stribeck_exponent', label: 'Stribeck exponent δ', unit: '', scale: 'lin', min: 0.5, max: 4, initial: 2 },
   { path: 'friction.viscous', label: 'viscous friction σ_v', unit: 'N·s/m', scale: 'lin', min: 0, max: 2, initial: 0 },
   { path: 'friction.sigma0', label: 'bristle stiffness σ0', unit: 'N/m', scale: 'log', initial: 1e5 },
   { path: 'friction.sigma1', label: 'bristle damping σ1', unit: 'N·s/m', scale: 'log', initial: 316.2 },
   { path: 'friction.sigma2', label: 'viscous friction σ2', unit: 'N·s/m', scale: 'lin', min: 0, max: 2, initial: 0.4 },
-  { path: 'friction.stuck_velocity', label: 'stuck below |v|', unit: 'm/s', scale: 'log', initial: 1e-4 },
-  { path: 'drive.inertia', label: 'motor inertia J', unit: 'kg', scale: 'log', motor: true },
+  { path: 'friction.stuck_velocity', label: 'stuck below |v|', rotary: 'stuck below |ω|', unit: 'm/s', scale: 'log', initial: 1e-4 },
+  { path: 'drive.inertia', label: 'motor inertia J', rotary: 'motor inertia J_m', unit: 'kg', scale: 'log', motor: true },
   { path: 'drive.kp', label: 'speed-loop gain k_p', unit: 'N·s/m', scale: 'log', motor: true },
   { path: 'drive.ki', label: 'integral gain k_i', unit: 'N/m', scale: 'log', motor: true },
 ];
+
+// The words of the page's own text that name a block or a rotating load.
+const WORDS = {
+  linear: {
+    position: 'position x', spring: 'spring force', velocity: 'velocity', load: 'load v', friction: 'friction force',
+    velocityOf: 'velocity v', margin: 'v_min/u', u: 'u', moved: 'moved', drop: 'F_s while stuck, F_c while sliding',
+  },
+  rotary: {
+    position: 'angle θ', spring: 'spring torque', velocity: 'speed', load: 'load ω', friction: 'friction torque',
+    velocityOf: 'speed ω', margin: 'ω_min/Ω', u: 'Ω', moved: 'turned', drop: 'T_s while stuck, T_c while sliding',
+  },
+};
 
 // The required margin offered when the problem sets no design.margin: a little clear of
 // the stick-slip boundary, where margin 0 would leave the least damping on the edge.
@@ -41,28 +57,60 @@ const server = {
   mapAxes: [],
   varyParams: [],
   metrics: [], // [{ name, unit }]
+  names: { paths: {}, units: {} }, // the problem's units: linear path → its path, linear unit → its unit (GET /api/units)
 };
 
 const state = {
-  problem: null, // the problem as JSON, either-or pairs written as ζ, μ and F_s/F_c
+  problem: null, // the problem as JSON in its own units' keys, either-or pairs written as ζ, μ (or T_c) and F_s/F_c
+  units: 'linear', // the problem's system.units
   sliders: {},
   series: null,
   metrics: null,
   least: null,
   inputAt: null, // performance.now() of the latest slider input not yet drawn
 };
-// What the browser test reads: input → redraw times (ms).
-window.stickslip = { redraws: [], state };
+// What the browser test reads: input → redraw times (ms), and the time response's panels as
+// last drawn (each one's label, line names and colours, and its rows of the canvas in CSS px).
+window.stickslip = { redraws: [], state, panels: [] };
 
+// The path in the problem's units of the quantity at the linear path `path`, and back.
+function named(path) {
+  return server.names.paths[path] || path;
+}
+
+function linearPath(path) {
+  const found = Object.keys(server.names.paths).find((linear) => server.names.paths[linear] === path);
+  return found || path;
+}
+
+// A linear unit in the problem's units.
+function unitOf(unit) {
+  return server.names.units[unit] || unit;
+}
+
+function words() {
+  return WORDS[state.units];
+}
+
+function label(p) {
+  return (state.units === 'rotary' && p.rotary) || p.label;
+}
+
+// The value of the quantity at the linear path `path`, written under its name in the problem's units.
 function get(path) {
-  const [section, key] = path.split('.');
+  const [section, key] = named(path).split('.');
   return state.problem[section] ? state.problem[section][key] : undefined;
 }
 
 function set(path, value) {
-  const [section, key] = path.split('.');
+  const [section, key] = named(path).split('.');
   state.problem[section] = state.problem[section] || {};
   state.problem[section][key] = value;
+}
+
+function drop(path) {
+  const [section, key] = named(path).split('.');
+  if (state.problem[section]) delete state.problem[section][key];
 }
 
 // From the problem file's schema: the friction models, each with the keys it alone takes (a
@@ -93,6 +141,7 @@ function readSchema(schema) {
 
 // Whether a slider's parameter is one the current model (and drive) takes.
 function used(p) {
+  if (p.only && p.only !== state.units) return false;
   if (p.motor) return hasMotor();
   const [section, key] = p.path.split('.');
   const own = Object.values(server.modelKeys).flat();
@@ -127,23 +176,30 @@ function fmt(v, digits = 4) {
   return String(Number(v.toPrecision(digits)));
 }
 
-// The starting problem with its either-or pairs as the sliders' keys (ζ, μ, F_s/F_c).
-function normalise(problem) {
+// The starting problem with its either-or pairs as the sliders' keys (ζ, μ, F_s/F_c; a
+// rotary problem's friction as its kinetic torque T_c, which has no coefficient).
+function normalise() {
+  const problem = state.problem;
   const s = (problem.system = problem.system || {});
   const f = (problem.friction = problem.friction || {});
   const g = s.gravity || 9.81;
-  if (s.damping !== undefined && s.damping_ratio === undefined) {
-    s.damping_ratio = s.damping / (2 * Math.sqrt(s.stiffness * s.mass));
+  if (get('system.damping') !== undefined && get('system.damping_ratio') === undefined) {
+    set('system.damping_ratio', get('system.damping') / (2 * Math.sqrt(get('system.stiffness') * get('system.mass'))));
   }
-  delete s.damping;
-  const kinetic = f.kinetic_force !== undefined ? f.kinetic_force : f.mu * s.mass * g;
-  if (f.mu === undefined) f.mu = kinetic / (s.mass * g);
-  delete f.kinetic_force;
-  if (f.static_ratio === undefined && f.static_force !== undefined) f.static_ratio = f.static_force / kinetic;
-  delete f.static_force;
+  drop('system.damping');
+  const kinetic = state.units === 'rotary' || get('friction.kinetic_force') !== undefined
+    ? get('friction.kinetic_force')
+    : f.mu * get('system.mass') * g;
+  if (state.units !== 'rotary') {
+    if (f.mu === undefined) f.mu = kinetic / (get('system.mass') * g);
+    drop('friction.kinetic_force');
+  }
+  if (get('friction.static_ratio') === undefined && get('friction.static_force') !== undefined) {
+    set('friction.static_ratio', get('friction.static_force') / kinetic);
+  }
+  drop('friction.static_force');
   s.damper = s.damper || 'drive';
   f.model = f.model || 'stiction';
-  return problem;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -231,7 +287,7 @@ const refreshLeast = coalesced(async () => {
       ? `margin ${fmt(answer.margin)} (required ≥ ${fmt(margin)})`
       : `every steady stick at most ${fmt(answer.sticking.sticking_time)} s (limit ${fmt(limit)} s; margin ${fmt(answer.margin)}, informative)`;
     $('least').innerHTML = free
-      ? `ζ* = <b id="least-value">${fmt(answer.damping_ratio)}</b> (c = ${fmt(answer.damping)} N·s/m) gives ${meets}` +
+      ? `ζ* = <b id="least-value">${fmt(answer.damping_ratio)}</b> (c = ${fmt(answer.damping)} ${unitOf('N·s/m')}) gives ${meets}` +
         ` over ${answer.checked.points} checked point(s); now ζ = ${fmt(get('system.damping_ratio'))}.`
       : `no damping up to ζ = ${fmt(answer.max_damping_ratio)} reaches the margin (${answer.status}).`;
     $('apply-least').disabled = !free;
@@ -248,7 +304,7 @@ const refreshChart = coalesced(async () => {
     // The chart's ζ*(β) is that of a block driven at exactly u; a motor under speed control
     // adds its own dynamics, which the chart's two numbers do not hold.
     $('chart').innerHTML = '<p class="note" id="chart-note">The universal chart ζ*(β) is that of the ideal drive' +
-      ' (the spring\'s far end moved at exactly u): it does not describe a design driven by a motor under speed' +
+      ` (the spring's far end ${words().moved} at exactly ${words().u}): it does not describe a design driven by a motor under speed` +
       ' control, so none is marked on it. The least damping and the safe region on this page are those of the' +
       ' motor drive.</p>';
     return;
@@ -257,7 +313,7 @@ const refreshChart = coalesced(async () => {
     // The chart places a design by its friction drop F_s − F_c alone, which is the stiction
     // model's whole law: it has nothing to say of a friction curve that falls with velocity.
     $('chart').innerHTML = `<p class="note" id="chart-note">The universal chart ζ*(β) is the stiction model's` +
-      ` (F_s while stuck, F_c while sliding): it does not describe a ${m} design, so none is marked on it.` +
+      ` (${words().drop}): it does not describe a ${m} design, so none is marked on it.` +
       ` The least damping and the safe region on this page are those of the ${m} model; choose the stiction` +
       ' model to see the chart.</p>';
     return;
@@ -272,8 +328,8 @@ const refreshChart = coalesced(async () => {
 });
 
 const refreshMap = coalesced(async () => {
-  const x = $('map-x').value;
-  const y = $('map-y').value;
+  const x = named($('map-x').value);
+  const y = named($('map-y').value);
   const problem = body({ svg: true });
   problem.safe_region = Object.assign({}, problem.safe_region || {}, { x, y });
   problem.design = Object.assign({}, problem.design || {}, { margin: Number($('margin').value) });
@@ -331,9 +387,9 @@ function buildSliders() {
     row.className = 'row slider-row';
     row.dataset.path = p.path;
     row.innerHTML =
-      `<label for="slider-${id}">${p.label}${p.unit ? ` <span class="unit">(${p.unit})</span>` : ''}</label>` +
+      `<label for="slider-${id}">${label(p)}${p.unit ? ` <span class="unit">(${unitOf(p.unit)})</span>` : ''}</label>` +
       `<input type="range" id="slider-${id}" min="0" max="1000" step="1">` +
-      `<input type="number" id="number-${id}" step="any" aria-label="${p.label}">`;
+      `<input type="number" id="number-${id}" step="any" aria-label="${label(p)}">`;
     box.appendChild(row);
     const slider = row.querySelector('input[type=range]');
     const number = row.querySelector('input[type=number]');
@@ -383,7 +439,7 @@ function setModel(m) {
   f.model = m;
   if (m === 'lugre' && f.sigma1 === undefined && f.sigma0 === undefined) {
     f.sigma0 = 1e5;
-    f.sigma1 = Number(Math.sqrt(1e5 * state.problem.system.mass).toPrecision(4));
+    f.sigma1 = Number(Math.sqrt(1e5 * get('system.mass')).toPrecision(4));
   }
   showSliders();
   changed();
@@ -417,21 +473,27 @@ function drawResponse() {
   const k = get('system.stiffness');
   const u = get('system.drive_velocity');
   const colours = ['#1f5fa8', '#2a8a4a', '#b3541e', '#7a3fb0'];
+  const w = words();
+  const friction = `${w.friction} (${unitOf('N')})`;
   const first = $('view').value === 'spring'
-    ? { label: 'spring force (N)', lines: [s.t.map((t, i) => k * (u * t - s.x[i]))] }
-    : { label: 'position x (m)', lines: [s.x] };
+    ? { label: `${w.spring} (${unitOf('N')})`, lines: [s.t.map((t, i) => k * (u * t - s.x[i]))] }
+    : { label: `${w.position} (${unitOf('m')})`, lines: [s.x] };
   const panels = s.motor_speed
     ? [first,
-      { label: 'velocity (m/s):', lines: [s.v, s.motor_speed], colours: [colours[1], colours[3]], names: ['load v', 'motor ω_m'] },
-      { label: 'friction force (N)', lines: [s.friction] },
-      { label: 'motor torque τ (N)', lines: [s.motor_torque] }]
-    : [first, { label: 'velocity v (m/s)', lines: [s.v] }, { label: 'friction force (N)', lines: [s.friction] }];
+      { label: `${w.velocity} (${unitOf('m/s')}):`, lines: [s.v, s.motor_speed], colours: [colours[1], colours[3]], names: [w.load, 'motor ω_m'] },
+      { label: friction, lines: [s.friction] },
+      { label: `motor torque τ (${unitOf('N')})`, lines: [s.motor_torque] }]
+    : [first, { label: `${w.velocityOf} (${unitOf('m/s')})`, lines: [s.v] }, { label: friction, lines: [s.friction] }];
   const left = 70, right = 12, top = 8, bottom = 28, gap = 14;
   const plotW = width - left - right;
   const plotH = (height - top - bottom - gap * (panels.length - 1)) / panels.length;
   const t0 = s.t[0], t1 = s.t[s.t.length - 1];
   const X = (t) => left + ((t - t0) / (t1 - t0)) * plotW;
   ctx.font = '11px system-ui, sans-serif';
+  window.stickslip.panels = panels.map((panel, n) => ({
+    label: panel.label, names: panel.names || [], colours: panel.colours || [colours[n]],
+    top: top + n * (plotH + gap), height: plotH,
+  }));
   panels.forEach((panel, n) => {
     const y0 = top + n * (plotH + gap);
     let lo = Infinity, hi = -Infinity;
@@ -507,14 +569,15 @@ function showMetrics() {
   verdict.className = 'verdict ' + (m.stick_slip ? 'bad' : 'good');
   // A motor drive's metrics are in the answers that have a motor alone.
   const rows = server.metrics.filter(({ name }) => name in m).map(({ name, unit }) =>
-    `<tr id="metric-${name}"><th>${name.replace(/_/g, ' ')}</th><td>${fmt(resolved(unit, m[name]), 6)}</td><td class="unit">${unit}</td></tr>`);
+    `<tr id="metric-${name}"><th>${name.replace(/_/g, ' ')}</th><td>${fmt(resolved(unit, m[name]), 6)}</td><td class="unit">${unitOf(unit)}</td></tr>`);
   $('metrics').querySelector('tbody').innerHTML = rows.join('');
   drawGauge(m.velocity_margin, Number($('margin').value));
 }
 
 // A velocity closer to 0 than u·ε, the spacing of doubles near the drive velocity u in
 // which the engines compute v, is not resolved: a velocity amplitude that small (an
-// oscillation decayed for hundreds of cycles) is a round-off zero, and shown as 0.
+// oscillation decayed for hundreds of cycles) is a round-off zero, and shown as 0
+// (`unit` is the metric's linear unit).
 function resolved(unit, value) {
   const u = get('system.drive_velocity');
   return unit === 'm/s' && typeof value === 'number' && Math.abs(value) < u * Number.EPSILON ? 0 : value;
@@ -535,7 +598,7 @@ function drawGauge(margin, target) {
     `<line x1="${X(target)}" x2="${X(target)}" y1="10" y2="32" stroke="#333" stroke-dasharray="2,2"/>` +
     `<text x="${x0}" y="44" font-size="10">−1</text><text x="${X(0)}" y="44" font-size="10" text-anchor="middle">0</text>` +
     `<text x="${x1}" y="44" font-size="10" text-anchor="end">1</text>` +
-    `<text x="${w / 2}" y="10" font-size="11" text-anchor="middle">velocity margin v_min/u = ${value}</text></svg>`;
+    `<text x="${w / 2}" y="10" font-size="11" text-anchor="middle">velocity margin ${words().margin} = ${value}</text></svg>`;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -547,7 +610,7 @@ function buildVary() {
   tbody.innerHTML = '';
   for (const path of server.varyParams.filter(offered)) {
     const now = get(path);
-    const own = given.find((v) => v.param === path);
+    const own = given.find((v) => linearPath(v.param) === path);
     const min = own ? own.min : path === 'system.damping_ratio' ? Math.min(0.01, now) : path === 'friction.static_ratio' ? 1 : now / 2;
     const max = own ? own.max : path === 'system.damping_ratio' ? 1 : path === 'friction.static_ratio' ? Math.max(1, now) : now * 2;
     const cost = own && own.cost !== undefined ? own.cost : 1;
@@ -556,7 +619,7 @@ function buildVary() {
     tr.dataset.path = path;
     tr.innerHTML =
       `<td><input type="checkbox" id="vary-${id}" ${own || (!given.length && path === 'system.damping_ratio') ? 'checked' : ''}></td>` +
-      `<td><label for="vary-${id}">${path}</label></td><td class="now">${fmt(now)}</td>` +
+      `<td><label for="vary-${id}">${named(path)}</label></td><td class="now">${fmt(now)}</td>` +
       `<td><input type="number" step="any" class="min" value="${fmt(min)}"></td>` +
       `<td><input type="number" step="any" class="max" value="${fmt(max)}"></td>` +
       `<td><input type="number" step="any" class="cost" value="${cost}"></td>`;
@@ -575,7 +638,7 @@ async function runDesign() {
   for (const tr of $('vary').querySelectorAll('tbody tr')) {
     if (!tr.querySelector('input[type=checkbox]').checked) continue;
     vary.push({
-      param: tr.dataset.path,
+      param: named(tr.dataset.path),
       min: Number(tr.querySelector('.min').value),
       max: Number(tr.querySelector('.max').value),
       cost: Number(tr.querySelector('.cost').value),
@@ -600,7 +663,7 @@ async function runDesign() {
     const apply = $('apply-design');
     if (apply) {
       apply.addEventListener('click', () => {
-        for (const c of a.changes) set(c.param, c.new);
+        for (const c of a.changes) set(linearPath(c.param), c.new);
         showSliders();
         buildVary();
         changed();
@@ -663,11 +726,26 @@ function offerMargin() {
   });
 }
 
+// The page's own text (index.html's, a block's) about a rotating load: its views, damper
+// placements and margin.
+function nameRotary() {
+  $('view').querySelector('option[value=position]').textContent = words().position;
+  $('view').querySelector('option[value=spring]').textContent = 'spring torque k(Ωt − θ)';
+  $('damper').querySelector('option[value=drive]').textContent = 'drive (between the drive and the load)';
+  $('damper').querySelector('option[value=ground]').textContent = 'ground (between the load and the frame)';
+  $('margin-symbol').innerHTML = 'ω<sub>min</sub>/Ω';
+}
+
 async function start() {
-  const [problem, schema, metrics] = await Promise.all([getJson('/api/problem'), getJson('/api/schema'), getJson('/api/metrics')]);
+  const [problem, schema, metrics, units] = await Promise.all(
+    [getJson('/api/problem'), getJson('/api/schema'), getJson('/api/metrics'), getJson('/api/units')]);
   readSchema(schema);
   server.metrics = metrics;
-  state.problem = normalise(problem);
+  state.units = problem.system && problem.system.units === 'rotary' ? 'rotary' : 'linear';
+  server.names = units[state.units];
+  state.problem = problem;
+  normalise();
+  if (state.units === 'rotary') nameRotary();
   $('title').textContent = state.problem.title || '';
   // A motor drive is simulated numerically under every friction model.
   $('model').innerHTML = server.models.map((m) =>
@@ -684,11 +762,12 @@ async function start() {
   buildSliders();
   buildVary();
   for (const select of [$('map-x'), $('map-y')]) {
-    select.innerHTML = server.mapAxes.filter(offered).map((p) => `<option value="${p}">${p}</option>`).join('');
+    select.innerHTML = server.mapAxes.filter(offered).map((p) => `<option value="${p}">${named(p)}</option>`).join('');
   }
   // The problem's own [safe_region] axes where it names two the page has, else F_s/F_c and ζ,
   // the universal chart's two.
-  const asked = state.problem.safe_region || {};
+  const region = state.problem.safe_region || {};
+  const asked = { x: region.x && linearPath(region.x), y: region.y && linearPath(region.y) };
   const axes = [asked.x, asked.y].every((path) => server.mapAxes.includes(path) && offered(path)) && asked.x !== asked.y
     ? [asked.x, asked.y]
     : ['friction.static_ratio', 'system.damping_ratio'];
