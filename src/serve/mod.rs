@@ -10,7 +10,8 @@
 //! A message speaks of the JSON that was sent: a key's path with arrays numbered
 //! from 1 as the command line numbers `design.vary[1]`, never a line of the TOML
 //! text the server made, and a number as written (`1e-400`, which no 64-bit float
-//! holds, is refused as written rather than read as 0).
+//! holds, is refused as written rather than read as 0), and names a rotary
+//! problem's keys and units as the command line does ([`Units::speak_error`]).
 //!
 //! Who may ask (a web page of another site must not reach the API through the
 //! user's browser):
@@ -634,13 +635,18 @@ async fn schema() -> Answer {
 /// prints them, so that the page lists the metrics of an answer without a copy of its own
 /// (a motor drive's last: an answer without a motor has none of them).
 async fn metric_units() -> Answer {
-    let metrics: Vec<Value> = crate::engine::metrics::METRICS
-        .iter()
-        .chain(&crate::engine::metrics::OSCILLATION_METRICS)
-        .chain(&crate::engine::metrics::DRIVE_METRICS)
+    let metrics: Vec<Value> = every_metric()
         .map(|(name, unit)| serde_json::json!({ "name": name, "unit": unit }))
         .collect();
     Answer::json(Value::Array(metrics).to_string() + "\n")
+}
+
+/// Every metric's name and (linear) unit, in the order `stickslip simulate` prints them.
+fn every_metric() -> impl Iterator<Item = &'static (&'static str, &'static str)> {
+    crate::engine::metrics::METRICS
+        .iter()
+        .chain(&crate::engine::metrics::OSCILLATION_METRICS)
+        .chain(&crate::engine::metrics::DRIVE_METRICS)
 }
 
 /// `GET /api/units`: how each units system (`linear`, `rotary`) names the problem's
@@ -656,15 +662,10 @@ async fn unit_names() -> Answer {
             .filter(|q| units == Units::Linear || q.1.is_some())
             .map(|q| (q.0.to_string(), units.path(q.0).into()))
             .collect();
-        let metric_units = crate::engine::metrics::METRICS
-            .iter()
-            .chain(&crate::engine::metrics::OSCILLATION_METRICS)
-            .chain(&crate::engine::metrics::DRIVE_METRICS)
-            .map(|m| m.1);
         let named: Map<String, Value> = QUANTITIES
             .iter()
             .map(|q| q.2)
-            .chain(metric_units)
+            .chain(every_metric().map(|m| m.1))
             .chain([POSITION_UNIT])
             .filter(|unit| !unit.is_empty())
             .map(|unit| (unit.to_string(), unit_in(units, unit).into()))
