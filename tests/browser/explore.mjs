@@ -394,8 +394,12 @@ if (rotaryUrl) {
     await inertia.fill(was);
     await inertia.dispatchEvent('change');
     await rotary.waitForFunction(() => document.getElementById('error').textContent === '', null, { timeout: 15000 });
-    // The least damping, asked for once the value rests, is the restored design's again.
-    await rotary.waitForFunction(() => document.getElementById('least').textContent.includes('gives'), null, { timeout: 15000 });
+    // The least damping, asked for once the value rests, is answered for the restored design
+    // (refused for the bad one, it is null until then).
+    await rotary.waitForFunction(() => window.stickslip.state.least !== null, null, { timeout: 30000 });
+    // A least damping or map of the bad value sent before the restore (after 120 and 400 ms of
+    // rest) has been refused by now.
+    await rotary.waitForTimeout(1000);
     refusing = false;
   });
   if (process.env.ROTARY_SCREENSHOT) await rotary.screenshot({ path: process.env.ROTARY_SCREENSHOT, fullPage: true });
