@@ -348,6 +348,20 @@ fn a_bad_value_of_a_rotary_file_is_shown_at_its_line_and_column() {
             && !err.contains("mass"),
         "{err}"
     );
+    // An unknown key at the key, with the keys it could be in rotary names.
+    let text = rotary().replace("kinetic_torque = 0.981", "kinetic_torq = 0.981");
+    let (_, err, code) = run(&text, &["simulate"]);
+    assert_eq!(code, 2);
+    let line = text.lines().position(|l| l.starts_with("kinetic_torq")).unwrap() + 1;
+    assert!(
+        err.contains(&format!("line {line}, column 1"))
+            && err.contains("^^^^^^^^^^^^\n")
+            && err.contains("unknown field `kinetic_torq`, expected one of `model`, `kinetic_torque`,")
+            && err.contains("`stribeck_speed`")
+            && !err.contains("`mu`")
+            && !err.contains("_force"),
+        "{err}"
+    );
     let text = rotary().replace("drive_speed = 0.1", "drive_speed_rpm = \"fast\"");
     let (_, err, code) = run(&text, &["simulate"]);
     assert_eq!(code, 2);

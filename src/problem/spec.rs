@@ -777,25 +777,65 @@ fn read_table(table: toml::Table, units: Units, text: Option<&str>) -> Result<Pr
         Units::Rotary => {
             let spoken = units.speak_text(e.to_string().trim_end());
             let path = spoken.rsplit_once("\nin `").and_then(|(_, p)| p.strip_suffix('`'));
-            match (text, path) {
-                (Some(text), Some(path)) => located(text, path, &units.speak_text(e.message().trim_end())),
-                _ => None,
-            }
-            .unwrap_or(spoken)
+            // A key the format does not know is named as written, in its section (`path`).
+            let unknown = e
+                .message()
+                .strip_prefix("unknown field `")
+                .and_then(|m| Some(m.split_once('`')?.0));
+            let (at, message) = match (path, unknown) {
+                (Some(section), Some(key)) => (
+                    Some(Spot::Key(format!("{section}.{key}"))),
+                    expected_in(units, section, e.message().trim_end()),
+                ),
+                (path, _) => (
+                    path.map(|p| Spot::Value(p.to_string())),
+                    units.speak_text(e.message().trim_end()),
+                ),
+            };
+            text.zip(at)
+                .and_then(|(text, at)| located(text, &at, &message))
+                .unwrap_or(spoken)
         }
     })
 }
 
-/// `message` at the value of the dotted `path` in `text`, as TOML's own
-/// errors show a position (line, column, the line, carets under the value):
-/// the typed reading of a renamed table has no positions. `None` where the
-/// text has no such value (a drive speed given in rpm).
-fn located(text: &str, path: &str, message: &str) -> Option<String> {
+/// The message of an unknown key of `[section]` with the keys it could be
+/// named as `units` name them (those the units have).
+fn expected_in(units: Units, section: &str, message: &str) -> String {
+    let Some((head, list)) = message.split_once(", expected one of ") else {
+        return units.speak_text(message);
+    };
+    let named: Vec<String> = list
+        .split(", ")
+        .filter_map(|item| {
+            let path = format!("{section}.{}", item.trim_matches('`'));
+            let name = units.path(&path).strip_prefix(&format!("{section}."))?.to_string();
+            units.has(&path).then(|| format!("`{name}`"))
+        })
+        .collect();
+    format!("{head}, expected one of {}", named.join(", "))
+}
+
+/// What a message points at in a file: the value at a dotted path, or the key.
+enum Spot {
+    Value(String),
+    Key(String),
+}
+
+/// `message` at its [`Spot`] in `text`, as TOML's own errors show a position
+/// (line, column, the line, carets under the value or key): the typed reading
+/// of a renamed table has no positions. `None` where the text has no such
+/// value (a drive speed given in rpm).
+fn located(text: &str, at: &Spot, message: &str) -> Option<String> {
     let document = toml_edit::ImDocument::parse(text).ok()?;
-    let span = path
-        .split('.')
-        .try_fold(document.as_item(), |item, key| item.get(key))?
-        .span()?;
+    let item = |path: &str| path.split('.').try_fold(document.as_item(), |item, key| item.get(key));
+    let span = match at {
+        Spot::Value(path) => item(path)?.span()?,
+        Spot::Key(path) => {
+            let (parent, key) = path.rsplit_once('.')?;
+            item(parent)?.as_table_like()?.get_key_value(key)?.0.span()?
+        }
+    };
     let line_start = text[..span.start].rfind('\n').map_or(0, |n| n + 1);
     let line_number = text[..line_start].matches('\n').count() + 1;
     let line = text[line_start..]

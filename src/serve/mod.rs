@@ -666,9 +666,8 @@ async fn unit_names() -> Answer {
             .iter()
             .map(|q| q.2)
             .chain(every_metric().map(|m| m.1))
-            .chain([POSITION_UNIT])
             .filter(|unit| !unit.is_empty())
-            .map(|unit| (unit.to_string(), unit_in(units, unit).into()))
+            .map(|unit| (unit.to_string(), units.unit(unit).into()))
             .collect();
         answer.insert(
             units.name().to_string(),
@@ -676,19 +675,6 @@ async fn unit_names() -> Answer {
         );
     }
     Answer::json(Value::Object(answer).to_string() + "\n")
-}
-
-/// The unit of the load's position in linear units (the series' `x`).
-const POSITION_UNIT: &str = "m";
-
-/// `linear` in `units`: as [`Units::unit`] names it, but for the load's position,
-/// which that table (of the problem's quantities) does not hold: a rotary load's is
-/// its angle (rad), as the time-response plot and series name it.
-fn unit_in(units: Units, linear: &str) -> &str {
-    match (units, linear) {
-        (Units::Rotary, POSITION_UNIT) => "rad",
-        _ => units.unit(linear),
-    }
 }
 
 // ---------------------------------------------------------------------------------------------
