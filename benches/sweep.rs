@@ -71,7 +71,7 @@ fn main() {
     let text = std::fs::read_to_string(&problem).expect("the benchmark's problem file");
     let sweep = Sweep::from_spec(&ProblemSpec::parse(&text, "million-designs.toml", &[]).unwrap()).unwrap();
     let points = sweep.grid().len();
-    let rows = RowFormat::Csv.rows(sweep.grid());
+    let rows = RowFormat::Csv.rows(&sweep);
     let binary = binary();
     let out = std::env::temp_dir().join(format!("stickslip-bench-{}", std::process::id()));
 

@@ -106,9 +106,9 @@
 //!     &[],
 //! )?;
 //! let sweep = Sweep::from_spec(&spec)?;
-//! let mut csv = RowFormat::Csv.head(sweep.grid()).into_bytes();
+//! let mut csv = RowFormat::Csv.head(&sweep).into_bytes();
 //! let points = 0..sweep.grid().len();
-//! sweep.write_rows(points, &RowFormat::Csv.rows(sweep.grid()), &mut csv, &|_done| {}, &Workers::new(Some(1))?)?;
+//! sweep.write_rows(points, &RowFormat::Csv.rows(&sweep), &mut csv, &|_done| {}, &Workers::new(Some(1))?)?;
 //! csv.extend(RowFormat::Csv.tail().as_bytes()); // nothing for CSV; `]` closes JSON's array
 //! let text = String::from_utf8(csv).unwrap();
 //! assert_eq!(text.lines().count(), 1 + 6);

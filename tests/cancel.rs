@@ -50,7 +50,7 @@ fn a_cancelled_sweep_and_advisor_stop_with_cancelled() {
     let mut out = Vec::new();
     let total = sweep.grid().len();
     let stopped = cancel::scope(Some(&expiring()), || {
-        sweep.write_rows(0..total, &format.rows(sweep.grid()), &mut out, &|_| {}, &workers)
+        sweep.write_rows(0..total, &format.rows(&sweep), &mut out, &|_| {}, &workers)
     });
     let message = format!("{stopped:?}");
     assert!(message.contains("Cancelled"), "{message}");

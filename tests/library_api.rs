@@ -73,7 +73,7 @@ fn a_sweep_refuses_point_ranges_outside_its_grid() {
         assert!(sweep
             .write_rows(
                 range,
-                &stickslip::RowFormat::Csv.rows(sweep.grid()),
+                &stickslip::RowFormat::Csv.rows(&sweep),
                 &mut out,
                 &|_| {},
                 &workers

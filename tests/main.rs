@@ -34,5 +34,6 @@ mod simulate;
 mod steady_sliding;
 mod sticking_time;
 mod sweep;
+mod sweep_drive;
 mod sweep_fast_path;
 mod units;

@@ -179,7 +179,7 @@ fn a_failing_sink_stops_the_workers_and_reports_the_error() {
     .unwrap();
     let sweep = Sweep::from_spec(&spec).unwrap();
     assert!(sweep.grid().len() >= 90_000, "{} points", sweep.grid().len());
-    let rows = stickslip::RowFormat::Csv.rows(sweep.grid());
+    let rows = stickslip::RowFormat::Csv.rows(&sweep);
     for threads in [1, 2] {
         let workers = Workers::new(Some(threads)).unwrap();
         let mut sink = FailingSink { room: 3 << 20 };
@@ -207,7 +207,7 @@ fn an_invalid_point_found_while_writing_is_the_first_one() {
         values.join(", ")
     );
     let sweep = Sweep::from_spec(&ProblemSpec::parse(&text, "bad.toml", &[]).unwrap()).unwrap();
-    let rows = stickslip::RowFormat::Csv.rows(sweep.grid());
+    let rows = stickslip::RowFormat::Csv.rows(&sweep);
     for threads in [1, 2] {
         let workers = Workers::new(Some(threads)).unwrap();
         let mut out = Vec::new();

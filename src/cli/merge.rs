@@ -146,7 +146,7 @@ fn merge_parquet(parts: &[(ShardManifest, &Path)], out_dir: &Path, verbosity: Ve
         shard::check_rows(m, dir, file.rows()).map_err(Error::from)?;
         if let Some((first, _)) = files.first() {
             let first: &ParquetSweep = first;
-            if first.parameters() != file.parameters() {
+            if first.columns() != file.columns() {
                 return Err(Error::from(shard::differs_from_first(m, dir, "columns")).into());
             }
             if first.metadata() != file.metadata() {
@@ -163,7 +163,7 @@ fn merge_parquet(parts: &[(ShardManifest, &Path)], out_dir: &Path, verbosity: Ve
     let mut out = AtomicFile::create(&out_path)?;
     let first = &files[0].0;
     let mut written = 0;
-    write_parquet(&mut out, &out_path, first.parameters(), first.metadata(), |rows| {
+    write_parquet(&mut out, &out_path, first.columns(), first.metadata(), |rows| {
         for (file, _) in &files {
             file.for_each_row(|values, metrics| rows.push(values, metrics))?;
         }

@@ -13,7 +13,7 @@ use stickslip::problem::spec::ProblemSpec;
 use stickslip::query::figures::{default_figures, validate_figures};
 use stickslip::query::sweep::{EvaluatedPoints, Sweep, Workers};
 use stickslip::report;
-use stickslip::report::parquet::{parameter_names, sweep_metadata, write_parquet};
+use stickslip::report::parquet::{sweep_metadata, write_parquet};
 use stickslip::report::rows::RowFormat;
 use stickslip::report::shard::{Checksummed, Shard, ShardManifest, MANIFEST_FILE};
 
@@ -192,10 +192,10 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
         // `io_error` names the destination in a failed write (a full disk, a closed pipe).
         let write_rows = |sink: &mut dyn Write, format: RowFormat, io_error: &dyn Fn(std::io::Error) -> Error| {
             let frame = |sink: &mut dyn Write, text: &str| sink.write_all(text.as_bytes()).map_err(io_error);
-            frame(sink, &format.head(sweep.grid()))?;
+            frame(sink, &format.head(&sweep))?;
             // The library writes nothing but the sink, so its I/O errors are the sink's.
             sweep
-                .write_rows(range.clone(), &format.rows(sweep.grid()), sink, &progress, &workers)
+                .write_rows(range.clone(), &format.rows(&sweep), sink, &progress, &workers)
                 .map_err(|e| match e {
                     Error::Io { source, .. } => io_error(source),
                     e => e,
@@ -204,15 +204,20 @@ pub fn sweep(args: &SweepArgs, verbosity: Verbosity, stdout: &mut dyn Write) -> 
         };
         let write_parquet = |file: &mut (dyn Write + Send), path: &Path| -> Result<(), Error> {
             let overrides: Vec<&str> = args.problem.overrides.iter().map(|o| o.written()).collect();
-            let parameters = parameter_names(sweep.grid());
-            write_parquet(file, path, &parameters, &sweep_metadata(&text, &overrides), |rows| {
-                let mut drain = |points: &EvaluatedPoints| {
-                    points
-                        .iter()
-                        .try_for_each(|(values, metrics)| rows.push(values, metrics))
-                };
-                sweep.evaluate_points(range.clone(), &workers, &mut drain, &progress)
-            })?;
+            write_parquet(
+                file,
+                path,
+                &sweep.columns(),
+                &sweep_metadata(&text, &overrides),
+                |rows| {
+                    let mut drain = |points: &EvaluatedPoints| {
+                        points
+                            .iter()
+                            .try_for_each(|(values, metrics)| rows.push(values, metrics))
+                    };
+                    sweep.evaluate_points(range.clone(), &workers, &mut drain, &progress)
+                },
+            )?;
             Ok(())
         };
         match (&args.out, output) {

@@ -4,8 +4,9 @@
 //! the finer), with the exact stick-slip boundary traced by root finding on
 //! the margin.
 
-use crate::engine::metrics::{metric_unit, METRIC_NAMES};
+use crate::engine::metrics::DRIVE_METRICS;
 use crate::error::InputError;
+use crate::model::units::Units;
 use crate::numerics::format::format_significant;
 use crate::numerics::spacing::{spaced, Ends};
 use crate::problem::fields::Field;
@@ -13,7 +14,7 @@ use crate::problem::scenario::Scenario;
 use crate::problem::spec::FigureSpec;
 use crate::problem::tables::{dotted_leaves, number};
 use crate::query::boundary::{costly, trace, Branches};
-use crate::query::sweep::{Scale, Sweep};
+use crate::query::sweep::{Columns, Scale, Sweep};
 
 /// Resolution of the heat map and of the boundary trace on it (cells per
 /// axis), for closed-form and for integrated margins.
@@ -56,8 +57,10 @@ pub struct FigureData {
     pub name: String,
     /// The metric shown.
     pub metric: &'static str,
-    /// Its unit (empty if dimensionless).
+    /// Its unit in the file's units (empty if dimensionless).
     pub metric_unit: &'static str,
+    /// The units the problem file names its quantities in (the axes' labels).
+    pub units: Units,
     /// The horizontal axis.
     pub x: FigureAxis,
     /// The vertical axis.
@@ -113,14 +116,21 @@ fn figure_axis(sweep: &Sweep, path: &str, field_name: &str) -> Result<FigureAxis
     })
 }
 
-/// The metric a figure maps (`sticking_time` when not given), checked.
-fn figure_metric(spec: &FigureSpec, number_in_file: usize) -> Result<&'static str, InputError> {
+/// The metric a figure maps (`sticking_time` when not given), checked
+/// against the metric columns of its sweep (`columns`).
+fn figure_metric(spec: &FigureSpec, number_in_file: usize, columns: &Columns) -> Result<&'static str, InputError> {
     let name = spec.metric.as_deref().unwrap_or("sticking_time");
-    METRIC_NAMES.into_iter().find(|m| *m == name).ok_or_else(|| {
+    columns.metric_names().find(|m| *m == name).ok_or_else(|| {
+        let names: Vec<&str> = columns.metric_names().collect();
+        let why = if DRIVE_METRICS.iter().any(|(n, _)| *n == name) {
+            format!(" ({name} is a motor drive's metric, and this sweep's design has the ideal drive)")
+        } else {
+            String::new()
+        };
         InputError::new(
             format!("figure[{number_in_file}].metric"),
             name,
-            format!("one of {}", METRIC_NAMES.join(", ")),
+            format!("one of {}{why}", names.join(", ")),
         )
     })
 }
@@ -139,6 +149,9 @@ pub struct Figure {
     /// The sweep's base with the fixed values set.
     base: Scenario,
     name: String,
+    /// The sweep's columns, whose metrics the figure may show.
+    columns: Columns,
+    units: Units,
 }
 
 impl Figure {
@@ -150,7 +163,8 @@ impl Figure {
         [("x", &spec.x), ("y", &spec.y)]
             .into_iter()
             .filter_map(|(key, path)| Field::from_value(path, &at(key)).err())
-            .chain(figure_metric(spec, number_in_file).err())
+            // Without a sweep, any metric a sweep may have.
+            .chain(figure_metric(spec, number_in_file, &Columns::every_metric()).err())
             .collect()
     }
 
@@ -176,7 +190,8 @@ impl Figure {
                 format!("axes whose swept values make at most {MAX_SURFACE_POINTS} surface points"),
             ));
         }
-        let metric = figure_metric(spec, number_in_file)?;
+        let columns = sweep.columns();
+        let metric = figure_metric(spec, number_in_file, &columns)?;
         let mut base: Scenario = sweep.base;
         let mut fixed: Vec<(Field, f64)> = Vec::new();
         // Other swept parameters: their first value unless the figure fixes them.
@@ -248,7 +263,8 @@ impl Figure {
                 }
             }
         }
-        let short = |f: Field| f.path().rsplit('.').next().unwrap_or("").to_string();
+        let units = sweep.units();
+        let short = |f: Field| units.path(f.path()).rsplit('.').next().unwrap_or("").to_string();
         let name = format!("{metric}-{}-{}", short(x.field), short(y.field));
         Ok(Figure {
             x,
@@ -257,6 +273,8 @@ impl Figure {
             fixed,
             base,
             name,
+            columns,
+            units,
         })
     }
 
@@ -286,12 +304,18 @@ impl Figure {
             fixed,
             base,
             name,
+            columns,
+            units,
         } = self.clone();
         let value_at = |xv: f64, yv: f64| {
             let mut point = base;
             x.field.set(&mut point, xv);
             y.field.set(&mut point, yv);
-            point.metrics().ok().and_then(|m| m.value(metric)).unwrap_or(f64::NAN)
+            point
+                .metrics()
+                .ok()
+                .and_then(|m| columns.metric_value(&m, metric))
+                .unwrap_or(f64::NAN)
         };
         let grid = |xs: &[f64], ys: &[f64]| -> Vec<Vec<f64>> {
             xs.iter()
@@ -307,21 +331,27 @@ impl Figure {
         let fixed_text: Vec<String> = fixed
             .iter()
             .map(|(f, v)| match f.unit() {
-                "–" => format!("{} = {}", f.path(), format_significant(*v, 6)),
-                unit => format!("{} = {} {unit}", f.path(), format_significant(*v, 6)),
+                "–" => format!("{} = {}", units.path(f.path()), format_significant(*v, 6)),
+                unit => format!(
+                    "{} = {} {}",
+                    units.path(f.path()),
+                    format_significant(*v, 6),
+                    units.unit(unit)
+                ),
             })
             .collect();
         FigureData {
             title: format!(
                 "{metric} over {} and {}{}{}",
-                x.field.path(),
-                y.field.path(),
+                units.path(x.field.path()),
+                units.path(y.field.path()),
                 if fixed_text.is_empty() { "" } else { " — " },
                 fixed_text.join(", ")
             ),
             name,
             metric,
-            metric_unit: metric_unit(metric).unwrap_or(""),
+            metric_unit: columns.metric(metric).map_or("", |(_, unit)| units.unit(unit)),
+            units,
             x,
             y,
             fixed,
@@ -350,6 +380,16 @@ pub fn validate_figures(sweep: &Sweep, specs: &[FigureSpec]) -> Result<Vec<Figur
 }
 
 impl FigureData {
+    /// The label of `axis`, one of this figure's, as the problem file names
+    /// its parameter and unit (`system.inertia [kg·m²]` in a rotary file).
+    pub fn axis_label(&self, axis: &FigureAxis) -> String {
+        format!(
+            "{} [{}]",
+            self.units.path(axis.field.path()),
+            self.units.unit(axis.field.unit())
+        )
+    }
+
     /// Compute figure `number_in_file` (from 1, for messages) of `sweep`.
     pub fn compute(sweep: &Sweep, spec: &FigureSpec, number_in_file: usize) -> Result<FigureData, InputError> {
         Ok(Figure::validate(sweep, spec, number_in_file)?.data())

@@ -20,9 +20,11 @@ use std::sync::mpsc;
 use rayon::prelude::*;
 
 use crate::engine::method::Method;
-use crate::engine::metrics::Metrics;
+use crate::engine::metrics::{MetricValue, Metrics, DRIVE_METRICS, METRICS};
 use crate::error::{Error, InputError};
+use crate::model::drive::DriveModel;
 use crate::model::friction::FrictionLaw;
+use crate::model::units::Units;
 use crate::numerics::cancel;
 use crate::numerics::format::format_significant;
 use crate::numerics::spacing::{spaced, Ends};
@@ -252,6 +254,92 @@ impl Sweep {
     /// The values that replace its fields, point by point.
     pub fn grid(&self) -> &Grid {
         &self.grid
+    }
+
+    /// The units the problem file names its quantities in.
+    pub fn units(&self) -> Units {
+        self.base.design.system.units.unwrap_or_default()
+    }
+
+    /// The columns of this sweep's rows: the swept parameters as the file
+    /// names them, then the metrics, with the drive train's where the base
+    /// design has a motor (a sweep's axes are numbers, never the drive model,
+    /// so every point has one then).
+    pub fn columns(&self) -> Columns {
+        let units = self.units();
+        Columns {
+            parameters: self
+                .grid
+                .axes
+                .iter()
+                .map(|a| units.path(a.field.path()).to_string())
+                .collect(),
+            drive: self.base.design.drive.model == Some(DriveModel::Motor),
+        }
+    }
+}
+
+/// The columns of a sweep's rows, in order: one per swept parameter, then
+/// one per metric. The one list that CSV and JSON rows, Parquet files, their
+/// merge and a sweep's figures all take.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Columns {
+    /// The swept parameters' names in the file's units (`system.inertia` in a
+    /// rotary file), in the grid's axis order.
+    pub parameters: Vec<String>,
+    /// Whether the drive train's metrics ([`DRIVE_METRICS`]) follow [`METRICS`].
+    pub drive: bool,
+}
+
+impl Columns {
+    /// The columns of no parameter and every metric a sweep may have: what a
+    /// figure's metric is checked against where there is no sweep to ask.
+    pub fn every_metric() -> Columns {
+        Columns {
+            parameters: Vec::new(),
+            drive: true,
+        }
+    }
+
+    /// The metric columns' names and (linear) units, in order.
+    pub fn metrics(&self) -> impl Iterator<Item = (&'static str, &'static str)> + use<> {
+        let drive: &[(&str, &str)] = if self.drive { &DRIVE_METRICS } else { &[] };
+        METRICS.iter().chain(drive).copied()
+    }
+
+    /// The metric columns' names, in order.
+    pub fn metric_names(&self) -> impl Iterator<Item = &'static str> + use<> {
+        self.metrics().map(|(name, _)| name)
+    }
+
+    /// The name and (linear) unit of the metric column `name`, if this sweep has it.
+    pub fn metric(&self, name: &str) -> Option<(&'static str, &'static str)> {
+        self.metrics().find(|(n, _)| *n == name)
+    }
+
+    /// The values of `metrics` in the metric columns' order; the drive
+    /// train's are `None` where the design has no motor.
+    pub fn metric_values(&self, metrics: &Metrics) -> impl Iterator<Item = MetricValue> + use<> {
+        let drive = self.drive.then(|| {
+            metrics
+                .drive
+                .map_or([MetricValue::Number(None); DRIVE_METRICS.len()], |d| d.values())
+        });
+        metrics.values().into_iter().chain(drive.into_iter().flatten())
+    }
+
+    /// The metric column `name` of `metrics` as a number (counts as
+    /// themselves, flags as 0 or 1); `None` where it is undefined or this
+    /// sweep has no such column.
+    pub fn metric_value(&self, metrics: &Metrics, name: &str) -> Option<f64> {
+        if !self.drive || METRICS.iter().any(|(n, _)| *n == name) {
+            return metrics.value(name);
+        }
+        let i = DRIVE_METRICS.iter().position(|(n, _)| *n == name)?;
+        match metrics.drive?.values()[i] {
+            MetricValue::Number(x) => x,
+            _ => None,
+        }
     }
 }
 

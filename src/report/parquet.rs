@@ -1,15 +1,17 @@
 //! Sweep rows as an Apache Parquet file, written and read through the
 //! `parquet` crate's column writers and readers (no Arrow).
 //!
-//! A sweep file has one column per swept parameter, named by its path
-//! (`friction.mu`, a required `DOUBLE`, in the order of the grid's axes, as
-//! the CSV header), then one per metric in
-//! [`METRICS`] order:
+//! A sweep file has the columns of its sweep's rows ([`Columns`]): one per
+//! swept parameter, named by its path as the problem file names it
+//! (`friction.mu`, `system.inertia` in a rotary file; a required `DOUBLE`, in
+//! the order of the grid's axes, as the CSV header), then one per metric in
+//! [`METRICS`] order, and for a motor drive one per drive-train metric in
+//! [`DRIVE_METRICS`] order:
 //!
 //! | metric | Parquet type | |
 //! |---|---|---|
-//! | `freezing_time`, `velocity_margin` | `DOUBLE` | required |
-//! | `sticking_time`, `slip_time`, `period`, `frequency`, `peak_velocity` | `DOUBLE` | optional: null exactly where the CSV cell is empty |
+//! | `freezing_time`, `velocity_margin`, `sliding_mode_damping` | `DOUBLE` | required |
+//! | `sticking_time`, `slip_time`, `period`, `frequency`, `peak_velocity`, `severity`, `motor_speed_amplitude`, `peak_motor_torque` | `DOUBLE` | optional: null exactly where the CSV cell is empty |
 //! | `stick_count` | `INT64`, logical type unsigned 64-bit integer | required |
 //! | `stick_slip` | `BOOLEAN` | required |
 //!
@@ -47,9 +49,9 @@ use parquet::file::serialized_reader::SerializedFileReader;
 use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::{ColumnPath, Type};
 
-use crate::engine::metrics::{Metrics, METRICS};
+use crate::engine::metrics::{DriveMetrics, MetricValue, Metrics, DRIVE_METRICS, METRICS};
 use crate::error::Error;
-use crate::query::sweep::Grid;
+use crate::query::sweep::Columns;
 
 /// Rows per row group (the last one of a file may hold fewer).
 pub const ROW_GROUP: usize = 1 << 16;
@@ -85,6 +87,15 @@ const KINDS: [Kind; 9] = {
     ]
 };
 
+/// The column kind of each drive-train metric, in [`DRIVE_METRICS`] order.
+const DRIVE_KINDS: [Kind; 4] = [Kind::Optional, Kind::Optional, Kind::Optional, Kind::Number];
+
+/// The kind of each metric column of a sweep with `columns`, in order.
+fn kinds(columns: &Columns) -> impl Iterator<Item = Kind> {
+    let drive: &[Kind] = if columns.drive { &DRIVE_KINDS } else { &[] };
+    KINDS.iter().chain(drive).copied()
+}
+
 /// The key-value metadata of a sweep of the problem `text` with the `--set` overrides `overrides` (as written).
 pub fn sweep_metadata(text: &str, overrides: &[&str]) -> Vec<(String, String)> {
     let mut pairs = vec![
@@ -100,22 +111,17 @@ pub fn sweep_metadata(text: &str, overrides: &[&str]) -> Vec<(String, String)> {
     pairs
 }
 
-/// The column names of the parameters of `grid`, in axis order.
-pub fn parameter_names(grid: &Grid) -> Vec<String> {
-    grid.axes().iter().map(|a| a.field.path().to_string()).collect()
-}
-
-/// The schema of a sweep file over the parameters `parameters`.
-fn schema(parameters: &[String]) -> Result<Type, ParquetError> {
-    let mut fields = Vec::with_capacity(parameters.len() + KINDS.len());
-    for name in parameters {
+/// The schema of a sweep file with `columns`.
+fn schema(columns: &Columns) -> Result<Type, ParquetError> {
+    let mut fields = Vec::with_capacity(columns.parameters.len() + KINDS.len() + DRIVE_KINDS.len());
+    for name in &columns.parameters {
         fields.push(Arc::new(
             Type::primitive_type_builder(name, PhysicalType::DOUBLE)
                 .with_repetition(Repetition::REQUIRED)
                 .build()?,
         ));
     }
-    for ((name, _), kind) in METRICS.iter().zip(KINDS) {
+    for (name, kind) in columns.metric_names().zip(kinds(columns)) {
         let column = match kind {
             Kind::Number => {
                 Type::primitive_type_builder(name, PhysicalType::DOUBLE).with_repetition(Repetition::REQUIRED)
@@ -136,7 +142,7 @@ fn schema(parameters: &[String]) -> Result<Type, ParquetError> {
 }
 
 /// The writer's settings: one fixed set, so that equal rows give equal bytes.
-fn properties(parameters: &[String], metadata: &[(String, String)]) -> WriterProperties {
+fn properties(columns: &Columns, metadata: &[(String, String)]) -> WriterProperties {
     let mut builder = WriterProperties::builder()
         .set_writer_version(WriterVersion::PARQUET_1_0)
         .set_compression(Compression::UNCOMPRESSED)
@@ -150,53 +156,95 @@ fn properties(parameters: &[String], metadata: &[(String, String)]) -> WriterPro
                 .collect(),
         ));
     // A grid has few distinct values per parameter, a sweep few stick counts.
-    for name in parameters.iter().map(String::as_str).chain(["stick_count"]) {
+    for name in columns.parameters.iter().map(String::as_str).chain(["stick_count"]) {
         builder = builder.set_column_dictionary_enabled(ColumnPath::from(name), true);
     }
     builder.build()
 }
 
 /// One row group's values, column by column.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 struct Buffers {
     parameters: Vec<Vec<f64>>,
-    /// `freezing_time` and `velocity_margin`.
-    numbers: [Vec<f64>; 2],
-    /// The non-null values of each optional metric and its definition levels (1 set, 0 null).
-    optional: [(Vec<f64>, Vec<i16>); 5],
-    counts: Vec<i64>,
-    flags: Vec<bool>,
+    /// One per metric column, in order.
+    metrics: Vec<MetricColumn>,
     rows: usize,
 }
 
 impl Buffers {
-    fn new(parameters: usize) -> Buffers {
-        let mut b = Buffers {
-            parameters: (0..parameters).map(|_| Vec::with_capacity(ROW_GROUP)).collect(),
-            ..Buffers::default()
-        };
-        for v in &mut b.numbers {
-            v.reserve(ROW_GROUP);
+    fn new(columns: &Columns) -> Buffers {
+        Buffers {
+            parameters: columns
+                .parameters
+                .iter()
+                .map(|_| Vec::with_capacity(ROW_GROUP))
+                .collect(),
+            metrics: kinds(columns).map(MetricColumn::new).collect(),
+            rows: 0,
         }
-        for (v, d) in &mut b.optional {
-            v.reserve(ROW_GROUP);
-            d.reserve(ROW_GROUP);
-        }
-        b.counts.reserve(ROW_GROUP);
-        b.flags.reserve(ROW_GROUP);
-        b
     }
 
     fn clear(&mut self) {
         self.parameters.iter_mut().for_each(Vec::clear);
-        self.numbers.iter_mut().for_each(Vec::clear);
-        for (v, d) in &mut self.optional {
-            v.clear();
-            d.clear();
-        }
-        self.counts.clear();
-        self.flags.clear();
+        self.metrics.iter_mut().for_each(MetricColumn::clear);
         self.rows = 0;
+    }
+}
+
+/// One metric column's values of a row group, as its [`Kind`] stores them.
+#[derive(Debug)]
+enum MetricColumn {
+    Numbers(Vec<f64>),
+    /// The non-null values and each row's definition level (1 set, 0 null).
+    Optional(Vec<f64>, Vec<i16>),
+    Counts(Vec<i64>),
+    Flags(Vec<bool>),
+}
+
+impl MetricColumn {
+    fn new(kind: Kind) -> MetricColumn {
+        match kind {
+            Kind::Number => MetricColumn::Numbers(Vec::with_capacity(ROW_GROUP)),
+            Kind::Optional => MetricColumn::Optional(Vec::with_capacity(ROW_GROUP), Vec::with_capacity(ROW_GROUP)),
+            Kind::Count => MetricColumn::Counts(Vec::with_capacity(ROW_GROUP)),
+            Kind::Flag => MetricColumn::Flags(Vec::with_capacity(ROW_GROUP)),
+        }
+    }
+
+    fn clear(&mut self) {
+        match self {
+            MetricColumn::Numbers(v) => v.clear(),
+            MetricColumn::Optional(v, d) => {
+                v.clear();
+                d.clear();
+            }
+            MetricColumn::Counts(v) => v.clear(),
+            MetricColumn::Flags(v) => v.clear(),
+        }
+    }
+
+    /// Appends `value`; false when the column's kind cannot hold it.
+    fn push(&mut self, value: MetricValue) -> bool {
+        match (self, value) {
+            (MetricColumn::Numbers(v), MetricValue::Number(Some(x))) => v.push(x),
+            (MetricColumn::Optional(v, d), MetricValue::Number(x)) => {
+                d.push(i16::from(x.is_some()));
+                v.extend(x);
+            }
+            (MetricColumn::Counts(v), MetricValue::Count(n)) => v.push(n as i64),
+            (MetricColumn::Flags(v), MetricValue::Flag(b)) => v.push(b),
+            _ => return false,
+        }
+        true
+    }
+
+    fn slice(&self) -> Slice<'_> {
+        match self {
+            MetricColumn::Numbers(v) => Slice::Doubles(v, None),
+            MetricColumn::Optional(v, d) => Slice::Doubles(v, Some(d)),
+            MetricColumn::Counts(v) => Slice::Counts(v),
+            MetricColumn::Flags(v) => Slice::Flags(v),
+        }
     }
 }
 
@@ -213,6 +261,7 @@ enum Slice<'a> {
 /// A full row group goes to an encoder thread while the next one fills.
 pub struct ParquetRows<'a> {
     origin: &'a Path,
+    columns: &'a Columns,
     buffers: Buffers,
     /// Full row groups, to the encoder.
     full: mpsc::SyncSender<Buffers>,
@@ -247,26 +296,26 @@ fn encoder_stopped(origin: &Path) -> Error {
 }
 
 /// Writes a sweep's Parquet file to `sink` (named `origin` in errors), with
-/// one column per name of `parameters` (see [`parameter_names`]) before the
-/// metrics and the key-value `metadata` (see [`sweep_metadata`]): `rows` pushes
+/// the sweep's `columns` (see [`Sweep::columns`](crate::query::sweep::Sweep::columns))
+/// and the key-value `metadata` (see [`sweep_metadata`]): `rows` pushes
 /// the rows in order; row groups are encoded on a thread of their own
 /// meanwhile. Returns the sink once the footer is written.
 pub fn write_parquet<W: Write + Send>(
     sink: W,
     origin: &Path,
-    parameters: &[String],
+    columns: &Columns,
     metadata: &[(String, String)],
     rows: impl FnOnce(&mut ParquetRows<'_>) -> Result<(), Error>,
 ) -> Result<W, Error> {
-    let schema = schema(parameters).map_err(|e| write_error(origin, e))?;
-    let mut writer = SerializedFileWriter::new(sink, Arc::new(schema), Arc::new(properties(parameters, metadata)))
+    let schema = schema(columns).map_err(|e| write_error(origin, e))?;
+    let mut writer = SerializedFileWriter::new(sink, Arc::new(schema), Arc::new(properties(columns, metadata)))
         .map_err(|e| write_error(origin, e))?;
     std::thread::scope(|scope| {
         let (full_tx, full_rx) = mpsc::sync_channel::<Buffers>(1);
         let (empty_tx, empty_rx) = mpsc::channel::<Buffers>();
         // Two sets of buffers: one filling while the other is encoded.
         empty_tx
-            .send(Buffers::new(parameters.len()))
+            .send(Buffers::new(columns))
             .map_err(|_| encoder_stopped(origin))?;
         let encoder = scope.spawn(move || -> Result<SerializedFileWriter<W>, Error> {
             for mut group in full_rx {
@@ -279,7 +328,8 @@ pub fn write_parquet<W: Write + Send>(
         });
         let mut pushed = ParquetRows {
             origin,
-            buffers: Buffers::new(parameters.len()),
+            columns,
+            buffers: Buffers::new(columns),
             full: full_tx,
             empty: empty_rx,
             rows: 0,
@@ -322,19 +372,19 @@ impl ParquetRows<'_> {
         for (column, &v) in b.parameters.iter_mut().zip(values) {
             column.push(v);
         }
-        // In METRICS order, as KINDS says (a unit test holds them together).
-        let m = metrics;
-        b.numbers[0].push(m.freezing_time);
-        let optional = [m.sticking_time, m.slip_time, m.period, m.frequency, m.peak_velocity];
-        for ((values, levels), x) in b.optional.iter_mut().zip(optional) {
-            levels.push(i16::from(x.is_some()));
-            if let Some(x) = x {
-                values.push(x);
+        for ((column, value), name) in b
+            .metrics
+            .iter_mut()
+            .zip(self.columns.metric_values(metrics))
+            .zip(self.columns.metric_names())
+        {
+            if !column.push(value) {
+                return Err(Error::Internal(format!(
+                    "{value:?} for the column {name} of {}",
+                    self.origin.display()
+                )));
             }
         }
-        b.counts.push(m.stick_count as i64);
-        b.numbers[1].push(m.velocity_margin);
-        b.flags.push(m.stick_slip);
         b.rows += 1;
         self.rows += 1;
         if b.rows == ROW_GROUP {
@@ -354,19 +404,11 @@ impl ParquetRows<'_> {
 /// Writes the rows of `b` as one row group of `writer` (the file `origin`).
 fn write_group<W: Write + Send>(writer: &mut SerializedFileWriter<W>, b: &Buffers, origin: &Path) -> Result<(), Error> {
     let fail = |e| write_error(origin, e);
-    let mut columns: Vec<Slice<'_>> = b.parameters.iter().map(|c| Slice::Doubles(c, None)).collect();
-    let (mut numbers, mut optional) = (b.numbers.iter(), b.optional.iter());
-    for kind in KINDS {
-        columns.push(match kind {
-            Kind::Number => Slice::Doubles(numbers.next().expect("two numbers"), None),
-            Kind::Optional => {
-                let (values, levels) = optional.next().expect("five optional metrics");
-                Slice::Doubles(values, Some(levels))
-            }
-            Kind::Count => Slice::Counts(&b.counts),
-            Kind::Flag => Slice::Flags(&b.flags),
-        });
-    }
+    let columns = b
+        .parameters
+        .iter()
+        .map(|c| Slice::Doubles(c, None))
+        .chain(b.metrics.iter().map(MetricColumn::slice));
     let mut group = writer.next_row_group().map_err(fail)?;
     for slice in columns {
         let mut column = group
@@ -402,7 +444,7 @@ fn bad_file(path: &Path, what: impl std::fmt::Display) -> Error {
 pub struct ParquetSweep {
     path: PathBuf,
     reader: SerializedFileReader<File>,
-    parameters: Vec<String>,
+    columns: Columns,
     metadata: Vec<(String, String)>,
     rows: u64,
 }
@@ -411,7 +453,7 @@ impl std::fmt::Debug for ParquetSweep {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ParquetSweep")
             .field("path", &self.path)
-            .field("parameters", &self.parameters)
+            .field("columns", &self.columns)
             .field("rows", &self.rows)
             .finish_non_exhaustive()
     }
@@ -420,7 +462,8 @@ impl std::fmt::Debug for ParquetSweep {
 impl ParquetSweep {
     /// Reads `file` (opened by the caller from `path`, which messages name)
     /// and checks that it holds a sweep's columns: doubles named by parameter
-    /// paths, then the metric columns exactly as [`ParquetRows`] writes them,
+    /// paths, then the metric columns (the drive train's too when its last
+    /// columns are theirs) exactly as [`ParquetRows`] writes them,
     /// in row groups of at most [`ROW_GROUP`] rows. A damaged or foreign file
     /// is an [`Error::Syntax`] naming it.
     pub fn read(file: File, path: &Path) -> Result<ParquetSweep, Error> {
@@ -432,15 +475,21 @@ impl ParquetSweep {
             .map_err(|e| bad_file(path, e))?;
         let meta = reader.metadata();
         let file_meta = meta.file_metadata();
-        let fields = file_meta.schema().get_fields();
-        if fields.len() < KINDS.len() {
-            return Err(bad_file(path, format!("{} columns", fields.len())));
+        let names: Vec<&str> = file_meta.schema().get_fields().iter().map(|f| f.name()).collect();
+        // A parameter is a dotted path, so no parameter column takes a drive metric's name.
+        let drive = names.len() >= KINDS.len() + DRIVE_KINDS.len()
+            && names[names.len() - DRIVE_METRICS.len()..]
+                .iter()
+                .eq(DRIVE_METRICS.iter().map(|(name, _)| name));
+        let metrics = KINDS.len() + if drive { DRIVE_KINDS.len() } else { 0 };
+        if names.len() < metrics {
+            return Err(bad_file(path, format!("{} columns", names.len())));
         }
-        let parameters: Vec<String> = fields[..fields.len() - KINDS.len()]
-            .iter()
-            .map(|f| f.name().to_string())
-            .collect();
-        let expected = schema(&parameters).map_err(|e| bad_file(path, e))?;
+        let columns = Columns {
+            parameters: names[..names.len() - metrics].iter().map(|n| n.to_string()).collect(),
+            drive,
+        };
+        let expected = schema(&columns).map_err(|e| bad_file(path, e))?;
         if file_meta.schema() != &expected {
             return Err(bad_file(
                 path,
@@ -486,15 +535,20 @@ impl ParquetSweep {
         Ok(ParquetSweep {
             path: path.to_path_buf(),
             reader,
-            parameters,
+            columns,
             metadata,
             rows,
         })
     }
 
+    /// The file's columns.
+    pub fn columns(&self) -> &Columns {
+        &self.columns
+    }
+
     /// The parameter columns' names, in order.
     pub fn parameters(&self) -> &[String] {
-        &self.parameters
+        &self.columns.parameters
     }
 
     /// The key-value metadata, in the file's order.
@@ -514,60 +568,73 @@ impl ParquetSweep {
 
     /// Calls `each` with every row in order: its parameter values and its
     /// metrics (those the file holds; `sliding_stability_margin`,
-    /// `velocity_amplitude`, `steady_sliding` and `undetermined` are `None`).
+    /// `velocity_amplitude`, `steady_sliding` and `undetermined` are `None`,
+    /// and `drive` unless the file has the drive train's columns).
     /// Stops at the first error, of the file or of `each`.
     pub fn for_each_row(&self, mut each: impl FnMut(&[f64], &Metrics) -> Result<(), Error>) -> Result<(), Error> {
         let path = &self.path;
-        let mut values = vec![0.0; self.parameters.len()];
+        let mut values = vec![0.0; self.columns.parameters.len()];
+        let mut row = Vec::new();
         for g in 0..self.reader.num_row_groups() {
             let group = self.reader.get_row_group(g).map_err(|e| bad_file(path, e))?;
             let rows = group.metadata().num_rows() as usize;
-            let columns = read_group(&*group, self.parameters.len(), rows).map_err(|e| bad_file(path, e))?;
+            let decoded = read_group(&*group, &self.columns, rows).map_err(|e| bad_file(path, e))?;
             for r in 0..rows {
-                for (v, column) in values.iter_mut().zip(&columns.parameters) {
+                for (v, column) in values.iter_mut().zip(&decoded.parameters) {
                     *v = column[r];
                 }
-                each(&values, &columns.metrics(r))?;
+                row.clear();
+                row.extend(decoded.metrics.iter().map(|column| column[r]));
+                each(&values, &metrics_of(&row))?;
             }
         }
         Ok(())
     }
 }
 
-/// One row group decoded: each column's values, an optional column with a value per row.
+/// One row group decoded: each column's values, a metric column's a value per row.
 struct Decoded {
     parameters: Vec<Vec<f64>>,
-    numbers: Vec<Vec<f64>>,
-    optional: Vec<Vec<Option<f64>>>,
-    counts: Vec<i64>,
-    flags: Vec<bool>,
+    metrics: Vec<Vec<MetricValue>>,
 }
 
-impl Decoded {
-    fn metrics(&self, r: usize) -> Metrics {
-        let optional = |i: usize| self.optional[i][r];
-        Metrics {
-            freezing_time: self.numbers[0][r],
-            sticking_time: optional(0),
-            slip_time: optional(1),
-            period: optional(2),
-            frequency: optional(3),
-            peak_velocity: optional(4),
-            stick_count: self.counts[r] as u64,
-            velocity_margin: self.numbers[1][r],
-            stick_slip: self.flags[r],
-            sliding_stability_margin: None,
-            velocity_amplitude: None,
-            steady_sliding: None,
-            drive: None,
-            undetermined: None,
-        }
+/// The metrics of a row whose metric columns hold `row`, in [`METRICS`]
+/// order, then [`DRIVE_METRICS`] order when there are more.
+fn metrics_of(row: &[MetricValue]) -> Metrics {
+    let number = |i: usize| match row[i] {
+        MetricValue::Number(x) => x,
+        _ => None,
+    };
+    let count = match row[6] {
+        MetricValue::Count(n) => n,
+        _ => 0,
+    };
+    Metrics {
+        freezing_time: number(0).unwrap_or(f64::NAN),
+        sticking_time: number(1),
+        slip_time: number(2),
+        period: number(3),
+        frequency: number(4),
+        peak_velocity: number(5),
+        stick_count: count,
+        velocity_margin: number(7).unwrap_or(f64::NAN),
+        stick_slip: row[8] == MetricValue::Flag(true),
+        sliding_stability_margin: None,
+        velocity_amplitude: None,
+        steady_sliding: None,
+        drive: (row.len() > METRICS.len()).then(|| DriveMetrics {
+            severity: number(9),
+            motor_speed_amplitude: number(10),
+            peak_motor_torque: number(11),
+            sliding_mode_damping: number(12).unwrap_or(f64::NAN),
+        }),
+        undetermined: None,
     }
 }
 
-/// Reads every column of a row group of `rows` rows (at most [`ROW_GROUP`]),
-/// refusing a column that holds another number of rows.
-fn read_group(group: &dyn RowGroupReader, parameters: usize, rows: usize) -> Result<Decoded, ParquetError> {
+/// Reads every column of a row group of `rows` rows (at most [`ROW_GROUP`])
+/// of a file with `columns`, refusing a column that holds another number of rows.
+fn read_group(group: &dyn RowGroupReader, columns: &Columns, rows: usize) -> Result<Decoded, ParquetError> {
     let count = |column: usize, read: usize| {
         if read == rows {
             Ok(())
@@ -590,33 +657,40 @@ fn read_group(group: &dyn RowGroupReader, parameters: usize, rows: usize) -> Res
         count(column, read)?;
         Ok((values, levels))
     };
+    let parameters = columns.parameters.len();
     let mut decoded = Decoded {
         parameters: Vec::with_capacity(parameters),
-        numbers: Vec::new(),
-        optional: Vec::new(),
-        counts: Vec::new(),
-        flags: Vec::new(),
+        metrics: Vec::new(),
     };
     for column in 0..parameters {
         decoded.parameters.push(doubles(column, false)?.0);
     }
-    for (i, kind) in KINDS.into_iter().enumerate() {
+    for (i, kind) in kinds(columns).enumerate() {
         let column = parameters + i;
-        match kind {
-            Kind::Number => decoded.numbers.push(doubles(column, false)?.0),
+        let cells: Vec<MetricValue> = match kind {
+            Kind::Number => doubles(column, false)?
+                .0
+                .into_iter()
+                .map(|x| MetricValue::Number(Some(x)))
+                .collect(),
             Kind::Optional => {
                 let (values, levels) = doubles(column, true)?;
                 let mut values = values.into_iter();
-                let cells: Vec<Option<f64>> = levels
+                let cells: Vec<MetricValue> = levels
                     .iter()
-                    .map(|&l| if l == 1 { values.next() } else { None })
+                    .map(|&l| MetricValue::Number(if l == 1 { values.next() } else { None }))
                     .collect();
-                if values.next().is_some() || levels.iter().zip(&cells).any(|(&l, c)| l == 1 && c.is_none()) {
+                if values.next().is_some()
+                    || levels
+                        .iter()
+                        .zip(&cells)
+                        .any(|(&l, c)| l == 1 && *c == MetricValue::Number(None))
+                {
                     return Err(ParquetError::General(format!(
                         "column {column}: values and definition levels disagree"
                     )));
                 }
-                decoded.optional.push(cells);
+                cells
             }
             Kind::Count => {
                 let mut values = Vec::new();
@@ -625,7 +699,7 @@ fn read_group(group: &dyn RowGroupReader, parameters: usize, rows: usize) -> Res
                     _ => return Err(ParquetError::General(format!("column {column} is not INT64"))),
                 };
                 count(column, read)?;
-                decoded.counts = values;
+                values.into_iter().map(|n| MetricValue::Count(n as u64)).collect()
             }
             Kind::Flag => {
                 let mut values = Vec::new();
@@ -634,9 +708,10 @@ fn read_group(group: &dyn RowGroupReader, parameters: usize, rows: usize) -> Res
                     _ => return Err(ParquetError::General(format!("column {column} is not BOOLEAN"))),
                 };
                 count(column, read)?;
-                decoded.flags = values;
+                values.into_iter().map(MetricValue::Flag).collect()
             }
-        }
+        };
+        decoded.metrics.push(cells);
     }
     Ok(decoded)
 }
@@ -853,7 +928,6 @@ mod guard {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::metrics::MetricValue;
 
     fn metrics(k: u64) -> Metrics {
         let cycle = k % 3 != 0;
@@ -876,13 +950,43 @@ mod tests {
         }
     }
 
-    /// The optional columns are exactly the `Option` fields of `Metrics` among `METRICS`.
+    /// A motor drive's metrics of row `k`, some of them undefined.
+    fn drive_metrics(k: u64) -> Metrics {
+        let x = k as f64;
+        Metrics {
+            drive: Some(DriveMetrics {
+                severity: (k % 4 != 0).then_some(x * 0.5),
+                motor_speed_amplitude: (k % 6 != 0).then_some(x * 1e-3),
+                peak_motor_torque: (k % 5 != 1).then_some(x + 0.75),
+                sliding_mode_damping: -0.5 + x * 1e-6,
+            }),
+            ..metrics(k)
+        }
+    }
+
+    /// The optional columns are exactly the `Option` fields of `Metrics` among
+    /// `METRICS`, and of `DriveMetrics` among `DRIVE_METRICS`.
     #[test]
     fn kinds_follow_the_metrics_type() {
-        let mut none = metrics(0);
+        let mut none = drive_metrics(0);
         none.sticking_time = None;
         none.peak_velocity = None;
-        for ((kind, value), (name, _)) in KINDS.into_iter().zip(none.values()).zip(METRICS) {
+        none.drive = Some(DriveMetrics {
+            severity: None,
+            motor_speed_amplitude: None,
+            peak_motor_torque: None,
+            sliding_mode_damping: 0.1,
+        });
+        let columns = Columns {
+            parameters: Vec::new(),
+            drive: true,
+        };
+        let cells: Vec<_> = kinds(&columns)
+            .zip(columns.metric_values(&none))
+            .zip(columns.metric_names())
+            .collect();
+        assert_eq!(cells.len(), METRICS.len() + DRIVE_METRICS.len());
+        for ((kind, value), name) in cells {
             let expected = match value {
                 MetricValue::Number(None) => Kind::Optional,
                 MetricValue::Number(Some(_)) => Kind::Number,
@@ -893,15 +997,19 @@ mod tests {
         }
     }
 
-    #[test]
-    fn rows_read_back_as_written_over_several_row_groups() {
-        let dir = std::env::temp_dir().join(format!("stickslip-parquet-unit-{}", std::process::id()));
+    /// Rows of `metrics` over two parameters written into a file of
+    /// several row groups and read back: the same columns, rows and metadata.
+    fn read_back_as_written(name: &str, drive: bool, metrics: fn(u64) -> Metrics) {
+        let dir = std::env::temp_dir().join(format!("stickslip-parquet-unit-{name}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("rows.parquet");
-        let names = vec!["friction.mu".to_string(), "system.mass".to_string()];
+        let columns = Columns {
+            parameters: vec!["friction.mu".to_string(), "system.mass".to_string()],
+            drive,
+        };
         let meta = sweep_metadata("a = 1\n", &["friction.mu=0.2"]);
         let n = ROW_GROUP as u64 * 2 + 17;
-        let file = write_parquet(File::create(&path).unwrap(), &path, &names, &meta, |rows| {
+        let file = write_parquet(File::create(&path).unwrap(), &path, &columns, &meta, |rows| {
             for k in 0..n {
                 rows.push(&[k as f64 * 0.5, -(k as f64)], &metrics(k))?;
             }
@@ -911,14 +1019,14 @@ mod tests {
         .unwrap();
         file.sync_all().unwrap();
         // An error of the rows is the writer's.
-        let failed = write_parquet(Vec::new(), &path, &names, &meta, |rows| {
+        let failed = write_parquet(Vec::new(), &path, &columns, &meta, |rows| {
             rows.push(&[0.0, 0.0], &metrics(1))?;
             Err(Error::Numerical("stop".into()))
         });
         assert_eq!(failed.unwrap_err().to_string(), "numerical failure: stop");
 
         let file = ParquetSweep::read(File::open(&path).unwrap(), &path).unwrap();
-        assert_eq!(file.parameters(), names.as_slice());
+        assert_eq!(file.columns(), &columns);
         assert_eq!(file.rows(), n);
         assert_eq!(file.reader.num_row_groups(), 3);
         assert_eq!(file.metadata_value(PROBLEM_KEY), Some("a = 1\n"));
@@ -934,5 +1042,29 @@ mod tests {
         .unwrap();
         assert_eq!(k, n);
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn rows_read_back_as_written_over_several_row_groups() {
+        read_back_as_written("ideal", false, metrics);
+    }
+
+    #[test]
+    fn drive_train_rows_read_back_as_written() {
+        read_back_as_written("drive", true, drive_metrics);
+    }
+
+    /// A drive-train column without its metrics is refused, not written as 0.
+    #[test]
+    fn a_row_without_the_drive_metrics_of_its_columns_is_refused() {
+        let columns = Columns {
+            parameters: vec!["drive.kp".to_string()],
+            drive: true,
+        };
+        let failed = write_parquet(Vec::new(), Path::new("rows.parquet"), &columns, &[], |rows| {
+            rows.push(&[1.0], &metrics(1))
+        });
+        let message = failed.unwrap_err().to_string();
+        assert!(message.contains("sliding_mode_damping"), "{message}");
     }
 }

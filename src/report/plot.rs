@@ -571,13 +571,13 @@ pub fn sweep_surface_svg(figure: &FigureData) -> Result<String, String> {
         use plotters::style::text_anchor::{HPos, Pos, VPos};
         let labels = [
             (
-                figure.x.field.label(),
+                figure.axis_label(&figure.x),
                 (0.5 * (x_lo + x_hi), z_lo, y_hi + 0.42 * (y_hi - y_lo)),
                 HPos::Center,
                 (0, 0),
             ),
             (
-                figure.y.field.label(),
+                figure.axis_label(&figure.y),
                 (x_hi, z_lo, 0.5 * (y_lo + y_hi)),
                 HPos::Left,
                 (60, 16),
@@ -697,7 +697,7 @@ pub fn sweep_map_svg(figure: &FigureData) -> Result<String, String> {
         let map = Map {
             x: figure.x.range(),
             y: figure.y.range(),
-            labels: (figure.x.field.label(), figure.y.field.label()),
+            labels: (figure.axis_label(&figure.x), figure.axis_label(&figure.y)),
             ticks: 6,
             grid_lines: false,
             xs: &figure.map_x,

@@ -1,5 +1,7 @@
 //! Sweep rows: the CSV and JSON renderers a sweep writes through, and the
-//! text around the rows.
+//! text around the rows. Their columns are the sweep's
+//! ([`Sweep::columns`]): the swept parameters as the problem file names them,
+//! the metrics, and a motor drive's metrics after those.
 //!
 //! A row is written straight into the worker's reused byte buffer: numbers
 //! by [`push_significant`] (CSV, 12 significant digits) or `ryu` (JSON,
@@ -7,9 +9,9 @@
 //! parameters repeat from row to row, so each axis's cells are written once
 //! per sweep ([`SweepRows`]) and copied into every row.
 
-use crate::engine::metrics::{MetricValue, Metrics, METRIC_NAMES};
+use crate::engine::metrics::{MetricValue, Metrics};
 use crate::numerics::format::push_significant;
-use crate::query::sweep::{Grid, GridPoint, RowRenderer};
+use crate::query::sweep::{Columns, GridPoint, RowRenderer, Sweep};
 use crate::report::{push_metric_text, CSV_DIGITS, CSV_STYLE};
 
 /// Output formats of a sweep.
@@ -30,10 +32,10 @@ impl RowFormat {
         }
     }
 
-    /// The text before the rows of a sweep over `grid`.
-    pub fn head(self, grid: &Grid) -> String {
+    /// The text before the rows of `sweep`.
+    pub fn head(self, sweep: &Sweep) -> String {
         match self {
-            RowFormat::Csv => csv_header(grid),
+            RowFormat::Csv => csv_header(&sweep.columns()),
             RowFormat::Json => json_frame().0.to_string(),
         }
     }
@@ -46,26 +48,28 @@ impl RowFormat {
         }
     }
 
-    /// The renderer of the rows of a sweep over `grid` in this format.
-    pub fn rows(self, grid: &Grid) -> SweepRows {
-        let axes = grid
+    /// The renderer of the rows of `sweep` in this format.
+    pub fn rows(self, sweep: &Sweep) -> SweepRows {
+        let columns = sweep.columns();
+        let axes = sweep
+            .grid()
             .axes()
             .iter()
-            .map(|axis| {
+            .zip(&columns.parameters)
+            .map(|(axis, name)| {
                 (axis.values.len() <= MAX_CACHED_VALUES).then(|| {
                     let mut cells = AxisCells::default();
                     for &v in &axis.values {
-                        self.push_parameter(axis.field.path(), v, &mut cells.text);
+                        self.push_parameter(name, v, &mut cells.text);
                         cells.ends.push(cells.text.len());
                     }
                     cells
                 })
             })
             .collect();
-        let paths = grid.axes().iter().map(|a| a.field.path()).collect();
         SweepRows {
             format: self,
-            paths,
+            columns,
             axes,
         }
     }
@@ -111,7 +115,7 @@ impl AxisCells {
 #[derive(Debug)]
 pub struct SweepRows {
     format: RowFormat,
-    paths: Vec<&'static str>,
+    columns: Columns,
     /// Each axis's cells, written once; `None` for a long axis.
     axes: Vec<Option<AxisCells>>,
 }
@@ -124,21 +128,23 @@ impl RowRenderer for SweepRows {
         for (i, cells) in self.axes.iter().enumerate() {
             match cells {
                 Some(cells) => out.extend_from_slice(cells.cell(point.positions[i])),
-                None => self.format.push_parameter(self.paths[i], point.values[i], out),
+                None => self
+                    .format
+                    .push_parameter(&self.columns.parameters[i], point.values[i], out),
             }
         }
         match self.format {
-            RowFormat::Csv => push_csv_metrics(metrics, out),
+            RowFormat::Csv => push_csv_metrics(&self.columns, metrics, out),
             // Rows are separated by commas within a range, so that every shard
             // is a valid array once framed by `[` and `]`.
-            RowFormat::Json => push_json_metrics(metrics, more, out),
+            RowFormat::Json => push_json_metrics(&self.columns, metrics, more, out),
         }
     }
 }
 
 /// The metric cells of a CSV row, and the line's end.
-fn push_csv_metrics(metrics: &Metrics, out: &mut Vec<u8>) {
-    for (i, value) in metrics.values().into_iter().enumerate() {
+fn push_csv_metrics(columns: &Columns, metrics: &Metrics, out: &mut Vec<u8>) {
+    for (i, value) in columns.metric_values(metrics).enumerate() {
         if i > 0 {
             out.push(b',');
         }
@@ -157,8 +163,9 @@ fn push_json_number(x: Option<f64>, out: &mut Vec<u8>) {
 
 /// The metrics of a JSON row and the object's end; a comma follows unless
 /// it is the last row.
-fn push_json_metrics(metrics: &Metrics, comma: bool, out: &mut Vec<u8>) {
-    for (i, (name, value)) in METRIC_NAMES.iter().zip(metrics.values()).enumerate() {
+fn push_json_metrics(columns: &Columns, metrics: &Metrics, comma: bool, out: &mut Vec<u8>) {
+    let cells = columns.metric_names().zip(columns.metric_values(metrics));
+    for (i, (name, value)) in cells.enumerate() {
         if i > 0 {
             out.push(b',');
         }
@@ -174,10 +181,12 @@ fn push_json_metrics(metrics: &Metrics, comma: bool, out: &mut Vec<u8>) {
     out.extend_from_slice(if comma { b"},\n" } else { b"}\n" });
 }
 
-/// The header line of a sweep's CSV: the swept paths, then the metric names.
-pub(crate) fn csv_header(grid: &Grid) -> String {
-    let mut names: Vec<&str> = grid.axes.iter().map(|a| a.field.path()).collect();
-    names.extend(METRIC_NAMES);
+/// The header line of a sweep's CSV: the swept parameters, then the metric names.
+pub(crate) fn csv_header(columns: &Columns) -> String {
+    let mut names: Vec<&str> = columns.parameters.iter().map(String::as_str).collect();
+    for name in columns.metric_names() {
+        names.push(name);
+    }
     names.join(",") + "\n"
 }
 

@@ -1144,9 +1144,9 @@ async fn sweep(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRejec
         let workers = Workers::new(Some(1))?;
         sweep.validate(0..total, &workers)?;
         let format = RowFormat::Json;
-        let mut text = format.head(sweep.grid()).into_bytes();
+        let mut text = format.head(&sweep).into_bytes();
         // The rows stop at the next chunk once the computation is cancelled.
-        sweep.write_rows(0..total, &format.rows(sweep.grid()), &mut text, &|_| {}, &workers)?;
+        sweep.write_rows(0..total, &format.rows(&sweep), &mut text, &|_| {}, &workers)?;
         text.extend_from_slice(format.tail().as_bytes());
         Ok(Answer::json(String::from_utf8(text).expect("rows are UTF-8")))
     })
