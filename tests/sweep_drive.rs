@@ -438,3 +438,25 @@ fn a_drive_metric_in_an_ideal_sweeps_figure_is_refused() {
     }
     assert!(!dir.path().join("out").exists());
 }
+
+#[test]
+fn without_a_sweep_check_leaves_a_drive_metric_to_the_sweep_and_names_the_nine() {
+    let dir = tempdir().unwrap();
+    let figure = |metric: &str| format!("\n[[figure]]\nx = \"drive.kp\"\ny = \"drive.ki\"\nmetric = \"{metric}\"\n");
+    // An empty axis: the sweep cannot be read, so its figure's metric is judged alone.
+    for (metric, refused) in [("severity", false), ("speed", true)] {
+        let file = write(
+            dir.path(),
+            "bad.toml",
+            &(drill_string("drive.kp = []\n") + &figure(metric)),
+        );
+        let run = stickslip().arg("check").arg(&file).output().unwrap();
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{err}");
+        assert!(err.contains("sweep.drive.kp"), "{err}");
+        assert_eq!(err.contains("figure[1].metric"), refused, "{metric}: {err}");
+        if refused {
+            assert!(err.contains(&format!("one of {}\n", METRIC_NAMES.join(", "))), "{err}");
+        }
+    }
+}

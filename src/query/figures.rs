@@ -135,6 +135,21 @@ fn figure_metric(spec: &FigureSpec, number_in_file: usize, columns: &Columns) ->
     })
 }
 
+/// The error of a figure's metric that no sweep is needed to see: a name no
+/// sweep has, listed against the ideal drive's metrics (a drive train's are
+/// left to the check with the sweep, which knows whether it has a motor).
+fn metric_error_without_sweep(spec: &FigureSpec, number_in_file: usize) -> Option<InputError> {
+    let name = spec.metric.as_deref()?;
+    if DRIVE_METRICS.iter().any(|(n, _)| *n == name) {
+        return None;
+    }
+    let ideal = Columns {
+        parameters: Vec::new(),
+        drive: false,
+    };
+    figure_metric(spec, number_in_file, &ideal).err()
+}
+
 /// Most points of a figure's surface (the sweep's values of its two axes).
 pub const MAX_SURFACE_POINTS: usize = 1_000_000;
 
@@ -163,8 +178,7 @@ impl Figure {
         [("x", &spec.x), ("y", &spec.y)]
             .into_iter()
             .filter_map(|(key, path)| Field::from_value(path, &at(key)).err())
-            // Without a sweep, any metric a sweep may have.
-            .chain(figure_metric(spec, number_in_file, &Columns::every_metric()).err())
+            .chain(metric_error_without_sweep(spec, number_in_file))
             .collect()
     }
 

@@ -292,15 +292,6 @@ pub struct Columns {
 }
 
 impl Columns {
-    /// The columns of no parameter and every metric a sweep may have: what a
-    /// figure's metric is checked against where there is no sweep to ask.
-    pub fn every_metric() -> Columns {
-        Columns {
-            parameters: Vec::new(),
-            drive: true,
-        }
-    }
-
     /// The metric columns' names and (linear) units, in order.
     pub fn metrics(&self) -> impl Iterator<Item = (&'static str, &'static str)> + use<> {
         let drive: &[(&str, &str)] = if self.drive { &DRIVE_METRICS } else { &[] };
