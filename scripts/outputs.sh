@@ -81,7 +81,8 @@ run bad-merge merge files/no-such-dir --out files/bad-merge
 run bad-huge simulate /dev/zero
 run bad-plot-dir simulate problems/seed-sample.toml --plot files
 run bad-plot-input simulate problems/seed-sample.toml --series problems/seed-sample.toml
-run bad-out-file safe-region problems/safe-region.toml --out files.list
+echo 'not a directory' >files/a-file
+run bad-out-file safe-region problems/safe-region.toml --out files/a-file
 run bad-x-duration safe-region problems/safe-region.toml --x simulation.duration
 run bad-file-axes check problems/safe-region.toml --set safe_region.x=system.damping_ratio --set safe_region.y=system.damping_ratio
 

@@ -882,6 +882,18 @@ const ACCEPTED: &[Case] = &[
         edit: |t| set(t, "design.vary.0.cost_model", "linear"),
         names: "",
     },
+    Case {
+        what: "a figure of a motor drive's metric over its gains",
+        base: "drill-string.toml",
+        edit: |t| {
+            set(t, "sweep.drive.kp", vec![1000.0, 38000.0]);
+            set(t, "sweep.drive.ki", vec![100.0, 100000.0]);
+            let figure: toml::Table =
+                toml::from_str("x = \"drive.kp\"\ny = \"drive.ki\"\nmetric = \"severity\"").unwrap();
+            t.insert("figure".into(), toml::Value::Array(vec![toml::Value::Table(figure)]));
+        },
+        names: "",
+    },
 ];
 
 #[test]

@@ -141,6 +141,17 @@ fn a_rotary_file_and_its_linear_twin_give_the_same_numbers() {
     assert_eq!(code, 0, "{err}");
     let numbers = |csv: &str| csv.lines().skip(1).map(str::to_string).collect::<Vec<_>>();
     assert_eq!(numbers(&linear), numbers(&turned));
+    let header = |csv: &str| csv.lines().next().unwrap().to_string();
+    assert!(
+        header(&turned).starts_with("system.drive_speed,system.inertia,freezing_time,"),
+        "{turned}"
+    );
+    assert_eq!(
+        header(&linear),
+        header(&turned)
+            .replace("drive_speed", "drive_velocity")
+            .replace("inertia", "mass")
+    );
 }
 
 #[test]

@@ -13,7 +13,7 @@ use crate::engine::exact::Motion;
 use crate::engine::method::Method;
 use crate::engine::method::{Engine, SimulationSpec};
 use crate::engine::metrics::Metrics;
-use crate::engine::metrics::METRIC_NAMES;
+use crate::engine::metrics::{DRIVE_METRICS, METRIC_NAMES};
 use crate::error::{Error, InputError};
 use crate::model::design::EXCLUSIVE_PAIRS;
 use crate::model::design::{Design, DesignSpec, FrictionSpec, SystemSpec};
@@ -560,8 +560,11 @@ fn vary_parameter(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
     )
 }
 
+/// A figure's metric: one of the nine, or a motor drive's (which only a sweep
+/// of a motor drive has; the reader says so for another).
 fn metric_name(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
-    schemars::json_schema!({ "type": "string", "enum": METRIC_NAMES })
+    let names: Vec<&str> = METRIC_NAMES.into_iter().chain(DRIVE_METRICS.map(|m| m.0)).collect();
+    schemars::json_schema!({ "type": "string", "enum": names })
 }
 
 /// `[sweep]`: each parameter a list of values or `{ from, to, steps, scale }`.
