@@ -62,7 +62,8 @@ def series(problem: Problem, step: Optional[float] = None) -> Dict[str, np.ndarr
 
 def sweep(problem: Problem, threads: Optional[int] = None) -> Dict[str, np.ndarray]:
     """Every point of the problem's ``[sweep]`` grid: one 1-D array per column of
-    ``stickslip sweep``'s CSV (the swept parameters, then the metrics; NaN where a
+    ``stickslip sweep``'s CSV, named as its header names them (the swept parameters as
+    the file names them, then the metrics, a motor drive's four after them; NaN where a
     metric is undetermined). ``pandas.DataFrame(ss.sweep(p))`` is the CSV at full
     precision (the CSV rounds to 12 significant digits). Ctrl-C stops it."""
 

@@ -57,11 +57,12 @@ impl Column {
     }
 }
 
-/// The nine metric columns, filled one design at a time.
-fn metric_columns(capacity: usize) -> Vec<Column> {
-    METRIC_NAMES
-        .iter()
-        .map(|name| match *name {
+/// A column for each metric of `names` (counts and flags as such, the rest
+/// numbers), filled one design at a time.
+fn metric_columns<'a>(names: impl IntoIterator<Item = &'a str>, capacity: usize) -> Vec<Column> {
+    names
+        .into_iter()
+        .map(|name| match name {
             "stick_count" => Column::Count(Vec::with_capacity(capacity)),
             "stick_slip" => Column::Flag(Vec::with_capacity(capacity)),
             _ => Column::Float(Vec::with_capacity(capacity)),
@@ -69,8 +70,9 @@ fn metric_columns(capacity: usize) -> Vec<Column> {
         .collect()
 }
 
-fn push_metrics(columns: &mut [Column], metrics: &Metrics) {
-    for (column, value) in columns.iter_mut().zip(metrics.values()) {
+/// One design's metric `values` onto the end of `columns`, in the same order.
+fn push_metrics(columns: &mut [Column], values: impl IntoIterator<Item = MetricValue>) {
+    for (column, value) in columns.iter_mut().zip(values) {
         match (column, value) {
             (Column::Float(c), MetricValue::Number(x)) => c.push(x.unwrap_or(f64::NAN)),
             (Column::Count(c), MetricValue::Count(n)) => c.push(n),
@@ -134,7 +136,7 @@ pub fn series<'py>(py: Python<'py>, samples: &[State]) -> PyResult<Bound<'py, Py
     columns_dict(py, &names, columns, &[])
 }
 
-/// Every point of the problem's sweep: the names of the CSV's columns and the columns.
+/// Every point of the problem's sweep: the names of the CSV's columns ([`Sweep::columns`]) and the columns.
 /// Under a cancellation token ([`crate::interruptible`]) it stops at the next chunk of points.
 pub fn sweep_columns(
     spec: &ProblemSpec,
@@ -157,18 +159,23 @@ pub fn sweep_columns(
         .into());
     }
     sweep.validate(0..total, &workers)?;
-    let axes = sweep.grid().axes();
-    let mut names: Vec<String> = axes.iter().map(|a| a.field.path().to_string()).collect();
-    names.extend(METRIC_NAMES.iter().map(|n| n.to_string()));
-    let mut parameters: Vec<Vec<f64>> = axes.iter().map(|_| Vec::with_capacity(total as usize)).collect();
-    let mut metrics = metric_columns(total as usize);
+    // The CLI's columns: the parameters as the file names them, the metrics, a motor's after them.
+    let row_columns = sweep.columns();
+    let mut names = row_columns.parameters.clone();
+    names.extend(row_columns.metric_names().map(String::from));
+    let mut parameters: Vec<Vec<f64>> = row_columns
+        .parameters
+        .iter()
+        .map(|_| Vec::with_capacity(total as usize))
+        .collect();
+    let mut metrics = metric_columns(row_columns.metric_names(), total as usize);
     let mut drain = |points: &stickslip_core::query::sweep::EvaluatedPoints| {
         for (values, m) in points.iter() {
             parameters
                 .iter_mut()
                 .zip(values)
                 .for_each(|(column, &v)| column.push(v));
-            push_metrics(&mut metrics, m);
+            push_metrics(&mut metrics, row_columns.metric_values(m));
         }
         Ok(())
     };
@@ -480,7 +487,7 @@ pub fn simulate_many<'py>(
     // Every metric, then the steady oscillation's as `simulate` gives them:
     // whether the motion settles to sliding is 1.0 or 0.0, NaN where undetermined;
     // then a motor drive's.
-    let mut columns = metric_columns(0);
+    let mut columns = metric_columns(METRIC_NAMES, 0);
     let extra = OSCILLATION_METRICS.len() + if motor { DRIVE_METRICS.len() } else { 0 };
     columns.extend((0..extra).map(|_| Column::Float(Vec::new())));
     for column in &mut columns {
@@ -505,17 +512,13 @@ pub fn simulate_many<'py>(
                         false => PyRuntimeError::new_err(message),
                     }
                 })?;
-                push_metrics(metrics, &m);
+                push_metrics(metrics, m.values());
                 if let [Column::Float(amplitude), Column::Float(settles)] = oscillation {
                     amplitude.push(m.velocity_amplitude.unwrap_or(f64::NAN));
                     settles.push(m.steady_sliding.map_or(f64::NAN, |s| f64::from(u8::from(s))));
                 }
                 if let Some(d) = m.drive {
-                    for (column, value) in drive.iter_mut().zip(d.values()) {
-                        if let (Column::Float(c), MetricValue::Number(x)) = (column, value) {
-                            c.push(x.unwrap_or(f64::NAN));
-                        }
-                    }
+                    push_metrics(drive, d.values());
                 }
             }
         }

@@ -486,7 +486,8 @@ fn series<'py>(py: Python<'py>, problem: &Problem, step: Option<f64>) -> PyResul
 }
 
 /// Every point of the problem's `[sweep]` grid: a dict of arrays, one per
-/// column of `stickslip sweep`'s CSV (the swept parameters, then the metrics).
+/// column of `stickslip sweep`'s CSV (the swept parameters as the file names
+/// them, then the metrics, a motor drive's after them).
 #[pyfunction]
 #[pyo3(signature = (problem, threads = None))]
 fn sweep<'py>(py: Python<'py>, problem: &Problem, threads: Option<Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {

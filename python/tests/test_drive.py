@@ -1,6 +1,6 @@
-"""A motor drive through the package: `load` of a file with [drive], its `simulate`
-and `series` against the command line, and `simulate_many` with the drive's keys
-against `simulate` design by design."""
+"""A motor drive through the package: `load` of a file with [drive], its `simulate`,
+`series` and `sweep` against the command line, and `simulate_many` with the drive's
+keys against `simulate` design by design."""
 
 import math
 
@@ -103,3 +103,33 @@ def test_a_rotary_file_loads_and_its_errors_name_the_rotary_keys_as_the_command_
         with pytest.raises(ss.ProblemError) as raised:
             ss.simulate(ss.load(drill, set=fields))
         assert str(raised.value) == run.python_message(), fields
+
+
+def test_sweep_of_a_rotary_motor_file_is_the_command_lines_json(cli, tmp_path):
+    # The drill string over both gains and the load's inertia: sliding designs (undetermined
+    # period, null in the JSON) and stick-slip ones; the axes in the file's order as TOML
+    # groups them (drive's keys, then system's), named in rotary units.
+    swept = tmp_path / "drill-sweep.toml"
+    swept.write_text((ROOT / "problems" / "drill-string.toml").read_text()
+                     + "\n[sweep]\ndrive.kp = [1000.0, 38000.0]\nsystem.inertia = [2149.39, 3000.0]\n"
+                     + "drive.ki = [100.0, 100000.0]\n")
+    csv = cli("sweep", swept, "--format", "csv")
+    assert csv.code == 0, csv.stderr
+    json_run = cli("sweep", swept, "--format", "json")
+    assert json_run.code == 0, json_run.stderr
+    rows = json_run.json()
+    got = ss.sweep(ss.load(swept))
+    assert ",".join(got) == csv.stdout.splitlines()[0]
+    assert list(got)[:3] == ["drive.kp", "drive.ki", "system.inertia"]
+    assert list(got)[-4:] == DRIVE_METRICS
+    assert len(rows) == 8 and all(list(row) == list(got) for row in rows)
+    assert any(row["period"] is None for row in rows) and any(row["stick_slip"] for row in rows)
+    for i, row in enumerate(rows):
+        for name, expected in row.items():
+            value = got[name][i].item()
+            if expected is None:
+                assert math.isnan(value), (i, name, value)
+            else:
+                # The JSON is exact (shortest round trip): the same bits, and the same kind
+                # (a count an int, a flag a bool).
+                assert (type(value), value) == (type(expected), expected), (i, name)
