@@ -10,6 +10,7 @@ mod answers_text;
 mod cancel;
 mod cli;
 mod compare;
+mod delimiters;
 mod docs;
 mod drive_train;
 mod error_messages;

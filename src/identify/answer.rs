@@ -99,6 +99,8 @@ pub struct Identification {
     pub metrics: Option<Metrics>,
     /// The identified design's velocity margin.
     pub velocity_margin: Option<f64>,
+    /// How the measurement file separated its cells; `None` for a summary.
+    pub delimiter: Option<crate::problem::measurement::Delimiter>,
 }
 
 /// The identified problem's metrics and velocity margin, as `simulate` gives them.

@@ -437,6 +437,7 @@ pub(crate) fn identify_curve(spec: &ProblemSpec, curve: &FrictionCurve) -> Resul
         identified,
         metrics,
         velocity_margin,
+        delimiter: None,
     })
 }
 

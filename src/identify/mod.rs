@@ -51,9 +51,10 @@ pub fn identify(spec: &ProblemSpec, base: &Path) -> Result<Identification, Error
         )
         .into());
     }
-    match measurement {
-        Measurement::Record(record) => record::identify_record(spec, &record),
-        Measurement::Curve(curve) => curve::identify_curve(spec, &curve),
-        Measurement::Summary(summary) => summary::identify_summary(spec, &summary),
-    }
+    let (answer, delimiter) = match measurement {
+        Measurement::Record(record) => (record::identify_record(spec, &record)?, Some(record.delimiter)),
+        Measurement::Curve(curve) => (curve::identify_curve(spec, &curve)?, Some(curve.delimiter)),
+        Measurement::Summary(summary) => (summary::identify_summary(spec, &summary)?, None),
+    };
+    Ok(Identification { delimiter, ..answer })
 }

@@ -928,6 +928,7 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
         identified,
         metrics,
         velocity_margin,
+        delimiter: None,
     })
 }
 
@@ -995,6 +996,7 @@ fn not_identifiable(parameters: &Parameters, features: &Features, reason: String
         identified,
         metrics: None,
         velocity_margin: None,
+        delimiter: None,
     })
 }
 

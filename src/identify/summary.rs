@@ -359,6 +359,7 @@ pub(crate) fn identify_summary(spec: &ProblemSpec, summary: &CycleSummary) -> Re
         identified,
         metrics: (!not_identifiable).then_some(metrics),
         velocity_margin: (!not_identifiable).then_some(margin),
+        delimiter: None,
     })
 }
 

@@ -3,12 +3,15 @@
 //! steady friction force at constant velocities) or a summary of the cycle.
 //!
 //! Files are CSV with a header row, read by column name; blank lines and
-//! lines starting with `#` are skipped. Every error names the file, the row
-//! (its line number in the file) and the column.
+//! lines starting with `#` are skipped. Cells are separated by commas, tabs
+//! or semicolons: `measurement.delimiter`, else detected from the header line
+//! ([`Delimiter::detect`]). Every error names the file, the row (its line
+//! number in the file) and the column.
 
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, InputError};
+pub use crate::problem::spec::Delimiter;
 use crate::problem::spec::{read_capped, MeasurementSpec};
 
 /// The largest measurement file read (a bound on memory for a wrong path).
@@ -70,6 +73,8 @@ pub struct TimeRecord {
     /// True when only `position` is given: the record then starts with the spring
     /// relaxed and the drive starting at t = 0, so model and record share their time.
     pub relaxed_start: bool,
+    /// How its cells were separated.
+    pub delimiter: Delimiter,
 }
 
 /// A measured friction curve: the steady friction force at constant velocities.
@@ -84,6 +89,8 @@ pub struct FrictionCurve {
     /// Measured break-away forces (N), when the file has such a column
     /// (cells may be empty; only the non-empty ones are kept).
     pub breakaway_force: Option<Vec<f64>>,
+    /// How its cells were separated.
+    pub delimiter: Delimiter,
 }
 
 /// A summary of the measured cycle.
@@ -146,6 +153,9 @@ impl Measurement {
     /// problem file's folder).
     pub fn read(spec: &MeasurementSpec, base: &Path) -> Result<Measurement, Error> {
         let Some(file) = &spec.file else {
+            if spec.delimiter.is_some() {
+                return Err(misplaced("delimiter", "a summary of the cycle has no file").into());
+            }
             return Self::summary(spec).map(Measurement::Summary).map_err(Error::from);
         };
         if let Some(key) = SUMMARY_KEYS.iter().find(|k| spec.summary_value(k).is_some()) {
@@ -247,7 +257,7 @@ impl Measurement {
                 .iter()
                 .map(|k| (k.key(), spec.column(k.key()).unwrap_or_default())),
         );
-        let table = Table::read(&path)?;
+        let table = Table::read(&path, spec.delimiter)?;
         let mut columns = table.columns(&wanted)?;
         let time = columns.remove(0);
         for (i, pair) in time.windows(2).enumerate() {
@@ -278,6 +288,7 @@ impl Measurement {
             time,
             signals,
             relaxed_start: given == [SignalKind::Position],
+            delimiter: table.delimiter,
         })
     }
 
@@ -295,7 +306,7 @@ impl Measurement {
             ("velocity", name("velocity")?),
             ("friction_force", name("friction_force")?),
         ];
-        let table = Table::read(&path)?;
+        let table = Table::read(&path, spec.delimiter)?;
         let mut columns = table.columns(&wanted)?;
         let friction_force = columns.pop().unwrap_or_default();
         let velocity = columns.pop().unwrap_or_default();
@@ -308,6 +319,7 @@ impl Measurement {
             velocity,
             friction_force,
             breakaway_force,
+            delimiter: table.delimiter,
         })
     }
 }
@@ -326,24 +338,32 @@ struct Table {
     path: PathBuf,
     header: Vec<String>,
     rows: Vec<Row>,
+    delimiter: Delimiter,
 }
 
 impl Table {
     /// The file as CSV (RFC 4180, by the `csv` crate: a quoted cell may hold commas,
     /// quotes and line breaks), cells trimmed, lines starting with `#` and blank lines
     /// skipped, a UTF-8 byte-order mark ignored; a header with a name twice is refused.
-    fn read(path: &Path) -> Result<Table, Error> {
+    /// Cells are separated by `delimiter`, else by the one the header line shows.
+    fn read(path: &Path, delimiter: Option<Delimiter>) -> Result<Table, Error> {
         let text = read_capped(path, MAX_MEASUREMENT_FILE)?;
+        let text = text.trim_start_matches('\u{feff}');
         let syntax = |message: String| Error::Syntax {
             origin: path.display().to_string(),
             message,
         };
+        let delimiter = delimiter.unwrap_or_else(|| {
+            let header = text.lines().find(|l| !l.trim().is_empty() && !l.starts_with('#'));
+            Delimiter::detect(header.unwrap_or_default())
+        });
         let mut reader = csv::ReaderBuilder::new()
+            .delimiter(delimiter.byte())
             .has_headers(false)
             .comment(Some(b'#'))
             .trim(csv::Trim::All)
             .flexible(true)
-            .from_reader(text.trim_start_matches('\u{feff}').as_bytes());
+            .from_reader(text.as_bytes());
         let mut records = reader.records().filter(|r| {
             // A line of blanks is no row (the reader skips only empty lines).
             r.as_ref().map_or(true, |r| r.iter().any(|c| !c.is_empty()))
@@ -389,6 +409,7 @@ impl Table {
             path: path.to_path_buf(),
             header,
             rows,
+            delimiter,
         })
     }
 

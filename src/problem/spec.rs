@@ -138,6 +138,62 @@ pub struct MeasurementSpec {
     /// Measured peak sliding velocity (m/s), > 0, for a summary (optional).
     #[schemars(extend("exclusiveMinimum" = 0))]
     pub peak_velocity: Option<f64>,
+    /// How the file separates its cells; detected from its header line when
+    /// absent ([`Delimiter::detect`]).
+    pub delimiter: Option<Delimiter>,
+}
+
+/// How a measurement file separates its cells.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Delimiter {
+    /// `,` (CSV).
+    Comma,
+    /// A tab (TSV, as instruments and spreadsheets export).
+    Tab,
+    /// `;` (CSV where the comma is the decimal mark).
+    Semicolon,
+}
+
+impl Delimiter {
+    /// Its name in `[measurement]` and in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Delimiter::Comma => "comma",
+            Delimiter::Tab => "tab",
+            Delimiter::Semicolon => "semicolon",
+        }
+    }
+
+    /// Its name in a sentence, plural (`tabs`).
+    pub fn plural(self) -> &'static str {
+        match self {
+            Delimiter::Comma => "commas",
+            Delimiter::Tab => "tabs",
+            Delimiter::Semicolon => "semicolons",
+        }
+    }
+
+    pub(crate) fn byte(self) -> u8 {
+        match self {
+            Delimiter::Comma => b',',
+            Delimiter::Tab => b'\t',
+            Delimiter::Semicolon => b';',
+        }
+    }
+
+    /// The delimiter of a file whose header line is `header`: a tab if it has
+    /// one (a tab-separated header's names may hold commas), else a semicolon
+    /// if it has one and no comma, else a comma.
+    pub fn detect(header: &str) -> Delimiter {
+        if header.contains('\t') {
+            Delimiter::Tab
+        } else if header.contains(';') && !header.contains(',') {
+            Delimiter::Semicolon
+        } else {
+            Delimiter::Comma
+        }
+    }
 }
 
 /// The schema of `[measurement]`: its columns' rotary names beside the linear

@@ -7,6 +7,7 @@ use crate::error::Error;
 use crate::identify::record::FittedRecord;
 use crate::identify::{Identification, SideFit};
 use crate::model::units::Units;
+use crate::problem::measurement::Delimiter;
 use crate::report::{format_significant, metrics_json_value, table::metrics_lines, CSV_DIGITS};
 
 fn path_map(pairs: &[(String, f64)]) -> Value {
@@ -50,6 +51,9 @@ fn identification_json_linear(answer: &Identification) -> Value {
         out.insert("reason".into(), json!(reason));
     }
     out.insert("measurement".into(), json!(answer.kind));
+    if let Some(d) = answer.delimiter.filter(|d| *d != Delimiter::Comma) {
+        out.insert("delimiter".into(), json!(d.name()));
+    }
     out.insert("parameters".into(), path_map(&answer.parameters));
     out.insert("standard_errors".into(), path_map(&answer.standard_errors));
     let names: Vec<&str> = answer.standard_errors.iter().map(|(p, _)| p.as_str()).collect();
@@ -156,6 +160,10 @@ fn identification_table_linear(answer: &Identification, units: Units) -> String 
     }
     if let Some(c) = answer.cycles_used {
         facts.push(format!("{c} whole stick-slip cycles used"));
+    }
+    // A comma is what a CSV file is taken to be; another separator is said.
+    if let Some(d) = answer.delimiter.filter(|d| *d != Delimiter::Comma) {
+        facts.push(format!("the file's cells separated by {}", d.plural()));
     }
     // A summary is solved, not fitted: its count is of the steady cycles its root finding evaluated.
     if answer.kind == "summary" {
