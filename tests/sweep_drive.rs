@@ -42,6 +42,12 @@ fn stdout_of(args: &[&std::ffi::OsStr]) -> String {
     String::from_utf8(run.stdout).unwrap()
 }
 
+/// The rows of `sweep FILE --format json`, which must succeed.
+fn json_rows(file: &Path) -> Vec<serde_json::Map<String, serde_json::Value>> {
+    let args = ["sweep".as_ref(), file.as_os_str(), "--format".as_ref(), "json".as_ref()];
+    serde_json::from_str(&stdout_of(&args)).unwrap()
+}
+
 /// Runs `sweep FILE ARGS… --out OUT`, which must succeed.
 fn sweep_into(file: &Path, out: &Path, args: &[&str]) {
     stickslip()
@@ -109,13 +115,7 @@ fn drive_sweep_rows_are_simulates_metrics_in_csv_json_and_parquet() {
     let dir = tempdir().unwrap();
     let file = write(dir.path(), "gains.toml", &drill_string(GAINS));
     let csv = stdout_of(&["sweep".as_ref(), file.as_os_str()]);
-    let json: Vec<serde_json::Map<String, serde_json::Value>> = serde_json::from_str(&stdout_of(&[
-        "sweep".as_ref(),
-        file.as_os_str(),
-        "--format".as_ref(),
-        "json".as_ref(),
-    ]))
-    .unwrap();
+    let json = json_rows(&file);
     let parquet_dir = dir.path().join("parquet");
     sweep_into(&file, &parquet_dir, &["--format", "parquet"]);
     let reader = SerializedFileReader::new(std::fs::File::open(parquet_dir.join("sweep.parquet")).unwrap()).unwrap();
@@ -374,13 +374,7 @@ fn a_severity_figure_over_the_loop_gains_holds_the_rows_values() {
     let sweep = Sweep::from_spec(&spec).unwrap();
     let figure = FigureData::compute_on(&sweep, &spec.figure[0], 1, 2).unwrap();
     assert_eq!((figure.metric, figure.metric_unit), ("severity", ""));
-    let json: Vec<serde_json::Map<String, serde_json::Value>> = serde_json::from_str(&stdout_of(&[
-        "sweep".as_ref(),
-        file.as_os_str(),
-        "--format".as_ref(),
-        "json".as_ref(),
-    ]))
-    .unwrap();
+    let json = json_rows(&file);
     // Rows run with the last axis (drive.ki) fastest; surface[i][j] is at x[i], y[j].
     for (i, &kp) in figure.x.values.iter().enumerate() {
         for (j, &ki) in figure.y.values.iter().enumerate() {

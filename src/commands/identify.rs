@@ -26,7 +26,8 @@ pub fn then(answer: &Identification, query: Query) -> Result<Advice, Error> {
 }
 
 /// The JSON of `identify`: the identification alone, or with a follow-up query
-/// `{"identify": …, "min_damping" | "design": …}`.
+/// `{"identify": …, "min_damping" | "design": …}`, named as the problem's units
+/// name its quantities.
 pub fn json(answer: &Identification, follow_up: Option<(Query, &Advice)>) -> String {
     let identification = report::identify::identification_json_value(answer);
     let value = match follow_up {
@@ -39,7 +40,8 @@ pub fn json(answer: &Identification, follow_up: Option<(Query, &Advice)>) -> Str
             Value::Object(object)
         }
     };
-    serde_json::to_string_pretty(&value).unwrap_or_default() + "\n"
+    let text = serde_json::to_string_pretty(&value).unwrap_or_default() + "\n";
+    answer.identified.units().speak_text(&text)
 }
 
 /// The files of an identification, `(name, bytes)`: `identified.toml` (the

@@ -314,11 +314,12 @@ impl Metrics {
         self.entries().into_iter().chain(drive).collect()
     }
 
-    /// A metric as a number (counts as themselves, flags as 0 or 1); `None`
-    /// where it is undefined or the name is unknown.
+    /// A metric of [`Metrics::entries_with_drive`] as a number (counts as
+    /// themselves, flags as 0 or 1); `None` where it is undefined, the name is
+    /// unknown or a drive metric's design has no motor.
     pub fn value(&self, name: &str) -> Option<f64> {
-        let i = METRIC_NAMES.iter().position(|n| *n == name)?;
-        match self.values()[i] {
+        let (_, _, value) = self.entries_with_drive().into_iter().find(|(n, _, _)| *n == name)?;
+        match value {
             MetricValue::Number(x) => x,
             MetricValue::Count(n) => Some(n as f64),
             MetricValue::Flag(b) => Some(f64::from(u8::from(b))),

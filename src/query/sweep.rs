@@ -319,18 +319,11 @@ impl Columns {
         metrics.values().into_iter().chain(drive.into_iter().flatten())
     }
 
-    /// The metric column `name` of `metrics` as a number (counts as
-    /// themselves, flags as 0 or 1); `None` where it is undefined or this
-    /// sweep has no such column.
+    /// The metric column `name` of `metrics` as a number ([`Metrics::value`]);
+    /// `None` where it is undefined or this sweep has no such column.
     pub fn metric_value(&self, metrics: &Metrics, name: &str) -> Option<f64> {
-        if !self.drive || METRICS.iter().any(|(n, _)| *n == name) {
-            return metrics.value(name);
-        }
-        let i = DRIVE_METRICS.iter().position(|(n, _)| *n == name)?;
-        match metrics.drive?.values()[i] {
-            MetricValue::Number(x) => x,
-            _ => None,
-        }
+        self.metric(name)?;
+        metrics.value(name)
     }
 }
 

@@ -34,16 +34,10 @@ pub fn signal_name(units: Units, signal: &str) -> String {
 }
 
 /// The identification as a JSON value (the keys of `identify --format json`),
-/// named as the problem's units name its quantities (with `"units"` for rotary ones).
+/// with `"units"` for a problem in rotary units and its measured signals
+/// named so; its paths are linear until the text is spoken
+/// ([`crate::commands::identify::json`]).
 pub fn identification_json_value(answer: &Identification) -> Value {
-    let units = answer.identified.units();
-    let mut value = identification_json_linear(answer);
-    crate::report::name_units(&mut value, units);
-    let text = serde_json::to_string(&value).expect("plain values");
-    serde_json::from_str(&units.speak_text(&text)).expect("renamed paths keep the JSON")
-}
-
-fn identification_json_linear(answer: &Identification) -> Value {
     let units = answer.identified.units();
     let mut out = Map::new();
     out.insert("status".into(), json!(answer.status.name()));
@@ -90,12 +84,9 @@ fn identification_json_linear(answer: &Identification) -> Value {
         answer.metrics.as_ref().map_or(Value::Null, metrics_json_value),
     );
     out.insert("velocity_margin".into(), json!(answer.velocity_margin));
-    Value::Object(out)
-}
-
-/// The identification as pretty JSON.
-pub fn identification_json(answer: &Identification) -> String {
-    serde_json::to_string_pretty(&identification_json_value(answer)).expect("plain values") + "\n"
+    let mut value = Value::Object(out);
+    crate::report::name_units(&mut value, units);
+    value
 }
 
 /// The identification as a table for the terminal, named as the problem's
