@@ -16,6 +16,7 @@ mod drive_train;
 mod error_messages;
 mod exact_engine;
 mod figures;
+mod friction_record;
 mod identify;
 mod identify_drive;
 mod identify_models;

@@ -101,6 +101,63 @@ pub struct Identification {
     pub velocity_margin: Option<f64>,
     /// How the measurement file separated its cells; `None` for a summary.
     pub delimiter: Option<crate::problem::measurement::Delimiter>,
+    /// How well the fitted model explains the samples every model predicts
+    /// (a friction record's sliding samples); `None` for other measurements.
+    pub quality: Option<FitQuality>,
+}
+
+/// How well a fitted model explains a record, on the samples every friction
+/// model predicts one force for.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FitQuality {
+    /// Samples compared, `n`.
+    pub samples: usize,
+    /// Fitted parameters, `k`.
+    pub parameters: usize,
+    /// RMS of measured − fitted over them (N).
+    pub rms: f64,
+    /// Explained variance `1 − RSS / TSS` (TSS about the samples' mean).
+    pub r_squared: f64,
+    /// Akaike's criterion `n ln(RSS/n) + 2k`.
+    pub aic: f64,
+    /// The Bayesian criterion `n ln(RSS/n) + k ln n`.
+    pub bic: f64,
+    /// The residual's correlation with itself one sample later (over neighbouring
+    /// compared samples): near 0 for a model that leaves white noise.
+    pub lag1_autocorrelation: f64,
+    /// The record's own noise in the force (from its second differences, no model).
+    pub noise: f64,
+}
+
+impl FitQuality {
+    /// The quality of `fitted` against `measured` at the samples `at` (in time order)
+    /// with `parameters` fitted and the record's `noise`.
+    pub fn of(measured: &[f64], fitted: &[f64], at: &[usize], parameters: usize, noise: f64) -> FitQuality {
+        let n = at.len();
+        let residual: Vec<f64> = at.iter().map(|&i| measured[i] - fitted[i]).collect();
+        let rss: f64 = residual.iter().map(|r| r * r).sum();
+        let mean = at.iter().map(|&i| measured[i]).sum::<f64>() / n as f64;
+        let tss: f64 = at.iter().map(|&i| (measured[i] - mean).powi(2)).sum();
+        let (mut lagged, mut pairs_square) = (0.0, 0.0);
+        for (w, r) in at.windows(2).zip(residual.windows(2)) {
+            if w[1] == w[0] + 1 {
+                lagged += r[0] * r[1];
+                pairs_square += 0.5 * (r[0] * r[0] + r[1] * r[1]);
+            }
+        }
+        let nf = n as f64;
+        let log_mean_square = (rss / nf).max(f64::MIN_POSITIVE).ln();
+        FitQuality {
+            samples: n,
+            parameters,
+            rms: (rss / nf).sqrt(),
+            r_squared: if tss > 0.0 { 1.0 - rss / tss } else { f64::NAN },
+            aic: nf * log_mean_square + 2.0 * parameters as f64,
+            bic: nf * log_mean_square + parameters as f64 * nf.ln(),
+            lag1_autocorrelation: if pairs_square > 0.0 { lagged / pairs_square } else { 0.0 },
+            noise,
+        }
+    }
 }
 
 /// The identified problem's metrics and velocity margin, as `simulate` gives them.
@@ -109,6 +166,25 @@ pub(crate) fn metrics_of(identified: &ProblemSpec) -> Result<(Metrics, f64), Err
     let metrics = problem.metrics()?;
     let margin = problem.method().margin(problem.design())?;
     Ok((metrics, margin))
+}
+
+/// The identified problem's metrics and velocity margin, or none with a note
+/// saying why its simulation gave none (the fit stands on its own; a cancelled
+/// run is still an error).
+pub(crate) fn metrics_or_note(
+    identified: &ProblemSpec,
+    notes: &mut Vec<String>,
+) -> Result<(Option<Metrics>, Option<f64>), Error> {
+    match metrics_of(identified) {
+        Ok((m, v)) => Ok((Some(m), Some(v))),
+        Err(Error::Cancelled) => Err(Error::Cancelled),
+        Err(e) => {
+            notes.push(format!(
+                "the identified design's metrics are not given: its simulation failed ({e})"
+            ));
+            Ok((None, None))
+        }
+    }
 }
 
 /// Standard errors and correlations from a covariance matrix of the fitted

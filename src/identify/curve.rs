@@ -26,7 +26,7 @@
 //! to look at the sides, not a test of asymmetry).
 
 use crate::error::{Error, InputError};
-use crate::identify::answer::{metrics_of, statistics, FitStatus, Identification, SideFit, SignalResidual};
+use crate::identify::answer::{metrics_or_note, statistics, FitStatus, Identification, SideFit, SignalResidual};
 use crate::identify::parameters::Parameters;
 use crate::model::friction::FrictionModel;
 use crate::numerics::format::format_significant;
@@ -77,10 +77,22 @@ enum Law<'a> {
 struct CurveResiduals<'a> {
     speed: Vec<f64>,
     magnitude: Vec<f64>,
+    /// The normal force over the load the law's forces are given at, per point.
+    load: Option<Vec<f64>>,
     law: &'a Law<'a>,
 }
 
+/// The sliding friction's magnitude at `speed` (m/s) with the law's forces scaled by
+/// `load` (its viscous term `σ_v |v|` is not: it is not friction in proportion to the load).
+pub(crate) fn loaded_magnitude(magnitude: f64, viscous: f64, speed: f64, load: f64) -> f64 {
+    load * (magnitude - viscous * speed) + viscous * speed
+}
+
 impl CurveResiduals<'_> {
+    fn load(&self, i: usize) -> f64 {
+        self.load.as_ref().map_or(1.0, |l| l[i])
+    }
+
     fn predicted(&self, p: &[f64]) -> Option<Vec<f64>> {
         match self.law {
             Law::Coulomb { kinetic, viscous } => {
@@ -89,11 +101,22 @@ impl CurveResiduals<'_> {
                     Err(v) => v,
                 };
                 let (fc, sv) = (value(kinetic), value(viscous));
-                Some(self.speed.iter().map(|s| fc + sv * s).collect())
+                Some(
+                    self.speed
+                        .iter()
+                        .enumerate()
+                        .map(|(i, s)| self.load(i) * fc + sv * s)
+                        .collect(),
+                )
             }
             Law::Design(parameters) => {
                 let friction = parameters.design_with(p).ok()?.friction();
-                let out: Vec<f64> = self.speed.iter().map(|&s| friction.sliding_magnitude(s)).collect();
+                let out: Vec<f64> = self
+                    .speed
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &s)| loaded_magnitude(friction.sliding_magnitude(s), friction.viscous(), s, self.load(i)))
+                    .collect();
                 out.iter().all(|x| x.is_finite()).then_some(out)
             }
         }
@@ -109,19 +132,30 @@ impl Residuals for CurveResiduals<'_> {
     }
 }
 
-/// One least-squares fit of the curve and its statistics.
-struct CurveFit {
-    params: Vec<f64>,
-    residuals: Vec<f64>,
-    iterations: u64,
-    converged: bool,
-    standard_errors: Vec<(String, f64)>,
-    correlation: Vec<Vec<f64>>,
+/// One least-squares fit and its statistics.
+pub(crate) struct CurveFit {
+    pub params: Vec<f64>,
+    pub residuals: Vec<f64>,
+    pub iterations: u64,
+    pub converged: bool,
+    pub standard_errors: Vec<(String, f64)>,
+    pub correlation: Vec<Vec<f64>>,
     /// Why the parameters are not determined, if they are not.
-    undetermined: Option<String>,
+    pub undetermined: Option<String>,
 }
 
 fn fit(problem: &CurveResiduals, setup: &Setup, paths: &[String]) -> Result<CurveFit, Error> {
+    least_squares_fit(problem, setup, paths, "the curve")
+}
+
+/// A least-squares fit of `problem` from `setup` over `paths` with its statistics;
+/// `subject` (`the curve`) names the data in the reason it is not determined.
+pub(crate) fn least_squares_fit<R: Residuals<Error = Error>>(
+    problem: &R,
+    setup: &Setup,
+    paths: &[String],
+    subject: &str,
+) -> Result<CurveFit, Error> {
     let end = levenberg_marquardt(problem, setup)?;
     let j = jacobian(problem, &end.params, &end.residuals, setup, true)?;
     let mut undetermined = None;
@@ -138,7 +172,7 @@ fn fit(problem: &CurveResiduals, setup: &Setup, paths: &[String]) -> Result<Curv
                     .map(|(p, _)| p.as_str())
                     .collect();
                 undetermined = Some(format!(
-                    "the curve does not determine {} (condition number of the Jacobian {}): \
+                    "{subject} does not determine {} (condition number of the Jacobian {}): \
                      measure at velocities where they change the friction (near the Stribeck velocity), or fit fewer parameters",
                     if weak.is_empty() { paths.join(", ") } else { weak.join(", ") },
                     format_significant(c.condition, 3)
@@ -240,6 +274,7 @@ fn undetermined_drop(
     let coulomb = CurveResiduals {
         speed: speed.clone(),
         magnitude: all.magnitude.clone(),
+        load: all.load.clone(),
         law: &law,
     };
     let max_speed = speed.iter().fold(0.0f64, |m, v| m.max(*v)).max(f64::MIN_POSITIVE);
@@ -391,8 +426,22 @@ pub(crate) fn identify_curve(spec: &ProblemSpec, curve: &FrictionCurve) -> Resul
     } else {
         vec![file_fc]
     };
-    let identified = parameters.problem_with(&design_values)?;
-    let design = parameters.design_with(&design_values)?;
+    // Values no design has (F_c = 0 at its bound) are the fit's answer all the same:
+    // not identifiable, with the problem at its starting values.
+    if let Err(e) = parameters.design_with(&design_values) {
+        if whole.undetermined.is_none() {
+            whole.undetermined = Some(format!(
+                "the best fit reaches values no design has ({e}): the curve does not determine them"
+            ));
+        }
+    }
+    let at_values = if whole.undetermined.is_some() && parameters.design_with(&design_values).is_err() {
+        parameters.start().to_vec()
+    } else {
+        design_values
+    };
+    let identified = parameters.problem_with(&at_values)?;
+    let design = parameters.design_with(&at_values)?;
     let stiction_viscous = if model == FrictionModel::Stiction {
         viscous.unwrap_or(0.0)
     } else {
@@ -411,8 +460,7 @@ pub(crate) fn identify_curve(spec: &ProblemSpec, curve: &FrictionCurve) -> Resul
     let (metrics, velocity_margin) = if status == FitStatus::NotIdentifiable {
         (None, None)
     } else {
-        let (m, v) = metrics_of(&identified)?;
-        (Some(m), Some(v))
+        metrics_or_note(&identified, &mut notes)?
     };
     let n = whole.residuals.len() as f64;
     let rms = (whole.residuals.iter().map(|r| r * r).sum::<f64>() / n).sqrt();
@@ -438,6 +486,7 @@ pub(crate) fn identify_curve(spec: &ProblemSpec, curve: &FrictionCurve) -> Resul
         metrics,
         velocity_margin,
         delimiter: None,
+        quality: None,
     })
 }
 
@@ -557,6 +606,15 @@ fn breakaway_forces(curve: &FrictionCurve) -> Result<Option<&[f64]>, InputError>
 /// The residuals of `law` over the curve's points whose velocity `keep` accepts.
 fn residuals_over<'a>(curve: &FrictionCurve, law: &'a Law<'a>, keep: &dyn Fn(f64) -> bool) -> CurveResiduals<'a> {
     CurveResiduals {
+        load: curve.load.as_ref().map(|load| {
+            curve
+                .velocity
+                .iter()
+                .zip(load)
+                .filter(|(v, _)| keep(**v))
+                .map(|(_, n)| *n)
+                .collect()
+        }),
         speed: curve.velocity.iter().filter(|v| keep(**v)).map(|v| v.abs()).collect(),
         magnitude: curve
             .velocity

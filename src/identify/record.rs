@@ -70,11 +70,11 @@ const PHASE_SCAN: usize = 128;
 /// Largest rms residual of a signal, in multiples of its noise level, that counts as a fit.
 /// With thousands of samples a right model's residual is its noise to a few per cent,
 /// while a wrong model's (another friction law, a wrong fixed value) is 30 % above it.
-const RESIDUAL_TO_NOISE: f64 = 1.25;
+pub(crate) const RESIDUAL_TO_NOISE: f64 = 1.25;
 
 /// Largest rms residual of a clean signal that counts as a fit, as a fraction of its range
 /// (the numerical engine's own tolerance and the template's interpolation).
-const RESIDUAL_FLOOR: f64 = 1e-3;
+pub(crate) const RESIDUAL_FLOOR: f64 = 1e-3;
 
 /// Multiples of a numerical model's damping-like start that are tried as starts too.
 const DAMPING_FACTORS: [f64; 4] = [0.5, 0.7, 1.4, 2.0];
@@ -524,8 +524,13 @@ struct Features {
 
 /// The noise level of a signal, from its second differences (robust: the
 /// median absolute value, which the few at stick and slip events do not move).
-fn noise_level(values: &[f64]) -> f64 {
-    let mut d: Vec<f64> = values.windows(3).map(|w| (w[0] - 2.0 * w[1] + w[2]).abs()).collect();
+pub(crate) fn noise_level(values: &[f64]) -> f64 {
+    noise_of_second_differences(values.windows(3).map(|w| w[0] - 2.0 * w[1] + w[2]).collect())
+}
+
+/// The white-noise level σ whose second differences `d` (of uniform samples) are.
+pub(crate) fn noise_of_second_differences(mut d: Vec<f64>) -> f64 {
+    d.iter_mut().for_each(|x| *x = x.abs());
     if d.is_empty() {
         return 0.0;
     }
@@ -651,7 +656,10 @@ struct Window<'a> {
     signals: Vec<Measured>,
 }
 
-fn window<'a>(record: &'a TimeRecord, spec: &ProblemSpec) -> Result<Window<'a>, Error> {
+/// The samples `first..last` of a record with times `time` (read from `file`) that
+/// `identify.window` selects: all of them without one; at least [`MIN_SAMPLES`] and
+/// at most [`MAX_SAMPLES`].
+pub(crate) fn window_range(time: &[f64], spec: &ProblemSpec, file: &std::path::Path) -> Result<(usize, usize), Error> {
     let (from, to) = match spec.identify.as_ref().and_then(|i| i.window) {
         Some(w) => {
             if !(w.from.is_finite() && w.to.is_finite() && w.from < w.to) {
@@ -666,15 +674,15 @@ fn window<'a>(record: &'a TimeRecord, spec: &ProblemSpec) -> Result<Window<'a>, 
         }
         None => (f64::NEG_INFINITY, f64::INFINITY),
     };
-    let first = record.time.partition_point(|&t| t < from);
-    let last = record.time.partition_point(|&t| t <= to);
+    let first = time.partition_point(|&t| t < from);
+    let last = time.partition_point(|&t| t <= to);
     if last - first > MAX_SAMPLES {
         return Err(InputError::new(
             "identify.window",
             format!("{} samples", last - first),
             format!(
                 "a window of at most {MAX_SAMPLES} samples of {} (every evaluation of the fit runs over all of them)",
-                record.file.display()
+                file.display()
             ),
         )
         .into());
@@ -685,13 +693,18 @@ fn window<'a>(record: &'a TimeRecord, spec: &ProblemSpec) -> Result<Window<'a>, 
             format!("{} samples", last.saturating_sub(first)),
             format!(
                 "a window holding at least {MIN_SAMPLES} samples of {} (its times run from {} to {} s)",
-                record.file.display(),
-                record.time[0],
-                record.time[record.time.len() - 1]
+                file.display(),
+                time[0],
+                time[time.len() - 1]
             ),
         )
         .into());
     }
+    Ok((first, last))
+}
+
+fn window<'a>(record: &'a TimeRecord, spec: &ProblemSpec) -> Result<Window<'a>, Error> {
+    let (first, last) = window_range(&record.time, spec, &record.file)?;
     let signals = record
         .signals
         .iter()
@@ -929,6 +942,7 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
         metrics,
         velocity_margin,
         delimiter: None,
+        quality: None,
     })
 }
 
@@ -997,6 +1011,7 @@ fn not_identifiable(parameters: &Parameters, features: &Features, reason: String
         metrics: None,
         velocity_margin: None,
         delimiter: None,
+        quality: None,
     })
 }
 
@@ -1284,6 +1299,7 @@ pub fn fitted_signals(spec: &ProblemSpec, record: &TimeRecord, answer: &Identifi
                 fitted,
             })
             .collect(),
+        velocity: None,
     })
 }
 
@@ -1294,6 +1310,9 @@ pub struct FittedRecord {
     pub time: Vec<f64>,
     /// Each fitted signal.
     pub signals: Vec<FittedSignal>,
+    /// The sliding body's velocity at each sample (m/s), for a friction record,
+    /// whose force is also drawn against it (the hysteresis loop).
+    pub velocity: Option<Vec<f64>>,
 }
 
 /// One signal, measured and fitted.

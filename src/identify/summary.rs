@@ -360,6 +360,7 @@ pub(crate) fn identify_summary(spec: &ProblemSpec, summary: &CycleSummary) -> Re
         metrics: (!not_identifiable).then_some(metrics),
         velocity_margin: (!not_identifiable).then_some(margin),
         delimiter: None,
+        quality: None,
     })
 }
 

@@ -158,6 +158,60 @@ impl Friction {
         }
     }
 
+    /// The friction force (N) along a prescribed motion: LuGre's bristles integrated
+    /// over the samples `time` with velocities `velocity`, the law's forces `F_c`, `F_s`
+    /// scaled by `load` at each sample (the normal force over the load they are given
+    /// at; 1 without it). `None` for the laws with true sticking, whose force while
+    /// stuck is not a function of the motion.
+    ///
+    /// With the velocity (and the load) held at the interval's mean `v̄` between two
+    /// samples, `ż = v̄ − a z`, `a = σ0 |v̄| / g(v̄)`, is linear with constant
+    /// coefficients, so each step is exact, `z ← z̄ + (z − z̄) e^{−a h}`, `z̄ = v̄ / a`,
+    /// however stiff the bristles; the mean velocity makes it second order in the
+    /// step for a velocity that changes within it.
+    /// The bristles start carrying `first_force` (the record's force at its start),
+    /// `z₀ = first_force / σ0` clipped to their steady range `|z| ≤ g(v₀)/σ0`.
+    pub fn force_along(
+        &self,
+        time: &[f64],
+        velocity: &[f64],
+        load: &dyn Fn(usize) -> f64,
+        first_force: f64,
+    ) -> Option<Vec<f64>> {
+        let FrictionLaw::Lugre {
+            sigma0,
+            sigma1,
+            sigma2,
+            stribeck_velocity,
+            ..
+        } = self.law
+        else {
+            return None;
+        };
+        let g = |v: f64, n: f64| n * lugre_g(self.kinetic_force, self.static_force, stribeck_velocity, v);
+        let n = time.len().min(velocity.len());
+        let mut out = Vec::with_capacity(n);
+        let mut z = f64::NAN;
+        for i in 0..n {
+            let (v, gi) = (velocity[i], g(velocity[i], load(i)));
+            if i == 0 {
+                z = (first_force / sigma0).clamp(-gi / sigma0, gi / sigma0);
+            }
+            out.push(sigma0 * z + sigma1 * (v - sigma0 * v.abs() * z / gi) + sigma2 * v);
+            if i + 1 < n {
+                // Held at the interval's mean velocity and load: ż = v̄ − a z, exactly.
+                let v_mean = 0.5 * (v + velocity[i + 1]);
+                let g_mean = g(v_mean, 0.5 * (load(i) + load(i + 1)));
+                let a = sigma0 * v_mean.abs() / g_mean;
+                if a > 0.0 {
+                    let steady = v_mean / a;
+                    z = steady + (z - steady) * (-a * (time[i + 1] - time[i])).exp();
+                }
+            }
+        }
+        Some(out)
+    }
+
     /// The law's viscous friction coefficient (N·s/m): Stribeck's `σ_v`,
     /// LuGre's `σ2`, 0 for stiction. It is the part of the sliding friction
     /// linear in `v`, acting on a sliding block as a damper to ground does.

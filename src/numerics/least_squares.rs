@@ -184,12 +184,25 @@ where
         let jtj = j.transpose() * &j;
         let g = j.transpose() * DVector::from_column_slice(&self.residuals);
         let diag: Vec<f64> = (0..p.len()).map(|i| jtj[(i, i)].max(1e-300)).collect();
+        // A parameter on a bound that the gradient pushes outward is held there for
+        // this step (an active constraint): clamping it after a coupled solve would
+        // spoil the others' step, and the fit would crawl along the bound.
+        let held: Vec<bool> = (0..p.len())
+            .map(|i| (p[i] <= self.setup.lower[i] && g[i] > 0.0) || (p[i] >= self.setup.upper[i] && g[i] < 0.0))
+            .collect();
         loop {
             let mut a = jtj.clone();
+            let mut rhs = -&g;
             for (i, d) in diag.iter().enumerate() {
                 a[(i, i)] += self.lambda * d;
             }
-            let trial = a.cholesky().map(|c| c.solve(&(-&g)));
+            for (i, _) in held.iter().enumerate().filter(|(_, h)| **h) {
+                a.row_mut(i).fill(0.0);
+                a.column_mut(i).fill(0.0);
+                a[(i, i)] = 1.0;
+                rhs[i] = 0.0;
+            }
+            let trial = a.cholesky().map(|c| c.solve(&rhs));
             if let Some(delta) = trial {
                 let mut q: Vec<f64> = p.iter().zip(delta.iter()).map(|(x, d)| x + d).collect();
                 self.project(&mut q);

@@ -89,6 +89,48 @@ pub struct FrictionCurve {
     /// Measured break-away forces (N), when the file has such a column
     /// (cells may be empty; only the non-empty ones are kept).
     pub breakaway_force: Option<Vec<f64>>,
+    /// The normal force over the load the friction law's forces are given at, per
+    /// point: a friction record's sliding samples under a measured normal force;
+    /// `None` for a curve measured at one load.
+    pub load: Option<Vec<f64>>,
+    /// How its cells were separated.
+    pub delimiter: Delimiter,
+}
+
+/// How a friction record measures the sliding body's motion.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MeasuredMotion {
+    /// Its position (m): the velocity is its derivative. Only differences of
+    /// positions enter, so no offset is removed or fitted.
+    Position(Vec<f64>),
+    /// Its velocity (m/s).
+    Velocity(Vec<f64>),
+}
+
+/// A friction record: the measured friction force beside the sliding body's
+/// measured motion, at times.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrictionRecord {
+    /// The file it was read from.
+    pub file: PathBuf,
+    /// Sample times (s), strictly increasing.
+    pub time: Vec<f64>,
+    /// The body's position or velocity.
+    pub motion: MeasuredMotion,
+    /// The friction force (N), with the velocity's sign.
+    pub friction_force: Vec<f64>,
+    /// The normal force (N) at each sample, when measured: every one > 0.
+    pub normal_force: Option<Vec<f64>>,
+    /// `measurement.velocity_window` (odd, ≥ 3).
+    pub velocity_window: usize,
+    /// `measurement.stuck_velocity`, when given (m/s).
+    pub stuck_velocity: Option<f64>,
+    /// The column keys scaled on reading, with their factors.
+    pub scaled: Vec<(String, f64)>,
+    /// Each sample's line in the file.
+    pub lines: Vec<usize>,
+    /// `(key, column name)` of each column read.
+    pub columns: Vec<(String, String)>,
     /// How its cells were separated.
     pub delimiter: Delimiter,
 }
@@ -113,11 +155,18 @@ pub enum Measurement {
     Curve(FrictionCurve),
     /// A summary of the cycle.
     Summary(CycleSummary),
+    /// A friction record.
+    Friction(FrictionRecord),
 }
 
 const RECORD_COLUMNS: [&str; 4] = ["time", "position", "spring_force", "drive_position"];
 const CURVE_COLUMNS: [&str; 3] = ["velocity", "friction_force", "breakaway_force"];
 const SUMMARY_KEYS: [&str; 3] = ["period", "sticking_time", "peak_velocity"];
+/// The column keys scaled on reading, with their factors.
+type Scaled = Vec<(String, f64)>;
+
+/// The keys only a friction record reads.
+const FRICTION_RECORD_KEYS: [&str; 3] = ["normal_force", "velocity_window", "stuck_velocity"];
 
 impl MeasurementSpec {
     fn column(&self, key: &str) -> Option<&str> {
@@ -129,8 +178,70 @@ impl MeasurementSpec {
             "velocity" => self.velocity.as_deref(),
             "friction_force" => self.friction_force.as_deref(),
             "breakaway_force" => self.breakaway_force.as_deref(),
+            "normal_force" => self.normal_force.as_deref(),
             _ => None,
         }
+    }
+
+    fn friction_key_given(&self, key: &str) -> bool {
+        match key {
+            "velocity_window" => self.velocity_window.is_some(),
+            "stuck_velocity" => self.stuck_velocity.is_some(),
+            _ => self.column(key).is_some(),
+        }
+    }
+
+    /// The columns `wanted` (`(key, column name)`) of `table`, each multiplied by its
+    /// `scale` factor; a factor for a key not read, or not finite and ≠ 0, is refused.
+    fn scaled_columns(&self, table: &Table, wanted: &[(&str, &str)]) -> Result<(Vec<Vec<f64>>, Scaled), Error> {
+        let scale = self.checked_scale(wanted.iter().map(|w| w.0))?;
+        let mut columns = table.columns(wanted)?;
+        for ((key, _), values) in wanted.iter().zip(&mut columns) {
+            if let Some((_, factor)) = scale.iter().find(|(k, _)| k == key) {
+                values.iter_mut().for_each(|v| *v *= factor);
+            }
+        }
+        Ok((columns, scale))
+    }
+
+    /// `scale` by linear column key, checked against the keys this measurement reads
+    /// (a rotary file may name them as rotary columns: `angle`, `friction_torque`).
+    fn checked_scale<'a>(&self, read: impl Iterator<Item = &'a str> + Clone) -> Result<Vec<(String, f64)>, InputError> {
+        let Some(scale) = &self.scale else {
+            return Ok(Vec::new());
+        };
+        let rotary = |key: &str| {
+            let path = format!("measurement.{key}");
+            crate::model::units::Units::Rotary
+                .path(&path)
+                .strip_prefix("measurement.")
+                .unwrap_or(key)
+                .to_string()
+        };
+        let mut out = Vec::new();
+        for (written, &factor) in scale {
+            let field = format!("measurement.scale.{written}");
+            let Some(key) = read.clone().find(|k| k == written || rotary(k) == *written) else {
+                let keys: Vec<&str> = read.clone().collect();
+                return Err(InputError::new(
+                    field,
+                    factor,
+                    format!(
+                        "absent: a factor for a column this measurement reads ({})",
+                        keys.join(", ")
+                    ),
+                ));
+            };
+            if !(factor.is_finite() && factor != 0.0) {
+                return Err(InputError::new(
+                    field,
+                    factor,
+                    "a finite number ≠ 0 (the column's values are multiplied by it)",
+                ));
+            }
+            out.push((key.to_string(), factor));
+        }
+        Ok(out)
     }
 
     fn summary_value(&self, key: &str) -> Option<f64> {
@@ -153,8 +264,12 @@ impl Measurement {
     /// problem file's folder).
     pub fn read(spec: &MeasurementSpec, base: &Path) -> Result<Measurement, Error> {
         let Some(file) = &spec.file else {
-            if spec.delimiter.is_some() {
-                return Err(misplaced("delimiter", "a summary of the cycle has no file").into());
+            if spec.delimiter.is_some() || spec.scale.is_some() {
+                let key = if spec.delimiter.is_some() { "delimiter" } else { "scale" };
+                return Err(misplaced(key, "a summary of the cycle has no file").into());
+            }
+            if let Some(key) = FRICTION_RECORD_KEYS.iter().find(|k| spec.friction_key_given(k)) {
+                return Err(misplaced(key, "a summary of the cycle has no file").into());
             }
             return Self::summary(spec).map(Measurement::Summary).map_err(Error::from);
         };
@@ -166,6 +281,21 @@ impl Measurement {
             .into());
         }
         let path = base.join(file);
+        if spec.time.is_some() && spec.friction_force.is_some() {
+            let foreign = ["spring_force", "drive_position", "breakaway_force"];
+            if let Some(key) = foreign.iter().find(|k| spec.column(k).is_some()) {
+                return Err(misplaced(
+                    key,
+                    "a friction record (time with friction_force) is the friction beside the body's motion: its \
+                     columns are time, friction_force, position or velocity, and normal_force",
+                )
+                .into());
+            }
+            return Self::friction_record(spec, path).map(Measurement::Friction);
+        }
+        if let Some(key) = FRICTION_RECORD_KEYS.iter().find(|k| spec.friction_key_given(k)) {
+            return Err(misplaced(key, "only a friction record (time with friction_force) reads it").into());
+        }
         if spec.time.is_some() {
             if let Some(key) = CURVE_COLUMNS.iter().find(|k| spec.column(k).is_some()) {
                 return Err(misplaced(
@@ -258,19 +388,9 @@ impl Measurement {
                 .map(|k| (k.key(), spec.column(k.key()).unwrap_or_default())),
         );
         let table = Table::read(&path, spec.delimiter)?;
-        let mut columns = table.columns(&wanted)?;
+        let (mut columns, _) = spec.scaled_columns(&table, &wanted)?;
         let time = columns.remove(0);
-        for (i, pair) in time.windows(2).enumerate() {
-            if pair[1] <= pair[0] {
-                let line = table.rows[i + 1].line;
-                return Err(table.bad_cell(
-                    line,
-                    wanted[0].1,
-                    &pair[1].to_string(),
-                    "a time later than the row before (strictly increasing)",
-                ));
-            }
-        }
+        table.refuse_unordered_time(wanted[0].1, &time)?;
         for (&(_, column), values) in wanted[1..].iter().zip(&columns) {
             table.refuse_uninformative(column, values)?;
         }
@@ -307,11 +427,17 @@ impl Measurement {
             ("friction_force", name("friction_force")?),
         ];
         let table = Table::read(&path, spec.delimiter)?;
-        let mut columns = table.columns(&wanted)?;
+        let read = ["velocity", "friction_force", "breakaway_force"];
+        let scale = spec.checked_scale(read[..2 + usize::from(spec.breakaway_force.is_some())].iter().copied())?;
+        let (mut columns, _) = spec.scaled_columns(&table, &wanted)?;
         let friction_force = columns.pop().unwrap_or_default();
         let velocity = columns.pop().unwrap_or_default();
         let breakaway_force = match spec.breakaway_force.as_deref() {
-            Some(column) => Some(table.optional_column("breakaway_force", column)?),
+            Some(column) => {
+                let factor = scale.iter().find(|(k, _)| k == "breakaway_force").map_or(1.0, |s| s.1);
+                let values = table.optional_column("breakaway_force", column)?;
+                Some(values.into_iter().map(|v| v * factor).collect())
+            }
             None => None,
         };
         Ok(FrictionCurve {
@@ -319,8 +445,104 @@ impl Measurement {
             velocity,
             friction_force,
             breakaway_force,
+            load: None,
             delimiter: table.delimiter,
         })
+    }
+}
+
+impl Measurement {
+    fn friction_record(spec: &MeasurementSpec, path: PathBuf) -> Result<FrictionRecord, Error> {
+        let motion_key = match (spec.position.is_some(), spec.velocity.is_some()) {
+            (true, false) => "position",
+            (false, true) => "velocity",
+            (both, _) => {
+                return Err(InputError::new(
+                    if both {
+                        "measurement.velocity"
+                    } else {
+                        "measurement.position"
+                    },
+                    if both { "given with position" } else { "missing" },
+                    "one column of the sliding body's motion: position (its velocity then by a stated \
+                     differentiation) or velocity",
+                )
+                .into())
+            }
+        };
+        let window = match spec.velocity_window {
+            None => 3,
+            Some(w) if w >= 3 && w % 2 == 1 && w <= 10001 => w as usize,
+            Some(w) => {
+                return Err(InputError::new(
+                    "measurement.velocity_window",
+                    w,
+                    "an odd whole number of samples from 3 to 10001 (3: central differences)",
+                )
+                .into())
+            }
+        };
+        if spec.velocity_window.is_some() && motion_key == "velocity" {
+            return Err(misplaced(
+                "velocity_window",
+                "the velocity is measured, not taken from the position",
+            )
+            .into());
+        }
+        if let Some(v) = spec.stuck_velocity.filter(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(InputError::new("measurement.stuck_velocity", v, "a finite speed > 0 (m/s)").into());
+        }
+        let mut wanted = vec![
+            ("time", spec.time.as_deref().unwrap_or_default()),
+            (motion_key, spec.column(motion_key).unwrap_or_default()),
+            ("friction_force", spec.friction_force.as_deref().unwrap_or_default()),
+        ];
+        if let Some(column) = spec.normal_force.as_deref() {
+            wanted.push(("normal_force", column));
+        }
+        let table = Table::read(&path, spec.delimiter)?;
+        let (mut columns, scaled) = spec.scaled_columns(&table, &wanted)?;
+        table.refuse_unordered_time(wanted[0].1, &columns[0])?;
+        table.refuse_uninformative(wanted[1].1, &columns[1])?;
+        table.refuse_uninformative(wanted[2].1, &columns[2])?;
+        let normal_force = (columns.len() == 4).then(|| columns.remove(3));
+        let friction_force = columns.remove(2);
+        let motion = match (motion_key, columns.remove(1)) {
+            ("position", values) => MeasuredMotion::Position(values),
+            (_, values) => MeasuredMotion::Velocity(values),
+        };
+        Ok(FrictionRecord {
+            file: path,
+            time: columns.remove(0),
+            motion,
+            friction_force,
+            normal_force,
+            velocity_window: window,
+            stuck_velocity: spec.stuck_velocity,
+            scaled,
+            lines: table.rows.iter().map(|r| r.line).collect(),
+            columns: wanted.iter().map(|(k, c)| (k.to_string(), c.to_string())).collect(),
+            delimiter: table.delimiter,
+        })
+    }
+}
+
+impl FrictionRecord {
+    /// The error for sample `i` of the column read as `key`: its file, row and column.
+    pub fn bad_sample(&self, i: usize, key: &str, value: f64, allowed: &str) -> Error {
+        let column = self
+            .columns
+            .iter()
+            .find(|(k, _)| k == key)
+            .map_or(key, |(_, c)| c.as_str());
+        Error::Syntax {
+            origin: self.file.display().to_string(),
+            message: format!(
+                "row {}, column \"{column}\" = {}: must be {allowed}",
+                self.lines.get(i).copied().unwrap_or(0),
+                crate::numerics::format::format_shortest(value)
+            ),
+        }
     }
 }
 
@@ -467,6 +689,27 @@ impl Table {
             self.refuse_far_outside(i, values, &rows)?;
         }
         Ok(columns)
+    }
+
+    /// Sample times must increase strictly, row by row.
+    fn refuse_unordered_time(&self, column: &str, time: &[f64]) -> Result<(), Error> {
+        match time.windows(2).position(|pair| pair[1] <= pair[0]) {
+            Some(i) => {
+                let row = &self.rows[i + 1];
+                let cell = self
+                    .header
+                    .iter()
+                    .position(|h| h == column)
+                    .map_or("", |c| row.cells[c].as_str());
+                Err(self.bad_cell(
+                    row.line,
+                    column,
+                    cell,
+                    "a time later than the row before (strictly increasing)",
+                ))
+            }
+            None => Ok(()),
+        }
     }
 
     /// A signal of a time record whose every value is the same carries nothing to

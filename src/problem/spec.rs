@@ -107,6 +107,9 @@ fn is_default<T: Default + PartialEq>(value: &T) -> bool {
 ///   the record starts with the spring relaxed and the drive starting at t = 0).
 /// - A **friction curve**: `file` with `velocity` and `friction_force` columns
 ///   (no `time`): the steady friction force at constant velocities.
+/// - A **friction record**: `file` with `time`, `friction_force` and the sliding
+///   body's `position` or `velocity` (optionally `normal_force`): the friction
+///   model run along the measured motion.
 /// - A **summary** of the cycle: `period` and `sticking_time` (and optionally
 ///   `peak_velocity`), no file.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -123,9 +126,10 @@ pub struct MeasurementSpec {
     pub spring_force: Option<String>,
     /// Column of the driver's position `y` (m).
     pub drive_position: Option<String>,
-    /// Column of the sliding velocity (m/s), for a friction curve.
+    /// Column of the sliding velocity (m/s), for a friction curve or record.
     pub velocity: Option<String>,
-    /// Column of the steady friction force (N) at that velocity, for a friction curve.
+    /// Column of the friction force (N), with the velocity's sign: a friction
+    /// curve's steady force at that velocity, or a friction record's force.
     pub friction_force: Option<String>,
     /// Column of measured break-away forces (N), for a friction curve (optional).
     pub breakaway_force: Option<String>,
@@ -141,6 +145,31 @@ pub struct MeasurementSpec {
     /// How the file separates its cells; detected from its header line when
     /// absent ([`Delimiter::detect`]).
     pub delimiter: Option<Delimiter>,
+    /// Column of the normal force `N(t)` (N) of a friction record (optional): the
+    /// friction law's forces, given at the file's load `m g`, scale with `N(t)/(m g)`.
+    pub normal_force: Option<String>,
+    /// Factors the columns are multiplied by after reading, by column key
+    /// (`scale.friction_force = 1e-6` for µN, `scale.position = 1e-3` for mm, a
+    /// negative factor for the opposite sign); each finite and ≠ 0.
+    #[schemars(schema_with = "scale_schema")]
+    pub scale: Option<std::collections::BTreeMap<String, f64>>,
+    /// Samples of the least-squares line whose slope is a friction record's velocity
+    /// from its position: odd, ≥ 3, default 3 (central differences); more smooth.
+    #[schemars(range(min = 3, max = 10001))]
+    pub velocity_window: Option<u32>,
+    /// A friction record's samples with `|v|` at most this (m/s) count as stuck,
+    /// > 0; default a tenth of the record's 99th-percentile speed.
+    #[schemars(extend("exclusiveMinimum" = 0))]
+    pub stuck_velocity: Option<f64>,
+}
+
+fn scale_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    schemars::json_schema!({
+        "type": "object",
+        "description": "Factors the columns are multiplied by after reading, by column key (`friction_force = 1e-6` \
+                        for µN), each finite and ≠ 0.",
+        "additionalProperties": { "type": "number" }
+    })
 }
 
 /// How a measurement file separates its cells.
@@ -219,6 +248,9 @@ pub struct IdentifySpec {
     /// Most iterations of the fit, ≥ 1, default 100.
     #[schemars(range(min = 1, max = u32::MAX))]
     pub max_iterations: Option<u32>,
+    /// Friction models to fit each and compare (a friction record or curve):
+    /// residual, R², AIC, BIC and a recommendation.
+    pub models: Option<Vec<crate::model::friction::FrictionModel>>,
 }
 
 /// A time interval `{ from, to }` of a record (s), `from < to`.

@@ -5,7 +5,7 @@ use serde_json::{json, Map, Value};
 
 use crate::error::Error;
 use crate::identify::record::FittedRecord;
-use crate::identify::{Identification, SideFit};
+use crate::identify::{Comparison, FitQuality, Identification, SideFit};
 use crate::model::units::Units;
 use crate::problem::measurement::Delimiter;
 use crate::report::{format_significant, metrics_json_value, table::metrics_lines, CSV_DIGITS};
@@ -84,6 +84,9 @@ pub fn identification_json_value(answer: &Identification) -> Value {
         answer.metrics.as_ref().map_or(Value::Null, metrics_json_value),
     );
     out.insert("velocity_margin".into(), json!(answer.velocity_margin));
+    if let Some(q) = &answer.quality {
+        out.insert("quality".into(), serde_json::to_value(q).unwrap_or(Value::Null));
+    }
     let mut value = Value::Object(out);
     crate::report::name_units(&mut value, units);
     value
@@ -141,6 +144,9 @@ fn identification_table_linear(answer: &Identification, units: Units) -> String 
                 units.unit(r.unit)
             ));
         }
+    }
+    if let Some(q) = &answer.quality {
+        out.push_str(&quality_lines(q));
     }
     let mut facts = Vec::new();
     if let Some(t) = answer.time_offset {
@@ -202,8 +208,24 @@ fn identification_table_linear(answer: &Identification, units: Units) -> String 
     out
 }
 
+/// A fit's quality on a friction record's sliding samples, as lines.
+fn quality_lines(q: &FitQuality) -> String {
+    format!(
+        "\nover the {} sliding samples: rms residual {} N (the record's noise {} N), R² = {}, AIC {}, BIC {}, \
+         lag-1 autocorrelation of the residual {}\n",
+        q.samples,
+        format_significant(q.rms, 4),
+        format_significant(q.noise, 3),
+        format_significant(q.r_squared, 5),
+        format_significant(q.aic, 7),
+        format_significant(q.bic, 7),
+        format_significant(q.lag1_autocorrelation, 3),
+    )
+}
+
 fn kind_text(kind: &str) -> &str {
     match kind {
+        "friction_record" => "friction record",
         "record" => "time record",
         "curve" => "friction curve",
         "summary" => "cycle summary",
@@ -248,6 +270,10 @@ pub fn identified_toml(answer: &Identification, source: &str) -> Result<String, 
 /// The signals are named as the problem's `units` name them.
 pub fn fitted_record_csv(record: &FittedRecord, units: Units) -> String {
     let mut out = String::from("t");
+    if record.velocity.is_some() {
+        out.push(',');
+        out.push_str(&signal_name(units, "velocity"));
+    }
     for s in &record.signals {
         out.push_str(&format!(
             ",{0}_measured,{0}_fitted,{0}_residual",
@@ -257,12 +283,149 @@ pub fn fitted_record_csv(record: &FittedRecord, units: Units) -> String {
     out.push('\n');
     for (i, &t) in record.time.iter().enumerate() {
         out.push_str(&format_significant(t, CSV_DIGITS));
+        if let Some(v) = &record.velocity {
+            out.push(',');
+            out.push_str(&format_significant(v[i], CSV_DIGITS));
+        }
         for s in &record.signals {
             for v in [s.measured[i], s.fitted[i], s.measured[i] - s.fitted[i]] {
                 out.push(',');
                 out.push_str(&format_significant(v, CSV_DIGITS));
             }
         }
+        out.push('\n');
+    }
+    out
+}
+
+/// A comparison of friction models as a table for the terminal: the models side by
+/// side, the verdict, then each model's own identification.
+pub fn comparison_table(comparison: &Comparison) -> String {
+    let Some(first) = comparison.fits.first() else {
+        return String::new();
+    };
+    let units = first.answer.identified.units();
+    let mut out = String::from("friction models compared");
+    if let Some(q) = comparison.fits.iter().find_map(|f| f.answer.quality) {
+        out.push_str(&format!(
+            " on the {} sliding samples of the friction record (the record's noise {} N)",
+            q.samples,
+            format_significant(q.noise, 3)
+        ));
+    }
+    out.push_str(":\n\n");
+    let header = [
+        "model",
+        "k",
+        "status",
+        "rms residual N",
+        "R²",
+        "AIC",
+        "BIC",
+        "ΔBIC",
+        "lag-1 autocorr.",
+    ];
+    let mut rows: Vec<Vec<String>> = vec![header.iter().map(|h| h.to_string()).collect()];
+    for f in &comparison.fits {
+        let q = f.answer.quality;
+        let cell = |x: Option<f64>, digits: usize| x.map_or("–".to_string(), |x| format_significant(x, digits));
+        rows.push(vec![
+            f.model.name().to_string(),
+            f.answer.parameters.len().to_string(),
+            f.answer.status.name().to_string(),
+            cell(q.map(|q| q.rms), 4),
+            cell(q.map(|q| q.r_squared), 5),
+            cell(q.map(|q| q.aic), 7),
+            cell(q.map(|q| q.bic), 7),
+            cell(f.delta_bic, 4),
+            cell(q.map(|q| q.lag1_autocorrelation), 3),
+        ]);
+    }
+    let widths: Vec<usize> = (0..header.len())
+        .map(|c| rows.iter().map(|r| r[c].chars().count()).max().unwrap_or(0))
+        .collect();
+    for row in &rows {
+        let cells: Vec<String> = row
+            .iter()
+            .zip(&widths)
+            .enumerate()
+            .map(|(c, (cell, w))| {
+                let pad = w - cell.chars().count();
+                if c == 0 || c == 2 {
+                    format!("{cell}{}", " ".repeat(pad))
+                } else {
+                    format!("{}{cell}", " ".repeat(pad))
+                }
+            })
+            .collect();
+        out.push_str(&format!("  {}\n", cells.join("  ").trim_end()));
+    }
+    out.push_str(&format!("\nrecommended: {}\n", comparison.verdict));
+    let structured: Vec<&str> = comparison
+        .fits
+        .iter()
+        .filter(|f| f.structured)
+        .map(|f| f.model.name())
+        .collect();
+    if !structured.is_empty() {
+        out.push_str(&format!(
+            "leaving structure in the residual (lag-1 autocorrelation above {}), so not explaining the record: {}\n",
+            crate::identify::models::STRUCTURE_LIMIT,
+            structured.join(", ")
+        ));
+    }
+    for f in &comparison.fits {
+        out.push_str(&format!("\n── {} ──\n", f.model.name()));
+        out.push_str(&identification_table_linear(&f.answer, units));
+    }
+    units.speak_text(&out)
+}
+
+/// A comparison of friction models as a JSON value: `models` (each model's fit
+/// with its ΔBIC and structure flag), `recommended` and `verdict`.
+pub fn comparison_json_value(comparison: &Comparison) -> Value {
+    let models: Vec<Value> = comparison
+        .fits
+        .iter()
+        .map(|f| {
+            json!({
+                "model": f.model.name(),
+                "delta_bic": f.delta_bic,
+                "structured_residual": f.structured,
+                "identification": identification_json_value(&f.answer),
+            })
+        })
+        .collect();
+    json!({
+        "models": models,
+        "recommended": comparison.recommended.map(|m| m.name()),
+        "verdict": comparison.verdict,
+    })
+}
+
+/// Friction records' measured and fitted forces of several models beside each
+/// other: `t`, `velocity`, `friction_force_measured`, then `friction_force_MODEL`
+/// per model.
+pub fn fitted_models_csv(fits: &[(&str, FittedRecord)], units: Units) -> String {
+    let Some((_, first)) = fits.first() else {
+        return String::new();
+    };
+    let force = signal_name(units, "friction_force");
+    let velocity = signal_name(units, "velocity");
+    let mut out = format!("t,{velocity},{force}_measured");
+    for (model, _) in fits {
+        out.push_str(&format!(",{force}_{model}"));
+    }
+    out.push('\n');
+    let measured = first.signals.first().map(|s| s.measured.as_slice()).unwrap_or_default();
+    let v = first.velocity.as_deref().unwrap_or_default();
+    for (i, &t) in first.time.iter().enumerate() {
+        let mut cells = vec![t, v.get(i).copied().unwrap_or(f64::NAN), measured[i]];
+        for (_, fit) in fits {
+            cells.push(fit.signals.first().map_or(f64::NAN, |s| s.fitted[i]));
+        }
+        let text: Vec<String> = cells.iter().map(|c| format_significant(*c, CSV_DIGITS)).collect();
+        out.push_str(&text.join(","));
         out.push('\n');
     }
     out

@@ -334,6 +334,20 @@ const RECORD_AXES: TimeAxes = TimeAxes {
     y_labels: 5,
 };
 
+/// A friction record's force against its velocity (the hysteresis loop).
+const VELOCITY_AXES: TimeAxes = TimeAxes {
+    x_desc: "velocity v [m/s]",
+    x_area: 40,
+    y_area: 90,
+    y_labels: 5,
+};
+
+/// [`VELOCITY_AXES`] in rotary units.
+const SPEED_AXES: TimeAxes = TimeAxes {
+    x_desc: "speed ω [rad/s]",
+    ..VELOCITY_AXES
+};
+
 /// One panel against time: its axes and mesh over `t` and `y`, the curves, and
 /// a legend in the upper left when there are several.
 fn time_panel(
@@ -1072,7 +1086,8 @@ pub fn identification_svg(
     units: Units,
 ) -> Result<String, String> {
     const MOST_POINTS: usize = 4000;
-    let n = record.signals.len().max(1);
+    let loop_panel = usize::from(record.velocity.is_some());
+    let n = record.signals.len().max(1) + loop_panel;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (WIDTH, 440 * n as u32)).into_drawing_area();
@@ -1128,6 +1143,35 @@ pub fn identification_svg(
                     .collect();
                 time_panel(panel, &RECORD_AXES, t0..t1, range, &y_label, curves)?;
             }
+        }
+        if let (Some(velocity), Some(signal)) = (&record.velocity, record.signals.first()) {
+            let k = record.signals.len() as i32;
+            let area = root.margin(k * height, 0, 0, 0);
+            let v_range = range_of(velocity.iter().copied());
+            let y_range = range_of(signal.measured.iter().chain(&signal.fitted).copied());
+            let y_range = y_range.start..y_range.end + 0.3 * (y_range.end - y_range.start);
+            let curves: Vec<TimeCurve> = [
+                ("measured", MEASURED, &signal.measured),
+                ("fitted", RED, &signal.fitted),
+            ]
+            .into_iter()
+            .map(|(name, color, values)| {
+                let points = keep.iter().map(|&i| (velocity[i], values[i])).collect();
+                let width = if name == "measured" { 4 } else { 1 };
+                (name, ShapeStyle::from(color).stroke_width(width), points)
+            })
+            .collect();
+            let axes = if units == Units::Rotary {
+                &SPEED_AXES
+            } else {
+                &VELOCITY_AXES
+            };
+            let y_label = format!(
+                "{} [{}]",
+                crate::report::identify::signal_name(units, signal.key).replace('_', " "),
+                units.unit(signal.unit)
+            );
+            time_panel(&area, axes, v_range, y_range, &y_label, curves)?;
         }
         root.present().map_err(draw_error)?;
     }
