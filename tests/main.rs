@@ -18,6 +18,7 @@ mod exact_engine;
 mod figures;
 mod identify;
 mod identify_drive;
+mod identify_driven;
 mod identify_models;
 mod layering;
 mod library_api;

@@ -16,7 +16,7 @@
 //!
 //! **LuGre** is one smooth, stiff system in `(x, v, z)`,
 //! `m v̇ = k (u t − x) + c_d (u − v) − c_g v − F`, `F = σ0 z + σ1 ż + σ2 v`,
-//! `ż = v − σ0 |v| z / g(v)` (see [`lugre_g`]), integrated by BDF with a
+//! `ż = v − σ0 |v| z / g(v)` (see [`lugre_g`](crate::model::friction::lugre_g)), integrated by BDF with a
 //! directional-difference Jacobian; the block counts as stuck while `v` is
 //! below `stuck_velocity`, so break-away and stick are the roots of
 //! `v − stuck_velocity`.
@@ -57,7 +57,7 @@ use crate::engine::metrics::{Metrics, Missing, Undetermined};
 use crate::engine::trajectory::{Mode, State};
 use crate::error::{Error, InputError};
 use crate::model::design::{DamperPlacement, Design};
-use crate::model::friction::{lugre_g, Friction, FrictionLaw};
+use crate::model::friction::{Friction, FrictionLaw};
 use crate::numerics::cancel;
 use crate::numerics::format::format_significant;
 
@@ -271,12 +271,7 @@ impl Plant {
     /// carries a slip on there): as `sign · σ |v|` it would drive a reversed block
     /// away at the rate σ/m, and the solver failed for σ ≳ 1e4 m/s.
     fn slip_acceleration(self, sign: f64) -> impl Fn(f64, f64, f64) -> f64 + Copy {
-        let viscous = self.friction.viscous();
-        move |t, x, v| {
-            let speed = v.abs();
-            let friction = sign * (self.friction.sliding_magnitude(speed) - viscous * speed) + viscous * v;
-            (self.applied(t, x, v) - friction) / self.m
-        }
+        move |t, x, v| (self.applied(t, x, v) - self.friction.sliding_against(sign, v)) / self.m
     }
 
     /// The time at which the block at rest at `x` feels `F_e = force`.
@@ -670,29 +665,14 @@ pub fn lugre_system(
     design: &Design,
 ) -> Option<(impl Fn(f64, &[f64]) -> [f64; 3] + Copy, impl Fn(&[f64]) -> f64 + Copy)> {
     let p = Plant::new(design);
-    let FrictionLaw::Lugre {
-        sigma0,
-        sigma1,
-        sigma2,
-        stribeck_velocity,
-        ..
-    } = p.friction.law()
-    else {
-        return None;
-    };
-    let (fc, fs) = (p.friction.kinetic_force(), p.friction.static_force());
-    let g = move |v: f64| lugre_g(fc, fs, stribeck_velocity, v);
-    let friction_of = move |y: &[f64]| {
-        let z_rate = y[1] - sigma0 * y[1].abs() * y[2] / g(y[1]);
-        sigma0 * y[2] + sigma1 * z_rate + sigma2 * y[1]
-    };
+    let friction = p.friction;
+    friction.lugre_rate_and_force(0.0, 0.0)?;
+    let rate_and_force = move |v: f64, z: f64| friction.lugre_rate_and_force(v, z).unwrap_or_default();
+    let friction_of = move |y: &[f64]| rate_and_force(y[1], y[2]).1;
     let derivatives = move |t: f64, y: &[f64]| -> [f64; 3] {
         let (x, v, z) = (y[0], y[1], y[2]);
-        [
-            v,
-            (p.applied(t, x, v) - friction_of(y)) / p.m,
-            v - sigma0 * v.abs() * z / g(v),
-        ]
+        let (z_rate, force) = rate_and_force(v, z);
+        [v, (p.applied(t, x, v) - force) / p.m, z_rate]
     };
     Some((derivatives, friction_of))
 }

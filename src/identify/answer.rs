@@ -81,6 +81,9 @@ pub struct Identification {
     pub rms_residual: Vec<SignalResidual>,
     /// Record time (s) of a break-away of the fitted steady cycle (record only).
     pub time_offset: Option<f64>,
+    /// The spring force (N) at the record's first sample, fitted with the block at
+    /// rest there (a record driven by its measured drive only).
+    pub initial_spring_force: Option<f64>,
     /// Whole stick-slip cycles of the record inside the fit (record only): the
     /// window's span over the fitted period, rounded down.
     pub cycles_used: Option<u64>,

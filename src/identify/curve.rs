@@ -429,6 +429,7 @@ pub(crate) fn identify_curve(spec: &ProblemSpec, curve: &FrictionCurve) -> Resul
             unit: "N",
         }],
         time_offset: None,
+        initial_spring_force: None,
         cycles_used: None,
         iterations: whole.iterations,
         // A curve not determined may have no finite slope at the drive velocity.

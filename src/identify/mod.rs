@@ -4,7 +4,9 @@
 //! - a **time record** (`record`): least squares of the simulated signals against
 //!   the measured ones over the steady stick-slip cycle, whose phase in the record
 //!   is a fitted nuisance parameter (the time offset), with the ideal drive or a
-//!   motor under speed control, whose gains and inertia may be fitted too;
+//!   motor under speed control, whose gains and inertia may be fitted too; or,
+//!   when the record gives its drive as a measured input, from rest at its first
+//!   sample under that drive (`engine::driven`), with no steady cycle;
 //! - a **friction curve** (`curve`): least squares of the model's steady friction
 //!   curve against the measured friction force at constant velocities;
 //! - a **summary** of the cycle (`summary`): two unknowns solved exactly from the
@@ -22,7 +24,7 @@ pub mod summary;
 use std::path::Path;
 
 use crate::error::{Error, InputError};
-use crate::problem::measurement::Measurement;
+use crate::problem::measurement::{Measurement, TimeRecord};
 use crate::problem::spec::ProblemSpec;
 
 pub use answer::{FitStatus, Identification, SideFit, SignalResidual};
@@ -50,6 +52,20 @@ pub fn identify(spec: &ProblemSpec, base: &Path) -> Result<Identification, Error
              drive; a time record is fitted with the motor, and a friction curve whatever the drive",
         )
         .into());
+    }
+    if let Measurement::Record(TimeRecord { drive: Some(drive), .. }) = &measurement {
+        if motor {
+            return Err(InputError::new(
+                "drive.model",
+                "\"motor\"",
+                format!(
+                    "\"ideal\" (or no [drive]) with a measured drive input (measurement.{}): the measured drive \
+                     replaces the motor, whose loop would move the spring's far end",
+                    drive.kind.key()
+                ),
+            )
+            .into());
+        }
     }
     let (answer, delimiter) = match measurement {
         Measurement::Record(record) => (record::identify_record(spec, &record)?, Some(record.delimiter)),

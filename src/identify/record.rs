@@ -41,6 +41,7 @@
 //! shows as an ill-conditioned Jacobian: condition number of its unit-column form
 //! above [`MAX_CONDITION`].
 
+use crate::engine::driven::{self, Drive, Interpolation};
 use crate::engine::exact::Motion;
 use crate::engine::method::{Engine, Method, SimulationSpec};
 use crate::engine::numerical::EventKind;
@@ -50,7 +51,7 @@ use crate::identify::answer::{metrics_of, statistics, FitStatus, Identification,
 use crate::identify::parameters::{Parameters, DEFAULT_FIT};
 use crate::model::design::Design;
 use crate::numerics::least_squares::{self, Residuals, Setup};
-use crate::problem::measurement::{SignalKind, TimeRecord, MIN_SAMPLES};
+use crate::problem::measurement::{DriveInput, MeasuredDrive, SignalKind, TimeRecord, MIN_SAMPLES};
 use crate::problem::spec::ProblemSpec;
 
 /// Largest condition number of the unit-column Jacobian at which every fitted
@@ -351,13 +352,25 @@ struct Measured {
 }
 
 /// The least-squares problem of a record: parameters, then `θ` (unless the record
-/// starts from rest).
+/// starts from rest), or the initial spring force for a record with a measured drive.
 struct RecordFit<'a> {
     parameters: &'a Parameters,
     simulation: SimulationSpec,
     time: &'a [f64],
     signals: Vec<Measured>,
     from_rest: bool,
+    driven: Option<Driven<'a>>,
+}
+
+/// A record's measured drive, which moves the model from the record's first sample
+/// with the block at rest there; the fit's last parameter is the spring force then.
+#[derive(Debug, Clone, Copy)]
+struct Driven<'a> {
+    drive: &'a Drive,
+    /// The initial spring force the fit starts from (N).
+    initial_force: f64,
+    /// The scale of the spring force (N), the initial force's step scale.
+    force_scale: f64,
 }
 
 /// What the model gives at every sample for one parameter vector.
@@ -407,43 +420,76 @@ impl RecordFit<'_> {
             })
             .collect();
         // The drive's position is `c + u t + d`, the block's that less the stretch.
-        let drive = |i: usize| u * self.time[i] + points[i].lead;
-        // The sensors' common offset c, weighted by each signal's noise.
+        let drive: Vec<f64> = (0..self.time.len())
+            .map(|i| u * self.time[i] + points[i].lead)
+            .collect();
+        let stretch: Vec<f64> = points.iter().map(|p| p.s).collect();
+        Evaluation {
+            fitted: self.fitted(k, &stretch, &drive, true),
+            period: template.period,
+            theta,
+        }
+    }
+
+    /// The fitted signals of a motion with spring stretch `stretch` and drive
+    /// position `drive` at each sample: the spring force `k s`, the drive's position
+    /// and the block's (the drive's less the stretch), shifted by the sensors' common
+    /// offset, weighted by each signal's noise and solved in closed form when
+    /// `free_offset` (a drive position measured as the input carries that zero).
+    fn fitted(&self, k: f64, stretch: &[f64], drive: &[f64], free_offset: bool) -> Vec<Vec<f64>> {
         let (mut sum, mut weight) = (0.0, 0.0);
-        for signal in &self.signals {
+        for signal in self.signals.iter().filter(|_| free_offset) {
             let w = 1.0 / (signal.sigma * signal.sigma);
             for (i, &value) in signal.values.iter().enumerate() {
                 let without_offset = match signal.kind {
                     SignalKind::SpringForce => continue,
-                    SignalKind::Position => drive(i) - points[i].s,
-                    SignalKind::DrivePosition => drive(i),
+                    SignalKind::Position => drive[i] - stretch[i],
+                    SignalKind::DrivePosition => drive[i],
                 };
                 sum += w * (value - without_offset);
                 weight += w;
             }
         }
         let offset = if weight > 0.0 { sum / weight } else { 0.0 };
-        let fitted = self
-            .signals
+        self.signals
             .iter()
             .map(|signal| {
                 (0..self.time.len())
                     .map(|i| match signal.kind {
-                        SignalKind::SpringForce => k * points[i].s,
-                        SignalKind::Position => offset + drive(i) - points[i].s,
-                        SignalKind::DrivePosition => offset + drive(i),
+                        SignalKind::SpringForce => k * stretch[i],
+                        SignalKind::Position => offset + drive[i] - stretch[i],
+                        SignalKind::DrivePosition => offset + drive[i],
                     })
                     .collect()
             })
-            .collect();
-        Evaluation {
-            fitted,
-            period: template.period,
-            theta,
-        }
+            .collect()
+    }
+
+    /// The fitted signals of the model moved by the measured drive from rest at the
+    /// record's first sample, with the initial spring force `q`'s last value.
+    fn evaluate_driven(&self, driven: &Driven, q: &[f64]) -> Option<Evaluation> {
+        let (p, force) = self.split(q);
+        let design = self.parameters.design_with(p).ok()?;
+        let k = design.stiffness();
+        let start = driven::Start {
+            stretch: force / k,
+            bristle: None,
+        };
+        let states = driven::simulate(&design, driven.drive, start, self.time.len()).ok()?;
+        let stretch: Vec<f64> = states.iter().map(|s| s.y - s.x).collect();
+        let drive: Vec<f64> = states.iter().map(|s| s.y).collect();
+        let free_offset = driven.drive.interpolation() == Interpolation::Velocity;
+        Some(Evaluation {
+            fitted: self.fitted(k, &stretch, &drive, free_offset),
+            period: self.time[self.time.len() - 1] - self.time[0],
+            theta: force,
+        })
     }
 
     fn evaluate(&self, q: &[f64]) -> Option<Evaluation> {
+        if let Some(driven) = &self.driven {
+            return self.evaluate_driven(driven, q);
+        }
         let (p, theta) = self.split(q);
         let (design, template) = self.template(p)?;
         Some(self.evaluate_with(&design, &template, theta))
@@ -489,6 +535,7 @@ impl RecordFit<'_> {
                 })
                 .collect(),
             from_rest: self.from_rest,
+            driven: None,
         };
         let first = self.time[0];
         let (theta, _) = (0..PHASE_SCAN)
@@ -649,6 +696,8 @@ fn unlike_a_start_from_rest(force: &[f64], features: &Features, noise: f64) -> O
 struct Window<'a> {
     time: &'a [f64],
     signals: Vec<Measured>,
+    /// The record's index of the window's first sample.
+    first: usize,
 }
 
 fn window<'a>(record: &'a TimeRecord, spec: &ProblemSpec) -> Result<Window<'a>, Error> {
@@ -713,6 +762,7 @@ fn window<'a>(record: &'a TimeRecord, spec: &ProblemSpec) -> Result<Window<'a>, 
     Ok(Window {
         time: &record.time[first..last],
         signals,
+        first,
     })
 }
 
@@ -810,6 +860,7 @@ fn fit_over<'a>(
             })
             .collect(),
         from_rest,
+        driven: None,
     }
 }
 
@@ -820,7 +871,7 @@ fn setup_for(fit: &RecordFit, start: Vec<f64>, period: f64, max_iterations: u64)
     if !fit.from_rest {
         lower.push(f64::NEG_INFINITY);
         upper.push(f64::INFINITY);
-        scale.push(period);
+        scale.push(fit.driven.map_or(period, |d| d.force_scale));
     }
     Setup {
         start,
@@ -831,8 +882,142 @@ fn setup_for(fit: &RecordFit, start: Vec<f64>, period: f64, max_iterations: u64)
     }
 }
 
+/// The measured drive inside `window`.
+fn drive_of(measured: &MeasuredDrive, window: &Window) -> Result<Drive, Error> {
+    let values = &measured.values[window.first..window.first + window.time.len()];
+    match measured.kind {
+        DriveInput::Velocity => Drive::from_velocity(window.time, values),
+        DriveInput::Position => Drive::from_position(window.time, values),
+    }
+}
+
+/// Identify the fitted parameters of `spec` from `record` moved by its measured
+/// drive: the model runs from the window's first sample, the block at rest there,
+/// with the spring force at that instant fitted beside the parameters (started
+/// from the first sample's). No steady cycle and no phase: `system.drive_velocity`
+/// plays no part in the fit.
+fn identify_driven(spec: &ProblemSpec, record: &TimeRecord, measured: &MeasuredDrive) -> Result<Identification, Error> {
+    let parameters = Parameters::of(spec, &DEFAULT_FIT)?;
+    let design = parameters.design_with(parameters.start())?;
+    let max_iterations = u64::from(spec.identify.as_ref().and_then(|i| i.max_iterations).unwrap_or(100));
+    let window = window(record, spec)?;
+    let drive = drive_of(measured, &window)?;
+    let k = design.stiffness();
+    let force = match window.signals.iter().find(|s| s.kind == SignalKind::SpringForce) {
+        Some(force) => force.values.clone(),
+        // Position beside a measured drive position (a velocity's drive has no shared zero).
+        None => {
+            let x = window.signals.iter().find(|s| s.kind == SignalKind::Position);
+            let x = x.map(|s| s.values.as_slice()).unwrap_or_default();
+            x.iter().zip(drive.positions()).map(|(x, y)| k * (y - x)).collect()
+        }
+    };
+    let features = features(window.time, &force);
+    let force_noise = noise_level(&force);
+    require_stick_slip(spec, record, &features, force_noise)?;
+    if let Some(reason) = undetermined_cycle(&force, &features, force_noise, false) {
+        return not_identifiable(&parameters, &features, reason);
+    }
+    // The starting design must run under the drive: its error says why not.
+    let start = driven::Start {
+        stretch: force[0] / k,
+        bristle: None,
+    };
+    driven::simulate(&design, &drive, start, window.time.len())?;
+    let gaps: Vec<f64> = features.peaks.windows(2).map(|w| w[1].0 - w[0].0).collect();
+    let measured_period = percentile(&gaps, 0.5);
+    let driven = Driven {
+        drive: &drive,
+        initial_force: force[0],
+        force_scale: features.range.max(f64::MIN_POSITIVE),
+    };
+    let mut fit = fit_over(&parameters, spec, &window, window.time.len(), false);
+    fit.driven = Some(driven);
+    let start = best_start(spec, &design, &fit, &features, measured_period)?;
+    // First the opening cycles: an error early in the run has not yet moved the later ones.
+    let two_cycles = window
+        .time
+        .partition_point(|&t| t < features.peaks[0].0 + 2.0 * measured_period);
+    let opening = if two_cycles < window.time.len() && two_cycles >= MIN_SAMPLES {
+        let mut short = fit_over(&parameters, spec, &window, two_cycles, false);
+        short.driven = Some(driven);
+        run_fit(&short, start, measured_period, max_iterations)?
+    } else {
+        FitRun {
+            params: start,
+            iterations: 0,
+            converged: false,
+        }
+    };
+    let whole = weighted_fit(&mut fit, opening.params, measured_period, max_iterations)?;
+    let q = whole.params;
+    let evaluation = fit
+        .evaluate(&q)
+        .ok_or_else(|| Error::Numerical("the model cannot be evaluated at the fitted values".into()))?;
+    let mut verdict = verdict_at(&fit, &q, &evaluation, whole.converged, max_iterations)?;
+    if verdict.status != FitStatus::NotIdentifiable {
+        if let Some(reason) = residual_above_noise(&fit, &window, &evaluation) {
+            verdict = Verdict::without_errors(FitStatus::PoorFit, reason);
+        }
+    }
+    let n = parameters.paths().len();
+    let values = &q[..n];
+    let identified = parameters.problem_with(values)?;
+    let (metrics, velocity_margin) = match verdict.status {
+        FitStatus::NotIdentifiable => (None, None),
+        _ => {
+            let (m, v) = metrics_of(&identified)?;
+            (Some(m), Some(v))
+        }
+    };
+    let note = format!(
+        "the model is moved by the measured drive (measurement.{}, interpolated linearly in its {} between \
+         samples) from the record's first sample, the block at rest there with its spring force fitted; \
+         system.drive_velocity is not used by the fit (the identified design's metrics are at it)",
+        measured.kind.key(),
+        match measured.kind {
+            DriveInput::Velocity => "velocity",
+            DriveInput::Position => "position",
+        }
+    );
+    Ok(Identification {
+        kind: "record",
+        status: verdict.status,
+        reason: Some(match verdict.reason {
+            Some(reason) => format!("{reason}; {note}"),
+            None => note,
+        }),
+        parameters: parameters.paths().iter().cloned().zip(values.iter().copied()).collect(),
+        standard_errors: verdict.standard_errors,
+        correlation: verdict.correlation,
+        rms_residual: fit
+            .signals
+            .iter()
+            .zip(fit.rms(&evaluation.fitted))
+            .map(|(s, rms)| SignalResidual {
+                signal: s.kind.key().to_string(),
+                rms,
+                unit: s.kind.unit(),
+            })
+            .collect(),
+        time_offset: None,
+        initial_spring_force: Some(q[n]),
+        cycles_used: Some(features.peaks.len().saturating_sub(1) as u64),
+        iterations: opening.iterations + whole.iterations,
+        sliding_stability_margin: None,
+        sides: Vec::new(),
+        identified,
+        metrics,
+        velocity_margin,
+        delimiter: None,
+    })
+}
+
 /// Identify the fitted parameters of `spec` from `record`.
 pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result<Identification, Error> {
+    if let Some(measured) = &record.drive {
+        return identify_driven(spec, record, measured);
+    }
     let parameters = Parameters::of(spec, &DEFAULT_FIT)?;
     let design = parameters.design_with(parameters.start())?;
     let max_iterations = u64::from(spec.identify.as_ref().and_then(|i| i.max_iterations).unwrap_or(100));
@@ -921,6 +1106,7 @@ pub(crate) fn identify_record(spec: &ProblemSpec, record: &TimeRecord) -> Result
             })
             .collect(),
         time_offset: (!from_rest).then(|| first + (evaluation.theta - first).rem_euclid(period)),
+        initial_spring_force: None,
         cycles_used: Some(cycles_used),
         iterations: opening.iterations + whole.iterations,
         sliding_stability_margin: None,
@@ -989,6 +1175,7 @@ fn not_identifiable(parameters: &Parameters, features: &Features, reason: String
         correlation: Vec::new(),
         rms_residual: Vec::new(),
         time_offset: None,
+        initial_spring_force: None,
         cycles_used: Some(features.peaks.len().saturating_sub(1) as u64),
         iterations: 0,
         sliding_stability_margin: None,
@@ -1011,12 +1198,18 @@ fn best_start(
     measured_period: f64,
 ) -> Result<Vec<f64>, Error> {
     let parameters = full.parameters;
-    let featured = damping_for_period(full, start_from_features(parameters, design, features), measured_period);
+    let featured = start_from_features(parameters, design, features);
+    // The period at u tells the damping of a steady drive only.
+    let featured = match full.driven {
+        Some(_) => featured,
+        None => damping_for_period(full, featured, measured_period),
+    };
     let mut candidates = vec![featured, parameters.start().to_vec()];
     // The numerical models' damping-like terms (the damper, Stribeck's viscous friction,
     // LuGre's σ2) shape the cycle more than the stiction estimate of the period tells:
     // a few multiples of each start are tried too, the fit's basins being wide in them.
-    let numerical = Method::of(&spec.simulation, design).is_ok_and(|m| m.engine() == Engine::Numerical);
+    let numerical =
+        full.driven.is_some() || Method::of(&spec.simulation, design).is_ok_and(|m| m.engine() == Engine::Numerical);
     let damping_like = [
         "system.damping",
         "system.damping_ratio",
@@ -1038,7 +1231,10 @@ fn best_start(
     let mut starts = Vec::new();
     for p in candidates {
         let mut q = p.clone();
-        let cost = if full.from_rest {
+        if let Some(driven) = full.driven {
+            q.push(driven.initial_force);
+        }
+        let cost = if full.from_rest || full.driven.is_some() {
             full.evaluate(&q)
                 .map(|e| least_squares::half_sum_of_squares(&full.weighted(&e.fitted)))
         } else {
@@ -1167,11 +1363,13 @@ fn verdict_at(
             .enumerate()
             .filter(|(_, w)| w.abs() > 0.25)
             .map(|(i, _)| {
-                parameters
-                    .paths()
-                    .get(i)
-                    .cloned()
-                    .unwrap_or_else(|| "the time offset".into())
+                parameters.paths().get(i).cloned().unwrap_or_else(|| {
+                    if fit.driven.is_some() {
+                        "the initial spring force".into()
+                    } else {
+                        "the time offset".into()
+                    }
+                })
             })
             .collect();
         if names.is_empty() {
@@ -1263,9 +1461,17 @@ fn residual_above_noise(fit: &RecordFit, window: &Window, evaluation: &Evaluatio
 pub fn fitted_signals(spec: &ProblemSpec, record: &TimeRecord, answer: &Identification) -> Result<FittedRecord, Error> {
     let parameters = Parameters::of(spec, &DEFAULT_FIT)?;
     let window = window(record, spec)?;
-    let fit = fit_over(&parameters, spec, &window, window.time.len(), record.relaxed_start);
+    let drive = record.drive.as_ref().map(|m| drive_of(m, &window)).transpose()?;
+    let mut fit = fit_over(&parameters, spec, &window, window.time.len(), record.relaxed_start);
+    fit.driven = drive.as_ref().map(|drive| Driven {
+        drive,
+        initial_force: 0.0,
+        force_scale: 1.0,
+    });
     let mut q: Vec<f64> = answer.parameters.iter().map(|p| p.1).collect();
-    if !record.relaxed_start {
+    if fit.driven.is_some() {
+        q.push(answer.initial_spring_force.unwrap_or(0.0));
+    } else if !record.relaxed_start {
         q.push(answer.time_offset.unwrap_or(0.0));
     }
     let evaluation = fit

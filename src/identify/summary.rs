@@ -352,6 +352,7 @@ pub(crate) fn identify_summary(spec: &ProblemSpec, summary: &CycleSummary) -> Re
         correlation: Vec::new(),
         rms_residual,
         time_offset: None,
+        initial_spring_force: None,
         cycles_used: None,
         iterations: count.get(),
         sliding_stability_margin: None,

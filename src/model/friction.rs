@@ -169,6 +169,35 @@ impl Friction {
         }
     }
 
+    /// The friction force (N) on a block sliding at `v` in the mode of direction
+    /// `sign` (±1), for the models with true sticking: `sign (F(|v|) − σ_v |v|) + σ_v v`.
+    /// The mode, not sgn(v), fixes the direction for a whole slip (a right-hand side
+    /// that jumps at v = 0 would hide the root that ends it), and the viscous term
+    /// stays a damper past v = 0.
+    pub fn sliding_against(&self, sign: f64, v: f64) -> f64 {
+        let viscous = self.viscous();
+        let speed = v.abs();
+        sign * (self.sliding_magnitude(speed) - viscous * speed) + viscous * v
+    }
+
+    /// LuGre's bristle rate `ż = v − σ0 |v| z / g(v)` and friction force
+    /// `σ0 z + σ1 ż + σ2 v` (N) at velocity `v` and bristle deflection `z`;
+    /// `None` for the other laws.
+    pub fn lugre_rate_and_force(&self, v: f64, z: f64) -> Option<(f64, f64)> {
+        let FrictionLaw::Lugre {
+            sigma0,
+            sigma1,
+            sigma2,
+            stribeck_velocity,
+            ..
+        } = self.law
+        else {
+            return None;
+        };
+        let z_rate = v - sigma0 * v.abs() * z / lugre_g(self.kinetic_force, self.static_force, stribeck_velocity, v);
+        Some((z_rate, sigma0 * z + sigma1 * z_rate + sigma2 * v))
+    }
+
     /// `d(sliding_magnitude)/d|v|` at speed `|v|` (N·s/m).
     pub fn sliding_slope(&self, speed: f64) -> f64 {
         let (fc, fs) = (self.kinetic_force, self.static_force);

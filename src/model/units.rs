@@ -38,7 +38,7 @@ pub type Quantity = (&'static str, Option<&'static str>, &'static str, &'static 
 /// Every numeric key of `[system]`, `[friction]` and `[drive]`, and every
 /// column of `[measurement]` that holds a quantity ([`Quantity`]). A key whose
 /// two paths are equal takes the same name in both units.
-pub const QUANTITIES: [Quantity; 28] = [
+pub const QUANTITIES: [Quantity; 29] = [
     ("system.mass", Some("system.inertia"), "kg", "kg·m²"),
     ("system.stiffness", Some("system.stiffness"), "N/m", "N·m/rad"),
     ("system.damping_ratio", Some("system.damping_ratio"), "–", "–"),
@@ -82,6 +82,12 @@ pub const QUANTITIES: [Quantity; 28] = [
         Some("measurement.drive_angle"),
         "m",
         "rad",
+    ),
+    (
+        "measurement.drive_velocity",
+        Some("measurement.drive_speed"),
+        "m/s",
+        "rad/s",
     ),
     ("measurement.velocity", Some("measurement.speed"), "m/s", "rad/s"),
     (

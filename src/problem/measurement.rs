@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, InputError};
 pub use crate::problem::spec::Delimiter;
-use crate::problem::spec::{read_capped, MeasurementSpec};
+use crate::problem::spec::{read_capped, DriveRole, MeasurementSpec};
 
 /// The largest measurement file read (a bound on memory for a wrong path).
 pub const MAX_MEASUREMENT_FILE: u64 = 256 << 20;
@@ -73,8 +73,42 @@ pub struct TimeRecord {
     /// True when only `position` is given: the record then starts with the spring
     /// relaxed and the drive starting at t = 0, so model and record share their time.
     pub relaxed_start: bool,
+    /// The measured drive that moves the model, when the record gives one as an input
+    /// (`drive_velocity`, or `drive_position` with `drive = "input"`); it is then not
+    /// among `signals`.
+    pub drive: Option<MeasuredDrive>,
     /// How its cells were separated.
     pub delimiter: Delimiter,
+}
+
+/// What a record's measured drive input gives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DriveInput {
+    /// Its velocity `ẏ` (m/s), `measurement.drive_velocity`.
+    Velocity,
+    /// Its position `y` (m), `measurement.drive_position` with `drive = "input"`.
+    Position,
+}
+
+impl DriveInput {
+    /// Its key in `[measurement]`.
+    pub fn key(self) -> &'static str {
+        match self {
+            DriveInput::Velocity => "drive_velocity",
+            DriveInput::Position => "drive_position",
+        }
+    }
+}
+
+/// A record's measured drive, an input of the model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeasuredDrive {
+    /// Velocity or position.
+    pub kind: DriveInput,
+    /// Its column's name in the file.
+    pub column: String,
+    /// One value per sample.
+    pub values: Vec<f64>,
 }
 
 /// A measured friction curve: the steady friction force at constant velocities.
@@ -115,7 +149,7 @@ pub enum Measurement {
     Summary(CycleSummary),
 }
 
-const RECORD_COLUMNS: [&str; 4] = ["time", "position", "spring_force", "drive_position"];
+const RECORD_COLUMNS: [&str; 5] = ["time", "position", "spring_force", "drive_position", "drive_velocity"];
 const CURVE_COLUMNS: [&str; 3] = ["velocity", "friction_force", "breakaway_force"];
 const SUMMARY_KEYS: [&str; 3] = ["period", "sticking_time", "peak_velocity"];
 
@@ -126,6 +160,7 @@ impl MeasurementSpec {
             "position" => self.position.as_deref(),
             "spring_force" => self.spring_force.as_deref(),
             "drive_position" => self.drive_position.as_deref(),
+            "drive_velocity" => self.drive_velocity.as_deref(),
             "velocity" => self.velocity.as_deref(),
             "friction_force" => self.friction_force.as_deref(),
             "breakaway_force" => self.breakaway_force.as_deref(),
@@ -152,6 +187,9 @@ impl Measurement {
     /// Read the measurement `spec` describes; a file is found relative to `base` (the
     /// problem file's folder).
     pub fn read(spec: &MeasurementSpec, base: &Path) -> Result<Measurement, Error> {
+        if spec.drive.is_some() && (spec.file.is_none() || spec.time.is_none()) {
+            return Err(misplaced("drive", "a measured drive is an input of a time record (with `time`)").into());
+        }
         let Some(file) = &spec.file else {
             if spec.delimiter.is_some() {
                 return Err(misplaced("delimiter", "a summary of the cycle has no file").into());
@@ -233,13 +271,23 @@ impl Measurement {
     }
 
     fn record(spec: &MeasurementSpec, path: PathBuf) -> Result<TimeRecord, Error> {
+        let input = Self::drive_input(spec)?;
         let kinds = [SignalKind::SpringForce, SignalKind::Position, SignalKind::DrivePosition];
-        let given: Vec<SignalKind> = kinds.into_iter().filter(|k| spec.column(k.key()).is_some()).collect();
+        let given: Vec<SignalKind> = kinds
+            .into_iter()
+            .filter(|k| spec.column(k.key()).is_some())
+            .filter(|k| !(input == Some(DriveInput::Position) && *k == SignalKind::DrivePosition))
+            .collect();
         if given.is_empty() {
             return Err(InputError::new(
                 "measurement.spring_force",
                 "missing",
-                "a column name: a record needs spring_force, or position (with or without drive_position)",
+                if input.is_some() {
+                    "a column name: the measured drive moves the model, and spring_force or position shows how the \
+                     block follows"
+                } else {
+                    "a column name: a record needs spring_force, or position (with or without drive_position)"
+                },
             )
             .into());
         }
@@ -251,12 +299,25 @@ impl Measurement {
             )
             .into());
         }
+        if input == Some(DriveInput::Velocity) && given == [SignalKind::Position] {
+            return Err(InputError::new(
+                "measurement.spring_force",
+                "missing",
+                "a column name: a drive measured by its velocity has no zero shared with the block's position, so \
+                 position alone leaves the friction level unknown (give spring_force, or the drive's position with \
+                 measurement.drive = \"input\")",
+            )
+            .into());
+        }
         let mut wanted = vec![("time", spec.time.as_deref().unwrap_or_default())];
         wanted.extend(
             given
                 .iter()
                 .map(|k| (k.key(), spec.column(k.key()).unwrap_or_default())),
         );
+        if let Some(kind) = input {
+            wanted.push((kind.key(), spec.column(kind.key()).unwrap_or_default()));
+        }
         let table = Table::read(&path, spec.delimiter)?;
         let mut columns = table.columns(&wanted)?;
         let time = columns.remove(0);
@@ -271,6 +332,12 @@ impl Measurement {
                 ));
             }
         }
+        // A drive at constant speed is a drive all the same: only the fitted signals must vary.
+        let drive = input.map(|kind| MeasuredDrive {
+            kind,
+            column: spec.column(kind.key()).unwrap_or_default().to_string(),
+            values: columns.pop().unwrap_or_default(),
+        });
         for (&(_, column), values) in wanted[1..].iter().zip(&columns) {
             table.refuse_uninformative(column, values)?;
         }
@@ -287,9 +354,36 @@ impl Measurement {
             file: path,
             time,
             signals,
-            relaxed_start: given == [SignalKind::Position],
+            relaxed_start: drive.is_none() && given == [SignalKind::Position],
+            drive,
             delimiter: table.delimiter,
         })
+    }
+
+    /// The record's measured drive input, if it names one: `drive_velocity`, or
+    /// `drive_position` with `drive = "input"` (not both).
+    fn drive_input(spec: &MeasurementSpec) -> Result<Option<DriveInput>, InputError> {
+        if let Some(role) = spec.drive {
+            if spec.drive_position.is_none() {
+                return Err(InputError::new(
+                    "measurement.drive",
+                    format!("\"{}\"", if role == DriveRole::Input { "input" } else { "signal" }),
+                    "absent without measurement.drive_position: it says what the drive's position column is (a \
+                     drive measured by its velocity, measurement.drive_velocity, is always the input)",
+                ));
+            }
+        }
+        match (spec.drive_velocity.is_some(), spec.drive.unwrap_or_default()) {
+            (true, _) if spec.drive_position.is_some() => Err(InputError::new(
+                "measurement.drive_position",
+                "given",
+                "absent with measurement.drive_velocity: one measured drive moves the model (its velocity, or its \
+                 position with measurement.drive = \"input\")",
+            )),
+            (true, _) => Ok(Some(DriveInput::Velocity)),
+            (false, DriveRole::Input) => Ok(Some(DriveInput::Position)),
+            (false, DriveRole::Signal) => Ok(None),
+        }
     }
 
     fn curve(spec: &MeasurementSpec, path: PathBuf) -> Result<FrictionCurve, Error> {

@@ -105,6 +105,8 @@ fn is_default<T: Default + PartialEq>(value: &T) -> bool {
 /// - A **time record**: `file` with a `time` column and at least one of
 ///   `spring_force`, `position` with `drive_position`, or `position` alone (then
 ///   the record starts with the spring relaxed and the drive starting at t = 0).
+///   Its drive may be a measured input: `drive_velocity`, or `drive_position`
+///   with `drive = "input"`.
 /// - A **friction curve**: `file` with `velocity` and `friction_force` columns
 ///   (no `time`): the steady friction force at constant velocities.
 /// - A **summary** of the cycle: `period` and `sticking_time` (and optionally
@@ -123,6 +125,14 @@ pub struct MeasurementSpec {
     pub spring_force: Option<String>,
     /// Column of the driver's position `y` (m).
     pub drive_position: Option<String>,
+    /// Column of the driver's velocity `ẏ` (m/s): the measured drive, which then
+    /// drives the model instead of `system.drive_velocity` (interpolated linearly in
+    /// the velocity between samples).
+    pub drive_velocity: Option<String>,
+    /// What `drive_position` is: `"signal"` (default), fitted as `c + u t` like the
+    /// other signals, or `"input"`, the measured drive that moves the model
+    /// (interpolated linearly in the position between samples).
+    pub drive: Option<DriveRole>,
     /// Column of the sliding velocity (m/s), for a friction curve.
     pub velocity: Option<String>,
     /// Column of the steady friction force (N) at that velocity, for a friction curve.
@@ -141,6 +151,17 @@ pub struct MeasurementSpec {
     /// How the file separates its cells; detected from its header line when
     /// absent ([`Delimiter::detect`]).
     pub delimiter: Option<Delimiter>,
+}
+
+/// What a record's measured drive position is to the fit (`measurement.drive`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum DriveRole {
+    /// A fitted signal, `c + u t` (with a motor, `c + u t` plus its lead).
+    #[default]
+    Signal,
+    /// The input that drives the model, in place of `u t`.
+    Input,
 }
 
 /// How a measurement file separates its cells.

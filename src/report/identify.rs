@@ -68,6 +68,9 @@ pub fn identification_json_value(answer: &Identification) -> Value {
         .collect();
     out.insert("rms_residual_units".into(), Value::Object(signal_units));
     out.insert("time_offset".into(), json!(answer.time_offset));
+    if let Some(force) = answer.initial_spring_force {
+        out.insert("initial_spring_force".into(), json!(force));
+    }
     out.insert("cycles_used".into(), json!(answer.cycles_used));
     out.insert("iterations".into(), json!(answer.iterations));
     if let Some(m) = answer.sliding_stability_margin {
@@ -147,6 +150,12 @@ fn identification_table_linear(answer: &Identification, units: Units) -> String 
         facts.push(format!(
             "a break-away of the fitted cycle at record time {} s",
             format_significant(t, 7)
+        ));
+    }
+    if let Some(f) = answer.initial_spring_force {
+        facts.push(format!(
+            "the block at rest at the record's start with a spring force of {} N",
+            format_significant(f, 7)
         ));
     }
     if let Some(c) = answer.cycles_used {
