@@ -19,6 +19,7 @@ mod figures;
 mod friction_record;
 mod identify;
 mod identify_drive;
+mod identify_driven;
 mod identify_models;
 mod layering;
 mod library_api;

@@ -601,6 +601,7 @@ fn fit_lugre(spec: &ProblemSpec, data: &Prepared) -> Result<Identification, Erro
         correlation: fit.correlation,
         rms_residual: Vec::new(),
         time_offset: None,
+        initial_spring_force: None,
         cycles_used: None,
         iterations: fit.iterations,
         sliding_stability_margin: None,

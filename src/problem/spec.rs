@@ -105,6 +105,8 @@ fn is_default<T: Default + PartialEq>(value: &T) -> bool {
 /// - A **time record**: `file` with a `time` column and at least one of
 ///   `spring_force`, `position` with `drive_position`, or `position` alone (then
 ///   the record starts with the spring relaxed and the drive starting at t = 0).
+///   Its drive may be a measured input: `drive_velocity`, or `drive_position`
+///   with `drive = "input"`.
 /// - A **friction curve**: `file` with `velocity` and `friction_force` columns
 ///   (no `time`): the steady friction force at constant velocities.
 /// - A **friction record**: `file` with `time`, `friction_force` and the sliding
@@ -126,6 +128,14 @@ pub struct MeasurementSpec {
     pub spring_force: Option<String>,
     /// Column of the driver's position `y` (m).
     pub drive_position: Option<String>,
+    /// Column of the driver's velocity `ẏ` (m/s): the measured drive, which then
+    /// drives the model instead of `system.drive_velocity` (interpolated linearly in
+    /// the velocity between samples).
+    pub drive_velocity: Option<String>,
+    /// What `drive_position` is: `"signal"` (default), fitted as `c + u t` like the
+    /// other signals, or `"input"`, the measured drive that moves the model
+    /// (interpolated linearly in the position between samples).
+    pub drive: Option<DriveRole>,
     /// Column of the sliding velocity (m/s), for a friction curve or record.
     pub velocity: Option<String>,
     /// Column of the friction force (N), with the velocity's sign: a friction
@@ -170,6 +180,17 @@ fn scale_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
                         for µN), each finite and ≠ 0.",
         "additionalProperties": { "type": "number" }
     })
+}
+
+/// What a record's measured drive position is to the fit (`measurement.drive`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum DriveRole {
+    /// A fitted signal, `c + u t` (with a motor, `c + u t` plus its lead).
+    #[default]
+    Signal,
+    /// The input that drives the model, in place of `u t`.
+    Input,
 }
 
 /// How a measurement file separates its cells.
