@@ -109,6 +109,10 @@ pub struct Identification {
     pub quality: Option<FitQuality>,
 }
 
+/// The lag-1 autocorrelation of a residual above which it has structure a model
+/// leaves (a white residual's is within a few `1/√n` of 0).
+pub const STRUCTURE_LIMIT: f64 = 0.5;
+
 /// How well a fitted model explains a record, on the samples every friction
 /// model predicts one force for.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

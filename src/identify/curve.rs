@@ -410,6 +410,7 @@ pub(crate) fn identify_curve(spec: &ProblemSpec, curve: &FrictionCurve) -> Resul
     let sides = differing_sides(curve, &law, &whole, &setup, &curve_paths)?;
 
     // The fitted values, with F_s of a stiction curve from the break-away forces.
+    let mut bound_notes = Vec::new();
     let mut values = FittedValues {
         parameters: curve_paths.iter().cloned().zip(whole.params.iter().copied()).collect(),
         standard_errors: whole.standard_errors.clone(),
@@ -418,8 +419,32 @@ pub(crate) fn identify_curve(spec: &ProblemSpec, curve: &FrictionCurve) -> Resul
     let fitted_fc = values.of("friction.kinetic_force").unwrap_or(file_fc);
     if model == FrictionModel::Stiction && paths.iter().any(|p| p == "friction.static_force") {
         values.push_static_force(breakaway.unwrap_or_default(), fitted_fc)?;
+        // `identify.bounds` hold for the break-aways' mean too: outside them it is
+        // held at the bound, without a standard error.
+        if let Some(j) = parameters.index("friction.static_force") {
+            let (lo, hi) = (parameters.lower()[j], parameters.upper()[j]);
+            if let Some(k) = values.parameters.iter().position(|(p, _)| p == "friction.static_force") {
+                let mean = values.parameters[k].1;
+                if mean < lo || mean > hi {
+                    values.parameters[k].1 = mean.clamp(lo, hi);
+                    values.standard_errors.retain(|(p, _)| p != "friction.static_force");
+                    if values.correlation.len() > values.standard_errors.len() {
+                        values.correlation.pop();
+                        values.correlation.iter_mut().for_each(|row| {
+                            row.pop();
+                        });
+                    }
+                    bound_notes.push(format!(
+                        "friction.static_force held at its bound {} (the break-aways' mean is {})",
+                        format_significant(mean.clamp(lo, hi), 6),
+                        format_significant(mean, 6)
+                    ));
+                }
+            }
+        }
     }
     let mut notes = friction_notes(spec, model, breakaway, &values);
+    notes.append(&mut bound_notes);
     let viscous = values.of("friction.viscous");
     let design_values: Vec<f64> = if !design_paths.is_empty() {
         design_paths.iter().map(|p| values.of(p).unwrap_or(f64::NAN)).collect()
@@ -508,7 +533,17 @@ fn law_and_setup<'a>(
             kinetic: index("friction.kinetic_force").ok_or(file_fc),
             viscous: index("friction.viscous").ok_or(0.0),
         };
-        return (law, coulomb_setup(curve_paths, file_fc, max_speed, max_iterations));
+        let mut setup = coulomb_setup(curve_paths, file_fc, max_speed, max_iterations);
+        // `identify.bounds` of the kinetic force hold for the Coulomb law too.
+        if let (Some(i), Some(j)) = (
+            index("friction.kinetic_force"),
+            parameters.index("friction.kinetic_force"),
+        ) {
+            setup.lower[i] = setup.lower[i].max(parameters.lower()[j]);
+            setup.upper[i] = setup.upper[i].min(parameters.upper()[j]);
+            setup.start[i] = setup.start[i].clamp(setup.lower[i], setup.upper[i]);
+        }
+        return (law, setup);
     }
     let setup = Setup {
         start: parameters.start().to_vec(),

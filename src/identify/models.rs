@@ -19,15 +19,13 @@ use crate::identify::answer::{FitStatus, Identification};
 use crate::identify::motion::{fit_model, model_parameters, prepare};
 use crate::model::friction::FrictionModel;
 use crate::problem::measurement::FrictionRecord;
+use crate::problem::other_model::as_model;
 use crate::problem::spec::ProblemSpec;
-use crate::query::compare::as_model;
 
 /// BIC units within which a simpler model is as well supported as the best.
 pub const BIC_MARGIN: f64 = 2.0;
 
-/// The lag-1 autocorrelation of a residual above which it has structure a model
-/// leaves (a white residual's is within a few `1/√n` of 0).
-pub const STRUCTURE_LIMIT: f64 = 0.5;
+pub use crate::identify::answer::STRUCTURE_LIMIT;
 
 /// One model's fit in a comparison.
 #[derive(Debug, Clone, PartialEq)]
@@ -87,7 +85,13 @@ pub fn compare_models(
     }
     let listed = spec.identify.as_ref().and_then(|i| i.fit.clone());
     if let Some(listed) = &listed {
-        let all: Vec<&str> = models.iter().flat_map(|m| model_parameters(*m)).collect();
+        let mut all: Vec<&str> = FrictionModel::ALL.iter().flat_map(|m| model_parameters(*m)).collect();
+        let mut seen = Vec::new();
+        all.retain(|p| {
+            let new = !seen.contains(p);
+            seen.push(*p);
+            new
+        });
         if let Some((i, path)) = listed.iter().enumerate().find(|(_, p)| !all.contains(&p.as_str())) {
             return Err(InputError::new(
                 format!("identify.fit[{i}]"),
@@ -97,10 +101,47 @@ pub fn compare_models(
             .into());
         }
     }
+    // Each model's fitted parameters, and a bound no model's fit has refused by name
+    // (the bounds of the models not compared in this run are left standing).
+    let fitted_by = |model: FrictionModel| -> Vec<&'static str> {
+        let own = model_parameters(model);
+        match &listed {
+            Some(listed) => own.into_iter().filter(|p| listed.iter().any(|q| q == p)).collect(),
+            None => own,
+        }
+    };
+    if let Some(bounds) = spec.identify.as_ref().and_then(|i| i.bounds.as_ref()) {
+        for (section, keys) in bounds {
+            let keys: Vec<String> = match keys {
+                toml::Value::Table(t) => t.keys().map(|k| format!("{section}.{k}")).collect(),
+                _ => vec![section.clone()],
+            };
+            for path in keys {
+                if !FrictionModel::ALL
+                    .iter()
+                    .any(|m| fitted_by(*m).contains(&path.as_str()))
+                {
+                    return Err(InputError::new(
+                        format!("identify.bounds.{path}"),
+                        "given",
+                        "a bound of a parameter a friction model fits",
+                    )
+                    .into());
+                }
+            }
+        }
+    }
     let data = prepare(spec, record)?;
+    let file_model = spec.friction.model.unwrap_or_default();
     let mut fits = Vec::new();
     for &model in models {
-        let mut model_spec = as_model(spec, model)?;
+        // Another law's fit starts from its own keys: the file's viscous term, a
+        // starting value, is not carried into the system as damping.
+        let mut source = spec.clone();
+        if model != file_model {
+            (source.friction.sigma2, source.friction.viscous) = (None, None);
+        }
+        let mut model_spec = as_model(&source, model)?;
         let mut identify = spec.identify.clone().unwrap_or_default();
         identify.models = None;
         // `identify.bounds` holds for the models that fit each parameter.

@@ -150,7 +150,25 @@ pub(crate) fn prepare(spec: &ProblemSpec, record: &FrictionRecord) -> Result<Pre
             Some(normal[first..last].iter().map(|x| x / mg).collect())
         }
     };
+    if let MeasuredMotion::Position(_) = record.motion {
+        if record.velocity_window > record.time.len() {
+            return Err(InputError::new(
+                "measurement.velocity_window",
+                record.velocity_window,
+                format!("at most the record's {} samples", record.time.len()),
+            )
+            .into());
+        }
+    }
     let fastest = percentile_of_speed(&velocity, 0.99);
+    if fastest == 0.0 {
+        return Err(Error::Measurement {
+            origin: record.file.display().to_string(),
+            message: "the body does not move in the record (its velocity is 0 at nearly every sample): there is no \
+                      sliding friction to fit"
+                .into(),
+        });
+    }
     let stuck_velocity = match record.stuck_velocity {
         Some(v) => v,
         None => STUCK_FRACTION * fastest,
@@ -233,6 +251,8 @@ pub(crate) fn fit_model(spec: &ProblemSpec, record: &FrictionRecord, data: &Prep
     answer.kind = "friction_record";
     let mut notes = data.notes.clone();
     if answer.status == FitStatus::NotIdentifiable {
+        // Errors and correlations of parameters the record does not determine mean nothing.
+        (answer.standard_errors, answer.correlation) = (Vec::new(), Vec::new());
         notes.insert(0, answer.reason.take().unwrap_or_default());
         answer.reason = Some(notes.join("; "));
         return Ok(answer);
@@ -281,13 +301,13 @@ pub(crate) fn fit_model(spec: &ProblemSpec, record: &FrictionRecord, data: &Prep
             ),
         );
     }
-    if quality.lag1_autocorrelation > crate::identify::models::STRUCTURE_LIMIT {
+    if quality.lag1_autocorrelation > crate::identify::answer::STRUCTURE_LIMIT {
         let rho = quality.lag1_autocorrelation;
         notes.push(format!(
             "the residual's lag-1 autocorrelation is {} (above {}: structure the model leaves); the standard errors \
              assume independent residuals and are too small by about √((1+ρ)/(1−ρ)) = {}",
             format_significant(rho, 3),
-            crate::identify::models::STRUCTURE_LIMIT,
+            crate::identify::answer::STRUCTURE_LIMIT,
             n(((1.0 + rho) / (1.0 - rho).max(1e-12)).sqrt()),
         ));
     }

@@ -38,7 +38,7 @@ pub type Quantity = (&'static str, Option<&'static str>, &'static str, &'static 
 /// Every numeric key of `[system]`, `[friction]` and `[drive]`, and every
 /// column of `[measurement]` that holds a quantity ([`Quantity`]). A key whose
 /// two paths are equal takes the same name in both units.
-pub const QUANTITIES: [Quantity; 29] = [
+pub const QUANTITIES: [Quantity; 31] = [
     ("system.mass", Some("system.inertia"), "kg", "kg·m²"),
     ("system.stiffness", Some("system.stiffness"), "N/m", "N·m/rad"),
     ("system.damping_ratio", Some("system.damping_ratio"), "–", "–"),
@@ -102,6 +102,13 @@ pub const QUANTITIES: [Quantity; 29] = [
         "N",
         "N·m",
     ),
+    ("measurement.normal_force", None, "N", ""),
+    (
+        "measurement.stuck_velocity",
+        Some("measurement.stuck_speed"),
+        "m/s",
+        "rad/s",
+    ),
     (
         "measurement.peak_velocity",
         Some("measurement.peak_speed"),
@@ -133,7 +140,7 @@ const UNIT_NAMES: [(&str, &str); 6] = [
 ];
 
 /// Phrases of messages that name a linear quantity, and their rotary names.
-const PHRASES: [(&str, &str); 7] = [
+const PHRASES: [(&str, &str); 8] = [
     ("friction force", "friction torque"),
     ("spring force", "spring torque"),
     ("driver velocity", "drive speed"),
@@ -141,6 +148,7 @@ const PHRASES: [(&str, &str); 7] = [
     ("block position and velocity", "load angle and speed"),
     ("block velocity", "load speed"),
     ("the block", "the load"),
+    ("break-away forces", "break-away torques"),
 ];
 
 /// Which way [`Units::rename_table`] renames: from a file's names to the

@@ -234,6 +234,7 @@ impl MeasurementSpec {
         for ((key, _), values) in wanted.iter().zip(&mut columns) {
             if let Some((_, factor)) = scale.iter().find(|(k, _)| k == key) {
                 values.iter_mut().for_each(|v| *v *= factor);
+                refuse_unphysical(key, *factor, values)?;
             }
         }
         Ok((columns, scale))
@@ -253,7 +254,7 @@ impl MeasurementSpec {
                 .unwrap_or(key)
                 .to_string()
         };
-        let mut out = Vec::new();
+        let mut out: Vec<(String, f64)> = Vec::new();
         for (written, &factor) in scale {
             let field = format!("measurement.scale.{written}");
             let Some(key) = read.clone().find(|k| k == written || rotary(k) == *written) else {
@@ -274,6 +275,13 @@ impl MeasurementSpec {
                     "a finite number ≠ 0 (the column's values are multiplied by it)",
                 ));
             }
+            if out.iter().any(|(k, _)| k == key) {
+                return Err(InputError::new(
+                    field,
+                    factor,
+                    format!("absent: the column {key} has a factor already (under its other name)"),
+                ));
+            }
             out.push((key.to_string(), factor));
         }
         Ok(out)
@@ -287,6 +295,28 @@ impl MeasurementSpec {
             _ => None,
         }
     }
+}
+
+/// Largest magnitude a scaled column may reach, and smallest non-zero one: beyond,
+/// it is no quantity in SI units (and its squares overflow or vanish).
+const SCALED_RANGE: (f64, f64) = (1e-100, 1e100);
+
+/// A column scaled out of [`SCALED_RANGE`] is refused by its factor.
+fn refuse_unphysical(key: &str, factor: f64, values: &[f64]) -> Result<(), InputError> {
+    let largest = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if largest.is_finite() && (largest == 0.0 || (SCALED_RANGE.0..=SCALED_RANGE.1).contains(&largest)) {
+        return Ok(());
+    }
+    Err(InputError::new(
+        format!("measurement.scale.{key}"),
+        factor,
+        format!(
+            "a factor that leaves the column within {:e} to {:e} in size (in SI units); it makes its largest value {}",
+            SCALED_RANGE.0,
+            SCALED_RANGE.1,
+            crate::numerics::format::format_significant(largest, 3)
+        ),
+    ))
 }
 
 /// `measurement.KEY` is given where it does not belong.

@@ -3,6 +3,7 @@
 
 pub mod fields;
 pub mod measurement;
+pub mod other_model;
 pub mod overrides;
 pub mod scenario;
 pub mod spec;

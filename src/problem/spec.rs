@@ -161,6 +161,7 @@ pub struct MeasurementSpec {
     /// Factors the columns are multiplied by after reading, by column key
     /// (`scale.friction_force = 1e-6` for µN, `scale.position = 1e-3` for mm, a
     /// negative factor for the opposite sign); each finite and ≠ 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(schema_with = "scale_schema")]
     pub scale: Option<std::collections::BTreeMap<String, f64>>,
     /// Samples of the least-squares line whose slope is a friction record's velocity

@@ -323,11 +323,12 @@ pub fn comparison_table(comparison: &Comparison) -> String {
         ));
     }
     out.push_str(":\n\n");
+    let rms = format!("rms residual {}", units.unit("N"));
     let header = [
         "model",
         "k",
         "status",
-        "rms residual N",
+        rms.as_str(),
         "R²",
         "AIC",
         "BIC",
