@@ -125,11 +125,21 @@ def report(problem: Problem, out: Union[str, PathLike] = "report") -> List[str]:
     """Write the guideline report (report.html, report.md, the figures) into the
     directory ``out``; returns the paths written."""
 
+def risk(problem: Problem) -> Dict[str, Json]:
+    """The probability of stick-slip (or of missing ``design.margin`` or
+    ``design.max_sticking_time``) when parameters follow the file's ``[uncertainty]``
+    distributions, with its 95 % interval, how it was found and the Sobol indices
+    (``risk --format json``)."""
+
+
 def identify(
     problem: Problem,
     then: Optional[Literal["min-damping", "design"]] = None,
     out: Optional[Union[str, PathLike]] = None,
+    models: Optional[List[Literal["stiction", "stribeck", "lugre"]]] = None,
 ) -> Dict[str, Json]:
     """Fit the model to the problem's ``[measurement]`` (``identify --format json``);
     ``then`` runs that query on the identified model too; ``out`` receives
-    identified.toml (and fit.csv, fit.svg for a time record)."""
+    identified.toml (and fit.csv, fit.svg for a time record). ``models`` (or the
+    file's ``identify.models``) fits each friction model to a friction record and
+    compares them (``identify --models``)."""

@@ -30,6 +30,7 @@ mod parquet;
 mod problem_files;
 mod properties;
 mod report;
+mod risk;
 mod safe_region;
 mod schema;
 mod serve;

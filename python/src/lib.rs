@@ -534,6 +534,18 @@ fn design<'py>(py: Python<'py>, problem: &Problem, margin: Option<f64>) -> PyRes
     advise(py, problem, Query::Design, margin)
 }
 
+/// The probability of stick-slip under the problem's `[uncertainty]`, its
+/// interval and sensitivity: `risk --format json`.
+#[pyfunction]
+fn risk<'py>(py: Python<'py>, problem: &Problem) -> PyResult<Bound<'py, PyAny>> {
+    guarded(|| {
+        let json = interruptible(py, || {
+            problem.with_spec(|spec| Ok(commands::risk::risk(spec, &problem.overrides)?.json()))
+        })?;
+        from_json(py, &json)
+    })
+}
+
 /// Safe intervals of one parameter (`x`), the boundary over two (`x`, `y`),
 /// or the design on the universal chart (neither): `safe-region --format json`.
 #[pyfunction]
@@ -645,17 +657,31 @@ fn report(py: Python<'_>, problem: &Problem, out: Option<&Bound<'_, PyAny>>) -> 
 /// Fit the model to the problem's `[measurement]`: `identify --format json`.
 /// With `then="min-damping"` or `"design"`, that query on the identified model
 /// too (`{"identify": …, "min_damping": …}`); with `out`, identified.toml and
-/// (for a time record) fit.csv and fit.svg written there.
+/// (for a time record) fit.csv and fit.svg written there. With `models` (or
+/// the file's `identify.models`) each friction model fitted to a friction
+/// record and compared, as `identify --models`.
 #[pyfunction]
-#[pyo3(signature = (problem, then = None, out = None))]
+#[pyo3(signature = (problem, then = None, out = None, models = None))]
 fn identify<'py>(
     py: Python<'py>,
     problem: &Problem,
     then: Option<Bound<'py, PyAny>>,
     out: Option<Bound<'py, PyAny>>,
+    models: Option<Vec<String>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let then = then.map(|t| text_of(&t, "then")).transpose()?;
     let out = out.map(|o| path_of(&o, "out")).transpose()?;
+    let models: Option<Vec<stickslip_core::model::friction::FrictionModel>> = models
+        .map(|names| {
+            names
+                .iter()
+                .map(|n| {
+                    n.parse()
+                        .map_err(|message: String| ProblemError::new_err(format!("models: {message}")))
+                })
+                .collect::<PyResult<_>>()
+        })
+        .transpose()?;
     guarded(|| {
         let query: Option<Query> = then
             .as_deref()
@@ -669,6 +695,28 @@ fn identify<'py>(
         }
         let json = interruptible(py, || {
             problem.with_spec(|spec| {
+                if let Some(models) = stickslip_core::identify::models::asked_models(spec, models.as_deref()) {
+                    let comparison = stickslip_core::identify::identify_models(spec, &problem.base, &models)?;
+                    let follow_up = match query {
+                        Some(q) => Some((
+                            q,
+                            commands::identify::then_recommended(&comparison, q)
+                                .map_err(|e| Error::NoAnswer(format!("then={:?}: {e}", q.name())))?,
+                        )),
+                        None => None,
+                    };
+                    if let Some(dir) = &out {
+                        let written =
+                            commands::identify::comparison_files(spec, &problem.base, &comparison, &problem.origin)?;
+                        if !written.is_empty() {
+                            files::write_into(dir, written)?;
+                        }
+                    }
+                    return Ok(commands::identify::comparison_json(
+                        &comparison,
+                        follow_up.as_ref().map(|(q, a)| (*q, a)),
+                    ));
+                }
                 let answer = stickslip_core::identify::identify(spec, &problem.base)?;
                 let follow_up = match query {
                     Some(q) => Some((
@@ -762,6 +810,7 @@ fn stickslip(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(margin, m)?)?;
     m.add_function(wrap_pyfunction!(min_damping, m)?)?;
     m.add_function(wrap_pyfunction!(design, m)?)?;
+    m.add_function(wrap_pyfunction!(risk, m)?)?;
     m.add_function(wrap_pyfunction!(safe_region, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
     m.add_function(wrap_pyfunction!(report, m)?)?;

@@ -17,6 +17,7 @@ QUERIES = [
     ("safe-region", [], lambda p: ss.safe_region(p), None),
     ("compare", [], lambda p: ss.compare(p), None),
     ("identify", [], lambda p: ss.identify(p), "[measurement]"),
+    ("risk", [], lambda p: ss.risk(p), "[uncertainty]"),
 ]
 
 

@@ -10,6 +10,7 @@ mod compare;
 mod identify;
 mod merge;
 mod report;
+mod risk;
 mod safe_region;
 #[cfg(feature = "serve")]
 mod serve;
@@ -72,6 +73,9 @@ pub enum Command {
         after_help = "Examples:\n  stickslip safe-region problems/safe-region.toml --x system.drive_velocity\n  stickslip safe-region problems/safe-region.toml --x friction.static_ratio --y system.damping_ratio --out maps\n  stickslip safe-region problems/safe-region.toml --out maps"
     )]
     SafeRegion(safe_region::SafeRegionArgs),
+    /// The probability of stick-slip when parameters follow the [uncertainty] distributions, and which spread matters.
+    #[command(after_help = "Example:\n  stickslip risk problems/risk-slideway.toml --format json")]
+    Risk(risk::RiskArgs),
     /// A guideline report (self-contained HTML and Markdown with SVG figures) that checks the paper's conclusions.
     #[command(after_help = "Example:\n  stickslip report problems/guideline-report.toml --out report")]
     Report(report::ReportArgs),
@@ -163,6 +167,10 @@ fn run_command(cli: &Cli, verbosity: Verbosity, stdout: &mut dyn Write) -> anyho
                 advise::refuse_unverified(status)?;
             }
         }
+        Command::Risk(args) => {
+            let text = risk::risk(args)?;
+            stdout.write_all(text.as_bytes()).map_err(stdout_error)?;
+        }
         Command::SafeRegion(args) => {
             let text = safe_region::safe_region(args, verbosity)?;
             stdout.write_all(text.as_bytes()).map_err(stdout_error)?;
@@ -193,6 +201,7 @@ impl Command {
             Command::MinDamping(a) => (&a.problem.file, &a.problem.overrides),
             Command::Design(a) => (&a.problem.file, &a.problem.overrides),
             Command::SafeRegion(a) => (&a.problem.file, &a.problem.overrides),
+            Command::Risk(a) => (&a.problem.file, &a.problem.overrides),
             Command::Identify(a) => (&a.problem.file, &a.problem.overrides),
             Command::Report(a) => (&a.file, &a.overrides),
             Command::Check(a) => (&a.file, &a.overrides),

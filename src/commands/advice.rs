@@ -8,7 +8,9 @@ use crate::problem::spec::ProblemSpec;
 use crate::query::advisor::design::DesignAnswer;
 use crate::query::advisor::min_damping::MinDamping;
 use crate::query::advisor::{AdviceStatus, Advisor};
-use crate::report::advice;
+use crate::query::risk::target::{max_probability, TargetAnswer};
+use crate::query::risk::Risk;
+use crate::report::{advice, risk};
 
 /// An advisor query.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -58,6 +60,8 @@ pub enum Advice {
     MinDamping(Box<MinDamping>, f64, Units),
     /// The answer of `design`.
     Design(Box<DesignAnswer>, f64, Units),
+    /// The answer of either for a target probability (`design.max_probability`).
+    Probability(Box<TargetAnswer>, Units),
 }
 
 impl Advice {
@@ -66,13 +70,14 @@ impl Advice {
         match self {
             Advice::MinDamping(a, ..) => a.status,
             Advice::Design(a, ..) => a.status,
+            Advice::Probability(a, ..) => a.status,
         }
     }
 
     /// The units the answer names its parameters in.
     pub fn units(&self) -> Units {
         match self {
-            Advice::MinDamping(.., units) | Advice::Design(.., units) => *units,
+            Advice::MinDamping(.., units) | Advice::Design(.., units) | Advice::Probability(.., units) => *units,
         }
     }
 
@@ -82,6 +87,7 @@ impl Advice {
         units.speak_text(&match self {
             Advice::MinDamping(a, ..) => advice::min_damping_json(a, units),
             Advice::Design(a, ..) => advice::design_json(a, units),
+            Advice::Probability(a, _) => risk::target_json(a),
         })
     }
 
@@ -90,6 +96,7 @@ impl Advice {
         self.units().speak_text(&match self {
             Advice::MinDamping(a, target, _) => advice::min_damping_table(a, *target),
             Advice::Design(a, target, _) => advice::design_table(a, *target),
+            Advice::Probability(a, _) => risk::target_table(a),
         })
     }
 
@@ -98,6 +105,7 @@ impl Advice {
         self.units().speak_text(&match self {
             Advice::MinDamping(a, ..) => advice::min_damping_csv(a),
             Advice::Design(a, ..) => advice::design_csv(a),
+            Advice::Probability(a, _) => risk::target_csv(a),
         })
     }
 }
@@ -109,8 +117,22 @@ pub fn advisor(spec: &ProblemSpec, margin: Option<f64>, margin_name: &str) -> Re
 }
 
 /// The answer of `query` for `spec` ([`advisor`] with its margin).
+///
+/// With `design.max_probability` the answer is the design for that
+/// probability over `[uncertainty]` ([`crate::query::risk::target`]).
 pub fn advise(spec: &ProblemSpec, query: Query, margin: Option<f64>, margin_name: &str) -> Result<Advice, Error> {
-    answer(&advisor(spec, margin, margin_name)?, query)
+    let advisor = advisor(spec, margin, margin_name)?;
+    if spec.design.as_ref().is_some_and(|d| d.max_probability.is_some()) {
+        let units = advisor.base().design.system.units.unwrap_or_default();
+        let target = max_probability(spec)?;
+        let risk = Risk::of(spec, advisor)?;
+        let answer = match query {
+            Query::MinDamping => risk.min_damping_for(target)?,
+            Query::Design => risk.design_for(target)?,
+        };
+        return Ok(Advice::Probability(Box::new(answer), units));
+    }
+    answer(&advisor, query)
 }
 
 /// The answer of `query` from a built advisor.

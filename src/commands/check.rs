@@ -6,7 +6,7 @@
 //! [`InputError`](crate::error::InputError): `Design::validate_all` for `[system]` and `[friction]`,
 //! [`Sweep::from_spec`], [`validate_figures`] (and [`Figure::field_errors`]
 //! without a sweep), [`Advisor::from_spec`] for `[envelope]` and `[design]`,
-//! `identify::Parameters::of`, [`ReportPlan::resolve`] (and
+//! `identify::Parameters::of`, `risk::Risk::from_spec`, [`ReportPlan::resolve`] (and
 //! [`ReportPlan::section_errors`] without a design), and
 //! [`safe_region::axis_range`] with [`safe_region::distinct_axes`]. `check` is
 //! the loop over them, `SECTIONS` in the order of the summary.
@@ -97,7 +97,7 @@ impl Verdict {
 type Resolver = fn(&ProblemSpec, Option<&Design>, &mut Verdict);
 
 /// The sections after the design, in the order of the summary.
-const SECTIONS: [Resolver; 6] = [compare, sweep, advisor, identify, report, safe_region];
+const SECTIONS: [Resolver; 7] = [compare, sweep, advisor, risk, identify, report, safe_region];
 
 /// A summary of a valid problem, or every problem found.
 pub fn check(spec: &ProblemSpec) -> Result<String, Vec<Error>> {
@@ -206,6 +206,21 @@ fn advisor(spec: &ProblemSpec, design: Option<&Design>, verdict: &mut Verdict) {
                 verdict.says(count(a.vary.len(), "design variable", "design variables"));
             }
         }
+        Err(e) => verdict.refuses(e),
+    }
+}
+
+/// `[uncertainty]` and `[risk]`, with a valid design and a valid `[envelope]`/`[design]`
+/// (whose errors the advisor's resolver has named).
+fn risk(spec: &ProblemSpec, design: Option<&Design>, verdict: &mut Verdict) {
+    if !(spec.uncertainty.is_some() || spec.risk.is_some()) || design.is_none() || Advisor::from_spec(spec).is_err() {
+        return;
+    }
+    match crate::query::risk::Risk::from_spec(spec) {
+        Ok(r) => verdict.says(format!(
+            "{} with a distribution",
+            count(r.uncertainty().parameters.len(), "parameter", "parameters")
+        )),
         Err(e) => verdict.refuses(e),
     }
 }

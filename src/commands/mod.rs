@@ -12,12 +12,14 @@
 //! - [`safe_region`]: safe intervals of one parameter, the boundary over two, or the universal chart.
 //! - [`guideline`]: the guideline report as HTML and Markdown with its figures.
 //! - [`identify`]: a query run on the identified model, the combined JSON, the fit's files.
+//! - [`risk`]: the probability of stick-slip under uncertain parameters.
 //! - [`origin`]: where a bad value came from, the prefix of every error message.
 
 pub mod advice;
 pub mod check;
 pub mod guideline;
 pub mod identify;
+pub mod risk;
 pub mod safe_region;
 
 use crate::error::{Error, Place};

@@ -7,5 +7,6 @@ pub mod differentiate;
 pub mod format;
 pub mod least_squares;
 pub mod minimum;
+pub mod probability;
 pub mod roots;
 pub mod spacing;

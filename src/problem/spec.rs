@@ -90,6 +90,46 @@ pub struct ProblemSpec {
     pub measurement: Option<MeasurementSpec>,
     /// `[identify]`: what `stickslip identify` fits, within which bounds and window.
     pub identify: Option<IdentifySpec>,
+    /// `[uncertainty]`: distributions of parameters; see [`crate::query::risk::uncertainty`].
+    #[schemars(
+        schema_with = "uncertainty_schema",
+        description = "`[uncertainty]`: a probability distribution for design parameters, as dotted keys \
+             (`friction.mu = { normal = { mean = 0.08, sd = 0.01 } }`), read by `stickslip risk`; \
+             `samples` and `seed` choose the draws. A parameter here is neither in `[envelope]` nor given twice \
+             (with its either-or partner); every draw must be a valid design (a rule the schema does not check)."
+    )]
+    pub uncertainty: Option<toml::Table>,
+    /// `[risk]`: how `stickslip risk` estimates the probability.
+    pub risk: Option<RiskSpec>,
+}
+
+/// How `stickslip risk` estimates the probability (`risk.method`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum RiskMethod {
+    /// The boundary where it applies (the stiction model's margin), direct draws elsewhere.
+    Auto,
+    /// The fraction of failing draws.
+    Draws,
+    /// Line sampling over the stick-slip boundary (the stiction model's margin only).
+    Boundary,
+}
+
+/// The `[risk]` section as written.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RiskSpec {
+    /// Largest half-width of the 95 % interval relative to the estimate, in (0, 1], default 0.1.
+    #[schemars(range(max = 1), extend("exclusiveMinimum" = 0))]
+    pub tolerance: Option<f64>,
+    /// Most draws (or boundary lines), ≥ 100; default 10^7 draws or 10^5 lines for the exact engine, 10^4 draws for a simulated design.
+    #[schemars(range(min = 100))]
+    pub max_samples: Option<u64>,
+    /// `"auto"` (default), `"draws"` or `"boundary"`.
+    pub method: Option<RiskMethod>,
+    /// Rows of the Sobol design, ≥ 64; default 2^14 for the exact engine, 256 for a simulated design.
+    #[schemars(range(min = 64))]
+    pub sensitivity_samples: Option<u64>,
 }
 
 /// Whether `value` is its type's default: a section (or list) that reads back
@@ -463,6 +503,11 @@ pub struct AdvisorSpec {
     /// time over the envelope, within the bounds and `budget`; stiction model only).
     #[schemars(extend("enum" = ["cost", "sticking_time"]))]
     pub objective: Option<String>,
+    /// The largest probability of missing the requirement that `min-damping` and `design`
+    /// accept, in (0, 1), over the `[uncertainty]` distributions: the answer's 95 % interval,
+    /// estimated again on independent draws, must lie below it.
+    #[schemars(extend("exclusiveMinimum" = 0, "exclusiveMaximum" = 1))]
+    pub max_probability: Option<f64>,
     /// Largest cost allowed for a change of `design`, ≥ 0; no limit when absent.
     #[schemars(range(min = 0))]
     pub budget: Option<f64>,
@@ -732,7 +777,55 @@ fn dotted_schema(fields: impl Iterator<Item = Field>, range: serde_json::Value) 
     });
     // An empty table at a parameter's path holds no axis: the tool ignores it.
     let empty = serde_json::json!({ "type": "object", "maxProperties": 0 });
-    let leaf = serde_json::json!({ "anyOf": [list, range, empty] });
+    dotted_schema_of(fields, serde_json::json!({ "anyOf": [list, range, empty] }))
+}
+
+/// `[uncertainty]`: each design parameter a distribution, and the draws' `samples` and `seed`.
+fn uncertainty_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    let number = serde_json::json!({ "type": "number" });
+    let positive = serde_json::json!({ "type": "number", "exclusiveMinimum": 0 });
+    let table = |properties: serde_json::Value, required: &[&str]| serde_json::json!({ "type": "object", "properties": properties, "required": required, "additionalProperties": false });
+    let interval = table(serde_json::json!({ "from": number, "to": number }), &["from", "to"]);
+    let lognormal = serde_json::json!({
+        "description": "By `median` (> 0) and `sigma`, the sd of the log, or by the distribution's own `mean` and `sd` (both > 0).",
+        "type": "object",
+        "properties": { "median": positive, "sigma": positive, "mean": positive, "sd": positive },
+        "additionalProperties": false,
+        "oneOf": [{ "required": ["median", "sigma"] }, { "required": ["mean", "sd"] }]
+    });
+    let distribution = serde_json::json!({
+        "description": "Exactly one law, optionally `truncated = { from, to }` (renormalised to the part between).",
+        "type": "object",
+        "properties": {
+            "normal": table(serde_json::json!({ "mean": number, "sd": positive }), &["mean", "sd"]),
+            "lognormal": lognormal,
+            "uniform": interval,
+            "truncated": interval
+        },
+        "additionalProperties": false,
+        "oneOf": [{ "required": ["normal"] }, { "required": ["lognormal"] }, { "required": ["uniform"] }]
+    });
+    let mut schema = dotted_schema_of(
+        FIELDS.iter().map(|f| f.0).filter(|&f| f != Field::Duration),
+        distribution,
+    );
+    schema.insert("minProperties".into(), 1.into());
+    if let Some(serde_json::Value::Object(properties)) = schema.get_mut("properties") {
+        properties.insert(
+            "samples".into(),
+            serde_json::json!({ "description": "Default `halton` (scrambled).", "enum": ["halton", "random"] }),
+        );
+        properties.insert(
+            "seed".into(),
+            serde_json::json!({ "description": "Default 1.", "type": "integer", "minimum": 0 }),
+        );
+    }
+    schema
+}
+
+/// A table of dotted parameter paths (`system.mass`) among `fields`, each of the form `leaf`;
+/// at most one field of each either-or pair.
+fn dotted_schema_of(fields: impl Iterator<Item = Field>, leaf: serde_json::Value) -> schemars::Schema {
     let mut sections = serde_json::Map::new();
     for field in fields {
         let (section, key) = field.path().split_once('.').expect("a parameter path is section.key");
@@ -833,11 +926,23 @@ impl ProblemSpec {
     /// design, such as `simulate`, take such a `--set` as it is.)
     pub fn refuse_overrides_of_axes(&self, overrides: &[Override], sections: &[&str]) -> Result<(), Error> {
         let mut axes = Vec::new();
-        for (section, table) in [("sweep", &self.sweep), ("envelope", &self.envelope)] {
+        for (section, table) in [
+            ("sweep", &self.sweep),
+            ("envelope", &self.envelope),
+            ("uncertainty", &self.uncertainty),
+        ] {
             if let (true, Some(table)) = (sections.contains(&section), table) {
                 let mut leaves = Vec::new();
                 dotted_leaves(table, "", &mut leaves);
                 for (path, _) in leaves {
+                    // A distribution's path is its parameter's and the law's keys (`friction.mu.normal.mean`).
+                    let path = match path.splitn(3, '.').collect::<Vec<_>>()[..] {
+                        [a, b, _] if section == "uncertainty" => format!("{a}.{b}"),
+                        _ => path,
+                    };
+                    if axes.iter().any(|(s, p, _)| *s == section && *p == path) {
+                        continue;
+                    }
                     if let Ok(axis) = Field::from_path(&path, section) {
                         axes.push((section, path, axis));
                     }
@@ -850,7 +955,12 @@ impl ProblemSpec {
             };
             let held = axes.iter().find(|(_, _, axis)| field.same_quantity(*axis));
             if let Some((section, path, axis)) = held {
-                let hint = if *axis == field {
+                let hint = if *section == "uncertainty" {
+                    format!(
+                        "change its distribution instead, e.g. --set uncertainty.{path}.normal.mean={}",
+                        o.value()
+                    )
+                } else if *axis == field {
                     format!(
                         "change the {section} entry instead, e.g. --set {section}.{path}=[{}]",
                         o.value()
@@ -864,7 +974,8 @@ impl ProblemSpec {
                 return Err(Error::Override {
                     assignment: o.shown().to_string(),
                     message: format!(
-                        "[{section}] {path} varies this parameter at every point, so the value would be ignored; {hint}"
+                        "[{section}] {path} {} this parameter at every point, so the value would be ignored; {hint}",
+                        if *section == "uncertainty" { "draws" } else { "varies" }
                     ),
                 });
             }

@@ -491,6 +491,39 @@ impl Objective {
     }
 }
 
+/// Most points [`Envelope::deciding_points`] lists.
+const MAX_DECIDING_POINTS: usize = 4096;
+
+impl Envelope {
+    /// The points among which the stiction model's lowest margin over the
+    /// envelope lies whatever values the parameters outside the envelope take:
+    /// each interval axis at its known worst end (the directions in which β and
+    /// ζ move along an axis do not depend on the other parameters: module docs),
+    /// every combination of the listed values. `None` for any other model, or
+    /// where an interval's worst end is not known or the lists multiply beyond
+    /// 4096 points.
+    pub(crate) fn deciding_points(&self, scenario: &Scenario) -> Result<Option<Vec<Scenario>>, InputError> {
+        if !Objective::Margin.ordering_known(scenario)? || !self.probes.is_empty() {
+            return Ok(None);
+        }
+        let mut base = *scenario;
+        let mut listed = Envelope::default();
+        for axis in &self.axes {
+            match (&axis.extent, known_worst_end(scenario, axis, Objective::Margin)?) {
+                (Extent::Interval(..), Some(end)) => axis.field.set(&mut base, end),
+                (Extent::Interval(lo, hi), None) if lo == hi => axis.field.set(&mut base, *lo),
+                (Extent::Interval(..), None) => return Ok(None),
+                (Extent::Values(_), _) => listed.axes.push(axis.clone()),
+            }
+        }
+        let grid = listed.grid(2);
+        if grid.len() > MAX_DECIDING_POINTS {
+            return Ok(None);
+        }
+        Ok(Some(grid.iter().map(|values| listed.point(&base, values)).collect()))
+    }
+}
+
 /// The end of an interval axis where the margin is lowest, when the model
 /// tells it (β up and ζ not up, or the reverse); `None` when it must be searched.
 /// For the sticking time, only along an axis that leaves ω unchanged.

@@ -1,6 +1,7 @@
 //! The questions asked of designs: margins, envelopes and their worst
 //! points, boundaries, sweeps, the design advisor, safe regions, model
-//! comparisons, the guideline report's numbers, and whole-file checks.
+//! comparisons, the guideline report's numbers, the probability of stick-slip
+//! under uncertain parameters, and whole-file checks.
 
 pub mod advisor;
 pub mod boundary;
@@ -9,5 +10,6 @@ pub mod envelope;
 pub mod figures;
 pub mod guideline;
 pub mod margin;
+pub mod risk;
 pub mod safe_region;
 pub mod sweep;

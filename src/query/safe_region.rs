@@ -206,7 +206,15 @@ pub fn boundary_2d_on(scenario: &Scenario, x: AxisRange, y: AxisRange, target: f
 /// The critical damping ratio `ζ*(β)` of the stiction model: the root of
 /// `M(ζ; β) = 0` (0 at β = 0, where the block never sticks again).
 pub fn critical_damping_ratio(beta: f64) -> Result<f64, Error> {
-    if beta <= 0.0 {
+    damping_ratio_for_margin(beta, 0.0)
+}
+
+/// The damping ratio at which the stiction model's margin is `target` (in
+/// `[0, 1)`) for the friction drop β: the root of `M(ζ; β) = target` in
+/// `[0, 1]` (a slip at ζ ≥ 1 never slows below u, `M = 1`); 0 at β = 0 for
+/// the target 0.
+pub fn damping_ratio_for_margin(beta: f64, target: f64) -> Result<f64, Error> {
+    if beta <= 0.0 && target <= 0.0 {
         return Ok(0.0);
     }
     // A dimensionless design: m = k = u = F_c = 1, F_s = 1 + β.
@@ -228,7 +236,7 @@ pub fn critical_damping_ratio(beta: f64) -> Result<f64, Error> {
         },
         simulation: Default::default(),
     };
-    brent_root(|zeta| margin(&unit(zeta)), 0.0, 1.0)
+    brent_root(|zeta| Ok(margin(&unit(zeta))? - target), 0.0, 1.0)
 }
 
 /// The friction drop `β = (F_s − F_c)/(u √(k m))` that places a design on

@@ -8,6 +8,7 @@ pub mod identify;
 #[cfg(feature = "parquet")]
 pub mod parquet;
 pub mod plot;
+pub mod risk;
 pub mod rows;
 pub mod safe_region;
 pub mod shard;

@@ -100,7 +100,7 @@ struct SqpEnd {
 }
 
 impl Advisor {
-    pub(super) fn scenario_of(&self, y: &[f64]) -> Scenario {
+    pub(crate) fn scenario_of(&self, y: &[f64]) -> Scenario {
         let mut s = self.base;
         for (v, &yi) in self.vary.iter().zip(y) {
             v.field.set(&mut s, v.value(yi));
@@ -109,14 +109,14 @@ impl Advisor {
     }
 
     /// The search coordinates of the design's current values, held to the bounds.
-    pub(super) fn search_start(&self) -> Vec<f64> {
+    pub(crate) fn search_start(&self) -> Vec<f64> {
         self.vary
             .iter()
             .map(|v| v.coordinate(v.initial.clamp(v.min, v.max)))
             .collect()
     }
 
-    pub(super) fn cost_of(&self, y: &[f64]) -> f64 {
+    pub(crate) fn cost_of(&self, y: &[f64]) -> f64 {
         self.vary
             .iter()
             .zip(y)
@@ -129,7 +129,7 @@ impl Advisor {
         Ok(self.worst(&self.scenario_of(y))?.value - self.target)
     }
 
-    pub(super) fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+    pub(crate) fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
         (
             self.vary.iter().map(|v| v.coordinate(v.min)).collect(),
             self.vary.iter().map(|v| v.coordinate(v.max)).collect(),

@@ -109,7 +109,7 @@ impl Advisor {
     }
 
     /// The damping field min-damping varies: the form the problem gives.
-    fn damping_field(&self) -> Field {
+    pub(crate) fn damping_field(&self) -> Field {
         if self.base.design.system.damping.is_some() {
             Field::Damping
         } else {
@@ -118,7 +118,7 @@ impl Advisor {
     }
 
     /// The damping ratio per unit of the searched field, and the coefficient per ratio.
-    fn damping_scales(&self) -> Result<(f64, f64), Error> {
+    pub(crate) fn damping_scales(&self) -> Result<(f64, f64), Error> {
         let (design, _) = self.base.validate()?;
         let coefficient_per_ratio = crate::model::design::critical_damping(design.stiffness(), design.mass());
         let per_ratio = if self.damping_field() == Field::Damping {
@@ -155,7 +155,7 @@ impl Advisor {
     }
 
     /// `self.base` with the searched damping field at `v`.
-    fn with_damping(&self, v: f64) -> Scenario {
+    pub(crate) fn with_damping(&self, v: f64) -> Scenario {
         let mut s = self.base;
         self.damping_field().set(&mut s, v);
         s
