@@ -394,3 +394,87 @@ fn the_shipped_problem_answers_and_its_json_carries_the_interval() {
         .success()
         .stdout(contains("2 parameters with a distribution"));
 }
+
+/// The slideway of `problems/risk-slideway.toml` with `[[design.vary]]` damping and stiffness,
+/// the target `max_probability`, and `system` values replaced.
+fn slideway(zeta: f64, stiffness: f64, seed: u64, target: f64) -> String {
+    let text = std::fs::read_to_string("problems/risk-slideway.toml").unwrap();
+    let text = text
+        .replace("damping_ratio = 0.4 ", &format!("damping_ratio = {zeta} "))
+        .replace("stiffness = 5.0e6", &format!("stiffness = {stiffness}"))
+        .replace("[uncertainty]\n", &format!("[uncertainty]\nseed = {seed}\n"))
+        .replace("margin = 0.1 ", &format!("max_probability = {target}\nmargin = 0.1 "));
+    text + "\n[[design.vary]]\nparam = \"system.damping_ratio\"\nmin = 0.02\nmax = 0.7\ncost = 1.0\n\
+            [[design.vary]]\nparam = \"system.stiffness\"\nmin = 2.0e6\nmax = 2.0e7\ncost = 1.0\n"
+}
+
+/// The probability's estimate of a problem text by its own seed.
+fn estimate(text: &str) -> stickslip::query::risk::Estimate {
+    Risk::from_spec(&ProblemSpec::parse(text, "test.toml", &[]).unwrap())
+        .unwrap()
+        .estimate()
+        .unwrap()
+}
+
+#[test]
+fn a_design_for_a_target_probability_is_checked_and_no_costlier_than_a_grid() {
+    let target = 1e-3;
+    let spec = ProblemSpec::parse(&slideway(0.05, 5e6, 1, target), "test.toml", &[]).unwrap();
+    let risk = Risk::from_spec(&spec).unwrap();
+    let answer = risk.design_for(target).unwrap();
+    assert_eq!(
+        answer.status,
+        stickslip::query::advisor::AdviceStatus::Optimal,
+        "{answer:?}"
+    );
+    let (zeta, k) = (answer.changes[0].new, answer.changes[1].new);
+    // An independent set (another seed) at the answer: its interval lies below the target.
+    let at_answer = estimate(&slideway(zeta, k, 424_242, target));
+    assert!(at_answer.interval.1 < target, "{at_answer:?}");
+    // A grid search over the two parameters (11 × 11, log-spaced over the bounds),
+    // each point judged by its own estimate: none that meets is cheaper.
+    let cost = |z: f64, s: f64| (z / 0.05).ln().abs() + (s / 5e6).ln().abs();
+    let answer_cost = answer.cost.unwrap();
+    assert!((answer_cost - cost(zeta, k)).abs() < 1e-9);
+    let nodes = |lo: f64, hi: f64| (0..11).map(move |i| lo * (hi / lo).powf(i as f64 / 10.0));
+    let mut cheapest = f64::INFINITY;
+    for z in nodes(0.02, 0.7) {
+        for s in nodes(2e6, 2e7) {
+            if cost(z, s) < cheapest && estimate(&slideway(z, s, 99, target)).interval.1 < target {
+                cheapest = cost(z, s);
+            }
+        }
+    }
+    assert!(cheapest.is_finite());
+    assert!(
+        answer_cost <= cheapest * (1.0 + 1e-9),
+        "the design costs {answer_cost}, a grid point meeting the target {cheapest}"
+    );
+}
+
+#[test]
+fn the_least_damping_for_a_target_probability_is_the_least() {
+    let target = 1e-4;
+    let spec = ProblemSpec::parse(&slideway(0.05, 5e6, 1, target), "test.toml", &[]).unwrap();
+    let answer = Risk::from_spec(&spec).unwrap().min_damping_for(target).unwrap();
+    assert_eq!(
+        answer.status,
+        stickslip::query::advisor::AdviceStatus::Optimal,
+        "{answer:?}"
+    );
+    assert!(answer.checked.estimate.interval.1 < target);
+    let zeta = answer.changes[0].new;
+    assert!(estimate(&slideway(zeta, 5e6, 31, target)).interval.1 < target);
+    // 2 % less damping misses the target on an independent set.
+    assert!(estimate(&slideway(0.98 * zeta, 5e6, 31, target)).probability > target);
+    // Through the command line: the same answer, status optimal, exit 0.
+    let dir = common::tempdir().unwrap();
+    let path = dir.path().join("target.toml");
+    std::fs::write(&path, slideway(0.05, 5e6, 1, target)).unwrap();
+    stickslip()
+        .arg("min-damping")
+        .arg(&path)
+        .assert()
+        .success()
+        .stdout(contains("status         optimal"));
+}

@@ -6,9 +6,9 @@
 //! - **Normal CDF**: `Φ(z) = ½ erfc(−z/√2)`, with musl's `erfc` (the `libm`
 //!   crate), accurate to a few ulps also in the far tails, where `1 − Φ` would
 //!   cancel; the upper tail is computed as `½ erfc(z/√2)` for the same reason.
-//! - **Normal quantile**: Acklam's rational approximation (relative error
-//!   1.15e-9), polished by one Halley step on `Φ(z) − p`, which leaves it at
-//!   the CDF's own accuracy.
+//! - **Normal quantile**: Wichura's AS 241 (PPND16), three rational
+//!   functions accurate to about 1e-16 relative, with one log and one square
+//!   root outside the central 85 %.
 //! - **Wilson interval**: for `k` successes of `n` independent trials,
 //!   `(p̂ + z²/2n ± z √(p̂(1−p̂)/n + z²/4n²)) / (1 + z²/n)`; unlike the normal
 //!   approximation it is never empty or outside `[0, 1]`, and at `k = 0` its
@@ -46,58 +46,86 @@ pub fn normal_quantile(p: f64) -> f64 {
     if p == 1.0 {
         return f64::INFINITY;
     }
-    const A: [f64; 6] = [
-        -3.969_683_028_665_376e1,
-        2.209_460_984_245_205e2,
-        -2.759_285_104_469_687e2,
-        1.383_577_518_672_69e2,
-        -3.066_479_806_614_716e1,
-        2.506_628_277_459_239,
+    // Wichura's AS 241 (PPND16): three rational functions, each of degree 7.
+    const A: [f64; 8] = [
+        3.387_132_872_796_366_6,
+        1.331_416_678_917_843_8e2,
+        1.971_590_950_306_551_3e3,
+        1.373_169_376_550_946e4,
+        4.592_195_393_154_987e4,
+        6.726_577_092_700_87e4,
+        3.343_057_558_358_813e4,
+        2.509_080_928_730_122_7e3,
     ];
-    const B: [f64; 5] = [
-        -5.447_609_879_822_406e1,
-        1.615_858_368_580_409e2,
-        -1.556_989_798_598_866e2,
-        6.680_131_188_771_972e1,
-        -1.328_068_155_288_572e1,
+    const B: [f64; 8] = [
+        1.0,
+        4.231_333_070_160_091e1,
+        6.871_870_074_920_579e2,
+        5.394_196_021_424_751e3,
+        2.121_379_430_158_659_7e4,
+        3.930_789_580_009_271e4,
+        2.872_908_573_572_194_3e4,
+        5.226_495_278_852_545e3,
     ];
-    const C: [f64; 6] = [
-        -7.784_894_002_430_293e-3,
-        -3.223_964_580_411_365e-1,
-        -2.400_758_277_161_838,
-        -2.549_732_539_343_734,
-        4.374_664_141_464_968,
-        2.938_163_982_698_783,
+    const C: [f64; 8] = [
+        1.423_437_110_749_683_5,
+        4.630_337_846_156_545,
+        5.769_497_221_460_691,
+        3.647_848_324_763_204_5,
+        1.270_458_252_452_368_4,
+        2.417_807_251_774_506e-1,
+        2.272_384_498_926_918_4e-2,
+        7.745_450_142_783_414e-4,
     ];
-    const D: [f64; 4] = [
-        7.784_695_709_041_462e-3,
-        3.224_671_290_700_398e-1,
-        2.445_134_137_142_996,
-        3.754_408_661_907_416,
+    const D: [f64; 8] = [
+        1.0,
+        2.053_191_626_637_758_8,
+        1.676_384_830_183_803_8,
+        6.897_673_349_851e-1,
+        1.481_039_764_274_800_8e-1,
+        1.519_866_656_361_645_7e-2,
+        5.475_938_084_995_345e-4,
+        1.050_750_071_644_416_8e-9,
     ];
-    let tail = |q: f64| {
-        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
-            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    const E: [f64; 8] = [
+        6.657_904_643_501_103,
+        5.463_784_911_164_114,
+        1.784_826_539_917_291_3,
+        2.965_605_718_285_049e-1,
+        2.653_218_952_657_612_4e-2,
+        1.242_660_947_388_078_4e-3,
+        2.711_555_568_743_487_6e-5,
+        2.010_334_399_292_288_1e-7,
+    ];
+    const F: [f64; 8] = [
+        1.0,
+        5.998_322_065_558_879e-1,
+        1.369_298_809_227_358e-1,
+        1.487_536_129_085_061_5e-2,
+        7.868_691_311_456_133e-4,
+        1.846_318_317_510_054_8e-5,
+        1.421_511_758_316_446e-7,
+        2.044_263_103_389_939_7e-15,
+    ];
+    let ratio = |num: &[f64; 8], den: &[f64; 8], r: f64| {
+        let horner = |c: &[f64; 8]| c.iter().rev().fold(0.0, |acc, &k| acc * r + k);
+        horner(num) / horner(den)
     };
-    let low = 0.02425;
-    let z = if p < low {
-        tail((-2.0 * p.ln()).sqrt())
-    } else if p > 1.0 - low {
-        -tail((-2.0 * (1.0 - p).ln()).sqrt())
+    let q = p - 0.5;
+    if q.abs() <= 0.425 {
+        return q * ratio(&A, &B, 0.180_625 - q * q);
+    }
+    let r = (-(if q < 0.0 { p } else { 1.0 - p }).ln()).sqrt();
+    let z = if r <= 5.0 {
+        ratio(&C, &D, r - 1.6)
     } else {
-        let q = p - 0.5;
-        let r = q * q;
-        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
-            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+        ratio(&E, &F, r - 5.0)
     };
-    // One Halley step on Φ(z) − p, the error taken on the side that does not cancel.
-    let e = if p < 0.5 {
-        normal_cdf(z) - p
+    if q < 0.0 {
+        -z
     } else {
-        (1.0 - p) - normal_sf(z)
-    };
-    let u = e * (2.0 * std::f64::consts::PI).sqrt() * (0.5 * z * z).exp();
-    z - u / (1.0 + 0.5 * z * u)
+        z
+    }
 }
 
 /// The Wilson score interval `(lo, hi)` of a proportion: `k` of `n`
@@ -192,6 +220,8 @@ pub const MAX_HALTON_DIMENSIONS: usize = PRIMES.len();
 #[derive(Debug, Clone)]
 struct HaltonDimension {
     base: u64,
+    /// `⌊2⁶⁴/base⌋ + 1`: `i / base` as a multiply and a shift, exact for `i < 2³²`.
+    reciprocal: u64,
     /// `permuted[k][d]`: digit `d` at position `k`, permuted, times `base^−(k+1)`.
     permuted: Vec<Vec<f64>>,
     /// `zeros[k]`: the permuted zeros at positions `k, k+1, …`, weighted likewise.
@@ -232,7 +262,12 @@ impl Halton {
                 for k in (0..positions).rev() {
                     zeros[k] = zeros[k + 1] + permuted[k][0];
                 }
-                HaltonDimension { base, permuted, zeros }
+                HaltonDimension {
+                    base,
+                    reciprocal: u64::MAX / base + 1,
+                    permuted,
+                    zeros,
+                }
             })
             .collect();
         Halton { dimensions }
@@ -245,8 +280,13 @@ impl Halton {
             let mut sum = 0.0;
             let mut k = 0;
             while i > 0 && k < dimension.permuted.len() {
-                sum += dimension.permuted[k][(i % dimension.base) as usize];
-                i /= dimension.base;
+                let quotient = if i < 1 << 32 {
+                    ((u128::from(i) * u128::from(dimension.reciprocal)) >> 64) as u64
+                } else {
+                    i / dimension.base
+                };
+                sum += dimension.permuted[k][(i - quotient * dimension.base) as usize];
+                i = quotient;
                 k += 1;
             }
             sum += dimension.zeros[k];
@@ -285,6 +325,23 @@ mod tests {
 
     #[test]
     fn halton_points_are_uniform_in_each_dimension() {
+        // The fast division agrees with the plain one across the 2³² switch.
+        let h = Halton::new(5, 3);
+        let (mut a, mut b) = ([0.0; 5], [0.0; 5]);
+        for i in [0, 1, 2, 1000, (1 << 32) - 1, 1 << 32, u64::MAX] {
+            h.point(i, &mut a);
+            for d in 0..5 {
+                let dim = &h.dimensions[d];
+                let (mut j, mut sum, mut k) = (i, 0.0, 0);
+                while j > 0 && k < dim.permuted.len() {
+                    sum += dim.permuted[k][(j % dim.base) as usize];
+                    j /= dim.base;
+                    k += 1;
+                }
+                b[d] = (sum + dim.zeros[k]).clamp(f64::EPSILON / 2.0, 1.0 - f64::EPSILON / 2.0);
+            }
+            assert_eq!(a, b, "index {i}");
+        }
         let halton = Halton::new(5, 7);
         let n = 1 << 14;
         let mut x = [0.0; 5];

@@ -44,9 +44,9 @@ impl Risk {
     /// The probability of failing the requirement, its check and the sensitivity.
     pub fn answer(&self) -> Result<RiskAnswer, Error> {
         let (estimate, check, line) = match self.estimator {
-            Estimator::Draws => (self.by_draws(self.uncertainty.seed, self.max_samples)?, None, None),
-            Estimator::Boundary { line, worse_above } => {
-                let estimate = self.by_boundary(line, worse_above)?;
+            Estimator::Draws => (self.estimate()?, None, None),
+            Estimator::Boundary { line, .. } => {
+                let estimate = self.estimate()?;
                 // An independent route: direct draws, another scramble.
                 let check = self.by_draws(self.uncertainty.seed ^ 0x5eed_c4ec, CHECK_DRAWS)?;
                 (estimate, Some(check), Some(self.uncertainty.parameters[line].field))

@@ -151,6 +151,8 @@ impl LevelCurve {
 #[derive(Debug, Clone, PartialEq)]
 struct Stiction {
     points: Vec<Scenario>,
+    /// The base design's friction law (the stiction model's has no parameters of its own).
+    law: crate::model::friction::FrictionLaw,
     curve: Option<LevelCurve>,
     /// Each uncertain parameter's failing side and effect, where it is monotone ([`directions`]).
     directions: Vec<Option<(bool, f64)>>,
@@ -245,6 +247,7 @@ impl Risk {
             matches!(advisor.objective(), Objective::Margin) && design.is_ideal_stiction() && !costly;
         let stiction = match margin_requirement {
             true => envelope.deciding_points(&base)?.map(|points| Stiction {
+                law: design.friction().law(),
                 curve: LevelCurve::new(largest_drop(&points, &uncertainty), advisor.target()),
                 directions: directions(&points[0], &uncertainty),
                 points,
@@ -322,10 +325,7 @@ impl Risk {
             Estimator::Draws if self.costly => 512,
             Estimator::Draws => 1 << 16,
         };
-        match self.estimator {
-            Estimator::Draws => quick.by_draws(self.uncertainty.seed, quick.max_samples),
-            Estimator::Boundary { line, worse_above } => quick.by_boundary(line, worse_above),
-        }
+        quick.estimate()
     }
 
     /// The uncertain parameters and their distributions.
@@ -385,7 +385,13 @@ impl Risk {
             if let Some(curve) = &stiction.curve {
                 let mut undecided = false;
                 for point in &stiction.points {
-                    let design = self.at(point, values).design.validate()?;
+                    // Every draw is a valid design (its extremes were checked at every
+                    // corner, and validity is monotone in each parameter): built unchecked.
+                    let spec = self.at(point, values).design;
+                    let design = match spec.derive(stiction.law) {
+                        Some(design) => design,
+                        None => spec.validate()?,
+                    };
                     match curve.fails(design.friction_drop(), design.damping_ratio()) {
                         Some(true) => return Ok(true),
                         Some(false) => {}
@@ -395,6 +401,12 @@ impl Risk {
                 if !undecided {
                     return Ok(false);
                 }
+            }
+            // Near the curve: the margin itself at the deciding points; exactly on the
+            // target, the advisor's rule (a margin of 0 where F_s = F_c does not stick).
+            let excess = self.excess(values)?;
+            if excess != 0.0 {
+                return Ok(excess < 0.0);
             }
         }
         let scenario = self.at(&self.advisor.base(), values);
@@ -584,6 +596,14 @@ impl Risk {
                 });
             }
             batch = taken.min(self.max_samples - taken);
+        }
+    }
+
+    /// The probability by the query's method, without the check and the sensitivity of [`Risk::answer`].
+    pub fn estimate(&self) -> Result<Estimate, Error> {
+        match self.estimator {
+            Estimator::Draws => self.by_draws(self.uncertainty.seed, self.max_samples),
+            Estimator::Boundary { line, worse_above } => self.by_boundary(line, worse_above),
         }
     }
 

@@ -5,7 +5,7 @@
 //! probability's 95 % interval is at most `design.max_probability`.
 //!
 //! **The search** evaluates each trial design on one fixed set of draws or
-//! lines ([`Risk::search_estimate`]: the same uniform numbers for every
+//! lines (`Risk::search_estimate`: the same uniform numbers for every
 //! design, so that the estimate moves with the design and not with the
 //! draws). `min-damping` bisects the damping between 0 and
 //! `design.max_damping_ratio` (the probability falls as the damping rises:

@@ -148,6 +148,8 @@ pub struct Distribution {
     truncated: Option<(f64, f64)>,
     /// `P(X ≤ from)` and `P(X > to)` of the law (0 without truncation): the mass cut off each side.
     cut: (f64, f64),
+    /// The law's mass kept by the truncation.
+    mass: f64,
 }
 
 impl Distribution {
@@ -157,8 +159,18 @@ impl Distribution {
             Some((from, to)) => (law.cdf(from), law.sf(to)),
             None => (0.0, 0.0),
         };
-        let d = Distribution { law, truncated, cut };
-        (d.mass() > 0.0).then_some(d)
+        // From whichever side does not cancel.
+        let mass = match truncated {
+            Some((from, to)) if cut.0 > 0.5 => law.sf(from) - cut.1.min(law.sf(to)),
+            Some((_, to)) => law.cdf(to) - cut.0,
+            None => 1.0,
+        };
+        (mass > 0.0).then_some(Distribution {
+            law,
+            truncated,
+            cut,
+            mass,
+        })
     }
 
     /// The law before truncation.
@@ -176,17 +188,6 @@ impl Distribution {
         Distribution::new(self.law.with_moments(mean, sd), self.truncated)
     }
 
-    /// The law's mass kept by the truncation.
-    fn mass(&self) -> f64 {
-        // From whichever side does not cancel.
-        let (below, above) = self.cut;
-        match self.truncated {
-            Some((from, to)) if below > 0.5 => self.law.sf(from) - above.min(self.law.sf(to)),
-            Some((_, to)) => self.law.cdf(to) - below,
-            None => 1.0,
-        }
-    }
-
     /// `P(X ≤ x)` of the truncated distribution.
     pub fn below(&self, x: f64) -> f64 {
         if let Some((from, to)) = self.truncated {
@@ -197,7 +198,7 @@ impl Distribution {
                 return 1.0;
             }
         }
-        ((self.law.cdf(x) - self.cut.0) / self.mass()).clamp(0.0, 1.0)
+        ((self.law.cdf(x) - self.cut.0) / self.mass).clamp(0.0, 1.0)
     }
 
     /// `P(X > x)` of the truncated distribution, without cancellation in the upper tail.
@@ -210,16 +211,16 @@ impl Distribution {
                 return 0.0;
             }
         }
-        ((self.law.sf(x) - self.cut.1) / self.mass()).clamp(0.0, 1.0)
+        ((self.law.sf(x) - self.cut.1) / self.mass).clamp(0.0, 1.0)
     }
 
     /// The value at the uniform number `w` in `(0, 1)`, held to `[TAIL, 1 − TAIL]`.
     pub fn at(&self, w: f64) -> f64 {
         let w = w.clamp(TAIL, 1.0 - TAIL);
         let x = if w <= 0.5 {
-            self.law.quantile(self.cut.0 + w * self.mass(), true)
+            self.law.quantile(self.cut.0 + w * self.mass, true)
         } else {
-            self.law.quantile(self.cut.1 + (1.0 - w) * self.mass(), false)
+            self.law.quantile(self.cut.1 + (1.0 - w) * self.mass, false)
         };
         match self.truncated {
             Some((from, to)) => x.clamp(from, to),
