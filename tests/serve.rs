@@ -461,6 +461,45 @@ fn bad_input_gets_the_cli_message_and_its_status() {
 }
 
 #[test]
+fn the_risk_is_the_cli_risk_and_refused_as_it_is() {
+    let server = Server::start(&[]);
+    // The probability under [uncertainty], its interval, method and sensitivity: the CLI's bytes.
+    let (status, answer) = server.post("/api/risk", &problem_json("risk-slideway.toml").to_string());
+    assert_eq!(status, 200, "{answer}");
+    assert_eq!(answer, cli_json("risk", "risk-slideway.toml", &[]));
+    let value: Value = serde_json::from_str(&answer).unwrap();
+    assert!(value["probability"].as_f64().is_some() && value["interval"].as_array().unwrap().len() == 2);
+    // A problem without [uncertainty]: the command line's message, 400 as its exit 2.
+    let cli = common::stickslip()
+        .args(["risk", common::problem("seed-sample.toml").to_str().unwrap()])
+        .assert()
+        .code(2);
+    let stderr = String::from_utf8(cli.get_output().stderr.clone()).unwrap();
+    let prefix = format!("error: {}: ", common::problem("seed-sample.toml").display());
+    let cli_message = stderr
+        .trim()
+        .strip_prefix(&prefix)
+        .unwrap_or_else(|| panic!("{stderr}"));
+    let (status, answer) = server.post("/api/risk", &problem_json("seed-sample.toml").to_string());
+    assert_eq!((status, error_of(&answer)), (400, cli_message.to_string()), "{answer}");
+    // A bad distribution is named by its key as sent.
+    let mut body = problem_json("risk-slideway.toml");
+    body["uncertainty"]["friction"]["mu"]["normal"]["sd"] = serde_json::json!(0.0);
+    let (status, answer) = server.post("/api/risk", &body.to_string());
+    assert_eq!(status, 400, "{answer}");
+    assert!(
+        error_of(&answer).starts_with("uncertainty.friction.mu.normal.sd = 0"),
+        "{answer}"
+    );
+    // The request's options are the command line's flags: risk has no --margin.
+    let mut body = problem_json("risk-slideway.toml");
+    body["margin"] = serde_json::json!(0.2);
+    let (status, answer) = server.post("/api/risk", &body.to_string());
+    assert_eq!(status, 400, "{answer}");
+    assert!(error_of(&answer).contains("margin"), "{answer}");
+}
+
+#[test]
 fn no_request_reads_or_writes_a_file() {
     let server = Server::start(&[]);
     let mut with_measurement = problem_json("seed-sample.toml");
@@ -471,6 +510,7 @@ fn no_request_reads_or_writes_a_file() {
         "/api/simulate",
         "/api/min-damping",
         "/api/design",
+        "/api/risk",
         "/api/sweep",
         "/api/safe-region",
         "/api/report",
@@ -795,7 +835,12 @@ fn slow_requests() -> Vec<(&'static str, String)> {
 fn a_request_past_its_time_limit_stops_its_computation() {
     let server = Server::start(&["--timeout", "1"]);
     let idle = server.cpu_in(Duration::ZERO, Duration::from_millis(500));
-    for (endpoint, body) in slow_requests() {
+    // And a risk estimate whose every draw integrates a Stribeck design numerically.
+    let mut risk = problem_json("risk-slideway.toml");
+    risk["friction"] =
+        serde_json::json!({ "model": "stribeck", "mu": 0.08, "static_ratio": 1.4, "stribeck_velocity": 0.001 });
+    risk["risk"]["tolerance"] = serde_json::json!(0.001);
+    for (endpoint, body) in slow_requests().into_iter().chain([("/api/risk", risk.to_string())]) {
         let before = server.cpu();
         let (status, answer) = server.post(endpoint, &body);
         assert_eq!(status, 503, "{endpoint}: {answer}");

@@ -39,9 +39,10 @@
 //!   [`Settings::workers`] at once (one more is a 503 "busy" at once), under the
 //!   server's time limit. At the limit, or when the client goes away, the
 //!   computation is cancelled ([`crate::numerics::cancel`]): the numerical
-//!   engine, a sweep's chunks, the advisor's rounds stop within a fraction of a
-//!   second and free their worker, and the late answer is a 503 with a message
-//!   while the other requests go on being answered.
+//!   engine, a sweep's chunks, the advisor's rounds, a risk estimate's draws
+//!   and lines stop within a fraction of a second and free their worker, and
+//!   the late answer is a 503 with a message while the other requests go on
+//!   being answered.
 //!
 //! On Ctrl-C or SIGTERM the server stops accepting, cancels every computation
 //! (their requests get a 503), finishes the answers in flight and returns within
@@ -225,6 +226,7 @@ impl App {
             .route("/api/simulate", post(simulate))
             .route("/api/min-damping", post(min_damping))
             .route("/api/design", post(design))
+            .route("/api/risk", post(risk))
             .route("/api/safe-region", post(safe_region))
             .route("/api/report", post(guideline_report))
             .route("/api/sweep", post(sweep))
@@ -616,7 +618,7 @@ async fn not_found(uri: axum::http::Uri) -> Failure {
         status: StatusCode::NOT_FOUND,
         message: format!(
             "no such page: {} (the page is /, the API /api/simulate, /api/min-damping, /api/design, \
-             /api/safe-region, /api/sweep, /api/report, /api/problem-file, /api/problem, /api/schema, /api/metrics and /api/units)",
+             /api/risk, /api/safe-region, /api/sweep, /api/report, /api/problem-file, /api/problem, /api/schema, /api/metrics and /api/units)",
             uri.path()
         ),
     }
@@ -1164,6 +1166,19 @@ async fn min_damping(
 
 async fn design(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
     advise(&shared, body, Query::Design).await
+}
+
+/// `POST /api/risk`: as `stickslip risk --format json`, the probability of
+/// failing the requirement under the problem's `[uncertainty]`. The body is the
+/// whole problem, with no overrides: a drawn parameter's value in it is the
+/// file's, which every draw replaces (the page sends the file's own).
+async fn risk(State(shared): State<Arc<Shared>>, body: Result<Bytes, BytesRejection>) -> Result<Answer, Failure> {
+    let request = body_problem(body, &[])?;
+    compute(&shared, request.units, move || {
+        let spec = request.spec()?;
+        Ok(Answer::json(commands::risk::risk(&spec, &[])?.json()))
+    })
+    .await
 }
 
 /// `POST /api/safe-region`: as `stickslip safe-region --format json` over the axes of

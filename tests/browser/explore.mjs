@@ -9,18 +9,21 @@
 // driven by a motor, it checks the motor's page too: its sliders, both speeds and the
 // motor torque in the time response, the drive-train metrics. Given a third, one serving a
 // problem in rotary units (the drill string), it checks that the page speaks them: its
-// labels, metric units and plot panels, the keys it posts and the server's messages.
+// labels, metric units and plot panels, the keys it posts and the server's messages. Given a
+// fourth, one serving a problem with [uncertainty] (the slideway's risk), it checks the
+// probability readout: the server's answer for the file, unmoved by a drawn parameter's slider,
+// moved by another's (the seed sample's page has no such readout).
 //
-//   node tests/browser/explore.mjs http://127.0.0.1:PORT/ docs/serve.png [http://127.0.0.1:MOTOR_PORT/ [http://127.0.0.1:ROTARY_PORT/]]
+//   node tests/browser/explore.mjs http://127.0.0.1:PORT/ docs/serve.png [MOTOR_URL [ROTARY_URL [RISK_URL]]]
 
 import { chromium } from 'playwright-core';
 import { mkdtempSync, rmSync, readFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 
-const [url, screenshot, motorUrl, rotaryUrl] = process.argv.slice(2);
+const [url, screenshot, motorUrl, rotaryUrl, riskUrl] = process.argv.slice(2);
 if (!url || !screenshot) {
-  console.error('usage: node explore.mjs URL SCREENSHOT.png [MOTOR_URL [ROTARY_URL]]');
+  console.error('usage: node explore.mjs URL SCREENSHOT.png [MOTOR_URL [ROTARY_URL [RISK_URL]]]');
   process.exit(2);
 }
 
@@ -107,6 +110,11 @@ await step('a 1200 px window scrolls no sideways and shows the draw button', asy
 await step('without a design.margin the page offers a small margin and says so', async () => {
   check(Number(await page.locator('#margin').inputValue()) === 0.05, await page.locator('#margin').inputValue());
   check((await page.locator('#margin-source').textContent()).includes('sets no design.margin'), await page.locator('#margin-source').textContent());
+});
+
+await step('without [uncertainty] there is no probability readout, and no /api/risk is asked', async () => {
+  check(await page.locator('#risk-readout').isHidden(), 'the probability readout is hidden');
+  check(await page.evaluate(() => window.stickslip.state.risk) === null, 'no risk answer');
 });
 
 let redraws = [];
@@ -405,6 +413,49 @@ if (rotaryUrl) {
   if (process.env.ROTARY_SCREENSHOT) await rotary.screenshot({ path: process.env.ROTARY_SCREENSHOT, fullPage: true });
   await step('no error on the rotary page', async () => {
     check(rotaryErrors.length === 0, rotaryErrors.join('\n'));
+  });
+}
+if (riskUrl) {
+  const risk = await context.newPage();
+  const riskErrors = [];
+  risk.on('pageerror', (e) => riskErrors.push(String(e)));
+  risk.on('console', (m) => { if (m.type() === 'error') riskErrors.push(m.text()); });
+  const answer = () => risk.evaluate(() => window.stickslip.state.risk);
+  // The next risk answer after `move`, once the page has asked for it.
+  const next = async (move) => {
+    await risk.evaluate(() => { window.riskBefore = window.stickslip.state.risk; });
+    await move();
+    await risk.waitForFunction(() => window.stickslip.state.risk !== null && window.stickslip.state.risk !== window.riskBefore, null, { timeout: 30000 });
+    return answer();
+  };
+  const setNumber = async (id, value) => {
+    await risk.locator(id).fill(String(value));
+    await risk.locator(id).dispatchEvent('change');
+  };
+  let first = null;
+  await step('a problem with [uncertainty] shows the probability of missing its margin, the server\'s for the file', async () => {
+    await risk.goto(riskUrl);
+    await risk.waitForFunction(() => window.stickslip.state.risk !== null, null, { timeout: 30000 });
+    check(await risk.locator('#risk-readout').isVisible(), 'the probability readout is shown');
+    first = await answer();
+    const problem = await (await fetch(new URL('/api/problem', riskUrl))).json();
+    const direct = await (await fetch(new URL('/api/risk', riskUrl), {
+      method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(problem),
+    })).json();
+    check(first.probability === direct.probability, `page ${first.probability}, the file's ${direct.probability}`);
+    const text = await risk.locator('#risk').textContent();
+    check(text.startsWith('probability of a velocity margin at or below 0.1') && text.includes('(95 %')
+      && text.includes(`${first.samples} lines, boundary method`), text);
+    check((await risk.locator('#risk-note').textContent()).includes('friction coefficient μ, F_s / F_c'), await risk.locator('#risk-note').textContent());
+  });
+  await step("a drawn parameter's slider does not move the probability; the damping's does", async () => {
+    const drawnMoved = await next(() => setNumber('#number-friction-mu', 0.05));
+    check(drawnMoved.probability === first.probability, `μ slider: ${drawnMoved.probability} vs ${first.probability}`);
+    const dampingMoved = await next(() => setNumber('#number-system-damping_ratio', 0.37));
+    check(dampingMoved.probability > first.probability, `ζ = 0.37: ${dampingMoved.probability} vs ${first.probability}`);
+  });
+  await step('no error on the risk page', async () => {
+    check(riskErrors.length === 0, riskErrors.join('\n'));
   });
 }
 await context.close();

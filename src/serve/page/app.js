@@ -67,6 +67,8 @@ const state = {
   series: null,
   metrics: null,
   least: null,
+  risk: null, // the last answer of /api/risk (a problem with [uncertainty] alone)
+  start: null, // the starting problem as normalised: the values of the drawn parameters sent to /api/risk
   inputAt: null, // performance.now() of the latest slider input not yet drawn
 };
 // What the browser test reads: input → redraw times (ms), and the time response's panels as
@@ -268,7 +270,7 @@ const refreshResponse = coalesced(async () => {
   // The least damping and the chart follow once the slider rests, so that while it moves
   // the time response has the server and the page to itself.
   clearTimeout(slowTimer);
-  slowTimer = setTimeout(() => { refreshLeast(); refreshChart(); }, state.inputAt === null ? 120 : 250);
+  slowTimer = setTimeout(() => { refreshLeast(); refreshRisk(); refreshChart(); }, state.inputAt === null ? 120 : 250);
 });
 let slowTimer = null;
 
@@ -296,6 +298,79 @@ const refreshLeast = coalesced(async () => {
     $('least').textContent = e.message;
     $('apply-least').disabled = true;
   }
+});
+
+// The either-or partner of a key (as the problem reader pairs them): a draw of one sets the quantity of both.
+const PARTNERS = {
+  'system.damping': 'system.damping_ratio', 'system.damping_ratio': 'system.damping',
+  'friction.mu': 'friction.kinetic_force', 'friction.kinetic_force': 'friction.mu',
+  'friction.static_ratio': 'friction.static_force', 'friction.static_force': 'friction.static_ratio',
+};
+
+// The linear paths of the parameters that the problem's [uncertainty] draws (`friction.mu`, …).
+function drawn() {
+  const table = state.problem.uncertainty || {};
+  const paths = [];
+  for (const [key, value] of Object.entries(table)) {
+    if (value === null || typeof value !== 'object') continue; // samples, seed
+    if (key.includes('.')) { paths.push(linearPath(key)); continue; }
+    for (const [inner, law] of Object.entries(value)) {
+      if (law !== null && typeof law === 'object') paths.push(linearPath(`${key}.${inner}`));
+    }
+  }
+  return paths;
+}
+
+// Why an estimate stopped (the answer's `stopped`), in the readout's words.
+const STOPPED = {
+  tolerance: 'within risk.tolerance', max_samples: 'at risk.max_samples',
+  exact: 'exact (one uncertain parameter)', bound: 'a bound (every parameter monotone)',
+};
+
+function hasUncertainty() {
+  return Boolean(state.problem.uncertainty);
+}
+
+// The probability of failing the requirement under [uncertainty], for the design on the
+// sliders but for the drawn parameters: their sliders are not sent (the draws would ignore
+// them, as `stickslip risk` refuses a --set of one), the starting problem's values are.
+const refreshRisk = coalesced(async () => {
+  if (!hasUncertainty()) return;
+  const margin = Number($('margin').value);
+  const problem = body();
+  problem.design = Object.assign({}, problem.design || {}, { margin });
+  const quantities = drawn();
+  for (const path of quantities.flatMap((p) => [p, PARTNERS[p]]).filter(Boolean)) {
+    const [section, key] = named(path).split('.');
+    const start = (state.start[section] || {})[key];
+    if (start === undefined) {
+      if (problem[section]) delete problem[section][key];
+    } else {
+      problem[section] = problem[section] || {};
+      problem[section][key] = start;
+    }
+  }
+  const labels = quantities.map((path) => {
+    const p = PARAMS.find((q) => q.path === path || q.path === PARTNERS[path]);
+    return p ? label(p) : named(path);
+  });
+  $('risk-note').textContent = `Drawn from [uncertainty]: ${labels.join(', ')}. Their sliders do not move this` +
+    " probability: the file's values are sent for them (the draws replace them; stickslip risk refuses a --set of" +
+    ' one), so change their distributions in the problem file. The required margin is the one above.';
+  $('risk-readout').classList.add('busy');
+  try {
+    const a = await api('/api/risk', problem);
+    state.risk = a;
+    const what = a.method === 'boundary' ? 'lines' : 'draws';
+    const check = a.agrees === false ? '; its check by direct draws disagrees' : '';
+    $('risk').innerHTML = `probability of ${escapeHtml(a.criterion)}: <b id="risk-value">${fmt(a.probability)}</b>` +
+      ` (95 % ${fmt(a.interval[0])} … ${fmt(a.interval[1])}), ${a.samples} ${what}, ${a.method} method` +
+      `, ${STOPPED[a.stopped] || a.stopped}${check}.`;
+  } catch (e) {
+    state.risk = null;
+    $('risk').textContent = e.message;
+  }
+  $('risk-readout').classList.remove('busy');
 });
 
 const refreshChart = coalesced(async () => {
@@ -745,6 +820,8 @@ async function start() {
   server.names = units[state.units];
   state.problem = problem;
   normalise();
+  state.start = JSON.parse(JSON.stringify(state.problem));
+  $('risk-readout').hidden = !hasUncertainty();
   if (state.units === 'rotary') nameRotary();
   $('title').textContent = state.problem.title || '';
   // A motor drive is simulated numerically under every friction model.
@@ -775,7 +852,7 @@ async function start() {
   $('model').addEventListener('change', () => setModel($('model').value));
   $('damper').addEventListener('change', () => { set('system.damper', $('damper').value); changed(); });
   $('view').addEventListener('change', drawResponse);
-  $('margin').addEventListener('change', () => { refreshLeast(); refreshMap(); if (state.metrics) showMetrics(); });
+  $('margin').addEventListener('change', () => { refreshLeast(); refreshRisk(); refreshMap(); if (state.metrics) showMetrics(); });
   $('apply-least').addEventListener('click', () => {
     if (!state.least) return;
     set('system.damping_ratio', state.least.damping_ratio);
