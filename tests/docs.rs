@@ -75,6 +75,7 @@ pages! {
     guide_safe_region_commands_run => "docs/safe-region.md",
     guide_report_commands_run => "docs/report.md",
     guide_identify_commands_run => "docs/identify.md",
+    guide_risk_commands_run => "docs/risk.md",
     guide_serve_commands_run => "docs/serve.md",
     guide_python_commands_run => "docs/python.md",
     guide_problem_files_commands_run => "docs/problem-files.md",

@@ -399,11 +399,15 @@ fn the_shipped_problem_answers_and_its_json_carries_the_interval() {
 /// the target `max_probability`, and `system` values replaced.
 fn slideway(zeta: f64, stiffness: f64, seed: u64, target: f64) -> String {
     let text = std::fs::read_to_string("problems/risk-slideway.toml").unwrap();
+    // The file's own [[design.vary]] entries out (up to [risk]), these in.
+    let (start, end) = (text.find("[[design.vary]]").unwrap(), text.find("[risk]").unwrap());
+    let text = format!("{}{}", &text[..start], &text[end..]);
     let text = text
-        .replace("damping_ratio = 0.4 ", &format!("damping_ratio = {zeta} "))
+        .replace("damping_ratio = 0.36\n", &format!("damping_ratio = {zeta}\n"))
         .replace("stiffness = 5.0e6", &format!("stiffness = {stiffness}"))
         .replace("[uncertainty]\n", &format!("[uncertainty]\nseed = {seed}\n"))
-        .replace("margin = 0.1 ", &format!("max_probability = {target}\nmargin = 0.1 "));
+        .replace("max_probability = 1e-3 ", &format!("max_probability = {target} "));
+    assert!(text.contains(&format!("damping_ratio = {zeta}\n")) && text.contains("max_probability"));
     text + "\n[[design.vary]]\nparam = \"system.damping_ratio\"\nmin = 0.02\nmax = 0.7\ncost = 1.0\n\
             [[design.vary]]\nparam = \"system.stiffness\"\nmin = 2.0e6\nmax = 2.0e7\ncost = 1.0\n"
 }

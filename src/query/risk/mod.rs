@@ -36,8 +36,8 @@
 //! conditional probabilities; with one uncertain parameter one line is the
 //! whole answer (`stopped = "exact"`). Rare probabilities cost no more than
 //! common ones: each line contributes its tail however small. A check by
-//! direct draws (2²⁰ of them, an independent seed) is run beside it and
-//! reported; the two must agree within their intervals.
+//! direct draws (another scramble, to the same tolerance, at most 2²⁰) is run
+//! beside it and reported; the two must agree within their intervals.
 //!
 //! **Adaptive.** Draws (or lines) are added in doubling batches until the
 //! interval's half-width is at most `risk.tolerance` times the estimate, or

@@ -14,8 +14,11 @@
 //! parameter for one or two, 5 for three, 4 for four; more are refused),
 //! then lowers its cost while it still meets: each parameter in turn back
 //! towards its current value by bisection, then trades between pairs (one
-//! parameter's change cut by a half, a quarter, …, the other's found by
-//! bisection), until a sweep gains nothing.
+//! parameter's change cut by a half or a quarter, the other's found by
+//! bisection, kept where the cost falls by more than 1e-3 of itself), until a
+//! sweep gains nothing (three sweeps at most); each bisection to 1e-3 of the change.
+//! The answer is the cheaper of that point and each parameter changed alone
+//! (the least change of it that meets, the others as they are).
 //!
 //! **The check.** The answer's probability is estimated again on an
 //! independent set (another seed) to the file's `risk.tolerance`; the answer
@@ -43,8 +46,11 @@ const STRICTER: f64 = 0.8;
 /// Most `[[design.vary]]` parameters for a target probability.
 pub const MAX_VARIED: usize = 4;
 
+/// Most sweeps of the refinement of the grid's cheapest point.
+const SWEEPS: usize = 3;
+
 /// Relative precision of each bisection (of a parameter's change).
-const PRECISION: f64 = 1e-4;
+const PRECISION: f64 = 1e-3;
 
 /// The seed's salt of the independent check.
 const CHECK_SALT: u64 = 0x7e41_f1ed;
@@ -245,7 +251,7 @@ impl Risk {
                 ));
             };
             let meets = |y: &[f64]| search.meets(advisor.scenario_of(y));
-            for _ in 0..4 {
+            for _ in 0..SWEEPS {
                 let before = advisor.cost_of(&y);
                 // Each parameter back towards its current value.
                 for i in 0..n {
@@ -254,27 +260,46 @@ impl Risk {
                 }
                 // Trades: one parameter's change cut, another's found.
                 for i in 0..n {
+                    if y[i] == start[i] {
+                        continue;
+                    }
                     for j in (0..n).filter(|&j| j != i) {
-                        let mut cut = 0.5;
-                        while cut > 1.0 / 64.0 {
+                        // j's change grows from where it is towards the bound it moves to.
+                        let bound = if y[j] >= start[j] { hi[j] } else { lo[j] };
+                        if y[j] == bound {
+                            continue;
+                        }
+                        for cut in [0.5, 0.25] {
                             let mut trial = with(&y, i, y[i] - cut * (y[i] - start[i]));
-                            // j's change grows from where it is towards the bound it moves to.
-                            let bound = if y[j] >= start[j] { hi[j] } else { lo[j] };
-                            if meets(&with(&trial, j, bound))? {
-                                let from = trial[j];
-                                let t = least_change(|t| meets(&with(&trial, j, from + t * (bound - from))), 1.0)?;
-                                trial[j] = from + t * (bound - from);
-                                if advisor.cost_of(&trial) < advisor.cost_of(&y) {
-                                    y = trial;
-                                    continue;
-                                }
+                            if !meets(&with(&trial, j, bound))? {
+                                continue;
                             }
-                            cut *= 0.5;
+                            let from = trial[j];
+                            let t = least_change(|t| meets(&with(&trial, j, from + t * (bound - from))), 1.0)?;
+                            trial[j] = from + t * (bound - from);
+                            if advisor.cost_of(&trial) < advisor.cost_of(&y) * (1.0 - PRECISION) {
+                                y = trial;
+                                break;
+                            }
                         }
                     }
                 }
                 if advisor.cost_of(&y) >= before * (1.0 - PRECISION) {
                     break;
+                }
+            }
+            // Each parameter alone, the others as they are: the refined point must beat these too.
+            for i in 0..n {
+                for bound in [lo[i], hi[i]] {
+                    let alone = with(&start, i, bound);
+                    if bound == start[i] || !meets(&alone)? {
+                        continue;
+                    }
+                    let t = least_change(|t| meets(&with(&start, i, start[i] + t * (bound - start[i]))), 1.0)?;
+                    let alone = with(&start, i, start[i] + t * (bound - start[i]));
+                    if advisor.cost_of(&alone) < advisor.cost_of(&y) {
+                        y = alone;
+                    }
                 }
             }
             Ok((
