@@ -482,3 +482,38 @@ fn the_least_damping_for_a_target_probability_is_the_least() {
         .success()
         .stdout(contains("status         optimal"));
 }
+
+#[test]
+fn the_figures_are_written_where_asked_and_nothing_on_a_refusal() {
+    let dir = common::tempdir().unwrap();
+    let out = dir.path().join("figures");
+    stickslip()
+        .args(["risk", "problems/risk-slideway.toml", "--out"])
+        .arg(&out)
+        .assert()
+        .success()
+        .stderr(contains("probability.svg").and(contains("boundary.svg")));
+    for name in ["probability.svg", "boundary.svg"] {
+        let svg = std::fs::read_to_string(out.join(name)).unwrap();
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"), "{name}");
+    }
+    let boundary = std::fs::read_to_string(out.join("boundary.svg")).unwrap();
+    assert!(boundary.contains("friction.static_ratio") && boundary.contains("draw that fails"));
+    let curve = std::fs::read_to_string(out.join("probability.svg")).unwrap();
+    assert!(curve.contains("target 0.001") && curve.contains("least damping for it: 0.3787"));
+    // A bad problem: refused before any figure.
+    let bad = dir.path().join("bad");
+    stickslip()
+        .args([
+            "risk",
+            "problems/risk-slideway.toml",
+            "--set",
+            "risk.tolerance=2",
+            "--out",
+        ])
+        .arg(&bad)
+        .assert()
+        .code(2)
+        .stderr(contains("risk.tolerance"));
+    assert!(!bad.exists());
+}

@@ -74,7 +74,9 @@ pub enum Command {
     )]
     SafeRegion(safe_region::SafeRegionArgs),
     /// The probability of stick-slip when parameters follow the [uncertainty] distributions, and which spread matters.
-    #[command(after_help = "Example:\n  stickslip risk problems/risk-slideway.toml --format json")]
+    #[command(
+        after_help = "Examples:\n  stickslip risk problems/risk-slideway.toml --format json\n  stickslip risk problems/risk-slideway.toml --out figures"
+    )]
     Risk(risk::RiskArgs),
     /// A guideline report (self-contained HTML and Markdown with SVG figures) that checks the paper's conclusions.
     #[command(after_help = "Example:\n  stickslip report problems/guideline-report.toml --out report")]
@@ -168,7 +170,7 @@ fn run_command(cli: &Cli, verbosity: Verbosity, stdout: &mut dyn Write) -> anyho
             }
         }
         Command::Risk(args) => {
-            let text = risk::risk(args)?;
+            let text = risk::risk(args, verbosity)?;
             stdout.write_all(text.as_bytes()).map_err(stdout_error)?;
         }
         Command::SafeRegion(args) => {

@@ -43,3 +43,47 @@ impl RiskReport {
         self.units.speak_text(&report::risk::risk_json(&self.answer))
     }
 }
+
+impl RiskReport {
+    /// The figures of `--out`: `probability.svg` (the probability against the
+    /// damping, with `design.max_probability` and the least damping for it when
+    /// the file asks for one) and, where the requirement is one scenario's
+    /// margin, `boundary.svg` (the boundary over the two parameters that matter
+    /// most, with draws on it).
+    pub fn figures(&self, spec: &ProblemSpec) -> Result<Vec<(String, Vec<u8>)>, Error> {
+        let target = match spec.design.as_ref().and_then(|d| d.max_probability) {
+            Some(_) => {
+                let target = crate::query::risk::target::max_probability(spec)?;
+                let least = self.query.min_damping_for(target)?;
+                let found = least.status == crate::query::advisor::AdviceStatus::Optimal;
+                Some((target, found.then(|| least.changes[0].new)))
+            }
+            None => None,
+        };
+        let curve = self.query.probability_curve(target)?;
+        let svg = |text: Result<String, String>| -> Result<Vec<u8>, Error> {
+            Ok(self.units.speak_text(&text.map_err(Error::Figure)?).into_bytes())
+        };
+        let mut files = vec![(
+            "probability.svg".to_string(),
+            svg(report::plot::probability_curve_svg(
+                &curve,
+                &format!("probability of {} against the damping", self.answer.criterion),
+            ))?,
+        )];
+        if let Some(boundary) = self.query.boundary_figure(&self.answer)? {
+            let title = format!(
+                "the boundary over {} and {} (chosen by {}), with {} draws",
+                boundary.map.x.field.path(),
+                boundary.map.y.field.path(),
+                boundary.chosen_by,
+                boundary.draws.len()
+            );
+            files.push((
+                "boundary.svg".to_string(),
+                svg(report::plot::risk_boundary_svg(&boundary, &title))?,
+            ));
+        }
+        Ok(files)
+    }
+}

@@ -79,7 +79,7 @@ pub fn normal_quantile(p: f64) -> f64 {
     ];
     const D: [f64; 8] = [
         1.0,
-        2.053_191_626_637_758_8,
+        2.053_191_626_637_759,
         1.676_384_830_183_803_8,
         6.897_673_349_851e-1,
         1.481_039_764_274_800_8e-1,
@@ -330,7 +330,7 @@ mod tests {
         let (mut a, mut b) = ([0.0; 5], [0.0; 5]);
         for i in [0, 1, 2, 1000, (1 << 32) - 1, 1 << 32, u64::MAX] {
             h.point(i, &mut a);
-            for d in 0..5 {
+            for (d, value) in b.iter_mut().enumerate() {
                 let dim = &h.dimensions[d];
                 let (mut j, mut sum, mut k) = (i, 0.0, 0);
                 while j > 0 && k < dim.permuted.len() {
@@ -338,7 +338,7 @@ mod tests {
                     j /= dim.base;
                     k += 1;
                 }
-                b[d] = (sum + dim.zeros[k]).clamp(f64::EPSILON / 2.0, 1.0 - f64::EPSILON / 2.0);
+                *value = (sum + dim.zeros[k]).clamp(f64::EPSILON / 2.0, 1.0 - f64::EPSILON / 2.0);
             }
             assert_eq!(a, b, "index {i}");
         }

@@ -22,7 +22,9 @@ use crate::model::design::Design;
 use crate::model::units::Units;
 use crate::query::figures::FigureData;
 use crate::query::guideline::Trend;
+use crate::query::risk::figures::{ProbabilityCurve, RiskBoundary};
 use crate::query::safe_region::{AxisRange, Boundary2d, SafeIntervals};
+use crate::report::format_significant;
 
 /// Width of every figure in pixels: with `SMALL` text, 9 pt at 17 cm.
 pub const WIDTH: u32 = 800;
@@ -77,8 +79,8 @@ fn finish(mut svg: String, cells: Option<&str>) -> String {
 }
 
 /// The legend of a 2-D chart, in one style for every figure.
-fn draw_legend<'a, DB: DrawingBackend + 'a>(
-    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+fn draw_legend<'a, DB: DrawingBackend + 'a, Y: plotters::coord::ranged1d::Ranged<ValueType = f64>>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, Y>>,
     position: SeriesLabelPosition,
 ) -> Result<(), String> {
     chart
@@ -1176,4 +1178,151 @@ pub fn identification_svg(
         root.present().map_err(draw_error)?;
     }
     Ok(finish(svg, None))
+}
+
+/// The probability against the damping (log scale, its 95 % band), with the
+/// target as a dashed line and the design's damping and the least damping for
+/// the target marked.
+pub fn probability_curve_svg(curve: &ProbabilityCurve, title: &str) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, 620)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_error)?;
+        let root = titled(&root, title)?;
+        // Zero has no place on a log scale: the floor is a decade below the least positive value.
+        let positive = curve
+            .points
+            .iter()
+            .flat_map(|(_, e)| [e.probability, e.interval.0, e.interval.1])
+            .chain(curve.target.map(|t| t.0))
+            .filter(|&p| p > 0.0);
+        let least = positive.clone().fold(1.0, f64::min);
+        let floor = (least / 10.0).max(1e-14);
+        let clip = |p: f64| p.max(floor);
+        let x_hi = curve.points.last().map_or(1.0, |p| p.0).max(f64::MIN_POSITIVE);
+        let mut chart = ChartBuilder::on(&root)
+            .margin(10)
+            .margin_right(RIGHT_MARGIN)
+            .x_label_area_size(56)
+            .y_label_area_size(90)
+            .build_cartesian_2d(0.0..x_hi, (floor..1.5).log_scale())
+            .map_err(draw_error)?;
+        chart
+            .configure_mesh()
+            .x_desc(curve.field.label())
+            .y_desc("probability [–]")
+            .x_labels(8)
+            .y_labels(8)
+            .y_label_formatter(&|p: &f64| format!("{p:.0e}"))
+            .label_style(("sans-serif", SMALL))
+            .axis_desc_style(("sans-serif", MEDIUM))
+            .light_line_style(BLACK.mix(0.05))
+            .draw()
+            .map_err(draw_error)?;
+        let band: Vec<(f64, f64)> = curve
+            .points
+            .iter()
+            .map(|(x, e)| (*x, clip(e.interval.1)))
+            .chain(curve.points.iter().rev().map(|(x, e)| (*x, clip(e.interval.0))))
+            .collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(band, MEASURED.mix(0.5).filled())))
+            .map_err(draw_error)?
+            .label("95 % interval")
+            .legend(swatch(MEASURED));
+        let line = RGBColor(0, 90, 160).stroke_width(3);
+        chart
+            .draw_series(LineSeries::new(
+                curve.points.iter().map(|(x, e)| (*x, clip(e.probability))),
+                line,
+            ))
+            .map_err(draw_error)?
+            .label("probability (the search's fixed draws)")
+            .legend(sample(line));
+        let vertical = |x: f64| vec![(x, floor), (x, 1.5)];
+        let design_style = DESIGN.stroke_width(2);
+        chart
+            .draw_series(LineSeries::new(vertical(curve.current), design_style))
+            .map_err(draw_error)?
+            .label(format!("this design: {}", format_significant(curve.current, 4)))
+            .legend(sample(design_style));
+        if let Some((target, least)) = curve.target {
+            let dashed = DASHED_RED.stroke_width(2);
+            chart
+                .draw_series(LineSeries::new([(0.0, target), (x_hi, target)], dashed))
+                .map_err(draw_error)?
+                .label(format!("target {}", format_significant(target, 3)))
+                .legend(sample(dashed));
+            if let Some(least) = least {
+                let answer = RGBColor(0, 130, 0).stroke_width(3);
+                chart
+                    .draw_series(LineSeries::new(vertical(least), answer))
+                    .map_err(draw_error)?
+                    .label(format!("least damping for it: {}", format_significant(least, 4)))
+                    .legend(sample(answer));
+            }
+        }
+        draw_legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
+        root.present().map_err(draw_error)?;
+    }
+    Ok(finish(svg, None))
+}
+
+/// The stick-slip boundary over two parameters (the map of its sides, the
+/// other uncertain parameters at their medians) with draws on it, failing
+/// ones in red.
+pub fn risk_boundary_svg(boundary: &RiskBoundary, title: &str) -> Result<String, String> {
+    let region = &boundary.map;
+    let mut svg = String::new();
+    let cells;
+    {
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, 660)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_error)?;
+        let root = titled(&root, title)?;
+        let (x, y) = (&region.x, &region.y);
+        let (x_range, y_range) = ((x.lo, x.hi), (y.lo, y.hi));
+        let map = Map {
+            x: x_range,
+            y: y_range,
+            labels: (x.field.label(), y.field.label()),
+            ticks: 8,
+            grid_lines: true,
+            xs: &region.xs,
+            ys: &region.ys,
+            colour: &|i, j| match region.safe[i][j] {
+                Some(true) => SAFE_FILL,
+                Some(false) => STICK_FILL,
+                None => RGBColor(220, 220, 220),
+            },
+            boundary: &region.branches,
+            boundary_style: BLACK.stroke_width(3),
+            boundary_label: "boundary (margin = target)",
+            legend: SeriesLabelPosition::UpperRight,
+        };
+        let inside = |&(a, b, _): &&(f64, f64, bool)| (x.lo..=x.hi).contains(a) && (y.lo..=y.hi).contains(b);
+        cells = draw_map(
+            &root,
+            map,
+            |_| Ok(()),
+            |chart| {
+                for (fails, colour, name) in [(false, BLACK, "draw that passes"), (true, RED, "draw that fails")] {
+                    chart
+                        .draw_series(
+                            boundary
+                                .draws
+                                .iter()
+                                .filter(inside)
+                                .filter(|d| d.2 == fails)
+                                .map(|&(a, b, _)| Circle::new((a, b), 2, colour.filled())),
+                        )
+                        .map_err(draw_error)?
+                        .label(name)
+                        .legend(move |(px, py)| Circle::new((px + SAMPLE / 2, py), 3, colour.filled()));
+                }
+                Ok(())
+            },
+        )?;
+        root.present().map_err(draw_error)?;
+    }
+    Ok(finish(svg, Some(&cells)))
 }

@@ -48,6 +48,7 @@
 //! derivative with respect to each distribution's mean and sd.
 
 pub mod answer;
+pub mod figures;
 pub mod sensitivity;
 pub mod target;
 pub mod uncertainty;
