@@ -213,7 +213,10 @@ fn advisor(spec: &ProblemSpec, design: Option<&Design>, verdict: &mut Verdict) {
 /// `[uncertainty]` and `[risk]`, with a valid design and a valid `[envelope]`/`[design]`
 /// (whose errors the advisor's resolver has named).
 fn risk(spec: &ProblemSpec, design: Option<&Design>, verdict: &mut Verdict) {
-    if !(spec.uncertainty.is_some() || spec.risk.is_some()) || design.is_none() || Advisor::from_spec(spec).is_err() {
+    let asked = spec.uncertainty.is_some()
+        || spec.risk.is_some()
+        || spec.design.as_ref().is_some_and(|d| d.max_probability.is_some());
+    if !asked || design.is_none() || Advisor::from_spec(spec).is_err() {
         return;
     }
     match crate::query::risk::Risk::from_spec(spec) {
@@ -222,6 +225,11 @@ fn risk(spec: &ProblemSpec, design: Option<&Design>, verdict: &mut Verdict) {
             count(r.uncertainty().parameters.len(), "parameter", "parameters")
         )),
         Err(e) => verdict.refuses(e),
+    }
+    if spec.design.as_ref().is_some_and(|d| d.max_probability.is_some()) {
+        if let Err(e) = crate::query::risk::target::max_probability(spec) {
+            verdict.refuses(e);
+        }
     }
 }
 

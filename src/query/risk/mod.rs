@@ -68,6 +68,12 @@ pub use uncertainty::{Distribution, Law, Sampling, Uncertain, Uncertainty, TAIL}
 /// Draws of the check beside the boundary method.
 pub const CHECK_DRAWS: u64 = 1 << 20;
 
+/// Most rows of a Sobol design (their indicators are kept for the bootstrap).
+pub const MAX_SENSITIVITY_SAMPLES: u64 = 1 << 20;
+
+/// Most draws or lines evaluated in one batch (a batch's line probabilities are held at once).
+const MAX_BATCH: u64 = 1 << 20;
+
 /// Most lines of a search's estimate ([`Risk::search_estimate`]).
 const SEARCH_LINES: u64 = 4096;
 
@@ -237,11 +243,11 @@ impl Risk {
         let sensitivity_samples = settings
             .sensitivity_samples
             .unwrap_or(if costly { 256 } else { 1 << 14 });
-        if sensitivity_samples < 64 {
+        if !(64..=MAX_SENSITIVITY_SAMPLES).contains(&sensitivity_samples) {
             return Err(InputError::new(
                 "risk.sensitivity_samples",
                 sensitivity_samples,
-                "a whole number ≥ 64",
+                format!("a whole number from 64 to {MAX_SENSITIVITY_SAMPLES} (2^20)"),
             ));
         }
         let margin_requirement =
@@ -507,7 +513,7 @@ impl Risk {
                     stopped,
                 });
             }
-            batch = taken.min(budget - taken);
+            batch = taken.min(budget - taken).min(MAX_BATCH);
         }
     }
 
@@ -596,7 +602,7 @@ impl Risk {
                     stopped,
                 });
             }
-            batch = taken.min(self.max_samples - taken);
+            batch = taken.min(self.max_samples - taken).min(MAX_BATCH);
         }
     }
 
