@@ -463,3 +463,167 @@ fn a_stribeck_report_names_its_criterion_and_keeps_the_stiction_chart_to_stictio
     assert!(md.contains("holds for the stiction model only"), "{md}");
     assert!(!md.contains("so the design sticks") && !md.contains("so the design is free"));
 }
+
+/// The slideway of guideline-slideway.toml with μ and the drive's stiffness drawn from
+/// distributions (μ leaves the envelope: a parameter is drawn or in the envelope, not both),
+/// at ζ = 0.38, where the probability is about 0.08, and a target of 1e-3.
+fn uncertain_slideway(dir: &Path) -> PathBuf {
+    let mut text = problem_file("guideline-slideway.toml");
+    for (from, to) in [
+        ("friction.mu = { from = 0.07, to = 0.09 }\n", ""),
+        ("\ndamping_ratio = 0.05\n", "\ndamping_ratio = 0.38\n"),
+        (
+            "\n[design]\n",
+            "\n[uncertainty]\nfriction.mu = { normal = { mean = 0.08, sd = 0.004 } }\n\
+             system.stiffness = { normal = { mean = 5.0e6, sd = 2.5e5 } }\n\n[design]\nmax_probability = 1e-3\n",
+        ),
+    ] {
+        assert!(text.contains(from), "{from:?} not in guideline-slideway.toml");
+        text = text.replacen(from, to, 1);
+    }
+    let file = dir.join("uncertain-slideway.toml");
+    std::fs::write(&file, text).unwrap();
+    file
+}
+
+/// `stickslip COMMAND FILE --format json`, parsed.
+fn json_of(command: &str, file: &Path) -> serde_json::Value {
+    let out = stickslip()
+        .arg(command)
+        .arg(file)
+        .args(["--format", "json"])
+        .assert()
+        .success();
+    serde_json::from_slice(&out.get_output().stdout).unwrap()
+}
+
+#[test]
+fn with_uncertainty_the_report_states_the_probability_that_risk_finds() {
+    let dir = common::tempdir().unwrap();
+    let file = uncertain_slideway(dir.path());
+    let out = dir.path().join("out");
+    stickslip()
+        .arg("-q")
+        .arg("report")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let doc = Element::parse(&std::fs::read_to_string(out.join("report.html")).unwrap());
+
+    let risk = json_of("risk", &file);
+    let probability = risk["probability"].as_f64().unwrap();
+    assert!(
+        (1e-4..0.5).contains(&probability),
+        "{probability}: not an interesting design"
+    );
+    let [lo, hi] = [0, 1].map(|i| risk["interval"][i].as_f64().unwrap());
+    let expected = [
+        vec!["probability".to_string(), four_digits(probability)],
+        vec![
+            "95 % interval".to_string(),
+            format!("{} … {}", four_digits(lo), four_digits(hi)),
+        ],
+    ];
+
+    // The section follows the least damping, in both documents.
+    let ids: Vec<&str> = select(&doc, "h2").iter().map(|h| h.attr("id").unwrap_or("")).collect();
+    let at = ids
+        .iter()
+        .position(|&id| id == "risk")
+        .expect("a section with the id risk");
+    assert_eq!(ids[at - 1], "least-damping", "{ids:?}");
+    assert_eq!(text(select(&doc, "h2")[at]), "Probability of stick-slip");
+    let section = md
+        .split("## Probability of stick-slip\n")
+        .nth(1)
+        .expect("the Markdown has the section")
+        .split("\n## ")
+        .next()
+        .unwrap();
+
+    // The distributions, one line each, as risk words them.
+    assert!(
+        section.contains("- friction.mu: normal, mean 0.08, sd 0.004\n"),
+        "{section}"
+    );
+    assert!(
+        section.contains("- system.stiffness: normal, mean 5000000, sd 250000\n"),
+        "{section}"
+    );
+
+    // The probability and its interval, as risk's JSON has them to four digits.
+    let md_rows = table_after(section, "As stickslip risk finds it:");
+    let html_rows = doc.cells("table.risk tbody tr");
+    for rows in [&md_rows, &html_rows] {
+        assert_eq!(rows[..2], expected, "{rows:?}");
+        let method = &rows.iter().find(|r| r[0] == "method").expect("a method row")[1];
+        assert!(
+            method.starts_with(&format!(
+                "{}: the tail beyond the stick-slip boundary along {}, {} lines",
+                risk["method"].as_str().unwrap(),
+                risk["line_parameter"].as_str().unwrap(),
+                risk["samples"].as_u64().unwrap()
+            )),
+            "{method}"
+        );
+        let checked = &rows.iter().find(|r| r[0] == "checked").expect("a check row")[1];
+        assert_eq!(risk["agrees"], true);
+        assert!(
+            checked.starts_with(&format!(
+                "by {} direct draws: {} fail, {} (",
+                risk["check"]["samples"],
+                risk["check"]["failures"],
+                four_digits(risk["check"]["probability"].as_f64().unwrap())
+            )) && checked.ends_with("the intervals meet"),
+            "{checked}"
+        );
+    }
+
+    // Sobol indices and the derivatives per sd, a row per parameter, both documents alike.
+    let sobol = table_after(section, "Which spread matters: Sobol indices");
+    assert_eq!(sobol, doc.cells("table.sobol tbody tr"));
+    let derivatives = table_after(section, "Derivatives of the probability");
+    assert_eq!(derivatives, doc.cells("table.derivatives tbody tr"));
+    for (i, name) in ["friction.mu", "system.stiffness"].into_iter().enumerate() {
+        let s = &risk["sensitivity"]["sobol"][i];
+        assert_eq!(s["parameter"], name);
+        let total = stickslip::numerics::format::format_significant(s["total"].as_f64().unwrap(), 3);
+        assert_eq!(sobol[i][0], name);
+        assert!(sobol[i][2].starts_with(&format!("{total} (")), "{sobol:?}");
+        let d = &risk["sensitivity"]["derivatives"][i];
+        let per_sd = four_digits(d["mean"].as_f64().unwrap() * d["spread"].as_f64().unwrap());
+        assert_eq!(derivatives[i][0], name);
+        assert!(derivatives[i][1].starts_with(&format!("{per_sd} (")), "{derivatives:?}");
+    }
+
+    // design.max_probability: the least damping for it, as min-damping finds it, with its checked probability.
+    let target = json_of("min-damping", &file);
+    assert_eq!(target["status"], "optimal");
+    let new = target["changes"][0]["new"].as_f64().unwrap();
+    let checked = target["checked"]["probability"].as_f64().unwrap();
+    assert!(checked <= 1e-3);
+    let sentence = format!(
+        "The least damping for a probability of at most 0.001 (design.max_probability), as stickslip min-damping \
+         finds it: system.damping_ratio = {} (from 0.38, ",
+        stickslip::numerics::format::format_significant(new, 7)
+    );
+    assert!(section.contains(&sentence), "{sentence}\nnot in\n{section}");
+    assert!(
+        section.contains(&format!("its probability is {} (95 % ", four_digits(checked))),
+        "{section}"
+    );
+    let paragraphs: Vec<String> = select(&doc, "p").iter().map(|p| p.text()).collect();
+    assert!(paragraphs.iter().any(|p| p.starts_with(&sentence)), "{paragraphs:?}");
+}
+
+#[test]
+fn without_uncertainty_the_report_has_no_probability_section() {
+    let (_dir, doc, md) = make_report("guideline-slideway.toml", &[]);
+    assert!(!md.contains("Probability of stick-slip"), "{md}");
+    assert!(!md.contains("stickslip risk"), "{md}");
+    assert!(select(&doc, "h2").iter().all(|h| h.attr("id") != Some("risk")));
+    assert!(select(&doc, "table.risk").is_empty() && select(&doc, "table.sobol").is_empty());
+}

@@ -48,7 +48,9 @@ pub fn command_line(file: &str, overrides: &[Override], out: &Path) -> String {
 /// The guideline report of `spec`; `command` is how it was asked for, quoted in the report
 /// so that a reader can make it again.
 /// A rotary problem's report names every path, unit and quantity as its
-/// file does ([`crate::model::units::Units::speak_text`]).
+/// file does ([`crate::model::units::Units::speak_text`]). With `[uncertainty]`
+/// it has a section "Probability of stick-slip": the answers of `risk` and,
+/// with `design.max_probability`, `min-damping` ([`crate::query::guideline::RiskSection`]).
 pub fn report(spec: &ProblemSpec, command: &str) -> Result<Report, Error> {
     let guideline = Guideline::compute(spec)?;
     let units = spec.units();

@@ -3,7 +3,8 @@
 //! paper's conclusions checked one by one, least damping over the envelope
 //! and against two parameters, safe-region maps, the universal chart, and
 //! ranked recommendations, and how they were computed (the engine and the
-//! cost models used). Pure computation; `crate::report::document` renders it
+//! cost models used); with `[uncertainty]`, the probability of stick-slip as
+//! `stickslip risk` finds it ([`RiskSection`]). Pure computation; `crate::report::document` renders it
 //! (`html`, `markdown`).
 //!
 //! ```toml
@@ -31,6 +32,9 @@ use crate::problem::tables::{distinct_numbers, dotted_leaves, interval_for};
 use crate::query::advisor::design::DesignAnswer;
 use crate::query::advisor::min_damping::MinDamping;
 use crate::query::advisor::{AdviceStatus, Advisor};
+use crate::query::risk::answer::RiskAnswer;
+use crate::query::risk::target::{max_probability, TargetAnswer};
+use crate::query::risk::{Risk, Uncertain};
 use crate::query::safe_region::{
     boundary_2d, chart_friction_drop, critical_damping_ratio, universal_chart, AxisRange, Boundary2d,
 };
@@ -441,6 +445,41 @@ pub struct Guideline {
     /// The parameters the recommendations vary, each with the cost model of
     /// its change (`log`: `cost · |ln(new/old)|`; `linear`: `cost · |new − old|`).
     pub recommendation_costs: Vec<(Field, CostModel)>,
+    /// The probability of stick-slip, if the problem has `[uncertainty]`.
+    pub risk: Option<RiskSection>,
+}
+
+/// The probability of missing the requirement when the parameters of
+/// `[uncertainty]` are drawn: the answers of `stickslip risk` and, with
+/// `design.max_probability`, of `stickslip min-damping`, by the same calls.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RiskSection {
+    /// The uncertain parameters and their distributions, in the order of `[uncertainty]`.
+    pub parameters: Vec<Uncertain>,
+    /// `stickslip risk`'s answer ([`Risk::answer`]).
+    pub answer: RiskAnswer,
+    /// The least damping for `design.max_probability`, if given ([`Risk::min_damping_for`]).
+    pub target: Option<TargetAnswer>,
+}
+
+impl RiskSection {
+    /// The section of `spec`: `None` without `[uncertainty]`.
+    pub fn compute(spec: &ProblemSpec) -> Result<Option<RiskSection>, Error> {
+        if spec.uncertainty.is_none() {
+            return Ok(None);
+        }
+        let risk = Risk::from_spec(spec)?;
+        let answer = risk.answer()?;
+        let target = match spec.design.as_ref().and_then(|d| d.max_probability) {
+            Some(_) => Some(risk.min_damping_for(max_probability(spec)?)?),
+            None => None,
+        };
+        Ok(Some(RiskSection {
+            parameters: risk.uncertainty().parameters.clone(),
+            answer,
+            target,
+        }))
+    }
 }
 
 /// Each varied parameter of `advisor` with its cost model.
@@ -771,6 +810,7 @@ impl Guideline {
             stops_at: Some(min_damping.damping_ratio),
         });
         let damping_table = damping_table(plan.damping_table, &advisor)?;
+        let risk = RiskSection::compute(spec)?;
         let axis = |field: Field| {
             let (_, lo, hi) = *ranges.iter().find(|(f, _, _)| *f == field).expect("a trend field");
             AxisRange {
@@ -841,6 +881,7 @@ impl Guideline {
             envelope_text,
             method: *problem.method(),
             recommendation_costs,
+            risk,
         })
     }
 }

@@ -8,6 +8,11 @@
 //! [`Guideline::recommendation_costs`]): the exact engine and closed-form
 //! margin for stiction, or the numerical engine with its tolerances and the
 //! integrated margin; the log or linear cost of each varied parameter.
+//!
+//! With `[uncertainty]` a section "Probability of stick-slip" follows the
+//! least damping: [`Guideline::risk`], the answers of `stickslip risk` and
+//! (with `design.max_probability`) `stickslip min-damping`, in the words and
+//! digits of their tables ([`crate::report::risk`]).
 
 use crate::engine::method::{Engine, Method};
 use crate::model::friction::FrictionModel;
@@ -16,8 +21,9 @@ use crate::numerics::format::format_significant;
 use crate::problem::fields::Field;
 use crate::problem::spec::CostModel;
 use crate::query::advisor::AdviceStatus;
-use crate::query::guideline::{Guideline, Verdict};
+use crate::query::guideline::{Guideline, RiskSection, Verdict};
 use crate::report::plot;
+use crate::report::risk::{distribution_text, interval, p, stop_text};
 use crate::report::{metric_text, MetricStyle};
 
 /// A figure: its file name beside the Markdown, caption and SVG text.
@@ -142,6 +148,9 @@ pub fn blocks(g: &Guideline, command: &str) -> Vec<Block> {
     b.extend(trend_blocks(g));
     b.extend(claim_blocks(g));
     b.extend(least_damping_blocks(g));
+    if let Some(risk) = &g.risk {
+        b.extend(risk_blocks(g, risk));
+    }
     b.extend(safe_region_blocks(g));
     b.extend(recommendation_blocks(g));
     b.extend(method_blocks(g, command));
@@ -433,6 +442,188 @@ fn least_damping_blocks(g: &Guideline) -> Vec<Block> {
                 })
                 .collect(),
         });
+    }
+    b
+}
+
+/// "Probability of stick-slip": the distributions, the probability with its
+/// interval, how it was found and checked, the Sobol indices, the
+/// derivatives, and the least damping for `design.max_probability`.
+fn risk_blocks(g: &Guideline, r: &RiskSection) -> Vec<Block> {
+    let a = &r.answer;
+    let e = &a.estimate;
+    let mut b = vec![
+        Block::Heading {
+            id: "risk",
+            text: "Probability of stick-slip".into(),
+        },
+        Block::Paragraph(format!(
+            "The parameters of [uncertainty] are drawn from their distributions, every other parameter at the \
+             design's value{}; a draw fails with {}. As stickslip risk finds it:",
+            if g.envelope_text.is_empty() {
+                ""
+            } else {
+                " and the envelope's worst case taken for every draw"
+            },
+            a.criterion
+        )),
+        Block::List(
+            r.parameters
+                .iter()
+                .map(|u| format!("{}: {}", u.field.path(), distribution_text(u)))
+                .collect(),
+        ),
+    ];
+    let draws = format!("{:?}, seed {}", a.sampling, a.seed).to_lowercase();
+    let mut rows = vec![
+        vec!["probability".into(), p(e.probability)],
+        vec!["95 % interval".into(), interval(e.interval)],
+    ];
+    match (a.line_parameter, e.failures) {
+        (Some(line), _) => rows.push(vec![
+            "method".into(),
+            format!(
+                "boundary: the tail beyond the stick-slip boundary along {}, {} lines ({draws})",
+                line.path(),
+                e.samples
+            ),
+        ]),
+        (None, Some(failures)) => rows.push(vec![
+            "method".into(),
+            format!("draws: {failures} of {} fail ({draws})", e.samples),
+        ]),
+        (None, None) => {}
+    }
+    rows.push(vec!["stopped".into(), stop_text(e, a.tolerance)]);
+    if let (Some(check), Some(agrees)) = (&a.check, a.agrees) {
+        rows.push(vec![
+            "checked".into(),
+            format!(
+                "by {} direct draws: {} fail, {} ({}): {}",
+                check.samples,
+                check.failures.unwrap_or(0),
+                p(check.probability),
+                interval(check.interval),
+                if agrees {
+                    "the intervals meet"
+                } else {
+                    "DISAGREES: the intervals do not meet"
+                }
+            ),
+        ]);
+    }
+    b.push(Block::Table {
+        class: "risk",
+        header: vec!["quantity".into(), "value".into()],
+        rows,
+    });
+    let s = &a.sensitivity;
+    if !s.sobol.is_empty() {
+        let cell = |v: f64, range: (f64, f64)| {
+            format!(
+                "{} ({} … {})",
+                format_significant(v, 3),
+                format_significant(range.0, 3),
+                format_significant(range.1, 3)
+            )
+        };
+        b.push(Block::Paragraph(format!(
+            "Which spread matters: Sobol indices of the failure indicator ({} rows, 95 % intervals) — the first \
+             order is the share of the variance a parameter explains alone, the total with its interactions:",
+            s.rows
+        )));
+        b.push(Block::Table {
+            class: "sobol",
+            header: vec!["parameter".into(), "first order".into(), "total".into()],
+            rows: s
+                .sobol
+                .iter()
+                .map(|i| {
+                    vec![
+                        i.parameter.path().to_string(),
+                        cell(i.first_order, i.first_order_interval),
+                        cell(i.total, i.total_interval),
+                    ]
+                })
+                .collect(),
+        });
+    } else if let Some(note) = &s.sobol_note {
+        b.push(Block::Paragraph(format!("Sobol indices {note}.")));
+    }
+    if !s.derivatives.is_empty() {
+        b.push(Block::Paragraph(format!(
+            "Derivatives of the probability ({} lines, 95 % intervals), per sd: the change of the probability for a \
+             shift of the distribution's mean or sd by one sd:",
+            s.derivative_lines
+        )));
+        b.push(Block::Table {
+            class: "derivatives",
+            header: vec!["parameter".into(), "∂P/∂mean per sd".into(), "∂P/∂sd per sd".into()],
+            rows: s
+                .derivatives
+                .iter()
+                .map(|d| {
+                    let cell = |v: f64, range: (f64, f64)| {
+                        format!(
+                            "{} ({} … {})",
+                            p(v * d.spread),
+                            p(range.0 * d.spread),
+                            p(range.1 * d.spread)
+                        )
+                    };
+                    vec![
+                        d.parameter.path().to_string(),
+                        cell(d.mean, d.mean_interval),
+                        cell(d.sd, d.sd_interval),
+                    ]
+                })
+                .collect(),
+        });
+    }
+    if let Some(t) = &r.target {
+        let c = &t.checked.estimate;
+        let checked = format!(
+            "{} (95 % {}), checked on an independent set of {} {}",
+            p(c.probability),
+            interval(c.interval),
+            c.samples,
+            if t.checked.line_parameter.is_some() {
+                "lines"
+            } else {
+                "draws"
+            }
+        );
+        let change = t.changes.first().map_or(String::new(), |c| {
+            format!(
+                "{} = {}{}",
+                c.param,
+                format_significant(c.new, 7),
+                if c.old > 0.0 {
+                    format!(
+                        " (from {}, {:+.1} %)",
+                        format_significant(c.old, 7),
+                        100.0 * c.relative_change
+                    )
+                } else {
+                    String::new()
+                }
+            )
+        });
+        let target = p(t.max_probability);
+        b.push(Block::Paragraph(match t.status {
+            AdviceStatus::Optimal => format!(
+                "The least damping for a probability of at most {target} (design.max_probability), as stickslip \
+                 min-damping finds it: {change}; its probability is {checked}."
+            ),
+            AdviceStatus::Infeasible => format!(
+                "No damping within design.max_damping_ratio brings the probability to at most {target} \
+                 (design.max_probability): at {change} it is {checked}."
+            ),
+            _ => format!(
+                "The least damping found for a probability of at most {target} (design.max_probability), {change}, \
+                 failed its check: its probability is {checked}, not below the target."
+            ),
+        }));
     }
     b
 }

@@ -8,15 +8,15 @@ use crate::query::risk::{Estimate, Stop};
 use crate::report::format_significant;
 
 /// A probability with four significant digits.
-fn p(x: f64) -> String {
+pub(crate) fn p(x: f64) -> String {
     format_significant(x, 4)
 }
 
-fn interval((lo, hi): (f64, f64)) -> String {
+pub(crate) fn interval((lo, hi): (f64, f64)) -> String {
     format!("{} … {}", p(lo), p(hi))
 }
 
-fn stop_text(estimate: &Estimate, tolerance: f64) -> String {
+pub(crate) fn stop_text(estimate: &Estimate, tolerance: f64) -> String {
     match estimate.stopped {
         Stop::Tolerance => format!("tolerance: half-width ≤ {} of the estimate", p(tolerance)),
         Stop::MaxSamples => "max_samples: the draws ran out before the tolerance was reached (risk.max_samples)".into(),
