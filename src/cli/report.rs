@@ -25,7 +25,7 @@ pub struct ReportArgs {
 /// Computes the report and writes it with its figures into `--out`.
 pub fn report(args: &ReportArgs, verbosity: Verbosity) -> anyhow::Result<()> {
     let spec = load_spec(&args.file, &args.overrides)?;
-    spec.refuse_overrides_of_axes(&args.overrides, &["envelope"])?;
+    spec.refuse_overrides_of_axes(&args.overrides, &["envelope", "uncertainty"])?;
     let command = guideline::command_line(&args.file.display().to_string(), &args.overrides, &args.out);
     let report = guideline::report(&spec, &command)?;
     let out_dir = files::OutputDir::create("--out", &args.out)?;
