@@ -451,8 +451,8 @@ if (riskUrl) {
   await step("a drawn parameter's slider does not move the probability; the damping's does", async () => {
     const drawnMoved = await next(() => setNumber('#number-friction-mu', 0.05));
     check(drawnMoved.probability === first.probability, `μ slider: ${drawnMoved.probability} vs ${first.probability}`);
-    const dampingMoved = await next(() => setNumber('#number-system-damping_ratio', 0.37));
-    check(dampingMoved.probability > first.probability, `ζ = 0.37: ${dampingMoved.probability} vs ${first.probability}`);
+    const dampingMoved = await next(() => setNumber('#number-system-damping_ratio', 0.34));
+    check(dampingMoved.probability > first.probability, `ζ = 0.34 (below the file's 0.36): ${dampingMoved.probability} vs ${first.probability}`);
   });
   await step('no error on the risk page', async () => {
     check(riskErrors.length === 0, riskErrors.join('\n'));
